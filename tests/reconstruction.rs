@@ -192,6 +192,7 @@ fn dark_frame_removes_ambient_light() {
     let without = Capture::new(
         microtexture::capture::Manifest {
             dark: None,
+            flat_field: None,
             ..capture.manifest().clone()
         },
         capture.frames().to_vec(),
@@ -244,6 +245,7 @@ fn point_light_capture(
             intensities: stated.to_vec(),
         },
         dark: None,
+        flat_field: None,
     };
     let truth = Truth {
         normals: sample.normals.clone(),

@@ -990,6 +990,7 @@ mod tests {
                 directions: directions.to_vec(),
             },
             dark: None,
+            flat_field: None,
         };
         let capture = Capture::new(manifest, frames, None).unwrap();
         let solution = crate::solve::least_squares(&capture);

@@ -23,12 +23,17 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
 use crate::error::{Error, Result};
+use crate::flatfield::{Correction, FlatField};
 use crate::lights::{LightModel, Ring, SamplePlane};
 
 /// The `format` value of every manifest this version reads and writes.
 pub const CAPTURE_FORMAT: &str = "microtexture-capture/1";
 /// The manifest's file name inside a capture folder.
 pub const MANIFEST_FILE: &str = "capture.json";
+/// The `format` of a device profile: a manifest's fields for captures that carry only images.
+pub const PROFILE_FORMAT: &str = "microtexture-profile/1";
+/// The usual file name of a device profile.
+pub const PROFILE_FILE: &str = "profile.json";
 
 /// How the stored samples relate to scene radiance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,18 +79,42 @@ pub struct Manifest {
     pub lights: ManifestLights,
     /// Image with all LEDs off, relative to the capture folder.
     pub dark: Option<String>,
+    /// Per-LED gains (brightness, emission lobe, vignetting) divided out of the images after
+    /// dark subtraction; see [`crate::flatfield`].
+    pub flat_field: Option<FlatField>,
 }
 
 impl Manifest {
     /// Parses and validates manifest text; `path` names the file in messages. Returns the
     /// manifest and warnings about ignored fields.
     pub fn parse(text: &str, path: &Path) -> Result<(Manifest, Vec<String>)> {
+        Manifest::parse_tagged(text, path, CAPTURE_FORMAT)
+    }
+
+    /// Parses a device profile (`profile.json`, format [`PROFILE_FORMAT`]): the fields of a
+    /// manifest, naming the images the device writes.
+    pub fn parse_profile(text: &str, path: &Path) -> Result<(Manifest, Vec<String>)> {
+        Manifest::parse_tagged(text, path, PROFILE_FORMAT)
+    }
+
+    /// Reads a device profile file.
+    pub fn read_profile(path: &Path) -> Result<(Manifest, Vec<String>)> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Manifest::parse_profile(&text, path)
+    }
+
+    fn parse_tagged(
+        text: &str,
+        path: &Path,
+        format: &'static str,
+    ) -> Result<(Manifest, Vec<String>)> {
         let root: Value = serde_json::from_str(text).map_err(|e| Error::Manifest {
             path: path.to_owned(),
             message: format!("not valid JSON: {e}"),
         })?;
         let mut reader = FieldReader {
             path,
+            format,
             warnings: Vec::new(),
         };
         let manifest = reader.manifest(&root)?;
@@ -101,8 +130,17 @@ impl Manifest {
 
     /// The manifest as pretty-printed JSON in the contract's field order.
     pub fn to_json(&self) -> String {
+        self.to_json_tagged(CAPTURE_FORMAT)
+    }
+
+    /// The manifest as a device profile ([`PROFILE_FORMAT`]).
+    pub fn to_profile_json(&self) -> String {
+        self.to_json_tagged(PROFILE_FORMAT)
+    }
+
+    fn to_json_tagged(&self, format: &str) -> String {
         let mut root = Map::new();
-        root.insert("format".into(), json!(CAPTURE_FORMAT));
+        root.insert("format".into(), json!(format));
         root.insert("pixel_size_mm".into(), json!(self.pixel_size_mm));
         root.insert("encoding".into(), json!(self.encoding.as_str()));
         match &self.lights {
@@ -145,6 +183,9 @@ impl Manifest {
         if let Some(dark) = &self.dark {
             root.insert("dark".into(), json!(dark));
         }
+        if let Some(field) = &self.flat_field {
+            root.insert("flat_field".into(), field.to_json());
+        }
         let mut text = serde_json::to_string_pretty(&Value::Object(root)).expect("JSON value");
         text.push('\n');
         text
@@ -152,11 +193,7 @@ impl Manifest {
 
     /// Image file names, one per light, in light order.
     pub fn images(&self) -> &[String] {
-        match &self.lights {
-            ManifestLights::Distant { images, .. }
-            | ManifestLights::Ring { images, .. }
-            | ManifestLights::Points { images, .. } => images,
-        }
+        self.lights.images()
     }
 
     /// The physical light model.
@@ -181,6 +218,8 @@ impl Manifest {
 /// Validates JSON fields, naming each by its dotted path.
 struct FieldReader<'a> {
     path: &'a Path,
+    /// The expected `format` tag.
+    format: &'static str,
     warnings: Vec<String>,
 }
 
@@ -269,19 +308,13 @@ impl FieldReader<'_> {
                 "ring",
                 "point_lights",
                 "dark",
+                "flat_field",
             ],
         )?;
-        let format = self.string(
-            object.get("format"),
-            "format",
-            &format!("\"{CAPTURE_FORMAT}\""),
-        )?;
-        if format != CAPTURE_FORMAT {
-            return Err(self.error(
-                "format",
-                &format!("\"{CAPTURE_FORMAT}\""),
-                object.get("format"),
-            ));
+        let expected_format = format!("\"{}\"", self.format);
+        let format = self.string(object.get("format"), "format", &expected_format)?;
+        if format != self.format {
+            return Err(self.error("format", &expected_format, object.get("format")));
         }
         let pixel_size_mm = self.positive(object, "pixel_size_mm", "pixel_size_mm", "mm")?;
         let encoding = match object.get("encoding").and_then(Value::as_str) {
@@ -324,12 +357,32 @@ impl FieldReader<'_> {
             None | Some(Value::Null) => None,
             found => Some(self.string(found, "dark", "an image file name")?),
         };
+        let flat_field = match object.get("flat_field") {
+            None | Some(Value::Null) => None,
+            Some(value) => Some(self.flat_field(value, lights.images().len())?),
+        };
         Ok(Manifest {
             pixel_size_mm,
             encoding,
             lights,
             dark,
+            flat_field,
         })
+    }
+
+    fn flat_field(&self, value: &Value, lights: usize) -> Result<FlatField> {
+        let field = FlatField::from_json(value).map_err(|message| Error::Manifest {
+            path: self.path.to_owned(),
+            message: format!("field `flat_field`: {message}"),
+        })?;
+        if field.coefficients.len() != lights {
+            return Err(self.error(
+                "flat_field.coefficients",
+                &format!("one coefficient list per light ({lights})"),
+                Some(&json!(format!("{} lists", field.coefficients.len()))),
+            ));
+        }
+        Ok(field)
     }
 
     fn distant_lights(&mut self, value: &Value) -> Result<ManifestLights> {
@@ -486,6 +539,17 @@ impl FieldReader<'_> {
     }
 }
 
+impl ManifestLights {
+    /// Image file names, one per light, in light order.
+    pub fn images(&self) -> &[String] {
+        match self {
+            ManifestLights::Distant { images, .. }
+            | ManifestLights::Ring { images, .. }
+            | ManifestLights::Points { images, .. } => images,
+        }
+    }
+}
+
 /// How far from unit length a manifest direction may be before it is rejected.
 pub const UNIT_TOLERANCE: f64 = 1e-3;
 
@@ -558,18 +622,34 @@ pub struct Capture {
     width: usize,
     height: usize,
     linearizer: Linearizer,
+    flat_field: Option<Correction>,
 }
 
 impl Capture {
     /// Opens a capture folder: reads `capture.json` and decodes its images (in parallel).
     pub fn open(dir: &Path) -> Result<Capture> {
-        if !dir.is_dir() {
-            return Err(Error::io(
-                dir,
-                std::io::Error::new(std::io::ErrorKind::NotFound, "capture folder not found"),
+        check_folder(dir)?;
+        let (manifest, warnings) = Manifest::read(dir)?;
+        Capture::open_with(dir, manifest, warnings)
+    }
+
+    /// Opens a folder of images described by the device profile at `profile` instead of a
+    /// `capture.json` (one in the folder is ignored, with a warning).
+    pub fn open_with_profile(dir: &Path, profile: &Path) -> Result<Capture> {
+        check_folder(dir)?;
+        let (manifest, mut warnings) = Manifest::read_profile(profile)?;
+        if dir.join(MANIFEST_FILE).exists() {
+            warnings.push(format!(
+                "{}: ignored, the profile {} describes the images",
+                dir.join(MANIFEST_FILE).display(),
+                profile.display()
             ));
         }
-        let (manifest, warnings) = Manifest::read(dir)?;
+        Capture::open_with(dir, manifest, warnings)
+    }
+
+    /// Decodes the images `manifest` names in `dir` (in parallel).
+    pub fn open_with(dir: &Path, manifest: Manifest, warnings: Vec<String>) -> Result<Capture> {
         let mut names: Vec<&String> = manifest.images().iter().collect();
         names.extend(manifest.dark.as_ref());
         let mut frames = names
@@ -664,8 +744,31 @@ impl Capture {
                 ),
             });
         }
+        let flat_field = match &manifest.flat_field {
+            Some(field) if (field.width, field.height) != (width, height) => {
+                return Err(Error::parameter(
+                    "flat_field",
+                    format!(
+                        "fitted to {}×{} images, but these are {width}×{height}",
+                        field.width, field.height
+                    ),
+                ))
+            }
+            Some(field) if field.coefficients.len() != frames.len() => {
+                return Err(Error::parameter(
+                    "flat_field",
+                    format!(
+                        "has gains for {} lights, but there are {}",
+                        field.coefficients.len(),
+                        frames.len()
+                    ),
+                ))
+            }
+            field => field.clone().map(Correction::new),
+        };
         let capture = Capture {
             linearizer: Linearizer::new(manifest.encoding, &frames, dark.as_ref()),
+            flat_field,
             manifest,
             frames,
             dark,
@@ -763,9 +866,9 @@ impl Capture {
             .collect()
     }
 
-    /// Linear, dark-subtracted intensities of columns `columns` of image row `row` for every
-    /// light, one slice per colour channel (grey images repeat their value in all three): light
-    /// `k` fills `out[c][k·n .. (k+1)·n]` with `n = columns.len()`.
+    /// Linear, dark-subtracted and flat-fielded intensities of columns `columns` of image row
+    /// `row` for every light, one slice per colour channel (grey images repeat their value in all
+    /// three): light `k` fills `out[c][k·n .. (k+1)·n]` with `n = columns.len()`.
     pub fn linear_rows(&self, row: usize, columns: Range<usize>, out: [&mut [f32]; 3]) {
         let n = columns.len();
         let [red, green, blue] = out;
@@ -801,6 +904,24 @@ impl Capture {
                 }
             }
         }
+        if let Some(correction) = &self.flat_field {
+            for channel in [red, green, blue] {
+                for (k, light) in channel.chunks_exact_mut(n).enumerate() {
+                    correction.divide(k, row, columns.clone(), light);
+                }
+            }
+        }
+    }
+}
+
+fn check_folder(dir: &Path) -> Result<()> {
+    if dir.is_dir() {
+        Ok(())
+    } else {
+        Err(Error::io(
+            dir,
+            std::io::Error::new(std::io::ErrorKind::NotFound, "capture folder not found"),
+        ))
     }
 }
 

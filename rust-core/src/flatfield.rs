@@ -26,6 +26,8 @@
 //! rounds of reweighting that drop points whose residual exceeds 3 robust sigmas
 //! (1.4826 · median absolute deviation), so paper texture and dust do not pull the fit.
 
+use std::ops::Range;
+
 use nalgebra::{DMatrix, DVector};
 use serde_json::{json, Value};
 
@@ -270,28 +272,16 @@ impl FlatField {
         out
     }
 
-    fn evaluate_row(&self, poly: &[f64; MAX_DEGREE + 1], col: usize) -> f64 {
-        let mut pu = [0.0; MAX_DEGREE + 1];
-        legendre(u_of(col, self.width), self.degree, &mut pu);
-        pu[..=self.degree]
-            .iter()
-            .zip(poly)
-            .map(|(p, c)| p * c)
-            .sum()
-    }
-
     /// Gain of LED `k` at pixel `(col, row)`.
     pub fn gain(&self, k: usize, col: usize, row: usize) -> f64 {
-        self.evaluate_row(&self.row_polynomial(k, row), col)
-    }
-
-    /// Divides one image row of LED `k` by its gain in place (`values.len()` = width).
-    pub fn correct(&self, k: usize, row: usize, values: &mut [f32]) {
-        assert_eq!(values.len(), self.width, "flat-field row length");
+        let mut pu = [0.0; MAX_DEGREE + 1];
+        legendre(u_of(col, self.width), self.degree, &mut pu);
         let poly = self.row_polynomial(k, row);
-        for (col, v) in values.iter_mut().enumerate() {
-            *v = (f64::from(*v) / self.evaluate_row(&poly, col)) as f32;
-        }
+        pu[..=self.degree]
+            .iter()
+            .zip(&poly)
+            .map(|(p, c)| p * c)
+            .sum()
     }
 
     pub fn to_json(&self) -> Value {
@@ -354,6 +344,44 @@ impl FlatField {
             height,
             coefficients,
         })
+    }
+}
+
+/// A [`FlatField`] ready to divide image spans: the Legendre basis of every column is
+/// evaluated once, so a pixel costs `degree + 1` multiply-adds.
+#[derive(Debug, Clone)]
+pub struct Correction {
+    field: FlatField,
+    /// `P_i(u(col))` at `[col·(degree + 1) + i]`.
+    column_basis: Vec<f64>,
+}
+
+impl Correction {
+    pub fn new(field: FlatField) -> Correction {
+        let terms = field.degree + 1;
+        let mut column_basis = vec![0.0; field.width * terms];
+        for (col, basis) in column_basis.chunks_exact_mut(terms).enumerate() {
+            legendre(u_of(col, field.width), field.degree, basis);
+        }
+        Correction {
+            field,
+            column_basis,
+        }
+    }
+
+    pub fn field(&self) -> &FlatField {
+        &self.field
+    }
+
+    /// Divides `values`, the columns `columns` of image row `row` under LED `k`, by the gain.
+    pub fn divide(&self, k: usize, row: usize, columns: Range<usize>, values: &mut [f32]) {
+        let terms = self.field.degree + 1;
+        let poly = self.field.row_polynomial(k, row);
+        let basis = &self.column_basis[columns.start * terms..columns.end * terms];
+        for (v, pu) in values.iter_mut().zip(basis.chunks_exact(terms)) {
+            let gain: f64 = pu.iter().zip(&poly).map(|(p, c)| p * c).sum();
+            *v = (f64::from(*v) / gain) as f32;
+        }
     }
 }
 
@@ -469,7 +497,7 @@ mod tests {
     fn corrected_white_matches_the_light_model_up_to_a_constant() {
         let model = model();
         let white = render(&model, false, false);
-        let field = fit(&white, W, H, &model, PIXEL_MM, 5).unwrap();
+        let correction = Correction::new(fit(&white, W, H, &model, PIXEL_MM, 5).unwrap());
         let plane = SamplePlane {
             width: W,
             height: H,
@@ -479,7 +507,7 @@ mod tests {
         for (k, image) in white.iter().enumerate() {
             for row in 0..H {
                 let mut values = image[row * W..(row + 1) * W].to_vec();
-                field.correct(k, row, &mut values);
+                correction.divide(k, row, 0..W, &mut values[..]);
                 for (col, v) in values.iter().enumerate() {
                     let (x, y) = plane.position_mm(col, row);
                     ratios.push(f64::from(*v) / model.irradiance(k, x, y).z);

@@ -461,6 +461,7 @@ mod tests {
                 images: (0..8).map(|k| format!("led_{k}.png")).collect(),
             },
             dark: None,
+            flat_field: None,
         };
         (Capture::new(manifest, frames, None).unwrap(), sample)
     }

@@ -1097,6 +1097,7 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Su
         encoding: spec.encoding,
         lights: spec.lights.manifest_lights(images),
         dark: spec.dark_frame.then(|| DARK_FILE.to_string()),
+        flat_field: None,
     };
     atomic::write_bytes(&staging.path(MANIFEST_FILE), manifest.to_json().as_bytes())?;
 
