@@ -10,6 +10,8 @@
 
 use serde_json::{json, Value};
 
+use crate::capture::luminance;
+
 /// Number of histogram bins.
 pub const BINS: usize = 256;
 
@@ -96,6 +98,19 @@ pub fn texture_statistics(values: &[f32], range: HistogramRange) -> TextureStati
         histogram_range: (lo, hi),
         histogram,
     }
+}
+
+/// Statistics of a height map in mm, the histogram over the data's own range (as in
+/// `report.json`).
+pub fn height_statistics(heights_mm: &[f32]) -> TextureStatistics {
+    texture_statistics(heights_mm, HistogramRange::Data)
+}
+
+/// Statistics of the Rec. 709 grey of a linear RGB albedo, the histogram over the fixed 0..1
+/// (as in `report.json`), so entropies compare across scans.
+pub fn albedo_grey_statistics(albedo: &[[f32; 3]]) -> TextureStatistics {
+    let grey: Vec<f32> = albedo.iter().map(|&a| luminance(a)).collect();
+    texture_statistics(&grey, HistogramRange::Fixed(0.0, 1.0))
 }
 
 impl TextureStatistics {

@@ -14,6 +14,16 @@
 //! 3. The sphere normal there is n = ((px − cx)/r, −(py − cy)/r, √(1 − nx² − ny²)) (y up), and by
 //!    the law of reflection the light is l = 2(n·v)n − v ([`light_from_highlight`]).
 //!
+//! Near-field LED positions ([`calibrate_ring`]): with the LEDs ~20 mm from the sample, each
+//! LED's direction changes across the field, so a direction per LED is not enough. A ball of
+//! known diameter D resting on the sample plane, photographed at two or more places in the
+//! field, gives per LED one reflected ray per place: from the highlight's point on the sphere
+//! `P = C + (D/2)·n` (centre `C` at height D/2 above the plane, in mm from the pixel size)
+//! along `l = 2(n·v)n − v`. The LED is the least-squares intersection of its rays, the point
+//! `X` minimising `Σᵢ |(I − lᵢlᵢᵀ)(X − Pᵢ)|²`, i.e. `(Σᵢ Aᵢ) X = Σᵢ Aᵢ Pᵢ` with
+//! `Aᵢ = I − lᵢlᵢᵀ`. The highlight gives no brightness, so calibrated LEDs get intensity 1; the
+//! flat field ([`crate::flatfield`]) carries their brightness differences.
+//!
 //! Frame as everywhere in the crate: x = image columns (right), y = image up, z toward the
 //! camera. Pixel coordinates are continuous: pixel (column, row) covers
 //! [column, column + 1) × [row, row + 1), its centre is at (column + 0.5, row + 0.5), row downward.
@@ -43,9 +53,12 @@ pub enum Silhouette<'a> {
     Mask(&'a [u8]),
     /// A grey image in which the ball is brighter than the background — typically the
     /// per-pixel maximum over all calibration images, where some light brightens every part
-    /// of the ball's rim.
+    /// of the ball's rim (or the negated minimum, for a dark ball on a lit sample).
     Grey(&'a [f32]),
 }
+
+/// How far inside and outside an edge its local levels are sampled, pixels.
+const LOCAL_LEVEL_PX: isize = 2;
 
 /// Components smaller than this are not a ball (pixels).
 const MIN_BALL_AREA_PX: usize = 200;
@@ -113,33 +126,54 @@ pub fn fit_circle(
     let area = inside.iter().filter(|&&b| b).count();
 
     let mut points = Vec::new();
-    let mut crossing = |a: usize, b: usize, pa: [f64; 2], pb: [f64; 2]| {
-        // a inside, b outside; skip pairs whose outside pixel is bright (another region).
+    // Pixel `(col, row)` inside, its neighbour at `(col + dc, row + dr)` outside.
+    let mut crossing = |col: usize, row: usize, dc: isize, dr: isize| {
+        let at = |steps: isize| -> Option<usize> {
+            let c = col.checked_add_signed(dc * steps).filter(|&c| c < width)?;
+            let r = row.checked_add_signed(dr * steps).filter(|&r| r < height)?;
+            Some(r * width + c)
+        };
+        let (Some(a), Some(b)) = (at(0), at(1)) else {
+            return;
+        };
         let (va, vb) = (values[a], values[b]);
+        // Skip pairs whose outside pixel is bright (another region).
         if vb > threshold || va <= vb {
             return;
         }
-        let t = f64::from((va - threshold) / (va - vb)).clamp(0.0, 1.0);
-        points.push([pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])]);
+        // The edge is where the profile crosses halfway between the levels just inside and
+        // just outside it: on a textured or unevenly lit background one global level would
+        // move the edge with the local background brightness.
+        let inner = at(-LOCAL_LEVEL_PX)
+            .filter(|&i| inside[i])
+            .map_or(va, |i| values[i]);
+        let outer = at(1 + LOCAL_LEVEL_PX)
+            .filter(|&i| !inside[i])
+            .map_or(vb, |i| values[i]);
+        let level = if inner > threshold && outer <= threshold {
+            0.5 * (inner + outer)
+        } else {
+            threshold
+        };
+        let t = f64::from((va - level) / (va - vb)).clamp(0.0, 1.0);
+        let (x, y) = (col as f64 + 0.5, row as f64 + 0.5);
+        points.push([x + t * dc as f64, y + t * dr as f64]);
     };
     for row in 0..height {
         for col in 0..width {
             let i = row * width + col;
-            let p = [col as f64 + 0.5, row as f64 + 0.5];
             if col + 1 < width && inside[i] != inside[i + 1] {
-                let q = [p[0] + 1.0, p[1]];
                 if inside[i] {
-                    crossing(i, i + 1, p, q)
+                    crossing(col, row, 1, 0)
                 } else {
-                    crossing(i + 1, i, q, p)
+                    crossing(col + 1, row, -1, 0)
                 }
             }
             if row + 1 < height && inside[i] != inside[i + width] {
-                let q = [p[0], p[1] + 1.0];
                 if inside[i] {
-                    crossing(i, i + width, p, q)
+                    crossing(col, row, 0, 1)
                 } else {
-                    crossing(i + width, i, q, p)
+                    crossing(col, row + 1, 0, -1)
                 }
             }
         }
@@ -474,8 +508,10 @@ fn highlight(
             let (w, sx, sy, sxx, syy) = blobs[*k];
             let (mx, my) = (sx / w, sy / w);
             let variance = (sxx / w - mx * mx) + (syy / w - my * my);
+            let centre_px = fringe_centroid(image, width, height, &disk, &labels, *k as u32 + 1)
+                .unwrap_or([mx, my]);
             Ok(Highlight {
-                centre_px: [mx, my],
+                centre_px,
                 spread_px: variance.max(0.0).sqrt(),
             })
         }
@@ -484,6 +520,58 @@ fn highlight(
             many.len()
         )),
     }
+}
+
+/// Pixels around a highlight blob that still carry its anti-aliased fringe.
+const FRINGE_MARGIN_PX: usize = 3;
+
+/// Centroid of blob `label` including its fringe: over the blob's bounding box grown by
+/// [`FRINGE_MARGIN_PX`] (inside the disk), weighted by the intensity above the window border's
+/// median. A small highlight has few pixels above the blob threshold, and their centroid alone
+/// moves in steps; the fringe's partial coverage locates it to a fraction of a pixel.
+fn fringe_centroid(
+    image: &[f32],
+    width: usize,
+    height: usize,
+    disk: &[bool],
+    labels: &[u32],
+    label: u32,
+) -> Option<[f64; 2]> {
+    let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
+    for (i, _) in labels.iter().enumerate().filter(|(_, &l)| l == label) {
+        let (c, r) = (i % width, i / width);
+        (c0, r0, c1, r1) = (c0.min(c), r0.min(r), c1.max(c), r1.max(r));
+    }
+    let c0 = c0.saturating_sub(FRINGE_MARGIN_PX);
+    let r0 = r0.saturating_sub(FRINGE_MARGIN_PX);
+    let c1 = (c1 + FRINGE_MARGIN_PX).min(width - 1);
+    let r1 = (r1 + FRINGE_MARGIN_PX).min(height - 1);
+    let mut border: Vec<f64> = Vec::new();
+    for r in r0..=r1 {
+        for c in c0..=c1 {
+            let i = r * width + c;
+            if disk[i] && (r == r0 || r == r1 || c == c0 || c == c1) {
+                border.push(f64::from(image[i]));
+            }
+        }
+    }
+    let base = crate::robust::median(&mut border);
+    if base.is_nan() {
+        return None;
+    }
+    let (mut w, mut sx, mut sy) = (0.0, 0.0, 0.0);
+    for r in r0..=r1 {
+        for c in c0..=c1 {
+            let i = r * width + c;
+            let v = f64::from(image[i]) - base;
+            if disk[i] && v > 0.0 {
+                w += v;
+                sx += v * (c as f64 + 0.5);
+                sy += v * (r as f64 + 0.5);
+            }
+        }
+    }
+    (w > 0.0).then(|| [sx / w, sy / w])
 }
 
 /// Direction (unit, surface to light) of the distant light whose highlight on the mirror ball
@@ -554,21 +642,35 @@ pub fn calibrate_lights(
         Some(mask) => fit_circle(Silhouette::Mask(mask), width, height)
             .map_err(|m| Error::parameter("mask", m))?,
         None => {
-            let mut max = vec![f32::MIN; width * height];
+            let (mut max, mut min) = (
+                vec![f32::MIN; width * height],
+                vec![f32::MAX; width * height],
+            );
             for (_, samples) in images {
-                for (m, &v) in max.iter_mut().zip(samples) {
-                    *m = m.max(v);
+                for ((high, low), &v) in max.iter_mut().zip(min.iter_mut()).zip(samples) {
+                    *high = high.max(v);
+                    *low = low.min(v);
                 }
             }
-            fit_circle(Silhouette::Grey(&max), width, height).map_err(|message| Error::Image {
-                path: format!(
-                    "maximum of {} … {}",
-                    images[0].0,
-                    images[images.len() - 1].0
-                )
-                .into(),
-                message,
-            })?
+            // A ball on a dark background is brightest in the maximum image; a mirror ball that
+            // reflects dark surroundings on a lit sample is darkest in the minimum image, where
+            // no highlight remains.
+            let darkness: Vec<f32> = min.iter().map(|v| -v).collect();
+            fit_circle(Silhouette::Grey(&max), width, height)
+                .or_else(|bright| {
+                    fit_circle(Silhouette::Grey(&darkness), width, height).map_err(|dark| {
+                        format!("{bright}; as a dark ball on a lighter background (minimum image): {dark}")
+                    })
+                })
+                .map_err(|message| Error::Image {
+                    path: format!(
+                        "maximum of {} … {}",
+                        images[0].0,
+                        images[images.len() - 1].0
+                    )
+                    .into(),
+                    message,
+                })?
         }
     };
     let mut calibration = LightCalibration {
@@ -714,6 +816,250 @@ impl LightCalibration {
             "circle": {"centre_px": self.circle.centre_px, "radius_px": self.circle.radius_px},
             "lights": lights,
             "highlights": per_light,
+        })
+    }
+}
+
+/// Smallest eigenvalue of `Σ Aᵢ` (in units of rays) below which an LED's rays count as parallel.
+const MIN_RAY_SPREAD: f64 = 1e-4;
+/// How far the silhouette radius may differ from the stated ball diameter (relative).
+const BALL_SIZE_TOLERANCE: f64 = 0.1;
+
+/// The result of [`calibrate_ring`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingCalibration {
+    /// LED positions in mm (x, y in the sample plane from the optical axis, z above it).
+    pub positions_mm: Vec<[f64; 3]>,
+    /// Per LED, the RMS distance of the position from its reflected rays, mm.
+    pub ray_rms_mm: Vec<f64>,
+    /// Per LED, the largest angle between two of its rays, degrees: the wider, the better the
+    /// distance to the LED is determined.
+    pub ray_spread_deg: Vec<f64>,
+    /// Per ball capture, the ball's centre in mm.
+    pub ball_centres_mm: Vec<[f64; 3]>,
+}
+
+/// Triangulates each LED from chrome-ball calibrations of the same LEDs (image k of every
+/// capture lit by LED k) with the ball at different places: `balls` holds a name for messages
+/// (the capture folder) and the [`LightCalibration`] of each; the images are `width × height`
+/// pixels of `pixel_size_mm`; the ball's diameter is `ball_diameter_mm`. See the module doc.
+///
+/// Errors: fewer than 2 captures; captures with different numbers of images; a silhouette more
+/// than 10 % off the stated diameter (wrong pixel size or ball); rays of an LED that are
+/// (nearly) parallel (balls too close together); an LED found below the sample plane.
+pub fn calibrate_ring(
+    balls: &[(String, LightCalibration)],
+    width: usize,
+    height: usize,
+    pixel_size_mm: f64,
+    ball_diameter_mm: f64,
+) -> Result<RingCalibration> {
+    if balls.len() < 2 {
+        return Err(Error::parameter(
+            "chrome-ball captures",
+            format!(
+                "{} given: triangulating the LEDs needs the ball at 2 or more places in the field",
+                balls.len()
+            ),
+        ));
+    }
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(pixel_size_mm) || !positive(ball_diameter_mm) {
+        return Err(Error::parameter(
+            "ball diameter / pixel size",
+            format!("{ball_diameter_mm} mm / {pixel_size_mm} mm: both must be positive"),
+        ));
+    }
+    let leds = balls[0].1.directions.len();
+    let radius_mm = 0.5 * ball_diameter_mm;
+    let mut rays: Vec<Vec<(Vector3<f64>, Vector3<f64>)>> = vec![Vec::new(); leds];
+    let mut ball_centres_mm = Vec::with_capacity(balls.len());
+    for (name, ball) in balls {
+        if ball.directions.len() != leds {
+            return Err(Error::parameter(
+                "chrome-ball captures",
+                format!(
+                    "{name} has {} images, but {} has {leds}: every capture needs one image per LED",
+                    ball.directions.len(),
+                    balls[0].0
+                ),
+            ));
+        }
+        let circle = ball.circle;
+        let seen_mm = circle.radius_px * pixel_size_mm;
+        if (seen_mm / radius_mm - 1.0).abs() > BALL_SIZE_TOLERANCE {
+            return Err(Error::parameter(
+                "ball diameter",
+                format!(
+                    "{name}: the ball's silhouette is {:.3} mm across ({:.1} px at {pixel_size_mm} mm/px), not the stated {ball_diameter_mm} mm: check the pixel size and the ball",
+                    2.0 * seen_mm,
+                    2.0 * circle.radius_px
+                ),
+            ));
+        }
+        let centre = Vector3::new(
+            (circle.centre_px[0] - 0.5 * width as f64) * pixel_size_mm,
+            (0.5 * height as f64 - circle.centre_px[1]) * pixel_size_mm,
+            radius_mm,
+        );
+        ball_centres_mm.push([centre.x, centre.y, centre.z]);
+        for (k, direction) in ball.directions.iter().enumerate() {
+            let light = Vector3::from(*direction);
+            // The sphere normal at the highlight bisects the view and light directions.
+            let normal = (light + Vector3::z()).normalize();
+            rays[k].push((centre + radius_mm * normal, light));
+        }
+    }
+    let mut calibration = RingCalibration {
+        positions_mm: Vec::with_capacity(leds),
+        ray_rms_mm: Vec::with_capacity(leds),
+        ray_spread_deg: Vec::with_capacity(leds),
+        ball_centres_mm,
+    };
+    for (k, rays) in rays.iter().enumerate() {
+        let mut normal_matrix = Matrix3::zeros();
+        let mut rhs = Vector3::zeros();
+        for (point, direction) in rays {
+            let a = Matrix3::identity() - direction * direction.transpose();
+            normal_matrix += a;
+            rhs += a * point;
+        }
+        let smallest = normal_matrix
+            .symmetric_eigenvalues()
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let spread = rays
+            .iter()
+            .flat_map(|(_, a)| rays.iter().map(move |(_, b)| a.angle(b)))
+            .fold(0.0, f64::max)
+            .to_degrees();
+        let position = normal_matrix
+            .try_inverse()
+            .filter(|_| smallest > MIN_RAY_SPREAD * rays.len() as f64)
+            .map(|inverse| inverse * rhs)
+            .ok_or_else(|| {
+                Error::parameter(
+                    "chrome-ball captures",
+                    format!(
+                        "LED {k} (image {k}): its reflections in the balls are parallel within {spread:.2}°, so its distance is undetermined; place the ball farther apart (e.g. in opposite corners of the field)"
+                    ),
+                )
+            })?;
+        if position.z <= 0.0 {
+            return Err(Error::parameter(
+                "chrome-ball captures",
+                format!(
+                    "LED {k} (image {k}) triangulates below the sample plane ({:.2} mm): are the images in the same LED order in every capture?",
+                    position.z
+                ),
+            ));
+        }
+        let rms = (rays
+            .iter()
+            .map(|(point, direction)| {
+                let offset = position - point;
+                (offset - offset.dot(direction) * direction).norm_squared()
+            })
+            .sum::<f64>()
+            / rays.len() as f64)
+            .sqrt();
+        calibration
+            .positions_mm
+            .push([position.x, position.y, position.z]);
+        calibration.ray_rms_mm.push(rms);
+        calibration.ray_spread_deg.push(spread);
+    }
+    Ok(calibration)
+}
+
+/// [`calibrate_ring`] from chrome-ball capture folders (each read by
+/// [`calibrate_lights_in_folder`], without masks); every folder must hold the same image names.
+/// Returns the image names, the per-folder light calibrations and the ring calibration.
+pub fn calibrate_ring_in_folders(
+    dirs: &[&Path],
+    pixel_size_mm: f64,
+    ball_diameter_mm: f64,
+) -> Result<(Vec<String>, Vec<LightCalibration>, RingCalibration)> {
+    let mut balls = Vec::with_capacity(dirs.len());
+    let mut names: Option<Vec<String>> = None;
+    let mut size = None;
+    for dir in dirs {
+        let (images, calibration) = calibrate_lights_in_folder(dir, None)?;
+        match &names {
+            None => names = Some(images.clone()),
+            Some(first) if *first != images => return Err(Error::Image {
+                path: dir.to_path_buf(),
+                message: format!(
+                    "holds the images {}, but {} holds {}: every capture needs the same LED images",
+                    images.join(", "),
+                    dirs[0].display(),
+                    first.join(", ")
+                ),
+            }),
+            Some(_) => {}
+        }
+        let first_image = dir.join(&images[0]);
+        let (w, h, _) = read_grey(&first_image)?;
+        match size {
+            None => size = Some((w, h)),
+            Some((sw, sh)) if (sw, sh) != (w, h) => {
+                return Err(Error::Image {
+                    path: first_image,
+                    message: format!(
+                        "is {w}×{h} pixels, but the images of {} are {sw}×{sh}",
+                        dirs[0].display()
+                    ),
+                })
+            }
+            Some(_) => {}
+        }
+        balls.push((dir.display().to_string(), calibration));
+    }
+    let (width, height) = size.ok_or_else(|| {
+        Error::parameter("chrome-ball captures", "none given: at least 2 are needed")
+    })?;
+    let ring = calibrate_ring(&balls, width, height, pixel_size_mm, ball_diameter_mm)?;
+    let lights = balls.into_iter().map(|(_, c)| c).collect();
+    Ok((names.unwrap_or_default(), lights, ring))
+}
+
+impl RingCalibration {
+    /// `calibration.json` of a ring calibration: `point_lights` ready for `capture.json`, and
+    /// per LED and per ball what they rest on.
+    pub fn to_json(&self, images: &[String], balls: &[LightCalibration]) -> serde_json::Value {
+        let point_lights: Vec<serde_json::Value> = images
+            .iter()
+            .zip(&self.positions_mm)
+            .map(|(image, position)| {
+                serde_json::json!({"image": image, "position_mm": position, "intensity": 1.0})
+            })
+            .collect();
+        let per_led: Vec<serde_json::Value> = images
+            .iter()
+            .zip(&self.ray_rms_mm)
+            .zip(&self.ray_spread_deg)
+            .map(|((image, rms), spread)| {
+                serde_json::json!({"image": image, "ray_rms_mm": rms, "ray_spread_deg": spread})
+            })
+            .collect();
+        let per_ball: Vec<serde_json::Value> = balls
+            .iter()
+            .zip(&self.ball_centres_mm)
+            .map(|(ball, centre)| {
+                serde_json::json!({
+                    "centre_mm": centre,
+                    "circle": {"centre_px": ball.circle.centre_px, "radius_px": ball.circle.radius_px},
+                    "highlights_px": ball.highlights_px,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "format": CALIBRATION_FORMAT,
+            "method": "chrome balls on the sample plane, orthographic, least-squares intersection of reflected rays",
+            "point_lights": point_lights,
+            "leds": per_led,
+            "balls": per_ball,
         })
     }
 }
@@ -947,6 +1293,126 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("ball_1.png"), "{e}");
+    }
+
+    /// Grey linear images of a synthetic chrome ball on twill under `lights`, 640 × 480 at
+    /// 0.015 mm/px, with noise and ±20 % LED gains.
+    fn rendered_ball(
+        lights: &crate::lights::LightModel,
+        centre_mm: [f64; 2],
+        diameter_mm: f64,
+    ) -> Vec<(String, Vec<f32>)> {
+        use crate::synth::{self, ChromeBall, LedResponse, RenderOptions, Surface};
+        let sample = synth::sample_surface(Surface::Twill, 640, 480, 0.015, 3);
+        let options = RenderOptions {
+            noise_sigma: 0.003,
+            seed: 5,
+            led_response: LedResponse {
+                gain_spread: 0.2,
+                lobe_exponent: 1.0,
+                vignetting: 0.2,
+                seed: 1,
+            },
+            ..RenderOptions::default()
+        };
+        let ball = ChromeBall {
+            centre_mm,
+            diameter_mm,
+        };
+        synth::render_chrome_ball(&sample, &ball, lights, &options)
+            .iter()
+            .enumerate()
+            .map(|(k, image)| {
+                let grey = image
+                    .as_slice()
+                    .iter()
+                    .map(|&p| luminance(p).min(1.0))
+                    .collect();
+                (format!("led_{k}.png"), grey)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn rendered_chrome_ball_gives_distant_directions_within_half_a_degree() {
+        let truth = truth();
+        let lights = crate::lights::LightModel::Distant {
+            directions: truth.clone(),
+        };
+        let images = rendered_ball(&lights, [0.6, -0.4], 4.0);
+        let calibration = calibrate_lights(&images, 640, 480, None).unwrap();
+        for (k, l) in truth.iter().enumerate() {
+            let error = angle_deg(&Vector3::from(calibration.directions[k]), l);
+            assert!(error < 0.5, "light {k}: {error:.3}° off");
+        }
+    }
+
+    #[test]
+    fn ring_positions_triangulate_within_0_3_mm() {
+        use crate::lights::Ring;
+        use crate::synth::SynthLights;
+        let ring = Ring {
+            count: 8,
+            radius_mm: 10.25,
+            height_mm: 20.0,
+            first_azimuth_deg: 0.0,
+        };
+        // A ring as built: every LED up to ~0.5 mm from where it was drawn.
+        let built = SynthLights::jittered_ring(&ring, 0.3, 2);
+        let SynthLights::Points { positions_mm, .. } = &built else {
+            unreachable!()
+        };
+        let model = built.light_model();
+        let places = [[-2.6, 1.5], [2.6, -1.5], [2.6, 1.5], [-2.6, -1.5]];
+        let balls: Vec<(String, LightCalibration)> = places
+            .iter()
+            .map(|&centre| {
+                let images = rendered_ball(&model, centre, 3.0);
+                let name = format!("ball at {centre:?}");
+                (name, calibrate_lights(&images, 640, 480, None).unwrap())
+            })
+            .collect();
+        let calibration = calibrate_ring(&balls, 640, 480, 0.015, 3.0).unwrap();
+        let mut worst: f64 = 0.0;
+        for (k, (got, truth)) in calibration
+            .positions_mm
+            .iter()
+            .zip(positions_mm)
+            .enumerate()
+        {
+            let error = (Vector3::from(*got) - Vector3::from(*truth)).norm();
+            eprintln!(
+                "LED {k}: {got:.3?} vs {truth:.3?}: {error:.3} mm, ray rms {:.3} mm, spread {:.1}°",
+                calibration.ray_rms_mm[k], calibration.ray_spread_deg[k]
+            );
+            worst = worst.max(error);
+        }
+        assert!(worst <= 0.3, "worst LED {worst:.3} mm off");
+        for (centre, place) in calibration.ball_centres_mm.iter().zip(places) {
+            assert!(
+                (centre[0] - place[0]).hypot(centre[1] - place[1]) < 0.01,
+                "{centre:?}"
+            );
+        }
+
+        // Two captures at one place: the rays are parallel and the distance undetermined.
+        let same = [balls[0].clone(), balls[0].clone()];
+        let e = calibrate_ring(&same, 640, 480, 0.015, 3.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("parallel"), "{e}");
+        // A wrong ball diameter or pixel size is caught by the silhouette.
+        let e = calibrate_ring(&balls, 640, 480, 0.015, 4.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("ball at") && e.contains("not the stated 4 mm"),
+            "{e}"
+        );
+        let e = calibrate_ring(&balls[..1], 640, 480, 0.015, 3.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("2 or more places"), "{e}");
     }
 
     fn uw() -> Option<PathBuf> {

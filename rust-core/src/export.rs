@@ -11,9 +11,9 @@ use std::time::Instant;
 
 use serde_json::{json, Value};
 
-use crate::analyze::{texture_statistics, HistogramRange};
+use crate::analyze::{albedo_grey_statistics, height_statistics};
 use crate::atomic::{self, Staging};
-use crate::capture::{luminance, Capture, ManifestLights, CAPTURE_FORMAT};
+use crate::capture::{Capture, ManifestLights, CAPTURE_FORMAT};
 use crate::error::Result;
 use crate::maps::{self, NormalConvention};
 use crate::mesh::{Mesh, MeshOptions, ObjMaterial};
@@ -170,12 +170,6 @@ fn report_json(
             "positions_mm": positions_mm, "intensities": intensities,
         }),
     };
-    let grey_albedo: Vec<f32> = solution
-        .albedo
-        .as_slice()
-        .iter()
-        .map(|&a| luminance(a))
-        .collect();
     let mut residuals: Vec<f32> = solution.residual.as_slice().to_vec();
     residuals.sort_unstable_by(f32::total_cmp);
     let quantile = |q: f64| residuals[((residuals.len() - 1) as f64 * q).round() as usize];
@@ -216,8 +210,8 @@ fn report_json(
             "max": quantile(1.0),
         },
         "statistics": {
-            "height": texture_statistics(reconstruction.height.heights_mm.as_slice(), HistogramRange::Data).to_json("mm"),
-            "albedo_grey": texture_statistics(&grey_albedo, HistogramRange::Fixed(0.0, 1.0)).to_json("linear reflectance"),
+            "height": height_statistics(reconstruction.height.heights_mm.as_slice()).to_json("mm"),
+            "albedo_grey": albedo_grey_statistics(solution.albedo.as_slice()).to_json("linear reflectance"),
         },
         "warnings": capture.warnings(),
         "timings_ms": timings_ms,

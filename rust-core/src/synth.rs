@@ -126,14 +126,25 @@ pub enum Surface {
     /// Jacquard: a fine plain weave (0.36 × 0.45 mm pitch) whose two yarn colours follow a
     /// figured lozenge motif unrelated to the relief.
     Jacquard,
+    /// White card for flat-field calibration: flat, grey albedo 0.85 with ±2 % paper-fibre
+    /// texture on a 0.04 mm scale.
+    WhiteCard,
 }
 
 impl Surface {
-    pub const ALL: [Surface; 4] = [
+    /// The micro-textures (every surface but the flat [`Surface::WhiteCard`]).
+    pub const TEXTURES: [Surface; 4] = [
         Surface::Twill,
         Surface::Sandpaper,
         Surface::FdmLayers,
         Surface::Jacquard,
+    ];
+    pub const ALL: [Surface; 5] = [
+        Surface::Twill,
+        Surface::Sandpaper,
+        Surface::FdmLayers,
+        Surface::Jacquard,
+        Surface::WhiteCard,
     ];
 
     /// The name used on command lines and in file names.
@@ -143,6 +154,7 @@ impl Surface {
             Surface::Sandpaper => "sandpaper",
             Surface::FdmLayers => "fdm",
             Surface::Jacquard => "jacquard",
+            Surface::WhiteCard => "white-card",
         }
     }
 }
@@ -163,7 +175,9 @@ impl FromStr for Surface {
             .ok_or_else(|| {
                 Error::parameter(
                     "surface",
-                    format!("unknown surface `{s}`: expected twill, sandpaper, fdm or jacquard"),
+                    format!(
+                        "unknown surface `{s}`: expected twill, sandpaper, fdm, jacquard or white-card"
+                    ),
                 )
             })
     }
@@ -181,6 +195,7 @@ enum Model {
     Weave(Weave),
     Sandpaper(Sandpaper),
     Fdm(Fdm),
+    WhiteCard { seed: u64 },
 }
 
 impl AnalyticSurface {
@@ -194,6 +209,9 @@ impl AnalyticSurface {
                 seed: rng.next_u64(),
             }),
             Surface::FdmLayers => Model::Fdm(Fdm::new(&mut rng)),
+            Surface::WhiteCard => Model::WhiteCard {
+                seed: rng.next_u64(),
+            },
         };
         AnalyticSurface { surface, model }
     }
@@ -214,6 +232,7 @@ impl AnalyticSurface {
                 (h, g)
             }
             Model::Fdm(f) => f.height_gradient(x_mm, y_mm),
+            Model::WhiteCard { .. } => (0.0, [0.0, 0.0]),
         }
     }
 
@@ -235,6 +254,9 @@ impl AnalyticSurface {
             Model::Weave(w) => w.evaluate(x_mm, y_mm, true).2,
             Model::Sandpaper(s) => s.evaluate(x_mm, y_mm).2,
             Model::Fdm(f) => f.albedo(x_mm, y_mm),
+            Model::WhiteCard { seed } => {
+                [WHITE_CARD_ALBEDO * (1.0 + 0.02 * value_noise(*seed, x_mm / 0.04, y_mm / 0.04)); 3]
+            }
         }
     }
 }
@@ -394,6 +416,19 @@ impl Weave {
     fn yarn_noise(&self, family: u64, index: i64) -> f64 {
         hash_signed(&[self.seed, family, index as u64])
     }
+}
+
+const WHITE_CARD_ALBEDO: f64 = 0.85;
+
+/// Bilinearly interpolated lattice noise in [−1, 1], lattice spacing 1.
+fn value_noise(seed: u64, x: f64, y: f64) -> f64 {
+    let (i, j) = (x.floor(), y.floor());
+    let (fx, fy) = (x - i, y - j);
+    let at =
+        |di: f64, dj: f64| hash_signed(&[seed, (i + di) as i64 as u64, (j + dj) as i64 as u64]);
+    let top = at(0.0, 0.0) + fx * (at(1.0, 0.0) - at(0.0, 0.0));
+    let bottom = at(0.0, 1.0) + fx * (at(1.0, 1.0) - at(0.0, 1.0));
+    top + fy * (bottom - top)
 }
 
 fn smoothstep(low: f64, high: f64, v: f64) -> f64 {
@@ -646,7 +681,83 @@ pub struct RenderOptions {
     pub ambient: f32,
     /// Seed of the noise.
     pub seed: u64,
+    /// LED brightness differences, emission lobe and vignetting (none by default).
+    pub led_response: LedResponse,
 }
+
+/// What real LEDs and optics add to the light model — what a flat field
+/// ([`crate::flatfield`]) corrects. The default adds nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LedResponse {
+    /// LED `k` shines `1 + gain_spread·u_k` times its nominal intensity, `u_k` uniform in
+    /// `[−1, 1)` from `seed` and `k`.
+    pub gain_spread: f64,
+    /// Point LEDs emit `∝ cos^m θ`, θ from their axis (straight down, −z); 0 = isotropic.
+    pub lobe_exponent: f64,
+    /// The lens passes `1 − vignetting·(r / r_corner)²` of the light at distance r from the
+    /// optical axis: `vignetting` is the loss at the image corners.
+    pub vignetting: f64,
+    pub seed: u64,
+}
+
+impl LedResponse {
+    /// Brightness factor of LED `k`.
+    pub fn gain(&self, k: usize) -> f64 {
+        1.0 + self.gain_spread * hash_signed(&[self.seed, k as u64, 0x006C_6564])
+    }
+
+    /// Emission factor of a point LED at `position` toward `point`.
+    fn lobe(&self, position: &Vector3<f64>, point: &Vector3<f64>) -> f64 {
+        if self.lobe_exponent == 0.0 {
+            return 1.0;
+        }
+        let to_point = point - position;
+        (-to_point.z / to_point.norm())
+            .max(0.0)
+            .powf(self.lobe_exponent)
+    }
+
+    fn vignette(&self, plane: &SamplePlane, x: f64, y: f64) -> f64 {
+        let corner = 0.5 * plane.pixel_size_mm * (plane.width as f64).hypot(plane.height as f64);
+        1.0 - self.vignetting * (x * x + y * y) / (corner * corner)
+    }
+
+    fn validate(&self) -> Result<()> {
+        let ok = (0.0..1.0).contains(&self.gain_spread)
+            && self.lobe_exponent.is_finite()
+            && self.lobe_exponent >= 0.0
+            && (0.0..1.0).contains(&self.vignetting);
+        if ok {
+            Ok(())
+        } else {
+            Err(Error::parameter(
+                "led response",
+                format!(
+                    "{self:?}: expected gain spread and vignetting in [0, 1), lobe exponent ≥ 0"
+                ),
+            ))
+        }
+    }
+}
+
+/// A mirror (chrome) ball resting on the sample plane, for light calibration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChromeBall {
+    /// Where the ball touches the plane (its centre's x, y), mm.
+    pub centre_mm: [f64; 2],
+    pub diameter_mm: f64,
+}
+
+/// Radius of the emitting sphere a point LED is rendered as on a chrome ball, mm.
+pub const LED_RADIUS_MM: f64 = 1.0;
+/// Angular radius of a distant light seen in a chrome ball, degrees.
+pub const DISTANT_LIGHT_RADIUS_DEG: f64 = 2.0;
+/// Radiance of an LED seen in the mirror, before [`LedResponse::gain`] (saturates 8 bits).
+const LED_RADIANCE: f64 = 0.9;
+/// Mirror reflection of the dark surroundings.
+const CHROME_DARK: f64 = 0.03;
+/// Subsamples per pixel side on the ball (its rim and highlights are sharp).
+const BALL_SUPERSAMPLING: usize = 4;
 
 /// Renders one linear RGB image per light:
 /// `I = ρ·max(0, s·n) + k_s·E·max(0, n·ĥ)^α + ambient + noise`, with `s = E·l` the irradiance
@@ -657,6 +768,30 @@ pub struct RenderOptions {
 /// clamped. Noise is deterministic in `options.seed`, independent of thread scheduling.
 pub fn render(
     sample: &SurfaceSample,
+    lights: &LightModel,
+    options: &RenderOptions,
+) -> Vec<Grid<[f32; 3]>> {
+    render_scene(sample, None, lights, options)
+}
+
+/// [`render`] with a mirror ball resting on the sample. On the ball (supersampled
+/// [`BALL_SUPERSAMPLING`]² per pixel) the orthographic view ray `(0, 0, −1)` reflects about the
+/// sphere normal; it sees the LED when it passes within [`LED_RADIUS_MM`] of a point LED (or
+/// within [`DISTANT_LIGHT_RADIUS_DEG`] of a distant light's direction), with radiance
+/// `LED_RADIANCE · gain · lobe`, and dark surroundings otherwise. The ball's shadow on the
+/// sample is not rendered.
+pub fn render_chrome_ball(
+    sample: &SurfaceSample,
+    ball: &ChromeBall,
+    lights: &LightModel,
+    options: &RenderOptions,
+) -> Vec<Grid<[f32; 3]>> {
+    render_scene(sample, Some(ball), lights, options)
+}
+
+fn render_scene(
+    sample: &SurfaceSample,
+    ball: Option<&ChromeBall>,
     lights: &LightModel,
     options: &RenderOptions,
 ) -> Vec<Grid<[f32; 3]>> {
@@ -674,15 +809,92 @@ pub fn render(
             .collect(),
     };
     let max_height = sample.height.range_mm().1 as f64;
+    let response = &options.led_response;
     emitters
         .iter()
         .enumerate()
         .map(|(k, emitter)| {
+            let gain = response.gain(k);
             render_image(sample, options, k as u64, |col, row, x, y| {
-                direct_light(sample, emitter, options, max_height, col, row, x, y)
+                let (diffuse, specular) =
+                    direct_light(sample, emitter, options, max_height, col, row, x, y);
+                let lobe = match emitter {
+                    Emitter::Distant(_) => 1.0,
+                    Emitter::Point(position, _) => {
+                        let z = *sample.height.heights_mm.get(col, row) as f64;
+                        response.lobe(position, &Vector3::new(x, y, z))
+                    }
+                };
+                let (diffuse, specular) = (gain * lobe * diffuse, gain * lobe * specular);
+                match ball {
+                    None => (diffuse, specular),
+                    Some(ball) => {
+                        let pixel = sample.height.pixel_size_mm;
+                        let (cover, mirror) = ball_pixel(ball, emitter, response, pixel, x, y);
+                        (
+                            (1.0 - cover) * diffuse,
+                            (1.0 - cover) * specular + gain * mirror,
+                        )
+                    }
+                }
             })
         })
         .collect()
+}
+
+/// The fraction of the pixel centred at `(x, y)` (side `pixel_mm`) covered by the ball, and the
+/// mean mirror radiance over the pixel (zero off the ball), before the LED gain.
+fn ball_pixel(
+    ball: &ChromeBall,
+    emitter: &Emitter,
+    response: &LedResponse,
+    pixel_mm: f64,
+    x: f64,
+    y: f64,
+) -> (f64, f64) {
+    let r = 0.5 * ball.diameter_mm;
+    let [cx, cy] = ball.centre_mm;
+    if (x - cx).hypot(y - cy) > r + pixel_mm {
+        return (0.0, 0.0);
+    }
+    let n_sub = BALL_SUPERSAMPLING;
+    let (mut covered, mut radiance) = (0usize, 0.0);
+    for i in 0..n_sub {
+        for j in 0..n_sub {
+            let sx = x + pixel_mm * ((i as f64 + 0.5) / n_sub as f64 - 0.5);
+            let sy = y + pixel_mm * ((j as f64 + 0.5) / n_sub as f64 - 0.5);
+            let (dx, dy) = (sx - cx, sy - cy);
+            let rho2 = dx * dx + dy * dy;
+            if rho2 >= r * r {
+                continue;
+            }
+            covered += 1;
+            let normal = Vector3::new(dx, dy, (r * r - rho2).sqrt()) / r;
+            let point = Vector3::new(cx, cy, r) + r * normal;
+            let reflected = 2.0 * normal.z * normal - Vector3::z();
+            radiance += match emitter {
+                Emitter::Distant(direction) => {
+                    let cos = reflected.dot(direction) / direction.norm();
+                    if cos >= DISTANT_LIGHT_RADIUS_DEG.to_radians().cos() {
+                        LED_RADIANCE
+                    } else {
+                        CHROME_DARK
+                    }
+                }
+                Emitter::Point(position, intensity) => {
+                    let to_led = position - point;
+                    let along = to_led.dot(&reflected);
+                    if along > 0.0 && (to_led - along * reflected).norm() < LED_RADIUS_MM {
+                        LED_RADIANCE * intensity * response.lobe(position, &point)
+                    } else {
+                        CHROME_DARK
+                    }
+                }
+            };
+        }
+    }
+    let subsamples = (n_sub * n_sub) as f64;
+    (covered as f64 / subsamples, radiance / subsamples)
 }
 
 /// The frame with every LED off: `ambient + noise` (noise independent of the lit images').
@@ -708,6 +920,7 @@ fn render_image(
     let (width, height) = (sample.width(), sample.height());
     let plane = sample.plane();
     let mut data = vec![[0f32; 3]; width * height];
+    let response = &options.led_response;
     data.par_chunks_mut(width.max(1))
         .enumerate()
         .for_each(|(row, out)| {
@@ -716,6 +929,7 @@ fn render_image(
             for (col, pixel) in out.iter_mut().enumerate() {
                 let (x, y) = plane.position_mm(col, row);
                 let (diffuse, specular) = direct(col, row, x, y);
+                let vignette = response.vignette(&plane, x, y);
                 let albedo = sample.albedo.get(col, row);
                 for (value, &rho) in pixel.iter_mut().zip(albedo) {
                     let noise = if sigma > 0.0 {
@@ -723,8 +937,8 @@ fn render_image(
                     } else {
                         0.0
                     };
-                    *value =
-                        (rho as f64 * diffuse + specular + options.ambient as f64 + noise) as f32;
+                    let radiance = rho as f64 * diffuse + specular + options.ambient as f64;
+                    *value = (vignette * radiance + noise) as f32;
                 }
             }
         });
@@ -857,6 +1071,12 @@ pub enum SynthLights {
     Distant { directions: Vec<[f64; 3]> },
     /// The parametric near-field LED ring.
     Ring(Ring),
+    /// Point LEDs at explicit positions (mm) with relative intensities, stated as
+    /// `point_lights`.
+    Points {
+        positions_mm: Vec<[f64; 3]>,
+        intensities: Vec<f64>,
+    },
 }
 
 impl SynthLights {
@@ -864,6 +1084,7 @@ impl SynthLights {
         match self {
             SynthLights::Distant { directions } => directions.len(),
             SynthLights::Ring(ring) => ring.count,
+            SynthLights::Points { positions_mm, .. } => positions_mm.len(),
         }
     }
 
@@ -882,6 +1103,27 @@ impl SynthLights {
                     .collect(),
             },
             SynthLights::Ring(ring) => LightModel::ring(ring),
+            SynthLights::Points {
+                positions_mm,
+                intensities,
+            } => LightModel::Point {
+                positions_mm: positions_mm.iter().copied().map(Vector3::from).collect(),
+                intensities: intensities.clone(),
+            },
+        }
+    }
+
+    /// The LEDs of `ring`, each moved by a Gaussian offset of `sigma_mm` per axis (seeded): a
+    /// ring as built, not as drawn.
+    pub fn jittered_ring(ring: &Ring, sigma_mm: f64, seed: u64) -> SynthLights {
+        let mut rng = Rng::new(hash(&[seed, 0x6A69_7474]));
+        SynthLights::Points {
+            positions_mm: ring
+                .positions_mm()
+                .iter()
+                .map(|p| [p.x, p.y, p.z].map(|c| c + sigma_mm * rng.normal()))
+                .collect(),
+            intensities: vec![1.0; ring.count],
         }
     }
 
@@ -904,6 +1146,14 @@ impl SynthLights {
             SynthLights::Ring(ring) => ManifestLights::Ring {
                 ring: *ring,
                 images,
+            },
+            SynthLights::Points {
+                positions_mm,
+                intensities,
+            } => ManifestLights::Points {
+                images,
+                positions_mm: positions_mm.clone(),
+                intensities: intensities.clone(),
             },
         }
     }
@@ -939,6 +1189,25 @@ impl SynthLights {
                     ));
                 }
             }
+            SynthLights::Points {
+                positions_mm,
+                intensities,
+            } => {
+                let above = positions_mm
+                    .iter()
+                    .all(|p| p.iter().all(|c| c.is_finite()) && p[2] > 0.0);
+                let bright = intensities.iter().all(|i| i.is_finite() && *i > 0.0);
+                if positions_mm.is_empty()
+                    || positions_mm.len() != intensities.len()
+                    || !above
+                    || !bright
+                {
+                    return Err(Error::parameter(
+                        "point lights",
+                        "expected one positive intensity per LED and every LED above the sample (z > 0)",
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -971,6 +1240,9 @@ pub struct CaptureSpec {
     pub bit_depth: BitDepth,
     /// Also write `dark.png` (ambient + noise) and name it in the manifest.
     pub dark_frame: bool,
+    /// Render a mirror ball resting on the surface ([`render_chrome_ball`]); no ground truth
+    /// is written then.
+    pub chrome_ball: Option<ChromeBall>,
 }
 
 impl Default for CaptureSpec {
@@ -996,6 +1268,7 @@ impl Default for CaptureSpec {
             encoding: Encoding::Srgb,
             bit_depth: BitDepth::Eight,
             dark_frame: false,
+            chrome_ball: None,
         }
     }
 }
@@ -1037,6 +1310,18 @@ impl CaptureSpec {
                 ));
             }
         }
+        if let Some(ball) = &self.chrome_ball {
+            let fits = ball.diameter_mm.is_finite()
+                && ball.diameter_mm > 0.0
+                && ball.centre_mm.iter().all(|c| c.is_finite());
+            if !fits {
+                return Err(Error::parameter(
+                    "chrome ball",
+                    format!("{ball:?}: expected a positive diameter and a finite centre, mm"),
+                ));
+            }
+        }
+        options.led_response.validate()?;
         self.lights.validate()
     }
 }
@@ -1053,7 +1338,8 @@ pub fn led_image_name(k: usize) -> String {
 
 /// Renders `spec` into the capture folder `dir`: `led_0.png …`, optionally `dark.png`,
 /// `capture.json`, and `ground_truth/{height,normals,albedo}.tiff` (f32: mm, unit normals,
-/// linear albedo). Everything is staged and moved in only when all of it is written; existing
+/// linear albedo) — except with a chrome ball, whose `capture.json` (the true lights) is the
+/// ground truth of a light calibration. Everything is staged and moved in only when all of it is written; existing
 /// outputs are refused unless `replace`. Light conditioning is not checked (a degenerate set is
 /// a valid test input; [`capture::Capture::open`] rejects it). Returns the ground truth.
 pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<SurfaceSample> {
@@ -1063,7 +1349,10 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Su
     if spec.dark_frame {
         names.push(DARK_FILE);
     }
-    names.extend([MANIFEST_FILE, GROUND_TRUTH_DIR]);
+    names.push(MANIFEST_FILE);
+    if spec.chrome_ball.is_none() {
+        names.push(GROUND_TRUTH_DIR);
+    }
     let staging = Staging::new(dir, &names, replace)?;
 
     let sample = sample_surface(
@@ -1073,7 +1362,8 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Su
         spec.pixel_size_mm,
         spec.surface_seed,
     );
-    let frames = render(&sample, &spec.lights.light_model(), &spec.render);
+    let model = spec.lights.light_model();
+    let frames = render_scene(&sample, spec.chrome_ball.as_ref(), &model, &spec.render);
     let dark = spec.dark_frame.then(|| render_dark(&sample, &spec.render));
     let mut outputs: Vec<(&Grid<[f32; 3]>, &str)> = frames
         .iter()
@@ -1086,11 +1376,13 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Su
         write_png(&staging.path(name), image, spec.encoding, spec.bit_depth)
     })?;
 
-    let truth = staging.path(GROUND_TRUTH_DIR);
-    fs::create_dir(&truth).map_err(|e| Error::io(&truth, e))?;
-    maps::write_tiff_f32(&truth.join("height.tiff"), &sample.height.heights_mm)?;
-    maps::write_tiff_rgb_f32(&truth.join("normals.tiff"), &sample.normals)?;
-    maps::write_tiff_rgb_f32(&truth.join("albedo.tiff"), &sample.albedo)?;
+    if spec.chrome_ball.is_none() {
+        let truth = staging.path(GROUND_TRUTH_DIR);
+        fs::create_dir(&truth).map_err(|e| Error::io(&truth, e))?;
+        maps::write_tiff_f32(&truth.join("height.tiff"), &sample.height.heights_mm)?;
+        maps::write_tiff_rgb_f32(&truth.join("normals.tiff"), &sample.normals)?;
+        maps::write_tiff_rgb_f32(&truth.join("albedo.tiff"), &sample.albedo)?;
+    }
 
     let manifest = Manifest {
         pixel_size_mm: spec.pixel_size_mm,
@@ -1172,7 +1464,7 @@ mod tests {
 
     #[test]
     fn scales_are_those_of_micro_texture() {
-        for surface in Surface::ALL {
+        for surface in Surface::TEXTURES {
             let sample = sample_surface(surface, 640, 480, 0.015, 5);
             let (low, high) = sample.height.range_mm();
             let relief = (high - low) as f64;
@@ -1198,7 +1490,7 @@ mod tests {
 
     #[test]
     fn surfaces_are_deterministic_in_the_seed() {
-        for surface in Surface::ALL {
+        for surface in Surface::TEXTURES {
             let a = sample_surface(surface, 64, 48, 0.015, 9);
             assert_eq!(a, sample_surface(surface, 64, 48, 0.015, 9), "{surface}");
             assert_ne!(
