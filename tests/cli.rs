@@ -501,3 +501,331 @@ fn chrome_ball_calibration_plugs_into_a_capture_and_reconstructs_the_grey_ball()
     eprintln!("grey ball with the CLI's calibrated lights: {error:.2}° over {count} pixels");
     assert!(error <= 4.7, "mean angular error {error}°");
 }
+
+/// Mean normal error (degrees, 4-px border excluded) of `normals.tiff` in `out` against the
+/// ground truth of `capture`.
+fn normal_error_deg(out: &Path, capture: &Path) -> f64 {
+    use microtexture::maps::read_tiff_rgb_grid;
+    let estimate = read_tiff_rgb_grid(&out.join("normals.tiff")).unwrap();
+    let truth = read_tiff_rgb_grid(&capture.join("ground_truth/normals.tiff")).unwrap();
+    microtexture_e2e::mean_angular_error_deg(&estimate, &truth, 4)
+}
+
+/// The device as built: LEDs up to ~0.5 mm off the drawn ring, ±20 % brightness, a cos^1.5
+/// emission lobe, 25 % vignetting, and ambient light (so every capture has a dark frame).
+const DEVICE: [&str; 10] = [
+    "--ring-jitter-mm",
+    "0.3",
+    "--led-gain-spread",
+    "0.2",
+    "--led-lobe-exponent",
+    "1.5",
+    "--vignetting",
+    "0.25",
+    "--seed",
+    "7",
+];
+
+fn synth_device(out: &Path, extra: &[&str]) {
+    let mut args = vec!["synth", "--out", path(out)];
+    args.extend(DEVICE);
+    args.extend(extra);
+    microtexture_ok(&args);
+}
+
+#[test]
+fn calibrated_profile_recovers_led_positions_and_its_flat_field_fixes_the_normals() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // 1. The chrome ball at four places: LED positions.
+    let places = ["-2.6,1.5", "2.6,-1.5", "2.6,1.5", "-2.6,-1.5"];
+    let balls: Vec<PathBuf> = (0..places.len())
+        .map(|i| d.join(format!("ball_{i}")))
+        .collect();
+    for (ball, place) in balls.iter().zip(places) {
+        synth_device(ball, &[&format!("--chrome-ball-at-mm={place}")]);
+    }
+    let profile = d.join("profile.json");
+    let mut args = vec!["calibrate", "ring"];
+    args.extend(balls.iter().map(|b| path(b)));
+    args.extend([
+        "--ball-diameter-mm",
+        "3",
+        "--pixel-size-mm",
+        "0.015",
+        "--dark",
+        "dark.png",
+        "--profile",
+        path(&profile),
+    ]);
+    microtexture_ok(&args);
+    assert!(d.join("calibration.json").is_file());
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let truth = read(&balls[0].join("capture.json"));
+    let calibrated = read(&profile);
+    assert_eq!(calibrated["format"], "microtexture-profile/1");
+    let position = |v: &serde_json::Value| -> [f64; 3] {
+        let p = v["position_mm"].as_array().unwrap();
+        [0, 1, 2].map(|i| p[i].as_f64().unwrap())
+    };
+    let worst = truth["point_lights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(calibrated["point_lights"].as_array().unwrap())
+        .map(|(t, c)| {
+            let (t, c) = (position(t), position(c));
+            ((t[0] - c[0]).powi(2) + (t[1] - c[1]).powi(2) + (t[2] - c[2]).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max);
+    eprintln!("LED positions from 8-bit sRGB chrome-ball images: worst {worst:.3} mm off");
+    assert!(worst <= 0.3, "{worst:.3} mm");
+
+    // 2. A white card under ambient light: the flat field, written into the profile.
+    let without_flat = d.join("without-flat.json");
+    std::fs::copy(&profile, &without_flat).unwrap();
+    let white = d.join("white");
+    synth_device(
+        &white,
+        &["--surface", "white-card", "--dark", "--ambient", "0.02"],
+    );
+    microtexture_ok(&[
+        "calibrate",
+        "flat",
+        path(&white),
+        "--profile",
+        path(&profile),
+    ]);
+    assert!(
+        read(&profile)["flat_field"]["coefficients"]
+            .as_array()
+            .unwrap()
+            .len()
+            == 8
+    );
+
+    // 3. A twill scanned with the device, reconstructed with each profile.
+    let twill = d.join("twill");
+    synth_device(&twill, &["--dark", "--ambient", "0.02"]);
+    let errors: Vec<f64> = [&profile, &without_flat]
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let out = d.join(format!("out_{i}"));
+            microtexture_ok(&[
+                "reconstruct",
+                path(&twill),
+                "--profile",
+                path(p),
+                "--out",
+                path(&out),
+                "--quiet",
+            ]);
+            normal_error_deg(&out, &twill)
+        })
+        .collect();
+    let nominal = d.join("out_nominal");
+    // The same images as the drawn ring with equal LEDs (what an uncalibrated user gets).
+    edit_manifest(&twill, |m| {
+        let images = m["point_lights"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|l| l["image"].clone())
+            .collect::<Vec<_>>();
+        m.as_object_mut().unwrap().remove("point_lights");
+        m["ring"] = serde_json::json!({
+            "count": 8, "radius_mm": 10.25, "height_mm": 20.0, "images": images
+        });
+    });
+    microtexture_ok(&[
+        "reconstruct",
+        path(&twill),
+        "--out",
+        path(&nominal),
+        "--quiet",
+    ]);
+    let uncalibrated = normal_error_deg(&nominal, &twill);
+    eprintln!(
+        "twill normals: {:.3}° with the calibrated profile, {:.3}° without its flat field, {uncalibrated:.3}° with the drawn ring",
+        errors[0], errors[1]
+    );
+    assert!(errors[0] < 1.0, "{:.3}°", errors[0]);
+    assert!(
+        errors[1] > 2.0 * errors[0],
+        "flat field gained too little: {errors:?}"
+    );
+}
+
+/// Runs a failing command and returns its stderr, checking the failure is clean.
+fn failure_message(args: &[&str]) -> String {
+    let result = microtexture(args);
+    let stderr = String::from_utf8_lossy(&result.stderr).into_owned();
+    assert_eq!(result.status.code(), Some(1), "{args:?}: {stderr}");
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    stderr
+}
+
+#[test]
+fn bad_calibration_inputs_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ball = d.join("ball");
+    microtexture_ok(&["synth", "--chrome-ball-at-mm=0,0", "--out", path(&ball)]);
+    let copy_images = |to: &Path, names: &[&str]| {
+        std::fs::create_dir_all(to).unwrap();
+        for name in names {
+            std::fs::copy(ball.join(name), to.join(name)).unwrap();
+        }
+    };
+    // Fewer than 3 lights.
+    let two = d.join("two");
+    copy_images(&two, &["led_0.png", "led_1.png"]);
+    let e = failure_message(&[
+        "calibrate",
+        "lights",
+        path(&two),
+        "--out",
+        path(&d.join("c.json")),
+    ]);
+    assert!(e.contains("at least 3 lights"), "{e}");
+    // Inconsistent image sizes: the odd image is named.
+    let three = d.join("three");
+    copy_images(&three, &["led_0.png", "led_1.png", "led_2.png"]);
+    let mixed = d.join("mixed");
+    copy_images(&mixed, &["led_0.png", "led_1.png", "led_2.png"]);
+    let small = d.join("small");
+    microtexture_ok(&[
+        "synth",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--chrome-ball-at-mm=0,0",
+        "--out",
+        path(&small),
+    ]);
+    std::fs::copy(small.join("led_3.png"), mixed.join("led_3.png")).unwrap();
+    let e = failure_message(&[
+        "calibrate",
+        "lights",
+        path(&mixed),
+        "--out",
+        path(&d.join("c.json")),
+    ]);
+    assert!(e.contains("led_3.png") && e.contains("one size"), "{e}");
+    // Ring: a wrong ball diameter names the folder; different image sets name both.
+    let e = failure_message(&[
+        "calibrate",
+        "ring",
+        path(&ball),
+        path(&ball),
+        "--ball-diameter-mm",
+        "5",
+        "--pixel-size-mm",
+        "0.015",
+        "--profile",
+        path(&d.join("p.json")),
+    ]);
+    assert!(
+        e.contains(path(&ball)) && e.contains("not the stated 5 mm"),
+        "{e}"
+    );
+    let e = failure_message(&[
+        "calibrate",
+        "ring",
+        path(&ball),
+        path(&three),
+        "--ball-diameter-mm",
+        "3",
+        "--pixel-size-mm",
+        "0.015",
+        "--profile",
+        path(&d.join("p.json")),
+    ]);
+    assert!(
+        e.contains(path(&three)) && e.contains("same LED images"),
+        "{e}"
+    );
+    let e = failure_message(&[
+        "calibrate",
+        "ring",
+        path(&ball),
+        path(&ball),
+        "--ball-diameter-mm",
+        "3",
+        "--pixel-size-mm",
+        "0.015",
+        "--profile",
+        path(&d.join("p.json")),
+    ]);
+    assert!(e.contains("parallel"), "{e}");
+    assert!(
+        !d.join("p.json").exists(),
+        "a failed calibration wrote a profile"
+    );
+
+    // Flat: a white folder missing an image, and a profile fitted to another image size.
+    let profile = d.join("profile.json");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ball.join("capture.json")).unwrap()).unwrap();
+    manifest["format"] = "microtexture-profile/1".into();
+    std::fs::write(&profile, manifest.to_string()).unwrap();
+    let e = failure_message(&["calibrate", "flat", path(&two), "--profile", path(&profile)]);
+    assert!(e.contains("two/led_") && e.contains("No such file"), "{e}");
+    let white = d.join("white");
+    microtexture_ok(&["synth", "--surface", "white-card", "--out", path(&white)]);
+    microtexture_ok(&[
+        "calibrate",
+        "flat",
+        path(&white),
+        "--profile",
+        path(&profile),
+        "--degree",
+        "3",
+    ]);
+    let e = failure_message(&[
+        "reconstruct",
+        path(&small),
+        "--profile",
+        path(&profile),
+        "--out",
+        path(&d.join("o")),
+    ]);
+    assert!(e.contains("flat_field") && e.contains("640×480"), "{e}");
+    // A capture manifest is not a profile; a flat field for the wrong number of LEDs is named.
+    let e = failure_message(&[
+        "reconstruct",
+        path(&white),
+        "--profile",
+        path(&white.join("capture.json")),
+        "--out",
+        path(&d.join("o")),
+    ]);
+    assert!(
+        e.contains("microtexture-profile/1") && e.contains("format"),
+        "{e}"
+    );
+    let mut broken: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&profile).unwrap()).unwrap();
+    broken["flat_field"]["coefficients"]
+        .as_array_mut()
+        .unwrap()
+        .pop();
+    std::fs::write(&profile, broken.to_string()).unwrap();
+    let e = failure_message(&[
+        "reconstruct",
+        path(&white),
+        "--profile",
+        path(&profile),
+        "--out",
+        path(&d.join("o")),
+    ]);
+    assert!(
+        e.contains("flat_field.coefficients") && e.contains(path(&profile)),
+        "{e}"
+    );
+    assert!(!d.join("o").exists());
+}

@@ -2,6 +2,7 @@
 //! parses arguments, shows progress, and reports errors.
 
 mod bench;
+mod calibrate;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -9,7 +10,6 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use microtexture::calibrate;
 use microtexture::capture::{Capture, Encoding};
 use microtexture::export::{write_outputs, ExportOptions};
 use microtexture::integrate::Integration;
@@ -39,36 +39,16 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Calibrate the device.
     #[command(subcommand)]
-    Calibrate(CalibrateCommand),
-}
-
-#[derive(Subcommand)]
-enum CalibrateCommand {
-    /// Light directions from chrome-ball images (one per light, in natural file-name order);
-    /// writes calibration.json with a `lights` array ready for capture.json.
-    Lights(CalibrateLightsArgs),
-}
-
-#[derive(Args)]
-struct CalibrateLightsArgs {
-    /// Folder of chrome-ball images; files whose name contains "mask" are not lights.
-    sphere_dir: PathBuf,
-    /// Silhouette mask of the ball (0/255, same size); without it the ball is found in the
-    /// per-pixel maximum of the images.
-    #[arg(long)]
-    mask: Option<PathBuf>,
-    /// Where to write the calibration (default: SPHERE_DIR/calibration.json).
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// Replace an existing calibration file.
-    #[arg(long)]
-    force: bool,
+    Calibrate(calibrate::CalibrateCommand),
 }
 
 #[derive(Args)]
 struct ReconstructArgs {
     /// Capture folder holding capture.json and the images.
     capture: PathBuf,
+    /// Device profile (profile.json) describing a folder of images without capture.json.
+    #[arg(long)]
+    profile: Option<PathBuf>,
     /// Output folder (created if missing).
     #[arg(long)]
     out: PathBuf,
@@ -96,7 +76,7 @@ struct ReconstructArgs {
     quiet: bool,
 }
 
-fn parse_encoding(s: &str) -> Result<Encoding, String> {
+pub(crate) fn parse_encoding(s: &str) -> Result<Encoding, String> {
     match s {
         "srgb" => Ok(Encoding::Srgb),
         "linear" => Ok(Encoding::Linear),
@@ -112,7 +92,7 @@ fn main() -> ExitCode {
         Command::Reconstruct(args) => run_reconstruct(args),
         Command::Synth(args) => run_synth(args),
         Command::Bench(args) => bench::run(args),
-        Command::Calibrate(CalibrateCommand::Lights(args)) => run_calibrate_lights(args),
+        Command::Calibrate(command) => calibrate::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -128,7 +108,7 @@ fn main() -> ExitCode {
     }
 }
 
-type CliResult = Result<(), Box<dyn std::error::Error>>;
+pub(crate) type CliResult = Result<(), Box<dyn std::error::Error>>;
 
 fn progress_bar(quiet: bool) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(100), ProgressDrawTarget::stderr());
@@ -147,7 +127,10 @@ fn run_reconstruct(args: ReconstructArgs) -> CliResult {
     let bar = progress_bar(args.quiet);
     let mut decode = Timings::default();
     bar.set_message("decode");
-    let mut capture = decode.time("decode", || Capture::open(&args.capture))?;
+    let mut capture = decode.time("decode", || match &args.profile {
+        Some(profile) => Capture::open_with_profile(&args.capture, profile),
+        None => Capture::open(&args.capture),
+    })?;
     if let Some(encoding) = args.encoding {
         capture.set_encoding(encoding);
     }
@@ -196,7 +179,7 @@ struct SynthArgs {
     /// Output capture folder.
     #[arg(long)]
     out: PathBuf,
-    /// Surface: twill, sandpaper, fdm, jacquard.
+    /// Surface: twill, sandpaper, fdm, jacquard, white-card.
     #[arg(long, default_value = "twill")]
     surface: synth::Surface,
     #[arg(long, default_value_t = 640)]
@@ -245,6 +228,26 @@ struct SynthArgs {
     /// Also write a dark frame (all LEDs off).
     #[arg(long)]
     dark: bool,
+    /// Move each ring LED by a random offset of this standard deviation per axis, mm, and
+    /// state the moved positions as `point_lights` (a ring as built, not as drawn).
+    #[arg(long, default_value_t = 0.0)]
+    ring_jitter_mm: f64,
+    /// LED brightness differences: each LED 1 ± up to this fraction (e.g. 0.2 = ±20 %).
+    #[arg(long, default_value_t = 0.0)]
+    led_gain_spread: f64,
+    /// LED emission lobe cos^m θ from the LED's axis (straight down); 0 = isotropic.
+    #[arg(long, default_value_t = 0.0)]
+    led_lobe_exponent: f64,
+    /// Lens vignetting: the fraction of light lost at the image corners.
+    #[arg(long, default_value_t = 0.0)]
+    vignetting: f64,
+    /// Put a chrome ball resting on the surface here (x,y in mm from the optical axis);
+    /// writes no ground truth then.
+    #[arg(long, value_parser = parse_point_mm)]
+    chrome_ball_at_mm: Option<[f64; 2]>,
+    /// Diameter of the chrome ball, mm.
+    #[arg(long, default_value_t = 3.0)]
+    chrome_ball_diameter_mm: f64,
     /// Seed of the surface instance and of the noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -253,14 +256,25 @@ struct SynthArgs {
     force: bool,
 }
 
+fn parse_point_mm(s: &str) -> Result<[f64; 2], String> {
+    let numbers: Option<Vec<f64>> = s.split(',').map(|v| v.trim().parse().ok()).collect();
+    numbers
+        .and_then(|v| <[f64; 2]>::try_from(v).ok())
+        .ok_or_else(|| format!("`{s}`: expected two numbers x,y in mm"))
+}
+
 fn run_synth(args: SynthArgs) -> CliResult {
+    let ring = microtexture::lights::Ring {
+        count: args.count,
+        radius_mm: args.ring_radius_mm,
+        height_mm: args.ring_height_mm,
+        first_azimuth_deg: 0.0,
+    };
     let lights = match args.lights.as_str() {
-        "ring" => synth::SynthLights::Ring(microtexture::lights::Ring {
-            count: args.count,
-            radius_mm: args.ring_radius_mm,
-            height_mm: args.ring_height_mm,
-            first_azimuth_deg: 0.0,
-        }),
+        "ring" if args.ring_jitter_mm > 0.0 => {
+            synth::SynthLights::jittered_ring(&ring, args.ring_jitter_mm, args.seed)
+        }
+        "ring" => synth::SynthLights::Ring(ring),
         "distant" => synth::SynthLights::Distant {
             directions: synth::ring_like_distant_directions(args.count, args.elevation_deg),
         },
@@ -294,48 +308,33 @@ fn run_synth(args: SynthArgs) -> CliResult {
             noise_sigma: args.noise,
             ambient: args.ambient,
             seed: args.seed,
+            led_response: synth::LedResponse {
+                gain_spread: args.led_gain_spread,
+                lobe_exponent: args.led_lobe_exponent,
+                vignetting: args.vignetting,
+                seed: args.seed,
+            },
         },
         encoding: args.encoding,
         bit_depth,
         dark_frame: args.dark,
+        chrome_ball: args.chrome_ball_at_mm.map(|centre_mm| synth::ChromeBall {
+            centre_mm,
+            diameter_mm: args.chrome_ball_diameter_mm,
+        }),
     };
     synth::write_capture(&spec, &args.out, args.force)?;
-    eprintln!(
-        "wrote {} with ground truth in {}",
-        args.out.display(),
-        args.out.join("ground_truth").display()
-    );
-    Ok(())
-}
-
-fn run_calibrate_lights(args: CalibrateLightsArgs) -> CliResult {
-    let out = args
-        .out
-        .unwrap_or_else(|| args.sphere_dir.join("calibration.json"));
-    if out.exists() && !args.force {
-        return Err(microtexture::Error::OutputExists { path: out }.into());
-    }
-    let (images, calibration) =
-        calibrate::calibrate_lights_in_folder(&args.sphere_dir, args.mask.as_deref())?;
-    let text = serde_json::to_string_pretty(&calibration.to_json(&images))? + "\n";
-    microtexture::atomic::write_bytes(&out, text.as_bytes())?;
-    for ((image, direction), confidence) in images
-        .iter()
-        .zip(&calibration.directions)
-        .zip(&calibration.confidence)
-    {
+    if spec.chrome_ball.is_some() {
         eprintln!(
-            "{image}: direction [{:.4}, {:.4}, {:.4}], confidence {confidence:.2}",
-            direction[0], direction[1], direction[2]
+            "wrote {}; its capture.json states the true lights",
+            args.out.display()
+        );
+    } else {
+        eprintln!(
+            "wrote {} with ground truth in {}",
+            args.out.display(),
+            args.out.join("ground_truth").display()
         );
     }
-    let circle = calibration.circle;
-    eprintln!(
-        "ball at ({:.2}, {:.2}) px, radius {:.2} px; wrote {}",
-        circle.centre_px[0],
-        circle.centre_px[1],
-        circle.radius_px,
-        out.display()
-    );
     Ok(())
 }

@@ -698,7 +698,7 @@ pub fn calibrate_lights(
 pub const CALIBRATION_FORMAT: &str = "microtexture-calibration/1";
 
 /// Calibrates the lights from a folder of chrome-ball images: every PNG, TIFF or JPEG file in
-/// `dir` except the mask (and files whose name contains `mask`), in natural order
+/// `dir` except the mask (and files whose name contains `mask` or `dark`), in natural order
 /// (`ball.2.png` before `ball.10.png`), one image per light. Returns the image names and the
 /// calibration; all images must have one size, and the mask the same size.
 pub fn calibrate_lights_in_folder(
@@ -718,8 +718,11 @@ pub fn calibrate_lights_in_folder(
             extension.as_deref(),
             Some("png" | "tif" | "tiff" | "jpg" | "jpeg")
         );
-        let is_mask = name.to_lowercase().contains("mask") || Some(entry.file_name()) == mask_name;
-        if is_image && !is_mask && entry.path().is_file() {
+        let lower = name.to_lowercase();
+        let not_a_light = lower.contains("mask")
+            || lower.contains("dark")
+            || Some(entry.file_name()) == mask_name;
+        if is_image && !not_a_light && entry.path().is_file() {
             names.push(name);
         }
     }
@@ -988,15 +991,17 @@ pub fn calibrate_ring_in_folders(
         let (images, calibration) = calibrate_lights_in_folder(dir, None)?;
         match &names {
             None => names = Some(images.clone()),
-            Some(first) if *first != images => return Err(Error::Image {
-                path: dir.to_path_buf(),
-                message: format!(
+            Some(first) if *first != images => {
+                return Err(Error::Image {
+                    path: dir.to_path_buf(),
+                    message: format!(
                     "holds the images {}, but {} holds {}: every capture needs the same LED images",
                     images.join(", "),
                     dirs[0].display(),
                     first.join(", ")
                 ),
-            }),
+                })
+            }
             Some(_) => {}
         }
         let first_image = dir.join(&images[0]);

@@ -22,6 +22,12 @@
 //! keeps the relative LED brightnesses in `g_k` — so correcting them out is the point — and
 //! keeps the corrected intensities on the scale of the white target, so albedo stays meaningful.
 //!
+//! **Where it lives.** The coefficients (not images) are stored as `flat_field` in
+//! `capture.json` or the device profile (format [`FORMAT`], see [`FlatField::to_json`]) and
+//! divided out of every image right after dark subtraction ([`crate::capture::Capture`]), so
+//! a white card fitted with the dark frame of its own capture corrects LED brightness and
+//! lobe but not ambient light: the dark frame removes that.
+//!
 //! **Robustness.** The fit uses every 4th pixel in each direction (the gain is smooth) and three
 //! rounds of reweighting that drop points whose residual exceeds 3 robust sigmas
 //! (1.4826 · median absolute deviation), so paper texture and dust do not pull the fit.
@@ -31,6 +37,7 @@ use std::ops::Range;
 use nalgebra::{DMatrix, DVector};
 use serde_json::{json, Value};
 
+use crate::capture::{luminance, Capture};
 use crate::error::{Error, Result};
 use crate::lights::{LightModel, SamplePlane};
 use crate::robust::inlier_band;
@@ -252,6 +259,30 @@ pub fn fit(
         height,
         coefficients,
     })
+}
+
+/// Fits the flat field to a capture of a white card under the capture's own light model: the
+/// Rec. 709 luminance of its linear, dark-subtracted images (any `flat_field` the capture
+/// carries is applied first, so pass one without).
+pub fn fit_capture(capture: &Capture, degree: usize) -> Result<FlatField> {
+    let (width, height) = (capture.width(), capture.height());
+    let mut white = vec![vec![0f32; width * height]; capture.frames().len()];
+    for row in 0..height {
+        for (k, rgb) in capture.linear_row_rgb(row).chunks_exact(width).enumerate() {
+            for (out, &pixel) in white[k][row * width..(row + 1) * width].iter_mut().zip(rgb) {
+                *out = luminance(pixel);
+            }
+        }
+    }
+    let model = capture.manifest().light_model();
+    fit(
+        &white,
+        width,
+        height,
+        &model,
+        capture.manifest().pixel_size_mm,
+        degree,
+    )
 }
 
 impl FlatField {

@@ -1,0 +1,257 @@
+//! `microtexture calibrate …`: chrome-ball lights, near-field LED positions, flat field — each
+//! writing a device profile (`profile.json`) that `reconstruct --profile` and `capture.json`
+//! share.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Subcommand};
+use microtexture::atomic;
+use microtexture::calibrate;
+use microtexture::capture::{Capture, Encoding, Manifest, ManifestLights};
+use microtexture::flatfield;
+use microtexture::Error;
+
+use crate::{parse_encoding, CliResult};
+
+#[derive(Subcommand)]
+pub enum CalibrateCommand {
+    /// Light directions from chrome-ball images (one per light, in natural file-name order);
+    /// writes calibration.json with a `lights` array ready for capture.json, and with
+    /// --profile a device profile of distant lights.
+    Lights(LightsArgs),
+    /// Near-field LED positions from chrome-ball captures at two or more places in the field
+    /// (the ball resting on the sample plane); writes a profile with `point_lights`.
+    Ring(RingArgs),
+    /// Per-LED flat field from a capture of a white card taken with the profile's device;
+    /// adds `flat_field` to the profile.
+    Flat(FlatArgs),
+}
+
+/// What a new device profile needs beyond the lights.
+#[derive(Args)]
+pub struct ProfileArgs {
+    /// Object-space size of one pixel, mm.
+    #[arg(long)]
+    pixel_size_mm: Option<f64>,
+    /// Encoding of the device's images: `srgb` or `linear`.
+    #[arg(long, default_value = "srgb", value_parser = parse_encoding)]
+    encoding: Encoding,
+    /// Name of the device's dark frame (all LEDs off), if its captures have one.
+    #[arg(long)]
+    dark: Option<String>,
+    /// Replace existing output files.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Args)]
+pub struct LightsArgs {
+    /// Folder of chrome-ball images; files whose name contains "mask" or "dark" are not lights.
+    sphere_dir: PathBuf,
+    /// Silhouette mask of the ball (0/255, same size); without it the ball is found in the
+    /// per-pixel maximum (or, for a dark ball, minimum) of the images.
+    #[arg(long)]
+    mask: Option<PathBuf>,
+    /// Where to write the calibration (default: SPHERE_DIR/calibration.json).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also write a device profile of these lights here (needs --pixel-size-mm).
+    #[arg(long)]
+    profile: Option<PathBuf>,
+    #[command(flatten)]
+    device: ProfileArgs,
+}
+
+#[derive(Args)]
+pub struct RingArgs {
+    /// Two or more folders of chrome-ball images, the ball at a different place in each, the
+    /// same image names (one per LED) in every folder.
+    #[arg(required = true, num_args = 2..)]
+    sphere_dirs: Vec<PathBuf>,
+    /// Diameter of the chrome ball, mm.
+    #[arg(long)]
+    ball_diameter_mm: f64,
+    /// The device profile to write.
+    #[arg(long)]
+    profile: PathBuf,
+    /// Where to write the calibration details (default: calibration.json beside the profile).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    device: ProfileArgs,
+}
+
+#[derive(Args)]
+pub struct FlatArgs {
+    /// Folder of white-card images named as in the profile (with its dark frame, if any).
+    white_dir: PathBuf,
+    /// The device profile whose lights the images were taken with.
+    #[arg(long)]
+    profile: PathBuf,
+    /// Total degree of the per-LED polynomial gain (0–8).
+    #[arg(long, default_value_t = 5)]
+    degree: usize,
+    /// Where to write the profile with its flat field (default: update --profile in place).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace an existing --out file.
+    #[arg(long)]
+    force: bool,
+}
+
+pub fn run(command: CalibrateCommand) -> CliResult {
+    match command {
+        CalibrateCommand::Lights(args) => run_lights(args),
+        CalibrateCommand::Ring(args) => run_ring(args),
+        CalibrateCommand::Flat(args) => run_flat(args),
+    }
+}
+
+fn refuse_existing(path: &Path, force: bool) -> CliResult {
+    if path.exists() && !force {
+        return Err(Error::OutputExists {
+            path: path.to_owned(),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> CliResult {
+    let text = serde_json::to_string_pretty(value)? + "\n";
+    atomic::write_bytes(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// A profile of `lights` from the device arguments; refused when the light set cannot be
+/// solved (the same checks as a capture's).
+fn profile_of(
+    lights: ManifestLights,
+    device: &ProfileArgs,
+) -> Result<Manifest, Box<dyn std::error::Error>> {
+    let pixel_size_mm = device
+        .pixel_size_mm
+        .filter(|p| p.is_finite() && *p > 0.0)
+        .ok_or(
+            "--pixel-size-mm: a device profile needs the positive object-space pixel size in mm",
+        )?;
+    Ok(Manifest {
+        pixel_size_mm,
+        encoding: device.encoding,
+        lights,
+        dark: device.dark.clone(),
+        flat_field: None,
+    })
+}
+
+fn run_lights(args: LightsArgs) -> CliResult {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.sphere_dir.join("calibration.json"));
+    refuse_existing(&out, args.device.force)?;
+    if let Some(profile) = &args.profile {
+        refuse_existing(profile, args.device.force)?;
+        profile_of(
+            ManifestLights::Distant {
+                images: Vec::new(),
+                directions: Vec::new(),
+            },
+            &args.device,
+        )?;
+    }
+    let (images, calibration) =
+        calibrate::calibrate_lights_in_folder(&args.sphere_dir, args.mask.as_deref())?;
+    write_json(&out, &calibration.to_json(&images))?;
+    for ((image, direction), confidence) in images
+        .iter()
+        .zip(&calibration.directions)
+        .zip(&calibration.confidence)
+    {
+        eprintln!(
+            "{image}: direction [{:.4}, {:.4}, {:.4}], confidence {confidence:.2}",
+            direction[0], direction[1], direction[2]
+        );
+    }
+    let circle = calibration.circle;
+    eprintln!(
+        "ball at ({:.2}, {:.2}) px, radius {:.2} px; wrote {}",
+        circle.centre_px[0],
+        circle.centre_px[1],
+        circle.radius_px,
+        out.display()
+    );
+    if let Some(path) = &args.profile {
+        let lights = ManifestLights::Distant {
+            images,
+            directions: calibration.directions,
+        };
+        let profile = profile_of(lights, &args.device)?;
+        atomic::write_bytes(path, profile.to_profile_json().as_bytes())?;
+        eprintln!("wrote the device profile {}", path.display());
+    }
+    Ok(())
+}
+
+fn run_ring(args: RingArgs) -> CliResult {
+    let out = args.out.clone().unwrap_or_else(|| {
+        args.profile
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join("calibration.json")
+    });
+    refuse_existing(&args.profile, args.device.force)?;
+    refuse_existing(&out, args.device.force)?;
+    let pixel_size_mm = args.device.pixel_size_mm.unwrap_or(f64::NAN);
+    let dirs: Vec<&Path> = args.sphere_dirs.iter().map(PathBuf::as_path).collect();
+    let (images, balls, ring) =
+        calibrate::calibrate_ring_in_folders(&dirs, pixel_size_mm, args.ball_diameter_mm)?;
+    for (k, image) in images.iter().enumerate() {
+        let [x, y, z] = ring.positions_mm[k];
+        eprintln!(
+            "{image}: LED at ({x:.3}, {y:.3}, {z:.3}) mm; rays {:.3} mm RMS from it, {:.1}° apart",
+            ring.ray_rms_mm[k], ring.ray_spread_deg[k]
+        );
+    }
+    let lights = ManifestLights::Points {
+        images: images.clone(),
+        positions_mm: ring.positions_mm.clone(),
+        intensities: vec![1.0; images.len()],
+    };
+    let profile = profile_of(lights, &args.device)?;
+    write_json(&out, &ring.to_json(&images, &balls))?;
+    atomic::write_bytes(&args.profile, profile.to_profile_json().as_bytes())?;
+    eprintln!(
+        "wrote {} and the device profile {}",
+        out.display(),
+        args.profile.display()
+    );
+    Ok(())
+}
+
+fn run_flat(args: FlatArgs) -> CliResult {
+    let out = args.out.clone().unwrap_or_else(|| args.profile.clone());
+    if args.out.is_some() {
+        refuse_existing(&out, args.force)?;
+    }
+    let (mut profile, warnings) = Manifest::read_profile(&args.profile)?;
+    for warning in warnings {
+        eprintln!("warning: {warning}");
+    }
+    // Fit to the raw white images: a flat field already in the profile is replaced.
+    let mut white = profile.clone();
+    white.flat_field = None;
+    let capture = Capture::open_with(&args.white_dir, white, Vec::new())?;
+    let field = flatfield::fit_capture(&capture, args.degree)?;
+    for (image, coefficients) in profile.images().iter().zip(&field.coefficients) {
+        eprintln!("{image}: mean gain {:.3}", coefficients[0]);
+    }
+    profile.flat_field = Some(field);
+    atomic::write_bytes(&out, profile.to_profile_json().as_bytes())?;
+    eprintln!(
+        "wrote the degree-{} flat field into {}",
+        args.degree,
+        out.display()
+    );
+    Ok(())
+}
