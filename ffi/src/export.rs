@@ -1,0 +1,176 @@
+//! Writing all outputs of a reconstruction (`microtexture::export::write_outputs`) and its
+//! texture statistics (`microtexture::analyze`).
+
+use std::ffi::c_char;
+
+use microtexture_core::analyze::{self, albedo_grey_statistics, height_statistics};
+use microtexture_core::export::{write_outputs, ExportOptions};
+use microtexture_core::maps::NormalConvention;
+use microtexture_core::pipeline::Timings;
+
+use crate::handle::{self, choose, Out};
+use crate::mesh::{from_mesh_options, mt_mesh_options, to_mesh_options};
+use crate::reconstruct::mt_reconstruction;
+use crate::status::{boundary, mt_status};
+
+/// Bins of the histogram in `mt_texture_statistics`.
+pub const MT_HISTOGRAM_BINS: usize = 256;
+const _: () = assert!(MT_HISTOGRAM_BINS == analyze::BINS);
+
+/// Green channel of `normals.png`.
+#[repr(u32)]
+pub enum mt_normal_convention {
+    /// Green = +y, image up: Blender, Rhino, Unity, glTF.
+    Opengl = 0,
+    /// Green = −y: Unreal, 3ds Max, DirectX engines.
+    Directx = 1,
+}
+
+/// How `mt_write_outputs` writes; start from `mt_export_options_default()`.
+#[repr(C)]
+pub struct mt_export_options {
+    /// An `mt_normal_convention`.
+    pub normal_convention: u32,
+    /// The meshes written (`mesh.obj`, `mesh.ply`, `mesh.stl`).
+    pub mesh: mt_mesh_options,
+    /// Replace outputs that exist already.
+    pub replace: bool,
+}
+
+/// Which map `mt_reconstruction_statistics` describes.
+#[repr(u32)]
+#[derive(Clone, Copy)]
+pub enum mt_map {
+    /// The height, mm; histogram over the data's range.
+    HeightMm = 0,
+    /// The Rec. 709 grey of the linear albedo; histogram over 0..1.
+    AlbedoGrey = 1,
+}
+
+/// Histogram-moment texture descriptors of a map (Gonzalez & Woods, Table 11.2), in the map's
+/// unit (mm for the height).
+#[repr(C)]
+pub struct mt_texture_statistics {
+    /// Mean.
+    pub mean: f64,
+    /// Variance (the unit squared).
+    pub variance: f64,
+    /// Standard deviation.
+    pub std_dev: f64,
+    /// Third standardised moment.
+    pub skewness: f64,
+    /// Σ pᵢ² over the bins: 1 for a constant map.
+    pub uniformity: f64,
+    /// −Σ pᵢ log₂ pᵢ, bits (at most 8).
+    pub entropy_bits: f64,
+    /// Lower edge of the histogram's range.
+    pub histogram_min: f64,
+    /// Upper edge of the histogram's range.
+    pub histogram_max: f64,
+    /// Counts per bin.
+    pub histogram: [u64; MT_HISTOGRAM_BINS],
+}
+
+/// The defaults of the command line: OpenGL normals, full-resolution open-sheet meshes, no
+/// replacing.
+#[unsafe(no_mangle)]
+pub extern "C" fn mt_export_options_default() -> mt_export_options {
+    let defaults = ExportOptions::default();
+    mt_export_options {
+        normal_convention: mt_normal_convention::Opengl as u32,
+        mesh: from_mesh_options(&defaults.mesh),
+        replace: defaults.replace,
+    }
+}
+
+/// Writes every output of `reconstruction` into `folder` (NUL-terminated UTF-8; created if
+/// missing): the same files as `microtexture reconstruct` (`height.tiff`, `normals.png`,
+/// `mesh.obj`, `report.json`, …). All are staged and moved into place together: a failure
+/// leaves no partial output.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_write_outputs(
+    reconstruction: *const mt_reconstruction,
+    folder: *const c_char,
+    options: *const mt_export_options,
+) -> mt_status {
+    boundary(|| {
+        let reconstructed = handle::borrow(reconstruction, "reconstruction")?;
+        let folder = handle::path(folder, "folder")?;
+        let options = handle::input(options, "options")?;
+        let normal_convention = choose(
+            options.normal_convention,
+            "options.normal_convention",
+            &[
+                (
+                    mt_normal_convention::Opengl as u32,
+                    "MT_NORMAL_CONVENTION_OPENGL",
+                    NormalConvention::OpenGl,
+                ),
+                (
+                    mt_normal_convention::Directx as u32,
+                    "MT_NORMAL_CONVENTION_DIRECTX",
+                    NormalConvention::DirectX,
+                ),
+            ],
+        )?;
+        let export = ExportOptions {
+            normal_convention,
+            mesh: to_mesh_options(&options.mesh),
+            replace: options.replace,
+        };
+        write_outputs(
+            &folder,
+            &reconstructed.capture,
+            &reconstructed.reconstruction,
+            &Timings::default(),
+            &export,
+        )?;
+        Ok(())
+    })
+}
+
+/// Writes the texture statistics of one map (an `mt_map`) of `reconstruction` into `*out_stats`
+/// — the numbers of `report.json`'s `statistics`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_reconstruction_statistics(
+    reconstruction: *const mt_reconstruction,
+    map: u32,
+    out_stats: *mut mt_texture_statistics,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_stats, "out_stats")?;
+        let reconstruction = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
+        let map = choose(
+            map,
+            "map",
+            &[
+                (
+                    mt_map::HeightMm as u32,
+                    "MT_MAP_HEIGHT_MM",
+                    mt_map::HeightMm,
+                ),
+                (
+                    mt_map::AlbedoGrey as u32,
+                    "MT_MAP_ALBEDO_GREY",
+                    mt_map::AlbedoGrey,
+                ),
+            ],
+        )?;
+        let stats = match map {
+            mt_map::HeightMm => height_statistics(reconstruction.height.heights_mm.as_slice()),
+            mt_map::AlbedoGrey => albedo_grey_statistics(reconstruction.solution.albedo.as_slice()),
+        };
+        out.write(mt_texture_statistics {
+            mean: stats.mean,
+            variance: stats.variance,
+            std_dev: stats.std_dev,
+            skewness: stats.skewness,
+            uniformity: stats.uniformity,
+            entropy_bits: stats.entropy_bits,
+            histogram_min: stats.histogram_range.0,
+            histogram_max: stats.histogram_range.1,
+            histogram: stats.histogram.try_into().expect("MT_HISTOGRAM_BINS bins"),
+        });
+        Ok(())
+    })
+}

@@ -1,0 +1,38 @@
+//! The C ABI of microtexture (`include/microtexture.h`, library `libmicrotexture`).
+//!
+//! A thin translation layer: every function checks its C arguments, converts them to the
+//! library's types, calls `microtexture` (rust-core) and converts the result back. No science
+//! happens here.
+//!
+//! Conventions (after rustls-ffi):
+//! - Every fallible function returns an [`mt_status`]; on failure a message naming the argument
+//!   or field at fault is kept per thread ([`mt_last_error`]). Each call clears it first.
+//! - No panic crosses the boundary: every body runs inside [`status::boundary`].
+//! - Handles ([`mt_capture`], [`mt_reconstruction`], [`mt_mesh`]) are opaque, created by one
+//!   function, read through `const` pointers, and released by their `_free`, which accepts NULL.
+//! - Out-pointers are written only on success; NULL pointers and short buffers are errors.
+//! - Enum-valued inputs are `uint32_t` fields checked against the enum, so a bad value is an
+//!   error rather than undefined behaviour.
+//!
+//! Thread safety: handles are independent and immutable once made, so calls on different
+//! handles — and `const` calls on one handle — may run concurrently; a handle must not be freed
+//! while another thread uses it. The last-error message is per thread.
+//!
+//! Safety: every pointer argument must be NULL or valid for the documented length; the header
+//! states each one. Unsafe functions therefore carry that contract instead of `# Safety`
+//! sections.
+#![allow(non_camel_case_types, clippy::missing_safety_doc)]
+#![deny(unreachable_pub, missing_docs)]
+
+mod capture;
+mod export;
+mod handle;
+mod mesh;
+mod reconstruct;
+mod status;
+
+pub use capture::*;
+pub use export::*;
+pub use mesh::*;
+pub use reconstruct::*;
+pub use status::*;

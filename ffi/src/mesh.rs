@@ -1,0 +1,185 @@
+//! Meshes of a reconstruction (`microtexture::mesh::Mesh::from_height_field`) and copies of
+//! their arrays into caller buffers.
+
+use microtexture_core::mesh::{Mesh, MeshOptions};
+
+use crate::handle::{self, copy_out, Handle, Out};
+use crate::reconstruct::mt_reconstruction;
+use crate::status::{boundary, mt_status, FfiResult};
+
+/// A triangle mesh in mm with UVs and vertex colours. Immutable; free with `mt_mesh_free`.
+pub struct mt_mesh {
+    _private: [u8; 0],
+}
+
+impl Handle for mt_mesh {
+    type Rust = Mesh;
+}
+
+/// How to mesh a height field; start from `mt_mesh_options_default()`.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct mt_mesh_options {
+    /// Keep every `step`-th pixel column and row (≥ 1); the last ones are always kept.
+    pub step: usize,
+    /// Multiplies the heights (> 0); 1 keeps true scale.
+    pub relief_exaggeration: f64,
+    /// 0 for an open sheet; otherwise close it into a solid whose flat bottom lies this far
+    /// (mm, > 0) below the lowest vertex.
+    pub base_thickness_mm: f64,
+}
+
+/// Counts of a mesh.
+#[repr(C)]
+pub struct mt_mesh_info {
+    /// Vertices; each has a position (3 floats), a UV (2 floats) and a colour (3 bytes).
+    pub vertex_count: usize,
+    /// Triangles; each is 3 vertex indices.
+    pub triangle_count: usize,
+}
+
+/// The defaults: every pixel, true scale, open sheet.
+#[unsafe(no_mangle)]
+pub extern "C" fn mt_mesh_options_default() -> mt_mesh_options {
+    from_mesh_options(&MeshOptions::default())
+}
+
+pub(crate) fn from_mesh_options(options: &MeshOptions) -> mt_mesh_options {
+    mt_mesh_options {
+        step: options.step,
+        relief_exaggeration: options.relief_exaggeration,
+        base_thickness_mm: options.base_thickness_mm.unwrap_or(0.0),
+    }
+}
+
+pub(crate) fn to_mesh_options(options: &mt_mesh_options) -> MeshOptions {
+    MeshOptions {
+        step: options.step,
+        relief_exaggeration: options.relief_exaggeration,
+        base_thickness_mm: (options.base_thickness_mm != 0.0).then_some(options.base_thickness_mm),
+    }
+}
+
+/// Meshes the height field of `reconstruction`: a vertex at the centre of every `step`-th
+/// pixel at x = (col + 0.5 − W/2)·Δ, y = (H/2 − row − 0.5)·Δ, z = height·exaggeration (mm; x
+/// right, y up, z toward the camera), triangles counter-clockwise seen from +z, UVs in OpenGL
+/// convention (v up), colours the albedo in 8-bit sRGB. On success `*out_mesh` receives a new
+/// handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_mesh_build(
+    reconstruction: *const mt_reconstruction,
+    options: *const mt_mesh_options,
+    out_mesh: *mut *mut mt_mesh,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_mesh, "out_mesh")?;
+        let reconstruction = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
+        let options = to_mesh_options(handle::input(options, "options")?);
+        let mesh = Mesh::from_height_field(
+            &reconstruction.height,
+            Some(&reconstruction.solution.albedo),
+            &options,
+        )?;
+        out.write(handle::into_raw(mesh));
+        Ok(())
+    })
+}
+
+/// Writes the counts of `mesh` into `*out_info`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_mesh_get_info(
+    mesh: *const mt_mesh,
+    out_info: *mut mt_mesh_info,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_info, "out_info")?;
+        let mesh = handle::borrow(mesh, "mesh")?;
+        out.write(mt_mesh_info {
+            vertex_count: mesh.positions_mm.len(),
+            triangle_count: mesh.triangles.len(),
+        });
+        Ok(())
+    })
+}
+
+/// Copies the vertex positions, vertex_count × 3 floats [x, y, z] in mm.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_mesh_copy_vertices_mm(
+    mesh: *const mt_mesh,
+    buffer: *mut f32,
+    buffer_len: usize,
+) -> mt_status {
+    boundary(|| {
+        let positions = &borrowed(mesh)?.positions_mm;
+        copy_out(
+            buffer,
+            buffer_len,
+            positions.as_flattened(),
+            "the vertices (vertex_count × 3)",
+        )
+    })
+}
+
+/// Copies the triangles, triangle_count × 3 vertex indices (counter-clockwise seen from outside).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_mesh_copy_triangles(
+    mesh: *const mt_mesh,
+    buffer: *mut u32,
+    buffer_len: usize,
+) -> mt_status {
+    boundary(|| {
+        let triangles = &borrowed(mesh)?.triangles;
+        copy_out(
+            buffer,
+            buffer_len,
+            triangles.as_flattened(),
+            "the triangles (triangle_count × 3)",
+        )
+    })
+}
+
+/// Copies the texture coordinates, vertex_count × 2 floats [u, v] in 0..1, v up.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_mesh_copy_uvs(
+    mesh: *const mt_mesh,
+    buffer: *mut f32,
+    buffer_len: usize,
+) -> mt_status {
+    boundary(|| {
+        let uvs = &borrowed(mesh)?.uvs;
+        copy_out(
+            buffer,
+            buffer_len,
+            uvs.as_flattened(),
+            "the UVs (vertex_count × 2)",
+        )
+    })
+}
+
+/// Copies the vertex colours, vertex_count × 3 bytes of 8-bit sRGB.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_mesh_copy_colors(
+    mesh: *const mt_mesh,
+    buffer: *mut u8,
+    buffer_len: usize,
+) -> mt_status {
+    boundary(|| {
+        let colors = &borrowed(mesh)?.colors;
+        copy_out(
+            buffer,
+            buffer_len,
+            colors.as_flattened(),
+            "the colours (vertex_count × 3)",
+        )
+    })
+}
+
+/// Releases a mesh (NULL is ignored).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_mesh_free(mesh: *mut mt_mesh) {
+    crate::status::guard((), || handle::free(mesh))
+}
+
+unsafe fn borrowed<'a>(mesh: *const mt_mesh) -> FfiResult<&'a Mesh> {
+    handle::borrow(mesh, "mesh")
+}

@@ -1,0 +1,264 @@
+//! Reconstruction: `microtexture::pipeline::reconstruct` with C options, a progress callback and
+//! a cancel flag, and copies of its maps into caller buffers.
+
+use std::ffi::{c_char, c_void, CString};
+use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::Arc;
+
+use microtexture_core::capture::Capture;
+use microtexture_core::integrate::Integration;
+use microtexture_core::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
+
+use crate::capture::{encoding_choices, mt_capture};
+use crate::handle::{self, choose, copy_out, Handle, Out};
+use crate::status::{boundary, mt_status, Failure, FfiResult};
+
+/// A reconstruction: normals, albedo and height of one capture (which it keeps alive).
+/// Immutable; free with `mt_reconstruction_free`.
+pub struct mt_reconstruction {
+    _private: [u8; 0],
+}
+
+/// What a reconstruction handle owns.
+pub(crate) struct Reconstructed {
+    pub(crate) capture: Arc<Capture>,
+    pub(crate) reconstruction: Reconstruction,
+}
+
+impl Handle for mt_reconstruction {
+    type Rust = Reconstructed;
+}
+
+/// Photometric-stereo solver.
+#[repr(u32)]
+pub enum mt_solver {
+    /// Per-pixel least squares (Woodham 1980), near-field for ring and point lights.
+    LeastSquares = 0,
+}
+
+/// Normal integration.
+#[repr(u32)]
+pub enum mt_integration {
+    /// Least squares with Neumann boundary, DCT solution (Simchony et al. 1990).
+    Poisson = 0,
+    /// Periodic Fourier projection (Frankot & Chellappa 1988), for textures that tile.
+    FrankotChellappa = 1,
+}
+
+/// Choices of a reconstruction; start from `mt_reconstruct_options_default()`.
+#[repr(C)]
+pub struct mt_reconstruct_options {
+    /// An `mt_solver`.
+    pub solver: u32,
+    /// An `mt_integration`.
+    pub integration: u32,
+    /// An `mt_encoding`: `MT_ENCODING_FROM_CAPTURE` keeps the capture's, others override it.
+    pub encoding: u32,
+    /// Subtract the least-squares plane from the height (otherwise only the mean).
+    pub remove_plane: bool,
+}
+
+/// Called before each stage with the fraction done (0..1) and the stage's name (valid during
+/// the call only); `user_data` is passed through.
+pub type mt_progress_callback =
+    Option<unsafe extern "C" fn(user_data: *mut c_void, fraction: f64, stage: *const c_char)>;
+
+/// Sizes and range of a reconstruction.
+#[repr(C)]
+pub struct mt_reconstruction_info {
+    /// Map width in pixels (the capture's).
+    pub width: usize,
+    /// Map height in pixels.
+    pub height: usize,
+    /// Object-space size of one pixel, mm.
+    pub pixel_size_mm: f64,
+    /// Lowest height, mm (the black point of `height.png`).
+    pub height_min_mm: f64,
+    /// Highest height, mm (the white point of `height.png`).
+    pub height_max_mm: f64,
+}
+
+/// The defaults: least squares, Poisson integration, the capture's encoding, mean removed.
+#[unsafe(no_mangle)]
+pub extern "C" fn mt_reconstruct_options_default() -> mt_reconstruct_options {
+    mt_reconstruct_options {
+        solver: mt_solver::LeastSquares as u32,
+        integration: mt_integration::Poisson as u32,
+        encoding: crate::capture::mt_encoding::FromCapture as u32,
+        remove_plane: false,
+    }
+}
+
+/// Reconstructs `capture`. `progress` (may be NULL) is called before each stage; `cancel` (may
+/// be NULL) is polled between stages and stops the run with `MT_STATUS_CANCELLED` once it holds
+/// a non-zero value — set it from another thread with an atomic store. On success
+/// `*out_reconstruction` receives a new handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_reconstruct(
+    capture: *const mt_capture,
+    options: *const mt_reconstruct_options,
+    progress: mt_progress_callback,
+    user_data: *mut c_void,
+    cancel: *const i32,
+    out_reconstruction: *mut *mut mt_reconstruction,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_reconstruction, "out_reconstruction")?;
+        let capture = handle::borrow(capture, "capture")?;
+        let options = handle::input(options, "options")?;
+        choose(
+            options.solver,
+            "options.solver",
+            &[(
+                mt_solver::LeastSquares as u32,
+                "MT_SOLVER_LEAST_SQUARES",
+                (),
+            )],
+        )?;
+        let integration = choose(
+            options.integration,
+            "options.integration",
+            &[
+                (
+                    mt_integration::Poisson as u32,
+                    "MT_INTEGRATION_POISSON",
+                    Integration::Poisson,
+                ),
+                (
+                    mt_integration::FrankotChellappa as u32,
+                    "MT_INTEGRATION_FRANKOT_CHELLAPPA",
+                    Integration::FrankotChellappa,
+                ),
+            ],
+        )?;
+        let encoding = choose(
+            options.encoding,
+            "options.encoding",
+            &encoding_choices(true),
+        )?;
+        if !cancel.is_null() && !cancel.cast::<AtomicI32>().is_aligned() {
+            return Err(Failure::invalid("`cancel` is not aligned for an int32_t"));
+        }
+        let capture = match encoding {
+            Some(encoding) if encoding != capture.manifest().encoding => {
+                let mut overridden = Capture::clone(capture);
+                overridden.set_encoding(encoding);
+                Arc::new(overridden)
+            }
+            _ => Arc::clone(capture),
+        };
+        // Fields the C options do not (yet) carry keep the library's defaults.
+        #[allow(clippy::needless_update)]
+        let options = ReconstructOptions {
+            integration,
+            remove_plane: options.remove_plane,
+            ..Default::default()
+        };
+        let mut report = |fraction: f64, stage: &str| {
+            if let Some(callback) = progress {
+                let stage = CString::new(stage).expect("stage names have no NUL");
+                // SAFETY: the caller's callback, with its own user data.
+                unsafe { callback(user_data, fraction, stage.as_ptr()) };
+            }
+            // SAFETY: NULL or an aligned int32_t (checked above) the caller keeps alive.
+            let cancelled = unsafe { cancel.cast::<AtomicI32>().as_ref() }
+                .is_some_and(|flag| flag.load(Ordering::Acquire) != 0);
+            !cancelled
+        };
+        let reconstruction = reconstruct(&capture, &options, &mut report)?;
+        out.write(handle::into_raw(Reconstructed {
+            capture,
+            reconstruction,
+        }));
+        Ok(())
+    })
+}
+
+/// Writes the sizes and height range of `reconstruction` into `*out_info`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_reconstruction_get_info(
+    reconstruction: *const mt_reconstruction,
+    out_info: *mut mt_reconstruction_info,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_info, "out_info")?;
+        let height = &handle::borrow(reconstruction, "reconstruction")?
+            .reconstruction
+            .height;
+        let (min, max) = height.range_mm();
+        out.write(mt_reconstruction_info {
+            width: height.width(),
+            height: height.height(),
+            pixel_size_mm: height.pixel_size_mm,
+            height_min_mm: min as f64,
+            height_max_mm: max as f64,
+        });
+        Ok(())
+    })
+}
+
+/// Copies the unit normals, width × height × 3 floats [x, y, z] per pixel, rows top first.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_reconstruction_copy_normals(
+    reconstruction: *const mt_reconstruction,
+    buffer: *mut f32,
+    buffer_len: usize,
+) -> mt_status {
+    boundary(|| {
+        let normals = &reconstructed(reconstruction)?.solution.normals;
+        copy_out(
+            buffer,
+            buffer_len,
+            normals.as_slice().as_flattened(),
+            "the normals (width × height × 3)",
+        )
+    })
+}
+
+/// Copies the albedo, width × height × 3 floats of linear RGB reflectance, rows top first.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_reconstruction_copy_albedo(
+    reconstruction: *const mt_reconstruction,
+    buffer: *mut f32,
+    buffer_len: usize,
+) -> mt_status {
+    boundary(|| {
+        let albedo = &reconstructed(reconstruction)?.solution.albedo;
+        copy_out(
+            buffer,
+            buffer_len,
+            albedo.as_slice().as_flattened(),
+            "the albedo (width × height × 3)",
+        )
+    })
+}
+
+/// Copies the height, width × height floats in mm (positive toward the camera), rows top first.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_reconstruction_copy_height_mm(
+    reconstruction: *const mt_reconstruction,
+    buffer: *mut f32,
+    buffer_len: usize,
+) -> mt_status {
+    boundary(|| {
+        let height = &reconstructed(reconstruction)?.height.heights_mm;
+        copy_out(
+            buffer,
+            buffer_len,
+            height.as_slice(),
+            "the height (width × height)",
+        )
+    })
+}
+
+/// Releases a reconstruction (NULL is ignored).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_reconstruction_free(reconstruction: *mut mt_reconstruction) {
+    crate::status::guard((), || handle::free(reconstruction))
+}
+
+unsafe fn reconstructed<'a>(
+    reconstruction: *const mt_reconstruction,
+) -> FfiResult<&'a Reconstruction> {
+    Ok(&handle::borrow(reconstruction, "reconstruction")?.reconstruction)
+}
