@@ -1,0 +1,391 @@
+//! The C ABI seen from C: the programs in `tests/c/` are compiled with the system C compiler
+//! (`$CC`, default `cc`) against `include/microtexture.h` only, linked to the `libmicrotexture`
+//! that Cargo built for this test, and run; their output is checked against the Rust API.
+//!
+//! Where `valgrind` is on the PATH every program runs under memcheck (full leak check, any
+//! error or definite/indirect/possible leak fails the test; `tests/c/valgrind.supp` names the
+//! two process-lifetime caches that are not leaks); `MT_VALGRIND=0` skips it, and under `CI`
+//! its absence fails.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use microtexture_core::capture::{Capture, Samples};
+use microtexture_core::lights::Ring;
+use microtexture_core::mesh::{Mesh, MeshOptions};
+use microtexture_core::pipeline::{reconstruct, NoProgress, ReconstructOptions, Reconstruction};
+use microtexture_e2e::{twill_sample, workspace};
+
+/// Builds `libmicrotexture` with this test binary's profile and target folder, once, and
+/// returns the folder holding it (`target/<profile>`). Cargo does not build a cdylib-only
+/// library for a test target, so the harness asks it to; after `cargo build` or a previous run
+/// this is a no-op.
+fn library_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let exe = std::env::current_exe().expect("test binary path");
+        let profile_dir = exe
+            .parent()
+            .and_then(Path::parent)
+            .expect("test binaries live in target/<profile>/deps");
+        let target_dir = profile_dir.parent().expect("target folder");
+        let profile = profile_dir.file_name().unwrap().to_str().unwrap();
+        let profile = if profile == "debug" { "dev" } else { profile };
+        let status = Command::new(env!("CARGO"))
+            .args([
+                "build",
+                "--quiet",
+                "-p",
+                "microtexture-ffi",
+                "--lib",
+                "--profile",
+                profile,
+            ])
+            .arg("--target-dir")
+            .arg(target_dir)
+            .status()
+            .expect("run cargo");
+        assert!(status.success(), "cargo build -p microtexture-ffi failed");
+        assert!(profile_dir.join("libmicrotexture.so").is_file());
+        profile_dir.to_owned()
+    })
+}
+
+/// Compiles `tests/c/<name>.c` with warnings as errors into `dir`.
+fn compile(name: &str, dir: &Path) -> PathBuf {
+    let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let root = workspace();
+    let library = library_dir();
+    let exe = dir.join(name);
+    let output = Command::new(&compiler)
+        .args([
+            "-std=c11",
+            "-O1",
+            "-g",
+            "-Wall",
+            "-Wextra",
+            "-Wpedantic",
+            "-Werror",
+        ])
+        .arg("-I")
+        .arg(root.join("include"))
+        .arg(root.join("tests/c").join(format!("{name}.c")))
+        .arg("-o")
+        .arg(&exe)
+        .arg(format!("-L{}", library.display()))
+        .arg(format!("-Wl,-rpath,{}", library.display()))
+        .args(["-lmicrotexture", "-lpthread"])
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler `{compiler}`: {e}"));
+    assert!(
+        output.status.success(),
+        "{name}.c does not compile:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    exe
+}
+
+fn use_valgrind() -> bool {
+    if std::env::var("MT_VALGRIND").is_ok_and(|v| v == "0") {
+        return false;
+    }
+    let found = Command::new("valgrind")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        found || std::env::var_os("CI").is_none(),
+        "valgrind is required under CI (.ci/run installs it)"
+    );
+    if !found {
+        eprintln!("note: valgrind not found; the C tests run without memcheck");
+    }
+    found
+}
+
+/// Exit code valgrind returns when it finds an error or leak.
+const VALGRIND_ERROR_EXIT: i32 = 97;
+
+/// Runs `exe` with `args` (under memcheck where available) and returns its standard output;
+/// fails on a non-zero exit.
+fn run(exe: &Path, args: &[&Path]) -> String {
+    let mut command = if use_valgrind() {
+        let mut command = Command::new("valgrind");
+        command
+            .args([
+                "--tool=memcheck",
+                "--quiet",
+                "--leak-check=full",
+                "--show-leak-kinds=definite,indirect,possible",
+                "--errors-for-leak-kinds=definite,indirect,possible",
+            ])
+            .arg(format!("--error-exitcode={VALGRIND_ERROR_EXIT}"))
+            .arg(format!(
+                "--suppressions={}",
+                workspace().join("tests/c/valgrind.supp").display()
+            ))
+            .arg(exe);
+        command
+    } else {
+        Command::new(exe)
+    };
+    let output = command.args(args).output().expect("run the C test");
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        output.status.success(),
+        "{} failed ({}):\n{stdout}\n{stderr}",
+        exe.display(),
+        output.status
+    );
+    stdout
+}
+
+/// The whitespace-separated fields after `key` on the output line starting with `key`.
+fn fields<'a>(output: &'a str, key: &str) -> Vec<&'a str> {
+    let line = output
+        .lines()
+        .find(|l| l.starts_with(&format!("{key} ")))
+        .unwrap_or_else(|| panic!("no `{key}` line in:\n{output}"));
+    line.split_whitespace().skip(1).collect()
+}
+
+/// The number after `name` in `fields`.
+fn number(fields: &[&str], name: &str) -> f64 {
+    let at = fields
+        .iter()
+        .position(|f| *f == name)
+        .unwrap_or_else(|| panic!("no `{name}` in {fields:?}"));
+    fields[at + 1].parse().expect("a number")
+}
+
+fn read_floats(path: &Path) -> Vec<f32> {
+    std::fs::read(path)
+        .expect("raw floats from the C test")
+        .chunks_exact(4)
+        .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
+        .collect()
+}
+
+/// Asserts two float arrays are equal bit for bit.
+fn assert_identical(c: &[f32], rust: &[f32], what: &str) {
+    assert_eq!(c.len(), rust.len(), "{what}: lengths");
+    let differing = c
+        .iter()
+        .zip(rust)
+        .filter(|(a, b)| a.to_bits() != b.to_bits())
+        .count();
+    assert_eq!(
+        differing, 0,
+        "{what}: {differing} values differ from the Rust API's"
+    );
+}
+
+/// Writes the sample's decoded images as raw bytes for the memory-capture path.
+fn write_raw_images(capture: &Capture, ring: &Ring, dir: &Path) {
+    let frame = &capture.frames()[0];
+    std::fs::write(
+        dir.join("desc.txt"),
+        format!(
+            "{} {} {} {} {} {} {} {}\n",
+            frame.width,
+            frame.height,
+            frame.channels,
+            ring.count,
+            ring.radius_mm,
+            ring.height_mm,
+            ring.first_azimuth_deg,
+            capture.manifest().pixel_size_mm
+        ),
+    )
+    .unwrap();
+    for (k, frame) in capture.frames().iter().enumerate() {
+        let Samples::U8(samples) = &frame.samples else {
+            panic!("the twill sample is 8-bit")
+        };
+        std::fs::write(dir.join(format!("led_{k}.raw")), samples).unwrap();
+    }
+}
+
+fn rust_reconstruction(capture: &Capture) -> Reconstruction {
+    reconstruct(capture, &ReconstructOptions::default(), &mut NoProgress).expect("reconstruct")
+}
+
+#[test]
+fn c_reconstruction_of_the_sample_is_the_rust_apis() {
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("reconstruct", scratch.path());
+    let capture = Capture::open(&twill_sample()).expect("sample");
+    let microtexture_core::capture::ManifestLights::Ring { ring, .. } = &capture.manifest().lights
+    else {
+        panic!("the twill sample uses the ring")
+    };
+    let raw = scratch.path().join("raw");
+    std::fs::create_dir(&raw).unwrap();
+    write_raw_images(&capture, ring, &raw);
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&twill_sample(), &raw, &out]);
+    let expected = rust_reconstruction(&capture);
+    let (w, h) = (capture.width(), capture.height());
+
+    // The folder and the memory capture both give exactly the Rust API's maps.
+    for tag in ["folder", "memory"] {
+        let read = |map: &str| read_floats(&out.join(format!("{tag}_{map}.f32")));
+        assert_identical(&read("height"), expected.height.heights_mm.as_slice(), tag);
+        let normals = expected.solution.normals.as_slice().as_flattened();
+        assert_identical(&read("normals"), normals, tag);
+        let albedo = expected.solution.albedo.as_slice().as_flattened();
+        assert_identical(&read("albedo"), albedo, tag);
+        let size = fields(&output, tag);
+        assert_eq!((size[1], size[2]), (&*w.to_string(), &*h.to_string()));
+        let (min, max) = expected.height.range_mm();
+        assert_eq!(number(&size, "height_mm") as f32, min);
+        assert_eq!(size[size.len() - 1].parse::<f32>().unwrap(), max);
+    }
+    assert_eq!(fields(&output, "version"), [env!("CARGO_PKG_VERSION")]);
+    assert_eq!(
+        number(&fields(&output, "capture"), "images") as usize,
+        capture.frames().len()
+    );
+    // Progress before each stage: solve, integrate, done.
+    let stages: Vec<&str> = output
+        .lines()
+        .filter_map(|l| l.strip_prefix("progress "))
+        .collect();
+    assert_eq!(stages, ["0.00 solve", "0.50 integrate", "1.00 done"]);
+    assert_eq!(fields(&output, "progress_calls"), ["3"]);
+
+    check_meshes(&output, &expected);
+    check_statistics(&output, &expected);
+
+    // The written height.tiff holds the same heights.
+    let written = microtexture_core::maps::read_tiff_grid(&out.join("outputs/height.tiff"))
+        .expect("height.tiff written through the C API");
+    assert_identical(
+        written.as_slice(),
+        expected.height.heights_mm.as_slice(),
+        "height.tiff",
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("outputs/report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["mesh"]["step"], 2);
+}
+
+/// Mesh counts and extents against the grid's geometry (x = (col + 0.5 − W/2)·Δ, …).
+fn check_meshes(output: &str, expected: &Reconstruction) {
+    let height = &expected.height;
+    let (w, h, pixel_mm) = (height.width(), height.height(), height.pixel_size_mm);
+    let (min_mm, max_mm) = height.range_mm();
+    let lines: Vec<Vec<&str>> = output
+        .lines()
+        .filter(|l| l.starts_with("mesh "))
+        .map(|l| l.split_whitespace().skip(1).collect())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    let sheet = &lines[0];
+    assert_eq!(number(sheet, "vertices") as usize, w * h);
+    assert_eq!(number(sheet, "triangles") as usize, 2 * (w - 1) * (h - 1));
+    assert_eq!(number(sheet, "max_index") as usize, w * h - 1);
+    let at = |fields: &[&str], name: &str, i: usize| -> f64 {
+        let p = fields.iter().position(|f| *f == name).unwrap();
+        fields[p + 1 + i].parse().unwrap()
+    };
+    let half_x = (w as f64 / 2.0 - 0.5) * pixel_mm;
+    let half_y = (h as f64 / 2.0 - 0.5) * pixel_mm;
+    for (i, half) in [half_x, half_y].into_iter().enumerate() {
+        assert!((at(sheet, "min_mm", i) + half).abs() < 1e-6);
+        assert!((at(sheet, "max_mm", i) - half).abs() < 1e-6);
+    }
+    assert_eq!(at(sheet, "min_mm", 2) as f32, min_mm);
+    assert_eq!(at(sheet, "max_mm", 2) as f32, max_mm);
+    // Texel-centre UVs: (col + ½)/W, v up.
+    let uv = |i| at(sheet, "uv", i);
+    assert!((uv(0) - 0.5 / w as f64).abs() < 1e-6 && (uv(1) - 0.5 / h as f64).abs() < 1e-6);
+    assert!((uv(2) - (1.0 - 0.5 / w as f64)).abs() < 1e-6);
+    assert!(
+        number(sheet, "mean_color") > 10.0,
+        "vertex colours from the albedo"
+    );
+
+    // Step 4 with a 0.5 mm base: the Rust API's own mesh, and a bottom 0.5 mm below.
+    let solid = &lines[1];
+    let options = MeshOptions {
+        step: 4,
+        base_thickness_mm: Some(0.5),
+        ..MeshOptions::default()
+    };
+    let mesh = Mesh::from_height_field(height, Some(&expected.solution.albedo), &options).unwrap();
+    assert_eq!(number(solid, "vertices") as usize, mesh.positions_mm.len());
+    assert_eq!(number(solid, "triangles") as usize, mesh.triangles.len());
+    for axis in 0..3 {
+        let coordinate = mesh.positions_mm.iter().map(|p| p[axis]);
+        let lowest = coordinate.clone().fold(f32::INFINITY, f32::min);
+        let highest = coordinate.fold(f32::NEG_INFINITY, f32::max);
+        assert_eq!(at(solid, "min_mm", axis) as f32, lowest);
+        assert_eq!(at(solid, "max_mm", axis) as f32, highest);
+    }
+    // The solid's bottom lies 0.5 mm below its lowest sampled surface vertex.
+    let surface_vertices = (w - 1).div_ceil(4) + 1;
+    let surface_vertices = surface_vertices * ((h - 1).div_ceil(4) + 1);
+    let lowest_surface = mesh.positions_mm[..surface_vertices]
+        .iter()
+        .map(|p| p[2])
+        .fold(f32::INFINITY, f32::min);
+    assert!((at(solid, "min_mm", 2) - (lowest_surface as f64 - 0.5)).abs() < 1e-6);
+}
+
+fn check_statistics(output: &str, expected: &Reconstruction) {
+    let height =
+        microtexture_core::analyze::height_statistics(expected.height.heights_mm.as_slice());
+    let albedo =
+        microtexture_core::analyze::albedo_grey_statistics(expected.solution.albedo.as_slice());
+    for (name, stats) in [("height", height), ("albedo_grey", albedo)] {
+        let line = fields(output, &format!("stats {name}"));
+        assert_eq!(number(&line, "mean"), stats.mean, "{name}");
+        assert_eq!(number(&line, "std_dev"), stats.std_dev, "{name}");
+        assert_eq!(number(&line, "skewness"), stats.skewness, "{name}");
+        assert_eq!(number(&line, "entropy_bits"), stats.entropy_bits, "{name}");
+        assert_eq!(number(&line, "range"), stats.histogram_range.0, "{name}");
+        assert_eq!(
+            number(&line, "count") as u64,
+            stats.histogram.iter().sum::<u64>()
+        );
+    }
+}
+
+#[test]
+fn c_misuse_gets_the_right_status_and_message() {
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("misuse", scratch.path());
+    // The sample with one image replaced by garbage.
+    let corrupt = scratch.path().join("corrupt");
+    std::fs::create_dir(&corrupt).unwrap();
+    for entry in std::fs::read_dir(twill_sample()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_file() {
+            std::fs::copy(&path, corrupt.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    std::fs::write(corrupt.join("led_3.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&twill_sample(), &corrupt, &out]);
+    // "misuse: N checks, 0 failures"
+    let summary = fields(&output, "misuse:");
+    assert_eq!(summary[2], "0", "{output}");
+    assert!(summary[0].parse::<usize>().unwrap() >= 60, "{output}");
+}
+
+#[test]
+fn c_concurrent_calls_on_one_capture_agree() {
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("threads", scratch.path());
+    let output = run(&exe, &[&twill_sample()]);
+    assert!(
+        output.contains("identical 1, own errors kept 1 1"),
+        "{output}"
+    );
+}
