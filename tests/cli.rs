@@ -828,4 +828,30 @@ fn bad_calibration_inputs_are_named() {
         "{e}"
     );
     assert!(!d.join("o").exists());
+
+    // Distant lights from one ball make a profile too, but only with a pixel size.
+    let lights = d.join("lights.json");
+    let calibration = d.join("lights-calibration.json");
+    let base = [
+        "calibrate",
+        "lights",
+        path(&ball),
+        "--out",
+        path(&calibration),
+        "--profile",
+        path(&lights),
+    ];
+    let e = failure_message(&base);
+    assert!(e.contains("--pixel-size-mm"), "{e}");
+    assert!(!calibration.exists() && !lights.exists());
+    microtexture_ok(&[&base[..], &["--pixel-size-mm", "0.015"]].concat());
+    microtexture_ok(&[
+        "reconstruct",
+        path(&white),
+        "--profile",
+        path(&lights),
+        "--out",
+        path(&d.join("o")),
+        "--quiet",
+    ]);
 }

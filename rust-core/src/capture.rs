@@ -6,8 +6,11 @@
 //! (distant: `[{"image", "direction": [x, y, z]}]`, unit within 1e-3, renormalised, z > 0),
 //! `ring` (`{"count", "radius_mm", "height_mm", "first_azimuth_deg", "images"}`, see
 //! [`crate::lights::Ring`]) or `point_lights` (calibrated LEDs:
-//! `[{"image", "position_mm": [x, y, z], "intensity"}]`, z > 0, intensity > 0, default 1), and an
-//! optional `dark` image subtracted from every image. Images are
+//! `[{"image", "position_mm": [x, y, z], "intensity"}]`, z > 0, intensity > 0, default 1), an
+//! optional `dark` image subtracted from every image, and an optional `flat_field`
+//! ([`crate::flatfield`]) dividing each image by its LED's gain after that. A device profile
+//! (`profile.json`, [`PROFILE_FORMAT`]) has the same fields and describes folders that hold
+//! only images ([`Capture::open_with_profile`]). Images are
 //! PNG, TIFF or JPEG, 8- or 16-bit (or 32-bit float RGB TIFF), grey or RGB (alpha is ignored),
 //! all of one size. Unknown fields produce warnings; wrong or missing ones produce an error naming the
 //! field and what was expected.
