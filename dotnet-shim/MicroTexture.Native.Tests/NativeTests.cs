@@ -1,0 +1,192 @@
+// NUnit 2.6 tests of MicroTexture.Native against the real libmicrotexture. The environment
+// names the shipped sample (MT_SAMPLE) and the folder where the CLI reconstructed it
+// (MT_CLI_OUTPUT); dotnet-shim/test-mono.sh sets both.
+using System;
+using System.IO;
+using System.Linq;
+using System.Threading;
+using MicroTexture.Native;
+using NUnit.Framework;
+
+namespace MicroTexture.Native.Tests
+{
+    [TestFixture]
+    public class NativeTests
+    {
+        private static string Sample => Required("MT_SAMPLE");
+        private static string CliOutput => Required("MT_CLI_OUTPUT");
+
+        private static string Required(string variable)
+        {
+            string value = Environment.GetEnvironmentVariable(variable);
+            if (string.IsNullOrEmpty(value))
+            {
+                Assert.Fail(variable + " is not set (run through dotnet-shim/test-mono.sh)");
+            }
+            return value;
+        }
+
+        [Test]
+        public void HeightEqualsTheClisHeightTiff()
+        {
+            float[] cli = BaselineTiff.ReadFloat32(Path.Combine(CliOutput, "height.tiff"), out int width, out int height);
+            using (var capture = Capture.Open(Sample))
+            using (var reconstruction = capture.Reconstruct())
+            {
+                Assert.AreEqual(width, reconstruction.Width);
+                Assert.AreEqual(height, reconstruction.Height);
+                float[] heights = reconstruction.CopyHeightMm();
+                Assert.AreEqual(cli.Length, heights.Length);
+                int differing = Enumerable.Range(0, cli.Length)
+                    .Count(i => BitConverter.ToInt32(BitConverter.GetBytes(cli[i]), 0)
+                                != BitConverter.ToInt32(BitConverter.GetBytes(heights[i]), 0));
+                Assert.AreEqual(0, differing, "heights differing from the CLI's height.tiff");
+                Assert.AreEqual(cli.Min(), reconstruction.HeightMinMm, 0.0);
+                Assert.AreEqual(cli.Max(), reconstruction.HeightMaxMm, 0.0);
+            }
+        }
+
+        [Test]
+        public void AMissingFolderRaisesTheLibrarysMessage()
+        {
+            var error = Assert.Throws<MicroTextureException>(() => Capture.Open("/nonexistent/microtexture-capture"));
+            Assert.AreEqual(Status.Io, error.Status);
+            Assert.AreEqual("/nonexistent/microtexture-capture: capture folder not found", error.Message);
+        }
+
+        [Test]
+        public void ACorruptManifestNamesTheField()
+        {
+            string folder = Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N"));
+            Directory.CreateDirectory(folder);
+            try
+            {
+                File.WriteAllText(Path.Combine(folder, "capture.json"),
+                    "{\"format\": \"microtexture-capture/1\", \"pixel_size_mm\": -2, \"encoding\": \"srgb\"}");
+                var error = Assert.Throws<MicroTextureException>(() => Capture.Open(folder));
+                Assert.AreEqual(Status.Manifest, error.Status);
+                StringAssert.Contains("field `pixel_size_mm`: expected a positive number in mm", error.Message);
+            }
+            finally
+            {
+                Directory.Delete(folder, true);
+            }
+        }
+
+        [Test]
+        public void MeshCountsAndExtentsFollowTheGrid()
+        {
+            using (var capture = Capture.Open(Sample))
+            using (var reconstruction = capture.Reconstruct())
+            {
+                MeshData mesh = reconstruction.BuildMesh(new MeshOptions { Step = 4 });
+                int w = reconstruction.Width, h = reconstruction.Height;
+                int columns = (w - 1 + 3) / 4 + 1, rows = (h - 1 + 3) / 4 + 1;
+                Assert.AreEqual(columns * rows, mesh.VertexCount);
+                Assert.AreEqual(2 * (columns - 1) * (rows - 1), mesh.TriangleCount);
+                Assert.AreEqual(mesh.VertexCount - 1, mesh.Triangles.Max());
+                double halfWidthMm = (w / 2.0 - 0.5) * reconstruction.PixelSizeMm;
+                float[] x = Enumerable.Range(0, mesh.VertexCount).Select(v => mesh.VerticesMm[3 * v]).ToArray();
+                Assert.AreEqual(-halfWidthMm, x.Min(), 1e-6);
+                Assert.AreEqual(halfWidthMm, x.Max(), 1e-6);
+                Assert.AreEqual(3 * mesh.VertexCount, mesh.Colors.Length);
+                Assert.IsTrue(mesh.Uvs.All(u => u > 0 && u < 1), "texel-centre UVs inside 0..1");
+                Assert.Throws<MicroTextureException>(() => reconstruction.BuildMesh(new MeshOptions { ReliefExaggeration = 0 }));
+            }
+        }
+
+        [Test]
+        public void CancellingStopsBetweenStages()
+        {
+            using (var capture = Capture.Open(Sample))
+            using (var cancel = new CancellationTokenSource())
+            {
+                var stages = new System.Collections.Generic.List<string>();
+                var error = Assert.Throws<MicroTextureException>(() => capture.Reconstruct(null, (fraction, stage) =>
+                {
+                    stages.Add(stage);
+                    cancel.Cancel();
+                }, cancel.Token));
+                Assert.AreEqual(Status.Cancelled, error.Status);
+                CollectionAssert.AreEqual(new[] { "solve" }, stages);
+            }
+        }
+
+        [Test]
+        public void StatisticsDescribeTheHeightInMm()
+        {
+            using (var capture = Capture.Open(Sample))
+            using (var reconstruction = capture.Reconstruct())
+            {
+                TextureStatistics stats = reconstruction.Statistics(TextureMap.HeightMm);
+                float[] heights = reconstruction.CopyHeightMm();
+                double mean = heights.Select(v => (double)v).Average();
+                Assert.AreEqual(mean, stats.Mean, 1e-12);
+                Assert.AreEqual(heights.Min(), stats.HistogramMin, 0.0);
+                Assert.AreEqual((ulong)heights.Length, stats.Histogram.Aggregate(0UL, (a, b) => a + b));
+                Assert.That(stats.EntropyBits, Is.InRange(0.0, 8.0));
+            }
+        }
+
+        [Test]
+        public void OutputsAreNotReplacedUnlessAsked()
+        {
+            string folder = Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N"));
+            try
+            {
+                using (var capture = Capture.Open(Sample))
+                using (var reconstruction = capture.Reconstruct())
+                {
+                    var coarse = new MeshOptions { Step = 8 };
+                    reconstruction.WriteOutputs(folder, mesh: coarse);
+                    Assert.IsTrue(File.Exists(Path.Combine(folder, "height.png")));
+                    var error = Assert.Throws<MicroTextureException>(() => reconstruction.WriteOutputs(folder, mesh: coarse));
+                    Assert.AreEqual(Status.OutputExists, error.Status);
+                    reconstruction.WriteOutputs(folder, mesh: coarse, replace: true);
+                }
+            }
+            finally
+            {
+                if (Directory.Exists(folder))
+                {
+                    Directory.Delete(folder, true);
+                }
+            }
+        }
+
+        [Test]
+        public void DisposingFreesTheNativeMemory()
+        {
+            // Each round holds ~20 MB of native memory (images, maps, mesh): without the frees
+            // 40 rounds would grow the process by several hundred MB.
+            long afterWarmUp = 0;
+            for (int round = 0; round < 40; ++round)
+            {
+                using (var capture = Capture.Open(Sample))
+                using (var reconstruction = capture.Reconstruct())
+                {
+                    reconstruction.BuildMesh(new MeshOptions { Step = 4 });
+                }
+                if (round == 4)
+                {
+                    afterWarmUp = ResidentBytes();
+                }
+            }
+            long growth = ResidentBytes() - afterWarmUp;
+            Assert.Less(growth, 40L << 20, "resident memory grew by " + (growth >> 20) + " MiB over 35 rounds");
+
+            var disposed = Capture.Open(Sample);
+            disposed.Dispose();
+            Assert.Throws<ObjectDisposedException>(() => disposed.Reconstruct());
+        }
+
+        /// <summary>VmRSS of this process (Linux).</summary>
+        private static long ResidentBytes()
+        {
+            GC.Collect();
+            GC.WaitForPendingFinalizers();
+            string line = File.ReadAllLines("/proc/self/status").First(l => l.StartsWith("VmRSS:"));
+            return long.Parse(line.Split(new[] { ' ', '\t' }, StringSplitOptions.RemoveEmptyEntries)[1]) * 1024;
+        }
+    }
+}

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Builds MicroTexture.Native and its NUnit tests with Mono's mcs, runs them with NUnit 2.6's
+# nunit-console against the real libmicrotexture.so, and type-checks MicroTexture.Grasshopper
+# against the compile-only stubs. Prints "N passed, N failed" for the tests.
+#
+# usage: dotnet-shim/test-mono.sh TARGET_DIR CLI_OUTPUT
+#   TARGET_DIR  holds libmicrotexture.so (e.g. target/release)
+#   CLI_OUTPUT  the folder where `microtexture reconstruct samples/twill` wrote its outputs
+set -euo pipefail
+shim="$(cd "$(dirname "$0")" && pwd)"
+root="$(dirname "$shim")"
+target="$(cd "$1" && pwd)"
+cli_output="$(cd "$2" && pwd)"
+out="$target/dotnet-shim"
+rm -rf "$out" && mkdir -p "$out"
+csc=(mcs -langversion:7.2 -warn:4 -warnaserror -nologo)
+nunit_framework="$(ls /usr/lib/cli/nunit.framework-2.6*/nunit.framework.dll | head -n 1)"
+
+"${csc[@]}" -target:library -out:"$out/MicroTexture.Native.dll" -recurse:"$shim/MicroTexture.Native/*.cs"
+"${csc[@]}" -target:library -out:"$out/MicroTexture.Native.Tests.dll" -r:"$out/MicroTexture.Native.dll" \
+    -r:"$nunit_framework" -recurse:"$shim/MicroTexture.Native.Tests/*.cs"
+
+if [ -d "$shim/MicroTexture.Grasshopper" ]; then
+    "$shim/typecheck-grasshopper.sh" "$out"
+fi
+
+cp "$target/libmicrotexture.so" "$out/"
+cp "$nunit_framework" "$out/"
+cd "$out"
+status=0
+MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" LD_LIBRARY_PATH="$out" \
+    nunit-console -nologo -noshadow -xml="$out/nunit-result.xml" "$out/MicroTexture.Native.Tests.dll" \
+    > "$out/nunit-console.log" 2>&1 || status=$?
+python3 - "$out/nunit-result.xml" <<'PY' || { cat "$out/nunit-console.log"; exit 1; }
+import sys, xml.etree.ElementTree as ET
+root = ET.parse(sys.argv[1]).getroot()
+cases = root.iter("test-case")
+executed = [c for c in cases if c.get("executed") == "True"]
+failed = [c for c in executed if c.get("success") != "True"]
+for case in failed:
+    message = case.find("failure/message")
+    print("FAILED", case.get("name"), (message.text or "").strip() if message is not None else "")
+print(f"NUnit: {len(executed) - len(failed)} passed, {len(failed)} failed")
+sys.exit(1 if failed or not executed else 0)
+PY
+exit $status
