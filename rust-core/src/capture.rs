@@ -873,6 +873,8 @@ impl Capture {
     /// `row` for every light, one slice per colour channel (grey images repeat their value in all
     /// three): light `k` fills `out[c][k·n .. (k+1)·n]` with `n = columns.len()`.
     pub fn linear_rows(&self, row: usize, columns: Range<usize>, out: [&mut [f32]; 3]) {
+        // Dark and flat-field corrections work on pieces of this many columns (stack buffers).
+        const PIECE: usize = 64;
         let n = columns.len();
         let [red, green, blue] = out;
         let lights = red
@@ -883,7 +885,6 @@ impl Capture {
             self.linearizer.row(frame, row, columns.clone(), [r, g, b]);
         }
         if let Some(dark) = &self.dark {
-            const PIECE: usize = 64;
             let mut dark_piece = [[0f32; PIECE]; 3];
             for start in (0..n).step_by(PIECE) {
                 let len = PIECE.min(n - start);
@@ -908,9 +909,18 @@ impl Capture {
             }
         }
         if let Some(correction) = &self.flat_field {
-            for channel in [red, green, blue] {
-                for (k, light) in channel.chunks_exact_mut(n).enumerate() {
-                    correction.divide(k, row, columns.clone(), light);
+            let mut inverse = [0f32; PIECE];
+            for start in (0..n).step_by(PIECE) {
+                let len = PIECE.min(n - start);
+                let first = columns.start + start;
+                for k in 0..self.frames.len() {
+                    correction.inverse_gains(k, row, first..first + len, &mut inverse[..len]);
+                    let span = k * n + start..k * n + start + len;
+                    for channel in [&mut *red, &mut *green, &mut *blue] {
+                        for (v, g) in channel[span.clone()].iter_mut().zip(&inverse) {
+                            *v *= g;
+                        }
+                    }
                 }
             }
         }

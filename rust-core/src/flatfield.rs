@@ -404,14 +404,14 @@ impl Correction {
         &self.field
     }
 
-    /// Divides `values`, the columns `columns` of image row `row` under LED `k`, by the gain.
-    pub fn divide(&self, k: usize, row: usize, columns: Range<usize>, values: &mut [f32]) {
+    /// Writes `1 / gain` of LED `k` at the columns `columns` of image row `row` into `out`.
+    pub fn inverse_gains(&self, k: usize, row: usize, columns: Range<usize>, out: &mut [f32]) {
         let terms = self.field.degree + 1;
         let poly = self.field.row_polynomial(k, row);
         let basis = &self.column_basis[columns.start * terms..columns.end * terms];
-        for (v, pu) in values.iter_mut().zip(basis.chunks_exact(terms)) {
+        for (v, pu) in out.iter_mut().zip(basis.chunks_exact(terms)) {
             let gain: f64 = pu.iter().zip(&poly).map(|(p, c)| p * c).sum();
-            *v = (f64::from(*v) / gain) as f32;
+            *v = (1.0 / gain) as f32;
         }
     }
 }
@@ -536,9 +536,11 @@ mod tests {
         };
         let mut ratios = Vec::new();
         for (k, image) in white.iter().enumerate() {
+            let mut inverse = vec![0f32; W];
             for row in 0..H {
                 let mut values = image[row * W..(row + 1) * W].to_vec();
-                correction.divide(k, row, 0..W, &mut values[..]);
+                correction.inverse_gains(k, row, 0..W, &mut inverse);
+                values.iter_mut().zip(&inverse).for_each(|(v, g)| *v *= g);
                 for (col, v) in values.iter().enumerate() {
                     let (x, y) = plane.position_mm(col, row);
                     ratios.push(f64::from(*v) / model.irradiance(k, x, y).z);
