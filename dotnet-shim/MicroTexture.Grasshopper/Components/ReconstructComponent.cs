@@ -1,0 +1,129 @@
+using System;
+using System.IO;
+using System.Threading.Tasks;
+using Grasshopper.Kernel;
+using MicroTexture.Native;
+
+namespace MicroTexture.Grasshopper.Components
+{
+    /// <summary>Capture folder → reconstruction, its maps written beside it. Runs as a task.</summary>
+    public class ReconstructComponent : GH_TaskCapableComponent<ReconstructComponent.Result>
+    {
+        public sealed class Result
+        {
+            public Scan Scan;
+            public Exception Error;
+        }
+
+        public ReconstructComponent()
+            : base("Reconstruct", "Recon",
+                "Reconstructs normals, albedo and height (mm) from a capture folder (capture.json) and writes the maps.",
+                Tab.Name, Tab.Scan)
+        {
+        }
+
+        public override Guid ComponentGuid => new Guid("B1F4E1A2-6C0D-4F7B-8E0A-5D9C3A7E2F10");
+        protected override System.Drawing.Bitmap Icon => Tab.Icon("Reconstruct");
+
+        protected override void RegisterInputParams(GH_InputParamManager pManager)
+        {
+            pManager.AddTextParameter("Capture", "C", "Capture folder holding capture.json and one image per LED", GH_ParamAccess.item);
+            pManager.AddTextParameter("Output", "O", "Folder for the maps and meshes (default: CAPTURE/microtexture)", GH_ParamAccess.item);
+            pManager[1].Optional = true;
+            pManager.AddTextParameter("Integration", "I", "poisson or frankot-chellappa (textures that tile)", GH_ParamAccess.item, "poisson");
+            pManager.AddBooleanParameter("Replace", "R", "Replace outputs that exist already", GH_ParamAccess.item, false);
+        }
+
+        protected override void RegisterOutputParams(GH_OutputParamManager pManager)
+        {
+            pManager.AddGenericParameter("Scan", "S", "The reconstruction, for the other MicroTexture components", GH_ParamAccess.item);
+            pManager.AddTextParameter("Normals", "N", "normals.png: OpenGL normal map (+Y up)", GH_ParamAccess.item);
+            pManager.AddTextParameter("Albedo", "A", "albedo.png: colour without shading (sRGB)", GH_ParamAccess.item);
+            pManager.AddTextParameter("Height", "H", "height.png: 16-bit height, black and white points from Displacement Map", GH_ParamAccess.item);
+        }
+
+        protected override void SolveInstance(IGH_DataAccess DA)
+        {
+            if (InPreSolve)
+            {
+                Request request = Read(DA);
+                if (request != null)
+                {
+                    TaskList.Add(Task.Run(() => Run(request), CancelToken));
+                }
+                return;
+            }
+            if (!GetSolveResults(DA, out Result result))
+            {
+                Request request = Read(DA);
+                if (request == null)
+                {
+                    return;
+                }
+                result = Run(request);
+            }
+            if (result.Error != null)
+            {
+                Tab.Report(this, result.Error);
+                return;
+            }
+            Scan scan = result.Scan;
+            Message = scan.Reconstruction.Width + "×" + scan.Reconstruction.Height;
+            DA.SetData(0, new ScanGoo(scan));
+            DA.SetData(1, scan.MapPath("normals.png"));
+            DA.SetData(2, scan.MapPath("albedo.png"));
+            DA.SetData(3, scan.MapPath("height.png"));
+        }
+
+        private sealed class Request
+        {
+            public string Capture, Output;
+            public Integration Integration;
+            public bool Replace;
+        }
+
+        private Request Read(IGH_DataAccess DA)
+        {
+            var request = new Request();
+            string integration = "poisson";
+            if (!DA.GetData(0, ref request.Capture))
+            {
+                return null;
+            }
+            if (!DA.GetData(1, ref request.Output))
+            {
+                request.Output = Path.Combine(request.Capture, "microtexture");
+            }
+            DA.GetData(2, ref integration);
+            DA.GetData(3, ref request.Replace);
+            switch (integration)
+            {
+                case "poisson": request.Integration = Integration.Poisson; break;
+                case "frankot-chellappa": request.Integration = Integration.FrankotChellappa; break;
+                default:
+                    AddRuntimeMessage(GH_RuntimeMessageLevel.Error,
+                        "Integration: unknown method `" + integration + "`; expected poisson or frankot-chellappa");
+                    return null;
+            }
+            return request;
+        }
+
+        private Result Run(Request request)
+        {
+            try
+            {
+                using (var capture = Capture.Open(request.Capture))
+                {
+                    var options = new ReconstructOptions { Integration = request.Integration };
+                    var reconstruction = capture.Reconstruct(options, null, CancelToken);
+                    reconstruction.WriteOutputs(request.Output, replace: request.Replace);
+                    return new Result { Scan = new Scan(reconstruction, request.Output) };
+                }
+            }
+            catch (Exception error)
+            {
+                return new Result { Error = error };
+            }
+        }
+    }
+}
