@@ -5,22 +5,16 @@ namespace MicroTexture.Grasshopper.Components
 {
     /// <summary>Scan → 16-bit height image and its black/white points in model units, for
     /// Rhino's displacement or a PBR material's height channel.</summary>
-    public class DisplacementMapComponent : GH_Component
+    public class DisplacementMapComponent : ScanComponent
     {
         public DisplacementMapComponent()
             : base("Displacement Map", "Disp",
-                "The scan's 16-bit height image with the heights of its black and white points in model units.",
-                Tab.Name, Tab.Scan)
+                "The scan's 16-bit height image with the heights of its black and white points in model units.")
         {
         }
 
         public override Guid ComponentGuid => new Guid("4E8B1C57-9A3D-4D62-B0F7-71C2A5E9D834");
         protected override System.Drawing.Bitmap Icon => Tab.Icon("DisplacementMap");
-
-        protected override void RegisterInputParams(GH_InputParamManager pManager)
-        {
-            pManager.AddGenericParameter("Scan", "S", "A scan from Reconstruct", GH_ParamAccess.item);
-        }
 
         protected override void RegisterOutputParams(GH_OutputParamManager pManager)
         {
@@ -29,24 +23,12 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddNumberParameter("White", "W", "Height of white (65535) in model units", GH_ParamAccess.item);
         }
 
-        protected override void SolveInstance(IGH_DataAccess DA)
+        protected override void Solve(IGH_DataAccess DA, Scan scan)
         {
-            ScanGoo scan = null;
-            if (!DA.GetData(0, ref scan) || !scan.IsValid)
-            {
-                return;
-            }
-            try
-            {
-                double unitsPerMm = Tab.ModelUnitsPerMm();
-                DA.SetData(0, scan.Value.MapPath("height.png"));
-                DA.SetData(1, scan.Value.Reconstruction.HeightMinMm * unitsPerMm);
-                DA.SetData(2, scan.Value.Reconstruction.HeightMaxMm * unitsPerMm);
-            }
-            catch (Exception error)
-            {
-                Tab.Report(this, error);
-            }
+            double unitsPerMm = Tab.ModelUnitsPerMm();
+            DA.SetData(0, scan.MapPath("height.png"));
+            DA.SetData(1, scan.Reconstruction.HeightMinMm * unitsPerMm);
+            DA.SetData(2, scan.Reconstruction.HeightMaxMm * unitsPerMm);
         }
     }
 }

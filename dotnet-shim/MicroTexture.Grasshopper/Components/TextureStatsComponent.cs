@@ -5,22 +5,16 @@ using MicroTexture.Native;
 namespace MicroTexture.Grasshopper.Components
 {
     /// <summary>Scan → histogram-moment texture statistics of the height (mm) and albedo.</summary>
-    public class TextureStatsComponent : GH_Component
+    public class TextureStatsComponent : ScanComponent
     {
         public TextureStatsComponent()
             : base("Texture Stats", "Stats",
-                "Texture descriptors of the height (mm) and of the grey albedo: mean, standard deviation, skewness, uniformity, entropy.",
-                Tab.Name, Tab.Scan)
+                "Texture descriptors of the height (mm) and of the grey albedo: standard deviation, skewness, uniformity, entropy.")
         {
         }
 
         public override Guid ComponentGuid => new Guid("9D3F6A80-5B2E-4E19-8C4A-06B7E1F2A945");
         protected override System.Drawing.Bitmap Icon => Tab.Icon("TextureStats");
-
-        protected override void RegisterInputParams(GH_InputParamManager pManager)
-        {
-            pManager.AddGenericParameter("Scan", "S", "A scan from Reconstruct", GH_ParamAccess.item);
-        }
 
         protected override void RegisterOutputParams(GH_OutputParamManager pManager)
         {
@@ -31,27 +25,15 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddNumberParameter("Albedo entropy bits", "Ae", "Entropy of the grey albedo histogram, bits", GH_ParamAccess.item);
         }
 
-        protected override void SolveInstance(IGH_DataAccess DA)
+        protected override void Solve(IGH_DataAccess DA, Scan scan)
         {
-            ScanGoo scan = null;
-            if (!DA.GetData(0, ref scan) || !scan.IsValid)
-            {
-                return;
-            }
-            try
-            {
-                TextureStatistics height = scan.Value.Reconstruction.Statistics(TextureMap.HeightMm);
-                TextureStatistics albedo = scan.Value.Reconstruction.Statistics(TextureMap.AlbedoGrey);
-                DA.SetData(0, height.StdDev);
-                DA.SetData(1, height.Skewness);
-                DA.SetData(2, height.EntropyBits);
-                DA.SetData(3, albedo.Uniformity);
-                DA.SetData(4, albedo.EntropyBits);
-            }
-            catch (Exception error)
-            {
-                Tab.Report(this, error);
-            }
+            TextureStatistics height = scan.Reconstruction.Statistics(TextureMap.HeightMm);
+            TextureStatistics albedo = scan.Reconstruction.Statistics(TextureMap.AlbedoGrey);
+            DA.SetData(0, height.StdDev);
+            DA.SetData(1, height.Skewness);
+            DA.SetData(2, height.EntropyBits);
+            DA.SetData(3, albedo.Uniformity);
+            DA.SetData(4, albedo.EntropyBits);
         }
     }
 }
