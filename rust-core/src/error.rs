@@ -16,6 +16,10 @@ pub enum Error {
     /// The light set cannot determine a normal (fewer than 3 lights, rank < 3, ill-conditioned).
     #[error("degenerate light set: {0}")]
     DegenerateLights(String),
+    /// A data file (MAT-file, `.npy` array, a benchmark's text tables) is malformed or lacks
+    /// what is expected of it.
+    #[error("{}: {message}", path.display())]
+    Format { path: PathBuf, message: String },
     /// A caller-supplied parameter is out of range.
     #[error("invalid {name}: {message}")]
     Parameter { name: &'static str, message: String },
@@ -29,6 +33,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A device (LED ring, camera) failed, answered wrongly or not at all.
+    #[error("{device}: {message}")]
+    Device { device: String, message: String },
     /// The caller asked to stop between stages.
     #[error("cancelled")]
     Cancelled,
