@@ -3,6 +3,7 @@
 
 mod bench;
 mod calibrate;
+mod eval;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -37,6 +38,8 @@ enum Command {
     Synth(SynthArgs),
     /// Time each stage on synthetic inputs against a numpy/scipy baseline.
     Bench(bench::BenchArgs),
+    /// Mean angular error and solve time of every solver on DiLiGenT (and bunny) objects.
+    EvalDiligent(eval::EvalArgs),
     /// Calibrate the device.
     #[command(subcommand)]
     Calibrate(calibrate::CalibrateCommand),
@@ -92,6 +95,7 @@ fn main() -> ExitCode {
         Command::Reconstruct(args) => run_reconstruct(args),
         Command::Synth(args) => run_synth(args),
         Command::Bench(args) => bench::run(args),
+        Command::EvalDiligent(args) => eval::run(args),
         Command::Calibrate(command) => calibrate::run(command),
     };
     match result {

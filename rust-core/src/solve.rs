@@ -17,16 +17,57 @@
 //! δ above the calibrated plane sees its normals tilted radially in proportion to δ (≈ 0.07° at
 //! the corners of a 9.6 mm field for δ = 0.03 mm with the 20 mm ring), which integrates to a dome.
 //!
+//! [`Solver::Robust`] ([`robust`]) instead fits each pixel to the observations it keeps after
+//! rejecting shadows and highlights. Both report per pixel how many observations the fit kept
+//! and a confidence in 0..=1 ([`confidence`]), which the integrator uses as weights.
+//!
 //! Arithmetic is f32 in structure-of-arrays rows (one row of pixels per task, lights outermost)
 //! so the per-pixel work vectorises; the 3 × 3 systems are solved by the adjugate, which is exact
 //! to f32 rounding for the accepted condition numbers (≤ 100, see [`crate::lights`]).
+
+use std::ops::Range;
 
 use nalgebra::{Dyn, OMatrix, U3};
 use rayon::prelude::*;
 
 use crate::capture::{luminance, Capture};
+use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::lights::LightModel;
+
+pub mod robust;
+
+/// Which photometric-stereo estimator solves each pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Solver {
+    /// Least squares over all observations (Woodham 1980); the baseline.
+    #[default]
+    LeastSquares,
+    /// Shadows and highlights rejected per pixel, then least squares on the rest ([`robust`]).
+    Robust,
+}
+
+impl Solver {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Solver::LeastSquares => "least-squares",
+            Solver::Robust => "robust",
+        }
+    }
+
+    /// Every solver, baseline first.
+    pub const ALL: [Solver; 2] = [Solver::LeastSquares, Solver::Robust];
+}
+
+impl std::str::FromStr for Solver {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        Solver::ALL
+            .into_iter()
+            .find(|solver| solver.as_str() == s)
+            .ok_or_else(|| format!("unknown solver `{s}`: expected `least-squares` or `robust`"))
+    }
+}
 
 /// Per-pixel result of a photometric-stereo solve.
 #[derive(Debug, Clone)]
@@ -35,8 +76,29 @@ pub struct Solution {
     pub normals: Grid<[f32; 3]>,
     /// Linear RGB albedo, relative to unit irradiance.
     pub albedo: Grid<[f32; 3]>,
-    /// RMS fit residual of the luminance, linear units.
+    /// RMS fit residual of the luminance over the kept observations, linear units.
     pub residual: Grid<f32>,
+    /// Number of observations (lights) the fit kept; 0 outside the mask.
+    pub kept: Grid<u16>,
+    /// Trust in the normal, 0..=1 ([`confidence`]); 0 outside the mask.
+    pub confidence: Grid<f32>,
+}
+
+/// Relative RMS residual (residual over grey albedo) at which [`confidence`] halves.
+pub const CONFIDENCE_RESIDUAL: f32 = 0.05;
+
+/// The confidence of a pixel's normal from its fit: `redundancy · 1/(1 + (e/0.05)²)` with `e`
+/// the RMS residual of the kept observations relative to the grey albedo and
+/// `redundancy = min(1, (kept − 3)/3)` — a fit of 3 observations is exact whatever the data, so
+/// it proves nothing; 3 spare observations make the residual a fair check.
+pub fn confidence(kept: f32, rms_residual: f32, grey_albedo: f32) -> f32 {
+    let redundancy = ((kept - 3.0) / 3.0).clamp(0.0, 1.0);
+    let relative = if grey_albedo > MIN_SCALED_NORMAL {
+        rms_residual / (CONFIDENCE_RESIDUAL * grey_albedo)
+    } else {
+        f32::INFINITY
+    };
+    redundancy / (1.0 + relative * relative)
 }
 
 /// Pixels per block of a row: K lights × BLOCK pixels of work space fit in the L1 cache.
@@ -47,7 +109,47 @@ const MIN_SCALED_NORMAL: f32 = 1e-9;
 
 /// Least-squares (Woodham) solve of every pixel of `capture`.
 pub fn least_squares(capture: &Capture) -> Solution {
-    solve_all(capture, Kernel::Fastest)
+    solve_all(capture, Solver::LeastSquares, None, Kernel::Fastest)
+}
+
+/// Solves the pixels of `capture` inside `mask` (all pixels if `None`) with `solver`; pixels
+/// outside get the normal (0, 0, 1) and zero albedo, residual, kept count and confidence.
+pub fn solve(capture: &Capture, solver: Solver, mask: Option<&Grid<bool>>) -> Result<Solution> {
+    if let Some(mask) = mask {
+        if (mask.width(), mask.height()) != (capture.width(), capture.height()) {
+            return Err(Error::parameter(
+                "mask",
+                format!(
+                    "is {}×{} pixels, but the capture is {}×{}",
+                    mask.width(),
+                    mask.height(),
+                    capture.width(),
+                    capture.height()
+                ),
+            ));
+        }
+    }
+    Ok(solve_all(capture, solver, mask, Kernel::Fastest))
+}
+
+/// The runs of consecutive columns of `row` inside the mask.
+fn masked_runs(mask: Option<&Grid<bool>>, row: usize, width: usize) -> Vec<Range<usize>> {
+    let Some(mask) = mask else {
+        return vec![0..width];
+    };
+    let mut runs = Vec::new();
+    let mut start = None;
+    for (col, &inside) in mask.row(row).iter().chain([&false]).enumerate() {
+        match (inside, start) {
+            (true, None) => start = Some(col),
+            (false, Some(first)) => {
+                runs.push(first..col);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    runs
 }
 
 /// Which compilation of the block kernel to run.
@@ -60,7 +162,12 @@ enum Kernel {
     Baseline,
 }
 
-fn solve_all(capture: &Capture, kernel: Kernel) -> Solution {
+fn solve_all(
+    capture: &Capture,
+    solver: Solver,
+    mask: Option<&Grid<bool>>,
+    kernel: Kernel,
+) -> Solution {
     let (width, height) = (capture.width(), capture.height());
     let model = capture.manifest().light_model();
     let plane = capture.plane();
@@ -69,36 +176,47 @@ fn solve_all(capture: &Capture, kernel: Kernel) -> Solution {
         .collect();
     let lighting = Lighting::new(&model);
 
-    let mut normals = vec![[0f32; 3]; width * height];
-    let mut albedo = vec![[0f32; 3]; width * height];
-    let mut residual = vec![0f32; width * height];
-    // Rows in parallel; each row in blocks of columns whose work space stays in the L1 cache.
+    let cells = width * height;
+    let mut normals = vec![[0f32, 0.0, 1.0]; cells];
+    let mut albedo = vec![[0f32; 3]; cells];
+    let mut residual = vec![0f32; cells];
+    let mut kept = vec![0u16; cells];
+    let mut confidence = vec![0f32; cells];
+    // Rows in parallel; each run of masked columns in blocks whose work space stays in the L1
+    // cache.
     normals
         .par_chunks_mut(width)
         .zip(albedo.par_chunks_mut(width))
         .zip(residual.par_chunks_mut(width))
+        .zip(kept.par_chunks_mut(width))
+        .zip(confidence.par_chunks_mut(width))
         .enumerate()
         .for_each_init(
             || BlockWork::new(&lighting, BLOCK.min(width)),
-            |work, (row, ((normal_row, albedo_row), residual_row))| {
+            |work, (row, ((((normal_row, albedo_row), residual_row), kept_row), confidence_row))| {
                 let y_mm = plane.position_mm(0, row).1 as f32;
-                for start in (0..width).step_by(BLOCK) {
-                    let columns = start..(start + BLOCK).min(width);
-                    capture.linear_rows(row, columns.clone(), work.loaded(columns.len()));
-                    let out = BlockOutput {
-                        normals: &mut normal_row[columns.clone()],
-                        albedo: &mut albedo_row[columns.clone()],
-                        residual: &mut residual_row[columns.clone()],
-                    };
-                    work.process(&lighting, &columns_mm[columns], y_mm, out, kernel);
+                for run in masked_runs(mask, row, width) {
+                    for start in run.clone().step_by(BLOCK) {
+                        let columns = start..(start + BLOCK).min(run.end);
+                        capture.linear_rows(row, columns.clone(), work.loaded(columns.len()));
+                        let out = BlockOutput {
+                            normals: &mut normal_row[columns.clone()],
+                            albedo: &mut albedo_row[columns.clone()],
+                            residual: &mut residual_row[columns.clone()],
+                            kept: &mut kept_row[columns.clone()],
+                            confidence: &mut confidence_row[columns.clone()],
+                        };
+                        work.process(&lighting, solver, &columns_mm[columns], y_mm, out, kernel);
+                    }
                 }
             },
         );
-    let grid = |data| Grid::from_vec(width, height, data).expect("sized");
     Solution {
-        normals: grid(normals),
-        albedo: grid(albedo),
+        normals: Grid::from_vec(width, height, normals).expect("sized"),
+        albedo: Grid::from_vec(width, height, albedo).expect("sized"),
         residual: Grid::from_vec(width, height, residual).expect("sized"),
+        kept: Grid::from_vec(width, height, kept).expect("sized"),
+        confidence: Grid::from_vec(width, height, confidence).expect("sized"),
     }
 }
 
@@ -170,6 +288,8 @@ struct BlockOutput<'a> {
     normals: &'a mut [[f32; 3]],
     albedo: &'a mut [[f32; 3]],
     residual: &'a mut [f32],
+    kept: &'a mut [u16],
+    confidence: &'a mut [f32],
 }
 
 /// Structure-of-arrays work space for one row: index `k * width + col`.
@@ -178,6 +298,8 @@ struct BlockWork {
     count: usize,
     distant_vectors: Option<Vec<[f32; 3]>>,
     intensity: Vec<f32>,
+    /// Weight of every observation in the fit (1 for least squares; see [`robust`]).
+    weights: Vec<f32>,
     /// Irradiance vector components of every light at every pixel of the row.
     s: [Vec<f32>; 3],
     g: [Vec<f32>; 3],
@@ -187,8 +309,8 @@ struct BlockWork {
     /// Linear RGB of every light at every pixel, one array per channel.
     channels: [Vec<f32>; 3],
     /// Per-pixel sums and values of the fit: squared residual, shading energy, normal, colour,
-    /// and 1 where the pixel is lit (0 where `|g|` vanished).
-    sums: [Vec<f32>; 9],
+    /// 1 where the pixel is lit (0 where `|g|` vanished), the total weight, and `|g|`.
+    sums: [Vec<f32>; 11],
 }
 
 impl BlockWork {
@@ -203,12 +325,13 @@ impl BlockWork {
             count,
             distant_vectors,
             intensity: Vec::new(),
+            weights: Vec::new(),
             s: [(); 3].map(|_| Vec::new()),
             g: [(); 3].map(|_| vec![0f32; width]),
             gram: [(); 6].map(|_| vec![0f32; width]),
             rhs: [(); 3].map(|_| vec![0f32; width]),
             channels: [(); 3].map(|_| Vec::new()),
-            sums: [(); 9].map(|_| vec![0f32; width]),
+            sums: [(); 11].map(|_| vec![0f32; width]),
         };
         work.set_width(width);
         work
@@ -223,6 +346,7 @@ impl BlockWork {
         self.width = width;
         let cells = self.count * width;
         self.intensity.resize(cells, 0.0);
+        self.weights.resize(cells, 0.0);
         for v in self.s.iter_mut().chain(&mut self.channels) {
             v.resize(cells, 0.0);
         }
@@ -246,6 +370,7 @@ impl BlockWork {
     fn process(
         &mut self,
         lighting: &Lighting,
+        solver: Solver,
         xs: &[f32],
         y: f32,
         out: BlockOutput,
@@ -254,10 +379,9 @@ impl BlockWork {
         #[cfg(target_arch = "x86_64")]
         if kernel == Kernel::Fastest && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the running CPU supports AVX2 (checked just above).
-            return unsafe { self.process_avx2(lighting, xs, y, out) };
+            return unsafe { self.process_avx2(lighting, solver, xs, y, out) };
         }
-        self.solve_block(lighting, xs, y);
-        self.fit_block(out);
+        self.solve_and_fit(lighting, solver, xs, y, out);
     }
 
     /// [`BlockWork::process`] compiled for AVX2: 8 lanes instead of SSE2's 4. The arithmetic is
@@ -265,22 +389,76 @@ impl BlockWork {
     /// bit-identical results.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn process_avx2(&mut self, lighting: &Lighting, xs: &[f32], y: f32, out: BlockOutput) {
-        self.solve_block(lighting, xs, y);
+    unsafe fn process_avx2(
+        &mut self,
+        lighting: &Lighting,
+        solver: Solver,
+        xs: &[f32],
+        y: f32,
+        out: BlockOutput,
+    ) {
+        self.solve_and_fit(lighting, solver, xs, y, out);
+    }
+
+    #[inline(always)]
+    fn solve_and_fit(
+        &mut self,
+        lighting: &Lighting,
+        solver: Solver,
+        xs: &[f32],
+        y: f32,
+        out: BlockOutput,
+    ) {
+        self.prepare_block(lighting, xs, y);
+        match solver {
+            Solver::LeastSquares => {
+                self.weights.fill(1.0);
+                self.solve_least_squares(lighting);
+            }
+            Solver::Robust => self.solve_robust(),
+        }
         self.fit_block(out);
     }
 
-    /// Computes the least-squares `g` of each pixel of the loaded block.
+    /// Luminances of the loaded block and, for near-field LEDs, the irradiance vectors of every
+    /// light at every pixel (distant lights' are constant, filled by [`BlockWork::set_width`]).
     #[inline(always)]
-    fn solve_block(&mut self, lighting: &Lighting, xs: &[f32], y: f32) {
+    fn prepare_block(&mut self, lighting: &Lighting, xs: &[f32], y: f32) {
         let w = self.width;
         let [red, green, blue] = &self.channels;
         for (((i, r), g), b) in self.intensity.iter_mut().zip(red).zip(green).zip(blue) {
             *i = luminance([*r, *g, *b]);
         }
-        let [gx, gy, gz] = &mut self.g;
+        if let Lighting::Point { positions } = lighting {
+            let [sx, sy, sz] = &mut self.s;
+            let xs = &xs[..w];
+            for (k, (p, scale)) in positions.iter().enumerate() {
+                let range = k * w..(k + 1) * w;
+                let (sx, sy, sz) = (
+                    &mut sx[range.clone()],
+                    &mut sy[range.clone()],
+                    &mut sz[range],
+                );
+                let (dy, dz) = (p[1] - y, p[2]);
+                for col in 0..w {
+                    let dx = p[0] - xs[col];
+                    let d2 = dx * dx + dy * dy + dz * dz;
+                    let f = scale / (d2 * d2.sqrt());
+                    sx[col] = dx * f;
+                    sy[col] = dy * f;
+                    sz[col] = dz * f;
+                }
+            }
+        }
+    }
+
+    /// Computes the least-squares `g` of each pixel of the prepared block.
+    #[inline(always)]
+    fn solve_least_squares(&mut self, lighting: &Lighting) {
+        let w = self.width;
         match lighting {
             Lighting::Distant { pseudo_inverse, .. } => {
+                let [gx, gy, gz] = &mut self.g;
                 let (gx, gy, gz) = (&mut gx[..w], &mut gy[..w], &mut gz[..w]);
                 gx.fill(0.0);
                 gy.fill(0.0);
@@ -294,74 +472,77 @@ impl BlockWork {
                     }
                 }
             }
-            Lighting::Point { positions } => {
-                let [sx, sy, sz] = &mut self.s;
-                let [m0, m1, m2, m3, m4, m5] = &mut self.gram;
-                let [b0, b1, b2] = &mut self.rhs;
-                // Slices of one length let the compiler drop bounds checks and vectorise.
-                let (m0, m1, m2, m3, m4, m5) = (
-                    &mut m0[..w],
-                    &mut m1[..w],
-                    &mut m2[..w],
-                    &mut m3[..w],
-                    &mut m4[..w],
-                    &mut m5[..w],
-                );
-                let (b0, b1, b2, xs) = (&mut b0[..w], &mut b1[..w], &mut b2[..w], &xs[..w]);
-                for v in [
-                    &mut *m0, &mut *m1, &mut *m2, &mut *m3, &mut *m4, &mut *m5, &mut *b0, &mut *b1,
-                    &mut *b2,
-                ] {
-                    v.fill(0.0);
-                }
-                // Normal equations Σ s sᵀ (6 distinct entries) and Σ s I, per pixel.
-                for (k, (p, scale)) in positions.iter().enumerate() {
-                    let range = k * w..(k + 1) * w;
-                    let (sx, sy, sz) = (
-                        &mut sx[range.clone()],
-                        &mut sy[range.clone()],
-                        &mut sz[range.clone()],
-                    );
-                    let intensity = &self.intensity[range];
-                    let (dy, dz) = (p[1] - y, p[2]);
-                    for col in 0..w {
-                        let dx = p[0] - xs[col];
-                        let d2 = dx * dx + dy * dy + dz * dz;
-                        let f = scale / (d2 * d2.sqrt());
-                        let (vx, vy, vz) = (dx * f, dy * f, dz * f);
-                        sx[col] = vx;
-                        sy[col] = vy;
-                        sz[col] = vz;
-                        m0[col] += vx * vx;
-                        m1[col] += vx * vy;
-                        m2[col] += vx * vz;
-                        m3[col] += vy * vy;
-                        m4[col] += vy * vz;
-                        m5[col] += vz * vz;
-                        b0[col] += vx * intensity[col];
-                        b1[col] += vy * intensity[col];
-                        b2[col] += vz * intensity[col];
-                    }
-                }
-                let (gx, gy, gz) = (&mut gx[..w], &mut gy[..w], &mut gz[..w]);
-                for col in 0..w {
-                    let (a, bb, c, d, e, f) =
-                        (m0[col], m1[col], m2[col], m3[col], m4[col], m5[col]);
-                    // Adjugate of the symmetric [[a b c] [b d e] [c e f]].
-                    let (c00, c01, c02) = (d * f - e * e, c * e - bb * f, bb * e - c * d);
-                    let (c11, c12, c22) = (a * f - c * c, bb * c - a * e, a * d - bb * bb);
-                    let det = a * c00 + bb * c01 + c * c02;
-                    let inv = if det > 0.0 { 1.0 / det } else { 0.0 };
-                    let (r0, r1, r2) = (b0[col], b1[col], b2[col]);
-                    gx[col] = (c00 * r0 + c01 * r1 + c02 * r2) * inv;
-                    gy[col] = (c01 * r0 + c11 * r1 + c12 * r2) * inv;
-                    gz[col] = (c02 * r0 + c12 * r1 + c22 * r2) * inv;
-                }
-            }
+            Lighting::Point { .. } => self.solve_weighted(),
         }
     }
 
-    /// Normals, RGB albedo and residual from `g` (see the module doc).
+    /// `g` of each pixel from the weighted normal equations `(Σ w s sᵀ) g = Σ w s I`, solved by
+    /// the adjugate; a singular system gives `g = 0` (unlit).
+    #[inline(always)]
+    fn solve_weighted(&mut self) {
+        let w = self.width;
+        let [sx, sy, sz] = &self.s;
+        let [m0, m1, m2, m3, m4, m5] = &mut self.gram;
+        let [b0, b1, b2] = &mut self.rhs;
+        // Slices of one length let the compiler drop bounds checks and vectorise.
+        let (m0, m1, m2, m3, m4, m5) = (
+            &mut m0[..w],
+            &mut m1[..w],
+            &mut m2[..w],
+            &mut m3[..w],
+            &mut m4[..w],
+            &mut m5[..w],
+        );
+        let (b0, b1, b2) = (&mut b0[..w], &mut b1[..w], &mut b2[..w]);
+        for v in [
+            &mut *m0, &mut *m1, &mut *m2, &mut *m3, &mut *m4, &mut *m5, &mut *b0, &mut *b1,
+            &mut *b2,
+        ] {
+            v.fill(0.0);
+        }
+        // Normal equations Σ w s sᵀ (6 distinct entries) and Σ w s I, per pixel.
+        for k in 0..self.count {
+            let range = k * w..(k + 1) * w;
+            let (sx, sy, sz) = (&sx[range.clone()], &sy[range.clone()], &sz[range.clone()]);
+            let (intensity, weight) = (&self.intensity[range.clone()], &self.weights[range]);
+            for col in 0..w {
+                let (vx, vy, vz) = (sx[col], sy[col], sz[col]);
+                let (wx, wy, wz) = (vx * weight[col], vy * weight[col], vz * weight[col]);
+                m0[col] += wx * vx;
+                m1[col] += wx * vy;
+                m2[col] += wx * vz;
+                m3[col] += wy * vy;
+                m4[col] += wy * vz;
+                m5[col] += wz * vz;
+                b0[col] += wx * intensity[col];
+                b1[col] += wy * intensity[col];
+                b2[col] += wz * intensity[col];
+            }
+        }
+        let [gx, gy, gz] = &mut self.g;
+        let (gx, gy, gz) = (&mut gx[..w], &mut gy[..w], &mut gz[..w]);
+        for col in 0..w {
+            let (a, bb, c, d, e, f) = (m0[col], m1[col], m2[col], m3[col], m4[col], m5[col]);
+            // Adjugate of the symmetric [[a b c] [b d e] [c e f]].
+            let (c00, c01, c02) = (d * f - e * e, c * e - bb * f, bb * e - c * d);
+            let (c11, c12, c22) = (a * f - c * c, bb * c - a * e, a * d - bb * bb);
+            let det = a * c00 + bb * c01 + c * c02;
+            // Relative to the scale of the entries: a rank-deficient kept set gives g = 0.
+            let inv = if det > 1e-9 * (a + d + f).powi(3) {
+                1.0 / det
+            } else {
+                0.0
+            };
+            let (r0, r1, r2) = (b0[col], b1[col], b2[col]);
+            gx[col] = (c00 * r0 + c01 * r1 + c02 * r2) * inv;
+            gy[col] = (c01 * r0 + c11 * r1 + c12 * r2) * inv;
+            gz[col] = (c02 * r0 + c12 * r1 + c22 * r2) * inv;
+        }
+    }
+
+    /// Normals, RGB albedo, residual, kept count and confidence from `g` and the observations'
+    /// weights (see the module doc): sums run over the observations in proportion to their
+    /// weight, so a robust fit's rejected ones (weight 0) do not count.
     #[inline(always)]
     fn fit_block(&mut self, out: BlockOutput) {
         let w = self.width;
@@ -369,28 +550,33 @@ impl BlockWork {
             normals,
             albedo,
             residual,
+            kept,
+            confidence: confidence_out,
         } = out;
         let [sx, sy, sz] = &self.s;
         let (gx, gy, gz) = (&self.g[0][..w], &self.g[1][..w], &self.g[2][..w]);
-        let [squared_error, shading_energy, nx, ny, nz, red, green, blue, lit] = &mut self.sums;
-        let lit = &mut lit[..w];
+        let [squared_error, shading_energy, nx, ny, nz, red, green, blue, lit, total_weight, length] =
+            &mut self.sums;
+        let (lit, total_weight, length) = (&mut lit[..w], &mut total_weight[..w], &mut length[..w]);
         let (squared_error, shading_energy) = (&mut squared_error[..w], &mut shading_energy[..w]);
         let (nx, ny, nz) = (&mut nx[..w], &mut ny[..w], &mut nz[..w]);
         let (red, green, blue) = (&mut red[..w], &mut green[..w], &mut blue[..w]);
         let (normals, albedo, residual) = (&mut normals[..w], &mut albedo[..w], &mut residual[..w]);
+        let (kept, confidence_out) = (&mut kept[..w], &mut confidence_out[..w]);
         for v in [
             &mut *squared_error,
             &mut *shading_energy,
             &mut *red,
             &mut *green,
             &mut *blue,
+            &mut *total_weight,
         ] {
             v.fill(0.0);
         }
         for col in 0..w {
-            let length = (gx[col] * gx[col] + gy[col] * gy[col] + gz[col] * gz[col]).sqrt();
-            let is_lit = length > MIN_SCALED_NORMAL;
-            let inverse = if is_lit { 1.0 / length } else { 0.0 };
+            length[col] = (gx[col] * gx[col] + gy[col] * gy[col] + gz[col] * gz[col]).sqrt();
+            let is_lit = length[col] > MIN_SCALED_NORMAL;
+            let inverse = if is_lit { 1.0 / length[col] } else { 0.0 };
             nx[col] = gx[col] * inverse;
             ny[col] = gy[col] * inverse;
             nz[col] = if is_lit { gz[col] * inverse } else { 1.0 };
@@ -400,22 +586,29 @@ impl BlockWork {
             let range = k * w..(k + 1) * w;
             let (sx, sy, sz) = (&sx[range.clone()], &sy[range.clone()], &sz[range.clone()]);
             let intensity = &self.intensity[range.clone()];
+            let weight = &self.weights[range.clone()];
             let [r, g, b] = &self.channels;
             let (r, g, b) = (&r[range.clone()], &g[range.clone()], &b[range]);
             for col in 0..w {
                 let error =
                     intensity[col] - (sx[col] * gx[col] + sy[col] * gy[col] + sz[col] * gz[col]);
-                squared_error[col] += error * error;
-                let shading = (sx[col] * nx[col] + sy[col] * ny[col] + sz[col] * nz[col]).max(0.0);
+                squared_error[col] += weight[col] * error * error;
+                total_weight[col] += weight[col];
+                let shading = (sx[col] * nx[col] + sy[col] * ny[col] + sz[col] * nz[col]).max(0.0)
+                    * weight[col];
                 shading_energy[col] += shading * shading;
                 red[col] += r[col] * shading;
                 green[col] += g[col] * shading;
                 blue[col] += b[col] * shading;
             }
         }
-        let inverse_count = 1.0 / self.count as f32;
         for col in 0..w {
-            residual[col] = (squared_error[col] * inverse_count).sqrt();
+            let count = total_weight[col];
+            residual[col] = if count > 0.0 {
+                (squared_error[col] / count).sqrt()
+            } else {
+                0.0
+            };
             normals[col] = [nx[col], ny[col], nz[col]];
             let scale = if shading_energy[col] > 0.0 {
                 lit[col] / shading_energy[col]
@@ -423,6 +616,8 @@ impl BlockWork {
                 0.0
             };
             albedo[col] = [red[col] * scale, green[col] * scale, blue[col] * scale];
+            kept[col] = (count * lit[col]).round() as u16;
+            confidence_out[col] = confidence(count * lit[col], residual[col], length[col]);
         }
     }
 }
@@ -471,8 +666,8 @@ mod tests {
         // 150 columns: two full 64-pixel blocks and a 22-pixel one.
         let (capture, _) = ring_capture(150, 20);
         let (fast, baseline) = (
-            solve_all(&capture, Kernel::Fastest),
-            solve_all(&capture, Kernel::Baseline),
+            solve_all(&capture, Solver::LeastSquares, None, Kernel::Fastest),
+            solve_all(&capture, Solver::LeastSquares, None, Kernel::Baseline),
         );
         assert_eq!(fast.normals, baseline.normals);
         assert_eq!(fast.albedo, baseline.albedo);

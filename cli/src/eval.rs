@@ -1,0 +1,85 @@
+//! `microtexture eval-diligent`: every solver on benchmark objects with ground truth (DiLiGenT
+//! folders, unpacked bunny variants), with all lights and with a ring-like 8-light subset: mean
+//! angular error over the mask and solve time, the least-squares time measured in the same run
+//! as the baseline of the time ratio.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use microtexture::reference::{evaluate, load_bunny, load_diligent, BenchmarkObject};
+use microtexture::solve::Solver;
+use serde_json::json;
+
+#[derive(Args)]
+pub struct EvalArgs {
+    /// Object folders: DiLiGenT (`filenames.txt`, PNGs, `Normal_gt.mat`) or an unpacked bunny
+    /// variant (`image000.npy` …, with `lights.npy`, `gt_normal.npy`, `mask.png` one level up).
+    #[arg(required = true)]
+    objects: Vec<PathBuf>,
+    /// Size of the ring-like light subset also evaluated (0: none).
+    #[arg(long, default_value_t = 8)]
+    ring_lights: usize,
+    /// Solves per measurement; the fastest is reported.
+    #[arg(long, default_value_t = 5)]
+    repeat: usize,
+    /// Print one JSON object per measurement instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Print the table as Markdown (for the README).
+    #[arg(long)]
+    markdown: bool,
+}
+
+fn load(dir: &Path) -> microtexture::Result<BenchmarkObject> {
+    if dir.join("image000.npy").is_file() {
+        load_bunny(dir, dir.parent().unwrap_or(dir))
+    } else {
+        load_diligent(dir)
+    }
+}
+
+pub fn run(args: EvalArgs) -> crate::CliResult {
+    if args.markdown {
+        println!(
+            "| object | lights | solver | mean error (°) | solve (ms) | time / least squares |"
+        );
+        println!("|---|---|---|---|---|---|");
+    } else if !args.json {
+        println!(
+            "{:<24} {:>6} {:<14} {:>10} {:>10} {:>8}",
+            "object", "lights", "solver", "error °", "solve ms", "× LS"
+        );
+    }
+    for dir in &args.objects {
+        let measurements = evaluate(&load(dir)?, args.ring_lights, args.repeat)?;
+        let mut baseline_ms = 0.0;
+        for m in &measurements {
+            if m.solver == Solver::LeastSquares {
+                baseline_ms = m.solve_ms;
+            }
+            let ratio = m.solve_ms / baseline_ms;
+            let (error, ms, solver) = (m.mean_angular_error_deg, m.solve_ms, m.solver.as_str());
+            if args.json {
+                println!(
+                    "{}",
+                    json!({
+                        "object": m.object, "lights": m.lights, "solver": solver,
+                        "mean_angular_error_deg": error, "solve_ms": ms,
+                        "time_over_least_squares": ratio,
+                    })
+                );
+            } else if args.markdown {
+                println!(
+                    "| {} | {} | {solver} | {error:.2} | {ms:.1} | {ratio:.1} |",
+                    m.object, m.lights
+                );
+            } else {
+                println!(
+                    "{:<24} {:>6} {solver:<14} {error:>10.2} {ms:>10.1} {ratio:>8.1}",
+                    m.object, m.lights
+                );
+            }
+        }
+    }
+    Ok(())
+}
