@@ -3,6 +3,7 @@
 
 mod bench;
 mod calibrate;
+mod device;
 mod eval;
 
 use std::path::PathBuf;
@@ -43,6 +44,10 @@ enum Command {
     /// Calibrate the device.
     #[command(subcommand)]
     Calibrate(calibrate::CalibrateCommand),
+    /// List serial ports (and which one is the LED ring) and cameras.
+    Devices,
+    /// Scan a sample with the LED ring and the camera into a capture folder.
+    Scan(device::ScanArgs),
 }
 
 #[derive(Args)]
@@ -97,6 +102,8 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),
         Command::Calibrate(command) => calibrate::run(command),
+        Command::Devices => device::run_devices(),
+        Command::Scan(args) => device::run_scan(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -114,7 +121,7 @@ fn main() -> ExitCode {
 
 pub(crate) type CliResult = Result<(), Box<dyn std::error::Error>>;
 
-fn progress_bar(quiet: bool) -> ProgressBar {
+pub(crate) fn progress_bar(quiet: bool) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(100), ProgressDrawTarget::stderr());
     if quiet {
         bar.set_draw_target(ProgressDrawTarget::hidden());

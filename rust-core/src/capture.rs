@@ -799,6 +799,11 @@ impl Capture {
         self.dark.as_ref()
     }
 
+    /// Records the folder the capture was written to.
+    pub(crate) fn set_source(&mut self, dir: &Path) {
+        self.source = Some(dir.to_owned());
+    }
+
     /// Folder the capture was read from, if any.
     pub fn source(&self) -> Option<&Path> {
         self.source.as_deref()

@@ -565,22 +565,8 @@ mod tests {
         let field = fit(&white, W, H, &model, PIXEL_MM, 3).unwrap();
         let text = serde_json::to_string(&field.to_json()).unwrap();
         let back = FlatField::from_json(&serde_json::from_str(&text).unwrap()).unwrap();
-        // Exact through a Value; through text serde_json (no `float_roundtrip`) may parse the
-        // last digit one ulp off.
-        assert_eq!(FlatField::from_json(&field.to_json()).unwrap(), field);
-        assert_eq!(
-            (back.degree, back.width, back.height),
-            (field.degree, field.width, field.height)
-        );
-        for (a, b) in back.coefficients.iter().zip(&field.coefficients) {
-            assert_eq!(a.len(), b.len());
-            for (x, y) in a.iter().zip(b) {
-                assert!(
-                    (x - y).abs() <= 4.0 * f64::EPSILON * y.abs().max(1e-300),
-                    "{x} {y}"
-                );
-            }
-        }
+        // Exact through text (serde_json's float_roundtrip).
+        assert_eq!(back, field);
         assert!(FlatField::from_json(&json!({"format": "other"})).is_err());
         let mut bad = field.to_json();
         bad["coefficients"][0] = json!([1.0]);

@@ -14,6 +14,7 @@
 pub mod analyze;
 pub mod atomic;
 pub mod calibrate;
+pub mod camera;
 pub mod capture;
 pub mod device;
 pub mod error;
@@ -30,6 +31,7 @@ pub mod npy;
 pub mod pipeline;
 pub mod reference;
 mod robust;
+pub mod scan;
 pub mod solve;
 pub mod synth;
 mod transform;

@@ -12,7 +12,7 @@ use tiff::decoder::{Decoder, DecodingResult};
 use tiff::encoder::{colortype, TiffEncoder};
 
 use crate::atomic;
-use crate::capture::linear_to_srgb;
+use crate::capture::{linear_to_srgb, Frame, Samples};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::heightfield::HeightField;
@@ -440,6 +440,27 @@ pub(crate) fn srgb8(linear: f32) -> u8 {
 
 /// Encodes to memory (fast deflate, adaptive filters: a few ms for a 640 × 480 16-bit map) and
 /// writes atomically.
+/// Writes a captured 8- or 16-bit grey or RGB frame as a PNG of the same depth, atomically.
+pub fn write_frame_png(path: &Path, frame: &Frame) -> Result<()> {
+    let (bytes, color) = match (&frame.samples, frame.channels) {
+        (Samples::U8(v), 1) => (v.clone(), ExtendedColorType::L8),
+        (Samples::U8(v), 3) => (v.clone(), ExtendedColorType::Rgb8),
+        (Samples::U16(v), 1) => (u16_bytes(v), ExtendedColorType::L16),
+        (Samples::U16(v), 3) => (u16_bytes(v), ExtendedColorType::Rgb16),
+        _ => {
+            return Err(Error::Image {
+                path: path.to_owned(),
+                message: "PNG holds 8- or 16-bit grey or RGB samples only".into(),
+            })
+        }
+    };
+    write_png(path, &bytes, frame.width, frame.height, color)
+}
+
+fn u16_bytes(values: &[u16]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_ne_bytes()).collect()
+}
+
 fn write_png(
     path: &Path,
     data: &[u8],

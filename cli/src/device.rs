@@ -1,0 +1,227 @@
+//! `microtexture devices` and `microtexture scan`: the LED ring and the camera, real or
+//! simulated, driven by `microtexture::scan`.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use clap::Args;
+use microtexture::camera::{self, Camera, SimulatedCamera, SimulatedCameraOptions};
+use microtexture::capture::Manifest;
+use microtexture::device::{self, LedRing, SimulatedRing};
+use microtexture::export::{write_outputs, ExportOptions};
+use microtexture::pipeline::{reconstruct, ReconstructOptions, Timings};
+use microtexture::scan::{scan, ScanSettings};
+use microtexture::synth;
+
+use crate::{progress_bar, CliResult};
+
+#[derive(Args)]
+pub struct ScanArgs {
+    /// The device profile (profile.json from `microtexture calibrate`).
+    #[arg(long)]
+    profile: PathBuf,
+    /// The capture folder to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Serial port of the LED ring, or `auto` for the first port that answers the handshake.
+    #[arg(long, default_value = "auto")]
+    ring: String,
+    /// Camera index or a part of its name (needs a build with `--features camera`).
+    #[arg(long, default_value = "0")]
+    camera: String,
+    /// Requested camera resolution, e.g. 640x480 (default: the camera's highest).
+    #[arg(long, value_parser = parse_resolution)]
+    resolution: Option<(u32, u32)>,
+    /// Frames discarded after each LED change.
+    #[arg(long, default_value_t = ScanSettings::default().settle_frames)]
+    settle_frames: usize,
+    /// Frames averaged into each image.
+    #[arg(long, default_value_t = ScanSettings::default().average_frames)]
+    average_frames: usize,
+    /// LED brightness, 1–255 (white).
+    #[arg(long, default_value_t = 255, value_parser = clap::value_parser!(u8).range(1..))]
+    brightness: u8,
+    /// Also reconstruct the scan into this folder.
+    #[arg(long)]
+    reconstruct: Option<PathBuf>,
+    /// Without hardware: a simulated ring and a camera rendering this synthetic surface
+    /// (twill, sandpaper, fdm, jacquard, white-card) under the profile's lights.
+    #[arg(long)]
+    simulate: Option<synth::Surface>,
+    /// Image size of the simulated camera.
+    #[arg(long, default_value = "640x480", value_parser = parse_resolution)]
+    simulate_size: (u32, u32),
+    /// Replace existing files.
+    #[arg(long)]
+    force: bool,
+    /// No progress display.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
+    s.split_once('x')
+        .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
+        .filter(|&(w, h): &(u32, u32)| w > 0 && h > 0)
+        .ok_or_else(|| format!("`{s}`: expected WIDTHxHEIGHT in pixels, e.g. 640x480"))
+}
+
+pub fn run_devices() -> CliResult {
+    let ports = device::list_ports()?;
+    println!("serial ports:");
+    if ports.is_empty() {
+        println!("  none");
+    }
+    for port in ports {
+        let usb = port
+            .usb_id
+            .map(|(vid, pid)| format!(" USB {vid:04x}:{pid:04x}"))
+            .unwrap_or_default();
+        let description = port
+            .description
+            .map(|d| format!(" ({d})"))
+            .unwrap_or_default();
+        let ring = match LedRing::open(&port.name) {
+            Ok(ring) => format!(
+                "microtexture ring, {} LEDs, firmware {}",
+                ring.led_count(),
+                ring.firmware()
+            ),
+            Err(e) => format!("not the ring: {e}"),
+        };
+        println!("  {}{usb}{description}: {ring}", port.name);
+    }
+    println!("cameras:");
+    if cfg!(not(feature = "camera")) {
+        println!("  (this build has no camera support: build with --features camera)");
+    }
+    for (index, name, modes) in camera::list_cameras()? {
+        println!("  {index}: {name}");
+        for mode in modes {
+            println!("      {mode}");
+        }
+    }
+    Ok(())
+}
+
+pub fn run_scan(args: ScanArgs) -> CliResult {
+    let (profile, warnings) = Manifest::read_profile(&args.profile)?;
+    for warning in warnings {
+        eprintln!("warning: {warning}");
+    }
+    let cancelled = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&cancelled);
+    // A second Ctrl-C is not caught: the first asks the scan to stop and switch off.
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+        .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
+
+    // The simulated ring must outlive the driver talking to it.
+    let mut simulated: Option<SimulatedRing> = None;
+    let (mut ring, mut camera): (LedRing, Box<dyn Camera>) = match args.simulate {
+        Some(surface) => {
+            let (sim, port) =
+                SimulatedRing::start(profile.images().len(), device::RingFault::None)?;
+            let (w, h) = args.simulate_size;
+            let sample =
+                synth::sample_surface(surface, w as usize, h as usize, profile.pixel_size_mm, 0);
+            let camera = SimulatedCamera::new(
+                &sample,
+                &profile.light_model(),
+                &synth::RenderOptions::default(),
+                Arc::clone(&sim.leds),
+                SimulatedCameraOptions::default(),
+            );
+            simulated = Some(sim);
+            (LedRing::over(port, "simulated ring")?, Box::new(camera))
+        }
+        None => {
+            let ring = match args.ring.as_str() {
+                "auto" => LedRing::detect()?,
+                port => LedRing::open(port)?,
+            };
+            (ring, open_camera(&args.camera, args.resolution)?)
+        }
+    };
+    let settings = ScanSettings {
+        settle_frames: args.settle_frames,
+        average_frames: args.average_frames,
+        colour: [args.brightness; 3],
+        replace: args.force,
+    };
+    let bar = progress_bar(args.quiet);
+    let mut progress = |fraction: f64, stage: &str| {
+        bar.set_position((fraction * 100.0) as u64);
+        bar.set_message(stage.to_string());
+        !cancelled.load(Ordering::SeqCst)
+    };
+    let result = scan(
+        &mut ring,
+        camera.as_mut(),
+        &profile,
+        &settings,
+        &args.out,
+        &mut progress,
+    );
+    bar.finish_and_clear();
+    let done = result?;
+    drop(simulated);
+    for warning in &done.warnings {
+        eprintln!("warning: {warning}");
+    }
+    if !args.quiet {
+        eprintln!(
+            "scanned {} images of {}×{} px into {} in {:.0} ms",
+            done.capture.frames().len(),
+            done.capture.width(),
+            done.capture.height(),
+            args.out.display(),
+            done.timings.total()
+        );
+    }
+    if let Some(out) = &args.reconstruct {
+        let reconstruction = reconstruct(
+            &done.capture,
+            &ReconstructOptions::default(),
+            &mut |_: f64, _: &str| !cancelled.load(Ordering::SeqCst),
+        )?;
+        let export = ExportOptions {
+            replace: args.force,
+            ..ExportOptions::default()
+        };
+        let report = write_outputs(
+            out,
+            &done.capture,
+            &reconstruction,
+            &Timings::default(),
+            &export,
+        )?;
+        if !args.quiet {
+            eprintln!(
+                "height {:.4} … {:.4} mm; outputs in {}",
+                report.height_min_mm,
+                report.height_max_mm,
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+#[cfg(feature = "camera")]
+fn open_camera(
+    selector: &str,
+    resolution: Option<(u32, u32)>,
+) -> Result<Box<dyn Camera>, Box<dyn std::error::Error>> {
+    Ok(Box::new(camera::native::NativeCamera::open(
+        selector, resolution,
+    )?))
+}
+
+#[cfg(not(feature = "camera"))]
+fn open_camera(
+    _: &str,
+    _: Option<(u32, u32)>,
+) -> Result<Box<dyn Camera>, Box<dyn std::error::Error>> {
+    Err("this build has no camera support: rebuild with `cargo build --release -p microtexture-cli --features camera` (see README for the system packages), or try the workflow with --simulate twill".into())
+}

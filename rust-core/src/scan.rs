@@ -1,0 +1,423 @@
+//! The scan procedure: drive the LED ring ([`crate::device`]) and the camera
+//! ([`crate::camera`]) to produce a capture folder of the [`crate::capture`] contract from a
+//! device profile.
+//!
+//! Handshake (done by [`crate::device::LedRing`]) → lock the camera's exposure and white
+//! balance → all LEDs off → the dark frame, if the profile names one → for each LED of the
+//! profile: only that LED on, discard `settle_frames` frames (the exposure catching up with the
+//! change), average `average_frames` frames → all off. Averaged 8-bit frames are stored as
+//! 16-bit PNGs (`mean × 257`, so the extra precision of the mean is kept and full scale stays
+//! full scale). Images are encoded while the next LED is exposed; everything is staged in a
+//! hidden folder and moved into place only when the whole capture is written, with
+//! `capture.json` the profile restated as a capture. On any failure or cancellation the LEDs
+//! are switched off and no partial folder remains.
+
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use crate::atomic::{self, Staging};
+use crate::camera::Camera;
+use crate::capture::{Capture, Frame, Manifest, Samples, MANIFEST_FILE};
+use crate::device::{LedRing, Rgb};
+use crate::error::{Error, Result};
+use crate::maps;
+use crate::pipeline::{Progress, Timings};
+
+/// How a scan exposes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ScanSettings {
+    /// Frames discarded after each LED change.
+    pub settle_frames: usize,
+    /// Frames averaged into each image.
+    pub average_frames: usize,
+    /// Colour of the lit LED.
+    pub colour: Rgb,
+    /// Replace an existing capture folder's files.
+    pub replace: bool,
+}
+
+impl Default for ScanSettings {
+    /// Two frames to settle, two averaged, full white.
+    fn default() -> Self {
+        ScanSettings {
+            settle_frames: 2,
+            average_frames: 2,
+            colour: [255; 3],
+            replace: false,
+        }
+    }
+}
+
+/// A finished scan.
+#[derive(Debug)]
+pub struct Scan {
+    /// The capture, in memory as written (ready to reconstruct without decoding).
+    pub capture: Capture,
+    /// Camera settings that could not be locked.
+    pub warnings: Vec<String>,
+    /// `ring` (LED commands), `camera` (waiting for frames), `average`, `write` (encoding that
+    /// outlasted the exposures, and the final move), milliseconds.
+    pub timings: Timings,
+}
+
+/// Scans into the capture folder `out` with `profile`'s images and lights. `progress`
+/// receives the fraction of images done; returning `false` cancels.
+pub fn scan(
+    ring: &mut LedRing,
+    camera: &mut dyn Camera,
+    profile: &Manifest,
+    settings: &ScanSettings,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Scan> {
+    let result = run(ring, camera, profile, settings, out, progress);
+    // Whatever happened, leave the ring dark (a vanished ring cannot be told; its watchdog
+    // will do it).
+    let off = ring.all_off();
+    let scan = result?;
+    off?;
+    Ok(scan)
+}
+
+fn run(
+    ring: &mut LedRing,
+    camera: &mut dyn Camera,
+    profile: &Manifest,
+    settings: &ScanSettings,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Scan> {
+    let images = profile.images();
+    if images.len() > ring.led_count() {
+        return Err(Error::parameter(
+            "profile",
+            format!(
+                "names {} LED images but the ring {} has {} LEDs",
+                images.len(),
+                ring.name(),
+                ring.led_count()
+            ),
+        ));
+    }
+    if settings.average_frames == 0 {
+        return Err(Error::parameter(
+            "average_frames",
+            "0: at least one frame per image",
+        ));
+    }
+    if let Some(name) = images
+        .iter()
+        .chain(&profile.dark)
+        .find(|n| !n.to_lowercase().ends_with(".png"))
+    {
+        return Err(Error::parameter(
+            "profile",
+            format!("image `{name}`: a scan writes PNG images, name them *.png"),
+        ));
+    }
+    let mut names: Vec<&str> = images.iter().map(String::as_str).collect();
+    names.extend(profile.dark.as_deref());
+    names.push(MANIFEST_FILE);
+    let staging = Staging::new(out, &names, settings.replace)?;
+
+    let mut timings = Timings::default();
+    let warnings = camera.lock_settings();
+    timings.time("ring", || ring.all_off())?;
+    // (image name, lit LED) in capture order: the dark frame first.
+    let mut shots: Vec<(&str, Option<usize>)> =
+        profile.dark.iter().map(|d| (d.as_str(), None)).collect();
+    shots.extend(
+        images
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.as_str(), Some(k))),
+    );
+
+    let write_errors = Mutex::new(Vec::new());
+    let mut frames: Vec<Frame> = Vec::with_capacity(shots.len());
+    std::thread::scope(|encoders| -> Result<()> {
+        for (done, &(name, led)) in shots.iter().enumerate() {
+            if !progress.report(done as f64 / shots.len() as f64, name) {
+                return Err(Error::Cancelled);
+            }
+            timings.time("ring", || match led {
+                Some(k) => ring.only(k, settings.colour),
+                None => ring.all_off(),
+            })?;
+            let grabbed = timings.time("camera", || {
+                (0..settings.settle_frames + settings.average_frames)
+                    .map(|_| camera.grab())
+                    .collect::<Result<Vec<Frame>>>()
+            })?;
+            let expected = frames
+                .first()
+                .or(grabbed.first())
+                .map(|f| (f.width, f.height));
+            if let Some(frame) = grabbed
+                .iter()
+                .find(|f| Some((f.width, f.height)) != expected)
+            {
+                let (w, h) = expected.expect("a first frame");
+                return Err(Error::Device {
+                    device: camera.name(),
+                    message: format!(
+                        "the resolution changed from {w}×{h} to {}×{} during the scan",
+                        frame.width, frame.height
+                    ),
+                });
+            }
+            let image = timings.time("average", || {
+                average(&grabbed[settings.settle_frames..], &camera.name())
+            })?;
+            let path = staging.path(name);
+            let encoded = image.clone();
+            let errors = &write_errors;
+            encoders.spawn(move || {
+                if let Err(e) = maps::write_frame_png(&path, &encoded) {
+                    errors.lock().expect("write errors").push(e);
+                }
+            });
+            frames.push(image);
+        }
+        Ok(())
+    })?;
+    let start = Instant::now();
+    if let Some(e) = write_errors.into_inner().expect("write errors").pop() {
+        return Err(e);
+    }
+    let manifest = profile.clone();
+    atomic::write_bytes(&staging.path(MANIFEST_FILE), manifest.to_json().as_bytes())?;
+    staging.commit()?;
+    timings
+        .stages
+        .push(("write", start.elapsed().as_secs_f64() * 1e3));
+    progress.report(1.0, "scanned");
+
+    let dark = manifest.dark.is_some().then(|| frames.remove(0));
+    let mut capture = Capture::new(manifest, frames, dark)?;
+    capture.set_source(out);
+    Ok(Scan {
+        capture,
+        warnings,
+        timings,
+    })
+}
+
+/// The mean of 8-bit frames: the frame itself for one, else 16-bit `mean × 257`.
+fn average(frames: &[Frame], camera: &str) -> Result<Frame> {
+    let first = &frames[0];
+    if frames.len() == 1 {
+        return Ok(first.clone());
+    }
+    let mut sums = vec![0u32; first.width * first.height * first.channels];
+    for frame in frames {
+        let Samples::U8(samples) = &frame.samples else {
+            return Err(Error::Device {
+                device: camera.to_owned(),
+                message: "delivered a frame that is not 8-bit".into(),
+            });
+        };
+        for (sum, &v) in sums.iter_mut().zip(samples) {
+            *sum += u32::from(v);
+        }
+    }
+    let n = frames.len() as u32;
+    Ok(Frame {
+        samples: Samples::U16(
+            sums.iter()
+                .map(|&s| ((s * 257 + n / 2) / n) as u16)
+                .collect(),
+        ),
+        ..first.clone()
+    })
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::camera::{CameraFault, SimulatedCamera, SimulatedCameraOptions};
+    use crate::capture::{Encoding, ManifestLights};
+    use crate::device::{RingFault, SimulatedRing};
+    use crate::lights::Ring;
+    use crate::pipeline::{reconstruct, NoProgress, ReconstructOptions};
+    use crate::synth::{self, Surface, SurfaceSample, SynthLights};
+
+    /// A device as built (LEDs off the drawn ring), its profile, and the twill it looks at.
+    fn device(width: usize, height: usize, pixel_size_mm: f64) -> (Manifest, SurfaceSample) {
+        let ring = Ring {
+            count: 8,
+            radius_mm: 10.25,
+            height_mm: 20.0,
+            first_azimuth_deg: 0.0,
+        };
+        let SynthLights::Points {
+            positions_mm,
+            intensities,
+        } = SynthLights::jittered_ring(&ring, 0.3, 3)
+        else {
+            unreachable!()
+        };
+        let profile = Manifest {
+            pixel_size_mm,
+            encoding: Encoding::Srgb,
+            lights: ManifestLights::Points {
+                images: (0..8).map(synth::led_image_name).collect(),
+                positions_mm,
+                intensities,
+            },
+            dark: Some(synth::DARK_FILE.into()),
+            flat_field: None,
+        };
+        let sample = synth::sample_surface(Surface::Twill, width, height, pixel_size_mm, 4);
+        (profile, sample)
+    }
+
+    struct Rig {
+        sim: SimulatedRing,
+        ring: Result<LedRing>,
+        camera: SimulatedCamera,
+    }
+
+    fn rig(
+        profile: &Manifest,
+        sample: &SurfaceSample,
+        ring_fault: RingFault,
+        camera: SimulatedCameraOptions,
+    ) -> Rig {
+        let (sim, port) = SimulatedRing::start(8, ring_fault).unwrap();
+        let camera = SimulatedCamera::new(
+            sample,
+            &profile.light_model(),
+            &synth::RenderOptions::default(),
+            Arc::clone(&sim.leds),
+            camera,
+        );
+        Rig {
+            sim,
+            ring: LedRing::over(port, "simulated ring"),
+            camera,
+        }
+    }
+
+    fn mean_error_deg(a: &crate::grid::Grid<[f32; 3]>, b: &crate::grid::Grid<[f32; 3]>) -> f64 {
+        let pairs = a.as_slice().iter().zip(b.as_slice());
+        let sum: f64 = pairs
+            .map(|(x, y)| {
+                let dot: f32 = x.iter().zip(y).map(|(p, q)| p * q).sum();
+                f64::from(dot.clamp(-1.0, 1.0)).acos().to_degrees()
+            })
+            .sum();
+        sum / a.as_slice().len() as f64
+    }
+
+    #[test]
+    fn simulated_scan_reconstructs_the_surface_within_a_degree() {
+        let (profile, sample) = device(320, 240, 0.03);
+        let dir = tempfile::tempdir().unwrap();
+        let mut errors = Vec::new();
+        for settle_frames in [2, 0] {
+            let mut rig = rig(
+                &profile,
+                &sample,
+                RingFault::None,
+                SimulatedCameraOptions::default(),
+            );
+            let out = dir.path().join(format!("settle_{settle_frames}"));
+            let settings = ScanSettings {
+                settle_frames,
+                ..ScanSettings::default()
+            };
+            let mut ring = rig.ring.unwrap();
+            let done = scan(
+                &mut ring,
+                &mut rig.camera,
+                &profile,
+                &settings,
+                &out,
+                &mut NoProgress,
+            )
+            .unwrap();
+            assert!(!rig.sim.any_on());
+            // The folder reads back as the capture it returned.
+            let reread = Capture::open(&out).unwrap();
+            assert_eq!(reread.frames(), done.capture.frames());
+            assert_eq!(reread.manifest(), &profile);
+            let recon = reconstruct(
+                &done.capture,
+                &ReconstructOptions::default(),
+                &mut NoProgress,
+            )
+            .unwrap();
+            errors.push(mean_error_deg(&recon.solution.normals, &sample.normals));
+        }
+        eprintln!(
+            "simulated scan: {:.3}° settled, {:.3}° without settling",
+            errors[0], errors[1]
+        );
+        assert!(errors[0] < 1.0, "{errors:?}");
+        // With a frame of exposure lag, unsettled frames show the previous LED.
+        assert!(errors[1] > 5.0 * errors[0], "{errors:?}");
+    }
+
+    /// Runs a scan that must fail; checks the LEDs are off and nothing was left behind.
+    fn failing_scan(
+        ring_fault: RingFault,
+        camera_fault: CameraFault,
+        cancel_at: Option<usize>,
+    ) -> String {
+        let (profile, sample) = device(96, 72, 0.1);
+        let options = SimulatedCameraOptions {
+            fault: camera_fault,
+            ..SimulatedCameraOptions::default()
+        };
+        let mut rig = rig(&profile, &sample, ring_fault, options);
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("capture");
+        let mut calls = 0;
+        let mut progress = |_: f64, _: &str| {
+            calls += 1;
+            cancel_at != Some(calls)
+        };
+        let message = match rig.ring.as_mut() {
+            Ok(ring) => scan(
+                ring,
+                &mut rig.camera,
+                &profile,
+                &ScanSettings::default(),
+                &out,
+                &mut progress,
+            )
+            .unwrap_err()
+            .to_string(),
+            Err(e) => e.to_string(),
+        };
+        assert!(!rig.sim.any_on(), "{message}: an LED was left on");
+        assert!(!out.exists(), "{message}: a partial capture was left");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "{message}: leftovers"
+        );
+        message
+    }
+
+    #[test]
+    fn every_fault_ends_cleanly() {
+        let none = CameraFault::None;
+        let e = failing_scan(RingFault::ErrorOnLed, none, None);
+        assert!(e.contains("ERR HARDWARE"), "{e}");
+        let e = failing_scan(RingFault::VanishAfter(6), none, None);
+        assert!(e.contains("simulated ring"), "{e}");
+        let e = failing_scan(RingFault::Foreign, none, None);
+        assert!(e.contains("not the microtexture ring"), "{e}");
+        let e = failing_scan(RingFault::None, CameraFault::TimeoutAfter(9), None);
+        assert!(e.contains("no frame"), "{e}");
+        let e = failing_scan(RingFault::None, CameraFault::ResolutionChangeAfter(9), None);
+        assert!(e.contains("resolution changed from 96×72 to 48×36"), "{e}");
+        let e = failing_scan(RingFault::None, none, Some(4));
+        assert_eq!(e, "cancelled");
+    }
+}
