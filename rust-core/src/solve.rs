@@ -300,6 +300,8 @@ struct BlockWork {
     intensity: Vec<f32>,
     /// Weight of every observation in the fit (1 for least squares; see [`robust`]).
     weights: Vec<f32>,
+    /// One pixel's intensities, for order statistics.
+    sorted: Vec<f32>,
     /// Irradiance vector components of every light at every pixel of the row.
     s: [Vec<f32>; 3],
     g: [Vec<f32>; 3],
@@ -326,6 +328,7 @@ impl BlockWork {
             distant_vectors,
             intensity: Vec::new(),
             weights: Vec::new(),
+            sorted: Vec::new(),
             s: [(); 3].map(|_| Vec::new()),
             g: [(); 3].map(|_| vec![0f32; width]),
             gram: [(); 6].map(|_| vec![0f32; width]),

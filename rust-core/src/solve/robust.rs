@@ -8,17 +8,23 @@
 //! low-rank matrix completion and recovery", ACCV 2010) and the sparse-error model of Ikehata
 //! et al. ("Robust photometric stereo using sparse regression", CVPR 2012):
 //!
-//! 1. *Dark start.* Observations below [`DARK_FRACTION`] of the pixel's mean intensity are
-//!    taken as shadowed and left out of the first fit.
+//! 1. *Start.* Observations below [`DARK_FRACTION`] of the pixel's mean intensity (shadows)
+//!    and above its [`BRIGHT_QUANTILE`] (the likeliest highlights) are left out of the first
+//!    fit, so that the reweighting starts near the diffuse solution.
 //! 2. *Reweighting* ([`ITERATIONS`] rounds). From the current `g = ρn`, each observation's
 //!    residual `r_k = I_k − s_k·g`; an observation whose predicted shading `s_k·n` is below
-//!    [`MIN_SHADING`] lies in the attached shadow, where the linear model does not hold
-//!    (`I = max(0, s·g)`), and gets weight 0; the others get the Cauchy weight
+//!    [`MIN_SHADING`] lies in or near the attached shadow, where the linear model does not hold
+//!    (`I = max(0, s·g)`) and soft shadows and interreflections dominate, and gets weight 0; the
+//!    others get the Cauchy weight
 //!    `1/(1 + (r/σ)²)`. The scale `σ` is the weighted RMS residual of the previous fit, but at
 //!    least [`MIN_RELATIVE_SCALE`]·|g| (so an exact fit does not reject noise).
 //! 3. *Inliers.* The observations with `|r| ≤ INLIER_CUT·σ` outside the attached shadow are
 //!    kept, and least squares on them alone is the result; their number is the pixel's kept
-//!    count. If fewer than 3 survive, the reweighting's support is kept instead.
+//!    count. Wherever fewer than 3 observations would remain, the current support is kept.
+//!
+//! The constants were chosen on the bunny and DiLiGenT measurements (README): a tighter
+//! shading floor and the bright start helped most against highlights, the cut of 2σ against
+//! cast shadows.
 //!
 //! Cast shadows (far darker than predicted) and highlights (far brighter) are both large
 //! residuals, so both are rejected; a highlight that covers most observations of a pixel
@@ -30,42 +36,41 @@ use super::BlockWork;
 
 /// Fraction of the pixel's mean intensity below which an observation is dark at the start.
 pub const DARK_FRACTION: f32 = 0.1;
-/// Predicted shading `s·n` below which an observation is in the attached shadow.
-pub const MIN_SHADING: f32 = 0.02;
+/// Quantile of the pixel's intensities above which an observation is left out of the first fit.
+pub const BRIGHT_QUANTILE: f32 = 0.75;
+/// Predicted shading `s·n` below which an observation is taken as (near) the attached shadow.
+pub const MIN_SHADING: f32 = 0.2;
 /// Reweighting rounds before the inliers are selected.
 pub const ITERATIONS: usize = 6;
 /// Smallest Cauchy scale, relative to `|g|`.
 pub const MIN_RELATIVE_SCALE: f32 = 0.01;
 /// Residuals beyond this many scales are outliers.
-pub const INLIER_CUT: f32 = 2.5;
+pub const INLIER_CUT: f32 = 2.0;
 
 impl BlockWork {
     /// The robust `g` and 0/1 weights (inliers) of each pixel of the prepared block.
     #[inline(always)]
     pub(super) fn solve_robust(&mut self) {
-        let w = self.width;
-        let count = self.count;
-        let mean = &mut self.sums[0][..w];
-        mean.fill(0.0);
-        for k in 0..count {
-            for (m, i) in mean.iter_mut().zip(&self.intensity[k * w..(k + 1) * w]) {
-                *m += i;
+        let (w, count) = (self.width, self.count);
+        let rank = (BRIGHT_QUANTILE * (count - 1) as f32).round() as usize;
+        let mut column = std::mem::take(&mut self.sorted);
+        column.resize(count, 0.0);
+        for col in 0..w {
+            for (k, value) in column.iter_mut().enumerate() {
+                *value = self.intensity[k * w + col];
+            }
+            let mean = column.iter().sum::<f32>() / count as f32;
+            let bright = *column.select_nth_unstable_by(rank, f32::total_cmp).1;
+            for k in 0..count {
+                let i = self.intensity[k * w + col];
+                self.weights[k * w + col] = if i > DARK_FRACTION * mean && i <= bright {
+                    1.0
+                } else {
+                    0.0
+                };
             }
         }
-        let inverse_count = 1.0 / count as f32;
-        for m in mean.iter_mut() {
-            *m *= DARK_FRACTION * inverse_count;
-        }
-        for k in 0..count {
-            let range = k * w..(k + 1) * w;
-            for ((weight, i), m) in self.weights[range.clone()]
-                .iter_mut()
-                .zip(&self.intensity[range])
-                .zip(&*mean)
-            {
-                *weight = if *i > *m { 1.0 } else { 0.0 };
-            }
-        }
+        self.sorted = column;
         for round in 0..=ITERATIONS {
             self.solve_weighted();
             self.update_weights(round == ITERATIONS);
@@ -74,18 +79,19 @@ impl BlockWork {
     }
 
     /// Residual scale of the current fit and new weights: Cauchy weights, or on the last round
-    /// 0/1 inlier flags (falling back to the current support where fewer than 3 are inliers).
+    /// 0/1 inlier flags. A pixel with fewer than 3 lit observations (or inliers) keeps its
+    /// current support instead, so its fit never loses rank.
     #[inline(always)]
     fn update_weights(&mut self, select_inliers: bool) {
         let w = self.width;
         let [sx, sy, sz] = &self.s;
         let (gx, gy, gz) = (&self.g[0][..w], &self.g[1][..w], &self.g[2][..w]);
-        let [squared, total, sigma, length, inliers, _, _, _, _, _, _] = &mut self.sums;
+        let [squared, total, sigma, length, accepted, _, _, _, _, _, _] = &mut self.sums;
         let (squared, total, sigma) = (&mut squared[..w], &mut total[..w], &mut sigma[..w]);
-        let (length, inliers) = (&mut length[..w], &mut inliers[..w]);
+        let (length, accepted) = (&mut length[..w], &mut accepted[..w]);
         squared.fill(0.0);
         total.fill(0.0);
-        inliers.fill(0.0);
+        accepted.fill(0.0);
         for col in 0..w {
             length[col] = (gx[col] * gx[col] + gy[col] * gy[col] + gz[col] * gz[col]).sqrt();
         }
@@ -108,37 +114,43 @@ impl BlockWork {
             };
             sigma[col] = rms.max(MIN_RELATIVE_SCALE * length[col]);
         }
-        let cut_squared = INLIER_CUT * INLIER_CUT;
-        for pass in 0..if select_inliers { 2 } else { 1 } {
-            for k in 0..self.count {
-                let range = k * w..(k + 1) * w;
-                let (sx, sy, sz) = (&sx[range.clone()], &sy[range.clone()], &sz[range.clone()]);
-                let (intensity, weight) =
-                    (&self.intensity[range.clone()], &mut self.weights[range]);
-                for col in 0..w {
-                    let predicted = sx[col] * gx[col] + sy[col] * gy[col] + sz[col] * gz[col];
-                    let error = (intensity[col] - predicted) / sigma[col];
-                    let lit = predicted > MIN_SHADING * length[col];
-                    let ratio = error * error;
-                    if !select_inliers {
-                        weight[col] = if lit { 1.0 / (1.0 + ratio) } else { 0.0 };
-                    } else if pass == 0 {
-                        inliers[col] += if lit && ratio <= cut_squared {
-                            1.0
-                        } else {
-                            0.0
-                        };
-                    } else if inliers[col] >= 3.0 {
-                        weight[col] = if lit && ratio <= cut_squared {
-                            1.0
-                        } else {
-                            0.0
-                        };
-                    } else {
-                        weight[col] = if weight[col] > 0.0 { 1.0 } else { 0.0 };
-                    }
-                }
+        // Observation k's standardised squared residual, and whether it is accepted: lit, and
+        // on the last round also within the inlier cut.
+        let cut_squared = if select_inliers {
+            INLIER_CUT * INLIER_CUT
+        } else {
+            f32::INFINITY
+        };
+        let judge = |k: usize, col: usize| {
+            let at = k * w + col;
+            let predicted = sx[at] * gx[col] + sy[at] * gy[col] + sz[at] * gz[col];
+            let error = (self.intensity[at] - predicted) / sigma[col];
+            let ratio = error * error;
+            let accept = predicted > MIN_SHADING * length[col] && ratio <= cut_squared;
+            (ratio, accept)
+        };
+        for k in 0..self.count {
+            for (col, accepted) in accepted.iter_mut().enumerate() {
+                *accepted += if judge(k, col).1 { 1.0 } else { 0.0 };
             }
         }
+        let mut weights = std::mem::take(&mut self.weights);
+        for k in 0..self.count {
+            for col in 0..w {
+                let (ratio, accept) = judge(k, col);
+                let weight = &mut weights[k * w + col];
+                let member = if accepted[col] >= 3.0 {
+                    accept
+                } else {
+                    *weight > 0.0
+                };
+                *weight = match (member, select_inliers) {
+                    (false, _) => 0.0,
+                    (true, true) => 1.0,
+                    (true, false) => 1.0 / (1.0 + ratio),
+                };
+            }
+        }
+        self.weights = weights;
     }
 }
