@@ -405,6 +405,14 @@ extern "C" {
 // handle.
 mt_status mt_capture_open(const char *folder, mt_capture **out_capture);
 
+// Opens a folder that holds only images, described by a device profile (`profile.json`,
+// format `microtexture-profile/1`: the fields of `capture.json`) instead of its own
+// `capture.json`. Both paths are NUL-terminated UTF-8. On success `*out_capture` receives a
+// new handle.
+mt_status mt_capture_open_with_profile(const char *folder,
+                                       const char *profile,
+                                       mt_capture **out_capture);
+
 // Builds a capture from images in caller memory (copied; `desc` and its arrays may be freed
 // afterwards). Validated like a `capture.json`: messages name the field, e.g.
 // `ring.radius_mm`. On success `*out_capture` receives a new handle.

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use microtexture_core::capture::{Capture, Samples};
+use microtexture_core::capture::{Capture, Encoding, Samples};
 use microtexture_core::lights::Ring;
 use microtexture_core::mesh::{Mesh, MeshOptions};
 use microtexture_core::pipeline::{reconstruct, NoProgress, ReconstructOptions, Reconstruction};
@@ -224,14 +224,26 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
     let raw = scratch.path().join("raw");
     std::fs::create_dir(&raw).unwrap();
     write_raw_images(&capture, ring, &raw);
+    // A device profile describing the sample's images: its capture.json under the profile format.
+    let profile = scratch.path().join("profile.json");
+    std::fs::write(&profile, capture.manifest().to_profile_json()).unwrap();
     let out = scratch.path().join("out");
     std::fs::create_dir(&out).unwrap();
-    let output = run(&exe, &[&twill_sample(), &raw, &out]);
+    let output = run(&exe, &[&twill_sample(), &profile, &raw, &out]);
     let expected = rust_reconstruction(&capture);
     let (w, h) = (capture.width(), capture.height());
+    let mut as_linear = capture.clone();
+    as_linear.set_encoding(Encoding::Linear);
+    let linear = rust_reconstruction(&as_linear);
 
-    // The folder and the memory capture both give exactly the Rust API's maps.
-    for tag in ["folder", "memory"] {
+    // Folder, profile and memory capture all give exactly the Rust API's maps, and the
+    // encoding override exactly the Rust API's with that encoding.
+    for (tag, expected) in [
+        ("folder", &expected),
+        ("profile", &expected),
+        ("memory", &expected),
+        ("linear", &linear),
+    ] {
         let read = |map: &str| read_floats(&out.join(format!("{tag}_{map}.f32")));
         assert_identical(&read("height"), expected.height.heights_mm.as_slice(), tag);
         let normals = expected.solution.normals.as_slice().as_flattened();
@@ -244,6 +256,8 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         assert_eq!(number(&size, "height_mm") as f32, min);
         assert_eq!(size[size.len() - 1].parse::<f32>().unwrap(), max);
     }
+    // The override took effect: linear decoding of sRGB samples changes the heights.
+    assert_ne!(linear.height.heights_mm, expected.height.heights_mm);
     assert_eq!(fields(&output, "version"), [env!("CARGO_PKG_VERSION")]);
     assert_eq!(
         number(&fields(&output, "capture"), "images") as usize,

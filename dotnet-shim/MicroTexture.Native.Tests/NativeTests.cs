@@ -47,6 +47,28 @@ namespace MicroTexture.Native.Tests
         }
 
         [Test]
+        public void ADeviceProfileDescribesTheSameImages()
+        {
+            string profile = Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N") + ".json");
+            try
+            {
+                File.WriteAllText(profile, File.ReadAllText(Path.Combine(Sample, "capture.json"))
+                    .Replace("microtexture-capture/1", "microtexture-profile/1"));
+                using (var viaManifest = Capture.Open(Sample))
+                using (var viaProfile = Capture.OpenWithProfile(Sample, profile))
+                using (var expected = viaManifest.Reconstruct())
+                using (var actual = viaProfile.Reconstruct())
+                {
+                    CollectionAssert.AreEqual(expected.CopyHeightMm(), actual.CopyHeightMm());
+                }
+            }
+            finally
+            {
+                File.Delete(profile);
+            }
+        }
+
+        [Test]
         public void AMissingFolderRaisesTheLibrarysMessage()
         {
             var error = Assert.Throws<MicroTextureException>(() => Capture.Open("/nonexistent/microtexture-capture"));

@@ -120,6 +120,16 @@ namespace MicroTexture.Native
             return new Capture(handle);
         }
 
+        /// <summary>Opens a folder of images described by a device profile (profile.json, format
+        /// microtexture-profile/1) instead of its capture.json.</summary>
+        public static Capture OpenWithProfile(string folder, string profile)
+        {
+            MicroTextureException.Check(UnsafeNativeMethods.mt_capture_open_with_profile(
+                MicroTextureException.Utf8Path(folder, nameof(folder)),
+                MicroTextureException.Utf8Path(profile, nameof(profile)), out CaptureHandle handle));
+            return new Capture(handle);
+        }
+
         public int Width => (int)Info().Width;
         public int Height => (int)Info().Height;
         public int ImageCount => (int)Info().ImageCount;

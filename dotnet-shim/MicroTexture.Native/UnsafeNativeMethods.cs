@@ -112,6 +112,10 @@ namespace MicroTexture.Native
         internal static extern Status mt_capture_open(byte[] folder, out CaptureHandle capture);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_capture_open_with_profile(byte[] folder, byte[] profile,
+            out CaptureHandle capture);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern Status mt_capture_get_info(CaptureHandle capture, out NativeCaptureInfo info);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]

@@ -159,6 +159,26 @@ pub unsafe extern "C" fn mt_capture_open(
     })
 }
 
+/// Opens a folder that holds only images, described by a device profile (`profile.json`,
+/// format `microtexture-profile/1`: the fields of `capture.json`) instead of its own
+/// `capture.json`. Both paths are NUL-terminated UTF-8. On success `*out_capture` receives a
+/// new handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_capture_open_with_profile(
+    folder: *const c_char,
+    profile: *const c_char,
+    out_capture: *mut *mut mt_capture,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_capture, "out_capture")?;
+        let folder = handle::path(folder, "folder")?;
+        let profile = handle::path(profile, "profile")?;
+        let capture = Capture::open_with_profile(&folder, &profile)?;
+        out.write(handle::into_raw(Arc::new(capture)));
+        Ok(())
+    })
+}
+
 /// Builds a capture from images in caller memory (copied; `desc` and its arrays may be freed
 /// afterwards). Validated like a `capture.json`: messages name the field, e.g.
 /// `ring.radius_mm`. On success `*out_capture` receives a new handle.

@@ -66,6 +66,10 @@ static void null_handles_and_out_pointers(const char *capture_dir) {
     mt_capture *capture = UNTOUCHED;
     EXPECT(mt_capture_open(capture_dir, NULL), MT_STATUS_NULL_ARGUMENT, "`out_capture` is NULL");
     EXPECT(mt_capture_from_memory(NULL, &capture), MT_STATUS_NULL_ARGUMENT, "`desc` is NULL");
+    EXPECT(mt_capture_open_with_profile(capture_dir, NULL, &capture), MT_STATUS_NULL_ARGUMENT,
+           "`profile` is NULL");
+    EXPECT(mt_capture_open_with_profile(capture_dir, "/nonexistent/profile.json", &capture), MT_STATUS_IO,
+           "/nonexistent/profile.json");
     mt_capture_info capture_info;
     EXPECT(mt_capture_get_info(NULL, &capture_info), MT_STATUS_NULL_ARGUMENT, "`capture` is NULL");
     mt_reconstruct_options options = mt_reconstruct_options_default();

@@ -2,8 +2,8 @@
  * maps as raw floats for the harness to compare with the Rust API, meshes the result and prints
  * counts, extents and statistics.
  *
- * usage: reconstruct CAPTURE_DIR RAW_DIR OUT_DIR
- * RAW_DIR holds desc.txt ("width height channels count radius_mm height_mm first_azimuth_deg
+ * usage: reconstruct CAPTURE_DIR PROFILE RAW_DIR OUT_DIR
+ * PROFILE is a device profile describing CAPTURE_DIR's images; RAW_DIR holds desc.txt ("width height channels count radius_mm height_mm first_azimuth_deg
  * pixel_size_mm") and led_K.raw (8-bit sRGB samples, rows packed). */
 #include <float.h>
 #include <string.h>
@@ -156,11 +156,11 @@ static void print_statistics(const mt_reconstruction *reconstruction, uint32_t m
 }
 
 int main(int argc, char **argv) {
-    if (argc != 4) {
-        fprintf(stderr, "usage: %s CAPTURE_DIR RAW_DIR OUT_DIR\n", argv[0]);
+    if (argc != 5) {
+        fprintf(stderr, "usage: %s CAPTURE_DIR PROFILE RAW_DIR OUT_DIR\n", argv[0]);
         return 2;
     }
-    const char *capture_dir = argv[1], *raw_dir = argv[2], *out_dir = argv[3];
+    const char *capture_dir = argv[1], *profile = argv[2], *raw_dir = argv[3], *out_dir = argv[4];
     if (strcmp(mt_version(), MT_VERSION) != 0) {
         fprintf(stderr, "library %s, header %s\n", mt_version(), MT_VERSION);
         return 1;
@@ -183,6 +183,21 @@ int main(int argc, char **argv) {
     mt_capture_free(capture);
     printf("progress_calls %d\n", progress_calls);
     write_maps(reconstruction, out_dir, "folder");
+
+    /* The same images through a device profile, and with the encoding overridden. */
+    mt_capture *profiled = NULL;
+    CHECK(mt_capture_open_with_profile(capture_dir, profile, &profiled));
+    mt_reconstruction *from_profile = NULL;
+    CHECK(mt_reconstruct(profiled, &options, NULL, NULL, NULL, &from_profile));
+    write_maps(from_profile, out_dir, "profile");
+    mt_reconstruction_free(from_profile);
+    mt_reconstruct_options linear = mt_reconstruct_options_default();
+    linear.encoding = MT_ENCODING_LINEAR;
+    mt_reconstruction *as_linear = NULL;
+    CHECK(mt_reconstruct(profiled, &linear, NULL, NULL, NULL, &as_linear));
+    write_maps(as_linear, out_dir, "linear");
+    mt_reconstruction_free(as_linear);
+    mt_capture_free(profiled);
 
     mt_capture *memory = capture_from_memory(raw_dir);
     mt_reconstruction *from_memory = NULL;

@@ -27,9 +27,11 @@ namespace MicroTexture.Grasshopper.Components
 
         protected override void RegisterInputParams(GH_InputParamManager pManager)
         {
-            pManager.AddTextParameter("Capture", "C", "Capture folder holding capture.json and one image per LED", GH_ParamAccess.item);
-            pManager.AddTextParameter("Output", "O", "Folder for the maps and meshes (default: CAPTURE/microtexture)", GH_ParamAccess.item);
+            pManager.AddTextParameter("Capture", "C", "Capture folder: capture.json and one image per LED, or only the images with a Profile", GH_ParamAccess.item);
+            pManager.AddTextParameter("Profile", "P", "Device profile (profile.json) describing the folder's images; omit to read its capture.json", GH_ParamAccess.item);
             pManager[1].Optional = true;
+            pManager.AddTextParameter("Output", "O", "Folder for the maps and meshes (default: CAPTURE/microtexture)", GH_ParamAccess.item);
+            pManager[2].Optional = true;
             pManager.AddTextParameter("Integration", "I", "poisson or frankot-chellappa (textures that tile)", GH_ParamAccess.item, "poisson");
             pManager.AddBooleanParameter("Replace", "R", "Replace outputs that exist already", GH_ParamAccess.item, false);
         }
@@ -77,7 +79,7 @@ namespace MicroTexture.Grasshopper.Components
 
         private sealed class Request
         {
-            public string Capture, Output;
+            public string Capture, Profile, Output;
             public Integration Integration;
             public bool Replace;
         }
@@ -90,12 +92,13 @@ namespace MicroTexture.Grasshopper.Components
             {
                 return null;
             }
-            if (!DA.GetData(1, ref request.Output))
+            DA.GetData(1, ref request.Profile);
+            if (!DA.GetData(2, ref request.Output))
             {
                 request.Output = Path.Combine(request.Capture, "microtexture");
             }
-            DA.GetData(2, ref integration);
-            DA.GetData(3, ref request.Replace);
+            DA.GetData(3, ref integration);
+            DA.GetData(4, ref request.Replace);
             switch (integration)
             {
                 case "poisson": request.Integration = Integration.Poisson; break;
@@ -112,7 +115,9 @@ namespace MicroTexture.Grasshopper.Components
         {
             try
             {
-                using (var capture = Capture.Open(request.Capture))
+                using (var capture = string.IsNullOrEmpty(request.Profile)
+                           ? Capture.Open(request.Capture)
+                           : Capture.OpenWithProfile(request.Capture, request.Profile))
                 {
                     var options = new ReconstructOptions { Integration = request.Integration };
                     var reconstruction = capture.Reconstruct(options, null, CancelToken);
