@@ -37,7 +37,8 @@ status=0
 MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" LD_LIBRARY_PATH="$out" \
     nunit-console -nologo -noshadow -xml="$out/nunit-result.xml" "$out/MicroTexture.Native.Tests.dll" \
     > "$out/nunit-console.log" 2>&1 || status=$?
-python3 - "$out/nunit-result.xml" <<'PY' || { cat "$out/nunit-console.log"; exit 1; }
+# The summary comes last (after the console log when something failed).
+summary="$(python3 - "$out/nunit-result.xml" <<'PY'
 import sys, xml.etree.ElementTree as ET
 root = ET.parse(sys.argv[1]).getroot()
 cases = root.iter("test-case")
@@ -49,4 +50,7 @@ for case in failed:
 print(f"NUnit: {len(executed) - len(failed)} passed, {len(failed)} failed")
 sys.exit(1 if failed or not executed else 0)
 PY
-exit $status
+)" || status=1
+[ "$status" -eq 0 ] || cat "$out/nunit-console.log"
+echo "$summary"
+exit "$status"
