@@ -43,6 +43,7 @@ fn solve(capture: &Capture, integration: Integration) -> Reconstruction {
     let options = ReconstructOptions {
         integration,
         remove_plane: false,
+        ..Default::default()
     };
     reconstruct(capture, &options, &mut NoProgress).unwrap()
 }

@@ -4,9 +4,18 @@
 
 use std::path::PathBuf;
 
+use microtexture::capture::{Capture, Encoding};
+use microtexture::heightfield::HeightField;
+use microtexture::integrate::Integration;
+use microtexture::lights::Ring;
+use microtexture::maps::{read_tiff_grid, read_tiff_rgb_grid};
+use microtexture::pipeline::{reconstruct, NoProgress, ReconstructOptions};
 use microtexture::reference::{evaluate, load_bunny, load_diligent, Measurement};
 use microtexture::solve::Solver;
-use microtexture_e2e::shared_data;
+use microtexture::synth::{
+    self, BitDepth, CaptureSpec, RenderOptions, Specular, Surface, SynthLights,
+};
+use microtexture_e2e::{height_error_after_plane, mean_angular_error_deg, shared_data};
 
 fn diligent(object: &str) -> Option<PathBuf> {
     let Some(shared) = shared_data() else {
@@ -111,4 +120,107 @@ fn bunny_with_highlights_robust_reaches_4_degrees() {
     // Least squares: 18.47° with that repository's solver.
     assert!((ls - 18.47).abs() < 0.5, "least squares {ls:.3}°");
     assert!(robust <= 4.0, "robust {robust:.3}°");
+}
+
+/// Renders `surface` under `lights` with cast shadows and highlights (16-bit linear, sensor
+/// noise) and reconstructs it with least squares + Poisson and with the robust solver +
+/// confidence-weighted Poisson: `[(normal error °, height RMSE mm); 2]` against the render's
+/// ground truth, and the robust solve's mean kept count.
+fn shadowed_and_glossy(surface: Surface, lights: SynthLights) -> ([(f64, f64); 2], f64) {
+    let spec = CaptureSpec {
+        surface,
+        surface_seed: 5,
+        width: 320,
+        height: 240,
+        lights,
+        render: RenderOptions {
+            cast_shadows: true,
+            specular: Some(Specular {
+                strength: 0.4,
+                shininess: 80.0,
+            }),
+            noise_sigma: 0.002,
+            ..CaptureSpec::default().render
+        },
+        encoding: Encoding::Linear,
+        bit_depth: BitDepth::Sixteen,
+        ..CaptureSpec::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let capture_dir = dir.path().join("capture");
+    synth::write_capture(&spec, &capture_dir, false).unwrap();
+    let capture = Capture::open(&capture_dir).unwrap();
+    let gt = capture_dir.join("ground_truth");
+    let true_normals = read_tiff_rgb_grid(&gt.join("normals.tiff")).unwrap();
+    let true_height = HeightField {
+        heights_mm: read_tiff_grid(&gt.join("height.tiff")).unwrap(),
+        pixel_size_mm: spec.pixel_size_mm,
+    };
+    let mut kept = 0.0;
+    let errors = [
+        (Solver::LeastSquares, Integration::Poisson),
+        (Solver::Robust, Integration::WeightedPoisson),
+    ]
+    .map(|(solver, integration)| {
+        let options = ReconstructOptions {
+            solver,
+            integration,
+            ..Default::default()
+        };
+        let result = reconstruct(&capture, &options, &mut NoProgress).unwrap();
+        let kept_counts = result.solution.kept.as_slice();
+        kept = kept_counts.iter().map(|&k| k as f64).sum::<f64>() / kept_counts.len() as f64;
+        (
+            mean_angular_error_deg(&result.solution.normals, &true_normals, 2),
+            height_error_after_plane(&result.height, &true_height).0,
+        )
+    });
+    eprintln!("{surface:?}: least squares, robust (normal °, height mm): {errors:?}; robust kept {kept:.2}");
+    (errors, kept)
+}
+
+fn assert_robust_wins(surface: Surface, lights: SynthLights) {
+    let count = lights.len() as f64;
+    let ([(ls_normal, ls_height), (robust_normal, robust_height)], kept) =
+        shadowed_and_glossy(surface, lights);
+    assert!(
+        robust_normal < 0.8 * ls_normal,
+        "normals: robust {robust_normal:.3}° vs {ls_normal:.3}°"
+    );
+    assert!(
+        robust_height < 0.9 * ls_height,
+        "height: robust {robust_height:.5} mm vs {ls_height:.5} mm"
+    );
+    // Shadows and highlights were rejected somewhere, but most observations kept.
+    assert!(
+        kept < count && kept > 0.5 * count,
+        "kept {kept:.2} of {count}"
+    );
+}
+
+fn ring() -> SynthLights {
+    SynthLights::Ring(Ring {
+        count: 8,
+        radius_mm: 10.25,
+        height_mm: 20.0,
+        first_azimuth_deg: 0.0,
+    })
+}
+
+#[test]
+fn ring_capture_of_a_glossy_jacquard_with_cast_shadows_robust_beats_least_squares() {
+    assert_robust_wins(Surface::Jacquard, ring());
+}
+
+#[test]
+fn ring_capture_of_glossy_sandpaper_with_cast_shadows_robust_beats_least_squares() {
+    assert_robust_wins(Surface::Sandpaper, ring());
+}
+
+#[test]
+fn distant_six_lights_of_a_glossy_twill_robust_beats_least_squares() {
+    let lights = SynthLights::Distant {
+        directions: synth::ring_like_distant_directions(6, 50.0),
+    };
+    assert_robust_wins(Surface::Twill, lights);
 }

@@ -18,6 +18,7 @@ use microtexture::integrate::Integration;
 use microtexture::maps::NormalConvention;
 use microtexture::mesh::MeshOptions;
 use microtexture::pipeline::{reconstruct, ReconstructOptions, Timings};
+use microtexture::solve::Solver;
 use microtexture::synth;
 
 #[derive(Parser)]
@@ -60,8 +61,11 @@ struct ReconstructArgs {
     /// Output folder (created if missing).
     #[arg(long)]
     out: PathBuf,
-    /// Normal integration: `poisson` (least squares, Neumann boundary) or `frankot-chellappa`
-    /// (periodic Fourier).
+    /// Photometric stereo: `least-squares` or `robust` (shadows and highlights rejected).
+    #[arg(long, default_value = "least-squares")]
+    solver: Solver,
+    /// Normal integration: `poisson` (least squares, Neumann boundary), `weighted-poisson`
+    /// (weighted by the solve's confidence) or `frankot-chellappa` (periodic Fourier).
     #[arg(long, default_value = "poisson")]
     integration: Integration,
     /// Remove the least-squares plane from the height (default: only the mean).
@@ -149,6 +153,7 @@ fn run_reconstruct(args: ReconstructArgs) -> CliResult {
         bar.suspend(|| eprintln!("warning: {warning}"));
     }
     let options = ReconstructOptions {
+        solver: args.solver,
         integration: args.integration,
         remove_plane: args.remove_plane,
     };

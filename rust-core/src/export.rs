@@ -3,7 +3,8 @@
 //!
 //! Files: `normals.tiff` (f32 unit normals), `normals.png` (16-bit, (n+1)/2, OpenGL +Y up by
 //! default), `albedo.png` (8-bit sRGB), `height.tiff` (f32 mm), `height.png` (16-bit, min→0,
-//! max→65535; the range is in the report), `residual.tiff` (f32 RMS fit residual), `mesh.obj` +
+//! max→65535; the range is in the report), `residual.tiff` (f32 RMS fit residual),
+//! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]), `mesh.obj` +
 //! `mesh.mtl`, `mesh.ply`, `mesh.stl`, `preview.png`, `report.json`.
 
 use std::path::Path;
@@ -30,6 +31,7 @@ pub const OUTPUT_FILES: &[&str] = &[
     "height.tiff",
     "height.png",
     "residual.tiff",
+    "confidence.tiff",
     "mesh.obj",
     "mesh.mtl",
     "mesh.ply",
@@ -92,6 +94,7 @@ pub fn write_outputs(
         Box::new(|| maps::write_albedo_png(&staging.path("albedo.png"), &solution.albedo)),
         Box::new(|| maps::write_tiff_f32(&staging.path("height.tiff"), &height.heights_mm)),
         Box::new(|| maps::write_tiff_f32(&staging.path("residual.tiff"), &solution.residual)),
+        Box::new(|| maps::write_tiff_f32(&staging.path("confidence.tiff"), &solution.confidence)),
         Box::new(|| mesh.write_obj(&staging.path("mesh.obj"), Some(&material))),
         Box::new(|| mesh.write_ply(&staging.path("mesh.ply"))),
         Box::new(|| mesh.write_stl(&staging.path("mesh.stl"))),
@@ -189,7 +192,15 @@ fn report_json(
         "encoding": manifest.encoding.as_str(),
         "light_model": light_model,
         "dark_frame": manifest.dark.is_some(),
-        "solver": "least-squares",
+        "solver": reconstruction.options.solver.as_str(),
+        "observations_kept": {
+            "lights": capture.frames().len(),
+            "min": solution.kept.as_slice().iter().min(),
+            "mean": solution.kept.as_slice().iter().map(|&k| k as f64).sum::<f64>()
+                / solution.kept.as_slice().len() as f64,
+        },
+        "confidence_mean": solution.confidence.as_slice().iter().map(|&c| c as f64).sum::<f64>()
+            / solution.confidence.as_slice().len() as f64,
         "integration": reconstruction.options.integration.as_str(),
         "plane_removed": reconstruction.options.remove_plane,
         "height_min_mm": min_mm,

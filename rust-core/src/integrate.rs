@@ -17,6 +17,19 @@
 //! eigenvalues `(2 − 2cos(πk/H)) + (2 − 2cos(πl/W))`; the zero mode (the free constant) is set
 //! to zero, so the height has mean zero.
 //!
+//! [`Integration::WeightedPoisson`] minimises `Σ_edges w_ab (z_b − z_a − g_ab)²` instead, with
+//! the edge weight `w_ab = max(min(c_a, c_b), MIN_EDGE_WEIGHT)` from the per-pixel confidences
+//! `c` of the solve ([`crate::solve::confidence`]): an edge is as trustworthy as its worse end,
+//! so a shadowed or specular pixel cannot pull its neighbours, and the floor keeps the pixel
+//! graph connected (the system stays positive definite on mean-zero heights). Its normal
+//! equations `L_w z = b_w` (weighted Laplacian, `b_a = −Σ w_ab g_{a→b}`, again summing to 0) no
+//! longer diagonalise in the DCT basis, so they are solved by conjugate gradients preconditioned
+//! with the unweighted DCT solve `L⁺` (the approach of the weighted least-squares integrators
+//! surveyed by Quéau, Durou & Aujol, "Normal Integration: A Survey", JMIV 60, 2018): `L⁺` is
+//! exact where the weights are uniform — one iteration then — and its spectral equivalence to
+//! `L_w` bounds the iterations by the weights' range, not the image size, unlike plain CG or
+//! Jacobi. Iteration stops when `‖r‖ ≤ 10⁻⁶‖b_w‖` or after [`MAX_CG_ITERATIONS`].
+//!
 //! [`Integration::FrankotChellappa`] projects the gradient onto integrable periodic surfaces in
 //! the Fourier domain (Frankot & Chellappa, "A method for enforcing integrability in shape from
 //! shading algorithms", IEEE PAMI 10(4), 1988): `Z = −i(ωx P + ωr Qr)/(ωx² + ωr²)·Δ` with `Qr`
@@ -41,14 +54,27 @@ pub enum Integration {
     /// Least squares with Neumann boundary, DCT solution (Simchony et al. 1990).
     #[default]
     Poisson,
+    /// Least squares weighted by the solver's confidence, Neumann boundary, conjugate
+    /// gradients preconditioned by the DCT solution.
+    WeightedPoisson,
     /// Periodic Fourier projection (Frankot & Chellappa 1988).
     FrankotChellappa,
 }
+
+/// Smallest edge weight of [`Integration::WeightedPoisson`].
+pub const MIN_EDGE_WEIGHT: f64 = 0.01;
+
+/// Iteration limit of the weighted solve (reached only for extreme weight contrasts).
+pub const MAX_CG_ITERATIONS: usize = 200;
+
+/// Relative residual `‖r‖/‖b‖` at which the weighted solve stops.
+const CG_TOLERANCE: f64 = 1e-6;
 
 impl Integration {
     pub fn as_str(self) -> &'static str {
         match self {
             Integration::Poisson => "poisson",
+            Integration::WeightedPoisson => "weighted-poisson",
             Integration::FrankotChellappa => "frankot-chellappa",
         }
     }
@@ -59,9 +85,11 @@ impl std::str::FromStr for Integration {
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "poisson" => Ok(Integration::Poisson),
+            "weighted-poisson" => Ok(Integration::WeightedPoisson),
             "frankot-chellappa" => Ok(Integration::FrankotChellappa),
             other => Err(format!(
-                "unknown integration method `{other}`: expected `poisson` or `frankot-chellappa`"
+                "unknown integration method `{other}`: expected `poisson`, `weighted-poisson` \
+                 or `frankot-chellappa`"
             )),
         }
     }
@@ -79,10 +107,26 @@ fn slope(n: &[f32; 3]) -> (f64, f64) {
     (-(n[0] as f64) / nz, -(n[1] as f64) / nz)
 }
 
-/// Integrates unit normals into heights in mm (mean zero) on a grid of `pixel_size_mm` spacing.
+/// Integrates unit normals into heights in mm (mean zero) on a grid of `pixel_size_mm` spacing
+/// ([`Integration::WeightedPoisson`] with all weights 1, i.e. [`Integration::Poisson`]).
 pub fn integrate(normals: &Grid<[f32; 3]>, pixel_size_mm: f64, method: Integration) -> Grid<f32> {
-    let heights = match method {
-        Integration::Poisson => poisson_of_rows(
+    integrate_with_confidence(normals, pixel_size_mm, method, None)
+}
+
+/// [`integrate`] with per-pixel confidences in 0..=1 (the weights of
+/// [`Integration::WeightedPoisson`]; the other methods ignore them).
+pub fn integrate_with_confidence(
+    normals: &Grid<[f32; 3]>,
+    pixel_size_mm: f64,
+    method: Integration,
+    confidence: Option<&Grid<f32>>,
+) -> Grid<f32> {
+    let heights = match (method, confidence) {
+        (Integration::WeightedPoisson, Some(confidence)) => {
+            let (p, q) = slopes(normals);
+            weighted_poisson(&p, &q, pixel_size_mm, confidence)
+        }
+        (Integration::Poisson | Integration::WeightedPoisson, _) => poisson_of_rows(
             normals.width(),
             normals.height(),
             pixel_size_mm,
@@ -92,7 +136,7 @@ pub fn integrate(normals: &Grid<[f32; 3]>, pixel_size_mm: f64, method: Integrati
                 }
             },
         ),
-        Integration::FrankotChellappa => {
+        (Integration::FrankotChellappa, _) => {
             let (p, q) = slopes(normals);
             frankot_chellappa(&p, &q, pixel_size_mm)
         }
@@ -117,7 +161,7 @@ fn poisson_of_rows(
     pixel_size_mm: f64,
     slopes_of_row: impl Fn(usize, &mut [f64], &mut [f64]) + Sync,
 ) -> Grid<f64> {
-    let (row_dct, col_dct) = (Dct::planned(w), Dct::planned(h));
+    let row_dct = Dct::planned(w);
 
     // Bands of rows per task, so each row's slopes are computed once (plus one row of overlap
     // on each side of a band) rather than three times.
@@ -149,6 +193,12 @@ fn poisson_of_rows(
                 row_dct.forward(out_row, &mut scratch);
             }
         });
+    solve_after_row_transforms(b, w, h)
+}
+
+/// `L⁺ b` (mean zero) of a right-hand side whose rows are already DCT-transformed.
+fn solve_after_row_transforms(mut b: Vec<f64>, w: usize, h: usize) -> Grid<f64> {
+    let (row_dct, col_dct) = (Dct::planned(w), Dct::planned(h));
     // Columns become rows: index (l, k) = column frequency l, row frequency k.
     let mut spectrum = transpose(&b, h, w);
     let row_eigen: Vec<f64> = (0..h).map(|k| laplacian_eigenvalue(k, h)).collect();
@@ -208,6 +258,130 @@ fn divergence_row(
         }
         out[j] = sum;
     }
+}
+
+/// Weighted least-squares integration of slopes with per-pixel confidences (module doc);
+/// heights in mm, mean zero.
+pub fn weighted_poisson(
+    p: &Grid<f64>,
+    q: &Grid<f64>,
+    pixel_size_mm: f64,
+    confidence: &Grid<f32>,
+) -> Grid<f64> {
+    let (w, h) = (p.width(), p.height());
+    assert_eq!(
+        (confidence.width(), confidence.height()),
+        (w, h),
+        "confidence size"
+    );
+    let c = |col: usize, row: usize| *confidence.get(col, row) as f64;
+    let edge = |a: f64, b: f64| a.min(b).clamp(MIN_EDGE_WEIGHT, 1.0);
+    // Edge (row, col)–(row, col+1) at index row·w + col (last column unused), and edge
+    // (row, col)–(row+1, col) at row·w + col (last row unused), with their target differences.
+    let half = pixel_size_mm / 2.0;
+    let mut across = vec![(0.0, 0.0); w * h];
+    let mut down = vec![(0.0, 0.0); w * h];
+    for row in 0..h {
+        for col in 0..w {
+            if col + 1 < w {
+                across[row * w + col] = (
+                    edge(c(col, row), c(col + 1, row)),
+                    half * (p.get(col, row) + p.get(col + 1, row)),
+                );
+            }
+            if row + 1 < h {
+                down[row * w + col] = (
+                    edge(c(col, row), c(col, row + 1)),
+                    -half * (q.get(col, row) + q.get(col, row + 1)),
+                );
+            }
+        }
+    }
+    // b_a = −Σ w g_{a→b}; A x = Σ w (x_a − x_b) over the neighbours.
+    let mut rhs = vec![0.0; w * h];
+    for row in 0..h {
+        for col in 0..w {
+            let a = row * w + col;
+            if col + 1 < w {
+                let (weight, target) = across[a];
+                rhs[a] -= weight * target;
+                rhs[a + 1] += weight * target;
+            }
+            if row + 1 < h {
+                let (weight, target) = down[a];
+                rhs[a] -= weight * target;
+                rhs[a + w] += weight * target;
+            }
+        }
+    }
+    let apply = |x: &[f64], out: &mut [f64]| {
+        out.par_chunks_mut(w)
+            .enumerate()
+            .for_each(|(row, out_row)| {
+                for (col, value) in out_row.iter_mut().enumerate() {
+                    let a = row * w + col;
+                    let mut sum = 0.0;
+                    if col + 1 < w {
+                        sum += across[a].0 * (x[a] - x[a + 1]);
+                    }
+                    if col > 0 {
+                        sum += across[a - 1].0 * (x[a] - x[a - 1]);
+                    }
+                    if row + 1 < h {
+                        sum += down[a].0 * (x[a] - x[a + w]);
+                    }
+                    if row > 0 {
+                        sum += down[a - w].0 * (x[a] - x[a - w]);
+                    }
+                    *value = sum;
+                }
+            });
+    };
+    let precondition = |r: &[f64]| -> Vec<f64> {
+        let mut b = r.to_vec();
+        let row_dct = Dct::planned(w);
+        for_each_row(
+            &mut b,
+            w,
+            || row_dct.scratch(),
+            |row, s| row_dct.forward(row, s),
+        );
+        solve_after_row_transforms(b, w, h).into_vec()
+    };
+    let dot = |a: &[f64], b: &[f64]| -> f64 { a.par_iter().zip(b).map(|(x, y)| x * y).sum() };
+
+    let tolerance = CG_TOLERANCE * dot(&rhs, &rhs).sqrt();
+    let mut x = vec![0.0; w * h];
+    let mut residual = rhs;
+    let mut z = precondition(&residual);
+    let mut direction = z.clone();
+    let mut rz = dot(&residual, &z);
+    let mut product = vec![0.0; w * h];
+    for _ in 0..MAX_CG_ITERATIONS {
+        if dot(&residual, &residual).sqrt() <= tolerance {
+            break;
+        }
+        apply(&direction, &mut product);
+        let step = rz / dot(&direction, &product);
+        x.par_iter_mut()
+            .zip(residual.par_iter_mut())
+            .zip(direction.par_iter().zip(&product))
+            .for_each(|((x, r), (d, ad))| {
+                *x += step * d;
+                *r -= step * ad;
+            });
+        z = precondition(&residual);
+        let rz_next = dot(&residual, &z);
+        let beta = rz_next / rz;
+        rz = rz_next;
+        direction
+            .par_iter_mut()
+            .zip(&z)
+            .for_each(|(d, z)| *d = z + beta * *d);
+    }
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    x.iter_mut().for_each(|v| *v -= mean);
+    Grid::from_vec(w, h, x).expect("sized")
 }
 
 /// Frankot–Chellappa integration (see the module doc); heights in mm, mean zero.
@@ -352,6 +526,42 @@ mod tests {
         let truth_rms = rms_difference_after_mean(&truth, &Grid::filled(w, h, 0.0));
         let error = rms_difference_after_mean(&result, &truth);
         assert!(error < 1e-3 * truth_rms, "error {error} vs rms {truth_rms}");
+    }
+
+    #[test]
+    fn weighted_poisson_with_uniform_weights_is_the_dct_solution() {
+        let (w, h, pixel) = (53, 37, 0.02);
+        let p = sample(w, h, pixel, |x, y| 0.4 * x - 0.1 * y * y + 0.02);
+        let q = sample(w, h, pixel, |x, y| (3.0 * x).sin() * 0.1 - 0.05 * y);
+        let direct = poisson(&p, &q, pixel);
+        let weighted = weighted_poisson(&p, &q, pixel, &Grid::filled(w, h, 1.0));
+        assert!(rms_difference_after_mean(&direct, &weighted) < 1e-12);
+    }
+
+    #[test]
+    fn weighted_poisson_ignores_slopes_of_untrusted_pixels() {
+        // A non-periodic, non-symmetric surface whose slopes are wrecked in an off-centre
+        // block (as a highlight would); confidence 0 there.
+        let (w, h, pixel) = (96, 70, 0.01);
+        let z = |x: f64, y: f64| 0.02 * (4.0 * x + 0.3).sin() + 0.01 * x * y - 0.003 * y;
+        let mut p = sample(w, h, pixel, |x, y| 0.08 * (4.0 * x + 0.3).cos() + 0.01 * y);
+        let mut q = sample(w, h, pixel, |x, _| 0.01 * x - 0.003);
+        let truth = sample(w, h, pixel, z);
+        let mut confidence = Grid::filled(w, h, 1.0f32);
+        for row in 10..30 {
+            for col in 55..80 {
+                p.as_mut_slice()[row * w + col] = 2.0;
+                q.as_mut_slice()[row * w + col] = -1.5;
+                confidence.as_mut_slice()[row * w + col] = 0.0;
+            }
+        }
+        let plain = rms_difference_after_mean(&poisson(&p, &q, pixel), &truth);
+        let weighted =
+            rms_difference_after_mean(&weighted_poisson(&p, &q, pixel, &confidence), &truth);
+        assert!(
+            weighted < 0.05 * plain,
+            "weighted {weighted} vs plain {plain}"
+        );
     }
 
     #[test]

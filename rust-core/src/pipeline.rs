@@ -7,12 +7,15 @@ use std::time::Instant;
 use crate::capture::Capture;
 use crate::error::{Error, Result};
 use crate::heightfield::HeightField;
-use crate::integrate::{integrate, Integration};
-use crate::solve::{least_squares, Solution};
+use crate::integrate::{integrate_with_confidence, Integration};
+use crate::solve::{solve, Solution, Solver};
 
 /// Choices of a reconstruction.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReconstructOptions {
+    /// Photometric-stereo estimator (default: least squares).
+    pub solver: Solver,
+    /// Integrator; [`Integration::WeightedPoisson`] weights by the solve's confidence.
     pub integration: Integration,
     /// Subtract the least-squares plane from the height (otherwise only the mean).
     pub remove_plane: bool,
@@ -92,11 +95,16 @@ pub fn reconstruct(
         }
     };
     stage(0.0, "solve")?;
-    let solution = timings.time("solve", || least_squares(capture));
+    let solution = timings.time("solve", || solve(capture, options.solver, None))?;
     stage(0.5, "integrate")?;
     let pixel_size_mm = capture.manifest().pixel_size_mm;
     let heights_mm = timings.time("integrate", || {
-        integrate(&solution.normals, pixel_size_mm, options.integration)
+        integrate_with_confidence(
+            &solution.normals,
+            pixel_size_mm,
+            options.integration,
+            Some(&solution.confidence),
+        )
     });
     let mut height = HeightField {
         heights_mm,
