@@ -224,3 +224,100 @@ fn distant_six_lights_of_a_glossy_twill_robust_beats_least_squares() {
     };
     assert_robust_wins(Surface::Twill, lights);
 }
+
+#[test]
+fn diligent_frame_is_ours_normals_point_out_of_the_contour_and_images_are_lit_from_their_light() {
+    let Some(dir) = diligent("ball") else { return };
+    let object = load_diligent(&dir).unwrap();
+    let (w, h) = (object.mask.width(), object.mask.height());
+    let inside = |col: usize, row: usize| *object.mask.get(col, row);
+    // Along the top of the contour (pixel above outside) normals point up (+y, y up); along
+    // the left, toward −x.
+    let (mut up, mut left, mut n, mut n_left) = (0.0, 0.0, 0, 0);
+    for row in 1..h - 1 {
+        for col in 1..w - 1 {
+            if inside(col, row) && !inside(col, row - 1) && inside(col, row + 1) {
+                up += object.normals.get(col, row)[1] as f64;
+                n += 1;
+            }
+            if inside(col, row) && !inside(col - 1, row) && inside(col + 1, row) {
+                left += object.normals.get(col, row)[0] as f64;
+                n_left += 1;
+            }
+        }
+    }
+    let (n, n_left) = (n as f64, n_left as f64);
+    assert!(up / n > 0.5 && left / n_left < -0.5, "up {up} left {left} n {n}");
+    // The image of the light farthest toward +x is brighter on the right half of the ball.
+    let directions = object.directions();
+    let k = (0..directions.len())
+        .max_by(|&a, &b| directions[a][0].total_cmp(&directions[b][0]))
+        .unwrap();
+    let mut halves = [0.0f64; 2];
+    let frame = &object.capture.frames()[k];
+    let microtexture::capture::Samples::F32(values) = &frame.samples else {
+        panic!("f32 frames")
+    };
+    let (min_col, max_col) = (0..w)
+        .filter(|&c| (0..h).any(|r| inside(c, r)))
+        .fold((w, 0), |(lo, hi), c| (lo.min(c), hi.max(c)));
+    let middle = (min_col + max_col) / 2;
+    for row in 0..h {
+        for col in 0..w {
+            if inside(col, row) {
+                halves[usize::from(col > middle)] += values[row * w + col] as f64;
+            }
+        }
+    }
+    assert!(
+        halves[1] > 2.0 * halves[0],
+        "left {} right {}",
+        halves[0],
+        halves[1]
+    );
+}
+
+#[test]
+fn mat_reader_agrees_with_scipy_on_diligent_ground_truth() {
+    let Some(dir) = diligent("cat") else { return };
+    let Some(python) = microtexture_e2e::python_with_scipy() else {
+        eprintln!("skipped: python3 with scipy is absent");
+        return;
+    };
+    let path = dir.join("Normal_gt.mat");
+    let ours =
+        microtexture::matfile::read_array(&path, "Normal_gt", &[Some(512), Some(612), Some(3)])
+            .unwrap();
+    let script = "import sys, scipy.io as s; n = s.loadmat(sys.argv[1])['Normal_gt']; \
+                  print(' '.join(repr(float(n[r, c, k])) for r, c, k in \
+                  [(100, 200, 0), (256, 300, 1), (300, 310, 2), (411, 250, 0), (0, 0, 2)]))";
+    let output = std::process::Command::new(python)
+        .args(["-c", script])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let theirs: Vec<f64> = String::from_utf8(output.stdout)
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let indices = [
+        [100, 200, 0],
+        [256, 300, 1],
+        [300, 310, 2],
+        [411, 250, 0],
+        [0, 0, 2],
+    ];
+    for (index, expected) in indices.iter().zip(&theirs) {
+        assert_eq!(ours.at(index), *expected, "at {index:?}");
+    }
+    assert!(
+        theirs.iter().any(|v| v.abs() > 0.1),
+        "the samples include the object: {theirs:?}"
+    );
+}
