@@ -135,7 +135,7 @@ pub fn solve(capture: &Capture, solver: Solver, mask: Option<&Grid<bool>>) -> Re
 /// The runs of consecutive columns of `row` inside the mask.
 fn masked_runs(mask: Option<&Grid<bool>>, row: usize, width: usize) -> Vec<Range<usize>> {
     let Some(mask) = mask else {
-        return vec![0..width];
+        return std::iter::once(0..width).collect();
     };
     let mut runs = Vec::new();
     let mut start = None;
