@@ -247,7 +247,10 @@ fn diligent_frame_is_ours_normals_point_out_of_the_contour_and_images_are_lit_fr
         }
     }
     let (n, n_left) = (n as f64, n_left as f64);
-    assert!(up / n > 0.5 && left / n_left < -0.5, "up {up} left {left} n {n}");
+    assert!(
+        up / n > 0.5 && left / n_left < -0.5,
+        "up {up} left {left} n {n}"
+    );
     // The image of the light farthest toward +x is brighter on the right half of the ball.
     let directions = object.directions();
     let k = (0..directions.len())
