@@ -29,6 +29,10 @@ pub struct BenchArgs {
     /// Print one JSON object per size instead of the table.
     #[arg(long)]
     json: bool,
+    /// Time a simulated scan (8 LEDs + dark, 640×480, default settle/average) instead: the
+    /// processing it adds beyond the camera's exposures, against the reconstruction.
+    #[arg(long)]
+    scan: bool,
 }
 
 /// One row of results.
@@ -49,6 +53,9 @@ struct Baseline {
 }
 
 pub fn run(args: BenchArgs) -> crate::CliResult {
+    if args.scan {
+        return scan_bench(args.repeat);
+    }
     let script = args.python_script.clone().unwrap_or_else(|| {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/numpy_reference.py")
     });
@@ -309,4 +316,81 @@ fn cli_run(capture: &Path, out: &Path) -> Result<(f64, f64), Box<dyn std::error:
     }
     let report: Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json"))?)?;
     Ok((wall, report["peak_memory_mib"].as_f64().unwrap_or(f64::NAN)))
+}
+
+/// Frame interval of a 30 fps USB microscope, for the expected wall time of a real scan.
+const REAL_FRAME_MS: f64 = 1000.0 / 30.0;
+
+fn scan_bench(repeat: usize) -> crate::CliResult {
+    use microtexture::camera::SimulatedCameraOptions;
+    use microtexture::capture::Manifest;
+    use microtexture::device::{LedRing, RingFault};
+    use microtexture::pipeline::{reconstruct, NoProgress, ReconstructOptions};
+    use microtexture::scan::{scan, simulated_scanner, ScanSettings};
+
+    let work = std::env::temp_dir().join(format!("microtexture-scan-bench-{}", std::process::id()));
+    let spec = CaptureSpec {
+        dark_frame: true,
+        ..CaptureSpec::default()
+    };
+    // The shipped sample's device, as a profile.
+    synth::write_capture(&spec, &work.join("template"), true)?;
+    let (profile, _) = Manifest::read(&work.join("template"))?;
+    let sample =
+        synth::sample_surface(spec.surface, spec.width, spec.height, spec.pixel_size_mm, 0);
+    let settings = ScanSettings {
+        replace: true,
+        ..ScanSettings::default()
+    };
+    let (mut best_processing, mut best_camera, mut best_reconstruction) =
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let mut frames = 0;
+    for _ in 0..repeat.max(1) {
+        let (_ring, port, mut camera) = simulated_scanner(
+            &profile.light_model(),
+            &sample,
+            RingFault::None,
+            SimulatedCameraOptions {
+                exposure: std::time::Duration::from_secs_f64(REAL_FRAME_MS / 1e3),
+                ..SimulatedCameraOptions::default()
+            },
+        )?;
+        let mut ring = LedRing::over(port, "simulated ring")?;
+        let start = Instant::now();
+        let done = scan(
+            &mut ring,
+            &mut camera,
+            &profile,
+            &settings,
+            &work.join("scan"),
+            &mut NoProgress,
+        )?;
+        let wall = start.elapsed().as_secs_f64() * 1e3;
+        let camera_ms = camera.busy.as_secs_f64() * 1e3;
+        eprintln!(
+            "DEBUG ring {:.1} average {:.1} write {:.1}",
+            done.timings.get("ring"),
+            done.timings.get("average"),
+            done.timings.get("write")
+        );
+        best_processing = best_processing.min(wall - camera_ms);
+        best_camera = best_camera.min(camera_ms);
+        frames =
+            (done.capture.frames().len() + 1) * (settings.settle_frames + settings.average_frames);
+        let start = Instant::now();
+        reconstruct(
+            &done.capture,
+            &ReconstructOptions::default(),
+            &mut NoProgress,
+        )?;
+        best_reconstruction = best_reconstruction.min(start.elapsed().as_secs_f64() * 1e3);
+    }
+    let _ = std::fs::remove_dir_all(&work);
+    let exposures = frames as f64 * REAL_FRAME_MS;
+    println!("simulated scan, 640×480, 8 LEDs + dark, settle {} + average {} frames each ({frames} frames), best of {repeat}:", settings.settle_frames, settings.average_frames);
+    println!("  scan processing (ring commands, averaging, PNG encoding, staging; camera time excluded): {best_processing:.1} ms");
+    println!("  simulated camera ({REAL_FRAME_MS:.1} ms exposure per frame and rendering, excluded): {best_camera:.1} ms");
+    println!("  reconstruction (solve + integrate), the baseline: {best_reconstruction:.1} ms; processing / reconstruction = {:.2}", best_processing / best_reconstruction);
+    println!("  expected real scan at 30 fps: {frames} frames × {REAL_FRAME_MS:.1} ms = {exposures:.0} ms of exposure + {best_processing:.0} ms + {best_reconstruction:.0} ms ≈ {:.1} s to a height field", (exposures + best_processing + best_reconstruction) / 1e3);
+    Ok(())
 }

@@ -6,12 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use clap::Args;
-use microtexture::camera::{self, Camera, SimulatedCamera, SimulatedCameraOptions};
+use microtexture::camera::{self, Camera, SimulatedCameraOptions};
 use microtexture::capture::Manifest;
 use microtexture::device::{self, LedRing, SimulatedRing};
 use microtexture::export::{write_outputs, ExportOptions};
 use microtexture::pipeline::{reconstruct, ReconstructOptions, Timings};
-use microtexture::scan::{scan, ScanSettings};
+use microtexture::scan::{scan, simulated_scanner, ScanSettings};
 use microtexture::synth;
 
 use crate::{progress_bar, CliResult};
@@ -68,12 +68,12 @@ fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
 }
 
 pub fn run_devices() -> CliResult {
-    let ports = device::list_ports()?;
+    let ports = device::probe_ports()?;
     println!("serial ports:");
     if ports.is_empty() {
         println!("  none");
     }
-    for port in ports {
+    for (port, answer) in ports {
         let usb = port
             .usb_id
             .map(|(vid, pid)| format!(" USB {vid:04x}:{pid:04x}"))
@@ -82,7 +82,7 @@ pub fn run_devices() -> CliResult {
             .description
             .map(|d| format!(" ({d})"))
             .unwrap_or_default();
-        let ring = match LedRing::open(&port.name) {
+        let ring = match answer {
             Ok(ring) => format!(
                 "microtexture ring, {} LEDs, firmware {}",
                 ring.led_count(),
@@ -120,18 +120,15 @@ pub fn run_scan(args: ScanArgs) -> CliResult {
     let mut simulated: Option<SimulatedRing> = None;
     let (mut ring, mut camera): (LedRing, Box<dyn Camera>) = match args.simulate {
         Some(surface) => {
-            let (sim, port) =
-                SimulatedRing::start(profile.images().len(), device::RingFault::None)?;
             let (w, h) = args.simulate_size;
             let sample =
                 synth::sample_surface(surface, w as usize, h as usize, profile.pixel_size_mm, 0);
-            let camera = SimulatedCamera::new(
-                &sample,
+            let (sim, port, camera) = simulated_scanner(
                 &profile.light_model(),
-                &synth::RenderOptions::default(),
-                Arc::clone(&sim.leds),
+                &sample,
+                device::RingFault::None,
                 SimulatedCameraOptions::default(),
-            );
+            )?;
             simulated = Some(sim);
             (LedRing::over(port, "simulated ring")?, Box::new(camera))
         }

@@ -29,6 +29,10 @@ pub trait Camera {
     fn grab(&mut self) -> Result<Frame>;
 }
 
+/// Linear levels of the sRGB encoding table: fine enough that the steepest part of the curve
+/// (near black) moves less than 0.1 of an 8-bit code per level.
+const SRGB_LEVELS: usize = 1 << 15;
+
 /// How a [`SimulatedCamera`] misbehaves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CameraFault {
@@ -54,6 +58,8 @@ pub struct SimulatedCamera {
     exposure: Duration,
     fault: CameraFault,
     frames: usize,
+    /// 8-bit sRGB code of linear level `i / (SRGB_LEVELS − 1)`.
+    srgb8: Vec<u8>,
     /// Time spent inside [`Camera::grab`] (exposure waits and rendering): the camera's share of
     /// a scan.
     pub busy: Duration,
@@ -111,6 +117,12 @@ impl SimulatedCamera {
             exposure: options.exposure,
             fault: options.fault,
             frames: 0,
+            srgb8: (0..SRGB_LEVELS)
+                .map(|i| {
+                    let linear = i as f32 / (SRGB_LEVELS - 1) as f32;
+                    (linear_to_srgb(linear) * 255.0).round() as u8
+                })
+                .collect(),
             busy: Duration::ZERO,
         }
     }
@@ -138,7 +150,8 @@ impl SimulatedCamera {
                 }
                 for v in pixel {
                     let noisy = v + self.noise_sigma * self.rng.normal() as f32;
-                    samples.push((linear_to_srgb(noisy.clamp(0.0, 1.0)) * 255.0).round() as u8);
+                    let level = (noisy.clamp(0.0, 1.0) * (SRGB_LEVELS - 1) as f32).round();
+                    samples.push(self.srgb8[level as usize]);
                 }
             }
         }

@@ -944,7 +944,7 @@ fn check_folder(dir: &Path) -> Result<()> {
 }
 
 impl Frame {
-    fn samples_len(&self) -> usize {
+    pub(crate) fn samples_len(&self) -> usize {
         match &self.samples {
             Samples::U8(s) => s.len(),
             Samples::U16(s) => s.len(),

@@ -82,10 +82,9 @@ impl LedRing {
 
     /// The first serial port whose device answers the handshake.
     pub fn detect() -> Result<LedRing> {
-        let ports = list_ports()?;
         let mut tried = Vec::new();
-        for port in &ports {
-            match LedRing::open(&port.name) {
+        for (_, answer) in probe_ports()? {
+            match answer {
                 Ok(ring) => return Ok(ring),
                 Err(e) => tried.push(e.to_string()),
             }
@@ -299,6 +298,29 @@ pub struct PortInfo {
     pub usb_id: Option<(u16, u16)>,
     /// USB product or manufacturer description.
     pub description: Option<String>,
+}
+
+/// Every serial port with the outcome of a handshake on it, all ports at once (a port that
+/// is not the ring costs the whole [`HANDSHAKE_TIMEOUT`]).
+pub fn probe_ports() -> Result<Vec<(PortInfo, Result<LedRing>)>> {
+    let ports = list_ports()?;
+    Ok(std::thread::scope(|scope| {
+        let probes: Vec<_> = ports
+            .iter()
+            .map(|port| scope.spawn(|| LedRing::open(&port.name)))
+            .collect();
+        ports
+            .iter()
+            .cloned()
+            .zip(probes)
+            .map(|(port, probe)| {
+                let answer = probe
+                    .join()
+                    .unwrap_or_else(|_| Err(device_error(&port.name, "the probe failed")));
+                (port, answer)
+            })
+            .collect()
+    }))
 }
 
 /// The serial ports of this machine.

@@ -13,16 +13,21 @@
 //! are switched off and no partial folder remains.
 
 use std::path::Path;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use crate::atomic::{self, Staging};
-use crate::camera::Camera;
+use crate::camera::{Camera, SimulatedCamera, SimulatedCameraOptions};
 use crate::capture::{Capture, Frame, Manifest, Samples, MANIFEST_FILE};
-use crate::device::{LedRing, Rgb};
+use crate::device::{LedRing, Rgb, RingFault, SimulatedRing};
 use crate::error::{Error, Result};
+use crate::lights::LightModel;
 use crate::maps;
 use crate::pipeline::{Progress, Timings};
+use crate::synth::{self, SurfaceSample};
+
+/// Most frames averaged into one image (their 8-bit sum must fit 16 bits).
+pub const MAX_AVERAGE_FRAMES: usize = 257;
 
 /// How a scan exposes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,10 +105,13 @@ fn run(
             ),
         ));
     }
-    if settings.average_frames == 0 {
+    if !(1..=MAX_AVERAGE_FRAMES).contains(&settings.average_frames) {
         return Err(Error::parameter(
             "average_frames",
-            "0: at least one frame per image",
+            format!(
+                "{}: 1 to {MAX_AVERAGE_FRAMES} frames per image",
+                settings.average_frames
+            ),
         ));
     }
     if let Some(name) = images
@@ -135,7 +143,7 @@ fn run(
     );
 
     let write_errors = Mutex::new(Vec::new());
-    let mut frames: Vec<Frame> = Vec::with_capacity(shots.len());
+    let mut frames: Vec<Arc<Frame>> = Vec::with_capacity(shots.len());
     std::thread::scope(|encoders| -> Result<()> {
         for (done, &(name, led)) in shots.iter().enumerate() {
             if !progress.report(done as f64 / shots.len() as f64, name) {
@@ -152,8 +160,8 @@ fn run(
             })?;
             let expected = frames
                 .first()
-                .or(grabbed.first())
-                .map(|f| (f.width, f.height));
+                .map(|f| (f.width, f.height))
+                .or(grabbed.first().map(|f| (f.width, f.height)));
             if let Some(frame) = grabbed
                 .iter()
                 .find(|f| Some((f.width, f.height)) != expected)
@@ -167,11 +175,11 @@ fn run(
                     ),
                 });
             }
-            let image = timings.time("average", || {
-                average(&grabbed[settings.settle_frames..], &camera.name())
-            })?;
+            let image = Arc::new(timings.time("average", || {
+                average(grabbed, settings.settle_frames, &camera.name())
+            })?);
             let path = staging.path(name);
-            let encoded = image.clone();
+            let encoded = Arc::clone(&image);
             let errors = &write_errors;
             encoders.spawn(move || {
                 if let Err(e) = maps::write_frame_png(&path, &encoded) {
@@ -194,6 +202,11 @@ fn run(
         .push(("write", start.elapsed().as_secs_f64() * 1e3));
     progress.report(1.0, "scanned");
 
+    // The encoders have finished with their references.
+    let mut frames: Vec<Frame> = frames
+        .into_iter()
+        .map(|f| Arc::try_unwrap(f).unwrap_or_else(|shared| (*shared).clone()))
+        .collect();
     let dark = manifest.dark.is_some().then(|| frames.remove(0));
     let mut capture = Capture::new(manifest, frames, dark)?;
     capture.set_source(out);
@@ -204,46 +217,74 @@ fn run(
     })
 }
 
-/// The mean of 8-bit frames: the frame itself for one, else 16-bit `mean × 257`.
-fn average(frames: &[Frame], camera: &str) -> Result<Frame> {
-    let first = &frames[0];
+/// A scanner without hardware: a [`SimulatedRing`] of one LED per light of `lights` and a
+/// [`SimulatedCamera`] that sees `sample` under them. Returns the ring (keep it alive while
+/// scanning), the host's end of its line (for [`LedRing::over`]) and the camera.
+#[cfg(unix)]
+pub fn simulated_scanner(
+    lights: &LightModel,
+    sample: &SurfaceSample,
+    ring_fault: RingFault,
+    camera: SimulatedCameraOptions,
+) -> Result<(
+    SimulatedRing,
+    Box<dyn serialport::SerialPort>,
+    SimulatedCamera,
+)> {
+    let (ring, port) = SimulatedRing::start(lights.len(), ring_fault)?;
+    let camera = SimulatedCamera::new(
+        sample,
+        lights,
+        &synth::RenderOptions::default(),
+        Arc::clone(&ring.leds),
+        camera,
+    );
+    Ok((ring, port, camera))
+}
+
+/// The mean of the 8-bit `frames` after the first `skip`: the frame itself for one, else
+/// 16-bit `mean × 257`, rounded.
+fn average(mut frames: Vec<Frame>, skip: usize, camera: &str) -> Result<Frame> {
+    let frames = frames.split_off(skip);
     if frames.len() == 1 {
-        return Ok(first.clone());
+        return Ok(frames.into_iter().next().expect("one frame"));
     }
-    let mut sums = vec![0u32; first.width * first.height * first.channels];
-    for frame in frames {
+    // u16 sums hold up to 257 frames of 255, and the plain loops vectorise.
+    let scale = 257.0 / frames.len() as f32;
+    let mut sums = vec![0u16; frames[0].samples_len()];
+    for frame in &frames {
         let Samples::U8(samples) = &frame.samples else {
-            return Err(Error::Device {
-                device: camera.to_owned(),
-                message: "delivered a frame that is not 8-bit".into(),
-            });
+            return Err(not_8_bit(camera));
         };
-        for (sum, &v) in sums.iter_mut().zip(samples) {
-            *sum += u32::from(v);
-        }
+        sums.iter_mut()
+            .zip(samples)
+            .for_each(|(s, &v)| *s += u16::from(v));
     }
-    let n = frames.len() as u32;
+    sums.iter_mut()
+        .for_each(|s| *s = (f32::from(*s) * scale).round() as u16);
     Ok(Frame {
-        samples: Samples::U16(
-            sums.iter()
-                .map(|&s| ((s * 257 + n / 2) / n) as u16)
-                .collect(),
-        ),
-        ..first.clone()
+        width: frames[0].width,
+        height: frames[0].height,
+        channels: frames[0].channels,
+        samples: Samples::U16(sums),
     })
+}
+
+fn not_8_bit(camera: &str) -> Error {
+    Error::Device {
+        device: camera.to_owned(),
+        message: "delivered a frame that is not 8-bit".into(),
+    }
 }
 
 #[cfg(all(test, unix))]
 mod tests {
-    use std::sync::Arc;
-
     use super::*;
-    use crate::camera::{CameraFault, SimulatedCamera, SimulatedCameraOptions};
+    use crate::camera::CameraFault;
     use crate::capture::{Encoding, ManifestLights};
-    use crate::device::{RingFault, SimulatedRing};
     use crate::lights::Ring;
     use crate::pipeline::{reconstruct, NoProgress, ReconstructOptions};
-    use crate::synth::{self, Surface, SurfaceSample, SynthLights};
+    use crate::synth::{Surface, SynthLights};
 
     /// A device as built (LEDs off the drawn ring), its profile, and the twill it looks at.
     fn device(width: usize, height: usize, pixel_size_mm: f64) -> (Manifest, SurfaceSample) {
@@ -287,14 +328,8 @@ mod tests {
         ring_fault: RingFault,
         camera: SimulatedCameraOptions,
     ) -> Rig {
-        let (sim, port) = SimulatedRing::start(8, ring_fault).unwrap();
-        let camera = SimulatedCamera::new(
-            sample,
-            &profile.light_model(),
-            &synth::RenderOptions::default(),
-            Arc::clone(&sim.leds),
-            camera,
-        );
+        let (sim, port, camera) =
+            simulated_scanner(&profile.light_model(), sample, ring_fault, camera).unwrap();
         Rig {
             sim,
             ring: LedRing::over(port, "simulated ring"),
