@@ -855,3 +855,91 @@ fn bad_calibration_inputs_are_named() {
         "--quiet",
     ]);
 }
+
+/// A device profile of the shipped sample's device (with a dark frame), and the folder whose
+/// `ground_truth/` is the twill a simulated scan sees.
+fn sample_device_profile(dir: &Path) -> (PathBuf, PathBuf) {
+    let template = dir.join("template");
+    microtexture_ok(&["synth", "--dark", "--out", path(&template)]);
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(template.join("capture.json")).unwrap())
+            .unwrap();
+    manifest["format"] = "microtexture-profile/1".into();
+    let profile = dir.join("profile.json");
+    std::fs::write(&profile, manifest.to_string()).unwrap();
+    (profile, template)
+}
+
+#[test]
+fn simulated_scan_through_the_cli_reconstructs_the_twill() {
+    let dir = tempfile::tempdir().unwrap();
+    let (profile, template) = sample_device_profile(dir.path());
+    let (capture, out) = (dir.path().join("scan"), dir.path().join("out"));
+    microtexture_ok(&[
+        "scan",
+        "--simulate",
+        "twill",
+        "--profile",
+        path(&profile),
+        "--out",
+        path(&capture),
+        "--reconstruct",
+        path(&out),
+        "--quiet",
+    ]);
+    let error = normal_error_deg(&out, &template);
+    eprintln!("simulated scan → reconstruct: {error:.3}° mean normal error");
+    assert!(error < 1.0, "{error:.3}°");
+    // The scanned folder is a capture like any other.
+    let again = dir.path().join("again");
+    microtexture_ok(&[
+        "reconstruct",
+        path(&capture),
+        "--out",
+        path(&again),
+        "--quiet",
+    ]);
+    assert!((normal_error_deg(&again, &template) - error).abs() < 1e-6);
+}
+
+#[test]
+fn ctrl_c_stops_a_scan_with_the_leds_off_and_no_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let (profile, _) = sample_device_profile(dir.path());
+    let capture = dir.path().join("scan");
+    let child = Command::new(env!("CARGO_BIN_EXE_microtexture"))
+        .args([
+            "scan",
+            "--simulate",
+            "twill",
+            "--profile",
+            path(&profile),
+            "--out",
+            path(&capture),
+            "--quiet",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The simulated scan takes over a second; interrupt it in the middle.
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let result = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("cancelled"), "{stderr}");
+    assert!(
+        !capture.exists(),
+        "an interrupted scan left {}",
+        capture.display()
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        2,
+        "leftovers beside the scan"
+    );
+}

@@ -345,6 +345,7 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
     let (mut best_processing, mut best_camera, mut best_reconstruction) =
         (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut frames = 0;
+    let mut breakdown = [0.0; 3];
     for _ in 0..repeat.max(1) {
         let (_ring, port, mut camera) = simulated_scanner(
             &profile.light_model(),
@@ -367,12 +368,9 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
         )?;
         let wall = start.elapsed().as_secs_f64() * 1e3;
         let camera_ms = camera.busy.as_secs_f64() * 1e3;
-        eprintln!(
-            "DEBUG ring {:.1} average {:.1} write {:.1}",
-            done.timings.get("ring"),
-            done.timings.get("average"),
-            done.timings.get("write")
-        );
+        if wall - camera_ms < best_processing {
+            breakdown = ["ring", "average", "write"].map(|stage| done.timings.get(stage));
+        }
         best_processing = best_processing.min(wall - camera_ms);
         best_camera = best_camera.min(camera_ms);
         frames =
@@ -389,6 +387,10 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
     let exposures = frames as f64 * REAL_FRAME_MS;
     println!("simulated scan, 640×480, 8 LEDs + dark, settle {} + average {} frames each ({frames} frames), best of {repeat}:", settings.settle_frames, settings.average_frames);
     println!("  scan processing (ring commands, averaging, PNG encoding, staging; camera time excluded): {best_processing:.1} ms");
+    println!(
+        "    of which ring commands {:.1} ms, averaging {:.1} ms, the final write {:.1} ms (the rest: waiting for encoders, bookkeeping)",
+        breakdown[0], breakdown[1], breakdown[2]
+    );
     println!("  simulated camera ({REAL_FRAME_MS:.1} ms exposure per frame and rendering, excluded): {best_camera:.1} ms");
     println!("  reconstruction (solve + integrate), the baseline: {best_reconstruction:.1} ms; processing / reconstruction = {:.2}", best_processing / best_reconstruction);
     println!("  expected real scan at 30 fps: {frames} frames × {REAL_FRAME_MS:.1} ms = {exposures:.0} ms of exposure + {best_processing:.0} ms + {best_reconstruction:.0} ms ≈ {:.1} s to a height field", (exposures + best_processing + best_reconstruction) / 1e3);
