@@ -137,6 +137,9 @@ enum mt_solver
  {
   // Per-pixel least squares (Woodham 1980), near-field for ring and point lights.
   MT_SOLVER_LEAST_SQUARES = 0,
+  // Shadows and highlights rejected per pixel (Cauchy-reweighted least squares), then least
+  // squares on the kept observations.
+  MT_SOLVER_ROBUST = 1,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -156,6 +159,10 @@ enum mt_integration
   MT_INTEGRATION_POISSON = 0,
   // Periodic Fourier projection (Frankot & Chellappa 1988), for textures that tile.
   MT_INTEGRATION_FRANKOT_CHELLAPPA = 1,
+  // Least squares with each edge weighted by the solve's per-pixel confidence (conjugate
+  // gradients preconditioned by the DCT solution), so unreliable pixels do not pull the
+  // height.
+  MT_INTEGRATION_WEIGHTED_POISSON = 2,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L

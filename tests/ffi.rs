@@ -235,6 +235,12 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
     let mut as_linear = capture.clone();
     as_linear.set_encoding(Encoding::Linear);
     let linear = rust_reconstruction(&as_linear);
+    let robust_options = ReconstructOptions {
+        solver: microtexture_core::solve::Solver::Robust,
+        integration: microtexture_core::integrate::Integration::WeightedPoisson,
+        ..ReconstructOptions::default()
+    };
+    let robust = reconstruct(&capture, &robust_options, &mut NoProgress).expect("robust");
 
     // Folder, profile and memory capture all give exactly the Rust API's maps, and the
     // encoding override exactly the Rust API's with that encoding.
@@ -243,6 +249,7 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         ("profile", &expected),
         ("memory", &expected),
         ("linear", &linear),
+        ("robust", &robust),
     ] {
         let read = |map: &str| read_floats(&out.join(format!("{tag}_{map}.f32")));
         assert_identical(&read("height"), expected.height.heights_mm.as_slice(), tag);

@@ -8,12 +8,22 @@ using System.Threading;
 
 namespace MicroTexture.Native
 {
+    public enum Solver : uint
+    {
+        /// <summary>Per-pixel least squares (Woodham 1980).</summary>
+        LeastSquares = 0,
+        /// <summary>Shadows and highlights rejected per pixel, then least squares.</summary>
+        Robust = 1,
+    }
+
     public enum Integration : uint
     {
         /// <summary>Least squares with Neumann boundary (Simchony et al. 1990).</summary>
         Poisson = 0,
         /// <summary>Periodic Fourier projection (Frankot &amp; Chellappa 1988).</summary>
         FrankotChellappa = 1,
+        /// <summary>Poisson weighted by the solve's per-pixel confidence.</summary>
+        WeightedPoisson = 2,
     }
 
     public enum CaptureEncoding : uint
@@ -37,6 +47,7 @@ namespace MicroTexture.Native
 
     public sealed class ReconstructOptions
     {
+        public Solver Solver { get; set; } = Solver.LeastSquares;
         public Integration Integration { get; set; } = Integration.Poisson;
         public CaptureEncoding Encoding { get; set; } = CaptureEncoding.FromCapture;
         public bool RemovePlane { get; set; }
@@ -44,6 +55,7 @@ namespace MicroTexture.Native
         internal NativeReconstructOptions ToNative()
         {
             var native = UnsafeNativeMethods.mt_reconstruct_options_default();
+            native.Solver = (uint)Solver;
             native.Integration = (uint)Integration;
             native.Encoding = (uint)Encoding;
             native.RemovePlane = RemovePlane;

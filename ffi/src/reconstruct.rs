@@ -8,6 +8,7 @@ use std::sync::Arc;
 use microtexture_core::capture::Capture;
 use microtexture_core::integrate::Integration;
 use microtexture_core::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
+use microtexture_core::solve::Solver;
 
 use crate::capture::{encoding_choices, mt_capture};
 use crate::handle::{self, choose, copy_out, Handle, Out};
@@ -34,6 +35,9 @@ impl Handle for mt_reconstruction {
 pub enum mt_solver {
     /// Per-pixel least squares (Woodham 1980), near-field for ring and point lights.
     LeastSquares = 0,
+    /// Shadows and highlights rejected per pixel (Cauchy-reweighted least squares), then least
+    /// squares on the kept observations.
+    Robust = 1,
 }
 
 /// Normal integration.
@@ -43,6 +47,10 @@ pub enum mt_integration {
     Poisson = 0,
     /// Periodic Fourier projection (Frankot & Chellappa 1988), for textures that tile.
     FrankotChellappa = 1,
+    /// Least squares with each edge weighted by the solve's per-pixel confidence (conjugate
+    /// gradients preconditioned by the DCT solution), so unreliable pixels do not pull the
+    /// height.
+    WeightedPoisson = 2,
 }
 
 /// Choices of a reconstruction; start from `mt_reconstruct_options_default()`.
@@ -106,14 +114,17 @@ pub unsafe extern "C" fn mt_reconstruct(
         let out = Out::new(out_reconstruction, "out_reconstruction")?;
         let capture = handle::borrow(capture, "capture")?;
         let options = handle::input(options, "options")?;
-        choose(
+        let solver = choose(
             options.solver,
             "options.solver",
-            &[(
-                mt_solver::LeastSquares as u32,
-                "MT_SOLVER_LEAST_SQUARES",
-                (),
-            )],
+            &[
+                (
+                    mt_solver::LeastSquares as u32,
+                    "MT_SOLVER_LEAST_SQUARES",
+                    Solver::LeastSquares,
+                ),
+                (mt_solver::Robust as u32, "MT_SOLVER_ROBUST", Solver::Robust),
+            ],
         )?;
         let integration = choose(
             options.integration,
@@ -128,6 +139,11 @@ pub unsafe extern "C" fn mt_reconstruct(
                     mt_integration::FrankotChellappa as u32,
                     "MT_INTEGRATION_FRANKOT_CHELLAPPA",
                     Integration::FrankotChellappa,
+                ),
+                (
+                    mt_integration::WeightedPoisson as u32,
+                    "MT_INTEGRATION_WEIGHTED_POISSON",
+                    Integration::WeightedPoisson,
                 ),
             ],
         )?;
@@ -147,12 +163,10 @@ pub unsafe extern "C" fn mt_reconstruct(
             }
             _ => Arc::clone(capture),
         };
-        // Fields the C options do not (yet) carry keep the library's defaults.
-        #[allow(clippy::needless_update)]
         let options = ReconstructOptions {
+            solver,
             integration,
             remove_plane: options.remove_plane,
-            ..Default::default()
         };
         let mut report = |fraction: f64, stage: &str| {
             if let Some(callback) = progress {

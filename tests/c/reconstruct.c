@@ -197,6 +197,13 @@ int main(int argc, char **argv) {
     CHECK(mt_reconstruct(profiled, &linear, NULL, NULL, NULL, &as_linear));
     write_maps(as_linear, out_dir, "linear");
     mt_reconstruction_free(as_linear);
+    mt_reconstruct_options robust = mt_reconstruct_options_default();
+    robust.solver = MT_SOLVER_ROBUST;
+    robust.integration = MT_INTEGRATION_WEIGHTED_POISSON;
+    mt_reconstruction *robustly = NULL;
+    CHECK(mt_reconstruct(profiled, &robust, NULL, NULL, NULL, &robustly));
+    write_maps(robustly, out_dir, "robust");
+    mt_reconstruction_free(robustly);
     mt_capture_free(profiled);
 
     mt_capture *memory = capture_from_memory(raw_dir);
