@@ -6,12 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use clap::Args;
-use microtexture::camera::{self, Camera, SimulatedCameraOptions};
+use microtexture::camera::{self, CameraFault};
 use microtexture::capture::Manifest;
-use microtexture::device::{self, LedRing, SimulatedRing};
+use microtexture::device;
 use microtexture::export::{write_outputs, ExportOptions};
 use microtexture::pipeline::{reconstruct, ReconstructOptions, Timings};
-use microtexture::scan::{scan, simulated_scanner, ScanSettings};
+use microtexture::scan::{scan_devices, Devices, ScanSettings};
 use microtexture::synth;
 
 use crate::{progress_bar, CliResult};
@@ -116,29 +116,19 @@ pub fn run_scan(args: ScanArgs) -> CliResult {
     ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
         .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
 
-    // The simulated ring must outlive the driver talking to it.
-    let mut simulated: Option<SimulatedRing> = None;
-    let (mut ring, mut camera): (LedRing, Box<dyn Camera>) = match args.simulate {
-        Some(surface) => {
-            let (w, h) = args.simulate_size;
-            let sample =
-                synth::sample_surface(surface, w as usize, h as usize, profile.pixel_size_mm, 0);
-            let (sim, port, camera) = simulated_scanner(
-                &profile.light_model(),
-                &sample,
-                device::RingFault::None,
-                SimulatedCameraOptions::default(),
-            )?;
-            simulated = Some(sim);
-            (LedRing::over(port, "simulated ring")?, Box::new(camera))
-        }
-        None => {
-            let ring = match args.ring.as_str() {
-                "auto" => LedRing::detect()?,
-                port => LedRing::open(port)?,
-            };
-            (ring, open_camera(&args.camera, args.resolution)?)
-        }
+    let devices = match args.simulate {
+        Some(surface) => Devices::Simulated {
+            surface,
+            width: args.simulate_size.0 as usize,
+            height: args.simulate_size.1 as usize,
+            ring_fault: device::RingFault::None,
+            camera_fault: CameraFault::None,
+        },
+        None => Devices::Hardware {
+            ring_port: (args.ring != "auto").then(|| args.ring.clone()),
+            camera: args.camera.clone(),
+            resolution: args.resolution,
+        },
     };
     let settings = ScanSettings {
         settle_frames: args.settle_frames,
@@ -152,17 +142,9 @@ pub fn run_scan(args: ScanArgs) -> CliResult {
         bar.set_message(stage.to_string());
         !cancelled.load(Ordering::SeqCst)
     };
-    let result = scan(
-        &mut ring,
-        camera.as_mut(),
-        &profile,
-        &settings,
-        &args.out,
-        &mut progress,
-    );
+    let result = scan_devices(&devices, &profile, &settings, &args.out, &mut progress);
     bar.finish_and_clear();
     let done = result?;
-    drop(simulated);
     for warning in &done.warnings {
         eprintln!("warning: {warning}");
     }
@@ -203,22 +185,4 @@ pub fn run_scan(args: ScanArgs) -> CliResult {
         }
     }
     Ok(())
-}
-
-#[cfg(feature = "camera")]
-fn open_camera(
-    selector: &str,
-    resolution: Option<(u32, u32)>,
-) -> Result<Box<dyn Camera>, Box<dyn std::error::Error>> {
-    Ok(Box::new(camera::native::NativeCamera::open(
-        selector, resolution,
-    )?))
-}
-
-#[cfg(not(feature = "camera"))]
-fn open_camera(
-    _: &str,
-    _: Option<(u32, u32)>,
-) -> Result<Box<dyn Camera>, Box<dyn std::error::Error>> {
-    Err("this build has no camera support: rebuild with `cargo build --release -p microtexture-cli --features camera` (see README for the system packages), or try the workflow with --simulate twill".into())
 }

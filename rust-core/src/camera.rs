@@ -199,6 +199,23 @@ impl Camera for SimulatedCamera {
     }
 }
 
+/// Opens camera `selector` (an index, or a part of its name) at about `resolution` (`None`: its
+/// highest); an error naming the missing feature in a build without `camera`.
+pub fn open(selector: &str, resolution: Option<(u32, u32)>) -> Result<Box<dyn Camera>> {
+    #[cfg(feature = "camera")]
+    {
+        Ok(Box::new(native::NativeCamera::open(selector, resolution)?))
+    }
+    #[cfg(not(feature = "camera"))]
+    {
+        let _ = resolution;
+        Err(Error::Device {
+            device: format!("camera {selector}"),
+            message: "this build has no camera support: rebuild with the cargo feature `camera` (see the README for its system packages), or scan simulated devices".into(),
+        })
+    }
+}
+
 /// Cameras this build can open, as `(index, name, modes)`; empty without the `camera` feature.
 pub fn list_cameras() -> Result<Vec<(usize, String, Vec<String>)>> {
     #[cfg(feature = "camera")]

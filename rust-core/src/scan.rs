@@ -17,14 +17,14 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use crate::atomic::{self, Staging};
-use crate::camera::{Camera, SimulatedCamera, SimulatedCameraOptions};
+use crate::camera::{Camera, CameraFault, SimulatedCamera, SimulatedCameraOptions};
 use crate::capture::{Capture, Frame, Manifest, Samples, MANIFEST_FILE};
 use crate::device::{LedRing, Rgb, RingFault, SimulatedRing};
 use crate::error::{Error, Result};
 use crate::lights::LightModel;
 use crate::maps;
 use crate::pipeline::{Progress, Timings};
-use crate::synth::{self, SurfaceSample};
+use crate::synth::{self, Surface, SurfaceSample};
 
 /// Most frames averaged into one image (their 8-bit sum must fit 16 bits).
 pub const MAX_AVERAGE_FRAMES: usize = 257;
@@ -217,6 +217,110 @@ fn run(
     })
 }
 
+/// Which devices a scan drives.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Devices {
+    /// The LED ring on `ring_port` (`None`: the first port that answers the handshake) and the
+    /// camera `camera` (an index, or a part of its name) at about `resolution` (`None`: its
+    /// highest). The camera needs the cargo feature `camera`.
+    Hardware {
+        ring_port: Option<String>,
+        camera: String,
+        resolution: Option<(u32, u32)>,
+    },
+    /// A [`simulated_scanner`] looking at `surface` (`width × height` pixels of the profile's
+    /// pixel size) under the profile's lights, with faults on demand.
+    Simulated {
+        surface: Surface,
+        width: usize,
+        height: usize,
+        ring_fault: RingFault,
+        camera_fault: CameraFault,
+    },
+}
+
+/// Opens `devices` and [`scan`]s with them.
+pub fn scan_devices(
+    devices: &Devices,
+    profile: &Manifest,
+    settings: &ScanSettings,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Scan> {
+    match devices {
+        Devices::Hardware {
+            ring_port,
+            camera,
+            resolution,
+        } => {
+            let mut ring = match ring_port {
+                Some(port) => LedRing::open(port)?,
+                None => LedRing::detect()?,
+            };
+            let mut camera = crate::camera::open(camera, *resolution)?;
+            scan(&mut ring, camera.as_mut(), profile, settings, out, progress)
+        }
+        Devices::Simulated {
+            surface,
+            width,
+            height,
+            ring_fault,
+            camera_fault,
+        } => simulated(
+            profile,
+            *surface,
+            (*width, *height),
+            ring_fault,
+            *camera_fault,
+            settings,
+            out,
+            progress,
+        ),
+    }
+}
+
+#[cfg(unix)]
+#[allow(clippy::too_many_arguments)]
+fn simulated(
+    profile: &Manifest,
+    surface: Surface,
+    (width, height): (usize, usize),
+    ring_fault: &RingFault,
+    camera_fault: CameraFault,
+    settings: &ScanSettings,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Scan> {
+    let sample = synth::sample_surface(surface, width, height, profile.pixel_size_mm, 0);
+    let options = SimulatedCameraOptions {
+        fault: camera_fault,
+        ..SimulatedCameraOptions::default()
+    };
+    // The simulated ring lives until the scan is over.
+    let (_ring, port, mut camera) =
+        simulated_scanner(&profile.light_model(), &sample, ring_fault.clone(), options)?;
+    let mut ring = LedRing::over(port, "simulated ring")?;
+    scan(&mut ring, &mut camera, profile, settings, out, progress)
+}
+
+#[cfg(not(unix))]
+#[allow(clippy::too_many_arguments)]
+fn simulated(
+    _: &Manifest,
+    _: Surface,
+    _: (usize, usize),
+    _: &RingFault,
+    _: CameraFault,
+    _: &ScanSettings,
+    _: &Path,
+    _: &mut dyn Progress,
+) -> Result<Scan> {
+    Err(Error::Device {
+        device: "simulated ring".into(),
+        message: "needs a pseudo-terminal (Unix only)".into(),
+    })
+}
+
 /// A scanner without hardware: a [`SimulatedRing`] of one LED per light of `lights` and a
 /// [`SimulatedCamera`] that sees `sample` under them. Returns the ring (keep it alive while
 /// scanning), the host's end of its line (for [`LedRing::over`]) and the camera.
@@ -280,7 +384,6 @@ fn not_8_bit(camera: &str) -> Error {
 #[cfg(all(test, unix))]
 mod tests {
     use super::*;
-    use crate::camera::CameraFault;
     use crate::capture::{Encoding, ManifestLights};
     use crate::lights::Ring;
     use crate::pipeline::{reconstruct, NoProgress, ReconstructOptions};
