@@ -75,6 +75,8 @@ enum mt_status
   MT_STATUS_IO = 2005,
   // The caller's cancel flag was set.
   MT_STATUS_CANCELLED = 2006,
+  // A device (the LED ring or the camera) failed, answered wrongly or not at all.
+  MT_STATUS_DEVICE = 2007,
   // Another failure of the library.
   MT_STATUS_OTHER = 2099,
 };
@@ -228,6 +230,54 @@ enum mt_map
 typedef enum mt_map mt_map;
 #else
 typedef uint32_t mt_map;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// A fault of the simulated LED ring.
+enum mt_ring_fault
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Speaks the protocol correctly.
+  MT_RING_FAULT_NONE = 0,
+  // Never answers.
+  MT_RING_FAULT_SILENT = 1,
+  // Answers like another device (a GPS receiver).
+  MT_RING_FAULT_FOREIGN = 2,
+  // Answers with line noise.
+  MT_RING_FAULT_GARBLED = 3,
+  // Answers `ERR` to every LED command.
+  MT_RING_FAULT_ERROR_ON_LED = 4,
+  // Disconnects after `simulated_fault_after` commands.
+  MT_RING_FAULT_VANISH_AFTER = 5,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_ring_fault mt_ring_fault;
+#else
+typedef uint32_t mt_ring_fault;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// A fault of the simulated camera.
+enum mt_camera_fault
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Delivers every frame.
+  MT_CAMERA_FAULT_NONE = 0,
+  // Stops delivering after `simulated_fault_after` frames.
+  MT_CAMERA_FAULT_TIMEOUT_AFTER = 1,
+  // Halves its resolution after `simulated_fault_after` frames.
+  MT_CAMERA_FAULT_RESOLUTION_CHANGE_AFTER = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_camera_fault mt_camera_fault;
+#else
+typedef uint32_t mt_camera_fault;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
@@ -403,6 +453,42 @@ typedef struct {
   double height_max_mm;
 } mt_reconstruction_info;
 
+// How and with what to scan; start from `mt_scan_options_default()`.
+typedef struct {
+  // Serial port of the LED ring (NUL-terminated UTF-8); NULL finds the port that answers the
+  // ring's handshake.
+  const char *ring_port;
+  // Camera index or a part of its name; NULL is camera 0. Real cameras need a library built
+  // with the cargo feature `camera`.
+  const char *camera;
+  // Requested camera resolution in pixels; 0 × 0 is the camera's highest.
+  uint32_t camera_width;
+  // See `camera_width`.
+  uint32_t camera_height;
+  // Frames discarded after each LED change.
+  uint32_t settle_frames;
+  // Frames averaged into each image (1–257).
+  uint32_t average_frames;
+  // Brightness of the lit LED, 1–255 (white).
+  uint32_t brightness;
+  // Replace files of an existing capture folder.
+  bool replace;
+  // NULL scans with the real devices. A synthetic surface name (`twill`, `sandpaper`, `fdm`,
+  // `jacquard`, `white-card`) scans simulated devices instead: a ring on a pseudo-terminal
+  // and a camera rendering that surface under the profile's lights (Unix only).
+  const char *simulate_surface;
+  // Image size of the simulated camera, pixels.
+  uint32_t simulated_width;
+  // See `simulated_width`.
+  uint32_t simulated_height;
+  // An `mt_ring_fault` of the simulated ring.
+  uint32_t simulated_ring_fault;
+  // An `mt_camera_fault` of the simulated camera.
+  uint32_t simulated_camera_fault;
+  // When the simulated fault strikes (commands or frames, see the faults).
+  uint32_t simulated_fault_after;
+} mt_scan_options;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -514,6 +600,26 @@ mt_status mt_reconstruction_copy_height_mm(const mt_reconstruction *reconstructi
 
 // Releases a reconstruction (NULL is ignored).
 void mt_reconstruction_free(mt_reconstruction *reconstruction);
+
+// The defaults: auto-detected ring, camera 0 at its highest resolution, 2 settle and 2
+// averaged frames, full white, no replacing, real devices (simulated: 640 × 480, no faults).
+mt_scan_options mt_scan_options_default(void);
+
+// Scans a sample into the capture folder `out_folder` with the device profile `profile`
+// (`profile.json`, format `microtexture-profile/1`; both NUL-terminated UTF-8 paths): the dark
+// frame if the profile names one, then one image per LED, written atomically with its
+// `capture.json`. `progress` (may be NULL) is called before each image; `cancel` (may be NULL)
+// is polled between frames and stops the scan with `MT_STATUS_CANCELLED`. On any failure the
+// LEDs are switched off and no partial folder is left; `MT_STATUS_DEVICE` reports the ring or
+// camera at fault. On success `*out_capture` receives the scanned capture (ready for
+// `mt_reconstruct`).
+mt_status mt_scan(const char *profile,
+                  const char *out_folder,
+                  const mt_scan_options *options,
+                  mt_progress_callback progress,
+                  void *user_data,
+                  const int32_t *cancel,
+                  mt_capture **out_capture);
 
 // Length in bytes, including the terminating NUL, of the message of the last failed call on
 // this thread (1 — the empty message — after a successful call).

@@ -410,3 +410,52 @@ fn c_concurrent_calls_on_one_capture_agree() {
         "{output}"
     );
 }
+
+#[test]
+fn c_scan_of_simulated_devices_reconstructs_and_every_fault_is_reported() {
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("scan", scratch.path());
+    // The sample's device as a profile, with a dark frame.
+    let capture = Capture::open(&twill_sample()).expect("sample");
+    let mut profile: serde_json::Value =
+        serde_json::from_str(&capture.manifest().to_profile_json()).unwrap();
+    profile["dark"] = "dark.png".into();
+    let profile_path = scratch.path().join("profile.json");
+    std::fs::write(&profile_path, profile.to_string()).unwrap();
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&profile_path, &out]);
+    let summary = fields(&output, "scan-misuse:");
+    assert_eq!(summary[2], "0", "{output}");
+    let scan = fields(&output, "scan");
+    assert_eq!(&scan[..4], ["160", "120", "images", "8"], "{output}");
+    // The reconstructed normals against the surface the simulated camera looked at.
+    let truth = microtexture_core::synth::sample_surface(
+        microtexture_core::synth::Surface::Twill,
+        160,
+        120,
+        capture.manifest().pixel_size_mm,
+        0,
+    );
+    let normals = read_floats(&out.join("normals.f32"));
+    let estimate = microtexture_core::grid::Grid::from_vec(
+        160,
+        120,
+        normals
+            .chunks_exact(3)
+            .map(|n| [n[0], n[1], n[2]])
+            .collect(),
+    )
+    .unwrap();
+    let error = microtexture_e2e::mean_angular_error_deg(&estimate, &truth.normals, 2);
+    eprintln!("C scan of simulated devices: {error:.3}° mean normal error");
+    assert!(error < 1.0, "{error:.3}°");
+    // Faults leave no folder behind.
+    for n in 1..=8 {
+        assert!(
+            !out.join(format!("fault_{n}")).exists(),
+            "fault_{n} left a folder"
+        );
+    }
+    assert!(out.join("scan/capture.json").is_file());
+}

@@ -100,6 +100,16 @@ pub(crate) unsafe fn path(path: *const c_char, name: &str) -> FfiResult<PathBuf>
     Ok(PathBuf::from(text))
 }
 
+/// An optional NUL-terminated UTF-8 string argument (NULL: `None`).
+pub(crate) unsafe fn optional_text(text: *const c_char, name: &str) -> FfiResult<Option<String>> {
+    if text.is_null() {
+        return Ok(None);
+    }
+    // SAFETY: as in `path`.
+    let path = unsafe { path(text, name) }?;
+    Ok(Some(path.to_string_lossy().into_owned()))
+}
+
 /// Maps a C enum value to its Rust value; an unknown value is an error listing the choices.
 pub(crate) fn choose<T: Copy>(raw: u32, field: &str, choices: &[(u32, &str, T)]) -> FfiResult<T> {
     choices

@@ -29,10 +29,12 @@ mod export;
 mod handle;
 mod mesh;
 mod reconstruct;
+mod scan;
 mod status;
 
 pub use capture::*;
 pub use export::*;
 pub use mesh::*;
 pub use reconstruct::*;
+pub use scan::*;
 pub use status::*;

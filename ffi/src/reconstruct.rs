@@ -152,9 +152,7 @@ pub unsafe extern "C" fn mt_reconstruct(
             "options.encoding",
             &encoding_choices(true),
         )?;
-        if !cancel.is_null() && !cancel.cast::<AtomicI32>().is_aligned() {
-            return Err(Failure::invalid("`cancel` is not aligned for an int32_t"));
-        }
+        let mut report = caller_progress(progress, user_data, cancel)?;
         let capture = match encoding {
             Some(encoding) if encoding != capture.manifest().encoding => {
                 let mut overridden = Capture::clone(capture);
@@ -168,23 +166,35 @@ pub unsafe extern "C" fn mt_reconstruct(
             integration,
             remove_plane: options.remove_plane,
         };
-        let mut report = |fraction: f64, stage: &str| {
-            if let Some(callback) = progress {
-                let stage = CString::new(stage).expect("stage names have no NUL");
-                // SAFETY: the caller's callback, with its own user data.
-                unsafe { callback(user_data, fraction, stage.as_ptr()) };
-            }
-            // SAFETY: NULL or an aligned int32_t (checked above) the caller keeps alive.
-            let cancelled = unsafe { cancel.cast::<AtomicI32>().as_ref() }
-                .is_some_and(|flag| flag.load(Ordering::Acquire) != 0);
-            !cancelled
-        };
         let reconstruction = reconstruct(&capture, &options, &mut report)?;
         out.write(handle::into_raw(Reconstructed {
             capture,
             reconstruction,
         }));
         Ok(())
+    })
+}
+
+/// The library's progress reporter for a caller's `progress` callback (may be NULL) and
+/// `cancel` flag (NULL, or an aligned `int32_t` the caller keeps alive; non-zero cancels).
+pub(crate) fn caller_progress(
+    progress: mt_progress_callback,
+    user_data: *mut c_void,
+    cancel: *const i32,
+) -> FfiResult<impl FnMut(f64, &str) -> bool> {
+    if !cancel.is_null() && !cancel.cast::<AtomicI32>().is_aligned() {
+        return Err(Failure::invalid("`cancel` is not aligned for an int32_t"));
+    }
+    Ok(move |fraction: f64, stage: &str| {
+        if let Some(callback) = progress {
+            let stage = CString::new(stage).unwrap_or_default();
+            // SAFETY: the caller's callback, with its own user data.
+            unsafe { callback(user_data, fraction, stage.as_ptr()) };
+        }
+        // SAFETY: NULL or an aligned int32_t (checked above) the caller keeps alive.
+        let cancelled = unsafe { cancel.cast::<AtomicI32>().as_ref() }
+            .is_some_and(|flag| flag.load(Ordering::Acquire) != 0);
+        !cancelled
     })
 }
 

@@ -38,6 +38,8 @@ pub enum mt_status {
     Io = 2005,
     /// The caller's cancel flag was set.
     Cancelled = 2006,
+    /// A device (the LED ring or the camera) failed, answered wrongly or not at all.
+    Device = 2007,
     /// Another failure of the library.
     Other = 2099,
 }
@@ -72,6 +74,7 @@ impl From<Error> for Failure {
             Error::OutputExists { .. } => mt_status::OutputExists,
             Error::Io { .. } => mt_status::Io,
             Error::Cancelled => mt_status::Cancelled,
+            Error::Device { .. } => mt_status::Device,
             _ => mt_status::Other,
         };
         // Every variant's message already includes its cause.

@@ -406,7 +406,7 @@ impl RingFirmware {
 }
 
 /// How a [`SimulatedRing`] misbehaves.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RingFault {
     /// Speaks the protocol correctly.
     None,

@@ -270,7 +270,7 @@ pub fn scan_devices(
             profile,
             *surface,
             (*width, *height),
-            ring_fault,
+            *ring_fault,
             *camera_fault,
             settings,
             out,
@@ -285,7 +285,7 @@ fn simulated(
     profile: &Manifest,
     surface: Surface,
     (width, height): (usize, usize),
-    ring_fault: &RingFault,
+    ring_fault: RingFault,
     camera_fault: CameraFault,
     settings: &ScanSettings,
     out: &Path,
@@ -298,7 +298,7 @@ fn simulated(
     };
     // The simulated ring lives until the scan is over.
     let (_ring, port, mut camera) =
-        simulated_scanner(&profile.light_model(), &sample, ring_fault.clone(), options)?;
+        simulated_scanner(&profile.light_model(), &sample, ring_fault, options)?;
     let mut ring = LedRing::over(port, "simulated ring")?;
     scan(&mut ring, &mut camera, profile, settings, out, progress)
 }
@@ -309,7 +309,7 @@ fn simulated(
     _: &Manifest,
     _: Surface,
     _: (usize, usize),
-    _: &RingFault,
+    _: RingFault,
     _: CameraFault,
     _: &ScanSettings,
     _: &Path,

@@ -1,0 +1,138 @@
+/* Scanning through the C API against simulated devices: a scan that must reconstruct the
+ * surface, then every device fault and bad option, each with the right status and message.
+ *
+ * usage: scan PROFILE SCRATCH_DIR
+ * Writes SCRATCH_DIR/normals.f32 (the reconstructed normals of the good scan); the fault scans
+ * go to SCRATCH_DIR/fault_N, which must not exist afterwards (checked by the harness). */
+#include <stdint.h>
+
+#include "expect.h"
+
+static mt_scan_options simulated(void) {
+    mt_scan_options options = mt_scan_options_default();
+    options.simulate_surface = "twill";
+    options.simulated_width = 160;
+    options.simulated_height = 120;
+    return options;
+}
+
+struct cancel_after {
+    int calls, limit;
+    int32_t flag;
+};
+
+static void count_and_cancel(void *user_data, double fraction, const char *stage) {
+    (void)fraction;
+    (void)stage;
+    struct cancel_after *state = user_data;
+    if (++state->calls == state->limit) {
+        state->flag = 1;
+    }
+}
+
+static mt_status faulty_scan(const char *profile, const char *scratch, int n, mt_scan_options options) {
+    char folder[4096];
+    snprintf(folder, sizeof folder, "%s/fault_%d", scratch, n);
+    mt_capture *capture = NULL;
+    mt_status status = mt_scan(profile, folder, &options, NULL, NULL, NULL, &capture);
+    if (status == MT_STATUS_OK) {
+        mt_capture_free(capture); /* (a success is itself the failure the caller reports) */
+    }
+    return status;
+}
+
+int main(int argc, char **argv) {
+    if (argc != 3) {
+        fprintf(stderr, "usage: %s PROFILE SCRATCH_DIR\n", argv[0]);
+        return 2;
+    }
+    const char *profile = argv[1], *scratch = argv[2];
+
+    char folder[4096];
+    snprintf(folder, sizeof folder, "%s/scan", scratch);
+    mt_scan_options options = simulated();
+    struct cancel_after never = {0, -1, 0};
+    mt_capture *capture = NULL;
+    CHECK(mt_scan(profile, folder, &options, count_and_cancel, &never, &never.flag, &capture));
+    mt_capture_info info;
+    CHECK(mt_capture_get_info(capture, &info));
+    printf("scan %zu %zu images %zu progress_calls %d\n", info.width, info.height,
+           info.image_count, never.calls);
+    mt_reconstruct_options reconstruct = mt_reconstruct_options_default();
+    mt_reconstruction *reconstruction = NULL;
+    CHECK(mt_reconstruct(capture, &reconstruct, NULL, NULL, NULL, &reconstruction));
+    mt_capture_free(capture);
+    size_t count = info.width * info.height * 3;
+    float *normals = checked_malloc(count * sizeof *normals);
+    CHECK(mt_reconstruction_copy_normals(reconstruction, normals, count));
+    mt_reconstruction_free(reconstruction);
+    char path[4096];
+    snprintf(path, sizeof path, "%s/normals.f32", scratch);
+    FILE *file = fopen(path, "wb");
+    if (file == NULL || fwrite(normals, sizeof *normals, count, file) != count || fclose(file) != 0) {
+        fprintf(stderr, "cannot write %s\n", path);
+        return 2;
+    }
+    free(normals);
+
+    /* A second scan into the same folder needs `replace`. */
+    EXPECT(mt_scan(profile, folder, &options, NULL, NULL, NULL, &capture), MT_STATUS_OUTPUT_EXISTS,
+           "already exists");
+
+    options = simulated();
+    options.simulated_ring_fault = MT_RING_FAULT_ERROR_ON_LED;
+    EXPECT(faulty_scan(profile, scratch, 1, options), MT_STATUS_DEVICE, "ERR HARDWARE");
+    options = simulated();
+    options.simulated_ring_fault = MT_RING_FAULT_VANISH_AFTER;
+    options.simulated_fault_after = 5;
+    EXPECT(faulty_scan(profile, scratch, 2, options), MT_STATUS_DEVICE, "simulated ring");
+    options = simulated();
+    options.simulated_ring_fault = MT_RING_FAULT_FOREIGN;
+    EXPECT(faulty_scan(profile, scratch, 3, options), MT_STATUS_DEVICE, "not the microtexture ring");
+    options = simulated();
+    options.simulated_ring_fault = MT_RING_FAULT_GARBLED;
+    EXPECT(faulty_scan(profile, scratch, 4, options), MT_STATUS_DEVICE, "garbled");
+    options = simulated();
+    options.simulated_camera_fault = MT_CAMERA_FAULT_TIMEOUT_AFTER;
+    options.simulated_fault_after = 6;
+    EXPECT(faulty_scan(profile, scratch, 5, options), MT_STATUS_DEVICE, "no frame");
+    options = simulated();
+    options.simulated_camera_fault = MT_CAMERA_FAULT_RESOLUTION_CHANGE_AFTER;
+    options.simulated_fault_after = 6;
+    EXPECT(faulty_scan(profile, scratch, 6, options), MT_STATUS_DEVICE, "resolution changed");
+
+    options = simulated();
+    struct cancel_after third = {0, 3, 0};
+    snprintf(folder, sizeof folder, "%s/fault_7", scratch);
+    capture = (mt_capture *)&third;
+    EXPECT(mt_scan(profile, folder, &options, count_and_cancel, &third, &third.flag, &capture),
+           MT_STATUS_CANCELLED, "cancelled");
+    EXPECT_TRUE(capture == (mt_capture *)&third);
+
+    options = simulated();
+    options.brightness = 0;
+    EXPECT(faulty_scan(profile, scratch, 8, options), MT_STATUS_INVALID_ARGUMENT,
+           "`options.brightness` is 0");
+    options = simulated();
+    options.simulate_surface = "felt";
+    EXPECT(faulty_scan(profile, scratch, 8, options), MT_STATUS_PARAMETER, "unknown surface `felt`");
+    options = simulated();
+    options.simulated_ring_fault = 9;
+    EXPECT(faulty_scan(profile, scratch, 8, options), MT_STATUS_INVALID_ARGUMENT,
+           "`options.simulated_ring_fault` is 9");
+    options = simulated();
+    options.average_frames = 0;
+    EXPECT(faulty_scan(profile, scratch, 8, options), MT_STATUS_PARAMETER, "average_frames");
+    options = mt_scan_options_default();
+    options.ring_port = "/nonexistent/tty";
+    EXPECT(faulty_scan(profile, scratch, 8, options), MT_STATUS_DEVICE, "cannot open the serial port");
+    EXPECT(mt_scan(NULL, folder, &options, NULL, NULL, NULL, &capture), MT_STATUS_NULL_ARGUMENT,
+           "`profile` is NULL");
+    EXPECT(mt_scan(profile, folder, NULL, NULL, NULL, NULL, &capture), MT_STATUS_NULL_ARGUMENT,
+           "`options` is NULL");
+    EXPECT(mt_scan(profile, scratch, &options, NULL, NULL, NULL, NULL), MT_STATUS_NULL_ARGUMENT,
+           "`out_capture` is NULL");
+
+    printf("scan-misuse: %d checks, %d failures\n", checks, failures);
+    return failures == 0 ? 0 : 1;
+}
