@@ -69,6 +69,51 @@ namespace MicroTexture.Native.Tests
         }
 
         [Test]
+        public void ASimulatedScanGivesACaptureThatReconstructs()
+        {
+            string scratch = Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N"));
+            Directory.CreateDirectory(scratch);
+            try
+            {
+                string profile = Path.Combine(scratch, "profile.json");
+                File.WriteAllText(profile, File.ReadAllText(Path.Combine(Sample, "capture.json"))
+                    .Replace("microtexture-capture/1", "microtexture-profile/1"));
+                var options = new ScanOptions { SimulateSurface = "twill", SimulatedWidth = 160, SimulatedHeight = 120 };
+                int progressCalls = 0;
+                string folder = Path.Combine(scratch, "scan");
+                using (var capture = Capture.Scan(profile, folder, options, (fraction, stage) => progressCalls++))
+                using (var reconstruction = capture.Reconstruct())
+                {
+                    Assert.AreEqual(8, capture.ImageCount);
+                    Assert.AreEqual(160, reconstruction.Width);
+                    Assert.AreEqual(160 * 120, reconstruction.CopyHeightMm().Length);
+                    Assert.Greater(reconstruction.HeightMaxMm, reconstruction.HeightMinMm);
+                }
+                Assert.AreEqual(9, progressCalls, "one call per image and one when done");
+                Assert.IsTrue(File.Exists(Path.Combine(folder, "capture.json")));
+
+                // Errors carry the library's message; a failed scan leaves no folder.
+                options.SimulateSurface = "felt";
+                string failed = Path.Combine(scratch, "failed");
+                var error = Assert.Throws<MicroTextureException>(() => Capture.Scan(profile, failed, options));
+                Assert.AreEqual(Status.Parameter, error.Status);
+                StringAssert.Contains("unknown surface `felt`", error.Message);
+                Assert.IsFalse(Directory.Exists(failed));
+                var cancelled = new CancellationTokenSource();
+                cancelled.Cancel();
+                options.SimulateSurface = "twill";
+                error = Assert.Throws<MicroTextureException>(
+                    () => Capture.Scan(profile, failed, options, null, cancelled.Token));
+                Assert.AreEqual(Status.Cancelled, error.Status);
+                Assert.IsFalse(Directory.Exists(failed));
+            }
+            finally
+            {
+                Directory.Delete(scratch, true);
+            }
+        }
+
+        [Test]
         public void AMissingFolderRaisesTheLibrarysMessage()
         {
             var error = Assert.Throws<MicroTextureException>(() => Capture.Open("/nonexistent/microtexture-capture"));

@@ -160,46 +160,32 @@ namespace MicroTexture.Native
             CancellationToken cancel = default(CancellationToken))
         {
             var native = (options ?? new ReconstructOptions()).ToNative();
-            IntPtr flag = Marshal.AllocHGlobal(sizeof(int));
-            Exception callbackError = null;
-            NativeProgressCallback callback = null;
-            if (progress != null)
+            using (var run = new NativeRun(progress, cancel))
             {
-                // An exception must not unwind through native frames: keep it, stop the run at
-                // the next stage, and rethrow it here.
-                callback = (userData, fraction, stage) =>
-                {
-                    try
-                    {
-                        progress(fraction, Marshal.PtrToStringAnsi(stage));
-                    }
-                    catch (Exception e)
-                    {
-                        callbackError = callbackError ?? e;
-                        Marshal.WriteInt32(flag, 1);
-                    }
-                };
+                Status status = UnsafeNativeMethods.mt_reconstruct(Handle, ref native, run.Callback, IntPtr.Zero,
+                    run.CancelFlag, out ReconstructionHandle handle);
+                run.Finish(status, handle);
+                return new Reconstruction(handle);
             }
-            try
+        }
+
+        /// <summary>Scans a sample into the capture folder outFolder with the device profile
+        /// (profile.json): the LED ring and camera, or simulated ones (ScanOptions.SimulateSurface).
+        /// progress (may be null) receives the fraction done before each image; cancelling the token
+        /// stops the scan between frames. On any failure the LEDs are off and no folder is left.</summary>
+        public static Capture Scan(string profile, string outFolder, ScanOptions options = null,
+            Action<double, string> progress = null, CancellationToken cancel = default(CancellationToken))
+        {
+            byte[] profilePath = MicroTextureException.Utf8Path(profile, nameof(profile));
+            byte[] folder = MicroTextureException.Utf8Path(outFolder, nameof(outFolder));
+            using (var strings = new NativeStrings())
+            using (var run = new NativeRun(progress, cancel))
             {
-                Marshal.WriteInt32(flag, 0);
-                using (cancel.Register(() => Marshal.WriteInt32(flag, 1)))
-                {
-                    Status status = UnsafeNativeMethods.mt_reconstruct(Handle, ref native, callback, IntPtr.Zero, flag,
-                        out ReconstructionHandle handle);
-                    GC.KeepAlive(callback);
-                    if (callbackError != null)
-                    {
-                        handle.Dispose();
-                        ExceptionDispatchInfo.Capture(callbackError).Throw();
-                    }
-                    MicroTextureException.Check(status);
-                    return new Reconstruction(handle);
-                }
-            }
-            finally
-            {
-                Marshal.FreeHGlobal(flag);
+                var native = (options ?? new ScanOptions()).ToNative(strings);
+                Status status = UnsafeNativeMethods.mt_scan(profilePath, folder, ref native, run.Callback, IntPtr.Zero,
+                    run.CancelFlag, out CaptureHandle handle);
+                run.Finish(status, handle);
+                return new Capture(handle);
             }
         }
 
@@ -316,5 +302,133 @@ namespace MicroTexture.Native
         }
 
         public void Dispose() => Handle.Dispose();
+    }
+
+    /// <summary>What and how to scan; the defaults are those of mt_scan_options_default.</summary>
+    public sealed class ScanOptions
+    {
+        /// <summary>Serial port of the LED ring; null finds the port that answers the handshake.</summary>
+        public string RingPort { get; set; }
+        /// <summary>Camera index or a part of its name; null is camera 0.</summary>
+        public string Camera { get; set; }
+        /// <summary>Requested camera resolution in pixels; 0 × 0 is the camera's highest.</summary>
+        public int CameraWidth { get; set; }
+        public int CameraHeight { get; set; }
+        public int SettleFrames { get; set; } = 2;
+        public int AverageFrames { get; set; } = 2;
+        /// <summary>Brightness of the lit LED, 1–255.</summary>
+        public int Brightness { get; set; } = 255;
+        public bool Replace { get; set; }
+        /// <summary>null scans the real devices; a synthetic surface (twill, sandpaper, fdm,
+        /// jacquard, white-card) scans simulated ones.</summary>
+        public string SimulateSurface { get; set; }
+        public int SimulatedWidth { get; set; } = 640;
+        public int SimulatedHeight { get; set; } = 480;
+
+        internal NativeScanOptions ToNative(NativeStrings strings)
+        {
+            var native = UnsafeNativeMethods.mt_scan_options_default();
+            native.RingPort = strings.Add(RingPort);
+            native.Camera = strings.Add(Camera);
+            native.CameraWidth = Unsigned(CameraWidth, nameof(CameraWidth));
+            native.CameraHeight = Unsigned(CameraHeight, nameof(CameraHeight));
+            native.SettleFrames = Unsigned(SettleFrames, nameof(SettleFrames));
+            native.AverageFrames = Unsigned(AverageFrames, nameof(AverageFrames));
+            native.Brightness = Unsigned(Brightness, nameof(Brightness));
+            native.Replace = Replace;
+            native.SimulateSurface = strings.Add(SimulateSurface);
+            native.SimulatedWidth = Unsigned(SimulatedWidth, nameof(SimulatedWidth));
+            native.SimulatedHeight = Unsigned(SimulatedHeight, nameof(SimulatedHeight));
+            return native;
+        }
+
+        private static uint Unsigned(int value, string name)
+        {
+            if (value < 0)
+            {
+                throw new ArgumentOutOfRangeException(name, value, "must not be negative");
+            }
+            return (uint)value;
+        }
+    }
+
+    /// <summary>NUL-terminated UTF-8 copies of strings for native structs, freed together.</summary>
+    internal sealed class NativeStrings : IDisposable
+    {
+        private readonly System.Collections.Generic.List<IntPtr> allocations = new System.Collections.Generic.List<IntPtr>();
+
+        internal IntPtr Add(string text)
+        {
+            if (text == null)
+            {
+                return IntPtr.Zero;
+            }
+            byte[] bytes = System.Text.Encoding.UTF8.GetBytes(text + "\0");
+            IntPtr memory = Marshal.AllocHGlobal(bytes.Length);
+            allocations.Add(memory);
+            Marshal.Copy(bytes, 0, memory, bytes.Length);
+            return memory;
+        }
+
+        public void Dispose()
+        {
+            foreach (IntPtr memory in allocations)
+            {
+                Marshal.FreeHGlobal(memory);
+            }
+            allocations.Clear();
+        }
+    }
+
+    /// <summary>A native call's progress callback and cancel flag. An exception of the caller's
+    /// progress action must not unwind through native frames: it is kept, the run is cancelled at
+    /// the next check, and Finish rethrows it.</summary>
+    internal sealed class NativeRun : IDisposable
+    {
+        internal readonly IntPtr CancelFlag = Marshal.AllocHGlobal(sizeof(int));
+        internal readonly NativeProgressCallback Callback;
+        private readonly CancellationTokenRegistration registration;
+        private Exception callbackError;
+
+        internal NativeRun(Action<double, string> progress, CancellationToken cancel)
+        {
+            Marshal.WriteInt32(CancelFlag, 0);
+            if (progress != null)
+            {
+                Callback = (userData, fraction, stage) =>
+                {
+                    try
+                    {
+                        progress(fraction, Marshal.PtrToStringAnsi(stage));
+                    }
+                    catch (Exception e)
+                    {
+                        callbackError = callbackError ?? e;
+                        Marshal.WriteInt32(CancelFlag, 1);
+                    }
+                };
+            }
+            registration = cancel.Register(() => Marshal.WriteInt32(CancelFlag, 1));
+        }
+
+        /// <summary>Rethrows the progress action's exception (releasing the result), else turns
+        /// the status into an exception.</summary>
+        internal void Finish(Status status, SafeHandle result)
+        {
+            if (callbackError != null)
+            {
+                result.Dispose();
+                ExceptionDispatchInfo.Capture(callbackError).Throw();
+            }
+            MicroTextureException.Check(status);
+        }
+
+        public void Dispose()
+        {
+            // The token must not write the flag once it is freed.
+            registration.Dispose();
+            GC.KeepAlive(Callback);
+            Marshal.FreeHGlobal(CancelFlag);
+        }
     }
 }

@@ -20,6 +20,7 @@ namespace MicroTexture.Native
         OutputExists = 2004,
         Io = 2005,
         Cancelled = 2006,
+        Device = 2007,
         Other = 2099,
     }
 
@@ -30,6 +31,25 @@ namespace MicroTexture.Native
         public uint Integration;
         public uint Encoding;
         [MarshalAs(UnmanagedType.U1)] public bool RemovePlane;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeScanOptions
+    {
+        public IntPtr RingPort;
+        public IntPtr Camera;
+        public uint CameraWidth;
+        public uint CameraHeight;
+        public uint SettleFrames;
+        public uint AverageFrames;
+        public uint Brightness;
+        [MarshalAs(UnmanagedType.U1)] public bool Replace;
+        public IntPtr SimulateSurface;
+        public uint SimulatedWidth;
+        public uint SimulatedHeight;
+        public uint SimulatedRingFault;
+        public uint SimulatedCameraFault;
+        public uint SimulatedFaultAfter;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -127,6 +147,13 @@ namespace MicroTexture.Native
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern Status mt_reconstruct(CaptureHandle capture, ref NativeReconstructOptions options,
             NativeProgressCallback progress, IntPtr userData, IntPtr cancel, out ReconstructionHandle reconstruction);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeScanOptions mt_scan_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_scan(byte[] profile, byte[] outFolder, ref NativeScanOptions options,
+            NativeProgressCallback progress, IntPtr userData, IntPtr cancel, out CaptureHandle capture);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern Status mt_reconstruction_get_info(ReconstructionHandle reconstruction,
