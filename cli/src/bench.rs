@@ -369,7 +369,7 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
         let wall = start.elapsed().as_secs_f64() * 1e3;
         let camera_ms = camera.busy.as_secs_f64() * 1e3;
         if wall - camera_ms < best_processing {
-            breakdown = ["ring", "average", "write"].map(|stage| done.timings.get(stage));
+            breakdown = ["ring", "encode", "write"].map(|stage| done.timings.get(stage));
         }
         best_processing = best_processing.min(wall - camera_ms);
         best_camera = best_camera.min(camera_ms);
@@ -386,9 +386,9 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
     let _ = std::fs::remove_dir_all(&work);
     let exposures = frames as f64 * REAL_FRAME_MS;
     println!("simulated scan, 640×480, 8 LEDs + dark, settle {} + average {} frames each ({frames} frames), best of {repeat}:", settings.settle_frames, settings.average_frames);
-    println!("  scan processing (ring commands, averaging, PNG encoding, staging; camera time excluded): {best_processing:.1} ms");
+    println!("  scan processing (ring commands, averaging and PNG encoding not hidden by exposures, staging; camera time excluded): {best_processing:.1} ms");
     println!(
-        "    of which ring commands {:.1} ms, averaging {:.1} ms, the final write {:.1} ms (the rest: waiting for encoders, bookkeeping)",
+        "    of which ring commands {:.1} ms, averaging and encoding after the last exposure {:.1} ms, the final write {:.1} ms",
         breakdown[0], breakdown[1], breakdown[2]
     );
     println!("  simulated camera ({REAL_FRAME_MS:.1} ms exposure per frame and rendering, excluded): {best_camera:.1} ms");

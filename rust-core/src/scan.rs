@@ -13,8 +13,7 @@
 //! are switched off and no partial folder remains.
 
 use std::path::Path;
-use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::sync::Arc;
 
 use crate::atomic::{self, Staging};
 use crate::camera::{Camera, CameraFault, SimulatedCamera, SimulatedCameraOptions};
@@ -61,8 +60,8 @@ pub struct Scan {
     pub capture: Capture,
     /// Camera settings that could not be locked.
     pub warnings: Vec<String>,
-    /// `ring` (LED commands), `camera` (waiting for frames), `average`, `write` (encoding that
-    /// outlasted the exposures, and the final move), milliseconds.
+    /// `ring` (LED commands), `camera` (waiting for frames), `encode` (averaging and encoding
+    /// that outlasted the exposures), `write` (the manifest and the final move), milliseconds.
     pub timings: Timings,
 }
 
@@ -142,9 +141,9 @@ fn run(
             .map(|(k, n)| (n.as_str(), Some(k))),
     );
 
-    let write_errors = Mutex::new(Vec::new());
-    let mut frames: Vec<Arc<Frame>> = Vec::with_capacity(shots.len());
-    std::thread::scope(|encoders| -> Result<()> {
+    let mut size = None;
+    let mut frames: Vec<Frame> = std::thread::scope(|workers| -> Result<Vec<Frame>> {
+        let mut jobs = Vec::with_capacity(shots.len());
         for (done, &(name, led)) in shots.iter().enumerate() {
             if !progress.report(done as f64 / shots.len() as f64, name) {
                 return Err(Error::Cancelled);
@@ -158,15 +157,9 @@ fn run(
                     .map(|_| camera.grab())
                     .collect::<Result<Vec<Frame>>>()
             })?;
-            let expected = frames
-                .first()
-                .map(|f| (f.width, f.height))
-                .or(grabbed.first().map(|f| (f.width, f.height)));
-            if let Some(frame) = grabbed
-                .iter()
-                .find(|f| Some((f.width, f.height)) != expected)
-            {
-                let (w, h) = expected.expect("a first frame");
+            let expected = *size.get_or_insert((grabbed[0].width, grabbed[0].height));
+            if let Some(frame) = grabbed.iter().find(|f| (f.width, f.height) != expected) {
+                let (w, h) = expected;
                 return Err(Error::Device {
                     device: camera.name(),
                     message: format!(
@@ -175,38 +168,31 @@ fn run(
                     ),
                 });
             }
-            let image = Arc::new(timings.time("average", || {
-                average(grabbed, settings.settle_frames, &camera.name())
-            })?);
-            let path = staging.path(name);
-            let encoded = Arc::clone(&image);
-            let errors = &write_errors;
-            encoders.spawn(move || {
-                if let Err(e) = maps::write_frame_png(&path, &encoded) {
-                    errors.lock().expect("write errors").push(e);
-                }
-            });
-            frames.push(image);
+            // Averaging and encoding overlap the next LED's exposure.
+            let (path, camera_name) = (staging.path(name), camera.name());
+            jobs.push(workers.spawn(move || -> Result<Frame> {
+                let image = average(grabbed, settings.settle_frames, &camera_name)?;
+                maps::write_frame_png(&path, &image)?;
+                Ok(image)
+            }));
         }
-        Ok(())
+        timings.time("encode", || {
+            jobs.into_iter()
+                .map(|job| {
+                    job.join().unwrap_or_else(|_| {
+                        Err(Error::parameter("scan", "an image encoder failed"))
+                    })
+                })
+                .collect()
+        })
     })?;
-    let start = Instant::now();
-    if let Some(e) = write_errors.into_inner().expect("write errors").pop() {
-        return Err(e);
-    }
     let manifest = profile.clone();
-    atomic::write_bytes(&staging.path(MANIFEST_FILE), manifest.to_json().as_bytes())?;
-    staging.commit()?;
-    timings
-        .stages
-        .push(("write", start.elapsed().as_secs_f64() * 1e3));
+    timings.time("write", || {
+        atomic::write_bytes(&staging.path(MANIFEST_FILE), manifest.to_json().as_bytes())?;
+        staging.commit()
+    })?;
     progress.report(1.0, "scanned");
 
-    // The encoders have finished with their references.
-    let mut frames: Vec<Frame> = frames
-        .into_iter()
-        .map(|f| Arc::try_unwrap(f).unwrap_or_else(|shared| (*shared).clone()))
-        .collect();
     let dark = manifest.dark.is_some().then(|| frames.remove(0));
     let mut capture = Capture::new(manifest, frames, dark)?;
     capture.set_source(out);
@@ -364,8 +350,9 @@ fn average(mut frames: Vec<Frame>, skip: usize, camera: &str) -> Result<Frame> {
             .zip(samples)
             .for_each(|(s, &v)| *s += u16::from(v));
     }
+    // Round half up by truncation: vectorises, unlike `round`.
     sums.iter_mut()
-        .for_each(|s| *s = (f32::from(*s) * scale).round() as u16);
+        .for_each(|s| *s = (f32::from(*s) * scale + 0.5) as u16);
     Ok(Frame {
         width: frames[0].width,
         height: frames[0].height,
