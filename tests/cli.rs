@@ -716,54 +716,37 @@ fn bad_calibration_inputs_are_named() {
         path(&d.join("c.json")),
     ]);
     assert!(e.contains("led_3.png") && e.contains("one size"), "{e}");
-    // Ring: a wrong ball diameter names the folder; different image sets name both.
-    let e = failure_message(&[
-        "calibrate",
-        "ring",
-        path(&ball),
-        path(&ball),
-        "--ball-diameter-mm",
-        "5",
-        "--pixel-size-mm",
-        "0.015",
-        "--profile",
-        path(&d.join("p.json")),
-    ]);
+    // Ring: a wrong ball diameter names the folder; different image sets name both; one place
+    // twice cannot triangulate.
+    let profile_out = d.join("p.json");
+    let ring_failure = |second: &Path, diameter_mm: &str| {
+        failure_message(&[
+            "calibrate",
+            "ring",
+            path(&ball),
+            path(second),
+            "--ball-diameter-mm",
+            diameter_mm,
+            "--pixel-size-mm",
+            "0.015",
+            "--profile",
+            path(&profile_out),
+        ])
+    };
+    let e = ring_failure(&ball, "5");
     assert!(
         e.contains(path(&ball)) && e.contains("not the stated 5 mm"),
         "{e}"
     );
-    let e = failure_message(&[
-        "calibrate",
-        "ring",
-        path(&ball),
-        path(&three),
-        "--ball-diameter-mm",
-        "3",
-        "--pixel-size-mm",
-        "0.015",
-        "--profile",
-        path(&d.join("p.json")),
-    ]);
+    let e = ring_failure(&three, "3");
     assert!(
         e.contains(path(&three)) && e.contains("same LED images"),
         "{e}"
     );
-    let e = failure_message(&[
-        "calibrate",
-        "ring",
-        path(&ball),
-        path(&ball),
-        "--ball-diameter-mm",
-        "3",
-        "--pixel-size-mm",
-        "0.015",
-        "--profile",
-        path(&d.join("p.json")),
-    ]);
+    let e = ring_failure(&ball, "3");
     assert!(e.contains("parallel"), "{e}");
     assert!(
-        !d.join("p.json").exists(),
+        !profile_out.exists(),
         "a failed calibration wrote a profile"
     );
 

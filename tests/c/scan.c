@@ -79,27 +79,24 @@ int main(int argc, char **argv) {
     EXPECT(mt_scan(profile, folder, &options, NULL, NULL, NULL, &capture), MT_STATUS_OUTPUT_EXISTS,
            "already exists");
 
-    options = simulated();
-    options.simulated_ring_fault = MT_RING_FAULT_ERROR_ON_LED;
-    EXPECT(faulty_scan(profile, scratch, 1, options), MT_STATUS_DEVICE, "ERR HARDWARE");
-    options = simulated();
-    options.simulated_ring_fault = MT_RING_FAULT_VANISH_AFTER;
-    options.simulated_fault_after = 5;
-    EXPECT(faulty_scan(profile, scratch, 2, options), MT_STATUS_DEVICE, "simulated ring");
-    options = simulated();
-    options.simulated_ring_fault = MT_RING_FAULT_FOREIGN;
-    EXPECT(faulty_scan(profile, scratch, 3, options), MT_STATUS_DEVICE, "not the microtexture ring");
-    options = simulated();
-    options.simulated_ring_fault = MT_RING_FAULT_GARBLED;
-    EXPECT(faulty_scan(profile, scratch, 4, options), MT_STATUS_DEVICE, "garbled");
-    options = simulated();
-    options.simulated_camera_fault = MT_CAMERA_FAULT_TIMEOUT_AFTER;
-    options.simulated_fault_after = 6;
-    EXPECT(faulty_scan(profile, scratch, 5, options), MT_STATUS_DEVICE, "no frame");
-    options = simulated();
-    options.simulated_camera_fault = MT_CAMERA_FAULT_RESOLUTION_CHANGE_AFTER;
-    options.simulated_fault_after = 6;
-    EXPECT(faulty_scan(profile, scratch, 6, options), MT_STATUS_DEVICE, "resolution changed");
+    static const struct {
+        uint32_t ring_fault, camera_fault, after;
+        const char *fragment;
+    } faults[] = {
+        {MT_RING_FAULT_ERROR_ON_LED, MT_CAMERA_FAULT_NONE, 0, "ERR HARDWARE"},
+        {MT_RING_FAULT_VANISH_AFTER, MT_CAMERA_FAULT_NONE, 5, "simulated ring"},
+        {MT_RING_FAULT_FOREIGN, MT_CAMERA_FAULT_NONE, 0, "not the microtexture ring"},
+        {MT_RING_FAULT_GARBLED, MT_CAMERA_FAULT_NONE, 0, "garbled"},
+        {MT_RING_FAULT_NONE, MT_CAMERA_FAULT_TIMEOUT_AFTER, 6, "no frame"},
+        {MT_RING_FAULT_NONE, MT_CAMERA_FAULT_RESOLUTION_CHANGE_AFTER, 6, "resolution changed"},
+    };
+    for (int n = 0; n < (int)(sizeof faults / sizeof faults[0]); ++n) {
+        options = simulated();
+        options.simulated_ring_fault = faults[n].ring_fault;
+        options.simulated_camera_fault = faults[n].camera_fault;
+        options.simulated_fault_after = faults[n].after;
+        EXPECT(faulty_scan(profile, scratch, n + 1, options), MT_STATUS_DEVICE, faults[n].fragment);
+    }
 
     options = simulated();
     struct cancel_after third = {0, 3, 0};

@@ -1,24 +1,16 @@
 using System;
 using System.IO;
-using System.Threading.Tasks;
 using Grasshopper.Kernel;
 using MicroTexture.Native;
 
 namespace MicroTexture.Grasshopper.Components
 {
     /// <summary>Capture folder → reconstruction, its maps written beside it. Runs as a task.</summary>
-    public class ReconstructComponent : GH_TaskCapableComponent<ReconstructComponent.Result>
+    public class ReconstructComponent : ScanTaskComponent<ReconstructComponent.Request>
     {
-        public sealed class Result
-        {
-            public Scan Scan;
-            public Exception Error;
-        }
-
         public ReconstructComponent()
             : base("Reconstruct", "Recon",
-                "Reconstructs normals, albedo and height (mm) from a capture folder (capture.json) and writes the maps.",
-                Tab.Name, Tab.Scan)
+                "Reconstructs normals, albedo and height (mm) from a capture folder (capture.json) and writes the maps.")
         {
         }
 
@@ -44,31 +36,8 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddTextParameter("Height", "H", "height.png: 16-bit height, black and white points from Displacement Map", GH_ParamAccess.item);
         }
 
-        protected override void SolveInstance(IGH_DataAccess DA)
+        protected override void Show(IGH_DataAccess DA, Result result)
         {
-            if (InPreSolve)
-            {
-                Request request = Read(DA);
-                if (request != null)
-                {
-                    TaskList.Add(Task.Run(() => Run(request), CancelToken));
-                }
-                return;
-            }
-            if (!GetSolveResults(DA, out Result result))
-            {
-                Request request = Read(DA);
-                if (request == null)
-                {
-                    return;
-                }
-                result = Run(request);
-            }
-            if (result.Error != null)
-            {
-                Tab.Report(this, result.Error);
-                return;
-            }
             Scan scan = result.Scan;
             Message = scan.Reconstruction.Width + "×" + scan.Reconstruction.Height;
             DA.SetData(0, new ScanGoo(scan));
@@ -77,14 +46,14 @@ namespace MicroTexture.Grasshopper.Components
             DA.SetData(3, scan.MapPath("height.png"));
         }
 
-        private sealed class Request
+        public sealed class Request
         {
             public string Capture, Profile, Output;
             public Integration Integration;
             public bool Replace;
         }
 
-        private Request Read(IGH_DataAccess DA)
+        protected override Request Read(IGH_DataAccess DA)
         {
             var request = new Request();
             string integration = "poisson";
@@ -111,23 +80,16 @@ namespace MicroTexture.Grasshopper.Components
             return request;
         }
 
-        private Result Run(Request request)
+        protected override Result Work(Request request)
         {
-            try
+            using (var capture = string.IsNullOrEmpty(request.Profile)
+                       ? Capture.Open(request.Capture)
+                       : Capture.OpenWithProfile(request.Capture, request.Profile))
             {
-                using (var capture = string.IsNullOrEmpty(request.Profile)
-                           ? Capture.Open(request.Capture)
-                           : Capture.OpenWithProfile(request.Capture, request.Profile))
-                {
-                    var options = new ReconstructOptions { Integration = request.Integration };
-                    var reconstruction = capture.Reconstruct(options, null, CancelToken);
-                    reconstruction.WriteOutputs(request.Output, replace: request.Replace);
-                    return new Result { Scan = new Scan(reconstruction, request.Output) };
-                }
-            }
-            catch (Exception error)
-            {
-                return new Result { Error = error };
+                var options = new ReconstructOptions { Integration = request.Integration };
+                var reconstruction = capture.Reconstruct(options, null, CancelToken);
+                reconstruction.WriteOutputs(request.Output, replace: request.Replace);
+                return new Result { Scan = new Scan(reconstruction, request.Output), CaptureFolder = request.Capture };
             }
         }
     }

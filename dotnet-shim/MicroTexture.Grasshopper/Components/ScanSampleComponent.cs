@@ -1,6 +1,5 @@
 using System;
 using System.IO;
-using System.Threading.Tasks;
 using Grasshopper.Kernel;
 using MicroTexture.Native;
 
@@ -9,21 +8,13 @@ namespace MicroTexture.Grasshopper.Components
     /// <summary>Drives the LED ring and the microscope (or simulated ones) when its Scan input turns
     /// true (wire a button): a capture folder, then its reconstruction. Runs as a task; the last
     /// result stays on the outputs until the next scan.</summary>
-    public class ScanSampleComponent : GH_TaskCapableComponent<ScanSampleComponent.Result>
+    public class ScanSampleComponent : ScanTaskComponent<ScanSampleComponent.Request>
     {
-        public sealed class Result
-        {
-            public string CaptureFolder;
-            public Scan Scan;
-            public Exception Error;
-        }
-
         private Result last;
 
         public ScanSampleComponent()
             : base("Scan Sample", "Scan",
-                "Scans a sample with the LED ring and the camera into a capture folder and reconstructs it.",
-                Tab.Name, Tab.Scan)
+                "Scans a sample with the LED ring and the camera into a capture folder and reconstructs it.")
         {
         }
 
@@ -52,45 +43,27 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddGenericParameter("Scan", "S", "The reconstruction, for the other MicroTexture components", GH_ParamAccess.item);
         }
 
-        protected override void SolveInstance(IGH_DataAccess DA)
+        protected override Result Keep(Result result)
         {
-            if (InPreSolve)
-            {
-                Request request = Read(DA);
-                if (request != null)
-                {
-                    TaskList.Add(Task.Run(() => Run(request), CancelToken));
-                }
-                return;
-            }
-            if (!GetSolveResults(DA, out Result result))
-            {
-                Request request = Read(DA);
-                result = request == null ? last : Run(request);
-            }
             last = result ?? last;
-            if (last == null)
-            {
-                return;
-            }
-            if (last.Error != null)
-            {
-                Tab.Report(this, last.Error);
-                return;
-            }
-            Message = Path.GetFileName(last.CaptureFolder);
-            DA.SetData(0, last.CaptureFolder);
-            DA.SetData(1, new ScanGoo(last.Scan));
+            return last;
         }
 
-        private sealed class Request
+        protected override void Show(IGH_DataAccess DA, Result result)
+        {
+            Message = Path.GetFileName(result.CaptureFolder);
+            DA.SetData(0, result.CaptureFolder);
+            DA.SetData(1, new ScanGoo(result.Scan));
+        }
+
+        public sealed class Request
         {
             public string Profile, Capture, Output;
             public ScanOptions Options = new ScanOptions();
         }
 
         /// <summary>The request when Scan is true and the required inputs are there, else null.</summary>
-        private Request Read(IGH_DataAccess DA)
+        protected override Request Read(IGH_DataAccess DA)
         {
             bool scan = false;
             DA.GetData(0, ref scan);
@@ -116,24 +89,13 @@ namespace MicroTexture.Grasshopper.Components
             return request;
         }
 
-        private Result Run(Request request)
+        protected override Result Work(Request request)
         {
-            try
+            using (var capture = Capture.Scan(request.Profile, request.Capture, request.Options, null, CancelToken))
             {
-                using (var capture = Capture.Scan(request.Profile, request.Capture, request.Options, null, CancelToken))
-                {
-                    var reconstruction = capture.Reconstruct(null, null, CancelToken);
-                    reconstruction.WriteOutputs(request.Output, replace: request.Options.Replace);
-                    return new Result
-                    {
-                        CaptureFolder = request.Capture,
-                        Scan = new Scan(reconstruction, request.Output),
-                    };
-                }
-            }
-            catch (Exception error)
-            {
-                return new Result { Error = error };
+                var reconstruction = capture.Reconstruct(null, null, CancelToken);
+                reconstruction.WriteOutputs(request.Output, replace: request.Options.Replace);
+                return new Result { CaptureFolder = request.Capture, Scan = new Scan(reconstruction, request.Output) };
             }
         }
     }
