@@ -112,9 +112,14 @@ pub fn run_scan(args: ScanArgs) -> CliResult {
     }
     let cancelled = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&cancelled);
-    // A second Ctrl-C is not caught: the first asks the scan to stop and switch off.
-    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-        .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
+    // The first Ctrl-C asks the scan to stop between frames and switch the LEDs off; a second
+    // one quits at once (the ring's watchdog then switches off).
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    })
+    .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
 
     let devices = match args.simulate {
         Some(surface) => Devices::Simulated {
