@@ -465,8 +465,11 @@ typedef struct {
   uint32_t camera_width;
   // See `camera_width`.
   uint32_t camera_height;
-  // Frames discarded after each LED change.
+  // Frames always discarded after each LED change.
   uint32_t settle_frames;
+  // Further frames discarded at most while the image still changes (0: no check); a scan
+  // whose image does not settle fails with `MT_STATUS_DEVICE`.
+  uint32_t max_settle_frames;
   // Frames averaged into each image (1–257).
   uint32_t average_frames;
   // Brightness of the lit LED, 1–255 (white).
@@ -601,8 +604,8 @@ mt_status mt_reconstruction_copy_height_mm(const mt_reconstruction *reconstructi
 // Releases a reconstruction (NULL is ignored).
 void mt_reconstruction_free(mt_reconstruction *reconstruction);
 
-// The defaults: auto-detected ring, camera 0 at its highest resolution, 2 settle and 2
-// averaged frames, full white, no replacing, real devices (simulated: 640 × 480, no faults).
+// The defaults: auto-detected ring, camera 0 at its highest resolution, 1 frame discarded and
+// up to 8 more until the image settles, 2 averaged frames, full white, no replacing, real devices (simulated: 640 × 480, no faults).
 mt_scan_options mt_scan_options_default(void);
 
 // Scans a sample into the capture folder `out_folder` with the device profile `profile`

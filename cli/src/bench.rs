@@ -373,8 +373,7 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
         }
         best_processing = best_processing.min(wall - camera_ms);
         best_camera = best_camera.min(camera_ms);
-        frames =
-            (done.capture.frames().len() + 1) * (settings.settle_frames + settings.average_frames);
+        frames = camera.frames_delivered();
         let start = Instant::now();
         reconstruct(
             &done.capture,
@@ -385,7 +384,10 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
     }
     let _ = std::fs::remove_dir_all(&work);
     let exposures = frames as f64 * REAL_FRAME_MS;
-    println!("simulated scan, 640×480, 8 LEDs + dark, settle {} + average {} frames each ({frames} frames), best of {repeat}:", settings.settle_frames, settings.average_frames);
+    println!(
+        "simulated scan, 640×480, 8 LEDs + dark, one frame of exposure lag, default settling (at least {} frame discarded, then until steady) and {} frames averaged ({frames} frames in all), best of {repeat}:",
+        settings.settle_frames, settings.average_frames
+    );
     println!("  scan processing (ring commands, averaging and PNG encoding not hidden by exposures, staging; camera time excluded): {best_processing:.1} ms");
     println!(
         "    of which ring commands {:.1} ms, averaging and encoding after the last exposure {:.1} ms, the final write {:.1} ms",

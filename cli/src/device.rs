@@ -33,9 +33,12 @@ pub struct ScanArgs {
     /// Requested camera resolution, e.g. 640x480 (default: the camera's highest).
     #[arg(long, value_parser = parse_resolution)]
     resolution: Option<(u32, u32)>,
-    /// Frames discarded after each LED change.
+    /// Frames always discarded after each LED change.
     #[arg(long, default_value_t = ScanSettings::default().settle_frames)]
     settle_frames: usize,
+    /// Further frames discarded at most while the image still changes (0: no check).
+    #[arg(long, default_value_t = ScanSettings::default().max_settle_frames)]
+    max_settle_frames: usize,
     /// Frames averaged into each image.
     #[arg(long, default_value_t = ScanSettings::default().average_frames)]
     average_frames: usize,
@@ -137,6 +140,7 @@ pub fn run_scan(args: ScanArgs) -> CliResult {
     };
     let settings = ScanSettings {
         settle_frames: args.settle_frames,
+        max_settle_frames: args.max_settle_frames,
         average_frames: args.average_frames,
         colour: [args.brightness; 3],
         replace: args.force,

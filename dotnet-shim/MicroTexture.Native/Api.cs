@@ -314,7 +314,10 @@ namespace MicroTexture.Native
         /// <summary>Requested camera resolution in pixels; 0 × 0 is the camera's highest.</summary>
         public int CameraWidth { get; set; }
         public int CameraHeight { get; set; }
-        public int SettleFrames { get; set; } = 2;
+        /// <summary>Frames always discarded after each LED change.</summary>
+        public int SettleFrames { get; set; } = 1;
+        /// <summary>Further frames discarded at most while the image still changes (0: no check).</summary>
+        public int MaxSettleFrames { get; set; } = 8;
         public int AverageFrames { get; set; } = 2;
         /// <summary>Brightness of the lit LED, 1–255.</summary>
         public int Brightness { get; set; } = 255;
@@ -333,6 +336,7 @@ namespace MicroTexture.Native
             native.CameraWidth = Unsigned(CameraWidth, nameof(CameraWidth));
             native.CameraHeight = Unsigned(CameraHeight, nameof(CameraHeight));
             native.SettleFrames = Unsigned(SettleFrames, nameof(SettleFrames));
+            native.MaxSettleFrames = Unsigned(MaxSettleFrames, nameof(MaxSettleFrames));
             native.AverageFrames = Unsigned(AverageFrames, nameof(AverageFrames));
             native.Brightness = Unsigned(Brightness, nameof(Brightness));
             native.Replace = Replace;

@@ -41,6 +41,7 @@ namespace MicroTexture.Native
         public uint CameraWidth;
         public uint CameraHeight;
         public uint SettleFrames;
+        public uint MaxSettleFrames;
         public uint AverageFrames;
         public uint Brightness;
         [MarshalAs(UnmanagedType.U1)] public bool Replace;

@@ -57,8 +57,11 @@ pub struct mt_scan_options {
     pub camera_width: u32,
     /// See `camera_width`.
     pub camera_height: u32,
-    /// Frames discarded after each LED change.
+    /// Frames always discarded after each LED change.
     pub settle_frames: u32,
+    /// Further frames discarded at most while the image still changes (0: no check); a scan
+    /// whose image does not settle fails with `MT_STATUS_DEVICE`.
+    pub max_settle_frames: u32,
     /// Frames averaged into each image (1–257).
     pub average_frames: u32,
     /// Brightness of the lit LED, 1–255 (white).
@@ -81,8 +84,8 @@ pub struct mt_scan_options {
     pub simulated_fault_after: u32,
 }
 
-/// The defaults: auto-detected ring, camera 0 at its highest resolution, 2 settle and 2
-/// averaged frames, full white, no replacing, real devices (simulated: 640 × 480, no faults).
+/// The defaults: auto-detected ring, camera 0 at its highest resolution, 1 frame discarded and
+/// up to 8 more until the image settles, 2 averaged frames, full white, no replacing, real devices (simulated: 640 × 480, no faults).
 #[unsafe(no_mangle)]
 pub extern "C" fn mt_scan_options_default() -> mt_scan_options {
     let settings = ScanSettings::default();
@@ -92,6 +95,7 @@ pub extern "C" fn mt_scan_options_default() -> mt_scan_options {
         camera_width: 0,
         camera_height: 0,
         settle_frames: settings.settle_frames as u32,
+        max_settle_frames: settings.max_settle_frames as u32,
         average_frames: settings.average_frames as u32,
         brightness: 255,
         replace: false,
@@ -138,6 +142,7 @@ pub unsafe extern "C" fn mt_scan(
             })?;
         let settings = ScanSettings {
             settle_frames: options.settle_frames as usize,
+            max_settle_frames: options.max_settle_frames as usize,
             average_frames: options.average_frames as usize,
             colour: [brightness; 3],
             replace: options.replace,

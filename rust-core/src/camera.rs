@@ -164,6 +164,13 @@ impl SimulatedCamera {
     }
 }
 
+impl SimulatedCamera {
+    /// Frames delivered so far.
+    pub fn frames_delivered(&self) -> usize {
+        self.frames
+    }
+}
+
 impl Camera for SimulatedCamera {
     fn name(&self) -> String {
         "simulated camera".into()

@@ -4,8 +4,12 @@
 //!
 //! Handshake (done by [`crate::device::LedRing`]) → lock the camera's exposure and white
 //! balance → all LEDs off → the dark frame, if the profile names one → for each LED of the
-//! profile: only that LED on, discard `settle_frames` frames (the exposure catching up with the
-//! change), average `average_frames` frames → all off. Averaged 8-bit frames are stored as
+//! profile: only that LED on, wait until the image has settled, average `average_frames`
+//! frames → all off. Settled means: at least `settle_frames` frames discarded, then a frame that
+//! differs from the previous image's last frame (the change has arrived; not required for the
+//! first image) and agrees with the frame after it (the exposure has caught up), both by the mean
+//! absolute difference of 16 × 16-pixel block levels against [`SETTLED_DIFFERENCE`]; an image
+//! that has not settled within `max_settle_frames` more frames fails the scan. Averaged 8-bit frames are stored as
 //! 16-bit PNGs (`mean × 257`, so the extra precision of the mean is kept and full scale stays
 //! full scale). Images are encoded while the next LED is exposed; everything is staged in a
 //! hidden folder and moved into place only when the whole capture is written, with
@@ -28,11 +32,19 @@ use crate::synth::{self, Surface, SurfaceSample};
 /// Most frames averaged into one image (their 8-bit sum must fit 16 bits).
 pub const MAX_AVERAGE_FRAMES: usize = 257;
 
+/// Mean absolute difference of 16 × 16-pixel block levels (8-bit codes) below which two frames
+/// show the same lighting: well above the blocks' noise (a tenth of a code for a few codes of
+/// sensor noise), far below an LED change (tens of codes).
+pub const SETTLED_DIFFERENCE: f64 = 1.0;
+
 /// How a scan exposes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ScanSettings {
-    /// Frames discarded after each LED change.
+    /// Frames always discarded after each LED change.
     pub settle_frames: usize,
+    /// Further frames discarded at most while the image is still changing (0: take the frames
+    /// right after the `settle_frames`, without checking).
+    pub max_settle_frames: usize,
     /// Frames averaged into each image.
     pub average_frames: usize,
     /// Colour of the lit LED.
@@ -42,10 +54,11 @@ pub struct ScanSettings {
 }
 
 impl Default for ScanSettings {
-    /// Two frames to settle, two averaged, full white.
+    /// One frame always discarded, up to eight more until settled, two averaged, full white.
     fn default() -> Self {
         ScanSettings {
-            settle_frames: 2,
+            settle_frames: 1,
+            max_settle_frames: 8,
             average_frames: 2,
             colour: [255; 3],
             replace: false,
@@ -129,7 +142,7 @@ fn run(
     let staging = Staging::new(out, &names, settings.replace)?;
 
     let mut timings = Timings::default();
-    let warnings = camera.lock_settings();
+    let mut warnings = camera.lock_settings();
     timings.time("ring", || ring.all_off())?;
     // (image name, lit LED) in capture order: the dark frame first.
     let mut shots: Vec<(&str, Option<usize>)> =
@@ -141,7 +154,7 @@ fn run(
             .map(|(k, n)| (n.as_str(), Some(k))),
     );
 
-    let mut size = None;
+    let (mut size, mut previous) = (None, None);
     let mut frames: Vec<Frame> = std::thread::scope(|workers| -> Result<Vec<Frame>> {
         let mut jobs = Vec::with_capacity(shots.len());
         for (done, &(name, led)) in shots.iter().enumerate() {
@@ -153,25 +166,20 @@ fn run(
                 None => ring.all_off(),
             })?;
             let grabbed = timings.time("camera", || {
-                (0..settings.settle_frames + settings.average_frames)
-                    .map(|_| camera.grab())
-                    .collect::<Result<Vec<Frame>>>()
+                settled_frames(
+                    camera,
+                    settings,
+                    &mut size,
+                    previous.as_ref(),
+                    name,
+                    &mut warnings,
+                )
             })?;
-            let expected = *size.get_or_insert((grabbed[0].width, grabbed[0].height));
-            if let Some(frame) = grabbed.iter().find(|f| (f.width, f.height) != expected) {
-                let (w, h) = expected;
-                return Err(Error::Device {
-                    device: camera.name(),
-                    message: format!(
-                        "the resolution changed from {w}×{h} to {}×{} during the scan",
-                        frame.width, frame.height
-                    ),
-                });
-            }
+            previous = grabbed.last().cloned();
             // Averaging and encoding overlap the next LED's exposure.
             let (path, camera_name) = (staging.path(name), camera.name());
             jobs.push(workers.spawn(move || -> Result<Frame> {
-                let image = average(grabbed, settings.settle_frames, &camera_name)?;
+                let image = average(grabbed, &camera_name)?;
                 maps::write_frame_png(&path, &image)?;
                 Ok(image)
             }));
@@ -332,10 +340,121 @@ pub fn simulated_scanner(
     Ok((ring, port, camera))
 }
 
-/// The mean of the 8-bit `frames` after the first `skip`: the frame itself for one, else
-/// 16-bit `mean × 257`, rounded.
-fn average(mut frames: Vec<Frame>, skip: usize, camera: &str) -> Result<Frame> {
-    let frames = frames.split_off(skip);
+/// The `average_frames` frames of one image once it has settled (see the module doc); every
+/// frame must have the scan's first frame's size (`size`, set by the first).
+fn settled_frames(
+    camera: &mut dyn Camera,
+    settings: &ScanSettings,
+    size: &mut Option<(usize, usize)>,
+    previous: Option<&Frame>,
+    image: &str,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Frame>> {
+    let mut grab = || -> Result<Frame> {
+        let frame = camera.grab()?;
+        let (w, h) = *size.get_or_insert((frame.width, frame.height));
+        if (frame.width, frame.height) != (w, h) {
+            return Err(Error::Device {
+                device: camera.name(),
+                message: format!(
+                    "the resolution changed from {w}×{h} to {}×{} during the scan",
+                    frame.width, frame.height
+                ),
+            });
+        }
+        Ok(frame)
+    };
+    for _ in 0..settings.settle_frames {
+        grab()?;
+    }
+    let mut kept = Vec::with_capacity(settings.average_frames);
+    if settings.max_settle_frames > 0 {
+        let before = previous.map(block_levels);
+        let mut candidate = grab()?;
+        let mut candidate_levels = block_levels(&candidate);
+        let mut waited = 0;
+        loop {
+            let next = grab()?;
+            let next_levels = block_levels(&next);
+            let arrived = before
+                .as_ref()
+                .is_none_or(|b| difference(b, &candidate_levels) > SETTLED_DIFFERENCE);
+            let steady = difference(&candidate_levels, &next_levels) <= SETTLED_DIFFERENCE;
+            waited += 1;
+            let out_of_time = waited > settings.max_settle_frames;
+            if steady && (arrived || out_of_time) {
+                if !arrived {
+                    warnings.push(format!(
+                        "{image}: looks the same as the previous image; is its LED lit?"
+                    ));
+                }
+                kept.push(candidate);
+                kept.push(next);
+                break;
+            }
+            if out_of_time {
+                return Err(Error::Device {
+                    device: camera.name(),
+                    message: format!(
+                        "{image}: the image did not settle within {} frames after the LED change (is the camera's auto exposure off?)",
+                        settings.settle_frames + settings.max_settle_frames + 1
+                    ),
+                });
+            }
+            (candidate, candidate_levels) = (next, next_levels);
+        }
+    }
+    kept.truncate(settings.average_frames);
+    while kept.len() < settings.average_frames {
+        kept.push(grab()?);
+    }
+    Ok(kept)
+}
+
+/// Side of the blocks whose mean levels [`difference`] compares, pixels.
+const SETTLE_BLOCK_PX: usize = 16;
+
+/// The mean 8-bit level of each [`SETTLE_BLOCK_PX`]² block (all channels): lighting changes
+/// are smooth and survive the averaging, sensor noise mostly does not.
+fn block_levels(frame: &Frame) -> Vec<f32> {
+    let Samples::U8(samples) = &frame.samples else {
+        return Vec::new();
+    };
+    let (bw, bh) = (
+        frame.width.div_ceil(SETTLE_BLOCK_PX),
+        frame.height.div_ceil(SETTLE_BLOCK_PX),
+    );
+    let mut sums = vec![0u32; bw * bh];
+    let mut counts = vec![0u32; bw * bh];
+    let row_len = frame.width * frame.channels;
+    for (row, line) in samples.chunks_exact(row_len).enumerate() {
+        let base = (row / SETTLE_BLOCK_PX) * bw;
+        for (j, piece) in line.chunks(SETTLE_BLOCK_PX * frame.channels).enumerate() {
+            sums[base + j] += piece.iter().map(|&v| u32::from(v)).sum::<u32>();
+            counts[base + j] += piece.len() as u32;
+        }
+    }
+    sums.iter()
+        .zip(&counts)
+        .map(|(&s, &n)| s as f32 / n as f32)
+        .collect()
+}
+
+/// Mean absolute difference of two frames' [`block_levels`], in 8-bit codes (infinite for
+/// frames that cannot be compared).
+fn difference(x: &[f32], y: &[f32]) -> f64 {
+    if x.is_empty() || x.len() != y.len() {
+        return f64::INFINITY;
+    }
+    x.iter()
+        .zip(y)
+        .map(|(p, q)| f64::from((p - q).abs()))
+        .sum::<f64>()
+        / x.len() as f64
+}
+
+/// The mean of the 8-bit `frames`: the frame itself for one, else 16-bit `mean × 257`, rounded.
+fn average(frames: Vec<Frame>, camera: &str) -> Result<Frame> {
     if frames.len() == 1 {
         return Ok(frames.into_iter().next().expect("one frame"));
     }
@@ -442,19 +561,25 @@ mod tests {
     fn simulated_scan_reconstructs_the_surface_within_a_degree() {
         let (profile, sample) = device(320, 240, 0.03);
         let dir = tempfile::tempdir().unwrap();
+        let unchecked = ScanSettings {
+            settle_frames: 0,
+            max_settle_frames: 0,
+            ..ScanSettings::default()
+        };
+        // (exposure lag in frames, settings): the default waits as long as the lag needs.
+        let cases = [
+            (1, ScanSettings::default()),
+            (3, ScanSettings::default()),
+            (1, unchecked),
+        ];
         let mut errors = Vec::new();
-        for settle_frames in [2, 0] {
-            let mut rig = rig(
-                &profile,
-                &sample,
-                RingFault::None,
-                SimulatedCameraOptions::default(),
-            );
-            let out = dir.path().join(format!("settle_{settle_frames}"));
-            let settings = ScanSettings {
-                settle_frames,
-                ..ScanSettings::default()
+        for (case, (lag_frames, settings)) in cases.into_iter().enumerate() {
+            let camera = SimulatedCameraOptions {
+                lag_frames,
+                ..SimulatedCameraOptions::default()
             };
+            let mut rig = rig(&profile, &sample, RingFault::None, camera);
+            let out = dir.path().join(format!("case_{case}"));
             let mut ring = rig.ring.unwrap();
             let done = scan(
                 &mut ring,
@@ -466,6 +591,7 @@ mod tests {
             )
             .unwrap();
             assert!(!rig.sim.any_on());
+            assert!(done.warnings.is_empty(), "{:?}", done.warnings);
             // The folder reads back as the capture it returned.
             let reread = Capture::open(&out).unwrap();
             assert_eq!(reread.frames(), done.capture.frames());
@@ -479,12 +605,12 @@ mod tests {
             errors.push(mean_error_deg(&recon.solution.normals, &sample.normals));
         }
         eprintln!(
-            "simulated scan: {:.3}° settled, {:.3}° without settling",
-            errors[0], errors[1]
+            "simulated scan: {:.3}° (lag 1), {:.3}° (lag 3), {:.3}° without waiting to settle",
+            errors[0], errors[1], errors[2]
         );
-        assert!(errors[0] < 1.0, "{errors:?}");
+        assert!(errors[0] < 1.0 && errors[1] < 1.0, "{errors:?}");
         // With a frame of exposure lag, unsettled frames show the previous LED.
-        assert!(errors[1] > 5.0 * errors[0], "{errors:?}");
+        assert!(errors[2] > 5.0 * errors[0], "{errors:?}");
     }
 
     /// Runs a scan that must fail; checks the LEDs are off and nothing was left behind.
