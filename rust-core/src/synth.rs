@@ -752,7 +752,8 @@ pub struct ChromeBall {
 pub const LED_RADIUS_MM: f64 = 1.0;
 /// Angular radius of a distant light seen in a chrome ball, degrees.
 pub const DISTANT_LIGHT_RADIUS_DEG: f64 = 2.0;
-/// Radiance of an LED seen in the mirror, before [`LedResponse::gain`] (saturates 8 bits).
+/// Radiance of an LED seen in the mirror, before [`LedResponse::gain`]: near full scale, as a
+/// calibration exposure should be (the brightest LEDs of a ±20 % spread clip a little).
 const LED_RADIANCE: f64 = 0.9;
 /// Mirror reflection of the dark surroundings.
 const CHROME_DARK: f64 = 0.03;
