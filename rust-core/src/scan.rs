@@ -170,12 +170,15 @@ fn run(
                     camera,
                     settings,
                     &mut size,
-                    previous.as_ref(),
+                    previous.as_deref(),
                     name,
                     &mut warnings,
                 )
             })?;
-            previous = grabbed.last().cloned();
+            // What the next image must differ from (only its levels: no frame copy).
+            if settings.max_settle_frames > 0 {
+                previous = grabbed.last().map(block_levels);
+            }
             // Averaging and encoding overlap the next LED's exposure.
             let (path, camera_name) = (staging.path(name), camera.name());
             jobs.push(workers.spawn(move || -> Result<Frame> {
@@ -340,13 +343,14 @@ pub fn simulated_scanner(
     Ok((ring, port, camera))
 }
 
-/// The `average_frames` frames of one image once it has settled (see the module doc); every
-/// frame must have the scan's first frame's size (`size`, set by the first).
+/// The `average_frames` frames of one image once it has settled (see the module doc);
+/// `previous` holds the [`block_levels`] of the previous image's last frame. Every frame must
+/// have the scan's first frame's size (`size`, set by the first).
 fn settled_frames(
     camera: &mut dyn Camera,
     settings: &ScanSettings,
     size: &mut Option<(usize, usize)>,
-    previous: Option<&Frame>,
+    previous: Option<&[f32]>,
     image: &str,
     warnings: &mut Vec<String>,
 ) -> Result<Vec<Frame>> {
@@ -369,16 +373,14 @@ fn settled_frames(
     }
     let mut kept = Vec::with_capacity(settings.average_frames);
     if settings.max_settle_frames > 0 {
-        let before = previous.map(block_levels);
         let mut candidate = grab()?;
         let mut candidate_levels = block_levels(&candidate);
         let mut waited = 0;
         loop {
             let next = grab()?;
             let next_levels = block_levels(&next);
-            let arrived = before
-                .as_ref()
-                .is_none_or(|b| difference(b, &candidate_levels) > SETTLED_DIFFERENCE);
+            let arrived =
+                previous.is_none_or(|b| difference(b, &candidate_levels) > SETTLED_DIFFERENCE);
             let steady = difference(&candidate_levels, &next_levels) <= SETTLED_DIFFERENCE;
             waited += 1;
             let out_of_time = waited > settings.max_settle_frames;
