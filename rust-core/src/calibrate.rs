@@ -596,6 +596,8 @@ pub fn light_from_highlight(circle: &Circle, highlight_px: [f64; 2]) -> Vector3<
 /// The result of [`calibrate_lights`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LightCalibration {
+    /// Width and height of the calibration images, pixels.
+    pub image_size_px: (usize, usize),
     /// The ball's silhouette.
     pub circle: Circle,
     /// Highlight centroid per image (column, row; continuous pixel coordinates).
@@ -674,6 +676,7 @@ pub fn calibrate_lights(
         }
     };
     let mut calibration = LightCalibration {
+        image_size_px: (width, height),
         circle,
         highlights_px: Vec::with_capacity(images.len()),
         directions: Vec::with_capacity(images.len()),
@@ -1004,13 +1007,12 @@ pub fn calibrate_ring_in_folders(
             }
             Some(_) => {}
         }
-        let first_image = dir.join(&images[0]);
-        let (w, h, _) = read_grey(&first_image)?;
+        let (w, h) = calibration.image_size_px;
         match size {
             None => size = Some((w, h)),
             Some((sw, sh)) if (sw, sh) != (w, h) => {
                 return Err(Error::Image {
-                    path: first_image,
+                    path: dir.join(&images[0]),
                     message: format!(
                         "is {w}×{h} pixels, but the images of {} are {sw}×{sh}",
                         dirs[0].display()
