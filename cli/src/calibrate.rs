@@ -123,20 +123,21 @@ fn write_json(path: &Path, value: &serde_json::Value) -> CliResult {
     Ok(())
 }
 
-/// A profile of `lights` from the device arguments; refused when the light set cannot be
-/// solved (the same checks as a capture's).
+/// The device's pixel size, which every profile needs.
+fn pixel_size_mm(device: &ProfileArgs) -> Result<f64, Box<dyn std::error::Error>> {
+    let pixel_size_mm = device.pixel_size_mm.filter(|p| p.is_finite() && *p > 0.0);
+    Ok(pixel_size_mm.ok_or(
+        "--pixel-size-mm: a device profile needs the positive object-space pixel size in mm",
+    )?)
+}
+
+/// A profile of `lights` from the device arguments.
 fn profile_of(
     lights: ManifestLights,
     device: &ProfileArgs,
 ) -> Result<Manifest, Box<dyn std::error::Error>> {
-    let pixel_size_mm = device
-        .pixel_size_mm
-        .filter(|p| p.is_finite() && *p > 0.0)
-        .ok_or(
-            "--pixel-size-mm: a device profile needs the positive object-space pixel size in mm",
-        )?;
     Ok(Manifest {
-        pixel_size_mm,
+        pixel_size_mm: pixel_size_mm(device)?,
         encoding: device.encoding,
         lights,
         dark: device.dark.clone(),
@@ -152,13 +153,7 @@ fn run_lights(args: LightsArgs) -> CliResult {
     refuse_existing(&out, args.device.force)?;
     if let Some(profile) = &args.profile {
         refuse_existing(profile, args.device.force)?;
-        profile_of(
-            ManifestLights::Distant {
-                images: Vec::new(),
-                directions: Vec::new(),
-            },
-            &args.device,
-        )?;
+        pixel_size_mm(&args.device)?; // before the work, not after it
     }
     let (images, calibration) =
         calibrate::calibrate_lights_in_folder(&args.sphere_dir, args.mask.as_deref())?;
@@ -202,7 +197,7 @@ fn run_ring(args: RingArgs) -> CliResult {
     });
     refuse_existing(&args.profile, args.device.force)?;
     refuse_existing(&out, args.device.force)?;
-    let pixel_size_mm = args.device.pixel_size_mm.unwrap_or(f64::NAN);
+    let pixel_size_mm = pixel_size_mm(&args.device)?;
     let dirs: Vec<&Path> = args.sphere_dirs.iter().map(PathBuf::as_path).collect();
     let (images, balls, ring) =
         calibrate::calibrate_ring_in_folders(&dirs, pixel_size_mm, args.ball_diameter_mm)?;
