@@ -9,7 +9,8 @@ use std::sync::Arc;
 use microtexture_core::capture::{Capture, Encoding, Frame, Manifest, Samples, CAPTURE_FORMAT};
 use serde_json::{json, Value};
 
-use crate::handle::{self, choose, Handle, Out};
+use crate::c_enum::{checked_c_enum, CEnum};
+use crate::handle::{self, Handle, Out};
 use crate::status::{boundary, mt_status, Failure, FfiResult};
 
 /// A loaded capture: validated manifest and decoded images. Immutable; free with
@@ -25,6 +26,7 @@ impl Handle for mt_capture {
 
 /// Sample type of an `mt_image`.
 #[repr(u32)]
+#[derive(Clone, Copy)]
 pub enum mt_pixel_type {
     /// 8-bit unsigned, 0..255.
     U8 = 0,
@@ -33,9 +35,11 @@ pub enum mt_pixel_type {
     /// 32-bit float in native byte order, 0..1 (finite).
     F32 = 2,
 }
+checked_c_enum!(mt_pixel_type, [U8, U16, F32]);
 
 /// How the stored samples relate to radiance (`encoding` of `capture.json`).
 #[repr(u32)]
+#[derive(Clone, Copy)]
 pub enum mt_encoding {
     /// Keep the capture's own encoding (only as an override in `mt_reconstruct_options`).
     FromCapture = 0,
@@ -43,6 +47,18 @@ pub enum mt_encoding {
     Srgb = 1,
     /// Samples proportional to radiance.
     Linear = 2,
+}
+checked_c_enum!(mt_encoding, [FromCapture, Srgb, Linear]);
+
+impl mt_encoding {
+    /// The library's encoding; `None` for `FromCapture`.
+    pub(crate) fn to_encoding(self) -> Option<Encoding> {
+        match self {
+            mt_encoding::FromCapture => None,
+            mt_encoding::Srgb => Some(Encoding::Srgb),
+            mt_encoding::Linear => Some(Encoding::Linear),
+        }
+    }
 }
 
 /// Which light model an `mt_lights` describes (`lights`, `ring` or `point_lights` of
@@ -57,6 +73,7 @@ pub enum mt_light_model {
     /// Calibrated point LEDs: `positions_mm` and `intensities`.
     PointLights = 2,
 }
+checked_c_enum!(mt_light_model, [Distant, Ring, PointLights]);
 
 /// One image in caller memory: `height` rows of `width` pixels of `channels` interleaved
 /// samples, top row first, each row starting `stride_bytes` after the previous one. Copied by
@@ -232,34 +249,6 @@ pub unsafe extern "C" fn mt_capture_free(capture: *mut mt_capture) {
     crate::status::guard((), || handle::free(capture))
 }
 
-pub(crate) fn encoding_choices(
-    with_from_capture: bool,
-) -> Vec<(u32, &'static str, Option<Encoding>)> {
-    let mut choices = vec![
-        (
-            mt_encoding::Srgb as u32,
-            "MT_ENCODING_SRGB",
-            Some(Encoding::Srgb),
-        ),
-        (
-            mt_encoding::Linear as u32,
-            "MT_ENCODING_LINEAR",
-            Some(Encoding::Linear),
-        ),
-    ];
-    if with_from_capture {
-        choices.insert(
-            0,
-            (
-                mt_encoding::FromCapture as u32,
-                "MT_ENCODING_FROM_CAPTURE",
-                None,
-            ),
-        );
-    }
-    choices
-}
-
 /// `count` elements from a caller pointer; NULL is an error unless `count` is 0.
 unsafe fn array<'a, T>(pointer: *const T, count: usize, name: &str) -> FfiResult<&'a [T]> {
     match count {
@@ -274,8 +263,13 @@ unsafe fn array<'a, T>(pointer: *const T, count: usize, name: &str) -> FfiResult
 fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
     let count = desc.image_count;
     let names: Vec<String> = (0..count).map(|i| format!("images[{i}]")).collect();
-    let encoding = choose(desc.encoding, "desc.encoding", &encoding_choices(false))?
-        .expect("no FROM_CAPTURE among the choices");
+    // A description states its encoding: FROM_CAPTURE would have none to keep.
+    let encoding = mt_encoding::from_raw_among(
+        desc.encoding,
+        "desc.encoding",
+        &[mt_encoding::Srgb, mt_encoding::Linear],
+    )?;
+    let encoding = encoding.to_encoding().expect("FROM_CAPTURE is not allowed");
     let mut root = json!({
         "format": CAPTURE_FORMAT,
         "pixel_size_mm": desc.pixel_size_mm,
@@ -287,28 +281,7 @@ fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
             .chunks(3)
             .collect())
     };
-    let model = choose(
-        lights.model,
-        "desc.lights.model",
-        &[
-            (
-                mt_light_model::Distant as u32,
-                "MT_LIGHT_MODEL_DISTANT",
-                mt_light_model::Distant,
-            ),
-            (
-                mt_light_model::Ring as u32,
-                "MT_LIGHT_MODEL_RING",
-                mt_light_model::Ring,
-            ),
-            (
-                mt_light_model::PointLights as u32,
-                "MT_LIGHT_MODEL_POINT_LIGHTS",
-                mt_light_model::PointLights,
-            ),
-        ],
-    )?;
-    match model {
+    match mt_light_model::from_raw(lights.model, "desc.lights.model")? {
         mt_light_model::Distant => {
             let directions = vectors(lights.directions, "desc.lights.directions")?;
             root["lights"] = names
@@ -367,25 +340,11 @@ fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
 
 /// Copies one caller image into a frame, row by row (honouring the stride).
 fn frame(image: &mt_image, name: &str) -> FfiResult<Frame> {
-    #[derive(Clone, Copy)]
-    enum Kind {
-        U8,
-        U16,
-        F32,
-    }
-    let kind = choose(
-        image.pixel_type,
-        &format!("{name}.pixel_type"),
-        &[
-            (mt_pixel_type::U8 as u32, "MT_PIXEL_TYPE_U8", Kind::U8),
-            (mt_pixel_type::U16 as u32, "MT_PIXEL_TYPE_U16", Kind::U16),
-            (mt_pixel_type::F32 as u32, "MT_PIXEL_TYPE_F32", Kind::F32),
-        ],
-    )?;
-    let sample_bytes = match kind {
-        Kind::U8 => 1,
-        Kind::U16 => 2,
-        Kind::F32 => 4,
+    let pixel_type = mt_pixel_type::from_raw(image.pixel_type, &format!("{name}.pixel_type"))?;
+    let sample_bytes = match pixel_type {
+        mt_pixel_type::U8 => 1,
+        mt_pixel_type::U16 => 2,
+        mt_pixel_type::F32 => 4,
     };
     let (width, height, channels) = (image.width, image.height, image.channels);
     if channels != 1 && channels != 3 {
@@ -424,10 +383,12 @@ fn frame(image: &mt_image, name: &str) -> FfiResult<Frame> {
             .map(|row| &row[..row_bytes])
             .flat_map(move |row| row.chunks_exact(sample_bytes))
     };
-    let samples = match kind {
-        Kind::U8 => Samples::U8(rows().map(|s| s[0]).collect()),
-        Kind::U16 => Samples::U16(rows().map(|s| u16::from_ne_bytes([s[0], s[1]])).collect()),
-        Kind::F32 => Samples::F32(
+    let samples = match pixel_type {
+        mt_pixel_type::U8 => Samples::U8(rows().map(|s| s[0]).collect()),
+        mt_pixel_type::U16 => {
+            Samples::U16(rows().map(|s| u16::from_ne_bytes([s[0], s[1]])).collect())
+        }
+        mt_pixel_type::F32 => Samples::F32(
             rows()
                 .map(|s| f32::from_ne_bytes([s[0], s[1], s[2], s[3]]))
                 .collect(),

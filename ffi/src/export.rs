@@ -8,7 +8,8 @@ use microtexture_core::export::{write_outputs, ExportOptions};
 use microtexture_core::maps::NormalConvention;
 use microtexture_core::pipeline::Timings;
 
-use crate::handle::{self, choose, Out};
+use crate::c_enum::{checked_c_enum, CEnum};
+use crate::handle::{self, Out};
 use crate::mesh::{from_mesh_options, mt_mesh_options, to_mesh_options};
 use crate::reconstruct::mt_reconstruction;
 use crate::status::{boundary, mt_status};
@@ -19,12 +20,14 @@ const _: () = assert!(MT_HISTOGRAM_BINS == analyze::BINS);
 
 /// Green channel of `normals.png`.
 #[repr(u32)]
+#[derive(Clone, Copy)]
 pub enum mt_normal_convention {
     /// Green = +y, image up: Blender, Rhino, Unity, glTF.
     Opengl = 0,
     /// Green = −y: Unreal, 3ds Max, DirectX engines.
     Directx = 1,
 }
+checked_c_enum!(mt_normal_convention, [Opengl, Directx]);
 
 /// How `mt_write_outputs` writes; start from `mt_export_options_default()`.
 #[repr(C)]
@@ -46,6 +49,7 @@ pub enum mt_map {
     /// The Rec. 709 grey of the linear albedo; histogram over 0..1.
     AlbedoGrey = 1,
 }
+checked_c_enum!(mt_map, [HeightMm, AlbedoGrey]);
 
 /// Histogram-moment texture descriptors of a map (Gonzalez & Woods, Table 11.2), in the map's
 /// unit (mm for the height).
@@ -97,22 +101,13 @@ pub unsafe extern "C" fn mt_write_outputs(
         let reconstructed = handle::borrow(reconstruction, "reconstruction")?;
         let folder = handle::path(folder, "folder")?;
         let options = handle::input(options, "options")?;
-        let normal_convention = choose(
+        let normal_convention = match mt_normal_convention::from_raw(
             options.normal_convention,
             "options.normal_convention",
-            &[
-                (
-                    mt_normal_convention::Opengl as u32,
-                    "MT_NORMAL_CONVENTION_OPENGL",
-                    NormalConvention::OpenGl,
-                ),
-                (
-                    mt_normal_convention::Directx as u32,
-                    "MT_NORMAL_CONVENTION_DIRECTX",
-                    NormalConvention::DirectX,
-                ),
-            ],
-        )?;
+        )? {
+            mt_normal_convention::Opengl => NormalConvention::OpenGl,
+            mt_normal_convention::Directx => NormalConvention::DirectX,
+        };
         let export = ExportOptions {
             normal_convention,
             mesh: to_mesh_options(&options.mesh),
@@ -140,23 +135,7 @@ pub unsafe extern "C" fn mt_reconstruction_statistics(
     boundary(|| {
         let out = Out::new(out_stats, "out_stats")?;
         let reconstruction = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
-        let map = choose(
-            map,
-            "map",
-            &[
-                (
-                    mt_map::HeightMm as u32,
-                    "MT_MAP_HEIGHT_MM",
-                    mt_map::HeightMm,
-                ),
-                (
-                    mt_map::AlbedoGrey as u32,
-                    "MT_MAP_ALBEDO_GREY",
-                    mt_map::AlbedoGrey,
-                ),
-            ],
-        )?;
-        let stats = match map {
+        let stats = match mt_map::from_raw(map, "map")? {
             mt_map::HeightMm => height_statistics(reconstruction.height.heights_mm.as_slice()),
             mt_map::AlbedoGrey => albedo_grey_statistics(reconstruction.solution.albedo.as_slice()),
         };

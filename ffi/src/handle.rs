@@ -109,21 +109,3 @@ pub(crate) unsafe fn optional_text(text: *const c_char, name: &str) -> FfiResult
     let path = unsafe { path(text, name) }?;
     Ok(Some(path.to_string_lossy().into_owned()))
 }
-
-/// Maps a C enum value to its Rust value; an unknown value is an error listing the choices.
-pub(crate) fn choose<T: Copy>(raw: u32, field: &str, choices: &[(u32, &str, T)]) -> FfiResult<T> {
-    choices
-        .iter()
-        .find(|(value, _, _)| *value == raw)
-        .map(|&(_, _, choice)| choice)
-        .ok_or_else(|| {
-            let expected: Vec<String> = choices
-                .iter()
-                .map(|(value, name, _)| format!("{name} ({value})"))
-                .collect();
-            Failure::invalid(format!(
-                "`{field}` is {raw}: expected {}",
-                expected.join(" or ")
-            ))
-        })
-}

@@ -24,6 +24,7 @@
 #![allow(non_camel_case_types, clippy::missing_safety_doc)]
 #![deny(unreachable_pub, missing_docs)]
 
+mod c_enum;
 mod capture;
 mod export;
 mod handle;

@@ -10,8 +10,9 @@ use microtexture_core::integrate::Integration;
 use microtexture_core::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
 use microtexture_core::solve::Solver;
 
-use crate::capture::{encoding_choices, mt_capture};
-use crate::handle::{self, choose, copy_out, Handle, Out};
+use crate::c_enum::{checked_c_enum, CEnum};
+use crate::capture::{mt_capture, mt_encoding};
+use crate::handle::{self, copy_out, Handle, Out};
 use crate::status::{boundary, mt_status, Failure, FfiResult};
 
 /// A reconstruction: normals, albedo and height of one capture (which it keeps alive).
@@ -32,6 +33,7 @@ impl Handle for mt_reconstruction {
 
 /// Photometric-stereo solver.
 #[repr(u32)]
+#[derive(Clone, Copy)]
 pub enum mt_solver {
     /// Per-pixel least squares (Woodham 1980), near-field for ring and point lights.
     LeastSquares = 0,
@@ -39,9 +41,11 @@ pub enum mt_solver {
     /// squares on the kept observations.
     Robust = 1,
 }
+checked_c_enum!(mt_solver, [LeastSquares, Robust]);
 
 /// Normal integration.
 #[repr(u32)]
+#[derive(Clone, Copy)]
 pub enum mt_integration {
     /// Least squares with Neumann boundary, DCT solution (Simchony et al. 1990).
     Poisson = 0,
@@ -52,6 +56,7 @@ pub enum mt_integration {
     /// height.
     WeightedPoisson = 2,
 }
+checked_c_enum!(mt_integration, [Poisson, FrankotChellappa, WeightedPoisson]);
 
 /// Choices of a reconstruction; start from `mt_reconstruct_options_default()`.
 #[repr(C)]
@@ -114,44 +119,17 @@ pub unsafe extern "C" fn mt_reconstruct(
         let out = Out::new(out_reconstruction, "out_reconstruction")?;
         let capture = handle::borrow(capture, "capture")?;
         let options = handle::input(options, "options")?;
-        let solver = choose(
-            options.solver,
-            "options.solver",
-            &[
-                (
-                    mt_solver::LeastSquares as u32,
-                    "MT_SOLVER_LEAST_SQUARES",
-                    Solver::LeastSquares,
-                ),
-                (mt_solver::Robust as u32, "MT_SOLVER_ROBUST", Solver::Robust),
-            ],
-        )?;
-        let integration = choose(
-            options.integration,
-            "options.integration",
-            &[
-                (
-                    mt_integration::Poisson as u32,
-                    "MT_INTEGRATION_POISSON",
-                    Integration::Poisson,
-                ),
-                (
-                    mt_integration::FrankotChellappa as u32,
-                    "MT_INTEGRATION_FRANKOT_CHELLAPPA",
-                    Integration::FrankotChellappa,
-                ),
-                (
-                    mt_integration::WeightedPoisson as u32,
-                    "MT_INTEGRATION_WEIGHTED_POISSON",
-                    Integration::WeightedPoisson,
-                ),
-            ],
-        )?;
-        let encoding = choose(
-            options.encoding,
-            "options.encoding",
-            &encoding_choices(true),
-        )?;
+        let solver = match mt_solver::from_raw(options.solver, "options.solver")? {
+            mt_solver::LeastSquares => Solver::LeastSquares,
+            mt_solver::Robust => Solver::Robust,
+        };
+        let integration =
+            match mt_integration::from_raw(options.integration, "options.integration")? {
+                mt_integration::Poisson => Integration::Poisson,
+                mt_integration::FrankotChellappa => Integration::FrankotChellappa,
+                mt_integration::WeightedPoisson => Integration::WeightedPoisson,
+            };
+        let encoding = mt_encoding::from_raw(options.encoding, "options.encoding")?.to_encoding();
         let mut report = caller_progress(progress, user_data, cancel)?;
         let capture = match encoding {
             Some(encoding) if encoding != capture.manifest().encoding => {

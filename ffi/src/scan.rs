@@ -11,13 +11,15 @@ use microtexture_core::device::RingFault;
 use microtexture_core::scan::{scan_devices, Devices, ScanSettings};
 use microtexture_core::synth::Surface;
 
+use crate::c_enum::{checked_c_enum, CEnum};
 use crate::capture::mt_capture;
-use crate::handle::{self, choose, Out};
+use crate::handle::{self, Out};
 use crate::reconstruct::{caller_progress, mt_progress_callback};
 use crate::status::{boundary, mt_status, Failure};
 
 /// A fault of the simulated LED ring.
 #[repr(u32)]
+#[derive(Clone, Copy)]
 pub enum mt_ring_fault {
     /// Speaks the protocol correctly.
     None = 0,
@@ -32,9 +34,14 @@ pub enum mt_ring_fault {
     /// Disconnects after `simulated_fault_after` commands.
     VanishAfter = 5,
 }
+checked_c_enum!(
+    mt_ring_fault,
+    [None, Silent, Foreign, Garbled, ErrorOnLed, VanishAfter]
+);
 
 /// A fault of the simulated camera.
 #[repr(u32)]
+#[derive(Clone, Copy)]
 pub enum mt_camera_fault {
     /// Delivers every frame.
     None = 0,
@@ -43,6 +50,7 @@ pub enum mt_camera_fault {
     /// Halves its resolution after `simulated_fault_after` frames.
     ResolutionChangeAfter = 2,
 }
+checked_c_enum!(mt_camera_fault, [None, TimeoutAfter, ResolutionChangeAfter]);
 
 /// How and with what to scan; start from `mt_scan_options_default()`.
 #[repr(C)]
@@ -156,63 +164,27 @@ pub unsafe extern "C" fn mt_scan(
                     surface: Surface::from_str(&name)?,
                     width: options.simulated_width as usize,
                     height: options.simulated_height as usize,
-                    ring_fault: choose(
+                    ring_fault: match mt_ring_fault::from_raw(
                         options.simulated_ring_fault,
                         "options.simulated_ring_fault",
-                        &[
-                            (
-                                mt_ring_fault::None as u32,
-                                "MT_RING_FAULT_NONE",
-                                RingFault::None,
-                            ),
-                            (
-                                mt_ring_fault::Silent as u32,
-                                "MT_RING_FAULT_SILENT",
-                                RingFault::Silent,
-                            ),
-                            (
-                                mt_ring_fault::Foreign as u32,
-                                "MT_RING_FAULT_FOREIGN",
-                                RingFault::Foreign,
-                            ),
-                            (
-                                mt_ring_fault::Garbled as u32,
-                                "MT_RING_FAULT_GARBLED",
-                                RingFault::Garbled,
-                            ),
-                            (
-                                mt_ring_fault::ErrorOnLed as u32,
-                                "MT_RING_FAULT_ERROR_ON_LED",
-                                RingFault::ErrorOnLed,
-                            ),
-                            (
-                                mt_ring_fault::VanishAfter as u32,
-                                "MT_RING_FAULT_VANISH_AFTER",
-                                RingFault::VanishAfter(after),
-                            ),
-                        ],
-                    )?,
-                    camera_fault: choose(
+                    )? {
+                        mt_ring_fault::None => RingFault::None,
+                        mt_ring_fault::Silent => RingFault::Silent,
+                        mt_ring_fault::Foreign => RingFault::Foreign,
+                        mt_ring_fault::Garbled => RingFault::Garbled,
+                        mt_ring_fault::ErrorOnLed => RingFault::ErrorOnLed,
+                        mt_ring_fault::VanishAfter => RingFault::VanishAfter(after),
+                    },
+                    camera_fault: match mt_camera_fault::from_raw(
                         options.simulated_camera_fault,
                         "options.simulated_camera_fault",
-                        &[
-                            (
-                                mt_camera_fault::None as u32,
-                                "MT_CAMERA_FAULT_NONE",
-                                CameraFault::None,
-                            ),
-                            (
-                                mt_camera_fault::TimeoutAfter as u32,
-                                "MT_CAMERA_FAULT_TIMEOUT_AFTER",
-                                CameraFault::TimeoutAfter(after),
-                            ),
-                            (
-                                mt_camera_fault::ResolutionChangeAfter as u32,
-                                "MT_CAMERA_FAULT_RESOLUTION_CHANGE_AFTER",
-                                CameraFault::ResolutionChangeAfter(after),
-                            ),
-                        ],
-                    )?,
+                    )? {
+                        mt_camera_fault::None => CameraFault::None,
+                        mt_camera_fault::TimeoutAfter => CameraFault::TimeoutAfter(after),
+                        mt_camera_fault::ResolutionChangeAfter => {
+                            CameraFault::ResolutionChangeAfter(after)
+                        }
+                    },
                 }
             }
             None => Devices::Hardware {
