@@ -288,7 +288,7 @@ typedef struct mt_capture mt_capture;
 // A triangle mesh in mm with UVs and vertex colours. Immutable; free with `mt_mesh_free`.
 typedef struct mt_mesh mt_mesh;
 
-// A reconstruction: normals, albedo and height of one capture (which it keeps alive).
+// A reconstruction: normals, albedo and height of one capture, and the fit's diagnostics.
 // Immutable; free with `mt_reconstruction_free`.
 typedef struct mt_reconstruction mt_reconstruction;
 

@@ -11,10 +11,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use microtexture_core::capture::{Capture, Encoding, Samples};
+use microtexture_core::capture::{Capture, Samples};
+use microtexture_core::color::Encoding;
 use microtexture_core::lights::Ring;
 use microtexture_core::mesh::{Mesh, MeshOptions};
-use microtexture_core::pipeline::{reconstruct, NoProgress, ReconstructOptions, Reconstruction};
+use microtexture_core::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
+use microtexture_core::progress::NoProgress;
 use microtexture_e2e::{twill_sample, workspace};
 
 /// Builds `libmicrotexture` with this test binary's profile and target folder, once, and
@@ -217,8 +219,7 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
     let scratch = tempfile::tempdir().unwrap();
     let exe = compile("reconstruct", scratch.path());
     let capture = Capture::open(&twill_sample()).expect("sample");
-    let microtexture_core::capture::ManifestLights::Ring { ring, .. } = &capture.manifest().lights
-    else {
+    let microtexture_core::lights::LightModel::Ring(ring) = &capture.manifest().lights else {
         panic!("the twill sample uses the ring")
     };
     let raw = scratch.path().join("raw");
@@ -252,19 +253,26 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         ("robust", &robust),
     ] {
         let read = |map: &str| read_floats(&out.join(format!("{tag}_{map}.f32")));
-        assert_identical(&read("height"), expected.height.heights_mm.as_slice(), tag);
-        let normals = expected.solution.normals.as_slice().as_flattened();
+        assert_identical(
+            &read("height"),
+            expected.texture.height_field().heights_mm.as_slice(),
+            tag,
+        );
+        let normals = expected.texture.normals().as_slice().as_flattened();
         assert_identical(&read("normals"), normals, tag);
-        let albedo = expected.solution.albedo.as_slice().as_flattened();
+        let albedo = expected.texture.albedo().as_slice().as_flattened();
         assert_identical(&read("albedo"), albedo, tag);
         let size = fields(&output, tag);
         assert_eq!((size[1], size[2]), (&*w.to_string(), &*h.to_string()));
-        let (min, max) = expected.height.range_mm();
+        let (min, max) = expected.texture.height_field().range_mm();
         assert_eq!(number(&size, "height_mm") as f32, min);
         assert_eq!(size[size.len() - 1].parse::<f32>().unwrap(), max);
     }
     // The override took effect: linear decoding of sRGB samples changes the heights.
-    assert_ne!(linear.height.heights_mm, expected.height.heights_mm);
+    assert_ne!(
+        linear.texture.height_field().heights_mm,
+        expected.texture.height_field().heights_mm
+    );
     assert_eq!(fields(&output, "version"), [env!("CARGO_PKG_VERSION")]);
     assert_eq!(
         number(&fields(&output, "capture"), "images") as usize,
@@ -286,7 +294,7 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         .expect("height.tiff written through the C API");
     assert_identical(
         written.as_slice(),
-        expected.height.heights_mm.as_slice(),
+        expected.texture.height_field().heights_mm.as_slice(),
         "height.tiff",
     );
     let report: serde_json::Value =
@@ -297,7 +305,7 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
 
 /// Mesh counts and extents against the grid's geometry (x = (col + 0.5 − W/2)·Δ, …).
 fn check_meshes(output: &str, expected: &Reconstruction) {
-    let height = &expected.height;
+    let height = &expected.texture.height_field();
     let (w, h, pixel_mm) = (height.width(), height.height(), height.pixel_size_mm);
     let (min_mm, max_mm) = height.range_mm();
     let lines: Vec<Vec<&str>> = output
@@ -338,7 +346,7 @@ fn check_meshes(output: &str, expected: &Reconstruction) {
         base_thickness_mm: Some(0.5),
         ..MeshOptions::default()
     };
-    let mesh = Mesh::from_height_field(height, Some(&expected.solution.albedo), &options).unwrap();
+    let mesh = Mesh::from_height_field(height, Some(expected.texture.albedo()), &options).unwrap();
     assert_eq!(number(solid, "vertices") as usize, mesh.positions_mm.len());
     assert_eq!(number(solid, "triangles") as usize, mesh.triangles.len());
     for axis in 0..3 {
@@ -359,10 +367,12 @@ fn check_meshes(output: &str, expected: &Reconstruction) {
 }
 
 fn check_statistics(output: &str, expected: &Reconstruction) {
-    let height =
-        microtexture_core::analyze::height_statistics(expected.height.heights_mm.as_slice());
-    let albedo =
-        microtexture_core::analyze::albedo_grey_statistics(expected.solution.albedo.as_slice());
+    let height = microtexture_core::texture::statistics::height_statistics(
+        expected.texture.height_field().heights_mm.as_slice(),
+    );
+    let albedo = microtexture_core::texture::statistics::albedo_grey_statistics(
+        expected.texture.albedo().as_slice(),
+    );
     for (name, stats) in [("height", height), ("albedo_grey", albedo)] {
         let line = fields(output, &format!("stats {name}"));
         assert_eq!(number(&line, "mean"), stats.mean, "{name}");
@@ -430,13 +440,14 @@ fn c_scan_of_simulated_devices_reconstructs_and_every_fault_is_reported() {
     let scan = fields(&output, "scan");
     assert_eq!(&scan[..4], ["160", "120", "images", "8"], "{output}");
     // The reconstructed normals against the surface the simulated camera looked at.
-    let truth = microtexture_core::synth::sample_surface(
-        microtexture_core::synth::Surface::Twill,
+    let truth = microtexture_core::sim::sample_surface(
+        microtexture_core::sim::Surface::Twill,
         160,
         120,
         capture.manifest().pixel_size_mm,
         0,
-    );
+    )
+    .unwrap();
     let normals = read_floats(&out.join("normals.f32"));
     let estimate = microtexture_core::grid::Grid::from_vec(
         160,
@@ -447,7 +458,7 @@ fn c_scan_of_simulated_devices_reconstructs_and_every_fault_is_reported() {
             .collect(),
     )
     .unwrap();
-    let error = microtexture_e2e::mean_angular_error_deg(&estimate, &truth.normals, 2);
+    let error = microtexture_e2e::mean_angular_error_deg(&estimate, truth.normals(), 2);
     eprintln!("C scan of simulated devices: {error:.3}° mean normal error");
     assert!(error < 1.0, "{error:.3}°");
     // Faults leave no folder behind.

@@ -5,12 +5,11 @@
 use std::path::Path;
 
 use microtexture::capture::Capture;
-use microtexture::export::{write_outputs, ExportOptions};
+use microtexture::export::{write_reconstruction, ExportOptions};
 use microtexture::maps::{read_tiff_grid, NormalConvention};
 use microtexture::mesh::MeshOptions;
-use microtexture::pipeline::{
-    reconstruct, NoProgress, ReconstructOptions, Reconstruction, Timings,
-};
+use microtexture::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
+use microtexture::progress::{NoProgress, Timings};
 use microtexture_e2e::twill_sample;
 
 fn reconstruct_sample(
@@ -29,14 +28,7 @@ fn reconstruct_sample(
         },
         replace: false,
     };
-    let report = write_outputs(
-        out,
-        &capture,
-        &reconstruction,
-        &Timings::default(),
-        &options,
-    )
-    .unwrap();
+    let report = write_reconstruction(out, &reconstruction, &Timings::default(), &options).unwrap();
     (capture, reconstruction, report.json)
 }
 
@@ -90,7 +82,7 @@ fn obj_reads_back_with_tobj_in_millimetres_with_uvs() {
         (y.0 + half_y).abs() < 1e-4 && (y.1 - half_y).abs() < 1e-4,
         "y extent {y:?}"
     );
-    let (lo, hi) = reconstruction.height.range_mm();
+    let (lo, hi) = reconstruction.texture.height_field().range_mm();
     assert!(
         z.0 >= lo - 1e-6 && z.1 <= hi + 1e-6 && z.1 - z.0 > 0.5 * (hi - lo),
         "z extent {z:?} vs {lo}..{hi}"
@@ -182,8 +174,8 @@ fn height_tiff_equals_the_solver_array_and_the_report_matches_it() {
     let dir = tempfile::tempdir().unwrap();
     let (_, reconstruction, report) = reconstruct_sample(dir.path(), 4, NormalConvention::OpenGl);
     let written = read_tiff_grid(&dir.path().join("height.tiff")).unwrap();
-    assert_eq!(written, reconstruction.height.heights_mm);
-    let (lo, hi) = reconstruction.height.range_mm();
+    assert_eq!(written, reconstruction.texture.height_field().heights_mm);
+    let (lo, hi) = reconstruction.texture.height_field().range_mm();
     assert_eq!(report["height_min_mm"].as_f64(), Some(lo as f64));
     assert_eq!(report["height_max_mm"].as_f64(), Some(hi as f64));
 
@@ -219,7 +211,7 @@ fn height_tiff_equals_the_solver_array_and_the_report_matches_it() {
     }
     let stats = &report["statistics"]["height"];
     let std = stats["std_dev"].as_f64().unwrap();
-    assert!((std - reconstruction.height.rms_mm()).abs() < 1e-6 * std.max(1e-9));
+    assert!((std - reconstruction.texture.height_field().rms_mm()).abs() < 1e-6 * std.max(1e-9));
 }
 
 #[test]
@@ -234,7 +226,7 @@ fn normal_png_encodes_normals_in_opengl_and_directx_conventions() {
     let dx = image::open(dx_dir.path().join("normals.png"))
         .unwrap()
         .into_rgb16();
-    let normals = &reconstruction.solution.normals;
+    let normals = &reconstruction.texture.normals();
     let decode = |v: u16| v as f32 / 65535.0 * 2.0 - 1.0;
     for (i, n) in normals.as_slice().iter().enumerate().step_by(97) {
         let (x, y) = ((i % normals.width()) as u32, (i / normals.width()) as u32);

@@ -3,19 +3,34 @@
 
 use std::path::Path;
 
-use microtexture::capture::{Capture, Encoding, ManifestLights};
+use microtexture::capture::{Capture, Manifest, ManifestFields};
+use microtexture::color::Encoding;
 use microtexture::heightfield::HeightField;
 use microtexture::integrate::Integration;
-use microtexture::lights::Ring;
+use microtexture::lights::{LightModel, Ring};
+use microtexture::maps::BitDepth;
 use microtexture::maps::{read_tiff_grid, read_tiff_rgb_grid};
-use microtexture::pipeline::{reconstruct, NoProgress, ReconstructOptions, Reconstruction};
-use microtexture::synth::{self, BitDepth, CaptureSpec, RenderOptions, Surface, SynthLights};
+use microtexture::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
+use microtexture::progress::NoProgress;
+use microtexture::sim::{self, CaptureSpec, RenderOptions, Surface};
 use microtexture_e2e::{height_error_after_plane, mean_angular_error_deg};
 
 struct Truth {
     normals: microtexture::Grid<[f32; 3]>,
     height: HeightField,
     albedo: microtexture::Grid<[f32; 3]>,
+}
+
+impl Truth {
+    fn normals(&self) -> &microtexture::Grid<[f32; 3]> {
+        &self.normals
+    }
+    fn height_field(&self) -> &HeightField {
+        &self.height
+    }
+    fn albedo(&self) -> &microtexture::Grid<[f32; 3]> {
+        &self.albedo
+    }
 }
 
 fn truth(dir: &Path, pixel_size_mm: f64) -> Truth {
@@ -33,7 +48,7 @@ fn truth(dir: &Path, pixel_size_mm: f64) -> Truth {
 fn render(spec: &CaptureSpec) -> (tempfile::TempDir, Capture, Truth) {
     let dir = tempfile::tempdir().unwrap();
     let capture_dir = dir.path().join("capture");
-    synth::write_capture(spec, &capture_dir, false).unwrap();
+    sim::write_capture(spec, &capture_dir, false).unwrap();
     let capture = Capture::open(&capture_dir).unwrap();
     let truth = truth(&capture_dir, spec.pixel_size_mm);
     (dir, capture, truth)
@@ -51,8 +66,8 @@ fn solve(capture: &Capture, integration: Integration) -> Reconstruction {
 fn distant_spec(surface: Surface) -> CaptureSpec {
     CaptureSpec {
         surface,
-        lights: SynthLights::Distant {
-            directions: synth::ring_like_distant_directions(8, 60.0),
+        lights: LightModel::Distant {
+            directions: sim::ring_like_distant_directions(8, 60.0),
         },
         render: RenderOptions {
             noise_sigma: 0.0,
@@ -70,8 +85,8 @@ fn distant_lights_noise_free_twill_is_recovered_to_a_fifth_of_a_degree() {
     assert_eq!((spec.width, spec.height), (640, 480));
     let (_dir, capture, truth) = render(&spec);
     let result = solve(&capture, Integration::Poisson);
-    let normal_error = mean_angular_error_deg(&result.solution.normals, &truth.normals, 0);
-    let (rmse, rms) = height_error_after_plane(&result.height, &truth.height);
+    let normal_error = mean_angular_error_deg(result.texture.normals(), truth.normals(), 0);
+    let (rmse, rms) = height_error_after_plane(result.texture.height_field(), truth.height_field());
     eprintln!(
         "distant twill: normals {normal_error:.4}°, height rmse {rmse:.2e} mm of rms {rms:.2e} mm"
     );
@@ -90,30 +105,27 @@ fn near_field_model_is_what_makes_a_ring_capture_accurate() {
     let spec = CaptureSpec::default();
     let (_dir, capture, truth) = render(&spec);
     let ring = solve(&capture, Integration::Poisson);
-    let ring_normals = mean_angular_error_deg(&ring.solution.normals, &truth.normals, 0);
-    let (ring_rmse, rms) = height_error_after_plane(&ring.height, &truth.height);
+    let ring_normals = mean_angular_error_deg(ring.texture.normals(), truth.normals(), 0);
+    let (ring_rmse, rms) =
+        height_error_after_plane(ring.texture.height_field(), truth.height_field());
 
     // The same images, pretending each LED is a distant light in its direction from the centre.
-    let mut manifest = capture.manifest().clone();
-    let ManifestLights::Ring {
-        ring: Ring { .. },
-        images,
-    } = &manifest.lights
-    else {
+    let mut fields = capture.manifest().clone().into_fields();
+    let LightModel::Ring(Ring { .. }) = &fields.lights else {
         panic!("ring capture expected")
     };
-    let model = capture.manifest().light_model();
-    let directions = (0..model.len())
-        .map(|k| model.irradiance(k, 0.0, 0.0).normalize().into())
-        .collect();
-    manifest.lights = ManifestLights::Distant {
-        images: images.clone(),
-        directions,
+    let model = fields.lights.clone();
+    fields.lights = LightModel::Distant {
+        directions: (0..model.len())
+            .map(|k| model.irradiance(k, 0.0, 0.0).normalize())
+            .collect(),
     };
+    let manifest = Manifest::new(Path::new("capture.json"), fields).unwrap();
     let as_distant = Capture::new(manifest, capture.frames().to_vec(), None).unwrap();
     let distant = solve(&as_distant, Integration::Poisson);
-    let distant_normals = mean_angular_error_deg(&distant.solution.normals, &truth.normals, 0);
-    let (distant_rmse, _) = height_error_after_plane(&distant.height, &truth.height);
+    let distant_normals = mean_angular_error_deg(distant.texture.normals(), truth.normals(), 0);
+    let (distant_rmse, _) =
+        height_error_after_plane(distant.texture.height_field(), truth.height_field());
     eprintln!(
         "ring capture: near-field {ring_normals:.3}°, height {:.2}%; as distant {distant_normals:.3}°, height {:.2}%",
         100.0 * ring_rmse / rms,
@@ -142,14 +154,16 @@ fn non_periodic_asymmetric_sandpaper_integrates_without_bowing() {
     let spec = distant_spec(Surface::Sandpaper);
     let (_dir, capture, truth) = render(&spec);
     let poisson = solve(&capture, Integration::Poisson);
-    let (rmse, rms) = height_error_after_plane(&poisson.height, &truth.height);
+    let (rmse, rms) =
+        height_error_after_plane(poisson.texture.height_field(), truth.height_field());
     eprintln!(
         "sandpaper: poisson height rmse {:.2}% of rms",
         100.0 * rmse / rms
     );
     assert!(rmse < 0.03 * rms, "height rmse {rmse} vs rms {rms}");
     let periodic = solve(&capture, Integration::FrankotChellappa);
-    let (fc_rmse, _) = height_error_after_plane(&periodic.height, &truth.height);
+    let (fc_rmse, _) =
+        height_error_after_plane(periodic.texture.height_field(), truth.height_field());
     eprintln!(
         "sandpaper: frankot-chellappa height rmse {:.2}% of rms",
         100.0 * fc_rmse / rms
@@ -165,14 +179,14 @@ fn jacquard_colour_pattern_does_not_leak_into_relief_and_albedo_is_recovered() {
     let spec = distant_spec(Surface::Jacquard);
     let (_dir, capture, truth) = render(&spec);
     let result = solve(&capture, Integration::Poisson);
-    let normal_error = mean_angular_error_deg(&result.solution.normals, &truth.normals, 0);
-    let (rmse, rms) = height_error_after_plane(&result.height, &truth.height);
+    let normal_error = mean_angular_error_deg(result.texture.normals(), truth.normals(), 0);
+    let (rmse, rms) = height_error_after_plane(result.texture.height_field(), truth.height_field());
     let albedo_error = result
-        .solution
-        .albedo
+        .texture
+        .albedo()
         .as_slice()
         .iter()
-        .zip(truth.albedo.as_slice())
+        .zip(truth.albedo().as_slice())
         .flat_map(|(a, t)| (0..3).map(move |c| (a[c] - t[c]).abs() / t[c].max(0.05)))
         .fold(0f32, f32::max);
     eprintln!("jacquard: normals {normal_error:.4}°, height {:.2}%, max albedo rel. error {albedo_error:.4}", 100.0 * rmse / rms);
@@ -190,19 +204,17 @@ fn dark_frame_removes_ambient_light() {
     spec.render.ambient = 0.08;
     let (_dir, capture, truth) = render(&spec);
     let with_dark = solve(&capture, Integration::Poisson);
+    let mut fields = capture.manifest().clone().into_fields();
+    (fields.dark, fields.flat_field) = (None, None);
     let without = Capture::new(
-        microtexture::capture::Manifest {
-            dark: None,
-            flat_field: None,
-            ..capture.manifest().clone()
-        },
+        Manifest::new(Path::new("capture.json"), fields).unwrap(),
         capture.frames().to_vec(),
         None,
     )
     .unwrap();
     let ignored = solve(&without, Integration::Poisson);
-    let e_dark = mean_angular_error_deg(&with_dark.solution.normals, &truth.normals, 0);
-    let e_ignored = mean_angular_error_deg(&ignored.solution.normals, &truth.normals, 0);
+    let e_dark = mean_angular_error_deg(with_dark.texture.normals(), truth.normals(), 0);
+    let e_ignored = mean_angular_error_deg(ignored.texture.normals(), truth.normals(), 0);
     eprintln!("ambient 0.08: with dark frame {e_dark:.3}°, without {e_ignored:.3}°");
     assert!(e_dark < 1.0, "with dark frame {e_dark}°");
     assert!(
@@ -218,15 +230,14 @@ fn point_light_capture(
     gains: &[f64],
     stated: &[f64],
 ) -> (Capture, Truth) {
-    use microtexture::capture::{Frame, Manifest, Samples};
-    use microtexture::lights::LightModel;
+    use microtexture::capture::{Frame, Samples};
     let (w, h, pixel) = (320, 240, 0.03);
-    let sample = synth::sample_surface(Surface::Twill, w, h, pixel, 5);
-    let model = LightModel::Point {
+    let sample = sim::sample_surface(Surface::Twill, w, h, pixel, 5).unwrap();
+    let model = LightModel::Points {
         positions_mm: positions_mm.iter().map(|p| (*p).into()).collect(),
         intensities: gains.to_vec(),
     };
-    let frames = synth::render(&sample, &model, &RenderOptions::default())
+    let frames = sim::render(&sample, &model, &RenderOptions::default())
         .iter()
         .map(|image| Frame {
             width: w,
@@ -235,23 +246,24 @@ fn point_light_capture(
             samples: Samples::F32(image.as_slice().iter().flatten().copied().collect()),
         })
         .collect();
-    let manifest = Manifest {
+    let fields = ManifestFields {
         pixel_size_mm: pixel,
         encoding: Encoding::Linear,
-        lights: ManifestLights::Points {
-            images: (0..positions_mm.len())
-                .map(|k| format!("led_{k}.png"))
-                .collect(),
-            positions_mm: positions_mm.to_vec(),
+        lights: LightModel::Points {
+            positions_mm: positions_mm.iter().map(|p| (*p).into()).collect(),
             intensities: stated.to_vec(),
         },
+        images: (0..positions_mm.len())
+            .map(|k| format!("led_{k}.png"))
+            .collect(),
         dark: None,
         flat_field: None,
     };
+    let manifest = Manifest::new(Path::new("capture.json"), fields).unwrap();
     let truth = Truth {
-        normals: sample.normals.clone(),
-        height: sample.height.clone(),
-        albedo: sample.albedo.clone(),
+        normals: sample.normals().clone(),
+        height: sample.height_field().clone(),
+        albedo: sample.albedo().clone(),
     };
     (Capture::new(manifest, frames, None).unwrap(), truth)
 }
@@ -270,13 +282,13 @@ fn point_lights_with_calibrated_intensities_fix_uneven_leds() {
     let (calibrated, truth) = point_light_capture(&positions, &gains, &gains);
     let (nominal, _) = point_light_capture(&positions, &gains, &[1.0; 8]);
     let good = mean_angular_error_deg(
-        &solve(&calibrated, Integration::Poisson).solution.normals,
-        &truth.normals,
+        solve(&calibrated, Integration::Poisson).texture.normals(),
+        truth.normals(),
         0,
     );
     let bad = mean_angular_error_deg(
-        &solve(&nominal, Integration::Poisson).solution.normals,
-        &truth.normals,
+        solve(&nominal, Integration::Poisson).texture.normals(),
+        truth.normals(),
         0,
     );
     eprintln!(
@@ -292,21 +304,15 @@ fn point_lights_with_calibrated_intensities_fix_uneven_leds() {
 #[test]
 fn point_lights_at_the_ring_positions_solve_exactly_like_the_ring() {
     let capture = Capture::open(&microtexture_e2e::twill_sample()).unwrap();
-    let ManifestLights::Ring { ring, images } = &capture.manifest().lights else {
+    let LightModel::Ring(ring) = &capture.manifest().lights else {
         panic!("the sample is a ring capture")
     };
-    let points = microtexture::capture::Manifest {
-        lights: ManifestLights::Points {
-            images: images.clone(),
-            positions_mm: ring
-                .positions_mm()
-                .iter()
-                .map(|p| [p.x, p.y, p.z])
-                .collect(),
-            intensities: vec![1.0; ring.count],
-        },
-        ..capture.manifest().clone()
+    let mut fields = capture.manifest().clone().into_fields();
+    fields.lights = LightModel::Points {
+        positions_mm: ring.positions_mm(),
+        intensities: vec![1.0; ring.count],
     };
+    let points = Manifest::new(Path::new("capture.json"), fields).unwrap();
     // Through the manifest text, as a user's capture.json would arrive.
     let (parsed, warnings) =
         microtexture::capture::Manifest::parse(&points.to_json(), Path::new("capture.json"))
@@ -318,6 +324,9 @@ fn point_lights_at_the_ring_positions_solve_exactly_like_the_ring() {
         solve(&capture, Integration::Poisson),
         solve(&as_points, Integration::Poisson),
     );
-    assert_eq!(a.solution.normals, b.solution.normals);
-    assert_eq!(a.height.heights_mm, b.height.heights_mm);
+    assert_eq!(a.texture.normals(), b.texture.normals());
+    assert_eq!(
+        a.texture.height_field().heights_mm,
+        b.texture.height_field().heights_mm
+    );
 }

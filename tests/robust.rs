@@ -4,17 +4,18 @@
 
 use std::path::PathBuf;
 
-use microtexture::capture::{Capture, Encoding};
+use microtexture::color::Encoding;
 use microtexture::heightfield::HeightField;
 use microtexture::integrate::Integration;
-use microtexture::lights::Ring;
+use microtexture::lights::{LightModel, Ring};
+use microtexture::maps::BitDepth;
 use microtexture::maps::{read_tiff_grid, read_tiff_rgb_grid};
-use microtexture::pipeline::{reconstruct, NoProgress, ReconstructOptions};
+use microtexture::pipeline::{reconstruct, ReconstructOptions};
+use microtexture::progress::NoProgress;
 use microtexture::reference::{evaluate, load_bunny, load_diligent, Measurement};
+use microtexture::sim::{self, CaptureSpec, RenderOptions, Specular, Surface};
 use microtexture::solve::Solver;
-use microtexture::synth::{
-    self, BitDepth, CaptureSpec, RenderOptions, Specular, Surface, SynthLights,
-};
+use microtexture::Capture;
 use microtexture_e2e::{height_error_after_plane, mean_angular_error_deg, shared_data};
 
 fn diligent(object: &str) -> Option<PathBuf> {
@@ -126,7 +127,7 @@ fn bunny_with_highlights_robust_reaches_4_degrees() {
 /// noise) and reconstructs it with least squares + Poisson and with the robust solver +
 /// confidence-weighted Poisson: `[(normal error °, height RMSE mm); 2]` against the render's
 /// ground truth, and the robust solve's mean kept count.
-fn shadowed_and_glossy(surface: Surface, lights: SynthLights) -> ([(f64, f64); 2], f64) {
+fn shadowed_and_glossy(surface: Surface, lights: LightModel) -> ([(f64, f64); 2], f64) {
     let spec = CaptureSpec {
         surface,
         surface_seed: 5,
@@ -148,7 +149,7 @@ fn shadowed_and_glossy(surface: Surface, lights: SynthLights) -> ([(f64, f64); 2
     };
     let dir = tempfile::tempdir().unwrap();
     let capture_dir = dir.path().join("capture");
-    synth::write_capture(&spec, &capture_dir, false).unwrap();
+    sim::write_capture(&spec, &capture_dir, false).unwrap();
     let capture = Capture::open(&capture_dir).unwrap();
     let gt = capture_dir.join("ground_truth");
     let true_normals = read_tiff_rgb_grid(&gt.join("normals.tiff")).unwrap();
@@ -168,18 +169,18 @@ fn shadowed_and_glossy(surface: Surface, lights: SynthLights) -> ([(f64, f64); 2
             ..Default::default()
         };
         let result = reconstruct(&capture, &options, &mut NoProgress).unwrap();
-        let kept_counts = result.solution.kept.as_slice();
+        let kept_counts = result.diagnostics.kept.as_slice();
         kept = kept_counts.iter().map(|&k| k as f64).sum::<f64>() / kept_counts.len() as f64;
         (
-            mean_angular_error_deg(&result.solution.normals, &true_normals, 2),
-            height_error_after_plane(&result.height, &true_height).0,
+            mean_angular_error_deg(result.texture.normals(), &true_normals, 2),
+            height_error_after_plane(result.texture.height_field(), &true_height).0,
         )
     });
     eprintln!("{surface:?}: least squares, robust (normal °, height mm): {errors:?}; robust kept {kept:.2}");
     (errors, kept)
 }
 
-fn assert_robust_wins(surface: Surface, lights: SynthLights) {
+fn assert_robust_wins(surface: Surface, lights: LightModel) {
     let count = lights.len() as f64;
     let ([(ls_normal, ls_height), (robust_normal, robust_height)], kept) =
         shadowed_and_glossy(surface, lights);
@@ -198,8 +199,8 @@ fn assert_robust_wins(surface: Surface, lights: SynthLights) {
     );
 }
 
-fn ring() -> SynthLights {
-    SynthLights::Ring(Ring {
+fn ring() -> LightModel {
+    LightModel::Ring(Ring {
         count: 8,
         radius_mm: 10.25,
         height_mm: 20.0,
@@ -219,8 +220,8 @@ fn ring_capture_of_glossy_sandpaper_with_cast_shadows_robust_beats_least_squares
 
 #[test]
 fn distant_six_lights_of_a_glossy_twill_robust_beats_least_squares() {
-    let lights = SynthLights::Distant {
-        directions: synth::ring_like_distant_directions(6, 50.0),
+    let lights = LightModel::Distant {
+        directions: sim::ring_like_distant_directions(6, 50.0),
     };
     assert_robust_wins(Surface::Twill, lights);
 }
@@ -288,9 +289,12 @@ fn mat_reader_agrees_with_scipy_on_diligent_ground_truth() {
         return;
     };
     let path = dir.join("Normal_gt.mat");
-    let ours =
-        microtexture::matfile::read_array(&path, "Normal_gt", &[Some(512), Some(612), Some(3)])
-            .unwrap();
+    let ours = microtexture::reference::matfile::read_array(
+        &path,
+        "Normal_gt",
+        &[Some(512), Some(612), Some(3)],
+    )
+    .unwrap();
     let script = "import sys, scipy.io as s; n = s.loadmat(sys.argv[1])['Normal_gt']; \
                   print(' '.join(repr(float(n[r, c, k])) for r, c, k in \
                   [(100, 200, 0), (256, 300, 1), (300, 310, 2), (411, 250, 0), (0, 0, 2)]))";

@@ -6,11 +6,14 @@ use std::process::Command;
 use std::time::Instant;
 
 use clap::Args;
-use microtexture::capture::{luminance, Capture};
+use microtexture::color::luminance;
 use microtexture::integrate::{integrate, Integration};
+use microtexture::sim::{self, CaptureSpec};
 use microtexture::solve::least_squares;
-use microtexture::synth::{self, CaptureSpec};
+use microtexture::Capture;
 use serde_json::{json, Value};
+
+use crate::ui::{parse_size, CliResult};
 
 #[derive(Args)]
 pub struct BenchArgs {
@@ -52,7 +55,7 @@ struct Baseline {
     height_disagreement: f64,
 }
 
-pub fn run(args: BenchArgs) -> crate::CliResult {
+pub fn run(args: BenchArgs) -> CliResult {
     if args.scan {
         return scan_bench(args.repeat);
     }
@@ -66,7 +69,7 @@ pub fn run(args: BenchArgs) -> crate::CliResult {
     result
 }
 
-fn run_sizes(args: &BenchArgs, script: &Path, work: &Path) -> crate::CliResult {
+fn run_sizes(args: &BenchArgs, script: &Path, work: &Path) -> CliResult {
     if !args.json {
         println!(
             "{:>10} {:>9} {:>11} {:>10} {:>9} {:>7} {:>9} {:>8} {:>9}",
@@ -145,7 +148,7 @@ fn measure(
         height,
         ..CaptureSpec::default()
     };
-    synth::write_capture(&spec, &capture_dir, true)?;
+    sim::write_capture(&spec, &capture_dir, true)?;
     let capture = Capture::open(&capture_dir)?;
 
     let solve_ms = best_of(args.repeat, || {
@@ -178,18 +181,6 @@ fn measure(
         cli_ms,
         cli_peak_mib,
     })
-}
-
-fn parse_size(size: &str) -> Result<(usize, usize), String> {
-    let parsed = size
-        .split_once('x')
-        .and_then(|(w, h)| Some((w.trim().parse().ok()?, h.trim().parse().ok()?)));
-    match parsed {
-        Some((w, h)) if w >= 2 && h >= 2 => Ok((w, h)),
-        _ => Err(format!(
-            "--sizes: `{size}` is not WIDTHxHEIGHT (e.g. 640x480)"
-        )),
-    }
 }
 
 fn best_of(repeat: usize, mut f: impl FnMut()) -> f64 {
@@ -225,7 +216,7 @@ fn numpy_baseline(
         }
     }
     let ring = match &capture.manifest().lights {
-        microtexture::capture::ManifestLights::Ring { ring, .. } => ring,
+        microtexture::lights::LightModel::Ring(ring) => ring,
         _ => {
             eprintln!("note: numpy baseline skipped: it models only ring captures");
             return None;
@@ -321,12 +312,12 @@ fn cli_run(capture: &Path, out: &Path) -> Result<(f64, f64), Box<dyn std::error:
 /// Frame interval of a 30 fps USB microscope, for the expected wall time of a real scan.
 const REAL_FRAME_MS: f64 = 1000.0 / 30.0;
 
-fn scan_bench(repeat: usize) -> crate::CliResult {
-    use microtexture::camera::SimulatedCameraOptions;
-    use microtexture::capture::Manifest;
-    use microtexture::device::{LedRing, RingFault};
-    use microtexture::pipeline::{reconstruct, NoProgress, ReconstructOptions};
+fn scan_bench(repeat: usize) -> CliResult {
+    use microtexture::device::LedRing;
     use microtexture::scan::{scan, simulated_scanner, ScanSettings};
+    use microtexture::sim::camera::SimulatedCameraOptions;
+    use microtexture::sim::ring::RingFault;
+    use microtexture::{reconstruct, Manifest, NoProgress, ReconstructOptions};
 
     let work = std::env::temp_dir().join(format!("microtexture-scan-bench-{}", std::process::id()));
     let spec = CaptureSpec {
@@ -334,10 +325,10 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
         ..CaptureSpec::default()
     };
     // The shipped sample's device, as a profile.
-    synth::write_capture(&spec, &work.join("template"), true)?;
+    sim::write_capture(&spec, &work.join("template"), true)?;
     let (profile, _) = Manifest::read(&work.join("template"))?;
     let sample =
-        synth::sample_surface(spec.surface, spec.width, spec.height, spec.pixel_size_mm, 0);
+        sim::sample_surface(spec.surface, spec.width, spec.height, spec.pixel_size_mm, 0).unwrap();
     let settings = ScanSettings {
         replace: true,
         ..ScanSettings::default()
@@ -348,7 +339,7 @@ fn scan_bench(repeat: usize) -> crate::CliResult {
     let mut breakdown = [0.0; 3];
     for _ in 0..repeat.max(1) {
         let (_ring, port, mut camera) = simulated_scanner(
-            &profile.light_model(),
+            &profile.lights,
             &sample,
             RingFault::None,
             SimulatedCameraOptions {

@@ -5,13 +5,12 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
-use microtexture::atomic;
-use microtexture::calibrate;
-use microtexture::capture::{Capture, Encoding, Manifest, ManifestLights};
-use microtexture::flatfield;
-use microtexture::Error;
+use microtexture::calibrate::{self, DeviceDescription};
+use microtexture::heightfield::check_pixel_size_mm;
+use microtexture::staging::{refuse_existing, write_json};
+use microtexture::{Encoding, Manifest};
 
-use crate::{parse_encoding, CliResult};
+use crate::ui::CliResult;
 
 #[derive(Subcommand)]
 pub enum CalibrateCommand {
@@ -34,7 +33,7 @@ pub struct ProfileArgs {
     #[arg(long)]
     pixel_size_mm: Option<f64>,
     /// Encoding of the device's images: `srgb` or `linear`.
-    #[arg(long, default_value = "srgb", value_parser = parse_encoding)]
+    #[arg(long, default_value = "srgb")]
     encoding: Encoding,
     /// Name of the device's dark frame (all LEDs off), if its captures have one.
     #[arg(long)]
@@ -107,41 +106,22 @@ pub fn run(command: CalibrateCommand) -> CliResult {
     }
 }
 
-fn refuse_existing(path: &Path, force: bool) -> CliResult {
-    if path.exists() && !force {
-        return Err(Error::OutputExists {
-            path: path.to_owned(),
-        }
-        .into());
-    }
-    Ok(())
-}
-
-fn write_json(path: &Path, value: &serde_json::Value) -> CliResult {
-    let text = serde_json::to_string_pretty(value)? + "\n";
-    atomic::write_bytes(path, text.as_bytes())?;
-    Ok(())
-}
-
 /// The device's pixel size, which every profile needs.
 fn pixel_size_mm(device: &ProfileArgs) -> Result<f64, Box<dyn std::error::Error>> {
-    let pixel_size_mm = device.pixel_size_mm.filter(|p| p.is_finite() && *p > 0.0);
+    let pixel_size_mm = device
+        .pixel_size_mm
+        .filter(|&p| check_pixel_size_mm(p).is_ok());
     Ok(pixel_size_mm.ok_or(
         "--pixel-size-mm: a device profile needs the positive object-space pixel size in mm",
     )?)
 }
 
-/// A profile of `lights` from the device arguments.
-fn profile_of(
-    lights: ManifestLights,
-    device: &ProfileArgs,
-) -> Result<Manifest, Box<dyn std::error::Error>> {
-    Ok(Manifest {
+/// The device the profile describes, from the arguments.
+fn device_of(device: &ProfileArgs) -> Result<DeviceDescription, Box<dyn std::error::Error>> {
+    Ok(DeviceDescription {
         pixel_size_mm: pixel_size_mm(device)?,
         encoding: device.encoding,
-        lights,
         dark: device.dark.clone(),
-        flat_field: None,
     })
 }
 
@@ -177,12 +157,8 @@ fn run_lights(args: LightsArgs) -> CliResult {
         out.display()
     );
     if let Some(path) = &args.profile {
-        let lights = ManifestLights::Distant {
-            images,
-            directions: calibration.directions,
-        };
-        let profile = profile_of(lights, &args.device)?;
-        atomic::write_bytes(path, profile.to_profile_json().as_bytes())?;
+        let profile = device_of(&args.device)?.profile(path, calibration.light_model(), images)?;
+        write_profile(path, &profile)?;
         eprintln!("wrote the device profile {}", path.display());
     }
     Ok(())
@@ -208,14 +184,10 @@ fn run_ring(args: RingArgs) -> CliResult {
             ring.ray_rms_mm[k], ring.ray_spread_deg[k]
         );
     }
-    let lights = ManifestLights::Points {
-        images: images.clone(),
-        positions_mm: ring.positions_mm.clone(),
-        intensities: vec![1.0; images.len()],
-    };
-    let profile = profile_of(lights, &args.device)?;
+    let profile =
+        device_of(&args.device)?.profile(&args.profile, ring.light_model(), images.clone())?;
     write_json(&out, &ring.to_json(&images, &balls))?;
-    atomic::write_bytes(&args.profile, profile.to_profile_json().as_bytes())?;
+    write_profile(&args.profile, &profile)?;
     eprintln!(
         "wrote {} and the device profile {}",
         out.display(),
@@ -229,24 +201,25 @@ fn run_flat(args: FlatArgs) -> CliResult {
     if args.out.is_some() {
         refuse_existing(&out, args.force)?;
     }
-    let (mut profile, warnings) = Manifest::read_profile(&args.profile)?;
+    let (profile, warnings) = Manifest::read_profile(&args.profile)?;
     for warning in warnings {
         eprintln!("warning: {warning}");
     }
-    // Fit to the raw white images: a flat field already in the profile is replaced.
-    let mut white = profile.clone();
-    white.flat_field = None;
-    let capture = Capture::open_with(&args.white_dir, white, Vec::new())?;
-    let field = flatfield::fit_capture(&capture, args.degree)?;
-    for (image, coefficients) in profile.images().iter().zip(&field.coefficients) {
+    let profile = calibrate::profile_with_flat_field(&profile, &args.white_dir, args.degree)?;
+    let field = profile.flat_field.as_ref().expect("fitted");
+    for (image, coefficients) in profile.images.iter().zip(&field.coefficients) {
         eprintln!("{image}: mean gain {:.3}", coefficients[0]);
     }
-    profile.flat_field = Some(field);
-    atomic::write_bytes(&out, profile.to_profile_json().as_bytes())?;
+    write_profile(&out, &profile)?;
     eprintln!(
         "wrote the degree-{} flat field into {}",
         args.degree,
         out.display()
     );
+    Ok(())
+}
+
+fn write_profile(path: &Path, profile: &Manifest) -> CliResult {
+    microtexture::staging::write_bytes(path, profile.to_profile_json().as_bytes())?;
     Ok(())
 }

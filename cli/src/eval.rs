@@ -38,7 +38,7 @@ fn load(dir: &Path) -> microtexture::Result<BenchmarkObject> {
     }
 }
 
-pub fn run(args: EvalArgs) -> crate::CliResult {
+pub fn run(args: EvalArgs) -> crate::ui::CliResult {
     if args.markdown {
         println!(
             "| object | lights | solver | mean error (°) | solve (ms) | time / least squares |"

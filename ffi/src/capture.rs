@@ -6,8 +6,10 @@ use std::ffi::{c_char, c_void};
 use std::path::Path;
 use std::sync::Arc;
 
-use microtexture_core::capture::{Capture, Encoding, Frame, Manifest, Samples, CAPTURE_FORMAT};
-use serde_json::{json, Value};
+use microtexture_core::capture::{Capture, Frame, Manifest, ManifestFields, Samples};
+use microtexture_core::color::Encoding;
+use microtexture_core::lights::{LightModel, Ring};
+use microtexture_core::nalgebra::Vector3;
 
 use crate::c_enum::{checked_c_enum, CEnum};
 use crate::handle::{self, Handle, Out};
@@ -259,10 +261,10 @@ unsafe fn array<'a, T>(pointer: *const T, count: usize, name: &str) -> FfiResult
     }
 }
 
-/// The description's manifest, built as `capture.json` text and read by the library's reader.
+/// The description's manifest, checked by the library's one validator (the messages name the
+/// same fields as for a `capture.json`).
 fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
     let count = desc.image_count;
-    let names: Vec<String> = (0..count).map(|i| format!("images[{i}]")).collect();
     // A description states its encoding: FROM_CAPTURE would have none to keep.
     let encoding = mt_encoding::from_raw_among(
         desc.encoding,
@@ -270,26 +272,17 @@ fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
         &[mt_encoding::Srgb, mt_encoding::Linear],
     )?;
     let encoding = encoding.to_encoding().expect("FROM_CAPTURE is not allowed");
-    let mut root = json!({
-        "format": CAPTURE_FORMAT,
-        "pixel_size_mm": desc.pixel_size_mm,
-        "encoding": encoding.as_str(),
-    });
     let lights = &desc.lights;
-    let vectors = |pointer, name| -> FfiResult<Vec<&[f64]>> {
+    let vectors = |pointer, name| -> FfiResult<Vec<Vector3<f64>>> {
         Ok(unsafe { array(pointer, 3 * count, name) }?
             .chunks(3)
+            .map(Vector3::from_column_slice)
             .collect())
     };
-    match mt_light_model::from_raw(lights.model, "desc.lights.model")? {
-        mt_light_model::Distant => {
-            let directions = vectors(lights.directions, "desc.lights.directions")?;
-            root["lights"] = names
-                .iter()
-                .zip(directions)
-                .map(|(image, direction)| json!({"image": image, "direction": direction}))
-                .collect();
-        }
+    let model = match mt_light_model::from_raw(lights.model, "desc.lights.model")? {
+        mt_light_model::Distant => LightModel::Distant {
+            directions: vectors(lights.directions, "desc.lights.directions")?,
+        },
         mt_light_model::Ring => {
             let ring = &lights.ring;
             if ring.count != count {
@@ -298,44 +291,31 @@ fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
                     ring.count
                 )));
             }
-            root["ring"] = json!({
-                "count": ring.count,
-                "radius_mm": ring.radius_mm,
-                "height_mm": ring.height_mm,
-                "first_azimuth_deg": ring.first_azimuth_deg,
-                "images": names,
-            });
+            LightModel::Ring(Ring {
+                count: ring.count,
+                radius_mm: ring.radius_mm,
+                height_mm: ring.height_mm,
+                first_azimuth_deg: ring.first_azimuth_deg,
+            })
         }
-        mt_light_model::PointLights => {
-            let positions = vectors(lights.positions_mm, "desc.lights.positions_mm")?;
-            let intensities: Vec<Option<f64>> = if lights.intensities.is_null() {
-                vec![None; count]
+        mt_light_model::PointLights => LightModel::Points {
+            positions_mm: vectors(lights.positions_mm, "desc.lights.positions_mm")?,
+            intensities: if lights.intensities.is_null() {
+                vec![1.0; count]
             } else {
-                unsafe { array(lights.intensities, count, "desc.lights.intensities") }?
-                    .iter()
-                    .map(|&i| Some(i))
-                    .collect()
-            };
-            root["point_lights"] = names
-                .iter()
-                .zip(positions)
-                .zip(intensities)
-                .map(|((image, position), intensity)| {
-                    let mut light = json!({"image": image, "position_mm": position});
-                    if let Some(intensity) = intensity {
-                        light["intensity"] = json!(intensity);
-                    }
-                    light
-                })
-                .collect::<Value>();
-        }
-    }
-    if !desc.dark.is_null() {
-        root["dark"] = json!("dark");
-    }
-    let (manifest, _no_unknown_fields) =
-        Manifest::parse(&root.to_string(), Path::new("capture description"))?;
-    Ok(manifest)
+                unsafe { array(lights.intensities, count, "desc.lights.intensities") }?.to_vec()
+            },
+        },
+    };
+    let fields = ManifestFields {
+        pixel_size_mm: desc.pixel_size_mm,
+        encoding,
+        lights: model,
+        images: (0..count).map(|i| format!("images[{i}]")).collect(),
+        dark: (!desc.dark.is_null()).then(|| "dark".to_string()),
+        flat_field: None,
+    };
+    Ok(Manifest::new(Path::new("capture description"), fields)?)
 }
 
 /// Copies one caller image into a frame, row by row (honouring the stride).

@@ -1,12 +1,12 @@
-//! Writing all outputs of a reconstruction (`microtexture::export::write_outputs`) and its
-//! texture statistics (`microtexture::analyze`).
+//! Writing all outputs of a reconstruction (`microtexture::export::write_reconstruction`) and its
+//! texture statistics (`microtexture::texture::statistics`).
 
 use std::ffi::c_char;
 
-use microtexture_core::analyze::{self, albedo_grey_statistics, height_statistics};
-use microtexture_core::export::{write_outputs, ExportOptions};
+use microtexture_core::export::{write_reconstruction, ExportOptions};
 use microtexture_core::maps::NormalConvention;
-use microtexture_core::pipeline::Timings;
+use microtexture_core::progress::Timings;
+use microtexture_core::texture::statistics::{self, albedo_grey_statistics, height_statistics};
 
 use crate::c_enum::{checked_c_enum, CEnum};
 use crate::handle::{self, Out};
@@ -16,7 +16,7 @@ use crate::status::{boundary, mt_status};
 
 /// Bins of the histogram in `mt_texture_statistics`.
 pub const MT_HISTOGRAM_BINS: usize = 256;
-const _: () = assert!(MT_HISTOGRAM_BINS == analyze::BINS);
+const _: () = assert!(MT_HISTOGRAM_BINS == statistics::BINS);
 
 /// Green channel of `normals.png`.
 #[repr(u32)]
@@ -113,9 +113,8 @@ pub unsafe extern "C" fn mt_write_outputs(
             mesh: to_mesh_options(&options.mesh),
             replace: options.replace,
         };
-        write_outputs(
+        write_reconstruction(
             &folder,
-            &reconstructed.capture,
             &reconstructed.reconstruction,
             &Timings::default(),
             &export,
@@ -136,8 +135,12 @@ pub unsafe extern "C" fn mt_reconstruction_statistics(
         let out = Out::new(out_stats, "out_stats")?;
         let reconstruction = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
         let stats = match mt_map::from_raw(map, "map")? {
-            mt_map::HeightMm => height_statistics(reconstruction.height.heights_mm.as_slice()),
-            mt_map::AlbedoGrey => albedo_grey_statistics(reconstruction.solution.albedo.as_slice()),
+            mt_map::HeightMm => {
+                height_statistics(reconstruction.texture.height_field().heights_mm.as_slice())
+            }
+            mt_map::AlbedoGrey => {
+                albedo_grey_statistics(reconstruction.texture.albedo().as_slice())
+            }
         };
         out.write(mt_texture_statistics {
             mean: stats.mean,

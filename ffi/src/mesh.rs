@@ -76,8 +76,8 @@ pub unsafe extern "C" fn mt_mesh_build(
         let reconstruction = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
         let options = to_mesh_options(handle::input(options, "options")?);
         let mesh = Mesh::from_height_field(
-            &reconstruction.height,
-            Some(&reconstruction.solution.albedo),
+            reconstruction.texture.height_field(),
+            Some(reconstruction.texture.albedo()),
             &options,
         )?;
         out.write(handle::into_raw(mesh));

@@ -15,7 +15,7 @@ use crate::capture::{mt_capture, mt_encoding};
 use crate::handle::{self, copy_out, Handle, Out};
 use crate::status::{boundary, mt_status, Failure, FfiResult};
 
-/// A reconstruction: normals, albedo and height of one capture (which it keeps alive).
+/// A reconstruction: normals, albedo and height of one capture, and the fit's diagnostics.
 /// Immutable; free with `mt_reconstruction_free`.
 pub struct mt_reconstruction {
     _private: [u8; 0],
@@ -23,7 +23,6 @@ pub struct mt_reconstruction {
 
 /// What a reconstruction handle owns.
 pub(crate) struct Reconstructed {
-    pub(crate) capture: Arc<Capture>,
     pub(crate) reconstruction: Reconstruction,
 }
 
@@ -145,10 +144,7 @@ pub unsafe extern "C" fn mt_reconstruct(
             remove_plane: options.remove_plane,
         };
         let reconstruction = reconstruct(&capture, &options, &mut report)?;
-        out.write(handle::into_raw(Reconstructed {
-            capture,
-            reconstruction,
-        }));
+        out.write(handle::into_raw(Reconstructed { reconstruction }));
         Ok(())
     })
 }
@@ -186,7 +182,8 @@ pub unsafe extern "C" fn mt_reconstruction_get_info(
         let out = Out::new(out_info, "out_info")?;
         let height = &handle::borrow(reconstruction, "reconstruction")?
             .reconstruction
-            .height;
+            .texture
+            .height_field();
         let (min, max) = height.range_mm();
         out.write(mt_reconstruction_info {
             width: height.width(),
@@ -207,7 +204,7 @@ pub unsafe extern "C" fn mt_reconstruction_copy_normals(
     buffer_len: usize,
 ) -> mt_status {
     boundary(|| {
-        let normals = &reconstructed(reconstruction)?.solution.normals;
+        let normals = &reconstructed(reconstruction)?.texture.normals();
         copy_out(
             buffer,
             buffer_len,
@@ -225,7 +222,7 @@ pub unsafe extern "C" fn mt_reconstruction_copy_albedo(
     buffer_len: usize,
 ) -> mt_status {
     boundary(|| {
-        let albedo = &reconstructed(reconstruction)?.solution.albedo;
+        let albedo = &reconstructed(reconstruction)?.texture.albedo();
         copy_out(
             buffer,
             buffer_len,
@@ -243,7 +240,10 @@ pub unsafe extern "C" fn mt_reconstruction_copy_height_mm(
     buffer_len: usize,
 ) -> mt_status {
     boundary(|| {
-        let height = &reconstructed(reconstruction)?.height.heights_mm;
+        let height = &reconstructed(reconstruction)?
+            .texture
+            .height_field()
+            .heights_mm;
         copy_out(
             buffer,
             buffer_len,

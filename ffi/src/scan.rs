@@ -5,11 +5,11 @@ use std::ffi::{c_char, c_void};
 use std::str::FromStr;
 use std::sync::Arc;
 
-use microtexture_core::camera::CameraFault;
 use microtexture_core::capture::Manifest;
-use microtexture_core::device::RingFault;
 use microtexture_core::scan::{scan_devices, Devices, ScanSettings};
-use microtexture_core::synth::Surface;
+use microtexture_core::sim::camera::CameraFault;
+use microtexture_core::sim::ring::RingFault;
+use microtexture_core::sim::Surface;
 
 use crate::c_enum::{checked_c_enum, CEnum};
 use crate::capture::mt_capture;

@@ -1,5 +1,8 @@
-//! Writing a reconstruction as a folder of files: float and PNG maps, meshes, a preview and
-//! `report.json` — all staged and moved into place together, so a failure leaves nothing.
+//! Writing a [`Texture`] as a folder of files: float and PNG maps, meshes, a preview and
+//! `report.json` — all staged and moved into place together, so a failure leaves nothing. A
+//! reconstruction adds its [`Diagnostics`] (`residual.tiff`, `confidence.tiff` and the fit's
+//! numbers in the report); any other texture (simulated, later remixed) is written the same way
+//! without them.
 //!
 //! Files: `normals.tiff` (f32 unit normals), `normals.png` (16-bit, (n+1)/2, OpenGL +Y up by
 //! default), `albedo.png` (8-bit sRGB), `height.tiff` (f32 mm), `height.png` (16-bit, min→0,
@@ -10,20 +13,24 @@
 use std::path::Path;
 use std::time::Instant;
 
-use serde_json::{json, Value};
+use serde_json::{json, Map, Value};
 
-use crate::analyze::{albedo_grey_statistics, height_statistics};
-use crate::atomic::{self, Staging};
-use crate::capture::{Capture, ManifestLights, CAPTURE_FORMAT};
-use crate::error::Result;
+use crate::capture::manifest::lights_summary_json;
+use crate::capture::{Capture, CAPTURE_FORMAT};
+use crate::error::{Error, Result};
 use crate::maps::{self, NormalConvention};
 use crate::mesh::{Mesh, MeshOptions, ObjMaterial};
-use crate::pipeline::{Reconstruction, Timings};
+use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstruction};
+use crate::preview;
+use crate::progress::{Progress, Timings};
+use crate::staging::{self, Staging};
+use crate::texture::statistics::{albedo_grey_statistics, height_statistics};
+use crate::texture::Texture;
 
 /// The `format` of `report.json`.
 pub const REPORT_FORMAT: &str = "microtexture-report/1";
 
-/// Every file [`write_outputs`] produces.
+/// Every file [`write_reconstruction`] produces.
 pub const OUTPUT_FILES: &[&str] = &[
     "normals.tiff",
     "normals.png",
@@ -59,54 +66,114 @@ pub struct Report {
     pub json: Value,
 }
 
+/// The files only a reconstruction's [`Diagnostics`] add.
+const DIAGNOSTIC_FILES: [&str; 2] = ["residual.tiff", "confidence.tiff"];
+
 /// Writes all outputs of `reconstruction` into `dir`. `prior` holds the times of stages run
 /// before the reconstruction (e.g. decoding), reported with the others.
-pub fn write_outputs(
+pub fn write_reconstruction(
     dir: &Path,
-    capture: &Capture,
     reconstruction: &Reconstruction,
     prior: &Timings,
     options: &ExportOptions,
 ) -> Result<Report> {
+    let mut timings = prior.clone();
+    timings
+        .stages
+        .extend(reconstruction.timings.stages.iter().copied());
+    write(
+        dir,
+        &reconstruction.texture,
+        Some(&reconstruction.diagnostics),
+        timings,
+        options,
+    )
+}
+
+/// Reconstructs `capture` and writes every output into `dir`: what `microtexture reconstruct`,
+/// a scan's `--reconstruct` and the C ABI do. `prior` holds the times of earlier stages (e.g.
+/// decoding); `progress` hears the reconstruction's stages and then `"write"`, and may cancel
+/// before writing.
+pub fn reconstruct_into(
+    dir: &Path,
+    capture: &Capture,
+    options: &ReconstructOptions,
+    export: &ExportOptions,
+    prior: &Timings,
+    progress: &mut dyn Progress,
+) -> Result<(Reconstruction, Report)> {
+    let reconstruction = reconstruct(capture, options, progress)?;
+    if !progress.report(1.0, "write") {
+        return Err(Error::Cancelled);
+    }
+    let report = write_reconstruction(dir, &reconstruction, prior, export)?;
+    Ok((reconstruction, report))
+}
+
+/// Writes the outputs of any texture into `dir`: every file of [`OUTPUT_FILES`] but the
+/// reconstruction's diagnostics. `timings` holds the stages that made it.
+pub fn write_texture(
+    dir: &Path,
+    texture: &Texture,
+    timings: &Timings,
+    options: &ExportOptions,
+) -> Result<Report> {
+    write(dir, texture, None, timings.clone(), options)
+}
+
+fn write(
+    dir: &Path,
+    texture: &Texture,
+    diagnostics: Option<&Diagnostics>,
+    mut timings: Timings,
+    options: &ExportOptions,
+) -> Result<Report> {
     let mesh_options = &options.mesh;
     let start = Instant::now();
-    let staging = Staging::new(dir, OUTPUT_FILES, options.replace)?;
-    let solution = &reconstruction.solution;
-    let height = &reconstruction.height;
-    let mesh = Mesh::from_height_field(height, Some(&solution.albedo), mesh_options)?;
+    let files: Vec<&str> = OUTPUT_FILES
+        .iter()
+        .copied()
+        .filter(|f| diagnostics.is_some() || !DIAGNOSTIC_FILES.contains(f))
+        .collect();
+    let staging = Staging::new(dir, &files, options.replace)?;
+    let (height, normals, albedo) = (texture.height_field(), texture.normals(), texture.albedo());
+    let mesh = Mesh::from_height_field(height, Some(albedo), mesh_options)?;
     let material = ObjMaterial {
         name: "scan".into(),
         albedo_texture: "albedo.png".into(),
         normal_texture: Some("normals.png".into()),
     };
-
+    type Job<'a> = Box<dyn FnOnce() -> Result<()> + Send + 'a>;
     // Each job reports into its own slot; nothing blocks inside the scope, so this cannot
     // deadlock however few threads the pool has.
-    let jobs: Vec<Box<dyn FnOnce() -> Result<()> + Send + '_>> = vec![
-        Box::new(|| maps::write_tiff_rgb_f32(&staging.path("normals.tiff"), &solution.normals)),
+    let mut jobs: Vec<Job<'_>> = vec![
+        Box::new(|| maps::write_tiff_rgb_f32(&staging.path("normals.tiff"), normals)),
         Box::new(|| {
             maps::write_normal_png(
                 &staging.path("normals.png"),
-                &solution.normals,
+                normals,
                 options.normal_convention,
             )
         }),
-        Box::new(|| maps::write_albedo_png(&staging.path("albedo.png"), &solution.albedo)),
+        Box::new(|| maps::write_albedo_png(&staging.path("albedo.png"), albedo)),
         Box::new(|| maps::write_tiff_f32(&staging.path("height.tiff"), &height.heights_mm)),
-        Box::new(|| maps::write_tiff_f32(&staging.path("residual.tiff"), &solution.residual)),
-        Box::new(|| maps::write_tiff_f32(&staging.path("confidence.tiff"), &solution.confidence)),
-        Box::new(|| mesh.write_obj(&staging.path("mesh.obj"), Some(&material))),
+    ];
+    if let Some(diagnostics) = diagnostics {
+        jobs.push(Box::new(|| {
+            maps::write_tiff_f32(&staging.path("residual.tiff"), &diagnostics.residual)
+        }));
+        jobs.push(Box::new(|| {
+            maps::write_tiff_f32(&staging.path("confidence.tiff"), &diagnostics.confidence)
+        }));
+    }
+    jobs.extend([
+        Box::new(|| mesh.write_obj(&staging.path("mesh.obj"), Some(&material))) as Job<'_>,
         Box::new(|| mesh.write_ply(&staging.path("mesh.ply"))),
         Box::new(|| mesh.write_stl(&staging.path("mesh.stl"))),
         Box::new(|| {
-            maps::write_preview_png(
-                &staging.path("preview.png"),
-                height,
-                &solution.albedo,
-                &solution.normals,
-            )
+            preview::write_preview_png(&staging.path("preview.png"), height, albedo, normals)
         }),
-    ];
+    ]);
     let mut results: Vec<Option<Result<()>>> = jobs.iter().map(|_| None).collect();
     let mut height_range = Ok((0f32, 0f32));
     rayon::scope(|scope| {
@@ -117,23 +184,11 @@ pub fn write_outputs(
     });
     results.into_iter().flatten().collect::<Result<Vec<()>>>()?;
     let height_range = height_range?;
-
-    let mut timings = prior.clone();
-    timings
-        .stages
-        .extend(reconstruction.timings.stages.iter().copied());
     timings
         .stages
         .push(("write", start.elapsed().as_secs_f64() * 1e3));
-    let report = report_json(
-        capture,
-        reconstruction,
-        &mesh,
-        height_range,
-        &timings,
-        options,
-    );
-    atomic::write_bytes(
+    let report = report_json(texture, diagnostics, &mesh, height_range, &timings, options);
+    staging::write_bytes(
         &staging.path("report.json"),
         (serde_json::to_string_pretty(&report).expect("JSON value") + "\n").as_bytes(),
     )?;
@@ -147,86 +202,104 @@ pub fn write_outputs(
 }
 
 fn report_json(
-    capture: &Capture,
-    reconstruction: &Reconstruction,
+    texture: &Texture,
+    diagnostics: Option<&Diagnostics>,
     mesh: &Mesh,
     (min_mm, max_mm): (f32, f32),
     timings: &Timings,
     options: &ExportOptions,
 ) -> Value {
-    let manifest = &capture.manifest();
-    let solution = &reconstruction.solution;
-    let light_model = match &manifest.lights {
-        ManifestLights::Distant { directions, .. } => {
-            json!({"type": "distant", "count": directions.len()})
-        }
-        ManifestLights::Ring { ring, .. } => json!({
-            "type": "ring", "count": ring.count, "radius_mm": ring.radius_mm,
-            "height_mm": ring.height_mm, "first_azimuth_deg": ring.first_azimuth_deg,
-        }),
-        ManifestLights::Points {
-            positions_mm,
-            intensities,
-            ..
-        } => json!({
-            "type": "point_lights", "count": positions_mm.len(),
-            "positions_mm": positions_mm, "intensities": intensities,
-        }),
+    let (width, height) = texture.size();
+    let mut report = Map::new();
+    let mut put = |key: &str, value: Value| {
+        report.insert(key.into(), value);
     };
-    let mut residuals: Vec<f32> = solution.residual.as_slice().to_vec();
-    residuals.sort_unstable_by(f32::total_cmp);
-    let quantile = |q: f64| residuals[((residuals.len() - 1) as f64 * q).round() as usize];
-    let residual_mean = residuals.iter().map(|&r| r as f64).sum::<f64>() / residuals.len() as f64;
-    let mut timings_ms = serde_json::Map::new();
-    for (stage, ms) in &timings.stages {
-        timings_ms.insert((*stage).to_string(), json!(ms));
+    put("format", json!(REPORT_FORMAT));
+    if diagnostics.is_some() {
+        put("capture_format", json!(CAPTURE_FORMAT));
     }
-    timings_ms.insert("total".into(), json!(timings.total()));
-    json!({
-        "format": REPORT_FORMAT,
-        "capture_format": CAPTURE_FORMAT,
-        "source": capture.source().as_ref().map(|p| p.display().to_string()),
-        "width": capture.width(),
-        "height": capture.height(),
-        "pixel_size_mm": manifest.pixel_size_mm,
-        "encoding": manifest.encoding.as_str(),
-        "light_model": light_model,
-        "dark_frame": manifest.dark.is_some(),
-        "solver": reconstruction.options.solver.as_str(),
-        "observations_kept": {
-            "lights": capture.frames().len(),
-            "min": solution.kept.as_slice().iter().min(),
-            "mean": solution.kept.as_slice().iter().map(|&k| k as f64).sum::<f64>()
-                / solution.kept.as_slice().len() as f64,
-        },
-        "confidence_mean": solution.confidence.as_slice().iter().map(|&c| c as f64).sum::<f64>()
-            / solution.confidence.as_slice().len() as f64,
-        "integration": reconstruction.options.integration.as_str(),
-        "plane_removed": reconstruction.options.remove_plane,
-        "height_min_mm": min_mm,
-        "height_max_mm": max_mm,
-        "height_png": {"black_mm": min_mm, "white_mm": max_mm, "bits": 16},
-        "normal_convention": options.normal_convention.as_str(),
-        "mesh": {
+    let source = texture.provenance().sources.first();
+    put("source", json!(source.map(|p| p.display().to_string())));
+    put("width", json!(width));
+    put("height", json!(height));
+    put("pixel_size_mm", json!(texture.pixel_size_mm()));
+    if let Some(d) = diagnostics {
+        put("encoding", json!(d.encoding.as_str()));
+        put("light_model", lights_summary_json(&d.lights));
+        put("dark_frame", json!(d.dark_frame));
+        put("solver", json!(d.options.solver.as_str()));
+        let kept = d.kept.as_slice();
+        put(
+            "observations_kept",
+            json!({
+                "lights": d.lights.len(),
+                "min": kept.iter().min(),
+                "mean": kept.iter().map(|&k| k as f64).sum::<f64>() / kept.len() as f64,
+            }),
+        );
+        let confidence = d.confidence.as_slice();
+        put(
+            "confidence_mean",
+            json!(confidence.iter().map(|&c| c as f64).sum::<f64>() / confidence.len() as f64),
+        );
+        put("integration", json!(d.options.integration.as_str()));
+        put("plane_removed", json!(d.options.remove_plane));
+    }
+    put("height_min_mm", json!(min_mm));
+    put("height_max_mm", json!(max_mm));
+    put(
+        "height_png",
+        json!({"black_mm": min_mm, "white_mm": max_mm, "bits": 16}),
+    );
+    put(
+        "normal_convention",
+        json!(options.normal_convention.as_str()),
+    );
+    put(
+        "mesh",
+        json!({
             "step": options.mesh.step,
             "vertices": mesh.positions_mm.len(),
             "triangles": mesh.triangles.len(),
             "units": "mm",
-        },
-        "residual": {
-            "unit": "linear intensity (RMS over lights)",
-            "mean": residual_mean,
-            "median": quantile(0.5),
-            "p95": quantile(0.95),
-            "max": quantile(1.0),
-        },
-        "statistics": {
-            "height": height_statistics(reconstruction.height.heights_mm.as_slice()).to_json("mm"),
-            "albedo_grey": albedo_grey_statistics(solution.albedo.as_slice()).to_json("linear reflectance"),
-        },
-        "warnings": capture.warnings(),
-        "timings_ms": timings_ms,
-        "peak_memory_mib": peak_resident_memory_mib(),
+        }),
+    );
+    if let Some(d) = diagnostics {
+        put("residual", residual_json(d));
+    }
+    put(
+        "statistics",
+        json!({
+            "height": height_statistics(texture.height_field().heights_mm.as_slice()).to_json("mm"),
+            "albedo_grey": albedo_grey_statistics(texture.albedo().as_slice()).to_json("linear reflectance"),
+        }),
+    );
+    put("provenance", texture.provenance().to_json());
+    if let Some(d) = diagnostics {
+        put("warnings", json!(d.warnings));
+    }
+    let mut timings_ms = Map::new();
+    for (stage, ms) in &timings.stages {
+        timings_ms.insert((*stage).to_string(), json!(ms));
+    }
+    timings_ms.insert("total".into(), json!(timings.total()));
+    put("timings_ms", Value::Object(timings_ms));
+    put("peak_memory_mib", json!(peak_resident_memory_mib()));
+    Value::Object(report)
+}
+
+/// Mean, median, 95th percentile and maximum of the fit residual.
+fn residual_json(diagnostics: &Diagnostics) -> Value {
+    let mut residuals: Vec<f32> = diagnostics.residual.as_slice().to_vec();
+    residuals.sort_unstable_by(f32::total_cmp);
+    let quantile = |q: f64| residuals[((residuals.len() - 1) as f64 * q).round() as usize];
+    let mean = residuals.iter().map(|&r| r as f64).sum::<f64>() / residuals.len() as f64;
+    json!({
+        "unit": "linear intensity (RMS over lights)",
+        "mean": mean,
+        "median": quantile(0.5),
+        "p95": quantile(0.95),
+        "max": quantile(1.0),
     })
 }
 

@@ -4,8 +4,22 @@
 //! frame of [`crate::lights`]), subtracted — the "F-operator" of ISO 25178-2 form removal for a
 //! plane.
 
+use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::lights::SamplePlane;
+
+/// Checks an object-space pixel size — finite and > 0 mm — the one check of `pixel_size_mm`,
+/// wherever one enters (a manifest, a texture, a mesh, a calibration).
+pub fn check_pixel_size_mm(pixel_size_mm: f64) -> Result<f64> {
+    if pixel_size_mm.is_finite() && pixel_size_mm > 0.0 {
+        Ok(pixel_size_mm)
+    } else {
+        Err(Error::parameter(
+            "pixel_size_mm",
+            format!("{pixel_size_mm} mm; must be finite and > 0"),
+        ))
+    }
+}
 
 /// A height map in mm on a regular grid of `pixel_size_mm` spacing; row 0 is the image top.
 #[derive(Debug, Clone, PartialEq)]

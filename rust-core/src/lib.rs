@@ -1,40 +1,71 @@
 //! microtexture: photometric-stereo scanning of surface micro-texture.
 //!
-//! A capture (one image per LED, see [`capture`]) is solved for per-pixel normals and albedo
-//! ([`solve`]), the normal field is integrated into a height field in millimetres
-//! ([`integrate`], [`heightfield`]), and the results become maps, meshes ([`mesh`]) and texture
-//! statistics ([`analyze`]). [`synth`] renders captures of known surfaces for tests and samples;
-//! [`pipeline`] runs the whole chain with progress reporting and cancellation.
+//! A capture (one image per LED) is solved for per-pixel normals and albedo, the normal field is
+//! integrated into a height field in millimetres, and the result — a [`Texture`] — becomes maps,
+//! meshes and texture statistics.
+//!
+//! # Layers
+//! Each module imports only from its own layer and the layers above it in this list (checked by
+//! `tests/layers.rs`).
+//! - **Foundation**: [`error`], [`grid`], [`color`] (sRGB, luminance, quantisation),
+//!   [`progress`] (progress, cancellation, timings), [`staging`] (all-or-nothing output),
+//!   [`stats`] (median, MAD), [`lights`] (the light model), [`transform`] (DCT),
+//!   [`heightfield`].
+//! - **Texture**: [`texture`] — the currency every later stage consumes — and
+//!   [`texture::statistics`].
+//! - **Capture contract**: [`capture`] — the manifest and its one validator
+//!   ([`capture::manifest`]), image decoding ([`capture::frame`]), linearisation, the flat-field
+//!   model.
+//! - **Science**: [`calibrate`] (chrome ball, LED ring, flat-field fit), [`solve`] (photometric
+//!   stereo, [`solve::robust`]), [`integrate`] (normal integration).
+//! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
+//! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`export`] (any
+//!   texture, with a reconstruction's diagnostics when it has them).
+//! - **Devices**: [`device`] (the LED ring's protocol and driver, cameras), and [`scan`]
+//!   (devices → capture folder) above them.
+//! - Apart: [`sim`] (known surfaces, rendering, simulated devices — imported by production
+//!   code only where [`scan`] opens simulated devices) and, behind the cargo feature
+//!   `reference`, [`reference`] (DiLiGenT and bunny loaders, MAT and npy readers).
 //!
 //! Frame everywhere: x = image columns (right), y = image up, z = toward the camera; light
 //! directions point from the surface to the light; heights are positive toward the camera, in mm.
 
 #![deny(unreachable_pub)]
 
-pub mod analyze;
-pub mod atomic;
 pub mod calibrate;
-pub mod camera;
 pub mod capture;
+pub mod color;
 pub mod device;
 pub mod error;
 pub mod export;
-pub mod flatfield;
 pub mod grid;
 pub mod heightfield;
 pub mod integrate;
 pub mod lights;
 pub mod maps;
-pub mod matfile;
 pub mod mesh;
-pub mod npy;
 pub mod pipeline;
+pub mod preview;
+pub mod progress;
+#[cfg(feature = "reference")]
 pub mod reference;
-mod robust;
 pub mod scan;
+pub mod sim;
 pub mod solve;
-pub mod synth;
+pub mod staging;
+pub(crate) mod stats;
+pub mod texture;
 mod transform;
 
+/// The linear algebra of the public API (light directions and positions are `Vector3<f64>`).
+pub use nalgebra;
+
+pub use capture::{Capture, Manifest, ManifestFields};
+pub use color::Encoding;
 pub use error::{Error, Result};
 pub use grid::Grid;
+pub use heightfield::HeightField;
+pub use lights::LightModel;
+pub use pipeline::{reconstruct, ReconstructOptions, Reconstruction};
+pub use progress::{NoProgress, Progress, Timings};
+pub use texture::{Provenance, Texture};

@@ -13,17 +13,29 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-/// Where the lights are, in the frame above.
+/// Where the lights are, in the frame above: the one light-model type, from the manifest to the
+/// solvers and the renderer. It keeps the form the manifest states (a parametric ring stays a
+/// ring), so it writes back unchanged.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LightModel {
     /// Lights at infinity: unit directions from surface to light.
     Distant { directions: Vec<Vector3<f64>> },
-    /// Point LEDs (near field): positions in mm relative to the optical axis at the sample
-    /// plane, and each LED's relative intensity (1 = nominal), which scales its irradiance.
-    Point {
+    /// The parametric near-field LED ring; its LEDs have nominal intensity.
+    Ring(Ring),
+    /// Calibrated point LEDs (near field): positions in mm relative to the optical axis at the
+    /// sample plane, and each LED's relative intensity (1 = nominal), which scales its
+    /// irradiance.
+    Points {
         positions_mm: Vec<Vector3<f64>>,
         intensities: Vec<f64>,
     },
+}
+
+/// Point LEDs resolved from a [`LightModel`]: positions (mm) and relative intensities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointLeds {
+    pub positions_mm: Vec<Vector3<f64>>,
+    pub intensities: Vec<f64>,
 }
 
 /// The parametric LED ring of `capture.json`: `count` LEDs at azimuth
@@ -40,17 +52,17 @@ pub struct Ring {
 impl Ring {
     /// LED positions in mm, in ring order.
     pub fn positions_mm(&self) -> Vec<Vector3<f64>> {
-        (0..self.count)
-            .map(|k| {
-                let azimuth =
-                    (self.first_azimuth_deg + 360.0 * k as f64 / self.count as f64).to_radians();
-                Vector3::new(
-                    self.radius_mm * azimuth.cos(),
-                    self.radius_mm * azimuth.sin(),
-                    self.height_mm,
-                )
-            })
-            .collect()
+        (0..self.count).map(|k| self.position_mm(k)).collect()
+    }
+
+    /// Position of LED `k` in mm.
+    pub fn position_mm(&self, k: usize) -> Vector3<f64> {
+        let azimuth = (self.first_azimuth_deg + 360.0 * k as f64 / self.count as f64).to_radians();
+        Vector3::new(
+            self.radius_mm * azimuth.cos(),
+            self.radius_mm * azimuth.sin(),
+            self.height_mm,
+        )
     }
 }
 
@@ -73,19 +85,31 @@ impl SamplePlane {
 }
 
 impl LightModel {
-    /// The LEDs of a parametric ring, all of nominal intensity.
-    pub fn ring(ring: &Ring) -> LightModel {
-        LightModel::Point {
-            positions_mm: ring.positions_mm(),
-            intensities: vec![1.0; ring.count],
-        }
-    }
-
     /// Number of lights (= images).
     pub fn len(&self) -> usize {
         match self {
             LightModel::Distant { directions } => directions.len(),
-            LightModel::Point { positions_mm, .. } => positions_mm.len(),
+            LightModel::Ring(ring) => ring.count,
+            LightModel::Points { positions_mm, .. } => positions_mm.len(),
+        }
+    }
+
+    /// The point LEDs of a near-field model (a ring's at nominal intensity); `None` for
+    /// distant lights.
+    pub fn point_leds(&self) -> Option<PointLeds> {
+        match self {
+            LightModel::Distant { .. } => None,
+            LightModel::Ring(ring) => Some(PointLeds {
+                positions_mm: ring.positions_mm(),
+                intensities: vec![1.0; ring.count],
+            }),
+            LightModel::Points {
+                positions_mm,
+                intensities,
+            } => Some(PointLeds {
+                positions_mm: positions_mm.clone(),
+                intensities: intensities.clone(),
+            }),
         }
     }
 
@@ -95,7 +119,7 @@ impl LightModel {
 
     /// Whether the irradiance vectors depend on the pixel.
     pub fn is_near_field(&self) -> bool {
-        matches!(self, LightModel::Point { .. })
+        !matches!(self, LightModel::Distant { .. })
     }
 
     /// Irradiance vector of light `k` at sample-plane point `(x_mm, y_mm)`.
@@ -103,7 +127,8 @@ impl LightModel {
     pub fn irradiance(&self, k: usize, x_mm: f64, y_mm: f64) -> Vector3<f64> {
         match self {
             LightModel::Distant { directions } => directions[k],
-            LightModel::Point {
+            LightModel::Ring(ring) => point_irradiance(&ring.position_mm(k), x_mm, y_mm),
+            LightModel::Points {
                 positions_mm,
                 intensities,
             } => point_irradiance(&positions_mm[k], x_mm, y_mm) * intensities[k],
@@ -232,7 +257,7 @@ mod tests {
             height_mm: 20.0,
             first_azimuth_deg: 0.0,
         };
-        let model = LightModel::ring(&ring);
+        let model = LightModel::Ring(ring);
         let condition = model.check_conditioning(4.8, 3.6).unwrap();
         assert!(condition > 1.0 && condition < 10.0, "{condition}");
     }

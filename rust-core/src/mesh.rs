@@ -19,11 +19,11 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use crate::atomic;
+use crate::color::Encoding;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
-use crate::heightfield::HeightField;
-use crate::maps::srgb8;
+use crate::heightfield::{check_pixel_size_mm, HeightField};
+use crate::staging;
 
 /// An indexed triangle mesh in mm.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -92,12 +92,7 @@ impl Mesh {
                 format!("is {w}×{h} pixels; a mesh needs at least 2×2"),
             ));
         }
-        if !positive(height.pixel_size_mm) {
-            return Err(Error::parameter(
-                "pixel size",
-                format!("{} mm; must be finite and > 0", height.pixel_size_mm),
-            ));
-        }
+        check_pixel_size_mm(height.pixel_size_mm)?;
         let exaggeration = options.relief_exaggeration;
         if !positive(exaggeration) {
             return Err(Error::parameter(
@@ -175,8 +170,10 @@ impl Mesh {
             }
             if let Some(albedo) = albedo {
                 let linear = albedo.row(row);
-                mesh.colors
-                    .extend(cols.iter().map(|&col| linear[col].map(srgb8)));
+                mesh.colors.extend(
+                    cols.iter()
+                        .map(|&col| linear[col].map(|c| Encoding::Srgb.encode_u8(c))),
+                );
             }
         }
 
@@ -301,11 +298,11 @@ impl Mesh {
             if let Some(normals) = &material.normal_texture {
                 text += &format!("map_Bump -bm 1 {normals}\nnorm {normals}\n");
             }
-            atomic::write_bytes(&mtl_path, text.as_bytes())?;
+            staging::write_bytes(&mtl_path, text.as_bytes())?;
         }
 
         let mtl = material.zip(mtl_name.as_deref());
-        atomic::write_file(obj_path, |out| self.obj_text(out, mtl))
+        staging::write_file(obj_path, |out| self.obj_text(out, mtl))
     }
 
     /// The OBJ text; `material` is (material, MTL file name).
@@ -388,7 +385,7 @@ impl Mesh {
         }
         header += &format!("element face {}\n", self.triangles.len());
         header += "property list uchar int vertex_indices\nend_header\n";
-        atomic::write_file(path, |out| {
+        staging::write_file(path, |out| {
             out.write_all(header.as_bytes())?;
             self.ply_body(out, colors, uvs)
         })
@@ -421,7 +418,7 @@ impl Mesh {
     pub fn write_stl(&self, path: &Path) -> Result<()> {
         let count = u32::try_from(self.triangles.len())
             .map_err(|_| Error::parameter("mesh", "too many triangles for STL"))?;
-        atomic::write_file(path, |out| self.stl_bytes(out, count))
+        staging::write_file(path, |out| self.stl_bytes(out, count))
     }
 
     fn stl_bytes(&self, out: &mut dyn Write, count: u32) -> io::Result<()> {

@@ -1,14 +1,20 @@
 //! The reconstruction chain — photometric stereo ([`crate::solve`]), integration
 //! ([`crate::integrate`]), optional plane removal ([`crate::heightfield`]) — with per-stage
-//! timings, progress reporting and cancellation between stages.
+//! timings, progress reporting and cancellation between stages. Its result is a
+//! [`Texture`] plus the [`Diagnostics`] only a reconstruction has.
 
-use std::time::Instant;
+use serde_json::json;
 
 use crate::capture::Capture;
+use crate::color::Encoding;
 use crate::error::{Error, Result};
+use crate::grid::Grid;
 use crate::heightfield::HeightField;
 use crate::integrate::{integrate_with_confidence, Integration};
-use crate::solve::{solve, Solution, Solver};
+use crate::lights::LightModel;
+use crate::progress::{Progress, Timings};
+use crate::solve::{solve, Solver};
+use crate::texture::{Provenance, Texture};
 
 /// Choices of a reconstruction.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -21,62 +27,30 @@ pub struct ReconstructOptions {
     pub remove_plane: bool,
 }
 
-/// Receives `(fraction done in 0..=1, stage name)` before each stage; returning `false` cancels.
-pub trait Progress {
-    fn report(&mut self, fraction: f64, stage: &str) -> bool;
-}
-
-impl<F: FnMut(f64, &str) -> bool> Progress for F {
-    fn report(&mut self, fraction: f64, stage: &str) -> bool {
-        self(fraction, stage)
-    }
-}
-
-/// Ignores progress and never cancels.
-pub struct NoProgress;
-
-impl Progress for NoProgress {
-    fn report(&mut self, _: f64, _: &str) -> bool {
-        true
-    }
-}
-
-/// Wall-clock time per stage, in milliseconds, in the order run.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Timings {
-    pub stages: Vec<(&'static str, f64)>,
-}
-
-impl Timings {
-    /// Runs `f`, recording its time under `stage`.
-    pub fn time<T>(&mut self, stage: &'static str, f: impl FnOnce() -> T) -> T {
-        let start = Instant::now();
-        let result = f();
-        self.stages
-            .push((stage, start.elapsed().as_secs_f64() * 1e3));
-        result
-    }
-
-    /// Milliseconds of `stage` (0 if it did not run).
-    pub fn get(&self, stage: &str) -> f64 {
-        self.stages
-            .iter()
-            .filter(|(s, _)| *s == stage)
-            .map(|(_, t)| t)
-            .sum()
-    }
-
-    pub fn total(&self) -> f64 {
-        self.stages.iter().map(|(_, t)| t).sum()
-    }
+/// What a reconstruction knows beyond its texture: per-pixel fit quality and the capture it
+/// was solved from.
+#[derive(Debug, Clone)]
+pub struct Diagnostics {
+    /// RMS fit residual of the luminance over the kept observations, linear units.
+    pub residual: Grid<f32>,
+    /// Number of observations (lights) the fit kept.
+    pub kept: Grid<u16>,
+    /// Trust in each normal, 0..=1 ([`crate::solve::confidence`]).
+    pub confidence: Grid<f32>,
+    /// The capture's encoding, light model and dark frame, and its non-fatal findings.
+    pub encoding: Encoding,
+    pub lights: LightModel,
+    pub dark_frame: bool,
+    pub warnings: Vec<String>,
+    /// The choices it was made with.
+    pub options: ReconstructOptions,
 }
 
 /// Everything a reconstruction computes.
 #[derive(Debug, Clone)]
 pub struct Reconstruction {
-    pub solution: Solution,
-    pub height: HeightField,
-    pub options: ReconstructOptions,
+    pub texture: Texture,
+    pub diagnostics: Diagnostics,
     pub timings: Timings,
 }
 
@@ -97,7 +71,8 @@ pub fn reconstruct(
     stage(0.0, "solve")?;
     let solution = timings.time("solve", || solve(capture, options.solver, None))?;
     stage(0.5, "integrate")?;
-    let pixel_size_mm = capture.manifest().pixel_size_mm;
+    let manifest = capture.manifest();
+    let pixel_size_mm = manifest.pixel_size_mm;
     let heights_mm = timings.time("integrate", || {
         integrate_with_confidence(
             &solution.normals,
@@ -114,10 +89,31 @@ pub fn reconstruct(
         timings.time("remove_plane", || height.remove_plane());
     }
     stage(1.0, "done")?;
+    let provenance = Provenance {
+        method: "reconstruct".into(),
+        sources: capture
+            .source()
+            .map(ToOwned::to_owned)
+            .into_iter()
+            .collect(),
+        parameters: json!({
+            "solver": options.solver.as_str(),
+            "integration": options.integration.as_str(),
+            "plane_removed": options.remove_plane,
+        }),
+    };
     Ok(Reconstruction {
-        solution,
-        height,
-        options: *options,
+        texture: Texture::new(height, solution.normals, solution.albedo, provenance)?,
+        diagnostics: Diagnostics {
+            residual: solution.residual,
+            kept: solution.kept,
+            confidence: solution.confidence,
+            encoding: manifest.encoding,
+            lights: manifest.lights.clone(),
+            dark_frame: manifest.dark.is_some(),
+            warnings: capture.warnings().to_vec(),
+            options: *options,
+        },
         timings,
     })
 }

@@ -19,15 +19,17 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use crate::atomic::{self, Staging};
-use crate::camera::{Camera, CameraFault, SimulatedCamera, SimulatedCameraOptions};
 use crate::capture::{Capture, Frame, Manifest, Samples, MANIFEST_FILE};
-use crate::device::{LedRing, Rgb, RingFault, SimulatedRing};
+use crate::device::{camera, Camera, LedRing, Rgb};
 use crate::error::{Error, Result};
 use crate::lights::LightModel;
 use crate::maps;
-use crate::pipeline::{Progress, Timings};
-use crate::synth::{self, Surface, SurfaceSample};
+use crate::progress::{Progress, Timings};
+use crate::sim::camera::{CameraFault, SimulatedCamera, SimulatedCameraOptions};
+use crate::sim::ring::{RingFault, SimulatedRing};
+use crate::sim::{self, Surface};
+use crate::staging::{self, Staging};
+use crate::texture::Texture;
 
 /// Most frames averaged into one image (their 8-bit sum must fit 16 bits).
 pub const MAX_AVERAGE_FRAMES: usize = 257;
@@ -105,7 +107,7 @@ fn run(
     out: &Path,
     progress: &mut dyn Progress,
 ) -> Result<Scan> {
-    let images = profile.images();
+    let images = &profile.images;
     if images.len() > ring.led_count() {
         return Err(Error::parameter(
             "profile",
@@ -199,7 +201,7 @@ fn run(
     })?;
     let manifest = profile.clone();
     timings.time("write", || {
-        atomic::write_bytes(&staging.path(MANIFEST_FILE), manifest.to_json().as_bytes())?;
+        staging::write_bytes(&staging.path(MANIFEST_FILE), manifest.to_json().as_bytes())?;
         staging.commit()
     })?;
     progress.report(1.0, "scanned");
@@ -254,7 +256,7 @@ pub fn scan_devices(
                 Some(port) => LedRing::open(port)?,
                 None => LedRing::detect()?,
             };
-            let mut camera = crate::camera::open(camera, *resolution)?;
+            let mut camera = camera::open(camera, *resolution)?;
             scan(&mut ring, camera.as_mut(), profile, settings, out, progress)
         }
         Devices::Simulated {
@@ -288,14 +290,14 @@ fn simulated(
     out: &Path,
     progress: &mut dyn Progress,
 ) -> Result<Scan> {
-    let sample = synth::sample_surface(surface, width, height, profile.pixel_size_mm, 0);
+    let sample = sim::sample_surface(surface, width, height, profile.pixel_size_mm, 0)?;
     let options = SimulatedCameraOptions {
         fault: camera_fault,
         ..SimulatedCameraOptions::default()
     };
     // The simulated ring lives until the scan is over.
     let (_ring, port, mut camera) =
-        simulated_scanner(&profile.light_model(), &sample, ring_fault, options)?;
+        simulated_scanner(&profile.lights, &sample, ring_fault, options)?;
     let mut ring = LedRing::over(port, "simulated ring")?;
     scan(&mut ring, &mut camera, profile, settings, out, progress)
 }
@@ -324,7 +326,7 @@ fn simulated(
 #[cfg(unix)]
 pub fn simulated_scanner(
     lights: &LightModel,
-    sample: &SurfaceSample,
+    sample: &Texture,
     ring_fault: RingFault,
     camera: SimulatedCameraOptions,
 ) -> Result<(
@@ -336,7 +338,7 @@ pub fn simulated_scanner(
     let camera = SimulatedCamera::new(
         sample,
         lights,
-        &synth::RenderOptions::default(),
+        &sim::RenderOptions::default(),
         Arc::clone(&ring.leds),
         camera,
     );
@@ -492,38 +494,31 @@ fn not_8_bit(camera: &str) -> Error {
 #[cfg(all(test, unix))]
 mod tests {
     use super::*;
-    use crate::capture::{Encoding, ManifestLights};
+    use crate::capture::ManifestFields;
+    use crate::color::Encoding;
     use crate::lights::Ring;
-    use crate::pipeline::{reconstruct, NoProgress, ReconstructOptions};
-    use crate::synth::{Surface, SynthLights};
+    use crate::pipeline::{reconstruct, ReconstructOptions};
+    use crate::progress::NoProgress;
+    use crate::sim::{jittered_ring, Surface};
 
     /// A device as built (LEDs off the drawn ring), its profile, and the twill it looks at.
-    fn device(width: usize, height: usize, pixel_size_mm: f64) -> (Manifest, SurfaceSample) {
+    fn device(width: usize, height: usize, pixel_size_mm: f64) -> (Manifest, Texture) {
         let ring = Ring {
             count: 8,
             radius_mm: 10.25,
             height_mm: 20.0,
             first_azimuth_deg: 0.0,
         };
-        let SynthLights::Points {
-            positions_mm,
-            intensities,
-        } = SynthLights::jittered_ring(&ring, 0.3, 3)
-        else {
-            unreachable!()
-        };
-        let profile = Manifest {
+        let fields = ManifestFields {
             pixel_size_mm,
             encoding: Encoding::Srgb,
-            lights: ManifestLights::Points {
-                images: (0..8).map(synth::led_image_name).collect(),
-                positions_mm,
-                intensities,
-            },
-            dark: Some(synth::DARK_FILE.into()),
+            lights: jittered_ring(&ring, 0.3, 3),
+            images: (0..8).map(sim::led_image_name).collect(),
+            dark: Some(sim::DARK_FILE.into()),
             flat_field: None,
         };
-        let sample = synth::sample_surface(Surface::Twill, width, height, pixel_size_mm, 4);
+        let profile = Manifest::new(Path::new("profile.json"), fields).unwrap();
+        let sample = sim::sample_surface(Surface::Twill, width, height, pixel_size_mm, 4).unwrap();
         (profile, sample)
     }
 
@@ -535,12 +530,12 @@ mod tests {
 
     fn rig(
         profile: &Manifest,
-        sample: &SurfaceSample,
+        sample: &Texture,
         ring_fault: RingFault,
         camera: SimulatedCameraOptions,
     ) -> Rig {
         let (sim, port, camera) =
-            simulated_scanner(&profile.light_model(), sample, ring_fault, camera).unwrap();
+            simulated_scanner(&profile.lights, sample, ring_fault, camera).unwrap();
         Rig {
             sim,
             ring: LedRing::over(port, "simulated ring"),
@@ -604,7 +599,7 @@ mod tests {
                 &mut NoProgress,
             )
             .unwrap();
-            errors.push(mean_error_deg(&recon.solution.normals, &sample.normals));
+            errors.push(mean_error_deg(recon.texture.normals(), sample.normals()));
         }
         eprintln!(
             "simulated scan: {:.3}° (lag 1), {:.3}° (lag 3), {:.3}° without waiting to settle",

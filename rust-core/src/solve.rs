@@ -30,7 +30,8 @@ use std::ops::Range;
 use nalgebra::{Dyn, OMatrix, U3};
 use rayon::prelude::*;
 
-use crate::capture::{luminance, Capture};
+use crate::capture::Capture;
+use crate::color::luminance;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::lights::LightModel;
@@ -169,12 +170,12 @@ fn solve_all(
     kernel: Kernel,
 ) -> Solution {
     let (width, height) = (capture.width(), capture.height());
-    let model = capture.manifest().light_model();
+    let model = &capture.manifest().lights;
     let plane = capture.plane();
     let columns_mm: Vec<f32> = (0..width)
         .map(|col| plane.position_mm(col, 0).0 as f32)
         .collect();
-    let lighting = Lighting::new(&model);
+    let lighting = Lighting::new(model);
 
     let cells = width * height;
     let mut normals = vec![[0f32, 0.0, 1.0]; cells];
@@ -257,21 +258,24 @@ impl Lighting {
                         .collect(),
                 }
             }
-            LightModel::Point {
-                positions_mm,
-                intensities,
-            } => Lighting::Point {
-                positions: positions_mm
-                    .iter()
-                    .zip(intensities)
-                    .map(|(p, intensity)| {
-                        (
-                            [p.x as f32, p.y as f32, p.z as f32],
-                            (p.norm_squared() * intensity) as f32,
-                        )
-                    })
-                    .collect(),
-            },
+            near_field => {
+                let leds = near_field
+                    .point_leds()
+                    .expect("near-field lights have point LEDs");
+                Lighting::Point {
+                    positions: leds
+                        .positions_mm
+                        .iter()
+                        .zip(&leds.intensities)
+                        .map(|(p, intensity)| {
+                            (
+                                [p.x as f32, p.y as f32, p.z as f32],
+                                (p.norm_squared() * intensity) as f32,
+                            )
+                        })
+                        .collect(),
+                }
+            }
         }
     }
 
@@ -628,19 +632,21 @@ impl BlockWork {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::capture::{Encoding, Frame, Manifest, ManifestLights, Samples};
+    use crate::capture::{Frame, Manifest, ManifestFields, Samples};
+    use crate::color::Encoding;
     use crate::lights::Ring;
-    use crate::synth::{render, sample_surface, RenderOptions, Surface};
+    use crate::sim::{render, sample_surface, RenderOptions, Surface};
+    use crate::texture::Texture;
 
-    fn ring_capture(width: usize, height: usize) -> (Capture, crate::synth::SurfaceSample) {
+    fn ring_capture(width: usize, height: usize) -> (Capture, Texture) {
         let ring = Ring {
             count: 8,
             radius_mm: 10.25,
             height_mm: 20.0,
             first_azimuth_deg: 22.5,
         };
-        let sample = sample_surface(Surface::Sandpaper, width, height, 0.015, 3);
-        let model = LightModel::ring(&ring);
+        let sample = sample_surface(Surface::Sandpaper, width, height, 0.015, 3).unwrap();
+        let model = LightModel::Ring(ring);
         let images = render(&sample, &model, &RenderOptions::default());
         let frames = images
             .iter()
@@ -651,16 +657,15 @@ mod tests {
                 samples: Samples::F32(image.as_slice().iter().flatten().copied().collect()),
             })
             .collect();
-        let manifest = Manifest {
+        let fields = ManifestFields {
             pixel_size_mm: 0.015,
             encoding: Encoding::Linear,
-            lights: ManifestLights::Ring {
-                ring,
-                images: (0..8).map(|k| format!("led_{k}.png")).collect(),
-            },
+            lights: model,
+            images: (0..8).map(|k| format!("led_{k}.png")).collect(),
             dark: None,
             flat_field: None,
         };
+        let manifest = Manifest::new(std::path::Path::new("test"), fields).unwrap();
         (Capture::new(manifest, frames, None).unwrap(), sample)
     }
 
@@ -687,7 +692,7 @@ mod tests {
             .normals
             .as_slice()
             .iter()
-            .zip(sample.normals.as_slice())
+            .zip(sample.normals().as_slice())
             .map(|(a, b)| {
                 (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
                     .min(1.0)
@@ -700,7 +705,7 @@ mod tests {
             .albedo
             .as_slice()
             .iter()
-            .zip(sample.albedo.as_slice())
+            .zip(sample.albedo().as_slice())
         {
             for c in 0..3 {
                 assert!((a[c] - t[c]).abs() < 0.01 * t[c] + 1e-4, "{a:?} vs {t:?}");

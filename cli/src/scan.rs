@@ -1,20 +1,19 @@
-//! `microtexture devices` and `microtexture scan`: the LED ring and the camera, real or
-//! simulated, driven by `microtexture::scan`.
+//! `microtexture scan`: the LED ring and the camera, real or simulated, driven by
+//! `microtexture::scan`, into a capture folder (and optionally its reconstruction).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use clap::Args;
-use microtexture::camera::{self, CameraFault};
-use microtexture::capture::Manifest;
-use microtexture::device;
-use microtexture::export::{write_outputs, ExportOptions};
-use microtexture::pipeline::{reconstruct, ReconstructOptions, Timings};
+use microtexture::export::{reconstruct_into, ExportOptions};
 use microtexture::scan::{scan_devices, Devices, ScanSettings};
-use microtexture::synth;
+use microtexture::sim::camera::CameraFault;
+use microtexture::sim::ring::RingFault;
+use microtexture::sim::Surface;
+use microtexture::{Manifest, ReconstructOptions, Timings};
 
-use crate::{progress_bar, CliResult};
+use crate::ui::{parse_size, progress_bar, CliResult};
 
 #[derive(Args)]
 pub struct ScanArgs {
@@ -31,8 +30,8 @@ pub struct ScanArgs {
     #[arg(long, default_value = "0")]
     camera: String,
     /// Requested camera resolution, e.g. 640x480 (default: the camera's highest).
-    #[arg(long, value_parser = parse_resolution)]
-    resolution: Option<(u32, u32)>,
+    #[arg(long, value_parser = parse_size)]
+    resolution: Option<(usize, usize)>,
     /// Frames always discarded after each LED change.
     #[arg(long, default_value_t = ScanSettings::default().settle_frames)]
     settle_frames: usize,
@@ -51,10 +50,10 @@ pub struct ScanArgs {
     /// Without hardware: a simulated ring and a camera rendering this synthetic surface
     /// (twill, sandpaper, fdm, jacquard, white-card) under the profile's lights.
     #[arg(long)]
-    simulate: Option<synth::Surface>,
+    simulate: Option<Surface>,
     /// Image size of the simulated camera.
-    #[arg(long, default_value = "640x480", value_parser = parse_resolution)]
-    simulate_size: (u32, u32),
+    #[arg(long, default_value = "640x480", value_parser = parse_size)]
+    simulate_size: (usize, usize),
     /// Replace existing files.
     #[arg(long)]
     force: bool,
@@ -63,52 +62,7 @@ pub struct ScanArgs {
     quiet: bool,
 }
 
-fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
-    s.split_once('x')
-        .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
-        .filter(|&(w, h): &(u32, u32)| w > 0 && h > 0)
-        .ok_or_else(|| format!("`{s}`: expected WIDTHxHEIGHT in pixels, e.g. 640x480"))
-}
-
-pub fn run_devices() -> CliResult {
-    let ports = device::probe_ports()?;
-    println!("serial ports:");
-    if ports.is_empty() {
-        println!("  none");
-    }
-    for (port, answer) in ports {
-        let usb = port
-            .usb_id
-            .map(|(vid, pid)| format!(" USB {vid:04x}:{pid:04x}"))
-            .unwrap_or_default();
-        let description = port
-            .description
-            .map(|d| format!(" ({d})"))
-            .unwrap_or_default();
-        let ring = match answer {
-            Ok(ring) => format!(
-                "microtexture ring, {} LEDs, firmware {}",
-                ring.led_count(),
-                ring.firmware()
-            ),
-            Err(e) => format!("not the ring: {e}"),
-        };
-        println!("  {}{usb}{description}: {ring}", port.name);
-    }
-    println!("cameras:");
-    if cfg!(not(feature = "camera")) {
-        println!("  (this build has no camera support: build with --features camera)");
-    }
-    for (index, name, modes) in camera::list_cameras()? {
-        println!("  {index}: {name}");
-        for mode in modes {
-            println!("      {mode}");
-        }
-    }
-    Ok(())
-}
-
-pub fn run_scan(args: ScanArgs) -> CliResult {
+pub fn run(args: ScanArgs) -> CliResult {
     let (profile, warnings) = Manifest::read_profile(&args.profile)?;
     for warning in warnings {
         eprintln!("warning: {warning}");
@@ -127,15 +81,15 @@ pub fn run_scan(args: ScanArgs) -> CliResult {
     let devices = match args.simulate {
         Some(surface) => Devices::Simulated {
             surface,
-            width: args.simulate_size.0 as usize,
-            height: args.simulate_size.1 as usize,
-            ring_fault: device::RingFault::None,
+            width: args.simulate_size.0,
+            height: args.simulate_size.1,
+            ring_fault: RingFault::None,
             camera_fault: CameraFault::None,
         },
         None => Devices::Hardware {
             ring_port: (args.ring != "auto").then(|| args.ring.clone()),
             camera: args.camera.clone(),
-            resolution: args.resolution,
+            resolution: args.resolution.map(|(w, h)| (w as u32, h as u32)),
         },
     };
     let settings = ScanSettings {
@@ -168,21 +122,17 @@ pub fn run_scan(args: ScanArgs) -> CliResult {
         );
     }
     if let Some(out) = &args.reconstruct {
-        let reconstruction = reconstruct(
-            &done.capture,
-            &ReconstructOptions::default(),
-            &mut |_: f64, _: &str| !cancelled.load(Ordering::SeqCst),
-        )?;
         let export = ExportOptions {
             replace: args.force,
             ..ExportOptions::default()
         };
-        let report = write_outputs(
+        let (_, report) = reconstruct_into(
             out,
             &done.capture,
-            &reconstruction,
-            &Timings::default(),
+            &ReconstructOptions::default(),
             &export,
+            &Timings::default(),
+            &mut |_: f64, _: &str| !cancelled.load(Ordering::SeqCst),
         )?;
         if !args.quiet {
             eprintln!(

@@ -10,7 +10,7 @@
 
 use serde_json::{json, Value};
 
-use crate::capture::luminance;
+use crate::color::luminance;
 
 /// Number of histogram bins.
 pub const BINS: usize = 256;

@@ -1,4 +1,4 @@
-//! All-or-nothing file output: every file is written under a temporary name in its final folder
+//! All-or-nothing file output (named for the staging folder it builds): every file is written under a temporary name in its final folder
 //! and renamed into place when complete, so a failure never leaves a half-written file; a set of
 //! outputs is staged in a hidden folder and moved in only when every file succeeded, replaced
 //! outputs are kept aside until the whole set is in place and restored if a move fails.
@@ -30,6 +30,23 @@ pub fn write_file(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Result<
 /// Writes bytes to `path` atomically.
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
     write_file(path, |out| out.write_all(bytes))
+}
+
+/// Writes `value` as pretty-printed JSON (with a final newline) to `path` atomically.
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).expect("JSON value") + "\n";
+    write_bytes(path, text.as_bytes())
+}
+
+/// Refuses to go on when `path` exists and replacing it was not asked for: the check a single
+/// output file (a calibration, a profile) gets before any work.
+pub fn refuse_existing(path: &Path, replace: bool) -> Result<()> {
+    if path.exists() && !replace {
+        return Err(Error::OutputExists {
+            path: path.to_owned(),
+        });
+    }
+    Ok(())
 }
 
 fn temporary_sibling(path: &Path) -> PathBuf {

@@ -24,11 +24,15 @@ use std::path::Path;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use crate::capture::{Capture, Encoding, Frame, Manifest, ManifestLights, Samples};
+use crate::capture::{Capture, Frame, Manifest, ManifestFields, Samples};
+use crate::color::Encoding;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
+use crate::lights::LightModel;
 use crate::solve::{solve, Solver};
-use crate::{matfile, npy};
+
+pub mod matfile;
+pub mod npy;
 
 /// Sign of each axis of the datasets' frame in ours (x right, y up, z toward the camera).
 pub const DATASET_AXIS_SIGNS: [f64; 3] = [1.0, 1.0, 1.0];
@@ -122,16 +126,19 @@ fn distant_capture(
     directions: Vec<[f64; 3]>,
     frames: Vec<Frame>,
 ) -> Result<Capture> {
-    let manifest = Manifest {
-        pixel_size_mm: NOMINAL_PIXEL_SIZE_MM,
-        encoding: Encoding::Linear,
-        lights: ManifestLights::Distant {
+    let manifest = Manifest::new(
+        Path::new("benchmark lights"),
+        ManifestFields {
+            pixel_size_mm: NOMINAL_PIXEL_SIZE_MM,
+            encoding: Encoding::Linear,
+            lights: LightModel::Distant {
+                directions: directions.into_iter().map(Vector3::from).collect(),
+            },
             images: names,
-            directions,
+            dark: None,
+            flat_field: None,
         },
-        dark: None,
-        flat_field: None,
-    };
+    )?;
     Capture::new(manifest, frames, None)
 }
 
@@ -356,17 +363,15 @@ impl BenchmarkObject {
     /// The light directions of the capture (our frame).
     pub fn directions(&self) -> Vec<[f64; 3]> {
         match &self.capture.manifest().lights {
-            ManifestLights::Distant { directions, .. } => directions.clone(),
+            LightModel::Distant { directions } => directions.iter().map(|d| (*d).into()).collect(),
             _ => unreachable!("benchmark captures have distant lights"),
         }
     }
 
     /// The same object seen under the lights `indices` only.
     pub fn with_lights(&self, indices: &[usize]) -> Result<BenchmarkObject> {
-        let (names, directions) = match &self.capture.manifest().lights {
-            ManifestLights::Distant { images, directions } => (images, directions),
-            _ => unreachable!("benchmark captures have distant lights"),
-        };
+        let names = &self.capture.manifest().images;
+        let directions = self.directions();
         let capture = distant_capture(
             indices.iter().map(|&k| names[k].clone()).collect(),
             indices.iter().map(|&k| directions[k]).collect(),

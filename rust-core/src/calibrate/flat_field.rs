@@ -1,106 +1,39 @@
-//! Per-LED flat-field correction fitted to images of a flat white target.
+//! Fitting the flat field ([`crate::capture::flat_field`]) to images of a flat white target.
 //!
-//! The light model ([`crate::lights`]) already predicts how a flat white Lambertian target of
-//! albedo ρ is lit: under LED k its image is `I_k(x, y) = ρ · s_k(x, y)·ẑ`, with `s_k` the
-//! irradiance vector (direction and inverse-square falloff, 1 at the image centre). The flat
-//! field corrects only what the model leaves out — LED brightness differences, the emission lobe
-//! (anisotropy) and vignetting — so for each LED it fits a smooth gain
-//! `g_k(x, y) = I_k(x, y) / (s_k(x, y)·ẑ)` and a capture image is corrected by `I'_k = I_k / g_k`.
-//! For distant lights `s_k·ẑ` is constant and this is the classic `I'_k = I_k / f_k · mean(f_k)`
-//! up to the normalisation below.
-//!
-//! **Basis.** `g_k(u, v) = Σ c_ij P_i(u) P_j(v)` over `i + j ≤ degree` (Legendre polynomials
-//! `P_n`, degree 0..=8), with `u = 2·(col + 0.5)/W − 1`, `v = 1 − 2·(row + 0.5)/H` (y up), both in
-//! `[−1, 1]`. Coefficients are stored in the order `i` outer ascending, `j` inner ascending:
-//! `(0,0), (0,1), …, (0,d), (1,0), …, (1,d−1), …, (d,0)` — `(d+1)(d+2)/2` per LED. Legendre
-//! polynomials are near-orthogonal on the pixel grid, so the normal equations stay well
-//! conditioned up to degree 8.
+//! For each LED the gain `g_k(x, y) = I_k(x, y) / (s_k(x, y)·ẑ)` — the white card's image over
+//! what the light model predicts for it — is fitted in the Legendre basis of
+//! [`FlatField`]. For distant lights `s_k·ẑ` is constant and this is the thesis' classic
+//! `I'_k = I_k / f_k · mean(f_k)` up to the normalisation below. Legendre polynomials are
+//! near-orthogonal on the pixel grid, so the normal equations stay well conditioned up to
+//! degree 8.
 //!
 //! **Normalisation.** All LEDs jointly: the mean of `g` over the field and over the LEDs is 1.
 //! The field mean of a Legendre expansion is its `c_00` (every `P_n`, n ≥ 1, averages to zero
 //! on `[−1, 1]`), so the mean of the LEDs' `c_00` is 1. Joint rather than per-LED normalisation
 //! keeps the relative LED brightnesses in `g_k` — so correcting them out is the point — and
 //! keeps the corrected intensities on the scale of the white target, so albedo stays meaningful.
-//!
-//! **Where it lives.** The coefficients (not images) are stored as `flat_field` in
-//! `capture.json` or the device profile (format [`FORMAT`], see [`FlatField::to_json`]) and
-//! divided out of every image right after dark subtraction ([`crate::capture::Capture`]), so
-//! a white card fitted with the dark frame of its own capture corrects LED brightness and
-//! lobe but not ambient light: the dark frame removes that.
+//! A white card fitted with the dark frame of its own capture corrects LED brightness and lobe
+//! but not ambient light: the dark frame removes that.
 //!
 //! **Robustness.** The fit uses every 4th pixel in each direction (the gain is smooth) and three
 //! rounds of reweighting that drop points whose residual exceeds 3 robust sigmas
 //! (1.4826 · median absolute deviation), so paper texture and dust do not pull the fit.
 
-use std::ops::Range;
-
 use nalgebra::{DMatrix, DVector};
-use serde_json::{json, Value};
 
-use crate::capture::{luminance, Capture};
+use crate::capture::flat_field::{basis, coefficient_count, u_of, v_of, FlatField, MAX_DEGREE};
+use crate::capture::Capture;
+use crate::color::luminance;
 use crate::error::{Error, Result};
+use crate::heightfield::check_pixel_size_mm;
 use crate::lights::{LightModel, SamplePlane};
-use crate::robust::inlier_band;
-
-/// Format tag of [`FlatField::to_json`].
-pub const FORMAT: &str = "microtexture-flatfield/1";
-
-/// Highest accepted polynomial degree.
-pub const MAX_DEGREE: usize = 8;
+use crate::stats::inlier_band;
 
 /// Subsampling step of the fit, in pixels per direction.
 const STEP: usize = 4;
 
 /// Reweighting rounds after the first least-squares fit.
 const ROBUST_ROUNDS: usize = 3;
-
-/// Per-LED smooth gains in a Legendre basis (see the module doc for order and normalisation).
-#[derive(Debug, Clone, PartialEq)]
-pub struct FlatField {
-    pub degree: usize,
-    /// Image size the `u, v` coordinates are scaled to.
-    pub width: usize,
-    pub height: usize,
-    /// Per LED, `(degree+1)(degree+2)/2` coefficients.
-    pub coefficients: Vec<Vec<f64>>,
-}
-
-/// Number of coefficients of a total-degree-`degree` basis.
-pub fn coefficient_count(degree: usize) -> usize {
-    (degree + 1) * (degree + 2) / 2
-}
-
-/// `P_0(t) … P_degree(t)` by Bonnet's recurrence.
-fn legendre(t: f64, degree: usize, out: &mut [f64]) {
-    out[0] = 1.0;
-    if degree >= 1 {
-        out[1] = t;
-    }
-    for n in 1..degree {
-        let nf = n as f64;
-        out[n + 1] = ((2.0 * nf + 1.0) * t * out[n] - nf * out[n - 1]) / (nf + 1.0);
-    }
-}
-
-fn u_of(col: usize, width: usize) -> f64 {
-    2.0 * (col as f64 + 0.5) / width as f64 - 1.0
-}
-
-fn v_of(row: usize, height: usize) -> f64 {
-    1.0 - 2.0 * (row as f64 + 0.5) / height as f64
-}
-
-/// The basis row at `(u, v)` in coefficient order.
-fn basis(u: f64, v: f64, degree: usize, out: &mut Vec<f64>) {
-    let mut pu = [0.0; MAX_DEGREE + 1];
-    let mut pv = [0.0; MAX_DEGREE + 1];
-    legendre(u, degree, &mut pu);
-    legendre(v, degree, &mut pv);
-    out.clear();
-    for (i, a) in pu[..=degree].iter().enumerate() {
-        out.extend(pv[..=degree - i].iter().map(|b| a * b));
-    }
-}
 
 /// Weighted least squares of `ratios ≈ rows·c` over the points with `keep`, by normal equations.
 fn solve(rows: &DMatrix<f64>, ratios: &DVector<f64>, keep: &[bool]) -> Option<DVector<f64>> {
@@ -152,12 +85,7 @@ pub fn fit(
             format!("{width} × {height}"),
         ));
     }
-    if !(pixel_size_mm > 0.0 && pixel_size_mm.is_finite()) {
-        return Err(Error::parameter(
-            "pixel_size_mm",
-            format!("{pixel_size_mm}; must be positive"),
-        ));
-    }
+    check_pixel_size_mm(pixel_size_mm)?;
     if let Some((k, image)) = white
         .iter()
         .enumerate()
@@ -274,7 +202,7 @@ pub fn fit_capture(capture: &Capture, degree: usize) -> Result<FlatField> {
             }
         }
     }
-    let model = capture.manifest().light_model();
+    let model = capture.manifest().lights.clone();
     fit(
         &white,
         width,
@@ -285,142 +213,14 @@ pub fn fit_capture(capture: &Capture, degree: usize) -> Result<FlatField> {
     )
 }
 
-impl FlatField {
-    /// `Σ_j c_ij P_j(v)` for each `i`: a row's gain is then a 1-D polynomial in `u`.
-    fn row_polynomial(&self, k: usize, row: usize) -> [f64; MAX_DEGREE + 1] {
-        let d = self.degree;
-        let mut pv = [0.0; MAX_DEGREE + 1];
-        legendre(v_of(row, self.height), d, &mut pv);
-        let mut out = [0.0; MAX_DEGREE + 1];
-        let mut coefficients = self.coefficients[k].iter();
-        for (i, o) in out.iter_mut().enumerate().take(d + 1) {
-            *o = pv[..=d - i]
-                .iter()
-                .zip(coefficients.by_ref())
-                .map(|(p, c)| p * c)
-                .sum();
-        }
-        out
-    }
-
-    /// Gain of LED `k` at pixel `(col, row)`.
-    pub fn gain(&self, k: usize, col: usize, row: usize) -> f64 {
-        let mut pu = [0.0; MAX_DEGREE + 1];
-        legendre(u_of(col, self.width), self.degree, &mut pu);
-        let poly = self.row_polynomial(k, row);
-        pu[..=self.degree]
-            .iter()
-            .zip(&poly)
-            .map(|(p, c)| p * c)
-            .sum()
-    }
-
-    pub fn to_json(&self) -> Value {
-        json!({
-            "format": FORMAT,
-            "degree": self.degree,
-            "width": self.width,
-            "height": self.height,
-            "coefficients": self.coefficients,
-        })
-    }
-
-    pub fn from_json(value: &Value) -> Result<FlatField, String> {
-        let format = value.get("format").and_then(Value::as_str);
-        if format != Some(FORMAT) {
-            return Err(format!(
-                "flat field: format {format:?}, expected \"{FORMAT}\""
-            ));
-        }
-        let size = |name: &str| -> Result<usize, String> {
-            value
-                .get(name)
-                .and_then(Value::as_u64)
-                .map(|n| n as usize)
-                .ok_or_else(|| format!("flat field: \"{name}\" must be a non-negative integer"))
-        };
-        let degree = size("degree")?;
-        let width = size("width")?;
-        let height = size("height")?;
-        if degree > MAX_DEGREE {
-            return Err(format!("flat field: degree {degree} (0..={MAX_DEGREE})"));
-        }
-        if width == 0 || height == 0 {
-            return Err(format!("flat field: image size {width} × {height}"));
-        }
-        let leds = value
-            .get("coefficients")
-            .and_then(Value::as_array)
-            .ok_or("flat field: \"coefficients\" must be an array per LED")?;
-        let n = coefficient_count(degree);
-        let coefficients = leds
-            .iter()
-            .enumerate()
-            .map(|(k, led)| {
-                let c: Option<Vec<f64>> = led
-                    .as_array()
-                    .map(|a| a.iter().map(Value::as_f64).collect())
-                    .unwrap_or(None);
-                match c {
-                    Some(c) if c.len() == n => Ok(c),
-                    _ => Err(format!(
-                        "flat field: coefficients of LED {k} must be {n} numbers for degree {degree}"
-                    )),
-                }
-            })
-            .collect::<Result<Vec<_>, String>>()?;
-        Ok(FlatField {
-            degree,
-            width,
-            height,
-            coefficients,
-        })
-    }
-}
-
-/// A [`FlatField`] ready to divide image spans: the Legendre basis of every column is
-/// evaluated once, so a pixel costs `degree + 1` multiply-adds.
-#[derive(Debug, Clone)]
-pub struct Correction {
-    field: FlatField,
-    /// `P_i(u(col))` at `[col·(degree + 1) + i]`.
-    column_basis: Vec<f64>,
-}
-
-impl Correction {
-    pub fn new(field: FlatField) -> Correction {
-        let terms = field.degree + 1;
-        let mut column_basis = vec![0.0; field.width * terms];
-        for (col, basis) in column_basis.chunks_exact_mut(terms).enumerate() {
-            legendre(u_of(col, field.width), field.degree, basis);
-        }
-        Correction {
-            field,
-            column_basis,
-        }
-    }
-
-    pub fn field(&self) -> &FlatField {
-        &self.field
-    }
-
-    /// Writes `1 / gain` of LED `k` at the columns `columns` of image row `row` into `out`.
-    pub fn inverse_gains(&self, k: usize, row: usize, columns: Range<usize>, out: &mut [f32]) {
-        let terms = self.field.degree + 1;
-        let poly = self.field.row_polynomial(k, row);
-        let basis = &self.column_basis[columns.start * terms..columns.end * terms];
-        for (v, pu) in out.iter_mut().zip(basis.chunks_exact(terms)) {
-            let gain: f64 = pu.iter().zip(&poly).map(|(p, c)| p * c).sum();
-            *v = (1.0 / gain) as f32;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
+
+    use crate::capture::flat_field::Correction;
     use crate::lights::Ring;
-    use crate::synth::Rng;
+    use crate::sim::Rng;
 
     const W: usize = 320;
     const H: usize = 240;
@@ -428,7 +228,7 @@ mod tests {
     const GAINS: [f64; 8] = [1.2, 0.85, 1.0, 0.8, 1.15, 0.95, 1.05, 0.9];
 
     fn model() -> LightModel {
-        LightModel::ring(&Ring {
+        LightModel::Ring(Ring {
             count: 8,
             radius_mm: 10.25,
             height_mm: 20.0,
@@ -577,7 +377,7 @@ mod tests {
         let mut short = white.clone();
         short[2].pop();
         assert!(fit(&short, W, H, &model, PIXEL_MM, 3).is_err());
-        let below = LightModel::Point {
+        let below = LightModel::Points {
             positions_mm: vec![nalgebra::Vector3::new(0.0, 0.0, -5.0); 8],
             intensities: vec![1.0; 8],
         };

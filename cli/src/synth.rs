@@ -1,0 +1,169 @@
+//! `microtexture synth`: a capture folder of a known synthetic surface, with its ground truth.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use microtexture::lights::Ring;
+use microtexture::maps::BitDepth;
+use microtexture::sim;
+use microtexture::{Encoding, LightModel};
+
+use crate::ui::{parse_point_mm, CliResult};
+
+#[derive(Args)]
+pub struct SynthArgs {
+    /// Output capture folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Surface: twill, sandpaper, fdm, jacquard, white-card.
+    #[arg(long, default_value = "twill")]
+    surface: sim::Surface,
+    #[arg(long, default_value_t = 640)]
+    width: usize,
+    #[arg(long, default_value_t = 480)]
+    height: usize,
+    /// Object-space size of one pixel, mm.
+    #[arg(long, default_value_t = 0.015)]
+    pixel_size_mm: f64,
+    /// Light model: `ring` (near-field LEDs) or `distant`.
+    #[arg(long, default_value = "ring")]
+    lights: String,
+    /// Number of LEDs / lights.
+    #[arg(long, default_value_t = 8)]
+    count: usize,
+    /// Ring radius from the optical axis, mm.
+    #[arg(long, default_value_t = 10.25)]
+    ring_radius_mm: f64,
+    /// Ring height above the sample plane, mm.
+    #[arg(long, default_value_t = 20.0)]
+    ring_height_mm: f64,
+    /// Elevation of distant lights above the sample plane, degrees.
+    #[arg(long, default_value_t = 60.0)]
+    elevation_deg: f64,
+    /// Image encoding: `srgb` or `linear`.
+    #[arg(long, default_value = "srgb")]
+    encoding: Encoding,
+    /// Bits per sample: 8 or 16.
+    #[arg(long, default_value_t = 8)]
+    bit_depth: u8,
+    /// Standard deviation of additive sensor noise, linear units (0..1).
+    #[arg(long, default_value_t = 0.002)]
+    noise: f32,
+    /// Render cast shadows.
+    #[arg(long)]
+    shadows: bool,
+    /// Blinn–Phong highlight strength (0 = matte).
+    #[arg(long, default_value_t = 0.0)]
+    specular: f32,
+    /// Blinn–Phong exponent.
+    #[arg(long, default_value_t = 40.0)]
+    shininess: f32,
+    /// Constant ambient light in every image, linear units; use with --dark.
+    #[arg(long, default_value_t = 0.0)]
+    ambient: f32,
+    /// Also write a dark frame (all LEDs off).
+    #[arg(long)]
+    dark: bool,
+    /// Move each ring LED by a random offset of this standard deviation per axis, mm, and
+    /// state the moved positions as `point_lights` (a ring as built, not as drawn).
+    #[arg(long, default_value_t = 0.0)]
+    ring_jitter_mm: f64,
+    /// LED brightness differences: each LED 1 ± up to this fraction (e.g. 0.2 = ±20 %).
+    #[arg(long, default_value_t = 0.0)]
+    led_gain_spread: f64,
+    /// LED emission lobe cos^m θ from the LED's axis (straight down); 0 = isotropic.
+    #[arg(long, default_value_t = 0.0)]
+    led_lobe_exponent: f64,
+    /// Lens vignetting: the fraction of light lost at the image corners.
+    #[arg(long, default_value_t = 0.0)]
+    vignetting: f64,
+    /// Put a chrome ball resting on the surface here (x,y in mm from the optical axis);
+    /// writes no ground truth then.
+    #[arg(long, value_parser = parse_point_mm)]
+    chrome_ball_at_mm: Option<[f64; 2]>,
+    /// Diameter of the chrome ball, mm.
+    #[arg(long, default_value_t = 3.0)]
+    chrome_ball_diameter_mm: f64,
+    /// Seed of the surface instance and of the noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Replace existing files.
+    #[arg(long)]
+    force: bool,
+}
+
+pub fn run(args: SynthArgs) -> CliResult {
+    let ring = Ring {
+        count: args.count,
+        radius_mm: args.ring_radius_mm,
+        height_mm: args.ring_height_mm,
+        first_azimuth_deg: 0.0,
+    };
+    let lights = match args.lights.as_str() {
+        "ring" if args.ring_jitter_mm > 0.0 => {
+            sim::jittered_ring(&ring, args.ring_jitter_mm, args.seed)
+        }
+        "ring" => LightModel::Ring(ring),
+        "distant" => LightModel::Distant {
+            directions: sim::ring_like_distant_directions(args.count, args.elevation_deg),
+        },
+        other => {
+            return Err(format!(
+                "--lights: unknown light model `{other}`: expected `ring` or `distant`"
+            )
+            .into())
+        }
+    };
+    let bit_depth = match args.bit_depth {
+        8 => BitDepth::Eight,
+        16 => BitDepth::Sixteen,
+        other => {
+            return Err(format!("--bit-depth: {other} is not supported: expected 8 or 16").into())
+        }
+    };
+    let spec = sim::CaptureSpec {
+        surface: args.surface,
+        surface_seed: args.seed,
+        width: args.width,
+        height: args.height,
+        pixel_size_mm: args.pixel_size_mm,
+        lights,
+        render: sim::RenderOptions {
+            cast_shadows: args.shadows,
+            specular: (args.specular > 0.0).then_some(sim::Specular {
+                strength: args.specular,
+                shininess: args.shininess,
+            }),
+            noise_sigma: args.noise,
+            ambient: args.ambient,
+            seed: args.seed,
+            led_response: sim::LedResponse {
+                gain_spread: args.led_gain_spread,
+                lobe_exponent: args.led_lobe_exponent,
+                vignetting: args.vignetting,
+                seed: args.seed,
+            },
+        },
+        encoding: args.encoding,
+        bit_depth,
+        dark_frame: args.dark,
+        chrome_ball: args.chrome_ball_at_mm.map(|centre_mm| sim::ChromeBall {
+            centre_mm,
+            diameter_mm: args.chrome_ball_diameter_mm,
+        }),
+    };
+    sim::write_capture(&spec, &args.out, args.force)?;
+    if spec.chrome_ball.is_some() {
+        eprintln!(
+            "wrote {}; its capture.json states the true lights",
+            args.out.display()
+        );
+    } else {
+        eprintln!(
+            "wrote {} with ground truth in {}",
+            args.out.display(),
+            args.out.join("ground_truth").display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,175 @@
+//! Calibration inputs read from folders: chrome-ball images (one per light, natural file-name
+//! order, masks and dark frames skipped), decoded and scaled by [`crate::capture::frame`] and
+//! [`crate::capture::linearize`] like any capture's.
+
+use std::path::Path;
+
+use crate::calibrate::ring::{calibrate_ring, RingCalibration};
+use crate::calibrate::{calibrate_lights, LightCalibration};
+use crate::capture::frame::Frame;
+use crate::capture::linearize::linear_grey;
+use crate::color::Encoding;
+use crate::error::{Error, Result};
+
+/// Calibrates the lights from a folder of chrome-ball images: every PNG, TIFF or JPEG file in
+/// `dir` except the mask (and files whose name contains `mask` or `dark`), in natural order
+/// (`ball.2.png` before `ball.10.png`), one image per light. Returns the image names and the
+/// calibration; all images must have one size, and the mask the same size.
+pub fn calibrate_lights_in_folder(
+    dir: &Path,
+    mask: Option<&Path>,
+) -> Result<(Vec<String>, LightCalibration)> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mask_name = mask.and_then(|m| m.file_name()).map(|n| n.to_os_string());
+    let mut names = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| Error::io(dir, e))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let extension = Path::new(&name)
+            .extension()
+            .map(|e| e.to_string_lossy().to_lowercase());
+        let is_image = matches!(
+            extension.as_deref(),
+            Some("png" | "tif" | "tiff" | "jpg" | "jpeg")
+        );
+        let lower = name.to_lowercase();
+        let not_a_light = lower.contains("mask")
+            || lower.contains("dark")
+            || Some(entry.file_name()) == mask_name;
+        if is_image && !not_a_light && entry.path().is_file() {
+            names.push(name);
+        }
+    }
+    names.sort_by_key(|n| natural_key(n));
+    let mut images = Vec::with_capacity(names.len());
+    let mut size = None;
+    for name in &names {
+        let path = dir.join(name);
+        let (w, h, grey) = read_grey(&path)?;
+        match size {
+            None => size = Some((w, h)),
+            Some((sw, sh)) if (sw, sh) != (w, h) => {
+                return Err(Error::Image {
+                    path,
+                    message: format!(
+                        "is {w}×{h} pixels, but {} is {sw}×{sh}: all images must have one size",
+                        names[0]
+                    ),
+                })
+            }
+            Some(_) => {}
+        }
+        images.push((name.clone(), grey));
+    }
+    let Some((width, height)) = size else {
+        return Err(Error::Image {
+            path: dir.to_owned(),
+            message: "holds no PNG, TIFF or JPEG images of the chrome ball".into(),
+        });
+    };
+    let mask_values = match mask {
+        None => None,
+        Some(path) => {
+            let (w, h, grey) = read_grey(path)?;
+            if (w, h) != (width, height) {
+                return Err(Error::Image {
+                    path: path.to_owned(),
+                    message: format!("is {w}×{h} pixels, but the images are {width}×{height}"),
+                });
+            }
+            Some(
+                grey.iter()
+                    .map(|&v| if v >= 0.5 { 255u8 } else { 0 })
+                    .collect::<Vec<u8>>(),
+            )
+        }
+    };
+    let calibration = calibrate_lights(&images, width, height, mask_values.as_deref())?;
+    Ok((names, calibration))
+}
+
+/// Orders names with embedded numbers numerically: `a2` < `a10`.
+fn natural_key(name: &str) -> Vec<(u64, String)> {
+    let mut key = Vec::new();
+    let mut rest = name;
+    while !rest.is_empty() {
+        let digits = rest
+            .find(|c: char| !c.is_ascii_digit())
+            .unwrap_or(rest.len());
+        if digits > 0 {
+            key.push((rest[..digits].parse().unwrap_or(u64::MAX), String::new()));
+            rest = &rest[digits..];
+        } else {
+            let text = rest
+                .find(|c: char| c.is_ascii_digit())
+                .unwrap_or(rest.len());
+            key.push((0, rest[..text].to_string()));
+            rest = &rest[text..];
+        }
+    }
+    key
+}
+
+/// [`calibrate_ring`] from chrome-ball capture folders (each read by
+/// [`calibrate_lights_in_folder`], without masks); every folder must hold the same image names.
+/// Returns the image names, the per-folder light calibrations and the ring calibration.
+pub fn calibrate_ring_in_folders(
+    dirs: &[&Path],
+    pixel_size_mm: f64,
+    ball_diameter_mm: f64,
+) -> Result<(Vec<String>, Vec<LightCalibration>, RingCalibration)> {
+    let mut balls = Vec::with_capacity(dirs.len());
+    let mut names: Option<Vec<String>> = None;
+    let mut size = None;
+    for dir in dirs {
+        let (images, calibration) = calibrate_lights_in_folder(dir, None)?;
+        match &names {
+            None => names = Some(images.clone()),
+            Some(first) if *first != images => {
+                return Err(Error::Image {
+                    path: dir.to_path_buf(),
+                    message: format!(
+                    "holds the images {}, but {} holds {}: every capture needs the same LED images",
+                    images.join(", "),
+                    dirs[0].display(),
+                    first.join(", ")
+                ),
+                })
+            }
+            Some(_) => {}
+        }
+        let (w, h) = calibration.image_size_px;
+        match size {
+            None => size = Some((w, h)),
+            Some((sw, sh)) if (sw, sh) != (w, h) => {
+                return Err(Error::Image {
+                    path: dir.join(&images[0]),
+                    message: format!(
+                        "is {w}×{h} pixels, but the images of {} are {sw}×{sh}",
+                        dirs[0].display()
+                    ),
+                })
+            }
+            Some(_) => {}
+        }
+        balls.push((dir.display().to_string(), calibration));
+    }
+    let (width, height) = size.ok_or_else(|| {
+        Error::parameter("chrome-ball captures", "none given: at least 2 are needed")
+    })?;
+    let ring = calibrate_ring(&balls, width, height, pixel_size_mm, ball_diameter_mm)?;
+    let lights = balls.into_iter().map(|(_, c)| c).collect();
+    Ok((names.unwrap_or_default(), lights, ring))
+}
+
+/// Reads an image as grey: Rec. 709 luminance of its samples scaled to [0, 1], taken as
+/// LINEAR (no sRGB decoding — chrome-ball calibration images are usually linear, like the UW
+/// data). Returns (width, height, samples row-major, top row first).
+pub fn read_grey(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
+    let frame = Frame::read(path)?;
+    Ok((
+        frame.width,
+        frame.height,
+        linear_grey(&frame, Encoding::Linear),
+    ))
+}

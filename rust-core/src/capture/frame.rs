@@ -1,0 +1,75 @@
+//! Decoding one image file into its stored samples: PNG, TIFF or JPEG, 8- or 16-bit (or 32-bit
+//! float), grey or RGB, alpha dropped; the samples stay in their native type until linearised
+//! ([`crate::capture::linearize`]).
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// Stored samples of one image, in their native type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Samples {
+    U8(Vec<u8>),
+    U16(Vec<u16>),
+    F32(Vec<f32>),
+}
+
+/// One decoded image: `channels` (1 or 3) interleaved samples per pixel, row-major, top row first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub width: usize,
+    pub height: usize,
+    pub channels: usize,
+    pub samples: Samples,
+}
+
+impl Frame {
+    /// Decodes an image file (PNG, TIFF, JPEG), dropping alpha.
+    pub fn read(path: &Path) -> Result<Frame> {
+        let image_error = |message: String| Error::Image {
+            path: path.to_owned(),
+            message,
+        };
+        let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
+        let reader = reader
+            .with_guessed_format()
+            .map_err(|e| image_error(format!("cannot read: {e}")))?;
+        let decoded = reader
+            .decode()
+            .map_err(|e| image_error(format!("cannot decode image: {e}")))?;
+        Ok(Frame::from_dynamic(decoded))
+    }
+
+    fn from_dynamic(image: image::DynamicImage) -> Frame {
+        use image::DynamicImage as D;
+        let (width, height) = (image.width() as usize, image.height() as usize);
+        let (channels, samples) = match image {
+            D::ImageLuma8(i) => (1, Samples::U8(i.into_raw())),
+            D::ImageLuma16(i) => (1, Samples::U16(i.into_raw())),
+            D::ImageLumaA8(_) => (1, Samples::U8(image.to_luma8().into_raw())),
+            D::ImageLumaA16(_) => (1, Samples::U16(image.to_luma16().into_raw())),
+            D::ImageRgb8(i) => (3, Samples::U8(i.into_raw())),
+            D::ImageRgb16(i) => (3, Samples::U16(i.into_raw())),
+            D::ImageRgba8(_) => (3, Samples::U8(image.to_rgb8().into_raw())),
+            D::ImageRgba16(_) => (3, Samples::U16(image.to_rgb16().into_raw())),
+            D::ImageRgb32F(i) => (3, Samples::F32(i.into_raw())),
+            other => (3, Samples::F32(other.to_rgb32f().into_raw())),
+        };
+        Frame {
+            width,
+            height,
+            channels,
+            samples,
+        }
+    }
+}
+
+impl Frame {
+    pub(crate) fn samples_len(&self) -> usize {
+        match &self.samples {
+            Samples::U8(s) => s.len(),
+            Samples::U16(s) => s.len(),
+            Samples::F32(s) => s.len(),
+        }
+    }
+}

@@ -1,0 +1,359 @@
+//! A capture: the folder contract's manifest ([`manifest`]) with its decoded images
+//! ([`frame`]), turned into the linear, dark-subtracted, flat-fielded intensities the solvers
+//! read ([`Capture::linear_rows`]).
+//!
+//! A capture is a folder with one image per light and `capture.json`; a device profile
+//! (`profile.json`) has the same fields and describes folders that hold only images
+//! ([`Capture::open_with_profile`]). Images are all of one size. Intensities are scaled to
+//! [0, 1] by the sample type's maximum and linearised ([`linearize`]); the dark frame is
+//! subtracted without clamping, so sensor noise stays zero-mean for the least-squares solve;
+//! then each image is divided by its LED's flat-field gain ([`flat_field`]).
+
+pub mod flat_field;
+pub mod frame;
+pub mod linearize;
+pub mod manifest;
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use crate::color::Encoding;
+use crate::error::{Error, Result};
+use crate::lights::SamplePlane;
+use flat_field::Correction;
+pub use frame::{Frame, Samples};
+use linearize::Linearizer;
+pub use manifest::{
+    Manifest, ManifestFields, CAPTURE_FORMAT, MANIFEST_FILE, PROFILE_FILE, PROFILE_FORMAT,
+};
+
+/// A loaded capture: validated manifest, decoded images, and the linearisation to apply.
+#[derive(Debug, Clone)]
+pub struct Capture {
+    manifest: Manifest,
+    frames: Vec<Frame>,
+    dark: Option<Frame>,
+    source: Option<PathBuf>,
+    warnings: Vec<String>,
+    width: usize,
+    height: usize,
+    linearizer: Linearizer,
+    flat_field: Option<Correction>,
+}
+
+impl Capture {
+    /// Opens a capture folder: reads `capture.json` and decodes its images (in parallel).
+    pub fn open(dir: &Path) -> Result<Capture> {
+        check_folder(dir)?;
+        let (manifest, warnings) = Manifest::read(dir)?;
+        Capture::open_with(dir, manifest, warnings)
+    }
+
+    /// Opens a folder of images described by the device profile at `profile` instead of a
+    /// `capture.json` (one in the folder is ignored, with a warning).
+    pub fn open_with_profile(dir: &Path, profile: &Path) -> Result<Capture> {
+        check_folder(dir)?;
+        let (manifest, mut warnings) = Manifest::read_profile(profile)?;
+        if dir.join(MANIFEST_FILE).exists() {
+            warnings.push(format!(
+                "{}: ignored, the profile {} describes the images",
+                dir.join(MANIFEST_FILE).display(),
+                profile.display()
+            ));
+        }
+        Capture::open_with(dir, manifest, warnings)
+    }
+
+    /// Decodes the images `manifest` names in `dir` (in parallel).
+    pub fn open_with(dir: &Path, manifest: Manifest, warnings: Vec<String>) -> Result<Capture> {
+        let mut names: Vec<&String> = manifest.images.iter().collect();
+        names.extend(manifest.dark.as_ref());
+        let mut frames = names
+            .par_iter()
+            .map(|name| Frame::read(&dir.join(name)))
+            .collect::<Result<Vec<_>>>()?;
+        let dark = manifest
+            .dark
+            .is_some()
+            .then(|| frames.pop().expect("dark frame"));
+        let mut capture = Capture::new(manifest, frames, dark)?;
+        capture.source = Some(dir.to_owned());
+        capture.warnings.extend(warnings);
+        Ok(capture)
+    }
+
+    /// Builds a capture from decoded frames (for callers holding images in memory). Checks that
+    /// there is one frame per light (and a dark frame exactly when the manifest names one), all
+    /// of one size of at least 2 × 2 pixels, light frames all grey or all RGB, float samples
+    /// finite, and that the lights are well conditioned.
+    pub fn new(manifest: Manifest, frames: Vec<Frame>, dark: Option<Frame>) -> Result<Capture> {
+        let names = &manifest.images;
+        if frames.len() != names.len() {
+            return Err(Error::parameter(
+                "frames",
+                format!("{} images for {} lights", frames.len(), names.len()),
+            ));
+        }
+        if manifest.dark.is_some() != dark.is_some() {
+            return Err(Error::parameter(
+                "dark",
+                "a dark frame must be given exactly when the manifest names one",
+            ));
+        }
+        let first = frames.first().ok_or_else(|| {
+            Error::DegenerateLights("no lights given; photometric stereo needs at least 3".into())
+        })?;
+        let (width, height, channels) = (first.width, first.height, first.channels);
+        if width < 2 || height < 2 {
+            return Err(Error::Image {
+                path: names[0].clone().into(),
+                message: format!(
+                    "is {width}×{height} pixels: at least 2×2 are needed for a height field"
+                ),
+            });
+        }
+        let named = names
+            .iter()
+            .zip(&frames)
+            .chain(manifest.dark.iter().zip(dark.iter()));
+        for (name, frame) in named {
+            let image_error = |message: String| Error::Image {
+                path: name.into(),
+                message,
+            };
+            if frame.width != width || frame.height != height {
+                return Err(image_error(format!(
+                    "is {}×{} pixels, but {} is {width}×{height}: all images of a capture must have one size",
+                    frame.width, frame.height, names[0]
+                )));
+            }
+            let samples = frame.samples_len();
+            if !(frame.channels == 1 || frame.channels == 3)
+                || samples != width * height * frame.channels
+            {
+                return Err(image_error(format!(
+                    "holds {samples} samples, not {width}×{height}×{} (1 or 3 channels)",
+                    frame.channels
+                )));
+            }
+            if let Samples::F32(values) = &frame.samples {
+                if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+                    let pixel = index / frame.channels;
+                    return Err(image_error(format!(
+                        "pixel (column {}, row {}) is not a finite number",
+                        pixel % width,
+                        pixel / width
+                    )));
+                }
+            }
+        }
+        if let Some((name, frame)) = names
+            .iter()
+            .zip(&frames)
+            .find(|(_, f)| f.channels != channels)
+        {
+            return Err(Error::Image {
+                path: name.into(),
+                message: format!(
+                    "has {} channel(s) but {} has {channels}: light images must be all grey or all RGB",
+                    frame.channels, names[0]
+                ),
+            });
+        }
+        let flat_field = match &manifest.flat_field {
+            Some(field) if (field.width, field.height) != (width, height) => {
+                return Err(Error::parameter(
+                    "flat_field",
+                    format!(
+                        "fitted to {}×{} images, but these are {width}×{height}",
+                        field.width, field.height
+                    ),
+                ))
+            }
+            Some(field) if field.coefficients.len() != frames.len() => {
+                return Err(Error::parameter(
+                    "flat_field",
+                    format!(
+                        "has gains for {} lights, but there are {}",
+                        field.coefficients.len(),
+                        frames.len()
+                    ),
+                ))
+            }
+            field => field.clone().map(Correction::new),
+        };
+        let capture = Capture {
+            linearizer: Linearizer::new(manifest.encoding, &frames, dark.as_ref()),
+            flat_field,
+            manifest,
+            frames,
+            dark,
+            source: None,
+            warnings: Vec::new(),
+            width,
+            height,
+        };
+        capture.check_lights()?;
+        Ok(capture)
+    }
+
+    /// The validated manifest.
+    pub fn manifest(&self) -> &Manifest {
+        &self.manifest
+    }
+
+    /// One frame per light, in light order.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// The frame with all LEDs off, if any.
+    pub fn dark(&self) -> Option<&Frame> {
+        self.dark.as_ref()
+    }
+
+    /// Records the folder the capture was written to.
+    pub(crate) fn set_source(&mut self, dir: &Path) {
+        self.source = Some(dir.to_owned());
+    }
+
+    /// Folder the capture was read from, if any.
+    pub fn source(&self) -> Option<&Path> {
+        self.source.as_deref()
+    }
+
+    /// Non-fatal findings (ignored manifest fields).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The sample plane seen by the camera.
+    pub fn plane(&self) -> SamplePlane {
+        SamplePlane {
+            width: self.width,
+            height: self.height,
+            pixel_size_mm: self.manifest.pixel_size_mm,
+        }
+    }
+
+    /// Re-interprets the samples with another encoding (e.g. a caller's override).
+    pub fn set_encoding(&mut self, encoding: Encoding) {
+        self.manifest.set_encoding(encoding);
+        self.linearizer = Linearizer::new(encoding, &self.frames, self.dark.as_ref());
+    }
+
+    /// Refuses light sets that cannot determine a normal. Near-field lights are checked at the
+    /// image centre and the four corners, where their geometry is most different.
+    fn check_lights(&self) -> Result<()> {
+        let model = &self.manifest.lights;
+        let plane = self.plane();
+        let probes = [
+            (self.width / 2, self.height / 2),
+            (0, 0),
+            (self.width - 1, 0),
+            (0, self.height - 1),
+            (self.width - 1, self.height - 1),
+        ];
+        let probes = if model.is_near_field() {
+            &probes[..]
+        } else {
+            &probes[..1]
+        };
+        for &(col, row) in probes {
+            let (x, y) = plane.position_mm(col, row);
+            model
+                .check_conditioning(x, y)
+                .map_err(Error::DegenerateLights)?;
+        }
+        Ok(())
+    }
+
+    /// [`Capture::linear_rows`] of a whole row as RGB triples: light `k` at `[k·width + col]`.
+    pub fn linear_row_rgb(&self, row: usize) -> Vec<[f32; 3]> {
+        let cells = self.frames.len() * self.width;
+        let mut channels = [(); 3].map(|_| vec![0f32; cells]);
+        let [r, g, b] = &mut channels;
+        self.linear_rows(row, 0..self.width, [r, g, b]);
+        (0..cells)
+            .map(|i| [channels[0][i], channels[1][i], channels[2][i]])
+            .collect()
+    }
+
+    /// Linear, dark-subtracted and flat-fielded intensities of columns `columns` of image row
+    /// `row` for every light, one slice per colour channel (grey images repeat their value in all
+    /// three): light `k` fills `out[c][k·n .. (k+1)·n]` with `n = columns.len()`.
+    pub fn linear_rows(&self, row: usize, columns: Range<usize>, out: [&mut [f32]; 3]) {
+        // Dark and flat-field corrections work on pieces of this many columns (stack buffers).
+        const PIECE: usize = 64;
+        let n = columns.len();
+        let [red, green, blue] = out;
+        let lights = red
+            .chunks_exact_mut(n)
+            .zip(green.chunks_exact_mut(n))
+            .zip(blue.chunks_exact_mut(n));
+        for (frame, ((r, g), b)) in self.frames.iter().zip(lights) {
+            self.linearizer.row(frame, row, columns.clone(), [r, g, b]);
+        }
+        if let Some(dark) = &self.dark {
+            let mut dark_piece = [[0f32; PIECE]; 3];
+            for start in (0..n).step_by(PIECE) {
+                let len = PIECE.min(n - start);
+                let first = columns.start + start;
+                let [dr, dg, db] = &mut dark_piece;
+                self.linearizer.row(
+                    dark,
+                    row,
+                    first..first + len,
+                    [&mut dr[..len], &mut dg[..len], &mut db[..len]],
+                );
+                for (channel, dark_channel) in [&mut *red, &mut *green, &mut *blue]
+                    .into_iter()
+                    .zip(&dark_piece)
+                {
+                    for light in channel.chunks_exact_mut(n) {
+                        for (v, d) in light[start..start + len].iter_mut().zip(dark_channel) {
+                            *v -= d;
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(correction) = &self.flat_field {
+            let mut inverse = [0f32; PIECE];
+            for start in (0..n).step_by(PIECE) {
+                let len = PIECE.min(n - start);
+                let first = columns.start + start;
+                for k in 0..self.frames.len() {
+                    correction.inverse_gains(k, row, first..first + len, &mut inverse[..len]);
+                    let span = k * n + start..k * n + start + len;
+                    for channel in [&mut *red, &mut *green, &mut *blue] {
+                        for (v, g) in channel[span.clone()].iter_mut().zip(&inverse) {
+                            *v *= g;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn check_folder(dir: &Path) -> Result<()> {
+    if dir.is_dir() {
+        Ok(())
+    } else {
+        Err(Error::io(
+            dir,
+            std::io::Error::new(std::io::ErrorKind::NotFound, "capture folder not found"),
+        ))
+    }
+}

@@ -1,0 +1,54 @@
+//! Progress reporting with cancellation, and per-stage wall-clock timings: what every long
+//! operation (reconstruction, scan, export) reports through.
+
+use std::time::Instant;
+
+/// Receives `(fraction done in 0..=1, stage name)` before each stage; returning `false` cancels.
+pub trait Progress {
+    fn report(&mut self, fraction: f64, stage: &str) -> bool;
+}
+
+impl<F: FnMut(f64, &str) -> bool> Progress for F {
+    fn report(&mut self, fraction: f64, stage: &str) -> bool {
+        self(fraction, stage)
+    }
+}
+
+/// Ignores progress and never cancels.
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn report(&mut self, _: f64, _: &str) -> bool {
+        true
+    }
+}
+
+/// Wall-clock time per stage, in milliseconds, in the order run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Timings {
+    pub stages: Vec<(&'static str, f64)>,
+}
+
+impl Timings {
+    /// Runs `f`, recording its time under `stage`.
+    pub fn time<T>(&mut self, stage: &'static str, f: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let result = f();
+        self.stages
+            .push((stage, start.elapsed().as_secs_f64() * 1e3));
+        result
+    }
+
+    /// Milliseconds of `stage` (0 if it did not run).
+    pub fn get(&self, stage: &str) -> f64 {
+        self.stages
+            .iter()
+            .filter(|(s, _)| *s == stage)
+            .map(|(_, t)| t)
+            .sum()
+    }
+
+    pub fn total(&self) -> f64 {
+        self.stages.iter().map(|(_, t)| t).sum()
+    }
+}
