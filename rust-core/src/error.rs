@@ -9,33 +9,63 @@ use std::path::PathBuf;
 pub enum Error {
     /// A manifest (`capture.json`) is malformed or has a wrong or missing field.
     #[error("{}: {message}", path.display())]
-    Manifest { path: PathBuf, message: String },
+    Manifest {
+        /// The manifest (or "capture description" for one built in memory).
+        path: PathBuf,
+        /// What is wrong, naming the field.
+        message: String,
+    },
     /// An image cannot be read, decoded, or does not fit the capture.
     #[error("{}: {message}", path.display())]
-    Image { path: PathBuf, message: String },
+    Image {
+        /// The image file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
     /// The light set cannot determine a normal (fewer than 3 lights, rank < 3, ill-conditioned).
     #[error("degenerate light set: {0}")]
     DegenerateLights(String),
     /// A data file (MAT-file, `.npy` array, a benchmark's text tables) is malformed or lacks
     /// what is expected of it.
     #[error("{}: {message}", path.display())]
-    Format { path: PathBuf, message: String },
+    Format {
+        /// The data file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
     /// A caller-supplied parameter is out of range.
     #[error("invalid {name}: {message}")]
-    Parameter { name: &'static str, message: String },
+    Parameter {
+        /// The parameter (or option).
+        name: &'static str,
+        /// What is wrong with its value.
+        message: String,
+    },
     /// An output already exists and replacing it was not allowed.
     #[error("{}: already exists (pass --force to replace it)", path.display())]
-    OutputExists { path: PathBuf },
+    OutputExists {
+        /// The existing output.
+        path: PathBuf,
+    },
     /// A file-system operation failed.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
     /// A device (LED ring, camera) failed, answered wrongly or not at all.
     #[error("{device}: {message}")]
-    Device { device: String, message: String },
+    Device {
+        /// The device (port, camera name).
+        device: String,
+        /// What went wrong.
+        message: String,
+    },
     /// The caller asked to stop between stages.
     #[error("cancelled")]
     Cancelled,

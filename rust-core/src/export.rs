@@ -50,7 +50,9 @@ pub const OUTPUT_FILES: &[&str] = &[
 /// How to write the outputs.
 #[derive(Debug, Clone, Default)]
 pub struct ExportOptions {
+    /// Green channel of `normals.png`.
     pub normal_convention: NormalConvention,
+    /// How the meshes are built.
     pub mesh: MeshOptions,
     /// Replace outputs that exist already.
     pub replace: bool,
@@ -59,10 +61,13 @@ pub struct ExportOptions {
 /// The headline numbers of a written report (the full report is `json`).
 #[derive(Debug, Clone)]
 pub struct Report {
+    /// Lowest height, mm (black in `height.png`).
     pub height_min_mm: f64,
+    /// Highest height, mm (white in `height.png`).
     pub height_max_mm: f64,
     /// Earlier stages (`prior`) plus the reconstruction plus writing, ms.
     pub total_ms: f64,
+    /// The whole `report.json`.
     pub json: Value,
 }
 

@@ -47,10 +47,12 @@ impl<T> Grid<T> {
         }
     }
 
+    /// Columns.
     pub fn width(&self) -> usize {
         self.width
     }
 
+    /// Rows.
     pub fn height(&self) -> usize {
         self.height
     }
@@ -60,10 +62,12 @@ impl<T> Grid<T> {
         &self.data
     }
 
+    /// The cells, row-major, mutable.
     pub fn as_mut_slice(&mut self) -> &mut [T] {
         &mut self.data
     }
 
+    /// The cells, row-major.
     pub fn into_vec(self) -> Vec<T> {
         self.data
     }

@@ -24,15 +24,19 @@ pub fn check_pixel_size_mm(pixel_size_mm: f64) -> Result<f64> {
 /// A height map in mm on a regular grid of `pixel_size_mm` spacing; row 0 is the image top.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeightField {
+    /// Heights, mm, positive toward the camera.
     pub heights_mm: Grid<f32>,
+    /// Object-space size of one pixel, mm.
     pub pixel_size_mm: f64,
 }
 
 impl HeightField {
+    /// Columns.
     pub fn width(&self) -> usize {
         self.heights_mm.width()
     }
 
+    /// Rows.
     pub fn height(&self) -> usize {
         self.heights_mm.height()
     }

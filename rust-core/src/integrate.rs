@@ -71,6 +71,7 @@ pub const MAX_CG_ITERATIONS: usize = 200;
 const CG_TOLERANCE: f64 = 1e-6;
 
 impl Integration {
+    /// The name in options and reports.
     pub fn as_str(self) -> &'static str {
         match self {
             Integration::Poisson => "poisson",

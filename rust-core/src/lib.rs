@@ -31,6 +31,7 @@
 //! directions point from the surface to the light; heights are positive toward the camera, in mm.
 
 #![deny(unreachable_pub)]
+#![deny(missing_docs)]
 
 pub mod calibrate;
 pub mod capture;

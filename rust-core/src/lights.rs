@@ -18,15 +18,20 @@ use nalgebra::{Matrix3, Vector3};
 /// ring), so it writes back unchanged.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LightModel {
-    /// Lights at infinity: unit directions from surface to light.
-    Distant { directions: Vec<Vector3<f64>> },
+    /// Lights at infinity.
+    Distant {
+        /// Unit directions from the surface toward each light.
+        directions: Vec<Vector3<f64>>,
+    },
     /// The parametric near-field LED ring; its LEDs have nominal intensity.
     Ring(Ring),
     /// Calibrated point LEDs (near field): positions in mm relative to the optical axis at the
     /// sample plane, and each LED's relative intensity (1 = nominal), which scales its
     /// irradiance.
     Points {
+        /// LED positions, mm.
         positions_mm: Vec<Vector3<f64>>,
+        /// Relative intensity of each LED (1 = nominal).
         intensities: Vec<f64>,
     },
 }
@@ -34,7 +39,9 @@ pub enum LightModel {
 /// Point LEDs resolved from a [`LightModel`]: positions (mm) and relative intensities.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointLeds {
+    /// LED positions, mm.
     pub positions_mm: Vec<Vector3<f64>>,
+    /// Relative intensity of each LED (1 = nominal).
     pub intensities: Vec<f64>,
 }
 
@@ -43,9 +50,13 @@ pub struct PointLeds {
 /// axis and `height_mm` above the sample plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ring {
+    /// Number of LEDs.
     pub count: usize,
+    /// Distance of the LEDs from the optical axis, mm.
     pub radius_mm: f64,
+    /// Height of the LEDs above the sample plane, mm.
     pub height_mm: f64,
+    /// Azimuth of LED 0, degrees counter-clockwise from +x.
     pub first_azimuth_deg: f64,
 }
 
@@ -69,8 +80,11 @@ impl Ring {
 /// Where a pixel centre lies on the sample plane, in mm (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SamplePlane {
+    /// Columns.
     pub width: usize,
+    /// Rows.
     pub height: usize,
+    /// Object-space size of one pixel, mm.
     pub pixel_size_mm: f64,
 }
 
@@ -113,6 +127,7 @@ impl LightModel {
         }
     }
 
+    /// Whether there are no lights.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

@@ -109,6 +109,7 @@ pub enum NormalConvention {
 }
 
 impl NormalConvention {
+    /// The name in options and reports.
     pub fn as_str(self) -> &'static str {
         match self {
             NormalConvention::OpenGl => "opengl",
@@ -226,7 +227,9 @@ fn unit_to_u16(c: f32) -> u16 {
 /// Sample depth of a written image PNG.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BitDepth {
+    /// 8 bits per sample.
     Eight,
+    /// 16 bits per sample.
     Sixteen,
 }
 

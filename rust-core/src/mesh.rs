@@ -63,6 +63,7 @@ impl Default for MeshOptions {
 /// The material [`Mesh::write_obj`] references, texture paths relative to the OBJ's folder.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ObjMaterial {
+    /// The material's name in `mesh.mtl`.
     pub name: String,
     /// Diffuse colour texture, e.g. `"albedo.png"`.
     pub albedo_texture: String,

@@ -39,8 +39,11 @@ pub struct Diagnostics {
     pub confidence: Grid<f32>,
     /// The capture's encoding, light model and dark frame, and its non-fatal findings.
     pub encoding: Encoding,
+    /// The capture's light model.
     pub lights: LightModel,
+    /// Whether a dark frame was subtracted.
     pub dark_frame: bool,
+    /// Non-fatal findings about the capture (ignored manifest fields).
     pub warnings: Vec<String>,
     /// The choices it was made with.
     pub options: ReconstructOptions,
@@ -49,8 +52,11 @@ pub struct Diagnostics {
 /// Everything a reconstruction computes.
 #[derive(Debug, Clone)]
 pub struct Reconstruction {
+    /// The reconstructed surface.
     pub texture: Texture,
+    /// The fit's per-pixel quality and the capture it came from.
     pub diagnostics: Diagnostics,
+    /// Time per stage.
     pub timings: Timings,
 }
 

@@ -5,6 +5,7 @@ use std::time::Instant;
 
 /// Receives `(fraction done in 0..=1, stage name)` before each stage; returning `false` cancels.
 pub trait Progress {
+    /// Reports progress; returns `false` to cancel.
     fn report(&mut self, fraction: f64, stage: &str) -> bool;
 }
 
@@ -26,6 +27,7 @@ impl Progress for NoProgress {
 /// Wall-clock time per stage, in milliseconds, in the order run.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Timings {
+    /// `(stage, milliseconds)` in the order run.
     pub stages: Vec<(&'static str, f64)>,
 }
 
@@ -48,6 +50,7 @@ impl Timings {
             .sum()
     }
 
+    /// Milliseconds of all stages.
     pub fn total(&self) -> f64 {
         self.stages.iter().map(|(_, t)| t).sum()
     }

@@ -223,17 +223,25 @@ pub enum Devices {
     /// camera `camera` (an index, or a part of its name) at about `resolution` (`None`: its
     /// highest). The camera needs the cargo feature `camera`.
     Hardware {
+        /// Serial port of the ring; `None`: the first that answers the handshake.
         ring_port: Option<String>,
+        /// Camera index, or a part of its name.
         camera: String,
+        /// Requested resolution; `None`: the camera's highest.
         resolution: Option<(u32, u32)>,
     },
     /// A [`simulated_scanner`] looking at `surface` (`width × height` pixels of the profile's
     /// pixel size) under the profile's lights, with faults on demand.
     Simulated {
+        /// The surface the simulated camera sees.
         surface: Surface,
+        /// Simulated image width, pixels.
         width: usize,
+        /// Simulated image height, pixels.
         height: usize,
+        /// How the simulated ring misbehaves.
         ring_fault: RingFault,
+        /// How the simulated camera misbehaves.
         camera_fault: CameraFault,
     },
 }

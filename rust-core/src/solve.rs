@@ -49,6 +49,7 @@ pub enum Solver {
 }
 
 impl Solver {
+    /// The name in options and reports.
     pub fn as_str(self) -> &'static str {
         match self {
             Solver::LeastSquares => "least-squares",

@@ -29,9 +29,11 @@ pub const MAX_DEGREE: usize = 8;
 /// Per-LED smooth gains in a Legendre basis (see the module doc for order and normalisation).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlatField {
+    /// Total degree of the Legendre basis, 0..=[`MAX_DEGREE`].
     pub degree: usize,
     /// Image size the `u, v` coordinates are scaled to.
     pub width: usize,
+    /// Image height (rows) the `v` coordinate is scaled to.
     pub height: usize,
     /// Per LED, `(degree+1)(degree+2)/2` coefficients.
     pub coefficients: Vec<Vec<f64>>,
@@ -104,6 +106,7 @@ impl FlatField {
             .sum()
     }
 
+    /// The coefficients as the `flat_field` object of a manifest (format [`FORMAT`]).
     pub fn to_json(&self) -> Value {
         json!({
             "format": FORMAT,
@@ -114,6 +117,7 @@ impl FlatField {
         })
     }
 
+    /// Reads a `flat_field` object; the message says which part is malformed.
     pub fn from_json(value: &Value) -> Result<FlatField, String> {
         let format = value.get("format").and_then(Value::as_str);
         if format != Some(FORMAT) {
@@ -177,6 +181,7 @@ pub struct Correction {
 }
 
 impl Correction {
+    /// Evaluates the column basis of `field` once.
     pub fn new(field: FlatField) -> Correction {
         let terms = field.degree + 1;
         let mut column_basis = vec![0.0; field.width * terms];
@@ -189,6 +194,7 @@ impl Correction {
         }
     }
 
+    /// The flat field being applied.
     pub fn field(&self) -> &FlatField {
         &self.field
     }

@@ -9,17 +9,24 @@ use crate::error::{Error, Result};
 /// Stored samples of one image, in their native type.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Samples {
+    /// 8-bit samples, full scale 255.
     U8(Vec<u8>),
+    /// 16-bit samples, full scale 65535.
     U16(Vec<u16>),
+    /// Float samples, full scale 1.
     F32(Vec<f32>),
 }
 
 /// One decoded image: `channels` (1 or 3) interleaved samples per pixel, row-major, top row first.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
+    /// Columns.
     pub width: usize,
+    /// Rows.
     pub height: usize,
+    /// Samples per pixel: 1 (grey) or 3 (RGB).
     pub channels: usize,
+    /// The samples, interleaved per pixel.
     pub samples: Samples,
 }
 

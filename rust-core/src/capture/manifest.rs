@@ -43,6 +43,7 @@ pub const UNIT_TOLERANCE: f64 = 1e-3;
 pub struct ManifestFields {
     /// Object-space size of one pixel, mm.
     pub pixel_size_mm: f64,
+    /// How the stored samples relate to radiance.
     pub encoding: Encoding,
     /// The light model; light `k` lit `images[k]`.
     pub lights: LightModel,

@@ -229,10 +229,12 @@ impl Capture {
         &self.warnings
     }
 
+    /// Image width, pixels.
     pub fn width(&self) -> usize {
         self.width
     }
 
+    /// Image height, pixels.
     pub fn height(&self) -> usize {
         self.height
     }

@@ -95,10 +95,12 @@ impl LedRing {
         ))
     }
 
+    /// The port (or simulated peer) the ring answers on.
     pub fn name(&self) -> &str {
         &self.name
     }
 
+    /// Number of LEDs the firmware drives.
     pub fn led_count(&self) -> usize {
         self.led_count
     }
@@ -289,6 +291,7 @@ fn printable(text: &str) -> String {
 /// A serial port on this machine.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PortInfo {
+    /// The port's system name (e.g. `/dev/ttyACM0`, `COM3`).
     pub name: String,
     /// USB vendor and product id, when the port is a USB device and the platform tells.
     pub usb_id: Option<(u16, u16)>,

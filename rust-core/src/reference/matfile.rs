@@ -20,6 +20,7 @@ use crate::error::{Error, Result};
 /// One array of a MAT-file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MatArray {
+    /// The variable's name.
     pub name: String,
     /// MATLAB dimensions (at least two).
     pub dims: Vec<usize>,

@@ -43,8 +43,11 @@ pub const NOMINAL_PIXEL_SIZE_MM: f64 = 1.0;
 /// A benchmark object: its capture (distant lights, grey linear frames), mask and true normals.
 #[derive(Debug, Clone)]
 pub struct BenchmarkObject {
+    /// The object's name (its folder).
     pub name: String,
+    /// The images with their distant lights, as a capture.
     pub capture: Capture,
+    /// Pixels of the object.
     pub mask: Grid<bool>,
     /// Unit normals in the project's frame; (0, 0, 0) outside the mask.
     pub normals: Grid<[f32; 3]>,
@@ -409,9 +412,13 @@ impl BenchmarkObject {
 /// One solver's result on one light set of a benchmark object.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measurement {
+    /// The object's name.
     pub object: String,
+    /// Number of lights used.
     pub lights: usize,
+    /// The solver measured.
     pub solver: Solver,
+    /// Mean angle between estimated and true normals over the mask, degrees.
     pub mean_angular_error_deg: f64,
     /// Fastest of the repeated solves, ms.
     pub solve_ms: f64,

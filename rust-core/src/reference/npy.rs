@@ -14,7 +14,9 @@ use crate::error::{Error, Result};
 /// A row-major (C-order) array of an `.npy` file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NpyArray {
+    /// Array dimensions, C order.
     pub shape: Vec<usize>,
+    /// The values, converted to f64, C order.
     pub values: Vec<f64>,
 }
 

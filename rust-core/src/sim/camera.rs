@@ -26,6 +26,7 @@ const SRGB_LEVELS: usize = 1 << 15;
 /// How a [`SimulatedCamera`] misbehaves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CameraFault {
+    /// Delivers every frame.
     None,
     /// Frames stop coming after this many.
     TimeoutAfter(usize),
@@ -60,10 +61,15 @@ pub struct SimulatedCamera {
 pub struct SimulatedCameraOptions {
     /// Constant stray light, linear units.
     pub ambient: f32,
+    /// Standard deviation of sensor noise, linear units.
     pub noise_sigma: f32,
+    /// Frames after an LED change that still show the previous lighting.
     pub lag_frames: usize,
+    /// Time one frame takes.
     pub exposure: Duration,
+    /// How the camera misbehaves.
     pub fault: CameraFault,
+    /// Seed of the noise.
     pub seed: u64,
 }
 

@@ -51,17 +51,24 @@ pub fn ring_like_distant_directions(count: usize, elevation_deg: f64) -> Vec<Vec
 /// Everything that defines a synthetic capture folder.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaptureSpec {
+    /// The synthetic surface.
     pub surface: Surface,
     /// Seed of the surface instance ([`crate::sim::AnalyticSurface::new`]); the noise has
     /// `render.seed`.
     pub surface_seed: u64,
+    /// Image width, pixels.
     pub width: usize,
+    /// Image height, pixels.
     pub height: usize,
+    /// Object-space size of one pixel, mm.
     pub pixel_size_mm: f64,
     /// The lights, as `capture.json` will state them.
     pub lights: LightModel,
+    /// What the rendering adds to the Lambertian image.
     pub render: RenderOptions,
+    /// Encoding of the written images.
     pub encoding: Encoding,
+    /// Sample depth of the written images.
     pub bit_depth: BitDepth,
     /// Also write `dark.png` (ambient + noise) and name it in the manifest.
     pub dark_frame: bool,

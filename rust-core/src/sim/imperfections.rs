@@ -19,6 +19,7 @@ pub struct LedResponse {
     /// The lens passes `1 − vignetting·(r / r_corner)²` of the light at distance r from the
     /// optical axis: `vignetting` is the loss at the image corners.
     pub vignetting: f64,
+    /// Seed of the LED gains.
     pub seed: u64,
 }
 

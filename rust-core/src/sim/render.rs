@@ -23,7 +23,9 @@ use crate::texture::Texture;
 /// Blinn–Phong specular lobe: `strength · E · max(0, n·ĥ)^shininess`, white.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Specular {
+    /// Highlight strength relative to unit irradiance.
     pub strength: f32,
+    /// Blinn–Phong exponent.
     pub shininess: f32,
 }
 
@@ -32,6 +34,7 @@ pub struct Specular {
 pub struct RenderOptions {
     /// Zero the direct light where the surface hides the light (see [`render`]).
     pub cast_shadows: bool,
+    /// A Blinn–Phong highlight, if any.
     pub specular: Option<Specular>,
     /// Standard deviation of additive Gaussian noise, linear units, per channel and pixel.
     pub noise_sigma: f32,
@@ -48,6 +51,7 @@ pub struct RenderOptions {
 pub struct ChromeBall {
     /// Where the ball touches the plane (its centre's x, y), mm.
     pub centre_mm: [f64; 2],
+    /// Ball diameter, mm.
     pub diameter_mm: f64,
 }
 

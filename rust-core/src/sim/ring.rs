@@ -22,6 +22,7 @@ pub struct RingFirmware {
 }
 
 impl RingFirmware {
+    /// Firmware driving `leds`, reporting `firmware` as its version.
     pub fn new(leds: Arc<Mutex<Vec<Rgb>>>, firmware: &str) -> RingFirmware {
         RingFirmware {
             leds,
@@ -91,6 +92,7 @@ pub enum RingFault {
 /// A ring on the far side of a pseudo-terminal, running [`RingFirmware`] (with its watchdog)
 /// in a thread. `leds` is what the LEDs show now — a simulated camera looks at it.
 pub struct SimulatedRing {
+    /// The LEDs' colours, as the firmware has set them.
     pub leds: Arc<Mutex<Vec<Rgb>>>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,

@@ -37,6 +37,7 @@ pub struct Rng {
 }
 
 impl Rng {
+    /// A stream seeded with `seed`.
     pub fn new(seed: u64) -> Rng {
         Rng {
             state: seed,
@@ -44,6 +45,7 @@ impl Rng {
         }
     }
 
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(GOLDEN);
         mix(self.state)

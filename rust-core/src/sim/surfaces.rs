@@ -46,6 +46,7 @@ impl Surface {
         Surface::FdmLayers,
         Surface::Jacquard,
     ];
+    /// Every surface, the white card included.
     pub const ALL: [Surface; 5] = [
         Surface::Twill,
         Surface::Sandpaper,
@@ -123,6 +124,7 @@ impl AnalyticSurface {
         AnalyticSurface { surface, model }
     }
 
+    /// Which surface this is.
     pub fn surface(&self) -> Surface {
         self.surface
     }

@@ -105,6 +105,7 @@ impl Texture {
         &self.albedo
     }
 
+    /// How the texture was made.
     pub fn provenance(&self) -> &Provenance {
         &self.provenance
     }

@@ -18,8 +18,11 @@ pub const BINS: usize = 256;
 /// Statistics of one map.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TextureStatistics {
+    /// Mean, in the map's unit.
     pub mean: f64,
+    /// Variance about the mean, unit².
     pub variance: f64,
+    /// Standard deviation, in the map's unit.
     pub std_dev: f64,
     /// Third standardised moment (0 for a symmetric distribution; 0 for a constant map).
     pub skewness: f64,
