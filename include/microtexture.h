@@ -77,6 +77,11 @@ enum mt_status
   MT_STATUS_CANCELLED = 2006,
   // A device (the LED ring or the camera) failed, answered wrongly or not at all.
   MT_STATUS_DEVICE = 2007,
+  // Another run is writing into the output folder (it is claimed for the whole run).
+  MT_STATUS_BUSY = 2008,
+  // Reading the input would take more than its budget (e.g. images that decode to more
+  // than the decode budget).
+  MT_STATUS_BUDGET = 2009,
   // Another failure of the library.
   MT_STATUS_OTHER = 2099,
 };

@@ -394,13 +394,11 @@ fn synth_command_writes_a_capture_the_reconstructor_reads() {
 }
 
 #[test]
+#[ignore = "needs python3 with numpy and scipy (see README: Test data)"]
 fn numpy_reference_computes_the_same_height_field() {
     // The bench runs an independent numpy/scipy implementation of the same algorithm on the same
     // input and reports how far its height field is from ours.
-    let Some(_) = python_with_scipy() else {
-        eprintln!("skipped: python3 with numpy and scipy not found (CI installs them)");
-        return;
-    };
+    python_with_scipy().expect("python3 with numpy and scipy (pip install numpy scipy)");
     let script = workspace().join("bench/numpy_reference.py");
     let result = microtexture_ok(&[
         "bench",
@@ -423,11 +421,10 @@ fn numpy_reference_computes_the_same_height_field() {
 }
 
 #[test]
+#[ignore = "needs ../shared (see README: Test data)"]
 fn chrome_ball_calibration_plugs_into_a_capture_and_reconstructs_the_grey_ball() {
-    let Some(shared) = microtexture_e2e::shared_data() else {
-        eprintln!("skipped: ../shared/ (the UW photometric-stereo images) is absent");
-        return;
-    };
+    let shared = microtexture_e2e::shared_data()
+        .expect("../shared/ with the UW images (see README: Test data)");
     let uw = shared.join("data/uw-psm");
     let dir = tempfile::tempdir().unwrap();
     let calibration = dir.path().join("calibration.json");
@@ -445,15 +442,17 @@ fn chrome_ball_calibration_plugs_into_a_capture_and_reconstructs_the_grey_ball()
     assert_eq!(calibration["format"], "microtexture-calibration/1");
 
     // The `lights` array goes into a capture of the grey ball under the same lights, unchanged
-    // but for the image names (chrome.N.png → the grey ball's gray.N.png, absolute paths).
+    // but for the image names (chrome.N.png → the grey ball's gray.N.png, copied beside it: a
+    // capture reads only its own folder).
+    let capture = dir.path().join("gray");
+    std::fs::create_dir(&capture).unwrap();
     let mut lights = calibration["lights"].clone();
     for light in lights.as_array_mut().unwrap() {
         let name = light["image"].as_str().unwrap().replace("chrome", "gray");
-        light["image"] = path(&uw.join("gray").join(name)).into();
+        std::fs::copy(uw.join("gray").join(&name), capture.join(&name)).unwrap();
+        light["image"] = name.into();
     }
     assert_eq!(lights.as_array().unwrap().len(), 12);
-    let capture = dir.path().join("gray");
-    std::fs::create_dir(&capture).unwrap();
     let manifest = serde_json::json!({
         "format": "microtexture-capture/1", "pixel_size_mm": 1.0, "encoding": "linear", "lights": lights,
     });
@@ -597,6 +596,7 @@ fn calibrated_profile_recovers_led_positions_and_its_flat_field_fixes_the_normal
         path(&white),
         "--profile",
         path(&profile),
+        "--in-place",
     ]);
     assert!(
         read(&profile)["flat_field"]["coefficients"]
@@ -756,7 +756,14 @@ fn bad_calibration_inputs_are_named() {
         serde_json::from_str(&std::fs::read_to_string(ball.join("capture.json")).unwrap()).unwrap();
     manifest["format"] = "microtexture-profile/1".into();
     std::fs::write(&profile, manifest.to_string()).unwrap();
-    let e = failure_message(&["calibrate", "flat", path(&two), "--profile", path(&profile)]);
+    let e = failure_message(&[
+        "calibrate",
+        "flat",
+        path(&two),
+        "--profile",
+        path(&profile),
+        "--in-place",
+    ]);
     assert!(e.contains("two/led_") && e.contains("No such file"), "{e}");
     let white = d.join("white");
     microtexture_ok(&["synth", "--surface", "white-card", "--out", path(&white)]);
@@ -768,6 +775,7 @@ fn bad_calibration_inputs_are_named() {
         path(&profile),
         "--degree",
         "3",
+        "--in-place",
     ]);
     let e = failure_message(&[
         "reconstruct",
@@ -924,5 +932,494 @@ fn ctrl_c_stops_a_scan_with_the_leds_off_and_no_folder() {
         std::fs::read_dir(dir.path()).unwrap().count(),
         2,
         "leftovers beside the scan"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Safety (README: Safety): containment, budgets, one writer per folder, crash-consistent
+// commits, what --force may touch.
+
+/// The names of the hidden staging folders and journals in `dir`.
+fn leftovers(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with(".staging-") || n.starts_with(".microtexture"))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn a_manifest_cannot_make_reconstruct_read_outside_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = sample_copy(dir.path());
+    edit_manifest(&capture, |m| m["ring"]["images"][2] = "../led_2.png".into());
+    assert_fails_cleanly(&capture, &["capture.json", "ring.images[2]", "no folders"]);
+    edit_manifest(&capture, |m| m["ring"]["images"][2] = "/etc/passwd".into());
+    assert_fails_cleanly(&capture, &["ring.images[2]", "no folders"]);
+    edit_manifest(&capture, |m| m["ring"]["images"][2] = "led_2.png".into());
+
+    // A link inside the folder that points out of it.
+    let outside = dir.path().join("elsewhere");
+    std::fs::create_dir(&outside).unwrap();
+    std::fs::rename(capture.join("led_2.png"), outside.join("led_2.png")).unwrap();
+    std::os::unix::fs::symlink(outside.join("led_2.png"), capture.join("led_2.png")).unwrap();
+    assert_fails_cleanly(
+        &capture,
+        &["led_2.png", "ring.images[2]", "outside the capture folder"],
+    );
+}
+
+#[test]
+fn devices_and_pipes_are_never_read_as_manifests_or_images() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = sample_copy(dir.path());
+    std::fs::remove_file(capture.join("led_5.png")).unwrap();
+    let fifo = Command::new("mkfifo")
+        .arg(capture.join("led_5.png"))
+        .status()
+        .unwrap();
+    assert!(fifo.success());
+    let start = std::time::Instant::now();
+    assert_fails_cleanly(&capture, &["led_5.png", "not a regular file"]);
+    assert!(start.elapsed().as_secs() < 5, "blocked on a FIFO");
+
+    let profile_out = dir.path().join("out");
+    let result = microtexture(&[
+        "reconstruct",
+        path(&capture),
+        "--profile",
+        "/dev/zero",
+        "--out",
+        path(&profile_out),
+        "--quiet",
+    ]);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        !result.status.success() && stderr.contains("/dev/zero: is not a regular file"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn duplicate_keys_and_byte_order_marks_get_their_own_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = sample_copy(dir.path());
+    let file = capture.join("capture.json");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, format!("\u{feff}{text}")).unwrap();
+    assert_fails_cleanly(&capture, &["capture.json", "byte-order mark"]);
+    let duplicated = text.replacen(
+        "\"encoding\"",
+        "\"pixel_size_mm\": 0.02,\n  \"encoding\"",
+        1,
+    );
+    std::fs::write(&file, duplicated).unwrap();
+    assert_fails_cleanly(&capture, &["capture.json", "duplicate key `pixel_size_mm`"]);
+}
+
+#[test]
+fn control_characters_from_a_manifest_are_escaped_when_printed() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = sample_copy(dir.path());
+    // An unknown field is only warned about: its name reaches the terminal, escaped.
+    edit_manifest(&capture, |m| m["\u{1b}[2Jwipe"] = 1.into());
+    let out = dir.path().join("out");
+    let result = microtexture(&["reconstruct", path(&capture), "--out", path(&out)]);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert!(
+        !stderr.contains('\u{1b}'),
+        "raw escape reached the terminal: {stderr:?}"
+    );
+    assert!(stderr.contains("\\u{1b}[2Jwipe"), "{stderr}");
+    // A file name with one is refused by the validator, which quotes it as JSON.
+    edit_manifest(&capture, |m| m["dark"] = "\u{1b}[31mred.png".into());
+    let result = microtexture(&[
+        "reconstruct",
+        path(&capture),
+        "--out",
+        path(&out),
+        "--force",
+        "--quiet",
+    ]);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        !result.status.success() && stderr.contains("field `dark`"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains('\u{1b}'), "{stderr:?}");
+}
+
+#[test]
+fn the_decode_budget_refuses_a_capture_from_its_headers_in_well_under_a_second() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = sample_copy(dir.path());
+    let out = dir.path().join("out");
+    // 8 RGB images of 640×480: 7.0 MiB decoded.
+    let start = std::time::Instant::now();
+    let result = microtexture(&[
+        "reconstruct",
+        path(&capture),
+        "--out",
+        path(&out),
+        "--max-decode-mib",
+        "5",
+        "--quiet",
+    ]);
+    let elapsed = start.elapsed();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(!result.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("would decode to 8 MiB, more than the decode budget of 5 MiB")
+            && stderr.contains("--max-decode-mib"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+    assert!(elapsed.as_secs_f64() < 1.0, "{elapsed:?}");
+
+    // One 8000² RGB PNG named by every light (small on disk, 1.4 GiB decoded) is refused by
+    // the default budget before anything is decoded.
+    let huge = image::RgbImage::new(8000, 8000);
+    huge.save(capture.join("huge.png")).unwrap();
+    edit_manifest(&capture, |m| {
+        m["ring"]["images"] = serde_json::json!(vec!["huge.png"; 8]);
+    });
+    let start = std::time::Instant::now();
+    let result = microtexture(&[
+        "reconstruct",
+        path(&capture),
+        "--out",
+        path(&out),
+        "--quiet",
+    ]);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        stderr.contains("more than the decode budget of 1024 MiB"),
+        "{stderr}"
+    );
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+}
+
+#[test]
+fn force_replaces_only_this_programs_files_and_never_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = sample_copy(dir.path());
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(out.join("mesh.obj")).unwrap();
+    std::fs::write(out.join("mesh.obj/notes.txt"), "mine").unwrap();
+    let result = microtexture(&[
+        "reconstruct",
+        path(&capture),
+        "--out",
+        path(&out),
+        "--force",
+        "--quiet",
+    ]);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        !result.status.success() && stderr.contains("mesh.obj: is not a regular file"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("mesh.obj/notes.txt")).unwrap(),
+        "mine"
+    );
+    assert!(
+        !out.join("height.tiff").exists(),
+        "refused before any output was written"
+    );
+
+    // Outputs into the capture folder may not replace its images.
+    std::fs::rename(capture.join("led_3.png"), capture.join("height.png")).unwrap();
+    edit_manifest(&capture, |m| m["ring"]["images"][3] = "height.png".into());
+    let result = microtexture(&[
+        "reconstruct",
+        path(&capture),
+        "--out",
+        path(&capture),
+        "--force",
+        "--quiet",
+    ]);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        !result.status.success() && stderr.contains("height.png: is an input"),
+        "{stderr}"
+    );
+    assert!(!capture.join("height.tiff").exists());
+    assert!(leftovers(&capture).is_empty(), "{:?}", leftovers(&capture));
+}
+
+/// A 2592×1944 (5 MP) ring capture of the twill, rendered once per test binary.
+fn five_megapixel_capture() -> &'static Path {
+    static CAPTURE: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
+    let (_, capture) = CAPTURE.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let capture = dir.path().join("five");
+        microtexture_ok(&[
+            "synth",
+            "--out",
+            path(&capture),
+            "--width",
+            "2592",
+            "--height",
+            "1944",
+        ]);
+        (dir, capture)
+    });
+    capture
+}
+
+#[test]
+fn a_second_run_into_the_same_folder_fails_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut first = Command::new(env!("CARGO_BIN_EXE_microtexture"))
+        .args([
+            "reconstruct",
+            path(five_megapixel_capture()),
+            "--out",
+            path(&out),
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while !out.join(".microtexture.lock").exists() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the first run never claimed its folder"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let start = std::time::Instant::now();
+    let second = microtexture(&[
+        "reconstruct",
+        path(&twill_sample()),
+        "--out",
+        path(&out),
+        "--force",
+        "--quiet",
+    ]);
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        !second.status.success()
+            && stderr.contains("another microtexture run is writing into this folder"),
+        "{stderr}"
+    );
+    assert!(start.elapsed().as_secs_f64() < 1.0);
+    assert!(first.wait().unwrap().success());
+    assert!(
+        out.join("report.json").exists() && leftovers(&out).is_empty(),
+        "{:?}",
+        leftovers(&out)
+    );
+}
+
+fn signal(child: &std::process::Child, name: &str) {
+    let kill = Command::new("kill")
+        .args([&format!("-{name}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+}
+
+#[test]
+fn sigterm_during_a_reconstruction_leaves_nothing_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_microtexture"))
+        .args([
+            "reconstruct",
+            path(five_megapixel_capture()),
+            "--out",
+            path(&out),
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while !out.join(".microtexture.lock").exists() {
+        assert!(std::time::Instant::now() < deadline);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    signal(&child, "TERM");
+    let status = child.wait_with_output().unwrap().status;
+    assert_eq!(status.code(), Some(130));
+    assert!(
+        !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
+        "left {:?}",
+        std::fs::read_dir(&out).map(|d| d.map(|e| e.unwrap().file_name()).collect::<Vec<_>>())
+    );
+}
+
+/// The bytes of each deterministic output in `dir` (report.json holds timings).
+fn output_set(dir: &Path) -> Vec<(String, Option<Vec<u8>>)> {
+    [
+        "height.tiff",
+        "normals.tiff",
+        "normals.png",
+        "albedo.png",
+        "height.png",
+        "confidence.tiff",
+        "mesh.stl",
+    ]
+    .iter()
+    .map(|name| (name.to_string(), std::fs::read(dir.join(name)).ok()))
+    .collect()
+}
+
+#[test]
+fn sigkill_at_any_instant_leaves_the_old_set_or_the_new_one_never_a_mix() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = five_megapixel_capture();
+    let args = |out: &Path, new: bool| -> Vec<String> {
+        let mut args: Vec<String> = [
+            "reconstruct",
+            path(capture),
+            "--out",
+            path(out),
+            "--force",
+            "--quiet",
+            "--mesh-step",
+            "2",
+        ]
+        .map(String::from)
+        .to_vec();
+        if new {
+            args.push("--remove-plane".into());
+        }
+        args
+    };
+    let run = |out: &Path, new: bool| {
+        let args = args(out, new);
+        microtexture_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    };
+    let (old_dir, new_dir) = (dir.path().join("old"), dir.path().join("new"));
+    let start = std::time::Instant::now();
+    run(&old_dir, false);
+    let full_run = start.elapsed();
+    run(&new_dir, true);
+    let (old, new) = (output_set(&old_dir), output_set(&new_dir));
+    assert_ne!(old, new);
+    let out = dir.path().join("out");
+    let (mut saw_old, mut saw_new) = (0, 0);
+    for step in 0..12 {
+        // From just after the start to just past the end of a run, commit included.
+        let delay = full_run.mul_f64(0.1 + 1.0 * step as f64 / 11.0);
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir(&out).unwrap();
+        for entry in std::fs::read_dir(&old_dir).unwrap() {
+            let entry = entry.unwrap();
+            std::fs::copy(entry.path(), out.join(entry.file_name())).unwrap();
+        }
+        let child = Command::new(env!("CARGO_BIN_EXE_microtexture"))
+            .args(args(&out, true))
+            .spawn()
+            .unwrap();
+        std::thread::sleep(delay);
+        signal(&child, "KILL");
+        child.wait_with_output().unwrap();
+        // A read through the library completes an interrupted commit.
+        microtexture::staging::recover(&out).unwrap();
+        let seen = output_set(&out);
+        assert!(
+            seen == old || seen == new,
+            "after {delay:?}: a mix of old and new outputs"
+        );
+        if seen == old {
+            saw_old += 1;
+        } else {
+            saw_new += 1;
+        }
+        // The next claim of the folder removes what the killed run staged.
+        drop(microtexture::staging::Staging::new(&out, &[], true).unwrap());
+        assert!(
+            leftovers(&out).is_empty(),
+            "after {delay:?}: {:?}",
+            leftovers(&out)
+        );
+    }
+    eprintln!("killed 12 times over {full_run:?}: {saw_old} × old set, {saw_new} × new set");
+    assert!(
+        saw_old > 0 && saw_new > 0,
+        "the kills missed one side: {saw_old} old, {saw_new} new"
+    );
+}
+
+#[test]
+fn calibrate_flat_refuses_clipped_or_non_uniform_targets_and_never_rewrites_unasked() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sample = twill_sample();
+    let profile = d.join("profile.json");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sample.join("capture.json")).unwrap())
+            .unwrap();
+    manifest["format"] = "microtexture-profile/1".into();
+    std::fs::write(&profile, manifest.to_string()).unwrap();
+    let before = std::fs::read(&profile).unwrap();
+    let flat = |white: &Path| {
+        failure_message(&[
+            "calibrate",
+            "flat",
+            path(white),
+            "--profile",
+            path(&profile),
+            "--in-place",
+        ])
+    };
+    let clipped = d.join("clipped");
+    microtexture_ok(&[
+        "synth",
+        "--surface",
+        "white-card",
+        "--ambient",
+        "0.8",
+        "--out",
+        path(&clipped),
+    ]);
+    let e = flat(&clipped);
+    assert!(
+        e.contains("clipped/led_0.png") && e.contains("saturated"),
+        "{e}"
+    );
+    // A patterned sample photographed instead of the card.
+    let pattern = d.join("pattern");
+    microtexture_ok(&["synth", "--surface", "jacquard", "--out", path(&pattern)]);
+    let e = flat(&pattern);
+    assert!(e.contains("not a uniform white target"), "{e}");
+    assert_eq!(
+        std::fs::read(&profile).unwrap(),
+        before,
+        "a refused fit changed the profile"
+    );
+    // Without --in-place or --out the profile is not touched.
+    let white = d.join("white");
+    microtexture_ok(&["synth", "--surface", "white-card", "--out", path(&white)]);
+    let refused = microtexture(&[
+        "calibrate",
+        "flat",
+        path(&white),
+        "--profile",
+        path(&profile),
+    ]);
+    let e = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success() && e.contains("--out"), "{e}");
+    assert_eq!(std::fs::read(&profile).unwrap(), before);
+}
+
+#[test]
+#[ignore = "needs ../shared (see README: Test data)"]
+fn eval_diligent_with_more_ring_lights_than_the_object_has_is_an_error() {
+    let shared = microtexture_e2e::shared_data().expect("../shared");
+    let ball = shared.join("data/diligent/ball");
+    let e = failure_message(&["eval-diligent", path(&ball), "--ring-lights", "200"]);
+    assert!(
+        e.contains("200 asked for, but") && e.contains("96 lights"),
+        "{e}"
     );
 }

@@ -50,8 +50,37 @@ fn library_dir() -> &'static Path {
             .expect("run cargo");
         assert!(status.success(), "cargo build -p microtexture-ffi failed");
         assert!(profile_dir.join("libmicrotexture.so").is_file());
+        // The library names itself by its SONAME, as an installed one is found; the link is what
+        // an installation (or a package) provides beside it.
+        let soname = profile_dir.join(soname());
+        if std::fs::symlink_metadata(&soname).is_err() {
+            std::os::unix::fs::symlink("libmicrotexture.so", &soname).unwrap();
+        }
         profile_dir.to_owned()
     })
+}
+
+/// The ELF SONAME the library carries (`ffi/build.rs`): the workspace's major version, or
+/// `0.<minor>` before 1.0.
+fn soname() -> String {
+    match env!("CARGO_PKG_VERSION_MAJOR") {
+        "0" => format!("libmicrotexture.so.0.{}", env!("CARGO_PKG_VERSION_MINOR")),
+        major => format!("libmicrotexture.so.{major}"),
+    }
+}
+
+#[test]
+fn the_shared_library_carries_its_soname() {
+    let dynamic = Command::new("readelf")
+        .arg("-d")
+        .arg(library_dir().join("libmicrotexture.so"))
+        .output()
+        .expect("readelf (binutils)");
+    let text = String::from_utf8_lossy(&dynamic.stdout);
+    assert!(
+        text.contains(&format!("Library soname: [{}]", soname())),
+        "{text}"
+    );
 }
 
 /// Compiles `tests/c/<name>.c` with warnings as errors into `dir`.

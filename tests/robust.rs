@@ -1,6 +1,6 @@
 //! Robust photometric stereo against independent truth: DiLiGenT's measured normals, the
-//! RobustPhotometricStereo bunny's rendered normals (both from `../shared/`, skipped with a
-//! message where absent), and synthetic ring captures with cast shadows and highlights.
+//! RobustPhotometricStereo bunny's rendered normals (both from `../shared/`: those tests are
+//! `#[ignore]`d, run by CI with `-- --ignored`), and synthetic ring captures with cast shadows and highlights.
 
 use std::path::PathBuf;
 
@@ -18,12 +18,11 @@ use microtexture::solve::Solver;
 use microtexture::Capture;
 use microtexture_e2e::{height_error_after_plane, mean_angular_error_deg, shared_data};
 
-fn diligent(object: &str) -> Option<PathBuf> {
-    let Some(shared) = shared_data() else {
-        eprintln!("skipped: ../shared/ is absent (DiLiGenT {object})");
-        return None;
-    };
-    Some(shared.join("data/diligent").join(object))
+fn diligent(object: &str) -> PathBuf {
+    shared_data()
+        .expect("../shared/ with DiLiGenT (see README: Test data)")
+        .join("data/diligent")
+        .join(object)
 }
 
 fn error_of(measurements: &[Measurement], lights: usize, solver: Solver) -> f64 {
@@ -35,8 +34,9 @@ fn error_of(measurements: &[Measurement], lights: usize, solver: Solver) -> f64 
 }
 
 #[test]
+#[ignore = "needs ../shared (see README: Test data)"]
 fn diligent_ball_least_squares_matches_the_published_error_and_robust_is_30_percent_better() {
-    let Some(dir) = diligent("ball") else { return };
+    let dir = diligent("ball");
     let measurements = evaluate(&load_diligent(&dir).unwrap(), 8, 1).unwrap();
     eprintln!("{measurements:#?}");
     let (ls, robust) = (
@@ -54,8 +54,9 @@ fn diligent_ball_least_squares_matches_the_published_error_and_robust_is_30_perc
 }
 
 #[test]
+#[ignore = "needs ../shared (see README: Test data)"]
 fn diligent_cat_least_squares_matches_the_published_error_and_robust_is_better() {
-    let Some(dir) = diligent("cat") else { return };
+    let dir = diligent("cat");
     let measurements = evaluate(&load_diligent(&dir).unwrap(), 8, 1).unwrap();
     eprintln!("{measurements:#?}");
     let (ls, robust) = (
@@ -71,12 +72,10 @@ fn diligent_cat_least_squares_matches_the_published_error_and_robust_is_better()
 
 /// The bunny variant `name` unpacked into a temporary folder (the tarballs stay in
 /// `../shared/`), with the folder holding lights, ground truth and mask.
-fn bunny(name: &str) -> Option<(tempfile::TempDir, PathBuf, PathBuf)> {
-    let Some(shared) = shared_data() else {
-        eprintln!("skipped: ../shared/ is absent (bunny {name})");
-        return None;
-    };
-    let data = shared.join("data/bunny");
+fn bunny(name: &str) -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let data = shared_data()
+        .expect("../shared/ with the bunny (see README: Test data)")
+        .join("data/bunny");
     let unpacked = tempfile::tempdir().unwrap();
     let status = std::process::Command::new("tar")
         .arg("-xzf")
@@ -84,40 +83,38 @@ fn bunny(name: &str) -> Option<(tempfile::TempDir, PathBuf, PathBuf)> {
         .arg("-C")
         .arg(unpacked.path())
         .status();
-    if !status.is_ok_and(|s| s.success()) {
-        eprintln!("skipped: cannot unpack {name}.tar.gz with tar");
-        return None;
-    }
+    assert!(
+        status.is_ok_and(|s| s.success()),
+        "cannot unpack {name}.tar.gz with tar"
+    );
     let images = unpacked.path().join(name);
-    Some((unpacked, images, data))
+    (unpacked, images, data)
 }
 
-fn bunny_errors(name: &str) -> Option<(f64, f64)> {
-    let (_unpacked, images, data) = bunny(name)?;
+fn bunny_errors(name: &str) -> (f64, f64) {
+    let (_unpacked, images, data) = bunny(name);
     let measurements = evaluate(&load_bunny(&images, &data).unwrap(), 0, 1).unwrap();
     eprintln!("{measurements:#?}");
     let lights = measurements[0].lights;
-    Some((
+    (
         error_of(&measurements, lights, Solver::LeastSquares),
         error_of(&measurements, lights, Solver::Robust),
-    ))
+    )
 }
 
 #[test]
+#[ignore = "needs ../shared (see README: Test data)"]
 fn bunny_with_cast_shadows_robust_reaches_3_5_degrees() {
-    let Some((ls, robust)) = bunny_errors("bunny_lambert") else {
-        return;
-    };
+    let (ls, robust) = bunny_errors("bunny_lambert");
     // The RobustPhotometricStereo repository's own least squares gives 4.16° here.
     assert!((ls - 4.16).abs() < 0.3, "least squares {ls:.3}°");
     assert!(robust <= 3.5 && robust < ls, "robust {robust:.3}°");
 }
 
 #[test]
+#[ignore = "needs ../shared (see README: Test data)"]
 fn bunny_with_highlights_robust_reaches_4_degrees() {
-    let Some((ls, robust)) = bunny_errors("bunny_specular") else {
-        return;
-    };
+    let (ls, robust) = bunny_errors("bunny_specular");
     // Least squares: 18.47° with that repository's solver.
     assert!((ls - 18.47).abs() < 0.5, "least squares {ls:.3}°");
     assert!(robust <= 4.0, "robust {robust:.3}°");
@@ -227,8 +224,9 @@ fn distant_six_lights_of_a_glossy_twill_robust_beats_least_squares() {
 }
 
 #[test]
+#[ignore = "needs ../shared (see README: Test data)"]
 fn diligent_frame_is_ours_normals_point_out_of_the_contour_and_images_are_lit_from_their_light() {
-    let Some(dir) = diligent("ball") else { return };
+    let dir = diligent("ball");
     let object = load_diligent(&dir).unwrap();
     let (w, h) = (object.mask.width(), object.mask.height());
     let inside = |col: usize, row: usize| *object.mask.get(col, row);
@@ -282,12 +280,11 @@ fn diligent_frame_is_ours_normals_point_out_of_the_contour_and_images_are_lit_fr
 }
 
 #[test]
+#[ignore = "needs ../shared and python3 with scipy (see README: Test data)"]
 fn mat_reader_agrees_with_scipy_on_diligent_ground_truth() {
-    let Some(dir) = diligent("cat") else { return };
-    let Some(python) = microtexture_e2e::python_with_scipy() else {
-        eprintln!("skipped: python3 with scipy is absent");
-        return;
-    };
+    let dir = diligent("cat");
+    let python = microtexture_e2e::python_with_scipy()
+        .expect("python3 with scipy (pip install numpy scipy)");
     let path = dir.join("Normal_gt.mat");
     let ours = microtexture::reference::matfile::read_array(
         &path,

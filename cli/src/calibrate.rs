@@ -10,7 +10,7 @@ use microtexture::heightfield::check_pixel_size_mm;
 use microtexture::staging::{refuse_existing, write_json};
 use microtexture::{Encoding, Manifest};
 
-use crate::ui::CliResult;
+use crate::ui::{printable, CliResult};
 
 #[derive(Subcommand)]
 pub enum CalibrateCommand {
@@ -90,9 +90,16 @@ pub struct FlatArgs {
     /// Total degree of the per-LED polynomial gain (0–8).
     #[arg(long, default_value_t = 5)]
     degree: usize,
-    /// Where to write the profile with its flat field (default: update --profile in place).
-    #[arg(long)]
+    /// Where to write the profile with its flat field.
+    #[arg(
+        long,
+        required_unless_present = "in_place",
+        conflicts_with = "in_place"
+    )]
     out: Option<PathBuf>,
+    /// Write the flat field into --profile itself instead of --out.
+    #[arg(long)]
+    in_place: bool,
     /// Replace an existing --out file.
     #[arg(long)]
     force: bool,
@@ -198,17 +205,26 @@ fn run_ring(args: RingArgs) -> CliResult {
 
 fn run_flat(args: FlatArgs) -> CliResult {
     let out = args.out.clone().unwrap_or_else(|| args.profile.clone());
-    if args.out.is_some() {
+    if !args.in_place {
         refuse_existing(&out, args.force)?;
     }
     let (profile, warnings) = Manifest::read_profile(&args.profile)?;
     for warning in warnings {
-        eprintln!("warning: {warning}");
+        eprintln!("warning: {}", printable(&warning));
     }
-    let profile = calibrate::profile_with_flat_field(&profile, &args.white_dir, args.degree)?;
+    let (profile, residual_percent) =
+        calibrate::profile_with_flat_field(&profile, &args.white_dir, args.degree)?;
     let field = profile.flat_field.as_ref().expect("fitted");
-    for (image, coefficients) in profile.images.iter().zip(&field.coefficients) {
-        eprintln!("{image}: mean gain {:.3}", coefficients[0]);
+    for ((image, coefficients), residual) in profile
+        .images
+        .iter()
+        .zip(&field.coefficients)
+        .zip(&residual_percent)
+    {
+        eprintln!(
+            "{image}: mean gain {:.3}, fit residual {residual:.2} % RMS",
+            coefficients[0]
+        );
     }
     write_profile(&out, &profile)?;
     eprintln!(

@@ -4,14 +4,15 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use microtexture::export::{reconstruct_into, ExportOptions};
+use microtexture::capture::{ReadLimits, DEFAULT_DECODE_BUDGET_BYTES};
+use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions};
 use microtexture::integrate::Integration;
 use microtexture::maps::NormalConvention;
 use microtexture::mesh::MeshOptions;
 use microtexture::solve::Solver;
 use microtexture::{Capture, Encoding, ReconstructOptions, Timings};
 
-use crate::ui::{progress_bar, CliResult};
+use crate::ui::{printable, progress_bar, remove_staging_on_interrupt, CliResult};
 
 #[derive(Args)]
 pub struct ReconstructArgs {
@@ -42,6 +43,9 @@ pub struct ReconstructArgs {
     /// Override the capture's `encoding` (`srgb` or `linear`).
     #[arg(long)]
     encoding: Option<Encoding>,
+    /// Most MiB the capture's images may decode to together (refused before decoding).
+    #[arg(long, default_value_t = DEFAULT_DECODE_BUDGET_BYTES >> 20, value_parser = clap::value_parser!(u64).range(1..))]
+    max_decode_mib: u64,
     /// Replace existing outputs.
     #[arg(long)]
     force: bool,
@@ -51,24 +55,7 @@ pub struct ReconstructArgs {
 }
 
 pub fn run(args: ReconstructArgs) -> CliResult {
-    let bar = progress_bar(args.quiet);
-    let mut decode = Timings::default();
-    bar.set_message("decode");
-    let mut capture = decode.time("decode", || match &args.profile {
-        Some(profile) => Capture::open_with_profile(&args.capture, profile),
-        None => Capture::open(&args.capture),
-    })?;
-    if let Some(encoding) = args.encoding {
-        capture.set_encoding(encoding);
-    }
-    for warning in capture.warnings() {
-        bar.suspend(|| eprintln!("warning: {warning}"));
-    }
-    let options = ReconstructOptions {
-        solver: args.solver,
-        integration: args.integration,
-        remove_plane: args.remove_plane,
-    };
+    remove_staging_on_interrupt()?;
     let export = ExportOptions {
         normal_convention: args.normal_convention,
         mesh: MeshOptions {
@@ -77,19 +64,33 @@ pub fn run(args: ReconstructArgs) -> CliResult {
         },
         replace: args.force,
     };
+    let claim = claim_outputs(&args.out, &export)?;
+    let bar = progress_bar(args.quiet);
+    let mut decode = Timings::default();
+    bar.set_message("decode");
+    let limits = ReadLimits {
+        max_decoded_bytes: args.max_decode_mib << 20,
+    };
+    let mut capture = decode.time("decode", || {
+        Capture::open_limited(&args.capture, args.profile.as_deref(), &limits)
+    })?;
+    if let Some(encoding) = args.encoding {
+        capture.set_encoding(encoding);
+    }
+    for warning in capture.warnings() {
+        bar.suspend(|| eprintln!("warning: {}", printable(warning)));
+    }
+    let options = ReconstructOptions {
+        solver: args.solver,
+        integration: args.integration,
+        remove_plane: args.remove_plane,
+    };
     let mut progress = |fraction: f64, stage: &str| {
         bar.set_position((10.0 + fraction * 60.0) as u64);
         bar.set_message(stage.to_string());
         true
     };
-    let (_, report) = reconstruct_into(
-        &args.out,
-        &capture,
-        &options,
-        &export,
-        &decode,
-        &mut progress,
-    )?;
+    let (_, report) = reconstruct_into(claim, &capture, &options, &export, &decode, &mut progress)?;
     bar.finish_and_clear();
     if !args.quiet {
         eprintln!(

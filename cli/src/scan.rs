@@ -6,14 +6,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use clap::Args;
-use microtexture::export::{reconstruct_into, ExportOptions};
+use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions};
 use microtexture::scan::{scan_devices, Devices, ScanSettings};
 use microtexture::sim::camera::CameraFault;
 use microtexture::sim::ring::RingFault;
 use microtexture::sim::Surface;
 use microtexture::{Manifest, ReconstructOptions, Timings};
 
-use crate::ui::{parse_size, progress_bar, CliResult};
+use crate::ui::{parse_size, printable, progress_bar, CliResult};
 
 #[derive(Args)]
 pub struct ScanArgs {
@@ -65,7 +65,7 @@ pub struct ScanArgs {
 pub fn run(args: ScanArgs) -> CliResult {
     let (profile, warnings) = Manifest::read_profile(&args.profile)?;
     for warning in warnings {
-        eprintln!("warning: {warning}");
+        eprintln!("warning: {}", printable(&warning));
     }
     let cancelled = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&cancelled);
@@ -73,11 +73,21 @@ pub fn run(args: ScanArgs) -> CliResult {
     // one quits at once (the ring's watchdog then switches off).
     ctrlc::set_handler(move || {
         if flag.swap(true, Ordering::SeqCst) {
+            microtexture::staging::abandon_active();
             std::process::exit(130);
         }
     })
     .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
 
+    // The reconstruction's folder is claimed before the first LED lights.
+    let export = ExportOptions {
+        replace: args.force,
+        ..ExportOptions::default()
+    };
+    let reconstruct_claim = match &args.reconstruct {
+        Some(out) => Some((out, claim_outputs(out, &export)?)),
+        None => None,
+    };
     let devices = match args.simulate {
         Some(surface) => Devices::Simulated {
             surface,
@@ -109,7 +119,7 @@ pub fn run(args: ScanArgs) -> CliResult {
     bar.finish_and_clear();
     let done = result?;
     for warning in &done.warnings {
-        eprintln!("warning: {warning}");
+        eprintln!("warning: {}", printable(warning));
     }
     if !args.quiet {
         eprintln!(
@@ -121,13 +131,9 @@ pub fn run(args: ScanArgs) -> CliResult {
             done.timings.total()
         );
     }
-    if let Some(out) = &args.reconstruct {
-        let export = ExportOptions {
-            replace: args.force,
-            ..ExportOptions::default()
-        };
+    if let Some((out, claim)) = reconstruct_claim {
         let (_, report) = reconstruct_into(
-            out,
+            claim,
             &done.capture,
             &ReconstructOptions::default(),
             &export,

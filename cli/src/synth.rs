@@ -8,7 +8,7 @@ use microtexture::maps::BitDepth;
 use microtexture::sim;
 use microtexture::{Encoding, LightModel};
 
-use crate::ui::{parse_point_mm, CliResult};
+use crate::ui::{parse_point_mm, remove_staging_on_interrupt, CliResult};
 
 #[derive(Args)]
 pub struct SynthArgs {
@@ -93,6 +93,7 @@ pub struct SynthArgs {
 }
 
 pub fn run(args: SynthArgs) -> CliResult {
+    remove_staging_on_interrupt()?;
     let ring = Ring {
         count: args.count,
         radius_mm: args.ring_radius_mm,

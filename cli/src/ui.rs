@@ -38,12 +38,53 @@ pub fn parse_point_mm(s: &str) -> Result<[f64; 2], String> {
         .ok_or_else(|| format!("`{s}`: expected two numbers x,y in mm"))
 }
 
-/// Prints `error` and its chain of causes on stderr.
-pub fn print_error(error: &dyn std::error::Error) {
-    eprintln!("error: {error}");
+/// Prints `error` and its chain of causes on stderr, with what the user can do on the command
+/// line (the library's messages carry no command-line wording).
+pub fn print_error(error: &(dyn std::error::Error + 'static)) {
+    let mut shown = error.to_string();
+    eprintln!("error: {}", printable(&shown));
     let mut source = error.source();
     while let Some(cause) = source {
-        eprintln!("  caused by: {cause}");
+        // The library's messages already include their cause (e.g. the OS error of an I/O one).
+        let text = cause.to_string();
+        if !shown.contains(&text) {
+            eprintln!("  caused by: {}", printable(&text));
+            shown = text;
+        }
         source = cause.source();
     }
+    match error.downcast_ref() {
+        Some(microtexture::Error::OutputExists { .. }) => {
+            eprintln!("  (pass --force to replace it)")
+        }
+        Some(microtexture::Error::Budget { .. }) => {
+            eprintln!("  (raise the budget with --max-decode-mib if the capture is what you meant)")
+        }
+        _ => {}
+    }
+}
+
+/// `text` with control characters escaped (`\u{1b}`), so file names from a manifest cannot
+/// drive the terminal.
+pub fn printable(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// On SIGINT or SIGTERM: removes the staging folders of the run, then exits with 130, so an
+/// interrupted command leaves no partial output.
+pub fn remove_staging_on_interrupt() -> CliResult {
+    ctrlc::set_handler(|| {
+        microtexture::staging::abandon_active();
+        std::process::exit(130);
+    })
+    .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
+    Ok(())
 }

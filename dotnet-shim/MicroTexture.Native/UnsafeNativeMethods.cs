@@ -21,6 +21,8 @@ namespace MicroTexture.Native
         Io = 2005,
         Cancelled = 2006,
         Device = 2007,
+        Busy = 2008,
+        Budget = 2009,
         Other = 2099,
     }
 

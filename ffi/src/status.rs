@@ -40,6 +40,11 @@ pub enum mt_status {
     Cancelled = 2006,
     /// A device (the LED ring or the camera) failed, answered wrongly or not at all.
     Device = 2007,
+    /// Another run is writing into the output folder (it is claimed for the whole run).
+    Busy = 2008,
+    /// Reading the input would take more than its budget (e.g. images that decode to more
+    /// than the decode budget).
+    Budget = 2009,
     /// Another failure of the library.
     Other = 2099,
 }
@@ -71,7 +76,9 @@ impl From<Error> for Failure {
             Error::Image { .. } => mt_status::Image,
             Error::DegenerateLights(_) => mt_status::DegenerateLights,
             Error::Parameter { .. } => mt_status::Parameter,
-            Error::OutputExists { .. } => mt_status::OutputExists,
+            Error::OutputExists { .. } | Error::Output { .. } => mt_status::OutputExists,
+            Error::Busy { .. } => mt_status::Busy,
+            Error::Budget { .. } => mt_status::Budget,
             Error::Io { .. } => mt_status::Io,
             Error::Cancelled => mt_status::Cancelled,
             Error::Device { .. } => mt_status::Device,
@@ -88,8 +95,10 @@ thread_local! {
     static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
 }
 
+/// Records `message` for this thread. During thread teardown (a call from a thread-local
+/// destructor) the slot may be gone: the message is then dropped rather than panicking.
 fn set_last_error(message: String) {
-    LAST_ERROR.with(|e| *e.borrow_mut() = message);
+    let _ = LAST_ERROR.try_with(|e| *e.borrow_mut() = message);
 }
 
 /// Runs `f`, catching any panic; `fallback` is returned after a panic. The last error is
@@ -130,7 +139,7 @@ fn panic_message(payload: &(dyn Any + Send)) -> &str {
 #[unsafe(no_mangle)]
 pub extern "C" fn mt_last_error_length() -> usize {
     // Not through `guard`: reading the message must not clear it.
-    LAST_ERROR.with(|e| e.borrow().len() + 1)
+    LAST_ERROR.try_with(|e| e.borrow().len() + 1).unwrap_or(1)
 }
 
 /// Copies the message of the last failed call on this thread into `buffer` as a NUL-terminated
@@ -139,21 +148,21 @@ pub extern "C" fn mt_last_error_length() -> usize {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_last_error(buffer: *mut c_char, buffer_len: usize) -> mt_status {
     catch_unwind(|| {
-        LAST_ERROR.with(|e| {
-            let message = e.borrow();
-            if buffer.is_null() {
-                return mt_status::NullArgument;
-            }
-            if buffer_len < message.len() + 1 {
-                return mt_status::BufferTooSmall;
-            }
-            // SAFETY: the caller gives `buffer_len` writable bytes, checked above to be enough.
-            unsafe {
-                std::ptr::copy_nonoverlapping(message.as_ptr(), buffer.cast(), message.len());
-                *buffer.add(message.len()) = 0;
-            }
-            mt_status::Ok
-        })
+        let message = LAST_ERROR
+            .try_with(|e| e.borrow().clone())
+            .unwrap_or_default();
+        if buffer.is_null() {
+            return mt_status::NullArgument;
+        }
+        if buffer_len < message.len() + 1 {
+            return mt_status::BufferTooSmall;
+        }
+        // SAFETY: the caller gives `buffer_len` writable bytes, checked above to be enough.
+        unsafe {
+            std::ptr::copy_nonoverlapping(message.as_ptr(), buffer.cast(), message.len());
+            *buffer.add(message.len()) = 0;
+        }
+        mt_status::Ok
     })
     .unwrap_or(mt_status::Panic)
 }
@@ -192,6 +201,31 @@ mod tests {
         assert_eq!(last_error(), "bad");
         assert_eq!(boundary(|| Ok(())), mt_status::Ok);
         assert_eq!(mt_last_error_length(), 1);
+    }
+
+    #[test]
+    fn calls_from_a_thread_local_destructor_do_not_panic() {
+        struct CallsOnTeardown;
+        impl Drop for CallsOnTeardown {
+            fn drop(&mut self) {
+                // LAST_ERROR may already be destroyed when this runs.
+                assert_eq!(
+                    boundary(|| Err(Failure::invalid("late"))),
+                    mt_status::InvalidArgument
+                );
+                let _ = mt_last_error_length();
+            }
+        }
+        thread_local! {
+            static LATE: std::cell::RefCell<Option<CallsOnTeardown>> = const { std::cell::RefCell::new(None) };
+        }
+        std::thread::spawn(|| {
+            // Initialised after LAST_ERROR's first use, so destroyed first or after: either way.
+            set_last_error("early".into());
+            LATE.with(|l| *l.borrow_mut() = Some(CallsOnTeardown));
+        })
+        .join()
+        .expect("no panic in thread teardown");
     }
 
     #[test]

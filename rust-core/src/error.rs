@@ -44,9 +44,35 @@ pub enum Error {
         message: String,
     },
     /// An output already exists and replacing it was not allowed.
-    #[error("{}: already exists (pass --force to replace it)", path.display())]
+    #[error("{}: already exists", path.display())]
     OutputExists {
         /// The existing output.
+        path: PathBuf,
+    },
+    /// An existing entry cannot be replaced by an output (a directory where a file goes, an
+    /// input of the run), or an output folder is in a state this program did not leave.
+    #[error("{}: {message}", path.display())]
+    Output {
+        /// The entry.
+        path: PathBuf,
+        /// Why it is not replaced.
+        message: String,
+    },
+    /// Reading an input would take more than its budget (see
+    /// [`crate::capture::ReadLimits`]).
+    #[error("{}: its images would decode to {} MiB, more than the decode budget of {} MiB", path.display(), needed_bytes.div_ceil(1 << 20), budget_bytes >> 20)]
+    Budget {
+        /// The capture folder.
+        path: PathBuf,
+        /// What decoding would take, bytes.
+        needed_bytes: u64,
+        /// The budget, bytes.
+        budget_bytes: u64,
+    },
+    /// Another run is writing into the output folder.
+    #[error("{}: another microtexture run is writing into this folder; wait for it or choose another", path.display())]
+    Busy {
+        /// The output folder.
         path: PathBuf,
     },
     /// A file-system operation failed.

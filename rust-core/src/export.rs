@@ -10,7 +10,7 @@
 //! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]), `mesh.obj` +
 //! `mesh.mtl`, `mesh.ply`, `mesh.stl`, `preview.png`, `report.json`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde_json::{json, Map, Value};
@@ -95,23 +95,50 @@ pub fn write_reconstruction(
     )
 }
 
-/// Reconstructs `capture` and writes every output into `dir`: what `microtexture reconstruct`,
-/// a scan's `--reconstruct` and the C ABI do. `prior` holds the times of earlier stages (e.g.
+/// An output folder claimed for a reconstruction's outputs ([`claim_outputs`]): no other run
+/// writes into it until it is committed or dropped.
+#[derive(Debug)]
+pub struct OutputClaim(Staging);
+
+/// Claims `dir` for every output of a reconstruction before any work is done: fails at once if
+/// another run writes there, or (unless `export.replace`) if an output exists.
+pub fn claim_outputs(dir: &Path, export: &ExportOptions) -> Result<OutputClaim> {
+    Staging::new(dir, OUTPUT_FILES, export.replace).map(OutputClaim)
+}
+
+/// Reconstructs `capture` and writes every output into the claimed folder: what `microtexture
+/// reconstruct`, a scan's `--reconstruct` and the C ABI do. Outputs that would replace one of
+/// the capture's own files are refused. `prior` holds the times of earlier stages (e.g.
 /// decoding); `progress` hears the reconstruction's stages and then `"write"`, and may cancel
 /// before writing.
 pub fn reconstruct_into(
-    dir: &Path,
+    claim: OutputClaim,
     capture: &Capture,
     options: &ReconstructOptions,
     export: &ExportOptions,
     prior: &Timings,
     progress: &mut dyn Progress,
 ) -> Result<(Reconstruction, Report)> {
+    let OutputClaim(staging) = claim;
+    staging.refuse_inputs(
+        OUTPUT_FILES,
+        capture.input_files().iter().map(PathBuf::as_path),
+    )?;
     let reconstruction = reconstruct(capture, options, progress)?;
     if !progress.report(1.0, "write") {
         return Err(Error::Cancelled);
     }
-    let report = write_reconstruction(dir, &reconstruction, prior, export)?;
+    let mut timings = prior.clone();
+    timings
+        .stages
+        .extend(reconstruction.timings.stages.iter().copied());
+    let report = write_staged(
+        staging,
+        &reconstruction.texture,
+        Some(&reconstruction.diagnostics),
+        timings,
+        export,
+    )?;
     Ok((reconstruction, report))
 }
 
@@ -130,17 +157,28 @@ fn write(
     dir: &Path,
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
-    mut timings: Timings,
+    timings: Timings,
     options: &ExportOptions,
 ) -> Result<Report> {
-    let mesh_options = &options.mesh;
-    let start = Instant::now();
     let files: Vec<&str> = OUTPUT_FILES
         .iter()
         .copied()
         .filter(|f| diagnostics.is_some() || !DIAGNOSTIC_FILES.contains(f))
         .collect();
     let staging = Staging::new(dir, &files, options.replace)?;
+    write_staged(staging, texture, diagnostics, timings, options)
+}
+
+/// Writes the outputs into a claimed `staging` and commits them.
+fn write_staged(
+    staging: Staging,
+    texture: &Texture,
+    diagnostics: Option<&Diagnostics>,
+    mut timings: Timings,
+    options: &ExportOptions,
+) -> Result<Report> {
+    let mesh_options = &options.mesh;
+    let start = Instant::now();
     let (height, normals, albedo) = (texture.height_field(), texture.normals(), texture.albedo());
     let mesh = Mesh::from_height_field(height, Some(albedo), mesh_options)?;
     let material = ObjMaterial {

@@ -1,12 +1,30 @@
-//! All-or-nothing file output (named for the staging folder it builds): every file is written under a temporary name in its final folder
-//! and renamed into place when complete, so a failure never leaves a half-written file; a set of
-//! outputs is staged in a hidden folder and moved in only when every file succeeded, replaced
-//! outputs are kept aside until the whole set is in place and restored if a move fails.
+//! All-or-nothing output (named for the staging folder it builds).
+//!
+//! Every file is written under a temporary name in its final folder and renamed into place when
+//! complete, so no reader sees a half-written file. A set of outputs ([`Staging`]) goes further:
+//! - **One writer per folder.** The destination is claimed before any work by an advisory lock on
+//!   `.microtexture.lock` in it (`flock`/`LockFileEx`), held until the set is committed or
+//!   abandoned; a second run into the same folder fails at once ([`Error::Busy`]).
+//! - **Staged.** Outputs are written into a hidden folder `.staging-<pid>-<random>` inside the
+//!   destination; dropped without commit (an error, a cancellation, or a signal through
+//!   [`abandon_active`]) it is removed. Staging folders left by killed runs are removed by the
+//!   next run that claims the folder.
+//! - **Crash-consistent commit.** Before moving anything, the commit writes a journal
+//!   (`.microtexture-journal`: the staging folder and the names it holds). It then moves each old
+//!   output aside and the new one in, and removes the journal last. A run killed at any instant
+//!   leaves either no journal (the old set intact, or the new one complete) or a journal with the
+//!   complete new set still staged; [`recover`] — run by the next claim of the folder and before
+//!   a library read of it — rolls such a commit forward. So a reader finds the complete old set or
+//!   the complete new one, never a mix.
+//! - **Replacing only what is ours.** Existing outputs are replaced only when asked for, and then
+//!   only a regular file by a file and a folder of regular files by a folder: a user's directory
+//!   named like an output file is refused, never removed.
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
 use crate::error::{Error, Result};
 
@@ -57,118 +75,361 @@ fn temporary_sibling(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", unique_suffix()))
 }
 
-/// Process id plus a process-wide counter: unique among concurrent writers of this process and
-/// of others, and never reused within a process's life.
+/// Process id, a process-wide counter and 64 random bits (the standard library's per-process
+/// random hash keys, mixed with the clock): unique among concurrent writers, and not predictable
+/// or reusable after the process id is, so a leftover never blocks a later run.
 fn unique_suffix() -> String {
+    use std::hash::{BuildHasher, Hasher};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
-    format!(
-        "{}-{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    )
+    let count = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let mut hasher = std::collections::hash_map::RandomState::new().build_hasher();
+    hasher.write_u64(count);
+    hasher.write_u128(
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |t| t.as_nanos()),
+    );
+    format!("{}-{count}-{:016x}", std::process::id(), hasher.finish())
+}
+
+/// The lock file claiming a destination folder for one run.
+pub const LOCK_FILE: &str = ".microtexture.lock";
+/// The journal of a commit in progress.
+pub const JOURNAL_FILE: &str = ".microtexture-journal";
+/// Prefix of staging folders.
+const STAGING_PREFIX: &str = ".staging-";
+/// Sub-folder of the staging folder holding the outputs a commit replaces.
+const REPLACED: &str = ".replaced";
+
+/// Staging folders of this process not yet committed or dropped, for [`abandon_active`]; held
+/// while a commit moves files, so a signal handler never removes a folder mid-commit.
+static ACTIVE: Mutex<Vec<Claimed>> = Mutex::new(Vec::new());
+
+/// What an uncommitted [`Staging`] has put into its destination.
+#[derive(Debug)]
+struct Claimed {
+    folder: PathBuf,
+    destination: PathBuf,
+    created_destination: bool,
+}
+
+impl Claimed {
+    /// Removes the staging folder, the lock file and the destination if the run created it.
+    fn remove(&self) {
+        let _ = fs::remove_dir_all(&self.folder);
+        let _ = fs::remove_file(self.destination.join(LOCK_FILE));
+        if self.created_destination {
+            let _ = fs::remove_dir(&self.destination);
+        }
+    }
+}
+
+fn active() -> std::sync::MutexGuard<'static, Vec<Claimed>> {
+    ACTIVE
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Removes what every uncommitted [`Staging`] of this process has written (its staging folder,
+/// its lock file, the destination it created), waiting for a commit in progress to finish: what
+/// a SIGINT/SIGTERM handler calls before exiting, so an interrupted run leaves nothing behind.
+/// The process must exit right after.
+pub fn abandon_active() {
+    for claimed in active().drain(..) {
+        claimed.remove();
+    }
 }
 
 /// A set of output files staged in a hidden folder inside the destination and moved into the
-/// destination together by [`Staging::commit`]. Dropped without commit, it removes what it wrote
-/// (and the destination folder, if it created it and it is empty).
+/// destination together by [`Staging::commit`] (see the module doc). Dropped without commit, it
+/// removes what it wrote (and the destination folder, if it created it and it is empty).
 #[derive(Debug)]
 pub struct Staging {
     destination: PathBuf,
     folder: PathBuf,
     created_destination: bool,
     committed: bool,
+    /// The claim on the destination; released when dropped.
+    lock: Option<File>,
+}
+
+/// Whether an output named `name` is a folder (declared with a trailing `/`).
+fn is_folder_output(name: &str) -> bool {
+    name.ends_with('/')
 }
 
 impl Staging {
-    /// Prepares to write `names` into `destination`. Unless `replace`, fails before anything is
-    /// written if one of them exists already.
+    /// Claims `destination` and prepares to write `names` into it (a name ending in `/` is a
+    /// folder of files). Before anything is written it fails if another run holds the folder,
+    /// and, unless `replace`, if one of the outputs exists; with `replace`, if an existing entry
+    /// is not one this set may replace (a directory where a file goes, or a folder holding more
+    /// than regular files).
     pub fn new(destination: &Path, names: &[&str], replace: bool) -> Result<Staging> {
-        if !replace {
-            if let Some(existing) = names
-                .iter()
-                .map(|n| destination.join(n))
-                .find(|p| p.exists())
-            {
-                return Err(Error::OutputExists { path: existing });
-            }
-        }
         let created_destination = !destination.exists();
         fs::create_dir_all(destination).map_err(|e| Error::io(destination, e))?;
-        let folder = destination.join(format!(".staging-{}", unique_suffix()));
-        fs::create_dir(&folder).map_err(|e| Error::io(&folder, e))?;
-        Ok(Staging {
+        let mut staging = Staging {
             destination: destination.to_owned(),
-            folder,
+            folder: PathBuf::new(),
             created_destination,
             committed: false,
-        })
+            lock: None,
+        };
+        staging.lock = Some(claim(destination)?);
+        roll_forward(destination)?;
+        remove_stale_staging(destination);
+        for name in names {
+            let target = destination.join(name.trim_end_matches('/'));
+            let Ok(existing) = fs::symlink_metadata(&target) else {
+                continue;
+            };
+            if !replace {
+                return Err(Error::OutputExists { path: target });
+            }
+            replaceable(&target, &existing, is_folder_output(name))?;
+        }
+        let folder = destination.join(format!("{STAGING_PREFIX}{}", unique_suffix()));
+        fs::create_dir(&folder).map_err(|e| Error::io(&folder, e))?;
+        active().push(Claimed {
+            folder: folder.clone(),
+            destination: destination.to_owned(),
+            created_destination,
+        });
+        staging.folder = folder;
+        Ok(staging)
     }
 
     /// Where to write output `name` before commit.
     pub fn path(&self, name: &str) -> PathBuf {
-        self.folder.join(name)
+        self.folder.join(name.trim_end_matches('/'))
     }
 
-    /// Moves every staged entry (file or folder) into the destination. An entry it replaces is
-    /// first moved aside; if any move fails, every entry moved so far is taken back and the
-    /// replaced ones are restored, so the destination holds either all new or all old outputs.
-    pub fn commit(mut self) -> Result<()> {
-        let replaced = self.folder.join(REPLACED);
-        fs::create_dir(&replaced).map_err(|e| Error::io(&replaced, e))?;
-        let mut names = Vec::new();
-        for entry in fs::read_dir(&self.folder).map_err(|e| Error::io(&self.folder, e))? {
-            let name = entry.map_err(|e| Error::io(&self.folder, e))?.file_name();
-            if name != REPLACED {
-                names.push(name);
-            }
-        }
-        let mut moved: Vec<(std::ffi::OsString, bool)> = Vec::new();
+    /// Refuses outputs that would replace one of `inputs` (e.g. a capture's images when the
+    /// output folder is the capture folder).
+    pub fn refuse_inputs<'a>(
+        &self,
+        names: &[&str],
+        inputs: impl IntoIterator<Item = &'a Path>,
+    ) -> Result<()> {
+        let inputs: Vec<PathBuf> = inputs
+            .into_iter()
+            .filter_map(|p| fs::canonicalize(p).ok())
+            .collect();
         for name in names {
-            let target = self.destination.join(&name);
-            let existed = fs::symlink_metadata(&target).is_ok();
-            let result = (|| {
-                if existed {
-                    fs::rename(&target, replaced.join(&name))?;
+            let target = self.destination.join(name.trim_end_matches('/'));
+            if let Ok(canonical) = fs::canonicalize(&target) {
+                if inputs
+                    .iter()
+                    .any(|input| canonical == *input || input.starts_with(&canonical))
+                {
+                    return Err(Error::Output {
+                        path: target,
+                        message: "is an input of this run; write the outputs into another folder"
+                            .into(),
+                    });
                 }
-                fs::rename(self.folder.join(&name), &target).inspect_err(|_| {
-                    if existed {
-                        let _ = fs::rename(replaced.join(&name), &target);
-                    }
-                })
-            })();
-            if let Err(e) = result {
-                self.roll_back(&moved, &replaced);
-                return Err(Error::io(target, e));
             }
-            moved.push((name, existed));
         }
-        self.committed = true;
-        let _ = fs::remove_dir_all(&self.folder);
         Ok(())
     }
 
-    /// Undoes the moves of a failed commit (best effort: the failure is already being reported).
-    fn roll_back(&self, moved: &[(std::ffi::OsString, bool)], replaced: &Path) {
-        for (name, existed) in moved.iter().rev() {
-            let target = self.destination.join(name);
-            let _ = fs::rename(&target, self.folder.join(name));
-            if *existed {
-                let _ = fs::rename(replaced.join(name), &target);
+    /// Moves every staged entry into the destination, crash-consistently (see the module doc):
+    /// journal, then per entry the old one aside and the new one in, then the journal removed.
+    pub fn commit(mut self) -> Result<()> {
+        let mut names = Vec::new();
+        for entry in fs::read_dir(&self.folder).map_err(|e| Error::io(&self.folder, e))? {
+            let name = entry.map_err(|e| Error::io(&self.folder, e))?.file_name();
+            names.push(name.to_string_lossy().into_owned());
+        }
+        let folder_name = self
+            .folder
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let journal = std::iter::once(folder_name)
+            .chain(names.iter().cloned())
+            .collect::<Vec<_>>()
+            .join("\n");
+        let mut active = active();
+        write_bytes(&self.destination.join(JOURNAL_FILE), journal.as_bytes())?;
+        complete_commit(&self.destination, &self.folder, &names)?;
+        active.retain(|c| c.folder != self.folder);
+        self.committed = true;
+        Ok(())
+    }
+}
+
+/// Takes the advisory lock on `destination`'s lock file, or reports who holds it.
+fn claim(destination: &Path) -> Result<File> {
+    let path = destination.join(LOCK_FILE);
+    let file = fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    match file.try_lock() {
+        // The lock file is removed when a run ends: a claim on a file unlinked meanwhile is no
+        // claim, so try again on the new one.
+        Ok(()) if !same_file(&file, &path) => claim(destination),
+        Ok(()) => Ok(file),
+        Err(fs::TryLockError::WouldBlock) => Err(Error::Busy {
+            path: destination.to_owned(),
+        }),
+        Err(fs::TryLockError::Error(e)) => Err(Error::io(&path, e)),
+    }
+}
+
+#[cfg(unix)]
+fn same_file(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), fs::metadata(path)) {
+        (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
+        _ => false,
+    }
+}
+
+/// Windows does not let a locked file be removed, so the file at `path` is the locked one.
+#[cfg(not(unix))]
+fn same_file(_: &File, _: &Path) -> bool {
+    true
+}
+
+/// Completes a commit interrupted by a crash in `dir`, if there is one and no run holds the
+/// folder; a library read of a folder calls this first. Returns whether it rolled one forward.
+pub fn recover(dir: &Path) -> Result<bool> {
+    if !dir.join(JOURNAL_FILE).exists() {
+        return Ok(false);
+    }
+    match claim(dir) {
+        Ok(_lock) => roll_forward(dir),
+        // A live run is committing; its own commit completes the set.
+        Err(Error::Busy { .. }) => Ok(false),
+        Err(e) => Err(e),
+    }
+}
+
+/// With the folder claimed: finishes the journaled commit, if any.
+fn roll_forward(dir: &Path) -> Result<bool> {
+    let journal_path = dir.join(JOURNAL_FILE);
+    let journal = match fs::read_to_string(&journal_path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(false),
+        Err(e) => return Err(Error::io(&journal_path, e)),
+    };
+    let mut lines = journal.lines();
+    let folder = lines.next().unwrap_or_default();
+    let names: Vec<String> = lines.map(str::to_owned).collect();
+    let valid = folder.starts_with(STAGING_PREFIX)
+        && !folder.contains(['/', '\\'])
+        && names
+            .iter()
+            .all(|n| !n.is_empty() && !n.contains(['/', '\\']) && n != "..");
+    if !valid {
+        return Err(Error::Output {
+            path: journal_path,
+            message: "is not a journal this program wrote; remove it by hand".into(),
+        });
+    }
+    complete_commit(dir, &dir.join(folder), &names)?;
+    Ok(true)
+}
+
+/// The moves of a commit, idempotent: an entry still staged replaces whatever stands at its
+/// place; then the journal and the staging folder go.
+fn complete_commit(destination: &Path, folder: &Path, names: &[String]) -> Result<()> {
+    let replaced = folder.join(REPLACED);
+    for name in names.iter().filter(|n| n.as_str() != REPLACED) {
+        let staged = folder.join(name);
+        if fs::symlink_metadata(&staged).is_err() {
+            continue; // moved in before the interruption
+        }
+        let target = destination.join(name);
+        if fs::symlink_metadata(&target).is_ok() {
+            fs::create_dir_all(&replaced).map_err(|e| Error::io(&replaced, e))?;
+            let aside = replaced.join(name);
+            if fs::symlink_metadata(&aside).is_ok() {
+                remove_entry(&aside).map_err(|e| Error::io(&aside, e))?;
             }
+            fs::rename(&target, &aside).map_err(|e| Error::io(&target, e))?;
+        }
+        fs::rename(&staged, &target).map_err(|e| Error::io(&target, e))?;
+    }
+    let journal = destination.join(JOURNAL_FILE);
+    match fs::remove_file(&journal) {
+        Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(Error::io(&journal, e)),
+        _ => {}
+    }
+    let _ = fs::remove_dir_all(folder);
+    Ok(())
+}
+
+fn remove_entry(path: &Path) -> io::Result<()> {
+    if fs::symlink_metadata(path)?.is_dir() {
+        fs::remove_dir_all(path)
+    } else {
+        fs::remove_file(path)
+    }
+}
+
+/// With the folder claimed, any staging folder in it belongs to a run that died.
+fn remove_stale_staging(destination: &Path) {
+    let Ok(entries) = fs::read_dir(destination) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        if name.to_string_lossy().starts_with(STAGING_PREFIX) {
+            let _ = fs::remove_dir_all(entry.path());
         }
     }
 }
 
-/// Sub-folder of the staging folder holding the outputs a commit replaces.
-const REPLACED: &str = ".replaced";
+/// Whether the existing `target` may be replaced by an output of the declared kind.
+fn replaceable(target: &Path, existing: &fs::Metadata, folder: bool) -> Result<()> {
+    let refuse = |message: &str| {
+        Err(Error::Output {
+            path: target.to_owned(),
+            message: message.into(),
+        })
+    };
+    if folder {
+        if !existing.is_dir() {
+            return refuse("is not a folder, but this output is one; move it away");
+        }
+        let entries = fs::read_dir(target).map_err(|e| Error::io(target, e))?;
+        for entry in entries {
+            let entry = entry.map_err(|e| Error::io(target, e))?;
+            if !entry
+                .file_type()
+                .map_err(|e| Error::io(target, e))?
+                .is_file()
+            {
+                return refuse(
+                    "holds more than files; it is not this program's output, so it is not replaced",
+                );
+            }
+        }
+        Ok(())
+    } else if existing.is_file() {
+        Ok(())
+    } else {
+        refuse("is not a regular file (a folder or a link), so it is not replaced; move it away")
+    }
+}
 
 impl Drop for Staging {
     fn drop(&mut self) {
-        if !self.committed {
+        if !self.committed && !self.folder.as_os_str().is_empty() {
+            active().retain(|c| c.folder != self.folder);
             let _ = fs::remove_dir_all(&self.folder);
-            if self.created_destination {
-                let _ = fs::remove_dir(&self.destination);
-            }
+        }
+        // Removed while still held, so no other run can hold a claim on it (see `claim`).
+        if let Some(lock) = self.lock.take() {
+            let _ = fs::remove_file(self.destination.join(LOCK_FILE));
+            drop(lock);
+        }
+        if !self.committed && self.created_destination {
+            let _ = fs::remove_dir(&self.destination);
         }
     }
 }
@@ -198,14 +459,14 @@ mod tests {
         fs::write(out.join("a.txt"), "old a").unwrap();
         fs::write(out.join("keep.txt"), "not ours").unwrap();
 
-        let names = ["a.txt", "truth"];
+        let names = ["a.txt", "truth/"];
         assert!(matches!(
             Staging::new(&out, &names, false),
             Err(Error::OutputExists { .. })
         ));
         let staging = Staging::new(&out, &names, true).unwrap();
         write_bytes(&staging.path("a.txt"), b"new a").unwrap();
-        fs::create_dir(staging.path("truth")).unwrap();
+        fs::create_dir(staging.path("truth/")).unwrap();
         write_bytes(&staging.path("truth").join("new.tiff"), b"new").unwrap();
         staging.commit().unwrap();
 
@@ -221,29 +482,70 @@ mod tests {
     }
 
     #[test]
-    fn roll_back_restores_the_replaced_outputs() {
+    fn a_commit_killed_midway_is_completed_by_the_next_reader() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");
         fs::create_dir_all(&out).unwrap();
         fs::write(out.join("a.txt"), "old a").unwrap();
-        let staging = Staging::new(&out, &["a.txt", "b.txt"], true).unwrap();
+        fs::write(out.join("b.txt"), "old b").unwrap();
+        let mut staging = Staging::new(&out, &["a.txt", "b.txt"], true).unwrap();
         write_bytes(&staging.path("a.txt"), b"new a").unwrap();
         write_bytes(&staging.path("b.txt"), b"new b").unwrap();
-        // The state of a commit that moved a.txt (replacing the old one) and b.txt, then failed.
-        let replaced = staging.folder.join(REPLACED);
-        fs::create_dir(&replaced).unwrap();
-        fs::rename(out.join("a.txt"), replaced.join("a.txt")).unwrap();
-        fs::rename(staging.path("a.txt"), out.join("a.txt")).unwrap();
-        fs::rename(staging.path("b.txt"), out.join("b.txt")).unwrap();
-        staging.roll_back(
-            &[("a.txt".into(), true), ("b.txt".into(), false)],
-            &replaced,
+        // What a kill leaves after the journal and the first move: a new, b old.
+        let folder = staging.folder.clone();
+        let name = folder.file_name().unwrap().to_string_lossy().into_owned();
+        write_bytes(
+            &out.join(JOURNAL_FILE),
+            format!("{name}\na.txt\nb.txt").as_bytes(),
+        )
+        .unwrap();
+        fs::create_dir(folder.join(REPLACED)).unwrap();
+        fs::rename(out.join("a.txt"), folder.join(REPLACED).join("a.txt")).unwrap();
+        fs::rename(folder.join("a.txt"), out.join("a.txt")).unwrap();
+        // The process died: the kernel released its lock, no drop ran.
+        drop(staging.lock.take());
+        std::mem::forget(staging);
+        assert!(recover(&out).unwrap());
+        assert_eq!(
+            (read(&out.join("a.txt")), read(&out.join("b.txt"))),
+            ("new a".into(), "new b".into())
         );
+        assert!(!folder.exists() && !out.join(JOURNAL_FILE).exists());
+        assert!(!recover(&out).unwrap(), "nothing left to recover");
+    }
 
-        assert_eq!(read(&out.join("a.txt")), "old a");
-        assert!(!out.join("b.txt").exists());
-        drop(staging);
-        assert!(hidden_entries(&out).is_empty());
+    #[test]
+    fn a_second_run_into_a_claimed_folder_fails_at_once_and_leftovers_of_dead_runs_go() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        fs::create_dir_all(out.join(".staging-1-0-dead")).unwrap();
+        let first = Staging::new(&out, &["x"], false).unwrap();
+        assert!(
+            !out.join(".staging-1-0-dead").exists(),
+            "stale staging removed"
+        );
+        assert!(matches!(
+            Staging::new(&out, &["y"], false),
+            Err(Error::Busy { .. })
+        ));
+        drop(first);
+        Staging::new(&out, &["y"], false).unwrap();
+    }
+
+    #[test]
+    fn replacing_never_touches_a_directory_named_like_an_output_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        fs::create_dir_all(out.join("mesh.obj")).unwrap();
+        fs::write(out.join("mesh.obj/precious.txt"), "mine").unwrap();
+        let refused = Staging::new(&out, &["mesh.obj"], true);
+        assert!(matches!(refused, Err(Error::Output { .. })), "{refused:?}");
+        assert_eq!(read(&out.join("mesh.obj/precious.txt")), "mine");
+        fs::create_dir_all(out.join("truth/sub")).unwrap();
+        assert!(matches!(
+            Staging::new(&out, &["truth/"], true),
+            Err(Error::Output { .. })
+        ));
     }
 
     #[test]

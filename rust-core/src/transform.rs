@@ -110,7 +110,7 @@ impl Dct {
         }
         // Exactly real by construction; clear rounding so the real inverse FFT accepts it.
         spectrum[0].im = 0.0;
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             spectrum[n / 2].im = 0.0;
         }
         let v = &mut scratch.reordered;

@@ -57,8 +57,31 @@ fn solve(rows: &DMatrix<f64>, ratios: &DVector<f64>, keep: &[bool]) -> Option<DV
     ata.cholesky().map(|ch| ch.solve(&atb))
 }
 
+/// Largest accepted RMS residual of a white image from its fitted smooth gain, relative to the
+/// gain: paper texture and dust stay near 1–3 % (and are rejected as outliers), while a target
+/// that is not a uniform white card — noise, a printed pattern, a textured sample — is far above.
+pub const MAX_RESIDUAL_PERCENT: f64 = 10.0;
+
+/// Largest accepted share of a white image that the robust fit rejects (dust, scratches): a
+/// patterned target loses far more.
+pub const MAX_REJECTED_PERCENT: f64 = 20.0;
+
+/// Largest accepted fraction of saturated samples in a white image: a clipped card has no gain
+/// to measure.
+pub const MAX_SATURATED_PERCENT: f64 = 0.5;
+
+/// A fitted flat field and how well each LED's smooth gain explains its white image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlatFieldFit {
+    /// The gains.
+    pub field: FlatField,
+    /// Per LED, the RMS residual of the kept points relative to the mean gain, percent.
+    pub residual_percent: Vec<f64>,
+}
+
 /// Fits the flat field to white-target images: `white[k]` is the grey linear image under LED k,
-/// row-major `width × height`, dark frame already subtracted.
+/// row-major `width × height`, dark frame already subtracted. Refused when an image is not a
+/// uniform white target (residual above [`MAX_RESIDUAL_PERCENT`]).
 pub fn fit(
     white: &[Vec<f32>],
     width: usize,
@@ -66,7 +89,7 @@ pub fn fit(
     model: &LightModel,
     pixel_size_mm: f64,
     degree: usize,
-) -> Result<FlatField> {
+) -> Result<FlatFieldFit> {
     if degree > MAX_DEGREE {
         return Err(Error::parameter(
             "flat-field degree",
@@ -133,6 +156,7 @@ pub fn fit(
         }
     }
     let mut coefficients = Vec::with_capacity(white.len());
+    let mut residual_percent = Vec::with_capacity(white.len());
     for (k, image) in white.iter().enumerate() {
         let mut ratios = DVector::<f64>::zeros(points.len());
         for (p, &(c, r)) in points.iter().enumerate() {
@@ -169,6 +193,29 @@ pub fn fit(
                 .collect();
             c = solve(&design, &ratios, &keep).ok_or_else(singular)?;
         }
+        let residual = &ratios - &design * &c;
+        let kept: Vec<f64> = residual
+            .iter()
+            .zip(&keep)
+            .filter(|(_, &k)| k)
+            .map(|(r, _)| r * r)
+            .collect();
+        let rms = (kept.iter().sum::<f64>() / kept.len().max(1) as f64).sqrt();
+        let percent = 100.0 * rms / c[0].abs();
+        let rejected_percent =
+            100.0 * keep.iter().filter(|&&k| !k).count() as f64 / keep.len() as f64;
+        if percent.is_nan()
+            || percent > MAX_RESIDUAL_PERCENT
+            || rejected_percent > MAX_REJECTED_PERCENT
+        {
+            return Err(Error::parameter(
+                "white images",
+                format!(
+                    "image {k} is not a uniform white target: {rejected_percent:.0} % of it departs from a smooth gain (at most {MAX_REJECTED_PERCENT} %) and the rest by {percent:.1} % RMS (at most {MAX_RESIDUAL_PERCENT} %); photograph a clean, matte white card"
+                ),
+            ));
+        }
+        residual_percent.push(percent);
         coefficients.push(c.iter().copied().collect::<Vec<f64>>());
     }
     let mean_c00 = coefficients.iter().map(|c| c[0]).sum::<f64>() / coefficients.len() as f64;
@@ -181,19 +228,37 @@ pub fn fit(
     for c in &mut coefficients {
         c.iter_mut().for_each(|x| *x /= mean_c00);
     }
-    Ok(FlatField {
-        degree,
-        width,
-        height,
-        coefficients,
+    Ok(FlatFieldFit {
+        field: FlatField {
+            degree,
+            width,
+            height,
+            coefficients,
+        },
+        residual_percent,
     })
 }
 
 /// Fits the flat field to a capture of a white card under the capture's own light model: the
 /// Rec. 709 luminance of its linear, dark-subtracted images (any `flat_field` the capture
-/// carries is applied first, so pass one without).
-pub fn fit_capture(capture: &Capture, degree: usize) -> Result<FlatField> {
+/// carries is applied first, so pass one without). Images saturated at more than
+/// [`MAX_SATURATED_PERCENT`] of their samples are refused, named.
+pub fn fit_capture(capture: &Capture, degree: usize) -> Result<FlatFieldFit> {
     let (width, height) = (capture.width(), capture.height());
+    for (frame, name) in capture.frames().iter().zip(&capture.manifest().images) {
+        let saturated = frame.saturated_samples();
+        let percent = 100.0 * saturated as f64 / frame.samples_len().max(1) as f64;
+        if percent > MAX_SATURATED_PERCENT {
+            return Err(Error::Image {
+                path: capture
+                    .source()
+                    .map_or_else(|| name.into(), |dir| dir.join(name)),
+                message: format!(
+                    "is saturated in {percent:.1} % of its samples (at most {MAX_SATURATED_PERCENT} %): lower the exposure or the LED brightness for the white card"
+                ),
+            });
+        }
+    }
     let mut white = vec![vec![0f32; width * height]; capture.frames().len()];
     for row in 0..height {
         for (k, rgb) in capture.linear_row_rgb(row).chunks_exact(width).enumerate() {
@@ -298,8 +363,12 @@ mod tests {
     #[test]
     fn fit_recovers_led_gain_lobe_and_vignetting_and_ignores_dust() {
         let model = model();
-        let dusty = fit(&render(&model, true, true), W, H, &model, PIXEL_MM, 5).unwrap();
-        let clean = fit(&render(&model, true, false), W, H, &model, PIXEL_MM, 5).unwrap();
+        let dusty = fit(&render(&model, true, true), W, H, &model, PIXEL_MM, 5)
+            .unwrap()
+            .field;
+        let clean = fit(&render(&model, true, false), W, H, &model, PIXEL_MM, 5)
+            .unwrap()
+            .field;
         let mean_truth = (0..8)
             .flat_map(|k| (0..H).flat_map(move |r| (0..W).map(move |c| true_gain(k, c, r))))
             .sum::<f64>()
@@ -328,7 +397,7 @@ mod tests {
     fn corrected_white_matches_the_light_model_up_to_a_constant() {
         let model = model();
         let white = render(&model, false, false);
-        let correction = Correction::new(fit(&white, W, H, &model, PIXEL_MM, 5).unwrap());
+        let correction = Correction::new(fit(&white, W, H, &model, PIXEL_MM, 5).unwrap().field);
         let plane = SamplePlane {
             width: W,
             height: H,
@@ -362,7 +431,7 @@ mod tests {
     fn json_round_trip_and_parameter_errors() {
         let model = model();
         let white = render(&model, true, false);
-        let field = fit(&white, W, H, &model, PIXEL_MM, 3).unwrap();
+        let field = fit(&white, W, H, &model, PIXEL_MM, 3).unwrap().field;
         let text = serde_json::to_string(&field.to_json()).unwrap();
         let back = FlatField::from_json(&serde_json::from_str(&text).unwrap()).unwrap();
         // Exact through text (serde_json's float_roundtrip).
@@ -382,5 +451,24 @@ mod tests {
             intensities: vec![1.0; 8],
         };
         assert!(fit(&white, W, H, &below, PIXEL_MM, 3).is_err());
+    }
+
+    #[test]
+    fn a_target_that_is_not_a_uniform_card_is_refused_and_a_clean_one_reports_its_residual() {
+        let model = model();
+        let clean = fit(&render(&model, true, true), W, H, &model, PIXEL_MM, 5).unwrap();
+        assert!(
+            clean.residual_percent.iter().all(|&r| r < 3.0),
+            "{:?}",
+            clean.residual_percent
+        );
+        let mut rng = Rng::new(9);
+        let noise: Vec<Vec<f32>> = (0..8)
+            .map(|_| (0..W * H).map(|_| rng.uniform(0.0, 1.0) as f32).collect())
+            .collect();
+        let refused = fit(&noise, W, H, &model, PIXEL_MM, 5)
+            .unwrap_err()
+            .to_string();
+        assert!(refused.contains("not a uniform white target"), "{refused}");
     }
 }

@@ -36,9 +36,8 @@ pub mod ring;
 
 use std::path::Path;
 
-use crate::capture::flat_field::FlatField;
 use crate::capture::manifest::lights_json;
-use crate::capture::{Capture, Manifest, ManifestFields};
+use crate::capture::{Capture, Manifest, ManifestFields, ReadLimits};
 use crate::color::Encoding;
 use crate::error::{Error, Result};
 use crate::lights::LightModel;
@@ -221,13 +220,13 @@ impl DeviceDescription {
 
 /// Fits the flat field ([`flat_field::fit_capture`], total degree `degree`) to the white-card
 /// images in `white_dir`, named as in `profile` and taken with its device, and returns the
-/// profile with it. A flat field already in the profile is replaced: the fit uses the raw
-/// images.
+/// profile with it and each LED's fit residual in percent. A flat field already in the profile
+/// is replaced: the fit uses the raw images.
 pub fn profile_with_flat_field(
     profile: &Manifest,
     white_dir: &Path,
     degree: usize,
-) -> Result<Manifest> {
+) -> Result<(Manifest, Vec<f64>)> {
     let mut fields = profile.clone().into_fields();
     fields.flat_field = None;
     let origin = Path::new("profile");
@@ -235,10 +234,11 @@ pub fn profile_with_flat_field(
         white_dir,
         Manifest::new(origin, fields.clone())?,
         Vec::new(),
+        &ReadLimits::default(),
     )?;
-    let field: FlatField = flat_field::fit_capture(&capture, degree)?;
-    fields.flat_field = Some(field);
-    Manifest::new(origin, fields)
+    let fit = flat_field::fit_capture(&capture, degree)?;
+    fields.flat_field = Some(fit.field);
+    Ok((Manifest::new(origin, fields)?, fit.residual_percent))
 }
 
 #[cfg(test)]
@@ -562,18 +562,15 @@ mod tests {
         assert!(e.contains("2 or more places"), "{e}");
     }
 
-    fn uw() -> Option<PathBuf> {
+    fn uw() -> PathBuf {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/uw-psm");
-        if dir.join("chrome/chrome.mask.png").is_file() && dir.join("gray/gray.mask.png").is_file()
-        {
-            Some(dir)
-        } else {
-            eprintln!(
-                "skipped: UW photometric-stereo data not found at {}",
-                dir.display()
-            );
-            None
-        }
+        assert!(
+            dir.join("chrome/chrome.mask.png").is_file()
+                && dir.join("gray/gray.mask.png").is_file(),
+            "UW photometric-stereo data not found at {} (see README: Test data)",
+            dir.display()
+        );
+        dir
     }
 
     fn mask_of(path: &Path) -> (usize, usize, Vec<u8>) {
@@ -627,8 +624,9 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "needs ../shared (see README: Test data)"]
     fn calibrate_uw_chrome_ball() {
-        let Some(dir) = uw() else { return };
+        let dir = uw();
         let (w, h, mask) = mask_of(&dir.join("chrome/chrome.mask.png"));
         let images: Vec<(String, Vec<f32>)> = (0..12)
             .map(|k| {

@@ -30,21 +30,35 @@ pub struct Frame {
     pub samples: Samples,
 }
 
+/// The decoder of the image file at `path`, its header read.
+fn decoder(path: &Path) -> Result<impl image::ImageDecoder> {
+    let image_error = |message: String| Error::Image {
+        path: path.to_owned(),
+        message,
+    };
+    image::ImageReader::open(path)
+        .map_err(|e| Error::io(path, e))?
+        .with_guessed_format()
+        .map_err(|e| image_error(format!("cannot read: {e}")))?
+        .into_decoder()
+        .map_err(|e| image_error(format!("cannot decode image: {e}")))
+}
+
 impl Frame {
     /// Decodes an image file (PNG, TIFF, JPEG), dropping alpha.
     pub fn read(path: &Path) -> Result<Frame> {
-        let image_error = |message: String| Error::Image {
+        let decoder = decoder(path)?;
+        let decoded = image::DynamicImage::from_decoder(decoder).map_err(|e| Error::Image {
             path: path.to_owned(),
-            message,
-        };
-        let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
-        let reader = reader
-            .with_guessed_format()
-            .map_err(|e| image_error(format!("cannot read: {e}")))?;
-        let decoded = reader
-            .decode()
-            .map_err(|e| image_error(format!("cannot decode image: {e}")))?;
+            message: format!("cannot decode image: {e}"),
+        })?;
         Ok(Frame::from_dynamic(decoded))
+    }
+
+    /// The bytes the image at `path` decodes to, from its header alone (nothing is decoded).
+    pub fn decoded_bytes(path: &Path) -> Result<u64> {
+        use image::ImageDecoder;
+        Ok(decoder(path)?.total_bytes())
     }
 
     fn from_dynamic(image: image::DynamicImage) -> Frame {
@@ -72,6 +86,15 @@ impl Frame {
 }
 
 impl Frame {
+    /// Samples at the full scale of their type (255, 65535, or ≥ 1 for floats): clipped.
+    pub fn saturated_samples(&self) -> usize {
+        match &self.samples {
+            Samples::U8(s) => s.iter().filter(|&&v| v == u8::MAX).count(),
+            Samples::U16(s) => s.iter().filter(|&&v| v == u16::MAX).count(),
+            Samples::F32(s) => s.iter().filter(|&&v| v >= 1.0).count(),
+        }
+    }
+
     pub(crate) fn samples_len(&self) -> usize {
         match &self.samples {
             Samples::U8(s) => s.len(),

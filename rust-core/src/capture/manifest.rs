@@ -56,6 +56,28 @@ pub struct ManifestFields {
     pub flat_field: Option<FlatField>,
 }
 
+impl ManifestFields {
+    /// The manifest field that names image `k` (e.g. `ring.images[3]`), for messages.
+    pub fn image_field(&self, k: usize) -> String {
+        match self.lights {
+            LightModel::Distant { .. } => format!("lights[{k}].image"),
+            LightModel::Ring(_) => format!("ring.images[{k}]"),
+            LightModel::Points { .. } => format!("point_lights[{k}].image"),
+        }
+    }
+}
+
+/// Whether `name` names a file directly in a folder: not empty, no separator, not `.` or `..`,
+/// no control character — so joining it to the folder can never leave it.
+fn is_plain_file_name(name: &str) -> bool {
+    !name.is_empty()
+        && name != "."
+        && name != ".."
+        && !name.contains(['/', '\\'])
+        && !name.chars().any(char::is_control)
+        && !Path::new(name).has_root()
+}
+
 /// A validated manifest: [`ManifestFields`] that passed [`Manifest::new`], read through `Deref`.
 /// It cannot be changed into an invalid one: [`Manifest::into_fields`] and `new` again.
 #[derive(Debug, Clone, PartialEq)]
@@ -127,16 +149,20 @@ impl Manifest {
                 Some(&json!(format!("{} images", fields.images.len()))),
             ));
         }
-        if let Some(k) = fields.images.iter().position(String::is_empty) {
-            let field = match fields.lights {
-                LightModel::Distant { .. } => format!("lights[{k}].image"),
-                LightModel::Ring(_) => format!("ring.images[{k}]"),
-                LightModel::Points { .. } => format!("point_lights[{k}].image"),
-            };
-            return Err(check.error(&field, "an image file name", Some(&json!(""))));
-        }
-        if fields.dark.as_deref() == Some("") {
-            return Err(check.error("dark", "an image file name", Some(&json!(""))));
+        let named = fields
+            .images
+            .iter()
+            .enumerate()
+            .map(|(k, name)| (fields.image_field(k), name))
+            .chain(fields.dark.iter().map(|name| ("dark".to_string(), name)));
+        for (field, name) in named {
+            if !is_plain_file_name(name) {
+                return Err(check.error(
+                    &field,
+                    "the name of an image file in the capture folder (no folders, no `..`)",
+                    Some(&json!(name)),
+                ));
+            }
         }
         if let Some(field) = &fields.flat_field {
             if field.coefficients.len() != count {
@@ -174,15 +200,13 @@ impl Manifest {
 
     /// Reads a device profile file.
     pub fn read_profile(path: &Path) -> Result<(Manifest, Vec<String>)> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Manifest::parse_profile(&text, path)
+        Manifest::parse_profile(&read_manifest_text(path)?, path)
     }
 
     /// Reads `dir/capture.json`.
     pub fn read(dir: &Path) -> Result<(Manifest, Vec<String>)> {
         let path = dir.join(MANIFEST_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        Manifest::parse(&text, &path)
+        Manifest::parse(&read_manifest_text(&path)?, &path)
     }
 
     fn parse_tagged(
@@ -190,10 +214,17 @@ impl Manifest {
         path: &Path,
         format: &'static str,
     ) -> Result<(Manifest, Vec<String>)> {
-        let root: Value = serde_json::from_str(text).map_err(|e| Error::Manifest {
+        let manifest_error = |message: String| Error::Manifest {
             path: path.to_owned(),
-            message: format!("not valid JSON: {e}"),
-        })?;
+            message,
+        };
+        if text.starts_with('\u{feff}') {
+            return Err(manifest_error(
+                "starts with a byte-order mark: save it as UTF-8 without BOM".into(),
+            ));
+        }
+        let StrictJson(root) = serde_json::from_str(text)
+            .map_err(|e| manifest_error(format!("not valid JSON: {e}")))?;
         let mut reader = FieldReader {
             check: Check { origin: path },
             format,
@@ -229,6 +260,103 @@ impl Manifest {
         let mut text = serde_json::to_string_pretty(&Value::Object(root)).expect("JSON value");
         text.push('\n');
         text
+    }
+}
+
+/// Most bytes a manifest or profile may have: far above any real one, and a bound on what a
+/// path to a device file or a huge file makes the reader take.
+pub const MAX_MANIFEST_BYTES: u64 = 1 << 20;
+
+/// The text of a manifest or profile: a regular file (never a device or a pipe, which could
+/// block or never end) of at most [`MAX_MANIFEST_BYTES`], in UTF-8.
+fn read_manifest_text(path: &Path) -> Result<String> {
+    let metadata = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    let refuse = |message: String| Error::Manifest {
+        path: path.to_owned(),
+        message,
+    };
+    if !metadata.is_file() {
+        return Err(refuse("is not a regular file".into()));
+    }
+    if metadata.len() > MAX_MANIFEST_BYTES {
+        return Err(refuse(format!(
+            "is {} bytes; a manifest has at most {MAX_MANIFEST_BYTES}",
+            metadata.len()
+        )));
+    }
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(
+        &mut std::io::Read::take(
+            std::fs::File::open(path).map_err(|e| Error::io(path, e))?,
+            MAX_MANIFEST_BYTES + 1,
+        ),
+        &mut bytes,
+    )
+    .map_err(|e| Error::io(path, e))?;
+    String::from_utf8(bytes).map_err(|e| refuse(format!("is not UTF-8 text ({e})")))
+}
+
+/// A JSON value read with duplicate object keys refused (serde_json keeps the last one silently,
+/// which would hide a user's mistake).
+struct StrictJson(Value);
+
+impl<'de> serde::Deserialize<'de> for StrictJson {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
+        deserializer.deserialize_any(StrictVisitor).map(StrictJson)
+    }
+}
+
+struct StrictVisitor;
+
+impl<'de> serde::de::Visitor<'de> for StrictVisitor {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> std::result::Result<Value, E> {
+        Ok(Value::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> std::result::Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_u64<E>(self, v: u64) -> std::result::Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_f64<E>(self, v: f64) -> std::result::Result<Value, E> {
+        Ok(serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number))
+    }
+    fn visit_str<E>(self, v: &str) -> std::result::Result<Value, E> {
+        Ok(Value::String(v.to_owned()))
+    }
+    fn visit_unit<E>(self) -> std::result::Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(
+        self,
+        mut seq: A,
+    ) -> std::result::Result<Value, A::Error> {
+        let mut values = Vec::new();
+        while let Some(StrictJson(value)) = seq.next_element()? {
+            values.push(value);
+        }
+        Ok(Value::Array(values))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(
+        self,
+        mut map: A,
+    ) -> std::result::Result<Value, A::Error> {
+        let mut object = Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if object.contains_key(&key) {
+                return Err(serde::de::Error::custom(format!("duplicate key `{key}`")));
+            }
+            let StrictJson(value) = map.next_value()?;
+            object.insert(key, value);
+        }
+        Ok(Value::Object(object))
     }
 }
 

@@ -14,6 +14,7 @@ pub mod frame;
 pub mod linearize;
 pub mod manifest;
 
+use std::fs;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -46,15 +47,28 @@ pub struct Capture {
 impl Capture {
     /// Opens a capture folder: reads `capture.json` and decodes its images (in parallel).
     pub fn open(dir: &Path) -> Result<Capture> {
-        check_folder(dir)?;
-        let (manifest, warnings) = Manifest::read(dir)?;
-        Capture::open_with(dir, manifest, warnings)
+        Capture::open_limited(dir, None, &ReadLimits::default())
     }
 
     /// Opens a folder of images described by the device profile at `profile` instead of a
     /// `capture.json` (one in the folder is ignored, with a warning).
     pub fn open_with_profile(dir: &Path, profile: &Path) -> Result<Capture> {
+        Capture::open_limited(dir, Some(profile), &ReadLimits::default())
+    }
+
+    /// [`Capture::open`] or, with `profile`, [`Capture::open_with_profile`], within `limits`.
+    /// An interrupted commit into the folder (a scan killed mid-way) is completed first.
+    pub fn open_limited(
+        dir: &Path,
+        profile: Option<&Path>,
+        limits: &ReadLimits,
+    ) -> Result<Capture> {
         check_folder(dir)?;
+        crate::staging::recover(dir)?;
+        let Some(profile) = profile else {
+            let (manifest, warnings) = Manifest::read(dir)?;
+            return Capture::open_with(dir, manifest, warnings, limits);
+        };
         let (manifest, mut warnings) = Manifest::read_profile(profile)?;
         if dir.join(MANIFEST_FILE).exists() {
             warnings.push(format!(
@@ -63,16 +77,45 @@ impl Capture {
                 profile.display()
             ));
         }
-        Capture::open_with(dir, manifest, warnings)
+        Capture::open_with(dir, manifest, warnings, limits)
     }
 
-    /// Decodes the images `manifest` names in `dir` (in parallel).
-    pub fn open_with(dir: &Path, manifest: Manifest, warnings: Vec<String>) -> Result<Capture> {
-        let mut names: Vec<&String> = manifest.images.iter().collect();
-        names.extend(manifest.dark.as_ref());
-        let mut frames = names
+    /// Decodes the images `manifest` names in `dir` (in parallel), within `limits`: each must
+    /// be a regular file that stays inside `dir` once links are resolved, and their decoded
+    /// size, read from the headers before anything is decoded, must fit the budget.
+    pub fn open_with(
+        dir: &Path,
+        manifest: Manifest,
+        warnings: Vec<String>,
+        limits: &ReadLimits,
+    ) -> Result<Capture> {
+        let folder = fs::canonicalize(dir).map_err(|e| Error::io(dir, e))?;
+        let mut named: Vec<(String, &String)> = manifest
+            .images
+            .iter()
+            .enumerate()
+            .map(|(k, name)| (manifest.image_field(k), name))
+            .collect();
+        named.extend(manifest.dark.iter().map(|name| ("dark".to_string(), name)));
+        let paths = named
+            .iter()
+            .map(|(field, name)| contained_file(&folder, dir, name, field))
+            .collect::<Result<Vec<_>>>()?;
+        let sizes = paths
             .par_iter()
-            .map(|name| Frame::read(&dir.join(name)))
+            .map(|path| Frame::decoded_bytes(path))
+            .collect::<Result<Vec<u64>>>()?;
+        let needed: u64 = sizes.iter().sum();
+        if needed > limits.max_decoded_bytes {
+            return Err(Error::Budget {
+                path: dir.to_owned(),
+                needed_bytes: needed,
+                budget_bytes: limits.max_decoded_bytes,
+            });
+        }
+        let mut frames = paths
+            .par_iter()
+            .map(|path| Frame::read(path))
             .collect::<Result<Vec<_>>>()?;
         let dark = manifest
             .dark
@@ -224,6 +267,20 @@ impl Capture {
         self.source.as_deref()
     }
 
+    /// The files this capture was read from (images and dark frame); empty for one built in
+    /// memory.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let Some(source) = &self.source else {
+            return Vec::new();
+        };
+        self.manifest
+            .images
+            .iter()
+            .chain(&self.manifest.dark)
+            .map(|name| source.join(name))
+            .collect()
+    }
+
     /// Non-fatal findings (ignored manifest fields).
     pub fn warnings(&self) -> &[String] {
         &self.warnings
@@ -347,6 +404,49 @@ impl Capture {
             }
         }
     }
+}
+
+/// What reading a capture may take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadLimits {
+    /// Most bytes the images may decode to together (default [`DEFAULT_DECODE_BUDGET_BYTES`]).
+    pub max_decoded_bytes: u64,
+}
+
+/// The default decode budget: 1 GiB, about 8 RGB 16-bit images of 20 MP — far above the
+/// scanner's captures, far below what takes a machine down.
+pub const DEFAULT_DECODE_BUDGET_BYTES: u64 = 1 << 30;
+
+impl Default for ReadLimits {
+    fn default() -> ReadLimits {
+        ReadLimits {
+            max_decoded_bytes: DEFAULT_DECODE_BUDGET_BYTES,
+        }
+    }
+}
+
+/// `dir/name` of a file a manifest names in `field`, refused unless it is a regular file inside
+/// the folder whose canonical path is `folder`, once links are resolved.
+fn contained_file(folder: &Path, dir: &Path, name: &str, field: &str) -> Result<PathBuf> {
+    let path = dir.join(name);
+    let resolved = fs::canonicalize(&path).map_err(|e| Error::io(&path, e))?;
+    if !resolved.starts_with(folder) {
+        return Err(Error::Image {
+            path,
+            message: format!(
+                "(field `{field}`) resolves to {}, outside the capture folder: a capture reads only its own files",
+                resolved.display()
+            ),
+        });
+    }
+    let metadata = fs::metadata(&resolved).map_err(|e| Error::io(&path, e))?;
+    if !metadata.is_file() {
+        return Err(Error::Image {
+            path,
+            message: format!("(field `{field}`) is not a regular file"),
+        });
+    }
+    Ok(path)
 }
 
 fn check_folder(dir: &Path) -> Result<()> {

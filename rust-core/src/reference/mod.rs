@@ -434,6 +434,16 @@ pub fn evaluate(
 ) -> Result<Vec<Measurement>> {
     let mut sets = vec![object.clone()];
     if ring_lights > 0 {
+        let available = object.directions().len();
+        if ring_lights > available {
+            return Err(Error::parameter(
+                "ring lights",
+                format!(
+                    "{ring_lights} asked for, but {} has only {available} lights",
+                    object.name
+                ),
+            ));
+        }
         sets.push(object.with_lights(&ring_like_subset(&object.directions(), ring_lights))?);
     }
     let mut measurements = Vec::new();

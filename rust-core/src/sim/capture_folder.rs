@@ -172,6 +172,9 @@ pub const DARK_FILE: &str = "dark.png";
 /// Subfolder of a synthetic capture holding `height.tiff`, `normals.tiff` and `albedo.tiff`.
 pub const GROUND_TRUTH_DIR: &str = "ground_truth";
 
+/// [`GROUND_TRUTH_DIR`] declared as a folder output to [`Staging`].
+const GROUND_TRUTH_FOLDER_OUTPUT: &str = "ground_truth/";
+
 /// Name of the image lit by light `k`.
 pub fn led_image_name(k: usize) -> String {
     format!("led_{k}.png")
@@ -194,7 +197,7 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Te
     }
     names.push(MANIFEST_FILE);
     if spec.chrome_ball.is_none() {
-        names.push(GROUND_TRUTH_DIR);
+        names.push(GROUND_TRUTH_FOLDER_OUTPUT);
     }
     let staging = Staging::new(dir, &names, replace)?;
 
