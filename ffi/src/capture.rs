@@ -159,6 +159,9 @@ pub struct mt_capture_info {
     pub image_count: usize,
     /// Object-space size of one pixel, mm.
     pub pixel_size_mm: f64,
+    /// Bytes of the decoded images the handle holds: what to report to a garbage collector
+    /// (e.g. .NET's `GC.AddMemoryPressure`) for a handle owned by a managed object.
+    pub memory_bytes: usize,
 }
 
 /// Opens a capture folder: reads `capture.json` (format `microtexture-capture/1`) and decodes
@@ -240,6 +243,16 @@ pub unsafe extern "C" fn mt_capture_get_info(
             height: capture.height(),
             image_count: capture.frames().len(),
             pixel_size_mm: capture.manifest().pixel_size_mm,
+            memory_bytes: capture
+                .frames()
+                .iter()
+                .chain(capture.dark())
+                .map(|frame| match &frame.samples {
+                    Samples::U8(samples) => size_of_val(samples.as_slice()),
+                    Samples::U16(samples) => size_of_val(samples.as_slice()),
+                    Samples::F32(samples) => size_of_val(samples.as_slice()),
+                })
+                .sum(),
         });
         Ok(())
     })

@@ -36,8 +36,8 @@ pub struct mt_export_options {
     pub normal_convention: u32,
     /// The meshes written (`mesh.obj`, `mesh.ply`, `mesh.stl`).
     pub mesh: mt_mesh_options,
-    /// Replace outputs that exist already.
-    pub replace: bool,
+    /// 1: replace outputs that exist already; 0: fail with `MT_STATUS_OUTPUT_EXISTS`.
+    pub replace: u8,
 }
 
 /// Which map `mt_reconstruction_statistics` describes.
@@ -83,7 +83,7 @@ pub extern "C" fn mt_export_options_default() -> mt_export_options {
     mt_export_options {
         normal_convention: mt_normal_convention::Opengl as u32,
         mesh: from_mesh_options(&defaults.mesh),
-        replace: defaults.replace,
+        replace: u8::from(defaults.replace),
     }
 }
 
@@ -111,7 +111,7 @@ pub unsafe extern "C" fn mt_write_outputs(
         let export = ExportOptions {
             normal_convention,
             mesh: to_mesh_options(&options.mesh),
-            replace: options.replace,
+            replace: handle::flag(options.replace, "options.replace")?,
         };
         write_reconstruction(
             &folder,

@@ -85,6 +85,18 @@ pub(crate) unsafe fn copy_out<T: Copy>(
     Ok(())
 }
 
+/// A `uint8_t` flag field: 0 is false, 1 is true, any other value is an error naming `field`
+/// (flags are not C `bool`s, so that every struct is blittable for .NET's marshaller).
+pub(crate) fn flag(value: u8, field: &str) -> FfiResult<bool> {
+    match value {
+        0 => Ok(false),
+        1 => Ok(true),
+        other => Err(Failure::invalid(format!(
+            "`{field}` is {other}: expected 0 (no) or 1 (yes)"
+        ))),
+    }
+}
+
 /// A NUL-terminated UTF-8 path argument.
 pub(crate) unsafe fn path(path: *const c_char, name: &str) -> FfiResult<PathBuf> {
     if path.is_null() {

@@ -12,7 +12,8 @@
 //!   function, read through `const` pointers, and released by their `_free`, which accepts NULL.
 //! - Out-pointers are written only on success; NULL pointers and short buffers are errors.
 //! - Enum-valued inputs are `uint32_t` fields checked against the enum, so a bad value is an
-//!   error rather than undefined behaviour.
+//!   error rather than undefined behaviour. Flags are `uint8_t` fields checked to be 0 or 1,
+//!   never `bool`, so every struct is blittable for .NET's marshaller.
 //!
 //! Thread safety: handles are independent and immutable once made, so calls on different
 //! handles — and `const` calls on one handle — may run concurrently; a handle must not be freed

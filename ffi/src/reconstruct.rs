@@ -66,8 +66,8 @@ pub struct mt_reconstruct_options {
     pub integration: u32,
     /// An `mt_encoding`: `MT_ENCODING_FROM_CAPTURE` keeps the capture's, others override it.
     pub encoding: u32,
-    /// Subtract the least-squares plane from the height (otherwise only the mean).
-    pub remove_plane: bool,
+    /// 1: subtract the least-squares plane from the height; 0: only the mean.
+    pub remove_plane: u8,
 }
 
 /// Called before each stage with the fraction done (0..1) and the stage's name (valid during
@@ -88,6 +88,9 @@ pub struct mt_reconstruction_info {
     pub height_min_mm: f64,
     /// Highest height, mm (the white point of `height.png`).
     pub height_max_mm: f64,
+    /// Bytes of the maps the handle holds: what to report to a garbage collector (e.g. .NET's
+    /// `GC.AddMemoryPressure`) for a handle owned by a managed object.
+    pub memory_bytes: usize,
 }
 
 /// The defaults: least squares, Poisson integration, the capture's encoding, mean removed.
@@ -97,7 +100,7 @@ pub extern "C" fn mt_reconstruct_options_default() -> mt_reconstruct_options {
         solver: mt_solver::LeastSquares as u32,
         integration: mt_integration::Poisson as u32,
         encoding: crate::capture::mt_encoding::FromCapture as u32,
-        remove_plane: false,
+        remove_plane: 0,
     }
 }
 
@@ -129,6 +132,7 @@ pub unsafe extern "C" fn mt_reconstruct(
                 mt_integration::WeightedPoisson => Integration::WeightedPoisson,
             };
         let encoding = mt_encoding::from_raw(options.encoding, "options.encoding")?.to_encoding();
+        let remove_plane = handle::flag(options.remove_plane, "options.remove_plane")?;
         let mut report = caller_progress(progress, user_data, cancel)?;
         let capture = match encoding {
             Some(encoding) if encoding != capture.manifest().encoding => {
@@ -141,7 +145,7 @@ pub unsafe extern "C" fn mt_reconstruct(
         let options = ReconstructOptions {
             solver,
             integration,
-            remove_plane: options.remove_plane,
+            remove_plane,
         };
         let reconstruction = reconstruct(&capture, &options, &mut report)?;
         out.write(handle::into_raw(Reconstructed { reconstruction }));
@@ -180,10 +184,12 @@ pub unsafe extern "C" fn mt_reconstruction_get_info(
 ) -> mt_status {
     boundary(|| {
         let out = Out::new(out_info, "out_info")?;
-        let height = &handle::borrow(reconstruction, "reconstruction")?
-            .reconstruction
-            .texture
-            .height_field();
+        let Reconstruction {
+            texture,
+            diagnostics,
+            ..
+        } = reconstructed(reconstruction)?;
+        let height = texture.height_field();
         let (min, max) = height.range_mm();
         out.write(mt_reconstruction_info {
             width: height.width(),
@@ -191,6 +197,12 @@ pub unsafe extern "C" fn mt_reconstruction_get_info(
             pixel_size_mm: height.pixel_size_mm,
             height_min_mm: min as f64,
             height_max_mm: max as f64,
+            memory_bytes: size_of_val(texture.normals().as_slice())
+                + size_of_val(texture.albedo().as_slice())
+                + size_of_val(height.heights_mm.as_slice())
+                + size_of_val(diagnostics.residual.as_slice())
+                + size_of_val(diagnostics.kept.as_slice())
+                + size_of_val(diagnostics.confidence.as_slice()),
         });
         Ok(())
     })

@@ -74,8 +74,8 @@ pub struct mt_scan_options {
     pub average_frames: u32,
     /// Brightness of the lit LED, 1–255 (white).
     pub brightness: u32,
-    /// Replace files of an existing capture folder.
-    pub replace: bool,
+    /// 1: replace files of an existing capture folder; 0: fail with `MT_STATUS_OUTPUT_EXISTS`.
+    pub replace: u8,
     /// NULL scans with the real devices. A synthetic surface name (`twill`, `sandpaper`, `fdm`,
     /// `jacquard`, `white-card`) scans simulated devices instead: a ring on a pseudo-terminal
     /// and a camera rendering that surface under the profile's lights (Unix only).
@@ -106,7 +106,7 @@ pub extern "C" fn mt_scan_options_default() -> mt_scan_options {
         max_settle_frames: settings.max_settle_frames as u32,
         average_frames: settings.average_frames as u32,
         brightness: 255,
-        replace: false,
+        replace: 0,
         simulate_surface: std::ptr::null(),
         simulated_width: 640,
         simulated_height: 480,
@@ -153,7 +153,7 @@ pub unsafe extern "C" fn mt_scan(
             max_settle_frames: options.max_settle_frames as usize,
             average_frames: options.average_frames as usize,
             colour: [brightness; 3],
-            replace: options.replace,
+            replace: handle::flag(options.replace, "options.replace")?,
         };
         let devices = match unsafe {
             handle::optional_text(options.simulate_surface, "options.simulate_surface")

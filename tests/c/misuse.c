@@ -99,6 +99,10 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
            "`options.solver` is 3");
     options = mt_reconstruct_options_default();
+    options.remove_plane = 2;
+    EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
+           "`options.remove_plane` is 2: expected 0 (no) or 1 (yes)");
+    options = mt_reconstruct_options_default();
     options.encoding = 9;
     EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
            "`options.encoding` is 9");
@@ -118,12 +122,14 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
 
     /* A real reconstruction, on a quarter of the work: Frankot–Chellappa, plane removed. */
     options.integration = MT_INTEGRATION_FRANKOT_CHELLAPPA;
-    options.remove_plane = true;
+    options.remove_plane = 1;
     CHECK(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction));
     mt_capture_free(capture);
     mt_reconstruction_info info;
     CHECK(mt_reconstruction_get_info(reconstruction, &info));
     size_t pixels = info.width * info.height;
+    /* At least the normals, albedo, height, residual and confidence, as floats. */
+    EXPECT_TRUE(info.memory_bytes >= pixels * (3 + 3 + 1 + 1 + 1) * sizeof(float));
     float *buffer = checked_malloc(3 * pixels * sizeof(float));
     EXPECT(mt_reconstruction_copy_height_mm(reconstruction, buffer, pixels - 1), MT_STATUS_BUFFER_TOO_SMALL,
            "`buffer_len` is 307199, but the height (width × height) needs 307200 elements");
@@ -177,7 +183,10 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     EXPECT(mt_write_outputs(reconstruction, NULL, &export_options), MT_STATUS_NULL_ARGUMENT, "`folder` is NULL");
     CHECK(mt_write_outputs(reconstruction, folder, &export_options));
     EXPECT(mt_write_outputs(reconstruction, folder, &export_options), MT_STATUS_OUTPUT_EXISTS, "already exists");
-    export_options.replace = true;
+    export_options.replace = 255;
+    EXPECT(mt_write_outputs(reconstruction, folder, &export_options), MT_STATUS_INVALID_ARGUMENT,
+           "`options.replace` is 255: expected 0 (no) or 1 (yes)");
+    export_options.replace = 1;
     CHECK(mt_write_outputs(reconstruction, folder, &export_options));
     free(buffer);
     mt_reconstruction_free(reconstruction);
@@ -260,6 +269,8 @@ static void bad_memory_images(void) {
     mt_capture_info info;
     CHECK(mt_capture_get_info(capture, &info));
     EXPECT_TRUE(info.width == 4 && info.height == 4 && info.image_count == 4 && info.pixel_size_mm == 0.01);
+    /* Four grey 8-bit images of 16 pixels. */
+    EXPECT_TRUE(info.memory_bytes == 4 * 16);
     mt_capture_free(capture);
 }
 

@@ -111,6 +111,10 @@ int main(int argc, char **argv) {
     EXPECT(faulty_scan(profile, scratch, 8, options), MT_STATUS_INVALID_ARGUMENT,
            "`options.brightness` is 0");
     options = simulated();
+    options.replace = 2;
+    EXPECT(faulty_scan(profile, scratch, 8, options), MT_STATUS_INVALID_ARGUMENT,
+           "`options.replace` is 2: expected 0 (no) or 1 (yes)");
+    options = simulated();
     options.simulate_surface = "felt";
     EXPECT(faulty_scan(profile, scratch, 8, options), MT_STATUS_PARAMETER, "unknown surface `felt`");
     options = simulated();
