@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds MicroTexture.Native and its NUnit tests with Mono's mcs, runs them with NUnit 2.6's
 # nunit-console against the real libmicrotexture.so, and type-checks MicroTexture.Grasshopper
-# against the compile-only stubs. Prints "N passed, N failed" for the tests.
+# against the compile-only stubs. Prints "N passed, N failed, N ignored" for the tests.
 #
 # usage: dotnet-shim/test-mono.sh TARGET_DIR CLI_OUTPUT
 #   TARGET_DIR  holds libmicrotexture.so (e.g. target/release)
@@ -22,7 +22,7 @@ rm -rf "$out" && mkdir -p "$out"
 csc=(mcs -langversion:7.2 -warn:4 -warnaserror -nologo)
 nunit_framework="$(ls /usr/lib/cli/nunit.framework-2.6*/nunit.framework.dll | head -n 1)"
 
-"${csc[@]}" -target:library -out:"$out/MicroTexture.Native.dll" -recurse:"$shim/MicroTexture.Native/*.cs"
+"${csc[@]}" -unsafe -target:library -out:"$out/MicroTexture.Native.dll" -recurse:"$shim/MicroTexture.Native/*.cs"
 "${csc[@]}" -target:library -out:"$out/MicroTexture.Native.Tests.dll" -r:"$out/MicroTexture.Native.dll" \
     -r:"$nunit_framework" -recurse:"$shim/MicroTexture.Native.Tests/*.cs"
 
@@ -42,12 +42,17 @@ summary="$(python3 - "$out/nunit-result.xml" <<'PY'
 import sys, xml.etree.ElementTree as ET
 root = ET.parse(sys.argv[1]).getroot()
 cases = root.iter("test-case")
+cases = list(cases)
 executed = [c for c in cases if c.get("executed") == "True"]
 failed = [c for c in executed if c.get("success") != "True"]
+ignored = [c for c in cases if c.get("executed") != "True"]
 for case in failed:
     message = case.find("failure/message")
     print("FAILED", case.get("name"), (message.text or "").strip() if message is not None else "")
-print(f"NUnit: {len(executed) - len(failed)} passed, {len(failed)} failed")
+for case in ignored:
+    reason = case.find("reason/message")
+    print("IGNORED", case.get("name"), (reason.text or "").strip() if reason is not None else "")
+print(f"NUnit: {len(executed) - len(failed)} passed, {len(failed)} failed, {len(ignored)} ignored")
 sys.exit(1 if failed or not executed else 0)
 PY
 )" || status=1

@@ -13,18 +13,8 @@ namespace MicroTexture.Native.Tests
     [TestFixture]
     public class NativeTests
     {
-        private static string Sample => Required("MT_SAMPLE");
-        private static string CliOutput => Required("MT_CLI_OUTPUT");
-
-        private static string Required(string variable)
-        {
-            string value = Environment.GetEnvironmentVariable(variable);
-            if (string.IsNullOrEmpty(value))
-            {
-                Assert.Fail(variable + " is not set (run through dotnet-shim/test-mono.sh)");
-            }
-            return value;
-        }
+        private static string Sample => TestData.Sample;
+        private static string CliOutput => TestData.CliOutput;
 
         [Test]
         public void HeightEqualsTheClisHeightTiff()
@@ -49,7 +39,7 @@ namespace MicroTexture.Native.Tests
         [Test]
         public void ADeviceProfileDescribesTheSameImages()
         {
-            string profile = Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N") + ".json");
+            string profile = TestData.ScratchPath() + ".json";
             try
             {
                 File.WriteAllText(profile, File.ReadAllText(Path.Combine(Sample, "capture.json"))
@@ -71,7 +61,7 @@ namespace MicroTexture.Native.Tests
         [Test]
         public void ASimulatedScanGivesACaptureThatReconstructs()
         {
-            string scratch = Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N"));
+            string scratch = TestData.ScratchPath();
             Directory.CreateDirectory(scratch);
             try
             {
@@ -124,12 +114,13 @@ namespace MicroTexture.Native.Tests
         [Test]
         public void ACorruptManifestNamesTheField()
         {
-            string folder = Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N"));
+            string folder = TestData.ScratchPath();
             Directory.CreateDirectory(folder);
             try
             {
-                File.WriteAllText(Path.Combine(folder, "capture.json"),
-                    "{\"format\": \"microtexture-capture/1\", \"pixel_size_mm\": -2, \"encoding\": \"srgb\"}");
+                // The sample's manifest with one wrong field: fields are checked before images are read.
+                File.WriteAllText(Path.Combine(folder, "capture.json"), File.ReadAllText(Path.Combine(Sample, "capture.json"))
+                    .Replace("\"pixel_size_mm\": 0.015", "\"pixel_size_mm\": -2"));
                 var error = Assert.Throws<MicroTextureException>(() => Capture.Open(folder));
                 Assert.AreEqual(Status.Manifest, error.Status);
                 StringAssert.Contains("field `pixel_size_mm`: expected a positive number in mm", error.Message);
@@ -198,7 +189,7 @@ namespace MicroTexture.Native.Tests
         [Test]
         public void OutputsAreNotReplacedUnlessAsked()
         {
-            string folder = Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N"));
+            string folder = TestData.ScratchPath();
             try
             {
                 using (var capture = Capture.Open(Sample))
@@ -225,9 +216,9 @@ namespace MicroTexture.Native.Tests
         public void DisposingFreesTheNativeMemory()
         {
             // Each round holds ~20 MB of native memory (images, maps, mesh): without the frees
-            // 40 rounds would grow the process by several hundred MB.
+            // 100 rounds would grow the process by 2 GB.
             long afterWarmUp = 0;
-            for (int round = 0; round < 40; ++round)
+            for (int round = 0; round < 100; ++round)
             {
                 using (var capture = Capture.Open(Sample))
                 using (var reconstruction = capture.Reconstruct())
@@ -236,24 +227,15 @@ namespace MicroTexture.Native.Tests
                 }
                 if (round == 4)
                 {
-                    afterWarmUp = ResidentBytes();
+                    afterWarmUp = TestData.ResidentBytes();
                 }
             }
-            long growth = ResidentBytes() - afterWarmUp;
-            Assert.Less(growth, 40L << 20, "resident memory grew by " + (growth >> 20) + " MiB over 35 rounds");
+            long growth = TestData.ResidentBytes() - afterWarmUp;
+            Assert.Less(growth, 40L << 20, "resident memory grew by " + (growth >> 20) + " MiB over 95 rounds");
 
             var disposed = Capture.Open(Sample);
             disposed.Dispose();
             Assert.Throws<ObjectDisposedException>(() => disposed.Reconstruct());
-        }
-
-        /// <summary>VmRSS of this process (Linux).</summary>
-        private static long ResidentBytes()
-        {
-            GC.Collect();
-            GC.WaitForPendingFinalizers();
-            string line = File.ReadAllLines("/proc/self/status").First(l => l.StartsWith("VmRSS:"));
-            return long.Parse(line.Split(new[] { ' ', '\t' }, StringSplitOptions.RemoveEmptyEntries)[1]) * 1024;
         }
     }
 }

@@ -58,7 +58,7 @@ namespace MicroTexture.Native
             native.Solver = (uint)Solver;
             native.Integration = (uint)Integration;
             native.Encoding = (uint)Encoding;
-            native.RemovePlane = RemovePlane;
+            native.RemovePlane = UnsafeNativeMethods.Flag(RemovePlane);
             return native;
         }
     }
@@ -120,15 +120,16 @@ namespace MicroTexture.Native
         private Capture(CaptureHandle handle)
         {
             Handle = handle;
+            handle.AddMemoryPressure(Info().MemoryBytes);
         }
 
-        public static string LibraryVersion => Marshal.PtrToStringAnsi(UnsafeNativeMethods.mt_version());
+        public static string LibraryVersion => Utf8.FromNative(UnsafeNativeMethods.mt_version());
 
         /// <summary>Opens a capture folder (capture.json, format microtexture-capture/1).</summary>
         public static Capture Open(string folder)
         {
             MicroTextureException.Check(UnsafeNativeMethods.mt_capture_open(
-                MicroTextureException.Utf8Path(folder, nameof(folder)), out CaptureHandle handle));
+                Utf8.NulTerminated(folder, nameof(folder)), out CaptureHandle handle));
             return new Capture(handle);
         }
 
@@ -137,8 +138,8 @@ namespace MicroTexture.Native
         public static Capture OpenWithProfile(string folder, string profile)
         {
             MicroTextureException.Check(UnsafeNativeMethods.mt_capture_open_with_profile(
-                MicroTextureException.Utf8Path(folder, nameof(folder)),
-                MicroTextureException.Utf8Path(profile, nameof(profile)), out CaptureHandle handle));
+                Utf8.NulTerminated(folder, nameof(folder)),
+                Utf8.NulTerminated(profile, nameof(profile)), out CaptureHandle handle));
             return new Capture(handle);
         }
 
@@ -176,8 +177,8 @@ namespace MicroTexture.Native
         public static Capture Scan(string profile, string outFolder, ScanOptions options = null,
             Action<double, string> progress = null, CancellationToken cancel = default(CancellationToken))
         {
-            byte[] profilePath = MicroTextureException.Utf8Path(profile, nameof(profile));
-            byte[] folder = MicroTextureException.Utf8Path(outFolder, nameof(outFolder));
+            byte[] profilePath = Utf8.NulTerminated(profile, nameof(profile));
+            byte[] folder = Utf8.NulTerminated(outFolder, nameof(outFolder));
             using (var strings = new NativeStrings())
             using (var run = new NativeRun(progress, cancel))
             {
@@ -200,6 +201,7 @@ namespace MicroTexture.Native
         internal Reconstruction(ReconstructionHandle handle)
         {
             Handle = handle;
+            handle.AddMemoryPressure(Info().MemoryBytes);
         }
 
         public int Width => (int)Info().Width;
@@ -278,15 +280,20 @@ namespace MicroTexture.Native
             var native = UnsafeNativeMethods.mt_export_options_default();
             native.NormalConvention = (uint)normalConvention;
             native.Mesh = (mesh ?? new MeshOptions()).ToNative();
-            native.Replace = replace;
+            native.Replace = UnsafeNativeMethods.Flag(replace);
             MicroTextureException.Check(UnsafeNativeMethods.mt_write_outputs(Handle,
-                MicroTextureException.Utf8Path(folder, nameof(folder)), ref native));
+                Utf8.NulTerminated(folder, nameof(folder)), ref native));
         }
 
-        public TextureStatistics Statistics(TextureMap map)
+        public unsafe TextureStatistics Statistics(TextureMap map)
         {
             MicroTextureException.Check(
                 UnsafeNativeMethods.mt_reconstruction_statistics(Handle, (uint)map, out NativeTextureStatistics s));
+            var histogram = new ulong[UnsafeNativeMethods.HistogramBins];
+            for (int bin = 0; bin < histogram.Length; ++bin)
+            {
+                histogram[bin] = s.Histogram[bin];
+            }
             return new TextureStatistics
             {
                 Mean = s.Mean,
@@ -297,7 +304,7 @@ namespace MicroTexture.Native
                 EntropyBits = s.EntropyBits,
                 HistogramMin = s.HistogramMin,
                 HistogramMax = s.HistogramMax,
-                Histogram = s.Histogram,
+                Histogram = histogram,
             };
         }
 
@@ -339,7 +346,7 @@ namespace MicroTexture.Native
             native.MaxSettleFrames = Unsigned(MaxSettleFrames, nameof(MaxSettleFrames));
             native.AverageFrames = Unsigned(AverageFrames, nameof(AverageFrames));
             native.Brightness = Unsigned(Brightness, nameof(Brightness));
-            native.Replace = Replace;
+            native.Replace = UnsafeNativeMethods.Flag(Replace);
             native.SimulateSurface = strings.Add(SimulateSurface);
             native.SimulatedWidth = Unsigned(SimulatedWidth, nameof(SimulatedWidth));
             native.SimulatedHeight = Unsigned(SimulatedHeight, nameof(SimulatedHeight));
@@ -367,7 +374,7 @@ namespace MicroTexture.Native
             {
                 return IntPtr.Zero;
             }
-            byte[] bytes = System.Text.Encoding.UTF8.GetBytes(text + "\0");
+            byte[] bytes = Utf8.NulTerminated(text, nameof(text));
             IntPtr memory = Marshal.AllocHGlobal(bytes.Length);
             allocations.Add(memory);
             Marshal.Copy(bytes, 0, memory, bytes.Length);
@@ -403,7 +410,7 @@ namespace MicroTexture.Native
                 {
                     try
                     {
-                        progress(fraction, Marshal.PtrToStringAnsi(stage));
+                        progress(fraction, Utf8.FromNative(stage));
                     }
                     catch (Exception e)
                     {

@@ -8,35 +8,50 @@ namespace MicroTexture.Native
     /// <summary>A handle returned by the C API; NULL (never written on failure) is invalid.</summary>
     internal abstract class NativeHandle : SafeHandle
     {
+        private long memoryBytes;
+
         protected NativeHandle() : base(IntPtr.Zero, true) { }
 
         public override bool IsInvalid => handle == IntPtr.Zero;
+
+        /// <summary>Tells the garbage collector how much native memory this handle keeps alive
+        /// (the library's memory_bytes), so that abandoned handles are collected as soon as
+        /// their native size warrants, not only when managed memory runs short. Once, right
+        /// after the handle is made; released with the handle.</summary>
+        internal void AddMemoryPressure(UIntPtr bytes)
+        {
+            memoryBytes = (long)bytes;
+            if (memoryBytes > 0)
+            {
+                GC.AddMemoryPressure(memoryBytes);
+            }
+        }
+
+        protected abstract void Free(IntPtr native);
+
+        protected sealed override bool ReleaseHandle()
+        {
+            Free(handle);
+            if (memoryBytes > 0)
+            {
+                GC.RemoveMemoryPressure(memoryBytes);
+            }
+            return true;
+        }
     }
 
     internal sealed class CaptureHandle : NativeHandle
     {
-        protected override bool ReleaseHandle()
-        {
-            UnsafeNativeMethods.mt_capture_free(handle);
-            return true;
-        }
+        protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_capture_free(native);
     }
 
     internal sealed class ReconstructionHandle : NativeHandle
     {
-        protected override bool ReleaseHandle()
-        {
-            UnsafeNativeMethods.mt_reconstruction_free(handle);
-            return true;
-        }
+        protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_reconstruction_free(native);
     }
 
     internal sealed class MeshHandle : NativeHandle
     {
-        protected override bool ReleaseHandle()
-        {
-            UnsafeNativeMethods.mt_mesh_free(handle);
-            return true;
-        }
+        protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_mesh_free(native);
     }
 }

@@ -28,15 +28,5 @@ namespace MicroTexture.Native
                 : "(no message)";
             throw new MicroTextureException(status, message);
         }
-
-        /// <summary>A path as the NUL-terminated UTF-8 the C API reads.</summary>
-        internal static byte[] Utf8Path(string path, string name)
-        {
-            if (path == null)
-            {
-                throw new ArgumentNullException(name);
-            }
-            return Encoding.UTF8.GetBytes(path + "\0");
-        }
     }
 }

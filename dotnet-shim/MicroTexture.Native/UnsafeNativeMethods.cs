@@ -1,5 +1,8 @@
 // P/Invoke declarations of include/microtexture.h, one to one. Structs mirror the header's
-// field order and types (size_t as UIntPtr); enums travel as uint, as in the header.
+// field order and types (size_t as UIntPtr, pointers as IntPtr, uint8_t flags as byte); enums
+// travel as uint, as in the header. Every struct is blittable (no bool, string or managed
+// array), so .NET Framework passes it by value without marshalling: ffi/tests/csharp.rs checks
+// the fields against the header, the NUnit BlittableStructs test the runtime's view.
 using System;
 using System.Runtime.InteropServices;
 
@@ -30,7 +33,7 @@ namespace MicroTexture.Native
         public uint Solver;
         public uint Integration;
         public uint Encoding;
-        [MarshalAs(UnmanagedType.U1)] public bool RemovePlane;
+        public byte RemovePlane;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -44,7 +47,7 @@ namespace MicroTexture.Native
         public uint MaxSettleFrames;
         public uint AverageFrames;
         public uint Brightness;
-        [MarshalAs(UnmanagedType.U1)] public bool Replace;
+        public byte Replace;
         public IntPtr SimulateSurface;
         public uint SimulatedWidth;
         public uint SimulatedHeight;
@@ -66,7 +69,7 @@ namespace MicroTexture.Native
     {
         public uint NormalConvention;
         public NativeMeshOptions Mesh;
-        [MarshalAs(UnmanagedType.U1)] public bool Replace;
+        public byte Replace;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -76,6 +79,7 @@ namespace MicroTexture.Native
         public UIntPtr Height;
         public UIntPtr ImageCount;
         public double PixelSizeMm;
+        public UIntPtr MemoryBytes;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -86,6 +90,7 @@ namespace MicroTexture.Native
         public double PixelSizeMm;
         public double HeightMinMm;
         public double HeightMaxMm;
+        public UIntPtr MemoryBytes;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -96,7 +101,7 @@ namespace MicroTexture.Native
     }
 
     [StructLayout(LayoutKind.Sequential)]
-    internal struct NativeTextureStatistics
+    internal unsafe struct NativeTextureStatistics
     {
         public double Mean;
         public double Variance;
@@ -106,8 +111,7 @@ namespace MicroTexture.Native
         public double EntropyBits;
         public double HistogramMin;
         public double HistogramMax;
-        [MarshalAs(UnmanagedType.ByValArray, SizeConst = UnsafeNativeMethods.HistogramBins)]
-        public ulong[] Histogram;
+        public fixed ulong Histogram[UnsafeNativeMethods.HistogramBins];
     }
 
     [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
@@ -119,6 +123,9 @@ namespace MicroTexture.Native
         /// libmicrotexture.dylib, microtexture.dll.</summary>
         internal const string Library = "microtexture";
         internal const int HistogramBins = 256;
+
+        /// <summary>A flag field's value: 1 or 0.</summary>
+        internal static byte Flag(bool value) => value ? (byte)1 : (byte)0;
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern IntPtr mt_version();

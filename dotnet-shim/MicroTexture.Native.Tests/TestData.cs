@@ -1,0 +1,39 @@
+// What the tests share: the environment that dotnet-shim/test-mono.sh sets (the shipped sample,
+// MT_SAMPLE, and the folder where the CLI reconstructed it, MT_CLI_OUTPUT), scratch folders and
+// the process's resident memory.
+using System;
+using System.IO;
+using System.Linq;
+using NUnit.Framework;
+
+namespace MicroTexture.Native.Tests
+{
+    internal static class TestData
+    {
+        internal static string Sample => Required("MT_SAMPLE");
+        internal static string CliOutput => Required("MT_CLI_OUTPUT");
+
+        private static string Required(string variable)
+        {
+            string value = Environment.GetEnvironmentVariable(variable);
+            if (string.IsNullOrEmpty(value))
+            {
+                Assert.Fail(variable + " is not set (run through dotnet-shim/test-mono.sh)");
+            }
+            return value;
+        }
+
+        /// <summary>A new folder path under the temporary folder (not created).</summary>
+        internal static string ScratchPath() => Path.Combine(Path.GetTempPath(), "mt-nunit-" + Guid.NewGuid().ToString("N"));
+
+        /// <summary>VmRSS of this process after a full collection (Linux).</summary>
+        internal static long ResidentBytes()
+        {
+            GC.Collect();
+            GC.WaitForPendingFinalizers();
+            GC.Collect();
+            string line = File.ReadAllLines("/proc/self/status").First(l => l.StartsWith("VmRSS:"));
+            return long.Parse(line.Split(new[] { ' ', '\t' }, StringSplitOptions.RemoveEmptyEntries)[1]) * 1024;
+        }
+    }
+}
