@@ -11,8 +11,8 @@ out="$(cd "$1" && pwd)"
 stubs="$out/stubs"
 mkdir -p "$stubs"
 csc=(mcs -langversion:7.2 -warn:4 -warnaserror -nologo -target:library)
-"${csc[@]}" -out:"$stubs/RhinoCommon.dll" "$shim/stubs/RhinoCommon.cs"
-"${csc[@]}" -out:"$stubs/Grasshopper.dll" -r:System.Drawing.dll "$shim/stubs/Grasshopper.cs"
+"${csc[@]}" -out:"$stubs/RhinoCommon.dll" -r:System.Drawing.dll "$shim/stubs/RhinoCommon.cs"
+"${csc[@]}" -out:"$stubs/Grasshopper.dll" -r:System.Drawing.dll -r:"$stubs/RhinoCommon.dll" "$shim/stubs/Grasshopper.cs"
 resources=()
 for icon in "$shim"/MicroTexture.Grasshopper/Icons/*.png; do
     resources+=("-resource:$icon,MicroTexture.Grasshopper.Icons.$(basename "$icon")")

@@ -1,27 +1,57 @@
-using System.IO;
+using System;
+using GH_IO.Serialization;
 using Grasshopper.Kernel.Types;
 using MicroTexture.Native;
 
 namespace MicroTexture.Grasshopper
 {
-    /// <summary>A reconstruction and the folder its maps were written to.</summary>
-    public sealed class Scan
+    /// <summary>A scan on the wires: the request that makes it and, once made, its reconstruction
+    /// with the folder of its outputs.</summary>
+    public sealed class Scan : IDisposable
     {
-        public Reconstruction Reconstruction { get; }
-        public string OutputFolder { get; }
+        private readonly object gate = new object();
+        private CachedReconstruction result;
 
-        public Scan(Reconstruction reconstruction, string outputFolder)
+        public Scan(ReconstructRequest request, CachedReconstruction result)
         {
-            Reconstruction = reconstruction;
-            OutputFolder = outputFolder;
+            Request = request;
+            this.result = result;
         }
 
-        public string MapPath(string file) => Path.Combine(OutputFolder, file);
+        public ReconstructRequest Request { get; }
+        /// <summary>Tells one made scan from another, also with equal requests.</summary>
+        public Guid Id { get; } = Guid.NewGuid();
+
+        /// <summary>The reconstruction. A scan read from a file reconstructs on first use (on the
+        /// thread that uses it); its outputs are cached, so that writes nothing.</summary>
+        public CachedReconstruction Result
+        {
+            get
+            {
+                lock (gate)
+                {
+                    return result ?? (result = Request.Run());
+                }
+            }
+        }
+
+        public Reconstruction Reconstruction => Result.Reconstruction;
+
+        public void Dispose()
+        {
+            lock (gate)
+            {
+                result?.Dispose();
+            }
+        }
     }
 
-    /// <summary>A Scan travelling along Grasshopper wires.</summary>
+    /// <summary>A Scan travelling along Grasshopper wires; internalised or saved, it keeps its
+    /// request (the capture folder, profile and options), not the maps.</summary>
     public sealed class ScanGoo : GH_Goo<Scan>
     {
+        public ScanGoo() { }
+
         public ScanGoo(Scan scan) : base(scan) { }
 
         public override bool IsValid => Value != null;
@@ -31,9 +61,66 @@ namespace MicroTexture.Grasshopper
         // The scan is immutable, so a duplicate may share it.
         public override IGH_Goo Duplicate() => new ScanGoo(Value);
 
-        public override string ToString() => Value == null
-            ? "empty scan"
-            : Value.Reconstruction.Width + "×" + Value.Reconstruction.Height + " px at "
-              + Value.Reconstruction.PixelSizeMm + " mm/px";
+        public override string ToString() => Value == null ? "empty scan" : "scan of " + Value.Request.CaptureFolder;
+
+        public override bool Write(GH_IWriter writer)
+        {
+            if (Value == null)
+            {
+                return true;
+            }
+            ReconstructRequest request = Value.Request;
+            writer.SetString("capture", request.CaptureFolder);
+            if (request.Profile != null)
+            {
+                writer.SetString("profile", request.Profile);
+            }
+            if (request.OutputFolder != null)
+            {
+                writer.SetString("output", request.OutputFolder);
+            }
+            writer.SetInt32("solver", (int)request.Options.Solver);
+            writer.SetInt32("integration", (int)request.Options.Integration);
+            writer.SetInt32("encoding", (int)request.Options.Encoding);
+            writer.SetBoolean("remove_plane", request.Options.RemovePlane);
+            writer.SetInt32("normal_convention", (int)request.NormalConvention);
+            writer.SetInt32("mesh_step", request.Mesh.Step);
+            writer.SetDouble("relief_exaggeration", request.Mesh.ReliefExaggeration);
+            writer.SetDouble("base_thickness_mm", request.Mesh.BaseThicknessMm);
+            writer.SetBoolean("replace", request.Replace);
+            return true;
+        }
+
+        public override bool Read(GH_IReader reader)
+        {
+            if (!reader.ItemExists("capture"))
+            {
+                Value = null;
+                return true;
+            }
+            var request = new ReconstructRequest
+            {
+                CaptureFolder = reader.GetString("capture"),
+                Profile = reader.ItemExists("profile") ? reader.GetString("profile") : null,
+                OutputFolder = reader.ItemExists("output") ? reader.GetString("output") : null,
+                Options = new ReconstructOptions
+                {
+                    Solver = (Solver)reader.GetInt32("solver"),
+                    Integration = (Integration)reader.GetInt32("integration"),
+                    Encoding = (CaptureEncoding)reader.GetInt32("encoding"),
+                    RemovePlane = reader.GetBoolean("remove_plane"),
+                },
+                NormalConvention = (NormalConvention)reader.GetInt32("normal_convention"),
+                Mesh = new MeshOptions
+                {
+                    Step = reader.GetInt32("mesh_step"),
+                    ReliefExaggeration = reader.GetDouble("relief_exaggeration"),
+                    BaseThicknessMm = reader.GetDouble("base_thickness_mm"),
+                },
+                Replace = reader.GetBoolean("replace"),
+            };
+            Value = new Scan(request, null);
+            return true;
+        }
     }
 }

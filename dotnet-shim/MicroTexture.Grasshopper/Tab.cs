@@ -1,6 +1,8 @@
-// What every MicroTexture component shares: the tab, icons, unit conversion and error reporting.
+// What every MicroTexture component shares: the tab, icons, unit conversion, option names and
+// error reporting.
 using System;
 using System.Drawing;
+using System.Linq;
 using Grasshopper.Kernel;
 using MicroTexture.Native;
 using Rhino;
@@ -19,20 +21,46 @@ namespace MicroTexture.Grasshopper
             return stream == null ? null : new Bitmap(stream);
         }
 
-        /// <summary>Model units per millimetre of the active document (1 without one).</summary>
+        /// <summary>Model units per millimetre of the active document (1 without one). UI thread only.</summary>
         internal static double ModelUnitsPerMm()
         {
             RhinoDoc doc = RhinoDoc.ActiveDoc;
             return doc == null ? 1.0 : RhinoMath.UnitScale(UnitSystem.Millimeters, doc.ModelUnitSystem);
         }
 
-        /// <summary>Shows a failure on the component instead of letting it reach Rhino.</summary>
-        internal static void Report(GH_Component component, Exception error)
+        /// <summary>The value of enum T that text names, as the command line spells it (case and
+        /// hyphens ignored: frankot-chellappa, FrankotChellappa); otherwise an error listing them.</summary>
+        internal static T Option<T>(string text, string input) where T : struct
+        {
+            string wanted = (text ?? "").Replace("-", "");
+            foreach (T value in Enum.GetValues(typeof(T)).Cast<T>())
+            {
+                if (string.Equals(value.ToString(), wanted, StringComparison.OrdinalIgnoreCase))
+                {
+                    return value;
+                }
+            }
+            string[] names = Enum.GetNames(typeof(T)).Select(Hyphenated).ToArray();
+            throw new ArgumentException(input + ": unknown `" + text + "`; expected " + string.Join(", ", names));
+        }
+
+        /// <summary>FrankotChellappa → frankot-chellappa.</summary>
+        internal static string Hyphenated<T>(T value) where T : struct => Hyphenated(value.ToString());
+
+        private static string Hyphenated(string name) =>
+            string.Concat(name.Select((c, i) => i > 0 && char.IsUpper(c) && !char.IsUpper(name[i - 1])
+                ? "-" + char.ToLowerInvariant(c)
+                : char.ToLowerInvariant(c).ToString()));
+
+        /// <summary>Shows a failure of one item on the component instead of letting it reach Rhino.</summary>
+        internal static void Report(GH_Component component, int item, Exception error)
         {
             string text = error is MicroTextureException native
                 ? native.Message + " (" + native.Status + ")"
-                : error.GetType().Name + ": " + error.Message;
-            component.AddRuntimeMessage(GH_RuntimeMessageLevel.Error, text);
+                : error is ArgumentException || error is OperationCanceledException
+                    ? error.Message
+                    : error.GetType().Name + ": " + error.Message;
+            component.AddRuntimeMessage(GH_RuntimeMessageLevel.Error, "item " + item + ": " + text);
         }
     }
 }

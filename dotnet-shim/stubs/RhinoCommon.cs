@@ -1,7 +1,13 @@
 // Compile-only stub of exactly the RhinoCommon API that MicroTexture.Grasshopper uses, so mcs
 // can type-check it where no NuGet is reachable. Never shipped; every body throws.
 // Names, parameter order and types checked against PyPI rhino-stubs-typed 8.20.25157
-// (Rhino/__init__.pyi, Rhino/Geometry/__init__.pyi, Rhino/Geometry/Collections/__init__.pyi).
+// (Rhino/__init__.pyi, Rhino/Geometry/__init__.pyi, Rhino/Geometry/Collections/__init__.pyi)
+// and McNeel's RhinoCommon reference (developer.rhino3d.com/api/rhinocommon); "since" is the
+// Rhino version that added a member (all are in Rhino 7 and 8).
+using System;
+using System.Collections.Generic;
+using System.Drawing;
+
 namespace Rhino
 {
     /// <summary>rhino-stubs-typed: class UnitSystem(Enum), Millimeters = 2.</summary>
@@ -29,11 +35,53 @@ namespace Rhino
         /// <summary>rhino-stubs-typed: ModelUnitSystem(self) -> UnitSystem (property).</summary>
         public UnitSystem ModelUnitSystem { get { throw null; } set { } }
     }
+
+    public static class RhinoApp
+    {
+        /// <summary>RhinoCommon: public static void InvokeOnUiThread(Delegate method, params
+        /// object[] args), since 6.0.</summary>
+        public static void InvokeOnUiThread(Delegate method, params object[] args) { }
+    }
 }
 
 namespace Rhino.Geometry
 {
-    public abstract class GeometryBase { }
+    public abstract class GeometryBase
+    {
+        /// <summary>RhinoCommon: public bool Transform(Transform xform).</summary>
+        public bool Transform(Transform xform) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: struct Point3f(float x, float y, float z).</summary>
+    public struct Point3f
+    {
+        public Point3f(float x, float y, float z) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: struct Point2f(float x, float y).</summary>
+    public struct Point2f
+    {
+        public Point2f(float x, float y) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: struct MeshFace(int a, int b, int c), a triangle.</summary>
+    public struct MeshFace
+    {
+        public MeshFace(int a, int b, int c) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: struct Plane with static WorldXY and a ToString override.</summary>
+    public struct Plane
+    {
+        public static Plane WorldXY { get { throw null; } }
+        public override string ToString() { throw null; }
+    }
+
+    /// <summary>RhinoCommon: struct Transform, static PlaneToPlane(Plane plane0, Plane plane1).</summary>
+    public struct Transform
+    {
+        public static Transform PlaneToPlane(Plane plane0, Plane plane1) { throw null; }
+    }
 
     /// <summary>rhino-stubs-typed: class Mesh(GeometryBase) with __init__(self), properties
     /// Vertices, Faces, TextureCoordinates, VertexColors, Normals and Compact(self) -> bool.</summary>
@@ -53,31 +101,86 @@ namespace Rhino.Geometry.Collections
 {
     public class MeshVertexList
     {
-        /// <summary>rhino-stubs-typed: Add(self, x: float, y: float, z: float) -> int.</summary>
-        public int Add(double x, double y, double z) { throw null; }
+        /// <summary>RhinoCommon: public void AddVertices(IEnumerable&lt;Point3f&gt; vertices), since 5.0.</summary>
+        public void AddVertices(IEnumerable<Point3f> vertices) { }
     }
 
     public class MeshFaceList
     {
-        /// <summary>rhino-stubs-typed: AddFace(self, vertex1: int, vertex2: int, vertex3: int) -> int.</summary>
-        public int AddFace(int vertex1, int vertex2, int vertex3) { throw null; }
+        /// <summary>RhinoCommon: public int[] AddFaces(IEnumerable&lt;MeshFace&gt; faces), since 5.0.</summary>
+        public int[] AddFaces(IEnumerable<MeshFace> faces) { throw null; }
     }
 
     public class MeshTextureCoordinateList
     {
-        /// <summary>rhino-stubs-typed: Add(self, s: float, t: float) -> int.</summary>
-        public int Add(double s, double t) { throw null; }
+        /// <summary>RhinoCommon: public bool AddRange(Point2f[] textureCoordinates), since 5.0.</summary>
+        public bool AddRange(Point2f[] textureCoordinates) { throw null; }
     }
 
     public class MeshVertexColorList
     {
-        /// <summary>rhino-stubs-typed: Add(self, red: int, green: int, blue: int) -> int.</summary>
-        public int Add(int red, int green, int blue) { throw null; }
+        /// <summary>RhinoCommon: public bool AppendColors(Color[] colors), since 5.0.</summary>
+        public bool AppendColors(Color[] colors) { throw null; }
     }
 
     public class MeshVertexNormalList
     {
         /// <summary>rhino-stubs-typed: ComputeNormals(self) -> bool.</summary>
         public bool ComputeNormals() { throw null; }
+    }
+}
+
+namespace Rhino.DocObjects
+{
+    /// <summary>RhinoCommon: enum TextureType. PBR_Displacement's value is not checked: the
+    /// components use the names only.</summary>
+    public enum TextureType
+    {
+        None = 0,
+        PBR_BaseColor = 1,
+        Bump = 2,
+        PBR_Displacement = 29,
+    }
+
+    /// <summary>RhinoCommon: class Texture, constructor Texture(), property string FileName.</summary>
+    public class Texture
+    {
+        public string FileName { get { throw null; } set { } }
+    }
+
+    /// <summary>RhinoCommon: class Material, constructor Material(), property string Name,
+    /// void ToPhysicallyBased() (since 7.0), property PhysicallyBasedMaterial PhysicallyBased.</summary>
+    public class Material
+    {
+        public string Name { get { throw null; } set { } }
+        public void ToPhysicallyBased() { }
+        public PhysicallyBasedMaterial PhysicallyBased { get { throw null; } }
+    }
+
+    /// <summary>RhinoCommon: bool SetTexture(Texture texture, TextureType which), since 7.0.</summary>
+    public class PhysicallyBasedMaterial
+    {
+        public bool SetTexture(Texture texture, TextureType which) { throw null; }
+    }
+}
+
+namespace Rhino.Render
+{
+    /// <summary>RhinoCommon: static RenderMaterial FromMaterial(Material material, RhinoDoc doc),
+    /// since 7.1: a Physically Based material when the material is.</summary>
+    public abstract class RenderMaterial
+    {
+        public static RenderMaterial FromMaterial(DocObjects.Material material, RhinoDoc doc) { throw null; }
+    }
+}
+
+namespace Rhino.Display
+{
+    /// <summary>RhinoCommon: constructor DisplayMaterial(); bool SetBitmapTexture(string
+    /// filename, bool front) and SetBumpTexture(string filename, bool front).</summary>
+    public class DisplayMaterial
+    {
+        public bool SetBitmapTexture(string filename, bool front) { throw null; }
+        public bool SetBumpTexture(string filename, bool front) { throw null; }
     }
 }

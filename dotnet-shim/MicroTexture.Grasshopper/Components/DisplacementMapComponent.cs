@@ -1,15 +1,20 @@
 using System;
 using Grasshopper.Kernel;
+using MicroTexture.Native;
+using Rhino;
+using Rhino.Display;
+using Rhino.DocObjects;
+using Rhino.Render;
 
 namespace MicroTexture.Grasshopper.Components
 {
-    /// <summary>Scan → 16-bit height image and its black/white points in model units, for
-    /// Rhino's displacement or a PBR material's height channel.</summary>
+    /// <summary>Scan → a Rhino physically based material of its maps, and the 16-bit height image
+    /// with its black and white points in model units for Rhino's displacement.</summary>
     public class DisplacementMapComponent : ScanComponent
     {
         public DisplacementMapComponent()
-            : base("Displacement Map", "Disp",
-                "The scan's 16-bit height image with the heights of its black and white points in model units.")
+            : base("Scan Material", "Mat",
+                "A physically based material of the scan's maps (albedo as base colour, normal map as bump/normal, height as displacement) and the height image's black and white points in model units.")
         {
         }
 
@@ -19,16 +24,31 @@ namespace MicroTexture.Grasshopper.Components
         protected override void RegisterOutputParams(GH_OutputParamManager pManager)
         {
             pManager.AddTextParameter("Image", "I", "height.png: 16-bit grey, lowest height black, highest white", GH_ParamAccess.item);
-            pManager.AddNumberParameter("Black", "B", "Height of black (0) in model units", GH_ParamAccess.item);
-            pManager.AddNumberParameter("White", "W", "Height of white (65535) in model units", GH_ParamAccess.item);
+            pManager.AddNumberParameter("Black", "B", "Height of black (0) in model units: the displacement's black point", GH_ParamAccess.item);
+            pManager.AddNumberParameter("White", "W", "Height of white (65535) in model units: the displacement's white point", GH_ParamAccess.item);
+            pManager.AddGenericParameter("Material", "M", "Render material (physically based): albedo.png as base colour, normals.png as bump/normal, height.png as displacement", GH_ParamAccess.item);
+            pManager.AddGenericParameter("Preview", "P", "Display material for Custom Preview: albedo.png as texture, normals.png as bump", GH_ParamAccess.item);
         }
 
         protected override void Solve(IGH_DataAccess DA, Scan scan)
         {
             double unitsPerMm = Tab.ModelUnitsPerMm();
-            DA.SetData(0, scan.MapPath("height.png"));
-            DA.SetData(1, scan.Reconstruction.HeightMinMm * unitsPerMm);
-            DA.SetData(2, scan.Reconstruction.HeightMaxMm * unitsPerMm);
+            CachedReconstruction result = scan.Result;
+            DA.SetData(0, result.MapPath("height.png"));
+            DA.SetData(1, result.Reconstruction.HeightMinMm * unitsPerMm);
+            DA.SetData(2, result.Reconstruction.HeightMaxMm * unitsPerMm);
+
+            var material = new Material { Name = "microtexture " + System.IO.Path.GetFileName(scan.Request.CaptureFolder) };
+            material.ToPhysicallyBased();
+            material.PhysicallyBased.SetTexture(new Texture { FileName = result.MapPath("albedo.png") }, TextureType.PBR_BaseColor);
+            material.PhysicallyBased.SetTexture(new Texture { FileName = result.MapPath("normals.png") }, TextureType.Bump);
+            material.PhysicallyBased.SetTexture(new Texture { FileName = result.MapPath("height.png") }, TextureType.PBR_Displacement);
+            DA.SetData(3, RenderMaterial.FromMaterial(material, RhinoDoc.ActiveDoc));
+
+            var preview = new DisplayMaterial();
+            preview.SetBitmapTexture(result.MapPath("albedo.png"), true);
+            preview.SetBumpTexture(result.MapPath("normals.png"), true);
+            DA.SetData(4, preview);
         }
     }
 }

@@ -1,96 +1,104 @@
 using System;
-using System.IO;
+using System.Threading;
 using Grasshopper.Kernel;
 using MicroTexture.Native;
 
 namespace MicroTexture.Grasshopper.Components
 {
-    /// <summary>Capture folder → reconstruction, its maps written beside it. Runs as a task.</summary>
-    public class ReconstructComponent : ScanTaskComponent<ReconstructComponent.Request>
+    /// <summary>Capture folder → reconstruction, its maps written to a folder cached by the key of
+    /// the inputs. Runs in the background, one task per item.</summary>
+    public class ReconstructComponent : BackgroundComponent<ReconstructRequest, Scan>
     {
         public ReconstructComponent()
             : base("Reconstruct", "Recon",
-                "Reconstructs normals, albedo and height (mm) from a capture folder (capture.json) and writes the maps.")
+                "Reconstructs normals, albedo and height (mm) from a capture folder (capture.json) and writes the maps, once per distinct input.")
         {
         }
 
         public override Guid ComponentGuid => new Guid("B1F4E1A2-6C0D-4F7B-8E0A-5D9C3A7E2F10");
         protected override System.Drawing.Bitmap Icon => Tab.Icon("Reconstruct");
+        protected override int CancelInput => 10;
 
         protected override void RegisterInputParams(GH_InputParamManager pManager)
         {
             pManager.AddTextParameter("Capture", "C", "Capture folder: capture.json and one image per LED, or only the images with a Profile", GH_ParamAccess.item);
             pManager.AddTextParameter("Profile", "P", "Device profile (profile.json) describing the folder's images; omit to read its capture.json", GH_ParamAccess.item);
             pManager[1].Optional = true;
-            pManager.AddTextParameter("Output", "O", "Folder for the maps and meshes (default: CAPTURE/microtexture)", GH_ParamAccess.item);
+            pManager.AddTextParameter("Output", "O", "Folder for the maps and meshes (default: a per-user cache folder named by the inputs' hash)", GH_ParamAccess.item);
             pManager[2].Optional = true;
-            pManager.AddTextParameter("Integration", "I", "poisson or frankot-chellappa (textures that tile)", GH_ParamAccess.item, "poisson");
-            pManager.AddBooleanParameter("Replace", "R", "Replace outputs that exist already", GH_ParamAccess.item, false);
+            pManager.AddTextParameter("Solver", "S", "least-squares or robust (rejects shadows and highlights)", GH_ParamAccess.item, Tab.Hyphenated(Solver.LeastSquares));
+            pManager.AddTextParameter("Integration", "I", "poisson, frankot-chellappa (textures that tile) or weighted-poisson (by confidence)", GH_ParamAccess.item, Tab.Hyphenated(Integration.Poisson));
+            pManager.AddBooleanParameter("Remove plane", "Pl", "Subtract the least-squares plane from the height (otherwise only the mean)", GH_ParamAccess.item, false);
+            pManager.AddTextParameter("Encoding", "E", "from-capture, srgb or linear: how the images relate to radiance", GH_ParamAccess.item, Tab.Hyphenated(CaptureEncoding.FromCapture));
+            pManager.AddTextParameter("Normal map", "N", "open-gl (green up: Rhino, Blender) or direct-x (green down: Unreal, 3ds Max)", GH_ParamAccess.item, Tab.Hyphenated(NormalConvention.OpenGl));
+            pManager.AddIntegerParameter("Mesh step", "St", "The written meshes use every Step-th pixel row and column", GH_ParamAccess.item, 1);
+            pManager.AddBooleanParameter("Replace", "R", "Replace outputs in Output that other inputs made", GH_ParamAccess.item, false);
+            pManager.AddBooleanParameter("Cancel", "X", "Cancels the running reconstructions while true: connect a button", GH_ParamAccess.item, false);
         }
 
         protected override void RegisterOutputParams(GH_OutputParamManager pManager)
         {
             pManager.AddGenericParameter("Scan", "S", "The reconstruction, for the other MicroTexture components", GH_ParamAccess.item);
-            pManager.AddTextParameter("Normals", "N", "normals.png: OpenGL normal map (+Y up)", GH_ParamAccess.item);
+            pManager.AddTextParameter("Folder", "F", "The folder of the written outputs", GH_ParamAccess.item);
+            pManager.AddTextParameter("Normals", "N", "normals.png: the normal map in the chosen convention", GH_ParamAccess.item);
             pManager.AddTextParameter("Albedo", "A", "albedo.png: colour without shading (sRGB)", GH_ParamAccess.item);
-            pManager.AddTextParameter("Height", "H", "height.png: 16-bit height, black and white points from Displacement Map", GH_ParamAccess.item);
+            pManager.AddTextParameter("Height", "H", "height.png: 16-bit height, black and white points from Material", GH_ParamAccess.item);
         }
 
-        protected override void Show(IGH_DataAccess DA, Result result)
+        protected override ReconstructRequest Read(IGH_DataAccess DA)
         {
-            Scan scan = result.Scan;
-            Message = scan.Reconstruction.Width + "×" + scan.Reconstruction.Height;
-            DA.SetData(0, new ScanGoo(scan));
-            DA.SetData(1, scan.MapPath("normals.png"));
-            DA.SetData(2, scan.MapPath("albedo.png"));
-            DA.SetData(3, scan.MapPath("height.png"));
-        }
-
-        public sealed class Request
-        {
-            public string Capture, Profile, Output;
-            public Integration Integration;
-            public bool Replace;
-        }
-
-        protected override Request Read(IGH_DataAccess DA)
-        {
-            var request = new Request();
-            string integration = "poisson";
-            if (!DA.GetData(0, ref request.Capture))
+            string capture = null, profile = null, output = null, solver = null, integration = null, encoding = null,
+                normals = null;
+            bool removePlane = false, replace = false;
+            int meshStep = 1;
+            if (!DA.GetData(0, ref capture))
             {
                 return null;
             }
-            DA.GetData(1, ref request.Profile);
-            if (!DA.GetData(2, ref request.Output))
+            DA.GetData(1, ref profile);
+            DA.GetData(2, ref output);
+            DA.GetData(3, ref solver);
+            DA.GetData(4, ref integration);
+            DA.GetData(5, ref removePlane);
+            DA.GetData(6, ref encoding);
+            DA.GetData(7, ref normals);
+            DA.GetData(8, ref meshStep);
+            DA.GetData(9, ref replace);
+            return new ReconstructRequest
             {
-                request.Output = Path.Combine(request.Capture, "microtexture");
-            }
-            DA.GetData(3, ref integration);
-            DA.GetData(4, ref request.Replace);
-            switch (integration)
-            {
-                case "poisson": request.Integration = Integration.Poisson; break;
-                case "frankot-chellappa": request.Integration = Integration.FrankotChellappa; break;
-                default:
-                    AddRuntimeMessage(GH_RuntimeMessageLevel.Error,
-                        "Integration: unknown method `" + integration + "`; expected poisson or frankot-chellappa");
-                    return null;
-            }
-            return request;
+                CaptureFolder = capture,
+                Profile = string.IsNullOrEmpty(profile) ? null : profile,
+                OutputFolder = string.IsNullOrEmpty(output) ? null : output,
+                Options = new ReconstructOptions
+                {
+                    Solver = Tab.Option<Solver>(solver, "Solver"),
+                    Integration = Tab.Option<Integration>(integration, "Integration"),
+                    RemovePlane = removePlane,
+                    Encoding = Tab.Option<CaptureEncoding>(encoding, "Encoding"),
+                },
+                NormalConvention = Tab.Option<NormalConvention>(normals, "Normal map"),
+                Mesh = new MeshOptions { Step = meshStep },
+                Replace = replace,
+            };
         }
 
-        protected override Result Work(Request request)
+        protected override string Key(ReconstructRequest request) =>
+            request.Key() + " " + request.OutputFolder + " " + request.Replace;
+
+        protected override Scan Work(ReconstructRequest request, Action<string> progress, CancellationToken cancel) =>
+            new Scan(request, request.Run((fraction, stage) => progress(stage + " " + (int)(100 * fraction) + " %"), cancel));
+
+        protected override void Show(IGH_DataAccess DA, Scan scan)
         {
-            using (var capture = string.IsNullOrEmpty(request.Profile)
-                       ? Capture.Open(request.Capture)
-                       : Capture.OpenWithProfile(request.Capture, request.Profile))
-            {
-                var options = new ReconstructOptions { Integration = request.Integration };
-                var reconstruction = capture.Reconstruct(options, null, CancelToken);
-                reconstruction.WriteOutputs(request.Output, replace: request.Replace);
-                return new Result { Scan = new Scan(reconstruction, request.Output), CaptureFolder = request.Capture };
-            }
+            CachedReconstruction result = scan.Result;
+            Message = result.ReusedOutputs ? "cached outputs" : "outputs written";
+            DA.SetData(0, new ScanGoo(scan));
+            DA.SetData(1, result.OutputFolder);
+            DA.SetData(2, result.MapPath("normals.png"));
+            DA.SetData(3, result.MapPath("albedo.png"));
+            DA.SetData(4, result.MapPath("height.png"));
         }
+
+        protected override void Release(Scan scan) => scan.Dispose();
     }
 }

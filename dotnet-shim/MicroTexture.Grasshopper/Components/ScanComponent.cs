@@ -34,7 +34,7 @@ namespace MicroTexture.Grasshopper.Components
             }
             catch (Exception error)
             {
-                Tab.Report(this, error);
+                Tab.Report(this, DA.Iteration, error);
             }
         }
 

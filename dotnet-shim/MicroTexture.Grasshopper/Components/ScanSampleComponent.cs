@@ -1,16 +1,20 @@
 using System;
+using System.Collections.Generic;
 using System.IO;
+using System.Threading;
 using Grasshopper.Kernel;
 using MicroTexture.Native;
 
 namespace MicroTexture.Grasshopper.Components
 {
     /// <summary>Drives the LED ring and the microscope (or simulated ones) when its Scan input turns
-    /// true (wire a button): a capture folder, then its reconstruction. Runs as a task; the last
-    /// result stays on the outputs until the next scan.</summary>
-    public class ScanSampleComponent : ScanTaskComponent<ScanSampleComponent.Request>
+    /// true (wire a button): a capture folder, then its reconstruction. Runs in the background;
+    /// the last result stays on the outputs until the next press.</summary>
+    public class ScanSampleComponent : BackgroundComponent<ScanSampleComponent.Request, Scan>
     {
-        private Result last;
+        /// <summary>Per item: whether Scan was true in the last solution, and the presses so far
+        /// (a press is a new scan even with unchanged inputs; a held toggle is not).</summary>
+        private readonly Dictionary<int, KeyValuePair<bool, int>> presses = new Dictionary<int, KeyValuePair<bool, int>>();
 
         public ScanSampleComponent()
             : base("Scan Sample", "Scan",
@@ -20,21 +24,24 @@ namespace MicroTexture.Grasshopper.Components
 
         public override Guid ComponentGuid => new Guid("6E2B7C41-93D5-4A0E-B8F2-1C7D5A9E3B64");
         protected override System.Drawing.Bitmap Icon => Tab.Icon("ScanSample");
+        protected override bool HoldsLastResult => true;
+        protected override int CancelInput => 8;
 
         protected override void RegisterInputParams(GH_InputParamManager pManager)
         {
-            pManager.AddBooleanParameter("Scan", "S", "Scans when true: connect a button", GH_ParamAccess.item, false);
+            pManager.AddBooleanParameter("Scan", "S", "Scans when it turns true: connect a button", GH_ParamAccess.item, false);
             pManager.AddTextParameter("Profile", "P", "Device profile (profile.json from microtexture calibrate)", GH_ParamAccess.item);
             pManager.AddTextParameter("Capture", "C", "Capture folder to write (images and capture.json)", GH_ParamAccess.item);
-            pManager.AddTextParameter("Output", "O", "Folder for the maps and meshes (default: CAPTURE/microtexture)", GH_ParamAccess.item);
+            pManager.AddTextParameter("Output", "O", "Folder for the maps and meshes (default: a per-user cache folder named by the inputs' hash)", GH_ParamAccess.item);
             pManager[3].Optional = true;
             pManager.AddTextParameter("Ring", "R", "Serial port of the LED ring (default: the port that answers)", GH_ParamAccess.item);
             pManager[4].Optional = true;
             pManager.AddTextParameter("Camera", "Cam", "Camera index or a part of its name (default: 0)", GH_ParamAccess.item);
             pManager[5].Optional = true;
-            pManager.AddTextParameter("Simulate", "Sim", "Without hardware: scan simulated devices looking at this surface (twill, sandpaper, fdm, jacquard)", GH_ParamAccess.item);
+            pManager.AddTextParameter("Simulate", "Sim", "Without hardware: scan simulated devices looking at this surface (twill, sandpaper, fdm, jacquard, white-card)", GH_ParamAccess.item);
             pManager[6].Optional = true;
-            pManager.AddBooleanParameter("Replace", "Rep", "Replace an existing capture and outputs", GH_ParamAccess.item, false);
+            pManager.AddBooleanParameter("Replace", "Rep", "Replace an existing capture folder, and outputs in Output that other inputs made", GH_ParamAccess.item, false);
+            pManager.AddBooleanParameter("Cancel", "X", "Cancels a running scan while true: connect a button", GH_ParamAccess.item, false);
         }
 
         protected override void RegisterOutputParams(GH_OutputParamManager pManager)
@@ -43,60 +50,65 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddGenericParameter("Scan", "S", "The reconstruction, for the other MicroTexture components", GH_ParamAccess.item);
         }
 
-        protected override Result Keep(Result result)
-        {
-            last = result ?? last;
-            return last;
-        }
-
-        protected override void Show(IGH_DataAccess DA, Result result)
-        {
-            Message = Path.GetFileName(result.CaptureFolder);
-            DA.SetData(0, result.CaptureFolder);
-            DA.SetData(1, new ScanGoo(result.Scan));
-        }
-
         public sealed class Request
         {
-            public string Profile, Capture, Output;
+            public string Profile;
+            public int Press;
             public ScanOptions Options = new ScanOptions();
+            public ReconstructRequest Reconstruct = new ReconstructRequest();
         }
 
-        /// <summary>The request when Scan is true and the required inputs are there, else null.</summary>
+        /// <summary>The request of a new press, with the required inputs there; else null.</summary>
         protected override Request Read(IGH_DataAccess DA)
         {
             bool scan = false;
             DA.GetData(0, ref scan);
-            var request = new Request();
-            if (!scan || !DA.GetData(1, ref request.Profile) || !DA.GetData(2, ref request.Capture))
+            presses.TryGetValue(DA.Iteration, out KeyValuePair<bool, int> last);
+            int press = scan && !last.Key ? last.Value + 1 : last.Value;
+            presses[DA.Iteration] = new KeyValuePair<bool, int>(scan, press);
+            var request = new Request { Press = press };
+            string capture = null, output = null, ring = null, camera = null, simulate = null;
+            bool replace = false;
+            if (!scan || !DA.GetData(1, ref request.Profile) || !DA.GetData(2, ref capture))
             {
                 return null;
             }
-            if (!DA.GetData(3, ref request.Output))
-            {
-                request.Output = Path.Combine(request.Capture, "microtexture");
-            }
-            string ring = null, camera = null, simulate = null;
-            bool replace = false;
+            DA.GetData(3, ref output);
             DA.GetData(4, ref ring);
             DA.GetData(5, ref camera);
             DA.GetData(6, ref simulate);
             DA.GetData(7, ref replace);
-            request.Options.RingPort = ring;
-            request.Options.Camera = camera;
+            request.Options.RingPort = string.IsNullOrEmpty(ring) ? null : ring;
+            request.Options.Camera = string.IsNullOrEmpty(camera) ? null : camera;
             request.Options.SimulateSurface = string.IsNullOrEmpty(simulate) ? null : simulate;
             request.Options.Replace = replace;
+            request.Reconstruct.Replace = replace;
+            request.Reconstruct.CaptureFolder = capture;
+            request.Reconstruct.OutputFolder = string.IsNullOrEmpty(output) ? null : output;
             return request;
         }
 
-        protected override Result Work(Request request)
+        protected override string Key(Request request) =>
+            request.Press + " " + request.Profile + " " + request.Reconstruct.CaptureFolder + " " + request.Reconstruct.OutputFolder
+            + " " + request.Options.RingPort + " " + request.Options.Camera + " " + request.Options.SimulateSurface
+            + " " + request.Options.Replace;
+
+        protected override Scan Work(Request request, Action<string> progress, CancellationToken cancel)
         {
-            using (var capture = Capture.Scan(request.Profile, request.Capture, request.Options, null, CancelToken))
-            {
-                var reconstruction = capture.Reconstruct(null, null, CancelToken);
-                reconstruction.WriteOutputs(request.Output, replace: request.Options.Replace);
-                return new Result { CaptureFolder = request.Capture, Scan = new Scan(reconstruction, request.Output) };
-            }
+            Action<double, string> report = (fraction, stage) => progress(stage + " " + (int)(100 * fraction) + " %");
+            // The reconstruction reads the written capture back, so the scan's request is the
+            // same as a Reconstruct of that folder (and as serialisable).
+            Capture.Scan(request.Profile, request.Reconstruct.CaptureFolder, request.Options, report, cancel).Dispose();
+            return new Scan(request.Reconstruct, request.Reconstruct.Run(report, cancel));
         }
+
+        protected override void Show(IGH_DataAccess DA, Scan scan)
+        {
+            Message = Path.GetFileName(scan.Request.CaptureFolder);
+            DA.SetData(0, scan.Request.CaptureFolder);
+            DA.SetData(1, new ScanGoo(scan));
+        }
+
+        protected override void Release(Scan scan) => scan.Dispose();
     }
 }
