@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
-# Lays out the per-OS Yak packages: for each OS, a folder with manifest.yml, the icon, and per
-# framework (net48, net7.0) the .gha with MicroTexture.Native.dll and the OS's native library
-# beside it. Then, where Rhino's `yak` tool exists: cd dist/rh8_0-win && yak build --platform win.
+# Lays out the Yak packages, one folder per Rhino version and OS, each with manifest.yml, the
+# icon and the plug-in: the .gha, MicroTexture.Native.dll and that OS's native library.
+#   rh7_0-win, rh7_0-mac  Rhino 7 (.NET Framework; Mono on macOS): the net48 build at the root
+#   rh8_0-win             Rhino 8 on Windows: net48/ (.NET Framework mode) and net7.0/ (.NET)
+#   rh8_0-mac             Rhino 8 on macOS (.NET only): net7.0/
+# Then, in each folder, Rhino's yak tool makes the .yak: yak build --platform win|mac.
+# dotnet-shim/check-yak.sh checks the layout and the manifest.
 #
 # usage: dotnet-shim/package-yak.sh BUILD_DIR WIN_NATIVE MAC_NATIVE [OUT]
 #   BUILD_DIR   MicroTexture.Grasshopper/bin/Release (holds net48/ and net7.0/)
@@ -11,23 +15,34 @@
 set -euo pipefail
 shim="$(cd "$(dirname "$0")" && pwd)"
 build="$1" win_native="$2" mac_native="$3" out="${4:-$shim/dist}"
-for tag_native in "rh8_0-win:$win_native" "rh8_0-mac:$mac_native"; do
-    tag="${tag_native%%:*}" native="${tag_native#*:}"
+
+# package FOLDER NATIVE FRAMEWORK:SUBFOLDER…  (an empty SUBFOLDER is the package root)
+package() {
+    local folder="$out/$1" native="$2" library
+    shift 2
+    # The name the wrapper's DllImport("microtexture") finds on that OS.
+    case "$folder" in
+        *-win) library=microtexture.dll ;;
+        *-mac) library=libmicrotexture.dylib ;;
+    esac
     [ -f "$native" ] || { echo "$native: native library not found" >&2; exit 1; }
-    rm -rf "${out:?}/$tag"
-    for framework in net48 net7.0; do
-        # Rhino for Mac runs .NET 7 only; Windows loads either.
-        if [ "$tag" = rh8_0-mac ] && [ "$framework" = net48 ]; then continue; fi
-        dir="$out/$tag/$framework"
+    rm -rf "$folder"
+    for target in "$@"; do
+        local framework="${target%%:*}" dir="$folder/${target#*:}"
         mkdir -p "$dir"
         for file in MicroTexture.Grasshopper.gha MicroTexture.Native.dll; do
             [ -f "$build/$framework/$file" ] || { echo "$build/$framework/$file: not built" >&2; exit 1; }
             cp "$build/$framework/$file" "$dir/"
         done
-        cp "$native" "$dir/"
+        cp "$native" "$dir/$library"
     done
-    cp "$shim/yak/manifest.yml" "$out/$tag/"
-    cp "$shim/MicroTexture.Grasshopper/Icons/MicroTexture.png" "$out/$tag/icon.png"
-    echo "$out/$tag:"
-    (cd "$out/$tag" && find . -type f | sort | sed 's/^/  /')
-done
+    cp "$shim/yak/manifest.yml" "$folder/"
+    cp "$shim/MicroTexture.Grasshopper/Icons/MicroTexture.png" "$folder/icon.png"
+    echo "$folder:"
+    (cd "$folder" && find . -type f | sort | sed 's/^\.\//  /')
+}
+
+package rh7_0-win "$win_native" net48:
+package rh7_0-mac "$mac_native" net48:
+package rh8_0-win "$win_native" net48:net48 net7.0:net7.0
+package rh8_0-mac "$mac_native" net7.0:net7.0

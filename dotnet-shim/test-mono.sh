@@ -13,11 +13,6 @@ target="$(cd "$1" && pwd)"
 cli_output="$(cd "$2" && pwd)"
 out="$target/dotnet-shim"
 
-# The plug-in's and the Yak package's versions are the workspace's (the header's MT_VERSION).
-version="$(sed -n 's/^version = "\(.*\)"$/\1/p' "$root/Cargo.toml" | head -n 1)"
-grep -qx "version: $version" "$shim/yak/manifest.yml" \
-    && grep -q "Version => \"$version\"" "$shim/MicroTexture.Grasshopper/MicroTextureInfo.cs" \
-    || { echo "yak/manifest.yml or MicroTextureInfo.cs does not say version $version (Cargo.toml)" >&2; exit 1; }
 rm -rf "$out" && mkdir -p "$out"
 csc=(mcs -langversion:7.2 -warn:4 -warnaserror -nologo)
 nunit_framework="$(ls /usr/lib/cli/nunit.framework-2.6*/nunit.framework.dll | head -n 1)"
