@@ -1423,3 +1423,79 @@ fn eval_diligent_with_more_ring_lights_than_the_object_has_is_an_error() {
         "{e}"
     );
 }
+
+#[test]
+fn physically_impossible_captures_are_refused_and_doubtful_pixels_lose_confidence() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = sample_copy(dir.path());
+    // A dark frame brighter than every image: all light would be negative.
+    image::RgbImage::from_pixel(640, 480, image::Rgb([255, 255, 255]))
+        .save(capture.join("dark.png"))
+        .unwrap();
+    edit_manifest(&capture, |m| m["dark"] = "dark.png".into());
+    assert_fails_cleanly(
+        &capture,
+        &["physically impossible", "darker than the dark frame"],
+    );
+
+    // Images clipped by ambient light: reconstructed, with a warning and lowered confidence.
+    let bright = dir.path().join("bright");
+    microtexture_ok(&["synth", "--ambient", "0.5", "--out", path(&bright)]);
+    let out = dir.path().join("out");
+    let result = microtexture_ok(&["reconstruct", path(&bright), "--out", path(&out), "--quiet"]);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(
+        stderr.contains("saturated in at least one image"),
+        "{stderr}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let saturated = report["plausibility"]["saturated_percent"]
+        .as_f64()
+        .unwrap();
+    assert!(saturated > 5.0, "{saturated}");
+    let clean = dir.path().join("clean");
+    microtexture_ok(&[
+        "reconstruct",
+        path(&twill_sample()),
+        "--out",
+        path(&clean),
+        "--quiet",
+    ]);
+    let clean: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(clean.join("report.json")).unwrap()).unwrap();
+    assert!(
+        report["confidence_mean"].as_f64().unwrap()
+            < clean["confidence_mean"].as_f64().unwrap() - 0.05,
+        "{} vs {}",
+        report["confidence_mean"],
+        clean["confidence_mean"]
+    );
+}
+
+#[test]
+fn a_simulated_scan_with_each_shipped_profile_reconstructs_the_twill_within_half_a_degree() {
+    let dir = tempfile::tempdir().unwrap();
+    // The ground truth of the simulated camera's surface (the twill, seed 0).
+    let truth = dir.path().join("truth");
+    microtexture_ok(&["synth", "--out", path(&truth)]);
+    for profile in ["ring", "calibrated"] {
+        let profile_path = workspace().join(format!("samples/profiles/{profile}.json"));
+        let (capture, out) = (dir.path().join(profile), dir.path().join(format!("{profile}-out")));
+        microtexture_ok(&[
+            "scan",
+            "--simulate",
+            "twill",
+            "--profile",
+            path(&profile_path),
+            "--out",
+            path(&capture),
+            "--reconstruct",
+            path(&out),
+            "--quiet",
+        ]);
+        let error = normal_error_deg(&out, &truth);
+        eprintln!("simulated scan with samples/profiles/{profile}.json: {error:.3}°");
+        assert!(error <= 0.5, "{profile}: {error:.3}°");
+    }
+}

@@ -26,7 +26,7 @@ const LAYERS: &[&[&str]] = &[
     ],
     &["texture"],
     &["capture"],
-    &["calibrate", "solve", "integrate"],
+    &["calibrate", "solve", "plausibility", "integrate"],
     &["pipeline"],
     &["mesh", "maps", "preview", "export"],
     &["device"],

@@ -90,8 +90,12 @@ pub fn run(args: ReconstructArgs) -> CliResult {
         bar.set_message(stage.to_string());
         true
     };
-    let (_, report) = reconstruct_into(claim, &capture, &options, &export, &decode, &mut progress)?;
+    let (reconstruction, report) =
+        reconstruct_into(claim, &capture, &options, &export, &decode, &mut progress)?;
     bar.finish_and_clear();
+    for warning in reconstruction.diagnostics.plausibility.warnings() {
+        eprintln!("warning: {}", printable(&warning));
+    }
     if !args.quiet {
         eprintln!(
             "{}×{} px at {} mm/px: height {:.4} … {:.4} mm; {:.0} ms; outputs in {}",

@@ -285,6 +285,7 @@ fn report_json(
             "confidence_mean",
             json!(confidence.iter().map(|&c| c as f64).sum::<f64>() / confidence.len() as f64),
         );
+        put("plausibility", d.plausibility.to_json());
         put("integration", json!(d.options.integration.as_str()));
         put("plane_removed", json!(d.options.remove_plane));
     }

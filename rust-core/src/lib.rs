@@ -17,7 +17,8 @@
 //!   ([`capture::manifest`]), image decoding ([`capture::frame`]), linearisation, the flat-field
 //!   model.
 //! - **Science**: [`calibrate`] (chrome ball, LED ring, flat-field fit), [`solve`] (photometric
-//!   stereo, [`solve::robust`]), [`integrate`] (normal integration).
+//!   stereo, [`solve::robust`]), [`plausibility`] (impossible observations and normals),
+//!   [`integrate`] (normal integration).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`export`] (any
 //!   texture, with a reconstruction's diagnostics when it has them).
@@ -46,6 +47,7 @@ pub mod lights;
 pub mod maps;
 pub mod mesh;
 pub mod pipeline;
+pub mod plausibility;
 pub mod preview;
 pub mod progress;
 #[cfg(feature = "reference")]

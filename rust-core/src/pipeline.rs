@@ -3,6 +3,8 @@
 //! timings, progress reporting and cancellation between stages. Its result is a
 //! [`Texture`] plus the [`Diagnostics`] only a reconstruction has.
 
+use std::path::Path;
+
 use serde_json::json;
 
 use crate::capture::Capture;
@@ -12,6 +14,7 @@ use crate::grid::Grid;
 use crate::heightfield::HeightField;
 use crate::integrate::{integrate_with_confidence, Integration};
 use crate::lights::LightModel;
+use crate::plausibility::{self, Plausibility};
 use crate::progress::{Progress, Timings};
 use crate::solve::{solve, Solver};
 use crate::texture::{Provenance, Texture};
@@ -47,6 +50,8 @@ pub struct Diagnostics {
     pub warnings: Vec<String>,
     /// The choices it was made with.
     pub options: ReconstructOptions,
+    /// Impossible observations and normals found (already folded into `confidence`).
+    pub plausibility: Plausibility,
 }
 
 /// Everything a reconstruction computes.
@@ -75,7 +80,11 @@ pub fn reconstruct(
         }
     };
     stage(0.0, "solve")?;
-    let solution = timings.time("solve", || solve(capture, options.solver, None))?;
+    let mut solution = timings.time("solve", || solve(capture, options.solver, None))?;
+    let plausibility = timings.time("plausibility", || {
+        plausibility::check(capture, &solution.normals, &mut solution.confidence)
+    });
+    plausibility.refuse_if_mostly_implausible(capture.source().unwrap_or(Path::new("capture")))?;
     stage(0.5, "integrate")?;
     let manifest = capture.manifest();
     let pixel_size_mm = manifest.pixel_size_mm;
@@ -117,8 +126,14 @@ pub fn reconstruct(
             encoding: manifest.encoding,
             lights: manifest.lights.clone(),
             dark_frame: manifest.dark.is_some(),
-            warnings: capture.warnings().to_vec(),
+            warnings: capture
+                .warnings()
+                .iter()
+                .cloned()
+                .chain(plausibility.warnings())
+                .collect(),
             options: *options,
+            plausibility,
         },
         timings,
     })

@@ -103,3 +103,62 @@ impl Frame {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Bounded fuzzing of the image loader: any bytes under an image's name decode or fail with
+    //! an error naming the file, never a panic; the size read from the header is the size
+    //! decoded.
+    use proptest::prelude::*;
+
+    use super::*;
+
+    fn png(width: u32, height: u32) -> Vec<u8> {
+        let image = image::RgbImage::from_fn(width, height, |x, y| {
+            image::Rgb([(x * 7) as u8, (y * 13) as u8, (x ^ y) as u8])
+        });
+        let mut bytes = Vec::new();
+        image
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Png,
+            )
+            .unwrap();
+        bytes
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        #[test]
+        fn corrupted_images_decode_or_fail_with_their_name(
+            flips in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
+            cut in any::<prop::sample::Index>(),
+            truncate in any::<bool>(),
+        ) {
+            let mut bytes = png(23, 17);
+            for (at, value) in flips {
+                let i = at.index(bytes.len());
+                bytes[i] = value;
+            }
+            if truncate {
+                bytes.truncate(cut.index(bytes.len()));
+            }
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("led_0.png");
+            std::fs::write(&path, &bytes).unwrap();
+            match Frame::read(&path) {
+                Ok(frame) => {
+                    let decoded = Frame::decoded_bytes(&path).unwrap();
+                    let bytes_per_sample = match frame.samples {
+                        Samples::U8(_) => 1,
+                        Samples::U16(_) => 2,
+                        Samples::F32(_) => 4,
+                    };
+                    prop_assert!(frame.width * frame.height * frame.channels * bytes_per_sample <= decoded as usize);
+                }
+                Err(e) => prop_assert!(e.to_string().contains("led_0.png"), "{e}"),
+            }
+        }
+    }
+}

@@ -762,3 +762,75 @@ impl FieldReader<'_> {
         Ok((LightModel::Ring(ring), images))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Bounded fuzzing (proptest, a fixed number of cases so CI's time is bounded) of the
+    //! reader of untrusted text: whatever a file holds, the answer is a manifest or an error
+    //! naming the file — never a panic.
+    use proptest::prelude::*;
+
+    use super::*;
+
+    const VALID: &str = r#"{"format": "microtexture-capture/1", "pixel_size_mm": 0.015,
+        "encoding": "srgb", "ring": {"count": 3, "radius_mm": 10.25, "height_mm": 20,
+        "first_azimuth_deg": 0, "images": ["a.png", "b.png", "c.png"]}, "dark": "d.png"}"#;
+
+    /// JSON values of every kind, nested a little.
+    fn json_value() -> impl Strategy<Value = Value> {
+        let leaf = prop_oneof![
+            Just(Value::Null),
+            any::<bool>().prop_map(Value::Bool),
+            any::<f64>().prop_map(|v| json!(v)),
+            any::<i64>().prop_map(|v| json!(v)),
+            "[ -~]{0,12}".prop_map(Value::String),
+        ];
+        leaf.prop_recursive(3, 24, 4, |inner| {
+            prop_oneof![
+                prop::collection::vec(inner.clone(), 0..4).prop_map(Value::Array),
+                prop::collection::btree_map("[a-z_\\[\\]0-9.]{1,12}", inner, 0..4)
+                    .prop_map(|m| Value::Object(m.into_iter().collect())),
+            ]
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        #[test]
+        fn arbitrary_text_is_a_manifest_or_an_error_naming_the_file(text in "\\PC{0,200}") {
+            let path = Path::new("fuzz/capture.json");
+            if let Err(e) = Manifest::parse(&text, path) {
+                prop_assert!(e.to_string().starts_with("fuzz/capture.json"));
+            }
+        }
+
+        #[test]
+        fn a_valid_manifest_with_any_field_replaced_reads_or_names_the_field(
+            key in prop_oneof![
+                Just("format"), Just("pixel_size_mm"), Just("encoding"), Just("ring"),
+                Just("dark"), Just("lights"), Just("point_lights"), Just("flat_field"),
+            ],
+            inner in prop_oneof![
+                Just(None), Just(Some("count")), Just(Some("radius_mm")),
+                Just(Some("height_mm")), Just(Some("images")), Just(Some("first_azimuth_deg")),
+            ],
+            value in json_value(),
+        ) {
+            let mut root: Value = serde_json::from_str(VALID).unwrap();
+            match inner {
+                Some(field) if key == "ring" => root["ring"][field] = value,
+                _ => root[key] = value,
+            }
+            let path = Path::new("capture.json");
+            match Manifest::parse(&root.to_string(), path) {
+                Ok((manifest, _)) => {
+                    // What reads back writes back to the same manifest.
+                    let (again, _) = Manifest::parse(&manifest.to_json(), path).unwrap();
+                    prop_assert_eq!(again, manifest);
+                }
+                Err(e) => prop_assert!(matches!(e, Error::Manifest { .. }), "{e}"),
+            }
+        }
+    }
+}
