@@ -1481,7 +1481,10 @@ fn a_simulated_scan_with_each_shipped_profile_reconstructs_the_twill_within_half
     microtexture_ok(&["synth", "--out", path(&truth)]);
     for profile in ["ring", "calibrated"] {
         let profile_path = workspace().join(format!("samples/profiles/{profile}.json"));
-        let (capture, out) = (dir.path().join(profile), dir.path().join(format!("{profile}-out")));
+        let (capture, out) = (
+            dir.path().join(profile),
+            dir.path().join(format!("{profile}-out")),
+        );
         microtexture_ok(&[
             "scan",
             "--simulate",
@@ -1498,4 +1501,85 @@ fn a_simulated_scan_with_each_shipped_profile_reconstructs_the_twill_within_half
         eprintln!("simulated scan with samples/profiles/{profile}.json: {error:.3}°");
         assert!(error <= 0.5, "{profile}: {error:.3}°");
     }
+}
+
+#[test]
+fn synth_force_replaces_the_whole_capture_and_calibrate_lights_follows_its_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = dir.path().join("capture");
+    microtexture_ok(&["synth", "--dark", "--out", path(&capture)]);
+    microtexture_ok(&["synth", "--count", "6", "--force", "--out", path(&capture)]);
+    let mut names: Vec<String> = std::fs::read_dir(&capture)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "capture.json",
+            "ground_truth",
+            "led_0.png",
+            "led_1.png",
+            "led_2.png",
+            "led_3.png",
+            "led_4.png",
+            "led_5.png"
+        ],
+        "stale images of the earlier capture are left"
+    );
+    // A chrome-ball folder with a capture.json is calibrated from the images it names, not from
+    // whatever else the folder holds.
+    let ball = dir.path().join("ball");
+    microtexture_ok(&["synth", "--chrome-ball-at-mm", "0,0", "--out", path(&ball)]);
+    std::fs::copy(ball.join("led_0.png"), ball.join("led_9.png")).unwrap();
+    let calibration = dir.path().join("calibration.json");
+    microtexture_ok(&[
+        "calibrate",
+        "lights",
+        path(&ball),
+        "--out",
+        path(&calibration),
+    ]);
+    let calibration: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&calibration).unwrap()).unwrap();
+    let images: Vec<&str> = calibration["lights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["image"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        images,
+        (0..8).map(|k| format!("led_{k}.png")).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn a_scan_whose_size_does_not_fit_the_profiles_flat_field_fails_before_the_first_led() {
+    let dir = tempfile::tempdir().unwrap();
+    let (capture, out) = (dir.path().join("scan"), dir.path().join("out"));
+    let calibrated = workspace().join("samples/profiles/calibrated.json");
+    let e = failure_message(&[
+        "scan",
+        "--simulate",
+        "twill",
+        "--simulate-size",
+        "320x240",
+        "--profile",
+        path(&calibrated),
+        "--out",
+        path(&capture),
+        "--reconstruct",
+        path(&out),
+        "--quiet",
+    ]);
+    assert!(
+        e.contains("320×240") && e.contains("flat field is fitted to 640×480"),
+        "{e}"
+    );
+    assert!(
+        !capture.exists() && !out.exists(),
+        "a failed scan left a folder"
+    );
 }

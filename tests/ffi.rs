@@ -141,7 +141,12 @@ const VALGRIND_ERROR_EXIT: i32 = 97;
 /// Runs `exe` with `args` (under memcheck where available) and returns its standard output;
 /// fails on a non-zero exit.
 fn run(exe: &Path, args: &[&Path]) -> String {
-    let mut command = if use_valgrind() {
+    run_checked(exe, args, use_valgrind())
+}
+
+/// [`run`], under memcheck only if `memcheck`.
+fn run_checked(exe: &Path, args: &[&Path], memcheck: bool) -> String {
+    let mut command = if memcheck {
         let mut command = Command::new("valgrind");
         command
             .args([
@@ -498,4 +503,48 @@ fn c_scan_of_simulated_devices_reconstructs_and_every_fault_is_reported() {
         );
     }
     assert!(out.join("scan/capture.json").is_file());
+}
+
+#[test]
+fn c_scans_with_the_shipped_profiles_reconstruct_within_half_a_degree() {
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("scan", scratch.path());
+    // The calibrated profile's flat field is fitted to 640×480 images.
+    let truth = microtexture_core::sim::sample_surface(
+        microtexture_core::sim::Surface::Twill,
+        640,
+        480,
+        0.015,
+        0,
+    )
+    .unwrap();
+    for profile in ["ring", "calibrated"] {
+        let out = scratch.path().join(profile);
+        std::fs::create_dir(&out).unwrap();
+        let profile_path = workspace().join(format!("samples/profiles/{profile}.json"));
+        // The same calls as the memchecked scan test, at a size too slow for memcheck.
+        let output = run_checked(
+            &exe,
+            &[&profile_path, &out, Path::new("640"), Path::new("480")],
+            false,
+        );
+        assert_eq!(
+            &fields(&output, "scan")[..4],
+            ["640", "480", "images", "8"],
+            "{output}"
+        );
+        let normals = read_floats(&out.join("normals.f32"));
+        let estimate = microtexture_core::grid::Grid::from_vec(
+            640,
+            480,
+            normals
+                .chunks_exact(3)
+                .map(|n| [n[0], n[1], n[2]])
+                .collect(),
+        )
+        .unwrap();
+        let error = microtexture_e2e::mean_angular_error_deg(&estimate, truth.normals(), 4);
+        eprintln!("mt_scan with samples/profiles/{profile}.json: {error:.3}°");
+        assert!(error <= 0.5, "{profile}: {error:.3}°");
+    }
 }

@@ -339,7 +339,7 @@ fn scan_bench(repeat: usize) -> CliResult {
     let mut breakdown = [0.0; 3];
     for _ in 0..repeat.max(1) {
         let (_ring, port, mut camera) = simulated_scanner(
-            &profile.lights,
+            &profile,
             &sample,
             RingFault::None,
             SimulatedCameraOptions {

@@ -22,7 +22,6 @@ use std::sync::Arc;
 use crate::capture::{Capture, Frame, Manifest, Samples, MANIFEST_FILE};
 use crate::device::{camera, Camera, LedRing, Rgb};
 use crate::error::{Error, Result};
-use crate::lights::LightModel;
 use crate::maps;
 use crate::progress::{Progress, Timings};
 use crate::sim::camera::{CameraFault, SimulatedCamera, SimulatedCameraOptions};
@@ -273,16 +272,30 @@ pub fn scan_devices(
             height,
             ring_fault,
             camera_fault,
-        } => simulated(
-            profile,
-            *surface,
-            (*width, *height),
-            *ring_fault,
-            *camera_fault,
-            settings,
-            out,
-            progress,
-        ),
+        } => {
+            // Known before the first LED lights: the images must fit the profile's flat field.
+            if let Some(field) = &profile.flat_field {
+                if (field.width, field.height) != (*width, *height) {
+                    return Err(Error::parameter(
+                        "simulated size",
+                        format!(
+                            "{width}×{height}, but the profile's flat field is fitted to {}×{} images",
+                            field.width, field.height
+                        ),
+                    ));
+                }
+            }
+            simulated(
+                profile,
+                *surface,
+                (*width, *height),
+                *ring_fault,
+                *camera_fault,
+                settings,
+                out,
+                progress,
+            )
+        }
     }
 }
 
@@ -304,8 +317,7 @@ fn simulated(
         ..SimulatedCameraOptions::default()
     };
     // The simulated ring lives until the scan is over.
-    let (_ring, port, mut camera) =
-        simulated_scanner(&profile.lights, &sample, ring_fault, options)?;
+    let (_ring, port, mut camera) = simulated_scanner(profile, &sample, ring_fault, options)?;
     let mut ring = LedRing::over(port, "simulated ring")?;
     scan(&mut ring, &mut camera, profile, settings, out, progress)
 }
@@ -328,24 +340,32 @@ fn simulated(
     })
 }
 
-/// A scanner without hardware: a [`SimulatedRing`] of one LED per light of `lights` and a
-/// [`SimulatedCamera`] that sees `sample` under them. Returns the ring (keep it alive while
-/// scanning), the host's end of its line (for [`LedRing::over`]) and the camera.
+/// A scanner without hardware that is exactly the device `profile` describes: a
+/// [`SimulatedRing`] of one LED per light of the profile, and a [`SimulatedCamera`] that sees
+/// `sample` under those LEDs with the profile's flat field as their gains (brightness, lobe,
+/// vignetting), and with stray light (`camera.ambient`) only if the profile has a dark frame to
+/// remove it. Returns the ring (keep it alive while scanning), the host's end of its line (for
+/// [`LedRing::over`]) and the camera.
 #[cfg(unix)]
 pub fn simulated_scanner(
-    lights: &LightModel,
+    profile: &Manifest,
     sample: &Texture,
     ring_fault: RingFault,
-    camera: SimulatedCameraOptions,
+    mut camera: SimulatedCameraOptions,
 ) -> Result<(
     SimulatedRing,
     Box<dyn serialport::SerialPort>,
     SimulatedCamera,
 )> {
+    let lights = &profile.lights;
+    if profile.dark.is_none() {
+        camera.ambient = 0.0;
+    }
     let (ring, port) = SimulatedRing::start(lights.len(), ring_fault)?;
     let camera = SimulatedCamera::new(
         sample,
         lights,
+        profile.flat_field.as_ref(),
         &sim::RenderOptions::default(),
         Arc::clone(&ring.leds),
         camera,
@@ -542,8 +562,7 @@ mod tests {
         ring_fault: RingFault,
         camera: SimulatedCameraOptions,
     ) -> Rig {
-        let (sim, port, camera) =
-            simulated_scanner(&profile.lights, sample, ring_fault, camera).unwrap();
+        let (sim, port, camera) = simulated_scanner(profile, sample, ring_fault, camera).unwrap();
         Rig {
             sim,
             ring: LedRing::over(port, "simulated ring"),

@@ -100,6 +100,8 @@ pub const JOURNAL_FILE: &str = ".microtexture-journal";
 const STAGING_PREFIX: &str = ".staging-";
 /// Sub-folder of the staging folder holding the outputs a commit replaces.
 const REPLACED: &str = ".replaced";
+/// Marks a journal entry the commit removes rather than moves in.
+const RETIRED_MARK: char = '-';
 
 /// Staging folders of this process not yet committed or dropped, for [`abandon_active`]; held
 /// while a commit moves files, so a signal handler never removes a folder mid-commit.
@@ -151,6 +153,8 @@ pub struct Staging {
     committed: bool,
     /// The claim on the destination; released when dropped.
     lock: Option<File>,
+    /// Earlier outputs the commit removes (a previous set's files the new one lacks).
+    retired: Vec<String>,
 }
 
 /// Whether an output named `name` is a folder (declared with a trailing `/`).
@@ -173,6 +177,7 @@ impl Staging {
             created_destination,
             committed: false,
             lock: None,
+            retired: Vec::new(),
         };
         staging.lock = Some(claim(destination)?);
         roll_forward(destination)?;
@@ -201,6 +206,12 @@ impl Staging {
     /// Where to write output `name` before commit.
     pub fn path(&self, name: &str) -> PathBuf {
         self.folder.join(name.trim_end_matches('/'))
+    }
+
+    /// Makes the commit also remove the regular files `names` of the destination (outputs of an
+    /// earlier run that the new set does not have), in the same crash-consistent step.
+    pub fn retire(&mut self, names: impl IntoIterator<Item = String>) {
+        self.retired.extend(names);
     }
 
     /// Refuses outputs that would replace one of `inputs` (e.g. a capture's images when the
@@ -245,10 +256,20 @@ impl Staging {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
+        let retired = self
+            .retired
+            .iter()
+            .filter(|name| !names.contains(name))
+            .filter(|name| {
+                fs::symlink_metadata(self.destination.join(name)).is_ok_and(|m| m.is_file())
+            })
+            .map(|name| format!("{RETIRED_MARK}{name}"));
         let journal = std::iter::once(folder_name)
             .chain(names.iter().cloned())
+            .chain(retired)
             .collect::<Vec<_>>()
             .join("\n");
+        let names: Vec<String> = journal.lines().skip(1).map(str::to_owned).collect();
         let mut active = active();
         write_bytes(&self.destination.join(JOURNAL_FILE), journal.as_bytes())?;
         complete_commit(&self.destination, &self.folder, &names)?;
@@ -321,9 +342,10 @@ fn roll_forward(dir: &Path) -> Result<bool> {
     let names: Vec<String> = lines.map(str::to_owned).collect();
     let valid = folder.starts_with(STAGING_PREFIX)
         && !folder.contains(['/', '\\'])
-        && names
-            .iter()
-            .all(|n| !n.is_empty() && !n.contains(['/', '\\']) && n != "..");
+        && names.iter().all(|n| {
+            let n = n.strip_prefix(RETIRED_MARK).unwrap_or(n);
+            !n.is_empty() && !n.contains(['/', '\\']) && n != ".." && n != "."
+        });
     if !valid {
         return Err(Error::Output {
             path: journal_path,
@@ -339,6 +361,14 @@ fn roll_forward(dir: &Path) -> Result<bool> {
 fn complete_commit(destination: &Path, folder: &Path, names: &[String]) -> Result<()> {
     let replaced = folder.join(REPLACED);
     for name in names.iter().filter(|n| n.as_str() != REPLACED) {
+        if let Some(retired) = name.strip_prefix(RETIRED_MARK) {
+            let target = destination.join(retired);
+            if fs::symlink_metadata(&target).is_ok() {
+                fs::create_dir_all(&replaced).map_err(|e| Error::io(&replaced, e))?;
+                fs::rename(&target, replaced.join(retired)).map_err(|e| Error::io(&target, e))?;
+            }
+            continue;
+        }
         let staged = folder.join(name);
         if fs::symlink_metadata(&staged).is_err() {
             continue; // moved in before the interruption

@@ -42,8 +42,10 @@ static mt_status faulty_scan(const char *profile, const char *scratch, int n, mt
 }
 
 int main(int argc, char **argv) {
-    if (argc != 3) {
-        fprintf(stderr, "usage: %s PROFILE SCRATCH_DIR\n", argv[0]);
+    if (argc != 3 && argc != 5) {
+        fprintf(stderr, "usage: %s PROFILE SCRATCH_DIR [WIDTH HEIGHT]\n"
+                        "  with WIDTH HEIGHT: only the scan and its normals, at that size\n",
+                argv[0]);
         return 2;
     }
     const char *profile = argv[1], *scratch = argv[2];
@@ -51,6 +53,10 @@ int main(int argc, char **argv) {
     char folder[4096];
     snprintf(folder, sizeof folder, "%s/scan", scratch);
     mt_scan_options options = simulated();
+    if (argc == 5) {
+        options.simulated_width = (uint32_t)strtoul(argv[3], NULL, 10);
+        options.simulated_height = (uint32_t)strtoul(argv[4], NULL, 10);
+    }
     struct cancel_after never = {0, -1, 0};
     mt_capture *capture = NULL;
     CHECK(mt_scan(profile, folder, &options, count_and_cancel, &never, &never.flag, &capture));
@@ -74,6 +80,9 @@ int main(int argc, char **argv) {
         return 2;
     }
     free(normals);
+    if (argc == 5) {
+        return 0;
+    }
 
     /* A second scan into the same folder needs `replace`. */
     EXPECT(mt_scan(profile, folder, &options, NULL, NULL, NULL, &capture), MT_STATUS_OUTPUT_EXISTS,

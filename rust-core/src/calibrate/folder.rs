@@ -8,17 +8,29 @@ use crate::calibrate::ring::{calibrate_ring, RingCalibration};
 use crate::calibrate::{calibrate_lights, LightCalibration};
 use crate::capture::frame::Frame;
 use crate::capture::linearize::linear_grey;
+use crate::capture::{Manifest, MANIFEST_FILE};
 use crate::color::Encoding;
 use crate::error::{Error, Result};
 
-/// Calibrates the lights from a folder of chrome-ball images: every PNG, TIFF or JPEG file in
-/// `dir` except the mask (and files whose name contains `mask` or `dark`), in natural order
-/// (`ball.2.png` before `ball.10.png`), one image per light. Returns the image names and the
-/// calibration; all images must have one size, and the mask the same size.
+/// Calibrates the lights from a folder of chrome-ball images, one image per light: the images
+/// its `capture.json` names, in its order, when it has one (a scan's or `synth`'s folder);
+/// otherwise every PNG, TIFF or JPEG file in `dir` except the mask (and files whose name
+/// contains `mask` or `dark`), in natural order (`ball.2.png` before `ball.10.png`). Returns the
+/// image names and the calibration; all images must have one size, and the mask the same size.
 pub fn calibrate_lights_in_folder(
     dir: &Path,
     mask: Option<&Path>,
 ) -> Result<(Vec<String>, LightCalibration)> {
+    let names = if dir.join(MANIFEST_FILE).exists() {
+        Manifest::read(dir)?.0.images.clone()
+    } else {
+        image_files(dir, mask)?
+    };
+    calibrate_named_images(dir, &names, mask).map(|calibration| (names, calibration))
+}
+
+/// The image files of a folder that are not masks or dark frames, in natural order.
+fn image_files(dir: &Path, mask: Option<&Path>) -> Result<Vec<String>> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
     let mask_name = mask.and_then(|m| m.file_name()).map(|n| n.to_os_string());
     let mut names = Vec::new();
@@ -41,9 +53,18 @@ pub fn calibrate_lights_in_folder(
         }
     }
     names.sort_by_key(|n| natural_key(n));
+    Ok(names)
+}
+
+/// [`calibrate_lights`] on the images `names` of `dir` (and the mask).
+fn calibrate_named_images(
+    dir: &Path,
+    names: &[String],
+    mask: Option<&Path>,
+) -> Result<LightCalibration> {
     let mut images = Vec::with_capacity(names.len());
     let mut size = None;
-    for name in &names {
+    for name in names {
         let path = dir.join(name);
         let (w, h, grey) = read_grey(&path)?;
         match size {
@@ -84,8 +105,7 @@ pub fn calibrate_lights_in_folder(
             )
         }
     };
-    let calibration = calibrate_lights(&images, width, height, mask_values.as_deref())?;
-    Ok((names, calibration))
+    calibrate_lights(&images, width, height, mask_values.as_deref())
 }
 
 /// Orders names with embedded numbers numerically: `a2` < `a10`.

@@ -8,6 +8,7 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use crate::capture::flat_field::FlatField;
 use crate::capture::{Frame, Samples};
 use crate::color::Encoding;
 use crate::device::camera::Camera;
@@ -89,10 +90,13 @@ impl Default for SimulatedCameraOptions {
 
 impl SimulatedCamera {
     /// A camera looking at `sample` lit by the LEDs of `lights` (the device's true LEDs,
-    /// rendered with `render`'s effects but without its noise), whose states `leds` holds.
+    /// rendered with `render`'s effects but without its noise), each image multiplied by its
+    /// LED's gain in `led_gains` (a device whose brightness, lobe and vignetting are those a
+    /// flat field states), whose states `leds` holds.
     pub fn new(
         sample: &Texture,
         lights: &LightModel,
+        led_gains: Option<&FlatField>,
         render: &RenderOptions,
         leds: Arc<Mutex<Vec<Rgb>>>,
         options: SimulatedCameraOptions,
@@ -102,9 +106,19 @@ impl SimulatedCamera {
             ambient: 0.0,
             ..*render
         };
+        let mut lit = render::render(sample, lights, &quiet);
+        if let Some(gains) = led_gains {
+            for (k, image) in lit.iter_mut().enumerate() {
+                let width = image.width();
+                for (i, pixel) in image.as_mut_slice().iter_mut().enumerate() {
+                    let gain = gains.gain(k, i % width, i / width) as f32;
+                    pixel.iter_mut().for_each(|c| *c *= gain);
+                }
+            }
+        }
         SimulatedCamera {
             leds,
-            lit: render::render(sample, lights, &quiet),
+            lit,
             ambient: options.ambient,
             noise_sigma: options.noise_sigma,
             rng: Rng::new(options.seed),

@@ -184,7 +184,8 @@ pub fn led_image_name(k: usize) -> String {
 /// `capture.json`, and `ground_truth/{height,normals,albedo}.tiff` (f32: mm, unit normals,
 /// linear albedo) — except with a chrome ball, whose `capture.json` (the true lights) is the
 /// ground truth of a light calibration. Everything is staged and moved in only when all of it
-/// is written; existing outputs are refused unless `replace`. Light conditioning is not checked
+/// is written; existing outputs are refused unless `replace`, which replaces the whole earlier
+/// capture (its images this one lacks are removed in the same commit). Light conditioning is not checked
 /// (a degenerate set is a valid test input; [`crate::capture::Capture::open`] rejects it).
 /// Returns the ground truth.
 pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Texture> {
@@ -199,7 +200,17 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Te
     if spec.chrome_ball.is_none() {
         names.push(GROUND_TRUTH_FOLDER_OUTPUT);
     }
-    let staging = Staging::new(dir, &names, replace)?;
+    let mut staging = Staging::new(dir, &names, replace)?;
+    // Replacing a capture replaces all of it: images of an earlier capture in the folder that
+    // this one does not write would otherwise be read as part of it (e.g. by a calibration).
+    if replace {
+        if let Ok((earlier, _)) = Manifest::read(dir) {
+            staging.retire(earlier.images.iter().chain(&earlier.dark).cloned());
+        }
+        if !spec.dark_frame {
+            staging.retire([DARK_FILE.to_string()]);
+        }
+    }
 
     let sample = sample_surface(
         spec.surface,
