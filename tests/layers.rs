@@ -26,7 +26,7 @@ const LAYERS: &[&[&str]] = &[
     ],
     &["texture"],
     &["capture"],
-    &["calibrate", "solve", "integrate"],
+    &["calibrate", "solve", "integrate", "analysis"],
     &["pipeline"],
     &["mesh", "maps", "preview", "export"],
     &["device"],

@@ -39,11 +39,11 @@
 
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
-use realfft::RealFftPlanner;
-use rustfft::FftPlanner;
 
 use crate::grid::Grid;
-use crate::transform::{for_each_row, transpose, transpose_into, Dct};
+use crate::transform::{
+    for_each_row, signed_frequency_index, transpose, transpose_into, Dct, RealFft2d,
+};
 
 /// Smallest `nz` used when converting normals to slopes (slopes up to about 87°).
 pub const MIN_NORMAL_Z: f32 = 0.05;
@@ -387,47 +387,13 @@ pub fn weighted_poisson(
 /// Frankot–Chellappa integration (see the module doc); heights in mm, mean zero.
 pub fn frankot_chellappa(p: &Grid<f64>, q: &Grid<f64>, pixel_size_mm: f64) -> Grid<f64> {
     let (w, h) = (p.width(), p.height());
-    let half = w / 2 + 1;
-    let mut real_planner = RealFftPlanner::<f64>::new();
-    let (row_forward, row_inverse) = (
-        real_planner.plan_fft_forward(w),
-        real_planner.plan_fft_inverse(w),
-    );
-    let mut planner = FftPlanner::<f64>::new();
-    let (col_forward, col_inverse) = (planner.plan_fft_forward(h), planner.plan_fft_inverse(h));
-
-    // 2D spectrum stored column-major (`half` columns of length h) so column FFTs are contiguous.
-    let spectrum_of = |field: &[f64], sign: f64| -> Vec<Complex<f64>> {
-        let mut rows = vec![Complex::default(); h * half];
-        rows.par_chunks_mut(half).enumerate().for_each_init(
-            || (row_forward.make_input_vec(), row_forward.make_scratch_vec()),
-            |(input, scratch), (i, out)| {
-                input
-                    .iter_mut()
-                    .zip(&field[i * w..(i + 1) * w])
-                    .for_each(|(d, s)| *d = sign * s);
-                row_forward
-                    .process_with_scratch(input, out, scratch)
-                    .expect("planned sizes");
-            },
-        );
-        let mut columns = transpose(&rows, h, half);
-        columns
-            .par_chunks_mut(h)
-            .for_each(|c| col_forward.process(c));
-        columns
-    };
-    let p_hat = spectrum_of(p.as_slice(), 1.0);
-    let mut z_hat = spectrum_of(q.as_slice(), -1.0);
-
-    let frequency = |k: usize, n: usize| {
-        let k = if k <= n / 2 {
-            k as f64
-        } else {
-            k as f64 - n as f64
-        };
-        2.0 * std::f64::consts::PI * k / n as f64
-    };
+    let fft = RealFft2d::new((w, h), (w, h));
+    let p_hat = fft.forward(p.as_slice());
+    // The spectrum of the slope along the row index, −q.
+    let mut z_hat = fft.forward(q.as_slice());
+    z_hat.par_iter_mut().for_each(|v| *v = -*v);
+    let frequency =
+        |k: usize, n: usize| 2.0 * std::f64::consts::PI * signed_frequency_index(k, n) / n as f64;
     z_hat
         .par_chunks_mut(h)
         .zip(p_hat.par_chunks(h))
@@ -445,27 +411,7 @@ pub fn frankot_chellappa(p: &Grid<f64>, q: &Grid<f64>, pixel_size_mm: f64) -> Gr
             }
         });
     drop(p_hat);
-    z_hat.par_chunks_mut(h).for_each(|c| col_inverse.process(c));
-    let mut rows = transpose(&z_hat, half, h);
-    drop(z_hat);
-    let scale = 1.0 / (w * h) as f64;
-    let mut z = vec![0.0; w * h];
-    z.par_chunks_mut(w)
-        .zip(rows.par_chunks_mut(half))
-        .for_each_init(
-            || row_inverse.make_scratch_vec(),
-            |scratch, (out, spectrum)| {
-                spectrum[0].im = 0.0;
-                if w % 2 == 0 {
-                    spectrum[half - 1].im = 0.0;
-                }
-                row_inverse
-                    .process_with_scratch(spectrum, out, scratch)
-                    .expect("planned sizes");
-                out.iter_mut().for_each(|v| *v *= scale);
-            },
-        );
-    Grid::from_vec(w, h, z).expect("sized")
+    Grid::from_vec(w, h, fft.inverse(z_hat)).expect("sized")
 }
 
 #[cfg(test)]

@@ -17,7 +17,8 @@
 //!   ([`capture::manifest`]), image decoding ([`capture::frame`]), linearisation, the flat-field
 //!   model.
 //! - **Science**: [`calibrate`] (chrome ball, LED ring, flat-field fit), [`solve`] (photometric
-//!   stereo, [`solve::robust`]), [`integrate`] (normal integration).
+//!   stereo, [`solve::robust`]), [`integrate`] (normal integration), [`analysis`] (ISO 25178
+//!   areal parameters, spectra and the thesis' statistics of a texture).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`export`] (any
 //!   texture, with a reconstruction's diagnostics when it has them).
@@ -32,6 +33,7 @@
 
 #![deny(unreachable_pub)]
 
+pub mod analysis;
 pub mod calibrate;
 pub mod capture;
 pub mod color;

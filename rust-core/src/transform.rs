@@ -1,5 +1,5 @@
-//! Fast discrete cosine transforms on real FFTs, and the 2D row/column machinery of the
-//! spectral integrators.
+//! Fast discrete cosine transforms on real FFTs, 2D real FFTs, and the row/column machinery of
+//! the spectral integrators and of the areal analysis.
 //!
 //! DCT-II (unnormalised): `X_k = Σ_n x_n cos(πk(2n+1)/(2N))`, computed with one real FFT of
 //! length N after Makhoul's reordering (J. Makhoul, "A fast cosine transform in one and two
@@ -14,6 +14,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::{Fft, FftPlanner};
 
 /// A planned DCT-II of one length and its inverse.
 pub(crate) struct Dct {
@@ -125,6 +126,148 @@ impl Dct {
             data[2 * i + 1] = v[n - 1 - i] * scale;
         }
     }
+}
+
+/// A planned 2D FFT of real row-major `width × height` arrays, zero-padded to `padded_width ×
+/// padded_height` (pass the array's own size for none). The spectrum is the half plane of
+/// non-negative column frequencies, stored column-major — `padded_width / 2 + 1` columns of
+/// `padded_height` bins, bin `(kx, ky)` at `kx · padded_height + ky` — so the column FFTs run on
+/// contiguous memory. Unnormalised forward; [`RealFft2d::inverse`] divides by the bin count.
+pub(crate) struct RealFft2d {
+    width: usize,
+    height: usize,
+    padded_width: usize,
+    padded_height: usize,
+    row_forward: Arc<dyn RealToComplex<f64>>,
+    row_inverse: Arc<dyn ComplexToReal<f64>>,
+    column_forward: Arc<dyn Fft<f64>>,
+    column_inverse: Arc<dyn Fft<f64>>,
+}
+
+impl RealFft2d {
+    pub(crate) fn new(
+        (width, height): (usize, usize),
+        (padded_width, padded_height): (usize, usize),
+    ) -> RealFft2d {
+        assert!(width > 0 && height > 0 && padded_width >= width && padded_height >= height);
+        let mut real_planner = RealFftPlanner::<f64>::new();
+        let mut planner = FftPlanner::<f64>::new();
+        RealFft2d {
+            width,
+            height,
+            padded_width,
+            padded_height,
+            row_forward: real_planner.plan_fft_forward(padded_width),
+            row_inverse: real_planner.plan_fft_inverse(padded_width),
+            column_forward: planner.plan_fft_forward(padded_height),
+            column_inverse: planner.plan_fft_inverse(padded_height),
+        }
+    }
+
+    /// Columns of the half-plane spectrum (`padded_width / 2 + 1`).
+    pub(crate) fn spectrum_columns(&self) -> usize {
+        self.padded_width / 2 + 1
+    }
+
+    /// The half-plane spectrum of `data` (`width × height`, row-major).
+    pub(crate) fn forward(&self, data: &[f64]) -> Vec<Complex<f64>> {
+        let (w, h, half) = (self.width, self.height, self.spectrum_columns());
+        assert_eq!(data.len(), w * h);
+        let mut rows = vec![Complex::default(); h * half];
+        rows.par_chunks_mut(half).enumerate().for_each_init(
+            || {
+                (
+                    self.row_forward.make_input_vec(),
+                    self.row_forward.make_scratch_vec(),
+                )
+            },
+            |(input, scratch), (i, out)| {
+                // The real FFT uses its input as scratch: the padding is zeroed every time.
+                input[..w].copy_from_slice(&data[i * w..(i + 1) * w]);
+                input[w..].fill(0.0);
+                self.row_forward
+                    .process_with_scratch(input, out, scratch)
+                    .expect("planned sizes");
+            },
+        );
+        let transposed = transpose(&rows, h, half);
+        drop(rows);
+        let ph = self.padded_height;
+        let mut columns = if ph == h {
+            transposed
+        } else {
+            let mut padded = vec![Complex::default(); half * ph];
+            padded
+                .par_chunks_mut(ph)
+                .zip(transposed.par_chunks(h))
+                .for_each(|(to, from)| to[..h].copy_from_slice(from));
+            padded
+        };
+        columns
+            .par_chunks_mut(ph)
+            .for_each(|c| self.column_forward.process(c));
+        columns
+    }
+
+    /// The real `padded_width × padded_height` array (row-major) whose [`RealFft2d::forward`]
+    /// is `spectrum`.
+    pub(crate) fn inverse(&self, mut spectrum: Vec<Complex<f64>>) -> Vec<f64> {
+        let (pw, ph, half) = (
+            self.padded_width,
+            self.padded_height,
+            self.spectrum_columns(),
+        );
+        assert_eq!(spectrum.len(), half * ph);
+        spectrum
+            .par_chunks_mut(ph)
+            .for_each(|c| self.column_inverse.process(c));
+        let mut rows = transpose(&spectrum, half, ph);
+        drop(spectrum);
+        let scale = 1.0 / (pw * ph) as f64;
+        let mut out = vec![0.0; pw * ph];
+        out.par_chunks_mut(pw)
+            .zip(rows.par_chunks_mut(half))
+            .for_each_init(
+                || self.row_inverse.make_scratch_vec(),
+                |scratch, (out, spectrum)| {
+                    // Exactly real for a real array's spectrum; clear rounding so the real
+                    // inverse FFT accepts it.
+                    spectrum[0].im = 0.0;
+                    if pw % 2 == 0 {
+                        spectrum[half - 1].im = 0.0;
+                    }
+                    self.row_inverse
+                        .process_with_scratch(spectrum, out, scratch)
+                        .expect("planned sizes");
+                    out.iter_mut().for_each(|v| *v *= scale);
+                },
+            );
+        out
+    }
+}
+
+/// Signed frequency index of bin `k` of an `n`-point DFT: `k` up to `n/2`, then `k − n`.
+pub(crate) fn signed_frequency_index(k: usize, n: usize) -> f64 {
+    if k <= n / 2 {
+        k as f64
+    } else {
+        k as f64 - n as f64
+    }
+}
+
+/// The smallest length ≥ `n` whose prime factors are 2, 3, 5 and 7 (fast FFT lengths).
+pub(crate) fn smooth_length(n: usize) -> usize {
+    (n.max(1)..)
+        .find(|&m| {
+            let mut r = m;
+            for p in [2, 3, 5, 7] {
+                while r % p == 0 {
+                    r /= p;
+                }
+            }
+            r == 1
+        })
+        .expect("smooth numbers are unbounded")
 }
 
 /// Applies `transform` to every row of a row-major `rows × len` array, in parallel.

@@ -1,0 +1,299 @@
+//! Feature parameters of ISO 25178-2:2021 §5: hills segmented by watershed, pruned by Wolf
+//! pruning, counted (`Spd`) and their peaks' curvature averaged (`Spc`).
+//!
+//! **Segmentation** (§5.3, 8-connected as surfalize): every pixel drains to its lowest
+//! 8-neighbour (steepest descent on −z for hills), so each basin is the catchment of one
+//! regional extremum. **Wolf pruning** (ISO 25178-3 Table 2, threshold [`WOLF_PRUNING_PERCENT`]
+//! of Sz): repeatedly the motif with the smallest local height — from its extremum to its
+//! lowest bounding saddle, a saddle between two basins being the lowest, over their common
+//! boundary, of the higher of two adjacent pixels — is merged into the neighbour across that
+//! saddle, the more extreme peak surviving, until every motif is at least the threshold high.
+//! Computed here by flooding: pixels in order of decreasing height join the basin of their
+//! highest already-flooded neighbour (their steepest-descent basin), and the meeting of two
+//! motifs at a pixel is their saddle; the motif whose extremum is less extreme has then met its
+//! lowest saddle and is merged if its local height is below the threshold — the order of Wolf's
+//! merges, by a union-find over basins, in O(pixels · log pixels) for the sort.
+//! **Edge motifs**: a motif any of whose pixels lies on the field's border is incomplete and
+//! excluded (surfalize's and MountainsMap's default).
+//!
+//! `Spd` = significant hills per unit area `(W−1)·(H−1)·Δ²`, mm⁻². `Spc` = the mean at their
+//! peaks of `−½(∂²z/∂x² + ∂²z/∂y²)` by central differences (positive for a convex peak), mm⁻¹;
+//! undefined without an interior peak.
+
+use rayon::prelude::*;
+use serde_json::{json, Value};
+
+/// The 8-neighbourhood as (column, row) offsets.
+const NEIGHBOURS: [(i64, i64); 8] = [
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+    (-1, 0),
+    (1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+
+/// Wolf pruning threshold, % of Sz.
+pub const WOLF_PRUNING_PERCENT: f64 = 5.0;
+
+pub const SPC_UNDEFINED: &str = "no significant hill away from the border";
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureParameters {
+    /// Density of peaks, mm⁻².
+    pub spd_per_mm2: f64,
+    /// Arithmetic mean peak curvature, mm⁻¹.
+    pub spc_per_mm: Result<f64, &'static str>,
+    /// Significant hills counted (not touching the border).
+    pub hills: usize,
+}
+
+/// A union-find node per basin: its parent, its peak pixel, and whether it was found
+/// significant (a significant motif is never merged into another).
+struct Motifs {
+    parent: Vec<u32>,
+    peak: Vec<u32>,
+    significant: Vec<bool>,
+}
+
+impl Motifs {
+    fn root(&mut self, mut b: u32) -> u32 {
+        while self.parent[b as usize] != b {
+            let grandparent = self.parent[self.parent[b as usize] as usize];
+            self.parent[b as usize] = grandparent;
+            b = grandparent;
+        }
+        b
+    }
+}
+
+/// One significant hill: its peak pixel (row-major index) and whether its motif reaches the
+/// field's border.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Hill {
+    pub peak: usize,
+    pub touches_border: bool,
+}
+
+/// Every significant hill of `z` on a `width × height` grid (module doc), border ones included.
+pub fn significant_hills(z: &[f64], (width, height): (usize, usize)) -> Vec<Hill> {
+    let (lo, hi) = z
+        .par_iter()
+        .fold(
+            || (f64::INFINITY, f64::NEG_INFINITY),
+            |(lo, hi), &v| (lo.min(v), hi.max(v)),
+        )
+        .reduce(
+            || (f64::INFINITY, f64::NEG_INFINITY),
+            |a, b| (a.0.min(b.0), a.1.max(b.1)),
+        );
+    let threshold = WOLF_PRUNING_PERCENT / 100.0 * (hi - lo);
+    let mut order: Vec<u32> = (0..z.len() as u32).collect();
+    // Decreasing height; ties by index keep the flooding deterministic.
+    order.par_sort_unstable_by(|&a, &b| z[b as usize].total_cmp(&z[a as usize]).then(a.cmp(&b)));
+
+    const UNFLOODED: u32 = u32::MAX;
+    let mut basin = vec![UNFLOODED; z.len()];
+    let mut motifs = Motifs {
+        parent: Vec::new(),
+        peak: Vec::new(),
+        significant: Vec::new(),
+    };
+    let (w, h) = (width as i64, height as i64);
+    for &pixel in &order {
+        let (c, r) = (
+            (pixel as usize % width) as i64,
+            (pixel as usize / width) as i64,
+        );
+        let mut flooded = [0usize; 8];
+        let mut count = 0;
+        for (dc, dr) in NEIGHBOURS {
+            let (nc, nr) = (c + dc, r + dr);
+            if nc >= 0 && nr >= 0 && nc < w && nr < h {
+                let n = (nr * w + nc) as usize;
+                if basin[n] != UNFLOODED {
+                    flooded[count] = n;
+                    count += 1;
+                }
+            }
+        }
+        let flooded = &flooded[..count];
+        // Steepest descent on −z: the highest flooded neighbour (first of equals).
+        let highest = flooded
+            .iter()
+            .copied()
+            .fold(None, |best: Option<usize>, n| match best {
+                Some(b) if z[b] >= z[n] => Some(b),
+                _ => Some(n),
+            });
+        let own = match highest {
+            Some(n) => basin[n],
+            None => {
+                let id = motifs.parent.len() as u32;
+                motifs.parent.push(id);
+                motifs.peak.push(pixel);
+                motifs.significant.push(false);
+                id
+            }
+        };
+        basin[pixel as usize] = own;
+        let saddle = z[pixel as usize];
+        for &n in flooded {
+            let (a, b) = (motifs.root(own), motifs.root(basin[n]));
+            if a == b {
+                continue;
+            }
+            let (sa, sb) = (
+                motifs.significant[a as usize],
+                motifs.significant[b as usize],
+            );
+            if sa && sb {
+                continue;
+            }
+            let peak_height = |m: u32| z[motifs.peak[m as usize] as usize];
+            // The lower peak's motif (or the undecided one beside a significant motif) has
+            // reached its lowest saddle.
+            let (elder, younger) = match (sa, sb) {
+                (true, false) => (a, b),
+                (false, true) => (b, a),
+                _ if peak_height(a) >= peak_height(b) => (a, b),
+                _ => (b, a),
+            };
+            if peak_height(younger) - saddle < threshold {
+                motifs.parent[younger as usize] = elder;
+            } else {
+                motifs.significant[younger as usize] = true;
+                // The elder's peak is higher still: it has passed its lowest saddle too.
+                motifs.significant[elder as usize] = true;
+            }
+        }
+    }
+    let motif_of: Vec<u32> = (0..motifs.parent.len() as u32)
+        .map(|b| motifs.root(b))
+        .collect();
+    let mut on_border = vec![false; motifs.parent.len()];
+    let border = (0..width)
+        .flat_map(|c| [c, (height - 1) * width + c])
+        .chain((0..height).flat_map(|r| [r * width, r * width + width - 1]));
+    for pixel in border {
+        on_border[motif_of[basin[pixel] as usize] as usize] = true;
+    }
+    (0..motifs.parent.len())
+        .filter(|&m| motif_of[m] == m as u32)
+        .map(|m| Hill {
+            peak: motifs.peak[m] as usize,
+            touches_border: on_border[m],
+        })
+        .collect()
+}
+
+/// Spd and Spc of `z` (mm) on a `width × height` grid of `pixel_size_mm` pixels.
+pub fn feature_parameters(
+    z: &[f64],
+    (width, height): (usize, usize),
+    pixel_size_mm: f64,
+) -> FeatureParameters {
+    let peaks: Vec<usize> = significant_hills(z, (width, height))
+        .into_iter()
+        .filter(|hill| !hill.touches_border)
+        .map(|hill| hill.peak)
+        .collect();
+    let d2 = pixel_size_mm * pixel_size_mm;
+    let curvatures: Vec<f64> = peaks
+        .iter()
+        .filter(|&&p| {
+            let (c, r) = (p % width, p / width);
+            c > 0 && r > 0 && c + 1 < width && r + 1 < height
+        })
+        .map(|&p| {
+            let dxx = (z[p + 1] - 2.0 * z[p] + z[p - 1]) / d2;
+            let dyy = (z[p + width] - 2.0 * z[p] + z[p - width]) / d2;
+            -0.5 * (dxx + dyy)
+        })
+        .collect();
+    let area_mm2 = ((width - 1) * (height - 1)) as f64 * d2;
+    FeatureParameters {
+        spd_per_mm2: peaks.len() as f64 / area_mm2,
+        spc_per_mm: if curvatures.is_empty() {
+            Err(SPC_UNDEFINED)
+        } else {
+            Ok(curvatures.iter().sum::<f64>() / curvatures.len() as f64)
+        },
+        hills: peaks.len(),
+    }
+}
+
+impl FeatureParameters {
+    pub(crate) fn write_json(&self, out: &mut serde_json::Map<String, Value>) {
+        out.insert("Spd_per_mm2".into(), json!(self.spd_per_mm2));
+        out.insert("Spc_per_mm".into(), json!(self.spc_per_mm.ok()));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Gaussian bumps `(column, row, height mm)` of σ = 3 px on a 0-height field.
+    fn bumps(w: usize, h: usize, centres: &[(f64, f64, f64)]) -> Vec<f64> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f64, (i / w) as f64);
+                centres
+                    .iter()
+                    .map(|&(cx, cy, a)| a * (-((x - cx).powi(2) + (y - cy).powi(2)) / 18.0).exp())
+                    .sum()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn wolf_pruning_merges_hills_lower_than_5_percent_of_sz_above_their_saddle() {
+        let (w, h) = (90, 40);
+        let count = |z: &[f64]| significant_hills(z, (w, h)).len();
+        // Far apart: two hills; a bump of 2 % of Sz beside them is pruned.
+        let z = bumps(
+            w,
+            h,
+            &[(20.0, 20.0, 1.0), (60.0, 20.0, 1.0), (80.0, 10.0, 0.02)],
+        );
+        assert_eq!(count(&z), 2);
+        // 6.5 px apart the saddle is 1.8 % of Sz below the tops: one hill; 7 px apart it is
+        // 6.5 %: two.
+        assert_eq!(
+            count(&bumps(w, h, &[(40.0, 20.0, 1.0), (46.5, 20.0, 1.0)])),
+            1
+        );
+        assert_eq!(
+            count(&bumps(w, h, &[(40.0, 20.0, 1.0), (47.0, 20.0, 1.0)])),
+            2
+        );
+    }
+
+    #[test]
+    fn an_egg_crate_counts_its_interior_hills_with_their_curvature() {
+        // z = A(cos kx + cos ky), period 20 px, peaks at 10 + 20·i: the cells of the peaks at
+        // columns 30, 50, 70 and rows 30, 50 stay inside a 100 × 80 field; the others reach the
+        // border and are excluded.
+        let (w, h, d, a) = (100, 80, 0.01, 1e-3);
+        let k = std::f64::consts::TAU / 20.0;
+        let z: Vec<f64> = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f64 - 10.0, (i / w) as f64 - 10.0);
+                a * ((k * x).cos() + (k * y).cos())
+            })
+            .collect();
+        let f = feature_parameters(&z, (w, h), d);
+        assert_eq!(f.hills, 6);
+        assert!((f.spd_per_mm2 - 6.0 / (99.0 * 79.0 * d * d)).abs() < 1e-9);
+        // −½(z_xx + z_yy) at a peak by central differences: A·2(1 − cos k)/Δ².
+        let expected = a * 2.0 * (1.0 - k.cos()) / (d * d);
+        let spc = f.spc_per_mm.unwrap();
+        assert!(
+            (spc - expected).abs() < 1e-9 * expected,
+            "{spc} vs {expected}"
+        );
+    }
+}

@@ -1,0 +1,291 @@
+//! Areal texture analysis of a [`Texture`] per ISO 25178: the S-F-L pipeline ([`filter`]),
+//! height ([`height`]), hybrid ([`hybrid`]), spatial ([`spatial`]), functional ([`functional`])
+//! and feature ([`features`]) parameters, spectra ([`spectrum`]), and the thesis' histogram
+//! statistics ([`crate::texture::statistics`], unchanged) — written as `analysis.json`
+//! (format [`ANALYSIS_FORMAT`]).
+//!
+//! Units: heights in the texture are mm; parameters carry their unit in their name (`Sa_um`,
+//! `Sal_mm`, `Sdr_percent`, `Vmp_ml_m2`, `Spd_per_mm2`, …). Lateral coordinates follow the
+//! project frame: x = columns (right), y = up; angles counter-clockwise from +x.
+//!
+//! Pipeline: F-operator (default: plane) → S-filter → L-filter (default: neither, as in Gwyddion
+//! and surfalize, so numbers compare) → every parameter on the same scale-limited surface. What
+//! was applied is part of the result ([`filter::AppliedFilters`]). The histogram statistics are
+//! those of `report.json`: of the texture's height as stored and of its grey albedo.
+
+pub mod features;
+pub mod filter;
+pub mod functional;
+pub mod height;
+pub mod hybrid;
+pub mod spatial;
+pub mod spectrum;
+
+use serde_json::{json, Map, Value};
+
+use crate::error::{Error, Result};
+use crate::grid::Grid;
+use crate::heightfield::HeightField;
+use crate::progress::Timings;
+use crate::texture::statistics::{albedo_grey_statistics, height_statistics, TextureStatistics};
+use crate::texture::Texture;
+use features::FeatureParameters;
+use filter::{AppliedFilters, Form};
+use functional::{FunctionalParameters, MaterialRatioCurve};
+use height::HeightParameters;
+use hybrid::HybridParameters;
+use spatial::{Autocorrelation, SpatialParameters};
+use spectrum::{AngularSpectrum, RadialPsd, Spectra, SpectrumSummary};
+
+/// The `format` of `analysis.json`.
+pub const ANALYSIS_FORMAT: &str = "microtexture-analysis/1";
+
+/// Smallest field analysed, pixels per side (the ACF, the secant and the curvature need a few).
+pub const MIN_SIDE_PX: usize = 8;
+
+/// What to remove before analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AnalysisOptions {
+    /// The F-operator (default: plane).
+    pub form: Form,
+    /// S-filter nesting index λs, mm (default: none).
+    pub s_filter_mm: Option<f64>,
+    /// L-filter nesting index λc, mm (default: none).
+    pub l_filter_mm: Option<f64>,
+    /// Choose λs and λc by [`filter::iso_nesting_indexes`] (not with explicit values).
+    pub iso_nesting: bool,
+}
+
+/// Every parameter of one scale-limited surface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameters {
+    pub height: HeightParameters,
+    pub hybrid: HybridParameters,
+    pub spatial: SpatialParameters,
+    pub functional: FunctionalParameters,
+    pub features: FeatureParameters,
+}
+
+/// The spectra of the scale-limited surface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpectrumAnalysis {
+    pub summary: SpectrumSummary,
+    pub radial: RadialPsd,
+    pub angular: AngularSpectrum,
+    /// 2D PSD of the periodic component (mm⁴), zero frequency at the centre, fy up.
+    pub psd_image: Grid<f32>,
+    /// The thesis' 2D FFT magnitude of the mean-removed height, same layout.
+    pub fft_magnitude_image: Grid<f32>,
+}
+
+/// The result of [`analyze`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysis {
+    pub width: usize,
+    pub height: usize,
+    pub pixel_size_mm: f64,
+    pub filters: AppliedFilters,
+    pub parameters: Parameters,
+    pub material_ratio: MaterialRatioCurve,
+    pub spectrum: SpectrumAnalysis,
+    /// The thesis' statistics of the height as stored (mm).
+    pub height_statistics: TextureStatistics,
+    /// The thesis' statistics of the grey albedo (`None` for a height field alone).
+    pub albedo_statistics: Option<TextureStatistics>,
+    /// Time per stage, ms.
+    pub timings: Timings,
+}
+
+/// Analyses a texture: its height (parameters, spectra, statistics) and its albedo (statistics).
+pub fn analyze(texture: &Texture, options: &AnalysisOptions) -> Result<Analysis> {
+    let mut analysis = analyze_height(texture.height_field(), options)?;
+    analysis.albedo_statistics = Some(albedo_grey_statistics(texture.albedo().as_slice()));
+    Ok(analysis)
+}
+
+/// Analyses a height field alone (no albedo statistics).
+pub fn analyze_height(height: &HeightField, options: &AnalysisOptions) -> Result<Analysis> {
+    let size = (height.width(), height.height());
+    if size.0 < MIN_SIDE_PX || size.1 < MIN_SIDE_PX {
+        return Err(Error::parameter(
+            "height",
+            format!(
+                "{}×{} px; the analysis needs at least {MIN_SIDE_PX}×{MIN_SIDE_PX}",
+                size.0, size.1
+            ),
+        ));
+    }
+    if let Some(bad) = height.heights_mm.as_slice().iter().find(|v| !v.is_finite()) {
+        return Err(Error::parameter(
+            "height",
+            format!("holds {bad}: every height must be a finite number of mm"),
+        ));
+    }
+    let pixel_size_mm = height.pixel_size_mm;
+    let filters = resolve_filters(options, pixel_size_mm, size)?;
+    let mut timings = Timings::default();
+    let z = timings.time("form", || filter::remove_form(height, filters.form))?;
+    let z = timings.time("filters", || {
+        filter::apply_gaussian_filters(
+            z,
+            size,
+            pixel_size_mm,
+            filters.s_filter_mm,
+            filters.l_filter_mm,
+        )
+    });
+    let height_parameters = timings.time("height", || height::height_parameters(&z));
+    let hybrid = timings.time("hybrid", || {
+        hybrid::hybrid_parameters(&z, size, pixel_size_mm)
+    });
+    let material_ratio = timings.time("functional", || MaterialRatioCurve::new(&z));
+    let features = timings.time("features", || {
+        features::feature_parameters(&z, size, pixel_size_mm)
+    });
+    let (summary, radial, angular, psd_image, fft_magnitude_image) =
+        timings.time("spectrum", || {
+            let spectra = Spectra::new(&z, size, pixel_size_mm);
+            let radial = spectra.radial_psd();
+            (
+                spectra.summary(&radial),
+                radial,
+                spectra.angular_spectrum(),
+                spectra.psd_image(),
+                spectra.fft_magnitude_image(),
+            )
+        });
+    let acf = timings.time("autocorrelation", || Autocorrelation::new(&z, size));
+    let spatial = timings.time("spatial", || {
+        spatial::spatial_parameters(&acf, &angular, pixel_size_mm)
+    });
+    drop(acf);
+    let height_statistics = timings.time("statistics", || {
+        height_statistics(height.heights_mm.as_slice())
+    });
+    Ok(Analysis {
+        width: size.0,
+        height: size.1,
+        pixel_size_mm,
+        filters,
+        parameters: Parameters {
+            height: height_parameters,
+            hybrid,
+            spatial,
+            functional: material_ratio.parameters(),
+            features,
+        },
+        material_ratio,
+        spectrum: SpectrumAnalysis {
+            summary,
+            radial,
+            angular,
+            psd_image,
+            fft_magnitude_image,
+        },
+        height_statistics,
+        albedo_statistics: None,
+        timings,
+    })
+}
+
+/// The filters the options ask for on this grid, checked.
+fn resolve_filters(
+    options: &AnalysisOptions,
+    pixel_size_mm: f64,
+    size: (usize, usize),
+) -> Result<AppliedFilters> {
+    let (s_filter_mm, l_filter_mm) = if options.iso_nesting {
+        if options.s_filter_mm.is_some() || options.l_filter_mm.is_some() {
+            return Err(Error::parameter(
+                "iso_nesting",
+                "chooses the S- and L-filter nesting indexes itself: give either it or \
+                 s_filter_mm / l_filter_mm, not both",
+            ));
+        }
+        let (s, l) = filter::iso_nesting_indexes(pixel_size_mm, size);
+        (Some(s), l)
+    } else {
+        (options.s_filter_mm, options.l_filter_mm)
+    };
+    let s_filter_mm = s_filter_mm
+        .map(|v| filter::check_nesting_index("s_filter_mm", v, pixel_size_mm))
+        .transpose()?;
+    let l_filter_mm = l_filter_mm
+        .map(|v| filter::check_nesting_index("l_filter_mm", v, pixel_size_mm))
+        .transpose()?;
+    if let (Some(s), Some(l)) = (s_filter_mm, l_filter_mm) {
+        if s >= l {
+            return Err(Error::parameter(
+                "l_filter_mm",
+                format!("{l} mm must be longer than the S-filter's {s} mm (s_filter_mm)"),
+            ));
+        }
+    }
+    Ok(AppliedFilters {
+        form: options.form,
+        s_filter_mm,
+        l_filter_mm,
+        iso_nesting: options.iso_nesting,
+    })
+}
+
+impl Parameters {
+    /// `parameters` of `analysis.json`: every value under its name with its unit; undefined
+    /// ones are `null`, with the reason in `undefined`.
+    pub fn to_json(&self) -> (Value, Value) {
+        let mut values = Map::new();
+        self.height.write_json(&mut values);
+        self.hybrid.write_json(&mut values);
+        let spatial = &self.spatial;
+        values.insert("Sal_mm".into(), json!(spatial.sal_mm.ok()));
+        values.insert("Str".into(), json!(spatial.str_ratio.ok()));
+        values.insert("Std_deg".into(), json!(spatial.std_deg));
+        self.functional.write_json(&mut values);
+        self.features.write_json(&mut values);
+        let mut undefined = Map::new();
+        for (name, reason) in [
+            ("Sal_mm", spatial.sal_mm.err()),
+            ("Str", spatial.str_ratio.err()),
+            ("Spc_per_mm", self.features.spc_per_mm.err()),
+        ] {
+            if let Some(reason) = reason {
+                undefined.insert(name.into(), json!(reason));
+            }
+        }
+        (Value::Object(values), Value::Object(undefined))
+    }
+}
+
+impl Analysis {
+    /// `analysis.json` (format [`ANALYSIS_FORMAT`]).
+    pub fn to_json(&self) -> Value {
+        let (parameters, undefined) = self.parameters.to_json();
+        json!({
+            "format": ANALYSIS_FORMAT,
+            "width": self.width,
+            "height": self.height,
+            "pixel_size_mm": self.pixel_size_mm,
+            "filters": self.filters.to_json(),
+            "parameters": parameters,
+            "undefined": undefined,
+            "conventions": {
+                "Sku": "kurtosis (3 for a Gaussian surface); Gwyddion reports the excess kurtosis Sku − 3",
+                "Std_deg": "direction of the angular spectrum's maximum, counter-clockwise from +x, y up; the lay is perpendicular",
+                "acf_threshold_s": spatial::ACF_THRESHOLD,
+                "volume_material_ratios_percent": {"p": functional::P_PERCENT, "q": functional::Q_PERCENT},
+                "wolf_pruning_percent_of_Sz": features::WOLF_PRUNING_PERCENT,
+                "feature_motifs_touching_the_border": "excluded",
+            },
+            "spectrum": {
+                "summary": self.spectrum.summary.to_json(),
+                "radial_psd": self.spectrum.radial.to_json(),
+                "angular_spectrum": self.spectrum.angular.to_json(),
+            },
+            "statistics": {
+                "height": self.height_statistics.to_json("mm"),
+                "albedo_grey": self.albedo_statistics.as_ref().map(|s| s.to_json("linear reflectance")),
+            },
+            "timings_ms": self.timings.stages.iter().map(|(stage, ms)| (stage.to_string(), json!(ms))).collect::<Map<_, _>>(),
+        })
+    }
+}

@@ -1,0 +1,531 @@
+//! Spectra of the scale-limited surface: the 2D power spectral density (PSD) after the
+//! periodic + smooth decomposition, its radial and angular averages, the dominant period and
+//! direction, the PSD slope and Hurst exponent, and the thesis' 2D FFT magnitude.
+//!
+//! **Periodic + smooth decomposition** (L. Moisan, "Periodic plus smooth image decomposition",
+//! J. Math. Imaging Vis. 39, 2011): a field that does not tile has jumps across opposite
+//! borders, which the DFT sees as edges — a bright cross along the frequency axes. Writing
+//! `u = p + s`, with `s` smooth (its discrete Laplacian is zero inside and it carries the border
+//! jumps) and `p` periodic, `ŝ(kx, ky) = v̂(kx, ky) / (2cos(2πkx/W) + 2cos(2πky/H) − 4)`
+//! (`ŝ(0, 0) = 0`), where `v` is zero except on the border: `v = u(opposite) − u` across the
+//! first and last row and column. `v̂` needs only two 1D FFTs (of the row and of the column
+//! jumps), so the decomposition costs one 2D FFT, that of `u`; `p̂ = û − ŝ`.
+//!
+//! **Normalisation.** `PSD(f) = |p̂(k)|²·Δ²/(W·H)` in mm⁴ (mm² of height per mm⁻² of frequency)
+//! at `f = (kx/(W·Δ), −ky/(H·Δ))` (y up), so `Σ PSD·Δf_x·Δf_y = mean p²`: the PSD integrates to
+//! the periodic component's Sq².
+//!
+//! **Radial PSD**: the 2D PSD averaged over annuli `|f|` in [`RADIAL_BINS_PER_DECADE`] log-spaced
+//! bins per decade from the lowest non-zero frequency to the Nyquist frequency `1/(2Δ)`, each
+//! bin the mean of its samples (normalised by the sample count, which grows with |f|); empty
+//! bins are dropped. **PSD slope**: the least-squares line of `log PSD` against `log |f|` over
+//! the bins in the fitted band `[FIT_LOW_CYCLES / L, f_Nyquist / FIT_HIGH_NYQUIST_FRACTION]`, `L`
+//! the field's shorter side — above its few longest waves and below the pixel-scale roll-off.
+//! For a self-affine surface `PSD ∝ |f|^(−2(1+H))`, so the Hurst exponent is `H = −slope/2 − 1`
+//! (meaningful for 0 < H < 1).
+//!
+//! **Angular spectrum**: the mean amplitude `|p̂|` of the samples in each [`ANGLE_STEP_DEG`] bin
+//! of direction (bins centred on multiples of the step, folded into 0..180°, angle
+//! counter-clockwise from +x with y up), over the disc inside both Nyquist frequencies — so
+//! every direction sees the same radii and the square's corners do not favour the diagonals —
+//! excluding zero frequency.
+//!
+//! **Dominant period and direction**: the PSD maximum over non-zero frequencies, refined by a
+//! parabola through the log PSD at the neighbouring bins along each axis (sub-bin accuracy for a
+//! peak between bins); the period is `1/|f|`, the direction that of `f`. The lay (the direction
+//! along which the texture is correlated: grooves, yarns) is perpendicular to it.
+
+use rayon::prelude::*;
+use realfft::num_complex::Complex;
+use realfft::RealFftPlanner;
+use serde_json::{json, Value};
+
+use crate::grid::Grid;
+use crate::transform::{signed_frequency_index, RealFft2d};
+
+/// Log-spaced bins per decade of the radial PSD.
+pub const RADIAL_BINS_PER_DECADE: usize = 20;
+/// Width of the angular spectrum's bins, degrees.
+pub const ANGLE_STEP_DEG: f64 = 0.5;
+/// The fitted band starts at this many cycles per field (shorter side).
+pub const FIT_LOW_CYCLES: f64 = 4.0;
+/// The fitted band ends at the Nyquist frequency divided by this.
+pub const FIT_HIGH_NYQUIST_FRACTION: f64 = 4.0;
+
+/// The half-plane spectra of a field: the raw FFT and that of its periodic component.
+pub struct Spectra {
+    width: usize,
+    height: usize,
+    pixel_size_mm: f64,
+    /// Column-major half plane (see [`RealFft2d`]) of the mean-removed field.
+    raw: Vec<Complex<f64>>,
+    /// The same for the periodic component.
+    periodic: Vec<Complex<f64>>,
+}
+
+/// The radially averaged PSD.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadialPsd {
+    /// Geometric centre of each bin, mm⁻¹.
+    pub frequency_per_mm: Vec<f64>,
+    /// Mean 2D PSD in the bin, mm⁴.
+    pub psd_mm4: Vec<f64>,
+    /// Full-plane samples in the bin.
+    pub samples: Vec<usize>,
+}
+
+/// Mean spectral amplitude per direction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AngularSpectrum {
+    /// Bin centres, degrees: 0, step, 2·step, … < 180.
+    pub angle_deg: Vec<f64>,
+    /// Mean |p̂| of the bin's samples (mm, unnormalised DFT amplitude).
+    pub amplitude: Vec<f64>,
+    pub samples: Vec<usize>,
+}
+
+/// What the spectrum says about the texture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpectrumSummary {
+    pub dominant_period_mm: f64,
+    /// Direction of the dominant wave vector, degrees in 0..180 (y up).
+    pub dominant_direction_deg: f64,
+    /// The lay: perpendicular to the dominant wave vector, degrees in 0..180.
+    pub lay_direction_deg: f64,
+    /// Slope of log PSD against log |f| over the fitted band (`None`: fewer than 3 bins in it).
+    pub psd_slope: Option<f64>,
+    pub hurst_exponent: Option<f64>,
+    /// The fitted band, mm⁻¹.
+    pub fit_band_per_mm: (f64, f64),
+    /// `Σ PSD·Δf²`, mm²: the periodic component's mean square height.
+    pub psd_integral_mm2: f64,
+}
+
+impl Spectra {
+    /// The spectra of `z` (mm; the mean is removed here).
+    pub fn new(z: &[f64], (width, height): (usize, usize), pixel_size_mm: f64) -> Spectra {
+        let mean = z.par_iter().sum::<f64>() / z.len() as f64;
+        let centred: Vec<f64> = z.par_iter().map(|v| v - mean).collect();
+        let fft = RealFft2d::new((width, height), (width, height));
+        let raw = fft.forward(&centred);
+        let smooth = smooth_component_spectrum(&centred, width, height);
+        let periodic = raw.par_iter().zip(&smooth).map(|(u, s)| u - s).collect();
+        Spectra {
+            width,
+            height,
+            pixel_size_mm,
+            raw,
+            periodic,
+        }
+    }
+
+    fn columns(&self) -> usize {
+        self.width / 2 + 1
+    }
+
+    /// Full-plane samples a half-plane column stands for (its mirror column is not stored).
+    fn column_weight(&self, kx: usize) -> usize {
+        if kx == 0 || 2 * kx == self.width {
+            1
+        } else {
+            2
+        }
+    }
+
+    /// `(fx, fy)` in mm⁻¹ of bin `(kx, ky)`, y up.
+    fn frequency(&self, kx: usize, ky: usize) -> (f64, f64) {
+        let d = self.pixel_size_mm;
+        (
+            kx as f64 / (self.width as f64 * d),
+            -signed_frequency_index(ky, self.height) / (self.height as f64 * d),
+        )
+    }
+
+    fn psd_scale(&self) -> f64 {
+        self.pixel_size_mm.powi(2) / (self.width * self.height) as f64
+    }
+
+    /// 2D PSD at half-plane bin `(kx, ky)`, mm⁴.
+    fn psd(&self, kx: usize, ky: usize) -> f64 {
+        self.periodic[kx * self.height + ky].norm_sqr() * self.psd_scale()
+    }
+
+    fn frequency_step_squared(&self) -> f64 {
+        1.0 / ((self.width * self.height) as f64 * self.pixel_size_mm.powi(2))
+    }
+
+    /// Every half-plane bin with its frequency and full-plane weight, in parallel.
+    fn bins(&self) -> impl ParallelIterator<Item = (usize, usize, (f64, f64), usize)> + '_ {
+        (0..self.columns())
+            .into_par_iter()
+            .flat_map_iter(move |kx| {
+                (0..self.height)
+                    .map(move |ky| (kx, ky, self.frequency(kx, ky), self.column_weight(kx)))
+            })
+    }
+
+    pub fn radial_psd(&self) -> RadialPsd {
+        let (lowest, nyquist) = self.frequency_range();
+        let per_decade = RADIAL_BINS_PER_DECADE as f64;
+        let count = ((nyquist / lowest).log10() * per_decade).ceil().max(1.0) as usize;
+        let bin_of = |f: f64| ((f / lowest).log10() * per_decade).floor() as usize;
+        let (sums, samples) = self
+            .bins()
+            .filter(|&(_, _, (fx, fy), _)| {
+                let f = fx.hypot(fy);
+                f > 0.0 && f <= nyquist * (1.0 + 1e-12)
+            })
+            .fold(
+                || (vec![0.0; count], vec![0usize; count]),
+                |(mut sums, mut samples), (kx, ky, (fx, fy), weight)| {
+                    let bin = bin_of(fx.hypot(fy)).min(count - 1);
+                    sums[bin] += self.psd(kx, ky) * weight as f64;
+                    samples[bin] += weight;
+                    (sums, samples)
+                },
+            )
+            .reduce(
+                || (vec![0.0; count], vec![0usize; count]),
+                |(mut a, mut n), (b, m)| {
+                    a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                    n.iter_mut().zip(m).for_each(|(x, y)| *x += y);
+                    (a, n)
+                },
+            );
+        let mut radial = RadialPsd {
+            frequency_per_mm: Vec::new(),
+            psd_mm4: Vec::new(),
+            samples: Vec::new(),
+        };
+        for (bin, (sum, n)) in sums.into_iter().zip(samples).enumerate() {
+            if n > 0 {
+                let centre = lowest * 10f64.powf((bin as f64 + 0.5) / per_decade);
+                radial.frequency_per_mm.push(centre.min(nyquist));
+                radial.psd_mm4.push(sum / n as f64);
+                radial.samples.push(n);
+            }
+        }
+        radial
+    }
+
+    /// Lowest non-zero frequency and the smaller Nyquist frequency, mm⁻¹.
+    fn frequency_range(&self) -> (f64, f64) {
+        let d = self.pixel_size_mm;
+        let longest_side = self.width.max(self.height) as f64 * d;
+        (1.0 / longest_side, 0.5 / d)
+    }
+
+    pub fn angular_spectrum(&self) -> AngularSpectrum {
+        let bins = (180.0 / ANGLE_STEP_DEG).round() as usize;
+        let disc = self.frequency_range().1;
+        let (sums, samples) = self
+            .bins()
+            .filter(|&(_, _, (fx, fy), _)| {
+                let f = fx.hypot(fy);
+                f > 0.0 && f <= disc
+            })
+            .fold(
+                || (vec![0.0; bins], vec![0usize; bins]),
+                |(mut sums, mut samples), (kx, ky, (fx, fy), weight)| {
+                    let angle = fy.atan2(fx).to_degrees().rem_euclid(180.0);
+                    let bin = (angle / ANGLE_STEP_DEG).round() as usize % bins;
+                    sums[bin] += self.periodic[kx * self.height + ky].norm() * weight as f64;
+                    samples[bin] += weight;
+                    (sums, samples)
+                },
+            )
+            .reduce(
+                || (vec![0.0; bins], vec![0usize; bins]),
+                |(mut a, mut n), (b, m)| {
+                    a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                    n.iter_mut().zip(m).for_each(|(x, y)| *x += y);
+                    (a, n)
+                },
+            );
+        AngularSpectrum {
+            angle_deg: (0..bins).map(|b| b as f64 * ANGLE_STEP_DEG).collect(),
+            amplitude: sums
+                .iter()
+                .zip(&samples)
+                .map(|(s, &n)| if n > 0 { s / n as f64 } else { 0.0 })
+                .collect(),
+            samples,
+        }
+    }
+
+    pub fn summary(&self, radial: &RadialPsd) -> SpectrumSummary {
+        let (_, kx, ky) = self
+            .bins()
+            .filter(|&(kx, ky, _, _)| kx != 0 || ky != 0)
+            .map(|(kx, ky, _, _)| (self.psd(kx, ky), kx, ky))
+            .reduce(
+                || (f64::NEG_INFINITY, 0, 0),
+                |a, b| if b.0 > a.0 { b } else { a },
+            );
+        // Log PSD at a neighbour; the column left of kx = 0 is the conjugate of column 1.
+        let log_psd = |kx: i64, ky: i64| {
+            let (kx, ky) = if kx < 0 { (-kx, -ky) } else { (kx, ky) };
+            let ky = ky.rem_euclid(self.height as i64) as usize;
+            let kx = (kx as usize).min(self.columns() - 1);
+            self.psd(kx, ky).max(f64::MIN_POSITIVE).ln()
+        };
+        let vertex = |minus: f64, centre: f64, plus: f64| {
+            let curvature = minus - 2.0 * centre + plus;
+            if curvature < 0.0 {
+                (0.5 * (minus - plus) / curvature).clamp(-0.5, 0.5)
+            } else {
+                0.0
+            }
+        };
+        let (ix, iy) = (kx as i64, ky as i64);
+        let centre = log_psd(ix, iy);
+        let kx_refined = kx as f64 + vertex(log_psd(ix - 1, iy), centre, log_psd(ix + 1, iy));
+        let ky_refined = signed_frequency_index(ky, self.height)
+            + vertex(log_psd(ix, iy - 1), centre, log_psd(ix, iy + 1));
+        let d = self.pixel_size_mm;
+        let (fx, fy) = (
+            kx_refined / (self.width as f64 * d),
+            -ky_refined / (self.height as f64 * d),
+        );
+        let direction = fy.atan2(fx).to_degrees().rem_euclid(180.0);
+
+        let (_, nyquist) = self.frequency_range();
+        let shorter_side = self.width.min(self.height) as f64 * d;
+        let band = (
+            FIT_LOW_CYCLES / shorter_side,
+            nyquist / FIT_HIGH_NYQUIST_FRACTION,
+        );
+        let points: Vec<(f64, f64)> = radial
+            .frequency_per_mm
+            .iter()
+            .zip(&radial.psd_mm4)
+            .filter(|&(&f, &p)| f >= band.0 && f <= band.1 && p > 0.0)
+            .map(|(f, p)| (f.log10(), p.log10()))
+            .collect();
+        let psd_slope = (points.len() >= 3).then(|| {
+            let n = points.len() as f64;
+            let (mx, my) = points
+                .iter()
+                .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+            let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(sxy, sxx), (x, y)| {
+                (sxy + (x - mx) * (y - my), sxx + (x - mx).powi(2))
+            });
+            sxy / sxx
+        });
+        let psd_integral_mm2 = self
+            .bins()
+            .map(|(kx, ky, _, weight)| self.psd(kx, ky) * weight as f64)
+            .sum::<f64>()
+            * self.frequency_step_squared();
+        SpectrumSummary {
+            dominant_period_mm: 1.0 / fx.hypot(fy),
+            dominant_direction_deg: direction,
+            lay_direction_deg: (direction + 90.0).rem_euclid(180.0),
+            psd_slope,
+            hurst_exponent: psd_slope.map(|s| -s / 2.0 - 1.0),
+            fit_band_per_mm: band,
+            psd_integral_mm2,
+        }
+    }
+
+    /// A full-plane image, zero frequency at the centre, +fx right and +fy up, of `f` of each
+    /// bin of the `spectrum` (raw or periodic).
+    fn centred_image(
+        &self,
+        spectrum: &[Complex<f64>],
+        f: impl Fn(Complex<f64>) -> f64 + Sync,
+    ) -> Grid<f32> {
+        let (w, h) = (self.width, self.height);
+        let (cx, cy) = (w / 2, h / 2);
+        let rows: Vec<Vec<f32>> = (0..h)
+            .into_par_iter()
+            .map(|row| {
+                // Image row `row` shows fy = (cy − row) bins up, i.e. ky = row − cy (row index down).
+                let ky_signed = row as i64 - cy as i64;
+                (0..w)
+                    .map(|col| {
+                        let kx_signed = col as i64 - cx as i64;
+                        // The left half is the conjugate mirror of the stored right half.
+                        let (kx, ky) = if kx_signed >= 0 {
+                            (kx_signed, ky_signed)
+                        } else {
+                            (-kx_signed, -ky_signed)
+                        };
+                        let ky = ky.rem_euclid(h as i64) as usize;
+                        f(spectrum[kx as usize * h + ky]) as f32
+                    })
+                    .collect()
+            })
+            .collect();
+        Grid::from_vec(w, h, rows.into_iter().flatten().collect()).expect("sized")
+    }
+
+    /// The 2D PSD (mm⁴) of the periodic component as an image, zero frequency at the centre.
+    pub fn psd_image(&self) -> Grid<f32> {
+        let scale = self.psd_scale();
+        self.centred_image(&self.periodic, |v| v.norm_sqr() * scale)
+    }
+
+    /// The thesis' 2D FFT magnitude `|û|` of the mean-removed height (no decomposition), zero
+    /// frequency at the centre.
+    pub fn fft_magnitude_image(&self) -> Grid<f32> {
+        self.centred_image(&self.raw, |v| v.norm())
+    }
+}
+
+/// `ŝ` of Moisan's decomposition (module doc) on the half plane, column-major.
+fn smooth_component_spectrum(u: &[f64], w: usize, h: usize) -> Vec<Complex<f64>> {
+    // Row jumps a(col) = u(last row) − u(first row) sit at rows 0 (+a) and H−1 (−a); column
+    // jumps b(row) = u(row, last col) − u(row, first col) at columns 0 (+b) and W−1 (−b).
+    let row_jump: Vec<f64> = (0..w).map(|c| u[(h - 1) * w + c] - u[c]).collect();
+    let column_jump: Vec<f64> = (0..h).map(|r| u[r * w + w - 1] - u[r * w]).collect();
+    let mut planner = RealFftPlanner::<f64>::new();
+    let spectrum_of = |data: &[f64], planner: &mut RealFftPlanner<f64>| {
+        let fft = planner.plan_fft_forward(data.len());
+        let mut input = data.to_vec();
+        let mut out = fft.make_output_vec();
+        fft.process(&mut input, &mut out).expect("planned sizes");
+        out
+    };
+    let a_hat = spectrum_of(&row_jump, &mut planner);
+    // The column jumps need every row frequency, not only half: mirror by conjugation.
+    let b_half = spectrum_of(&column_jump, &mut planner);
+    let b_hat = |ky: usize| {
+        if ky < b_half.len() {
+            b_half[ky]
+        } else {
+            b_half[h - ky].conj()
+        }
+    };
+    let tau = std::f64::consts::TAU;
+    let mut s = vec![Complex::default(); (w / 2 + 1) * h];
+    s.par_chunks_mut(h).enumerate().for_each(|(kx, column)| {
+        let ex = Complex::from_polar(1.0, tau * kx as f64 / w as f64);
+        for (ky, out) in column.iter_mut().enumerate() {
+            if kx == 0 && ky == 0 {
+                continue;
+            }
+            let ey = Complex::from_polar(1.0, tau * ky as f64 / h as f64);
+            // v̂ = a(kx)·(1 − e^{2πi ky/H}) + b(ky)·(1 − e^{2πi kx/W}): a row at H−1 carries the
+            // phase e^{−2πi ky (H−1)/H} = e^{2πi ky/H}.
+            let v = a_hat[kx] * (Complex::new(1.0, 0.0) - ey)
+                + b_hat(ky) * (Complex::new(1.0, 0.0) - ex);
+            let denominator = 2.0 * (tau * kx as f64 / w as f64).cos()
+                + 2.0 * (tau * ky as f64 / h as f64).cos()
+                - 4.0;
+            *out = v / denominator;
+        }
+    });
+    s
+}
+
+impl RadialPsd {
+    pub fn to_json(&self) -> Value {
+        json!({
+            "frequency_per_mm": self.frequency_per_mm,
+            "psd_mm4": self.psd_mm4,
+            "samples": self.samples,
+        })
+    }
+}
+
+impl AngularSpectrum {
+    pub fn to_json(&self) -> Value {
+        json!({
+            "angle_deg": self.angle_deg,
+            "mean_amplitude": self.amplitude,
+            "samples": self.samples,
+        })
+    }
+
+    /// The angle of the maximum after circular Gaussian smoothing of σ `smoothing_deg`.
+    pub fn direction_of_maximum_deg(&self, smoothing_deg: f64) -> f64 {
+        let n = self.amplitude.len();
+        let sigma_bins = smoothing_deg / ANGLE_STEP_DEG;
+        let reach = (4.0 * sigma_bins).ceil() as i64;
+        let kernel: Vec<f64> = (-reach..=reach)
+            .map(|d| (-0.5 * (d as f64 / sigma_bins).powi(2)).exp())
+            .collect();
+        let smoothed = |b: usize| {
+            kernel
+                .iter()
+                .zip(-reach..=reach)
+                .map(|(k, d)| k * self.amplitude[(b as i64 + d).rem_euclid(n as i64) as usize])
+                .sum::<f64>()
+        };
+        let best = (0..n)
+            .map(|b| (smoothed(b), b))
+            .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a });
+        self.angle_deg[best.1]
+    }
+}
+
+impl SpectrumSummary {
+    pub fn to_json(&self) -> Value {
+        json!({
+            "dominant_period_mm": self.dominant_period_mm,
+            "dominant_direction_deg": self.dominant_direction_deg,
+            "lay_direction_deg": self.lay_direction_deg,
+            "psd_slope": self.psd_slope,
+            "hurst_exponent": self.hurst_exponent,
+            "fit_band_per_mm": [self.fit_band_per_mm.0, self.fit_band_per_mm.1],
+            "psd_integral_mm2": self.psd_integral_mm2,
+            "decomposition": "periodic + smooth (Moisan 2011); PSD of the periodic component",
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_smooth_component_from_two_1d_ffts_equals_the_2d_fft_of_the_border_image() {
+        let (w, h) = (9, 6);
+        let u: Vec<f64> = (0..w * h)
+            .map(|i| ((i * 31 % 17) as f64).cos() + 0.05 * i as f64)
+            .collect();
+        let fast = smooth_component_spectrum(&u, w, h);
+        // v: zero except the border jumps; ŝ = v̂ / (2cos + 2cos − 4).
+        let mut v = vec![0.0; w * h];
+        for c in 0..w {
+            let jump = u[(h - 1) * w + c] - u[c];
+            v[c] += jump;
+            v[(h - 1) * w + c] -= jump;
+        }
+        for r in 0..h {
+            let jump = u[r * w + w - 1] - u[r * w];
+            v[r * w] += jump;
+            v[r * w + w - 1] -= jump;
+        }
+        let v_hat = RealFft2d::new((w, h), (w, h)).forward(&v);
+        let tau = std::f64::consts::TAU;
+        for kx in 0..w / 2 + 1 {
+            for ky in 0..h {
+                let d = 2.0 * (tau * kx as f64 / w as f64).cos()
+                    + 2.0 * (tau * ky as f64 / h as f64).cos()
+                    - 4.0;
+                let slow = if kx == 0 && ky == 0 {
+                    Complex::default()
+                } else {
+                    v_hat[kx * h + ky] / d
+                };
+                assert!((fast[kx * h + ky] - slow).norm() < 1e-12, "({kx},{ky})");
+            }
+        }
+    }
+
+    #[test]
+    fn the_periodic_component_of_a_ramp_has_no_border_cross() {
+        // A pure ramp along x is all "smooth": without the decomposition its spectrum is a
+        // line along the fx axis; the periodic component leaves (almost) nothing there.
+        let (w, h) = (64, 48);
+        let z: Vec<f64> = (0..w * h).map(|i| (i % w) as f64 * 1e-3).collect();
+        let spectra = Spectra::new(&z, (w, h), 0.01);
+        let raw: f64 = (1..w / 2).map(|kx| spectra.raw[kx * h].norm_sqr()).sum();
+        let periodic: f64 = (1..w / 2)
+            .map(|kx| spectra.periodic[kx * h].norm_sqr())
+            .sum();
+        assert!(periodic < 1e-3 * raw, "{periodic} vs {raw}");
+    }
+}
