@@ -9,7 +9,7 @@
 //! **Sal, Str** (threshold `s` = [`ACF_THRESHOLD`], ISO 25178-3): the central lobe is the
 //! 4-connected region around zero lag where `f_ACF > s·f_ACF(0)`; its edge, the pixels just
 //! outside it. Along the ray from zero lag to each edge pixel the decay length is where the ACF
-//! — bilinear between lags — last rises above the threshold on the way back from that pixel,
+//! — bicubic between lags — last rises above the threshold on the way back from that pixel,
 //! linear between samples ¼ lag apart. `Sal` is the shortest decay length, `Str` the shortest over
 //! the longest. When the lobe reaches the border of the lag domain the ACF does not decay within
 //! the field in some direction: the longest length is then unknown and `Str` undefined (a
@@ -98,16 +98,22 @@ impl Autocorrelation {
         self.raw[row * self.padded_width + col] / pairs as f64
     }
 
-    /// Bilinear between lags.
+    /// Bicubic between lags (Keys' cubic convolution, a = −½: exact for quadratics, so the
+    /// rounded top of the lobe is not flattened as by bilinear interpolation).
     fn interpolated(&self, dx: f64, dy: f64) -> f64 {
         let (x0, y0) = (dx.floor(), dy.floor());
-        let (tx, ty) = (dx - x0, dy - y0);
+        let (wx, wy) = (keys_weights(dx - x0), keys_weights(dy - y0));
         let (x0, y0) = (x0 as i64, y0 as i64);
         let max = (self.width as i64 - 1, self.height as i64 - 1);
         let at = |x: i64, y: i64| self.at(x.clamp(-max.0, max.0), y.clamp(-max.1, max.1));
-        let top = at(x0, y0) * (1.0 - tx) + at(x0 + 1, y0) * tx;
-        let bottom = at(x0, y0 + 1) * (1.0 - tx) + at(x0 + 1, y0 + 1) * tx;
-        top * (1.0 - ty) + bottom * ty
+        (0..4)
+            .map(|j| {
+                wy[j]
+                    * (0..4)
+                        .map(|i| wx[i] * at(x0 - 1 + i as i64, y0 - 1 + j as i64))
+                        .sum::<f64>()
+            })
+            .sum()
     }
 
     /// `(shortest, longest, lobe reaches the border)` decay lengths in lags (module doc), or
@@ -173,6 +179,17 @@ impl Autocorrelation {
         let longest = lengths.iter().copied().fold(0.0, f64::max);
         Some((shortest, longest, touches_border))
     }
+}
+
+/// Weights of samples −1, 0, 1, 2 at fraction `t` of Keys' cubic convolution (a = −½).
+fn keys_weights(t: f64) -> [f64; 4] {
+    let (t2, t3) = (t * t, t * t * t);
+    [
+        -0.5 * t3 + t2 - 0.5 * t,
+        1.5 * t3 - 2.5 * t2 + 1.0,
+        -1.5 * t3 + 2.0 * t2 + 0.5 * t,
+        0.5 * t3 - 0.5 * t2,
+    ]
 }
 
 /// Sal, Str and Std of `z` (mm) on pixels of `pixel_size_mm`, with the angular spectrum.

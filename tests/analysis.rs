@@ -1,0 +1,196 @@
+//! The areal analysis against independent truth: the ISO 25178 reference fixtures computed by
+//! surfalize and Gwyddion (`../shared/fixtures/roughness/`), analytic surfaces, and rendered
+//! sandpaper and twill whose construction is known.
+
+use std::path::PathBuf;
+
+use microtexture::analysis::filter::Form;
+use microtexture::analysis::{analyze, analyze_height, Analysis, AnalysisOptions};
+use microtexture::heightfield::HeightField;
+use microtexture::sim::{sample_surface, Surface};
+use microtexture::Grid;
+use microtexture_e2e::shared_data;
+use serde_json::Value;
+
+/// The fixtures' pixel: 1 µm.
+const FIXTURE_PIXEL_MM: f64 = 1e-3;
+
+fn fixtures() -> PathBuf {
+    shared_data()
+        .expect("../shared/ (see README: Test data)")
+        .join("fixtures/roughness")
+}
+
+/// A fixture's `.f32` map (µm, row-major, row 0 = first row) as a height field in mm.
+fn fixture(name: &str) -> HeightField {
+    let dir = fixtures();
+    let sidecar: Value =
+        serde_json::from_slice(&std::fs::read(dir.join(format!("{name}.json"))).unwrap()).unwrap();
+    let (w, h) = (
+        sidecar["width"].as_u64().unwrap() as usize,
+        sidecar["height"].as_u64().unwrap() as usize,
+    );
+    assert_eq!(sidecar["pixel_size_x"].as_f64(), Some(1.0));
+    let bytes = std::fs::read(dir.join(format!("{name}.f32"))).unwrap();
+    let heights: Vec<f32> = bytes
+        .chunks_exact(4)
+        .map(|b| (f32::from_le_bytes(b.try_into().unwrap()) as f64 * 1e-3) as f32)
+        .collect();
+    HeightField {
+        heights_mm: Grid::from_vec(w, h, heights).unwrap(),
+        pixel_size_mm: FIXTURE_PIXEL_MM,
+    }
+}
+
+/// A tool's results; Python's JSON writes undefined values as `NaN`, read here as null.
+fn reference(tool: &str) -> Value {
+    let text = std::fs::read_to_string(fixtures().join(format!("{tool}_results.json"))).unwrap();
+    serde_json::from_str(&text.replace("NaN", "null")).unwrap()
+}
+
+/// `(name in analysis.json, name in the reference, factor from ours to the reference's µm)`.
+const SURFALIZE_NAMES: &[(&str, &str, f64)] = &[
+    ("Sa_um", "Sa", 1.0),
+    ("Sq_um", "Sq", 1.0),
+    ("Ssk", "Ssk", 1.0),
+    ("Sku", "Sku", 1.0),
+    ("Sp_um", "Sp", 1.0),
+    ("Sv_um", "Sv", 1.0),
+    ("Sz_um", "Sz", 1.0),
+    ("Sdq", "Sdq", 1.0),
+    ("Sdr_percent", "Sdr", 1.0),
+    ("Str", "Str", 1.0),
+    ("Sk_um", "Sk", 1.0),
+    ("Spk_um", "Spk", 1.0),
+    ("Svk_um", "Svk", 1.0),
+    ("Smr1_percent", "Smr1", 1.0),
+    ("Smr2_percent", "Smr2", 1.0),
+    ("Vmp_ml_m2", "Vmp", 1.0),
+    ("Vmc_ml_m2", "Vmc", 1.0),
+    ("Vvc_ml_m2", "Vvc", 1.0),
+    ("Vvv_ml_m2", "Vvv", 1.0),
+];
+
+/// Checks every parameter of `ours` against `theirs` (a surfalize or Gwyddion case): 1 %
+/// relative, or 10⁻⁴ absolute for values that are nearly zero (Ssk of a symmetric surface);
+/// undefined (NaN) must be undefined here too. Returns the failures.
+fn compare(
+    case: &str,
+    ours: &Analysis,
+    theirs: &Value,
+    names: &[(&str, &str, f64)],
+) -> Vec<String> {
+    let parameters = ours.to_json()["parameters"].clone();
+    let mut failures = Vec::new();
+    for &(our_name, their_name, factor) in names {
+        let mine = parameters[our_name].as_f64();
+        let reference = theirs[their_name].as_f64().filter(|v| v.is_finite());
+        let line = format!("{case} {our_name}: ours {mine:?}, reference {reference:?}");
+        eprintln!("{line}");
+        let agrees = match (mine, reference) {
+            (None, None) => true,
+            (Some(a), Some(b)) => (a * factor - b).abs() <= (0.01 * b.abs()).max(1e-4),
+            _ => false,
+        };
+        if !agrees {
+            failures.push(line);
+        }
+    }
+    failures
+}
+
+fn options(form: Form, s_filter_mm: Option<f64>, l_filter_mm: Option<f64>) -> AnalysisOptions {
+    AnalysisOptions {
+        form,
+        s_filter_mm,
+        l_filter_mm,
+        iso_nesting: false,
+    }
+}
+
+/// The three cases of the sine-grating fixture and the anisotropic one, as surfalize ran them.
+fn fixture_cases() -> Vec<(&'static str, Analysis)> {
+    let grating = fixture("synthetic_surface");
+    let aniso = fixture("synthetic_aniso");
+    vec![
+        ("raw", analyze_height(&grating, &options(Form::None, None, None)).unwrap()),
+        ("levelled", analyze_height(&grating, &options(Form::Plane, None, None)).unwrap()),
+        // surfalize: level(), then a Gaussian band-pass of 2 µm (S) and 80 µm (L).
+        (
+            "levelled_SL",
+            analyze_height(&grating, &options(Form::Plane, Some(0.002), Some(0.08))).unwrap(),
+        ),
+        ("aniso_raw", analyze_height(&aniso, &options(Form::None, None, None)).unwrap()),
+    ]
+}
+
+#[test]
+#[ignore = "needs ../shared (see README: Test data)"]
+fn every_parameter_surfalize_reports_on_the_fixtures_agrees_within_one_percent() {
+    let surfalize = reference("surfalize");
+    let mut failures = Vec::new();
+    for (case, analysis) in fixture_cases() {
+        failures.extend(compare(case, &analysis, &surfalize[case], SURFALIZE_NAMES));
+        let (sal_mm, their_sal) = (
+            analysis.parameters.spatial.sal_mm.unwrap(),
+            surfalize[case]["Sal"].as_f64().unwrap(),
+        );
+        eprintln!("{case} Sal: ours {} µm, surfalize {their_sal} µm", sal_mm * 1e3);
+        // Within one lag (1 µm).
+        if (sal_mm * 1e3 - their_sal).abs() > 1.0 {
+            failures.push(format!("{case} Sal {} µm vs {their_sal} µm", sal_mm * 1e3));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+#[ignore = "needs ../shared (see README: Test data)"]
+fn the_grating_lies_along_y_and_the_anisotropic_field_has_std_120_degrees() {
+    let cases = fixture_cases();
+    for (case, analysis) in &cases {
+        let std = analysis.parameters.spatial.std_deg;
+        let summary = &analysis.spectrum.summary;
+        eprintln!(
+            "{case}: Std {std}°, dominant period {} µm at {}°, lay {}°",
+            summary.dominant_period_mm * 1e3,
+            summary.dominant_direction_deg,
+            summary.lay_direction_deg
+        );
+        if case.starts_with("aniso") {
+            // The field's correlation runs along +30°; its spectrum along +120° (README).
+            assert!((std - 120.0).abs() <= 2.0, "{case}: Std {std}°");
+        } else {
+            // Grating period 32 µm along x: spectrum (and surfalize's Std) at 0°, within one
+            // angle step (0.5°, folded at 180°).
+            assert!(std.min(180.0 - std) <= 0.5, "{case}: Std {std}°");
+            assert!((summary.dominant_period_mm * 1e3 - 32.0).abs() < 1.0);
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs ../shared (see README: Test data)"]
+fn gwyddion_agrees_where_its_definitions_are_the_same() {
+    let gwyddion = reference("gwyddion");
+    // Gwyddion reports the excess kurtosis; its `Sku` field already adds 3 back, checked here.
+    let names: &[(&str, &str, f64)] = &[
+        ("Sa_um", "Sa", 1.0),
+        ("Sq_um", "Sq", 1.0),
+        ("Ssk", "Ssk", 1.0),
+        ("Sku", "Sku", 1.0),
+        ("Sp_um", "Sp", 1.0),
+        ("Sv_um", "Sv", 1.0),
+        ("Sz_um", "Sz", 1.0),
+        ("Sdq", "Sdq", 1.0),
+    ];
+    let mut failures = Vec::new();
+    for (case, analysis) in fixture_cases() {
+        if let Some(theirs) = gwyddion.get(case) {
+            let excess = theirs["Sku_excess_as_reported"].as_f64().unwrap();
+            assert!((theirs["Sku"].as_f64().unwrap() - (excess + 3.0)).abs() < 1e-9);
+            failures.extend(compare(case, &analysis, theirs, names));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
