@@ -113,14 +113,23 @@ fn fixture_cases() -> Vec<(&'static str, Analysis)> {
     let grating = fixture("synthetic_surface");
     let aniso = fixture("synthetic_aniso");
     vec![
-        ("raw", analyze_height(&grating, &options(Form::None, None, None)).unwrap()),
-        ("levelled", analyze_height(&grating, &options(Form::Plane, None, None)).unwrap()),
+        (
+            "raw",
+            analyze_height(&grating, &options(Form::None, None, None)).unwrap(),
+        ),
+        (
+            "levelled",
+            analyze_height(&grating, &options(Form::Plane, None, None)).unwrap(),
+        ),
         // surfalize: level(), then a Gaussian band-pass of 2 µm (S) and 80 µm (L).
         (
             "levelled_SL",
             analyze_height(&grating, &options(Form::Plane, Some(0.002), Some(0.08))).unwrap(),
         ),
-        ("aniso_raw", analyze_height(&aniso, &options(Form::None, None, None)).unwrap()),
+        (
+            "aniso_raw",
+            analyze_height(&aniso, &options(Form::None, None, None)).unwrap(),
+        ),
     ]
 }
 
@@ -135,7 +144,10 @@ fn every_parameter_surfalize_reports_on_the_fixtures_agrees_within_one_percent()
             analysis.parameters.spatial.sal_mm.unwrap(),
             surfalize[case]["Sal"].as_f64().unwrap(),
         );
-        eprintln!("{case} Sal: ours {} µm, surfalize {their_sal} µm", sal_mm * 1e3);
+        eprintln!(
+            "{case} Sal: ours {} µm, surfalize {their_sal} µm",
+            sal_mm * 1e3
+        );
         // Within one lag (1 µm).
         if (sal_mm * 1e3 - their_sal).abs() > 1.0 {
             failures.push(format!("{case} Sal {} µm vs {their_sal} µm", sal_mm * 1e3));
@@ -193,4 +205,162 @@ fn gwyddion_agrees_where_its_definitions_are_the_same() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// `A·sin(2π(x cos θ + y sin θ)/λ + φ)` on a `w × h` grid (x right, y up, mm) as a height field.
+fn oblique_sinusoid(
+    (w, h): (usize, usize),
+    pixel_size_mm: f64,
+    amplitude_mm: f64,
+    wavelength_mm: f64,
+    direction_deg: f64,
+) -> HeightField {
+    let (sin, cos) = direction_deg.to_radians().sin_cos();
+    let k = std::f64::consts::TAU / wavelength_mm;
+    HeightField {
+        heights_mm: Grid::from_fn(w, h, |c, r| {
+            let (x, y) = (c as f64 * pixel_size_mm, -(r as f64) * pixel_size_mm);
+            (amplitude_mm * (k * (x * cos + y * sin) + 0.7).sin()) as f32
+        }),
+        pixel_size_mm,
+    }
+}
+
+#[test]
+fn an_oblique_sinusoid_has_its_analytic_sq_sdq_sal_period_and_direction() {
+    // 0.37 mm waves at 30° on 0.01 mm pixels: a non-integer number of periods each way, so
+    // the field neither tiles nor is symmetric.
+    let (a, lambda, d) = (0.004, 0.37, 0.01);
+    let field = oblique_sinusoid((500, 340), d, a, lambda, 30.0);
+    let analysis = analyze_height(&field, &options(Form::None, None, None)).unwrap();
+    let p = &analysis.parameters;
+    let sq_um = a / 2f64.sqrt() * 1e3;
+    assert!(
+        (p.height.sq_um / sq_um - 1.0).abs() < 0.01,
+        "Sq {} vs {sq_um}",
+        p.height.sq_um
+    );
+    // Gradient amplitude A·k, RMS A·k/√2.
+    let sdq = a * std::f64::consts::TAU / lambda / 2f64.sqrt();
+    assert!(
+        (p.hybrid.sdq / sdq - 1.0).abs() < 0.01,
+        "Sdq {} vs {sdq}",
+        p.hybrid.sdq
+    );
+    // ACF ∝ cos(2π τ/λ) across the crests: 0.2 at τ = λ·acos(0.2)/2π; within one lag.
+    let sal_mm = lambda * 0.2f64.acos() / std::f64::consts::TAU;
+    let sal = p.spatial.sal_mm.unwrap();
+    assert!((sal - sal_mm).abs() <= d, "Sal {sal} vs {sal_mm}");
+    assert!(
+        p.spatial.str_ratio.is_err(),
+        "crests run across the field: Str undefined"
+    );
+    let summary = &analysis.spectrum.summary;
+    assert!(
+        (summary.dominant_period_mm - lambda).abs() < d,
+        "period {} vs {lambda}",
+        summary.dominant_period_mm
+    );
+    assert!(
+        (summary.dominant_direction_deg - 30.0).abs() < 1.0,
+        "{summary:?}"
+    );
+    assert!(
+        (p.spatial.std_deg - 30.0).abs() <= 1.0,
+        "Std {}",
+        p.spatial.std_deg
+    );
+    assert!((summary.lay_direction_deg - 120.0).abs() < 1.0);
+}
+
+#[test]
+fn the_iso_gaussian_passes_half_the_amplitude_of_an_oblique_wave_at_its_cutoff() {
+    use microtexture::analysis::filter::gaussian_low_pass;
+    let (w, h, d, lambda) = (400, 300, 0.01, 0.41);
+    let field = oblique_sinusoid((w, h), d, 1.0, lambda, 60.0);
+    let z: Vec<f64> = field
+        .heights_mm
+        .as_slice()
+        .iter()
+        .map(|&v| v as f64)
+        .collect();
+    let low = gaussian_low_pass(&z, (w, h), d, lambda);
+    // Amplitude ratio in the interior, beyond the kernel's reach (4σ ≈ 0.75 λ ≈ 31 px).
+    let interior = |v: &[f64]| {
+        let (mut sum, mut n) = (0.0, 0);
+        for r in 50..h - 50 {
+            for c in 50..w - 50 {
+                sum += v[r * w + c].powi(2);
+                n += 1;
+            }
+        }
+        (sum / n as f64).sqrt()
+    };
+    let transmission = interior(&low) / interior(&z);
+    assert!(
+        (transmission - 0.5).abs() < 0.01,
+        "transmission {transmission}"
+    );
+}
+
+#[test]
+fn the_psd_integrates_to_sq_squared() {
+    // A wave that does not tile the field: the decomposition removes the border cross, not the
+    // wave's energy.
+    let wave = oblique_sinusoid((500, 340), 0.01, 0.004, 0.37, 30.0);
+    let twill = sample_surface(Surface::Twill, 640, 480, 0.015, 3).unwrap();
+    for (name, field) in [("wave", &wave), ("twill", twill.height_field())] {
+        let analysis = analyze_height(field, &AnalysisOptions::default()).unwrap();
+        let sq_mm = analysis.parameters.height.sq_um * 1e-3;
+        let summary = &analysis.spectrum.summary;
+        let ratio = summary.psd_integral_mm2 / (sq_mm * sq_mm);
+        eprintln!(
+            "{name}: PSD integral / Sq² = {ratio}; periodic component's share of the variance {}",
+            summary.periodic_variance_fraction
+        );
+        assert!((ratio - 1.0).abs() < 0.01, "{name}: {ratio}");
+    }
+}
+
+#[test]
+fn sandpaper_of_finer_grit_has_strictly_smaller_sa_and_sq_for_every_seed() {
+    use microtexture::sim::{sample_analytic, AnalyticSurface};
+    use microtexture::Provenance;
+    // Coarse to fine: grains 1.2, 1, 0.7, 0.5, 0.35 times the default sandpaper's.
+    let grain_scales = [1.2, 1.0, 0.7, 0.5, 0.35];
+    for seed in [1, 2, 3] {
+        let mut previous: Option<(f64, f64)> = None;
+        for scale in grain_scales {
+            let surface = AnalyticSurface::sandpaper(seed, scale).unwrap();
+            let texture =
+                sample_analytic(&surface, (640, 480), 0.015, Provenance::new("test")).unwrap();
+            let p = analyze(&texture, &AnalysisOptions::default())
+                .unwrap()
+                .parameters
+                .height;
+            eprintln!(
+                "seed {seed}, grain scale {scale}: Sa {:.3} µm, Sq {:.3} µm",
+                p.sa_um, p.sq_um
+            );
+            if let Some((sa, sq)) = previous {
+                assert!(p.sa_um < sa && p.sq_um < sq, "seed {seed}, scale {scale}");
+            }
+            previous = Some((p.sa_um, p.sq_um));
+        }
+    }
+}
+
+#[test]
+fn a_twill_dominant_period_is_its_weave_period_within_one_pixel() {
+    for seed in [1, 5, 9] {
+        let texture = sample_surface(Surface::Twill, 640, 480, 0.015, seed).unwrap();
+        let analysis = analyze(&texture, &AnalysisOptions::default()).unwrap();
+        let s = &analysis.spectrum.summary;
+        eprintln!(
+            "twill seed {seed}: period {} mm at {}°, Std {}°",
+            s.dominant_period_mm, s.dominant_direction_deg, analysis.parameters.spatial.std_deg
+        );
+        // Yarn pitch 0.5 mm (rust-core/src/sim/surfaces.rs), pixels of 0.015 mm.
+        assert!((s.dominant_period_mm - 0.5).abs() < 0.015, "seed {seed}");
+    }
 }

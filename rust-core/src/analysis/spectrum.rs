@@ -11,9 +11,12 @@
 //! first and last row and column. `v̂` needs only two 1D FFTs (of the row and of the column
 //! jumps), so the decomposition costs one 2D FFT, that of `u`; `p̂ = û − ŝ`.
 //!
-//! **Normalisation.** `PSD(f) = |p̂(k)|²·Δ²/(W·H)` in mm⁴ (mm² of height per mm⁻² of frequency)
-//! at `f = (kx/(W·Δ), −ky/(H·Δ))` (y up), so `Σ PSD·Δf_x·Δf_y = mean p²`: the PSD integrates to
-//! the periodic component's Sq².
+//! **Normalisation.** `PSD(f) = g·|p̂(k)|²·Δ²/(W·H)` in mm⁴ (mm² of height per mm⁻² of
+//! frequency) at `f = (kx/(W·Δ), −ky/(H·Δ))` (y up). Like a window, the decomposition changes
+//! the field near its border — `p` holds 94 % of the variance of a 500 × 340 px wave that does
+//! not tile, 103 % of a 640 × 480 px twill — so, as window corrections do, the gain
+//! `g = Σ|û|² / Σ|p̂|²` restores it: `Σ PSD·Δf_x·Δf_y = mean u²`, the PSD integrates to Sq² of
+//! the analysed surface. `g` changes no shape: periods, directions and slopes are those of `p`.
 //!
 //! **Radial PSD**: the 2D PSD averaged over annuli `|f|` in [`RADIAL_BINS_PER_DECADE`] log-spaced
 //! bins per decade from the lowest non-zero frequency to the Nyquist frequency `1/(2Δ)`, each
@@ -61,6 +64,8 @@ pub struct Spectra {
     raw: Vec<Complex<f64>>,
     /// The same for the periodic component.
     periodic: Vec<Complex<f64>>,
+    /// `g` of the module doc.
+    variance_gain: f64,
 }
 
 /// The radially averaged PSD.
@@ -97,8 +102,10 @@ pub struct SpectrumSummary {
     pub hurst_exponent: Option<f64>,
     /// The fitted band, mm⁻¹.
     pub fit_band_per_mm: (f64, f64),
-    /// `Σ PSD·Δf²`, mm²: the periodic component's mean square height.
+    /// `Σ PSD·Δf²`, mm²: the analysed surface's mean square height.
     pub psd_integral_mm2: f64,
+    /// Share of the variance in the periodic component before the gain (module doc).
+    pub periodic_variance_fraction: f64,
 }
 
 impl Spectra {
@@ -109,14 +116,30 @@ impl Spectra {
         let fft = RealFft2d::new((width, height), (width, height));
         let raw = fft.forward(&centred);
         let smooth = smooth_component_spectrum(&centred, width, height);
-        let periodic = raw.par_iter().zip(&smooth).map(|(u, s)| u - s).collect();
-        Spectra {
+        let periodic: Vec<Complex<f64>> = raw.par_iter().zip(&smooth).map(|(u, s)| u - s).collect();
+        let mut spectra = Spectra {
             width,
             height,
             pixel_size_mm,
             raw,
             periodic,
+            variance_gain: 1.0,
+        };
+        let energy = |spectrum: &[Complex<f64>]| {
+            (0..spectra.columns())
+                .into_par_iter()
+                .map(|kx| {
+                    let column = &spectrum[kx * height..(kx + 1) * height];
+                    column.iter().map(|v| v.norm_sqr()).sum::<f64>()
+                        * spectra.column_weight(kx) as f64
+                })
+                .sum::<f64>()
+        };
+        let periodic_energy = energy(&spectra.periodic);
+        if periodic_energy > 0.0 {
+            spectra.variance_gain = energy(&spectra.raw) / periodic_energy;
         }
+        spectra
     }
 
     fn columns(&self) -> usize {
@@ -142,7 +165,7 @@ impl Spectra {
     }
 
     fn psd_scale(&self) -> f64 {
-        self.pixel_size_mm.powi(2) / (self.width * self.height) as f64
+        self.variance_gain * self.pixel_size_mm.powi(2) / (self.width * self.height) as f64
     }
 
     /// 2D PSD at half-plane bin `(kx, ky)`, mm⁴.
@@ -325,6 +348,7 @@ impl Spectra {
             hurst_exponent: psd_slope.map(|s| -s / 2.0 - 1.0),
             fit_band_per_mm: band,
             psd_integral_mm2,
+            periodic_variance_fraction: 1.0 / self.variance_gain,
         }
     }
 
@@ -360,7 +384,7 @@ impl Spectra {
         Grid::from_vec(w, h, rows.into_iter().flatten().collect()).expect("sized")
     }
 
-    /// The 2D PSD (mm⁴) of the periodic component as an image, zero frequency at the centre.
+    /// The 2D PSD (mm⁴, with the gain) of the periodic component as an image, zero frequency at the centre.
     pub fn psd_image(&self) -> Grid<f32> {
         let scale = self.psd_scale();
         self.centred_image(&self.periodic, |v| v.norm_sqr() * scale)
@@ -470,6 +494,7 @@ impl SpectrumSummary {
             "hurst_exponent": self.hurst_exponent,
             "fit_band_per_mm": [self.fit_band_per_mm.0, self.fit_band_per_mm.1],
             "psd_integral_mm2": self.psd_integral_mm2,
+            "periodic_variance_fraction": self.periodic_variance_fraction,
             "decomposition": "periodic + smooth (Moisan 2011); PSD of the periodic component",
         })
     }

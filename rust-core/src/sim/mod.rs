@@ -27,7 +27,7 @@ pub use render::{
     DISTANT_LIGHT_RADIUS_DEG, LED_RADIUS_MM,
 };
 pub use rng::Rng;
-pub use surfaces::{sample_surface, AnalyticSurface, Surface};
+pub use surfaces::{sample_analytic, sample_surface, AnalyticSurface, Surface};
 
 #[cfg(test)]
 mod tests {

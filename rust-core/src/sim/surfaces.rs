@@ -114,6 +114,7 @@ impl AnalyticSurface {
             Surface::Jacquard => Model::Weave(Weave::jacquard(&mut rng)),
             Surface::Sandpaper => Model::Sandpaper(Sandpaper {
                 seed: rng.next_u64(),
+                grain_scale: 1.0,
             }),
             Surface::FdmLayers => Model::Fdm(Fdm::new(&mut rng)),
             Surface::WhiteCard => Model::WhiteCard {
@@ -121,6 +122,23 @@ impl AnalyticSurface {
             },
         };
         AnalyticSurface { surface, model }
+    }
+
+    /// Sandpaper of a finer or coarser grit: every grain's cell, size and height scaled by
+    /// `grain_scale` (> 0; 1 is [`Surface::Sandpaper`] itself, 0.5 grains half as large — a
+    /// grit number about twice as high). The layout of grains per cell depends only on `seed`.
+    pub fn sandpaper(seed: u64, grain_scale: f64) -> Result<AnalyticSurface> {
+        if !(grain_scale.is_finite() && grain_scale > 0.0) {
+            return Err(Error::parameter(
+                "grain_scale",
+                format!("{grain_scale}; must be a finite number > 0"),
+            ));
+        }
+        let mut surface = AnalyticSurface::new(Surface::Sandpaper, seed);
+        if let Model::Sandpaper(sandpaper) = &mut surface.model {
+            sandpaper.grain_scale = grain_scale;
+        }
+        Ok(surface)
     }
 
     pub fn surface(&self) -> Surface {
@@ -349,6 +367,8 @@ fn smoothstep(low: f64, high: f64, v: f64) -> f64 {
 #[derive(Debug, Clone)]
 struct Sandpaper {
     seed: u64,
+    /// Scale of cells, grain sizes and heights (1 for [`Surface::Sandpaper`]).
+    grain_scale: f64,
 }
 
 pub(crate) const GRAIN_CELL_MM: f64 = 0.45;
@@ -356,8 +376,9 @@ const SANDPAPER_BASE: [f64; 3] = [0.30, 0.21, 0.13];
 
 impl Sandpaper {
     fn evaluate(&self, x: f64, y: f64) -> (f64, [f64; 2], [f64; 3]) {
-        let cx = (x / GRAIN_CELL_MM).floor() as i64;
-        let cy = (y / GRAIN_CELL_MM).floor() as i64;
+        let cell = GRAIN_CELL_MM * self.grain_scale;
+        let cx = (x / cell).floor() as i64;
+        let cy = (y / cell).floor() as i64;
         let (mut h, mut gx, mut gy, mut tint) = (0.0, 0.0, 0.0, 0.0);
         // Grains reach at most one cell from their centre, so the 3 × 3 block covers all.
         for ix in cx - 1..=cx + 1 {
@@ -365,9 +386,9 @@ impl Sandpaper {
                 let mut rng = Rng::new(hash(&[self.seed, ix as u64, iy as u64]));
                 let grains = 1 + (rng.next_f64() < 0.5) as usize;
                 for _ in 0..grains {
-                    let centre_x = (ix as f64 + rng.next_f64()) * GRAIN_CELL_MM;
-                    let centre_y = (iy as f64 + rng.next_f64()) * GRAIN_CELL_MM;
-                    let major = rng.uniform(0.10, 0.35);
+                    let centre_x = (ix as f64 + rng.next_f64()) * cell;
+                    let centre_y = (iy as f64 + rng.next_f64()) * cell;
+                    let major = rng.uniform(0.10, 0.35) * self.grain_scale;
                     let minor = major * rng.uniform(0.55, 1.0);
                     let peak = major * rng.uniform(0.06, 0.20);
                     let (sin, cos) = rng.uniform(0.0, PI).sin_cos();
@@ -489,7 +510,26 @@ pub fn sample_surface(
     pixel_size_mm: f64,
     seed: u64,
 ) -> Result<Texture> {
-    let analytic = AnalyticSurface::new(surface, seed);
+    let provenance = Provenance {
+        method: "synth".into(),
+        sources: Vec::new(),
+        parameters: json!({"surface": surface.as_str(), "seed": seed}),
+    };
+    sample_analytic(
+        &AnalyticSurface::new(surface, seed),
+        (width, height),
+        pixel_size_mm,
+        provenance,
+    )
+}
+
+/// [`sample_surface`] of any analytic surface instance (e.g. [`AnalyticSurface::sandpaper`]).
+pub fn sample_analytic(
+    analytic: &AnalyticSurface,
+    (width, height): (usize, usize),
+    pixel_size_mm: f64,
+    provenance: Provenance,
+) -> Result<Texture> {
     let plane = SamplePlane {
         width,
         height,
@@ -529,11 +569,6 @@ pub fn sample_surface(
     let height_field = HeightField {
         heights_mm: grid(width, height, heights),
         pixel_size_mm,
-    };
-    let provenance = Provenance {
-        method: "synth".into(),
-        sources: Vec::new(),
-        parameters: json!({"surface": surface.as_str(), "seed": seed}),
     };
     Texture::new(
         height_field,
