@@ -36,6 +36,10 @@ pub struct BenchArgs {
     /// processing it adds beyond the camera's exposures, against the reconstruction.
     #[arg(long)]
     scan: bool,
+    /// Time the full ISO 25178 analysis of the twill's height field at each size instead, per
+    /// stage, against surfalize (if `import surfalize` works) on the same field in the same run.
+    #[arg(long)]
+    analysis: bool,
 }
 
 /// One row of results.
@@ -58,6 +62,9 @@ struct Baseline {
 pub fn run(args: BenchArgs) -> CliResult {
     if args.scan {
         return scan_bench(args.repeat);
+    }
+    if args.analysis {
+        return analysis_bench(&args);
     }
     let script = args.python_script.clone().unwrap_or_else(|| {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/numpy_reference.py")
@@ -387,5 +394,106 @@ fn scan_bench(repeat: usize) -> CliResult {
     println!("  simulated camera ({REAL_FRAME_MS:.1} ms exposure per frame and rendering, excluded): {best_camera:.1} ms");
     println!("  reconstruction (solve + integrate), the baseline: {best_reconstruction:.1} ms; processing / reconstruction = {:.2}", best_processing / best_reconstruction);
     println!("  expected real scan at 30 fps: {frames} frames × {REAL_FRAME_MS:.1} ms = {exposures:.0} ms of exposure + {best_processing:.0} ms + {best_reconstruction:.0} ms ≈ {:.1} s to a height field", (exposures + best_processing + best_reconstruction) / 1e3);
+    Ok(())
+}
+
+/// surfalize computing the same parameter set on a raw f32 field: prints its best time in ms.
+const SURFALIZE_TIMING: &str = r#"
+import sys, time, warnings
+import numpy as np
+from surfalize import Surface
+path, width, height, step, repeat = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), int(sys.argv[5])
+z = np.fromfile(path, dtype='<f4').reshape(height, width).astype(float)
+warnings.simplefilter('ignore')
+best = float('inf')
+for _ in range(repeat):
+    start = time.perf_counter()
+    s = Surface(z, step, step).level()
+    for name in ['Sa', 'Sq', 'Ssk', 'Sku', 'Sp', 'Sv', 'Sz', 'Sdq', 'Sdr', 'Sal', 'Str', 'Std', 'Sk', 'Spk', 'Svk', 'Smr1', 'Smr2', 'Vmp', 'Vmc', 'Vvc', 'Vvv', 'Spd', 'Spc']:
+        getattr(s, name)()
+    best = min(best, time.perf_counter() - start)
+print(best * 1e3)
+"#;
+
+fn analysis_bench(args: &BenchArgs) -> CliResult {
+    use microtexture::analysis::{analyze_height, AnalysisOptions};
+    use microtexture::sim::{sample_surface, Surface};
+
+    let work = std::env::temp_dir().join(format!(
+        "microtexture-analysis-bench-{}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&work)?;
+    let surfalize = !args.no_python
+        && Command::new("python3")
+            .args(["-c", "import surfalize"])
+            .output()
+            .is_ok_and(|o| o.status.success());
+    for size in &args.sizes {
+        let (width, height) = parse_size(size)?;
+        let texture = sample_surface(Surface::Twill, width, height, 0.015, 0)?;
+        let field = texture.height_field();
+        let options = AnalysisOptions::default();
+        // Best time of each stage and of the whole over the runs.
+        let mut stages: Vec<(&'static str, f64)> = Vec::new();
+        let mut total_ms = f64::INFINITY;
+        for _ in 0..args.repeat.max(1) {
+            let start = Instant::now();
+            let analysis = analyze_height(field, &options)?;
+            total_ms = total_ms.min(start.elapsed().as_secs_f64() * 1e3);
+            if stages.is_empty() {
+                stages = analysis.timings.stages.clone();
+            }
+            for (best, (_, ms)) in stages.iter_mut().zip(&analysis.timings.stages) {
+                best.1 = best.1.min(*ms);
+            }
+        }
+        let surfalize_ms = if surfalize {
+            let raw = work.join(format!("height-{width}x{height}.f32"));
+            let bytes: Vec<u8> = field
+                .heights_mm
+                .as_slice()
+                .iter()
+                .flat_map(|z| (z * 1e3).to_le_bytes())
+                .collect();
+            std::fs::write(&raw, bytes)?;
+            let output = Command::new("python3")
+                .args(["-c", SURFALIZE_TIMING])
+                .arg(&raw)
+                .args([
+                    width.to_string(),
+                    height.to_string(),
+                    (0.015e3f64).to_string(),
+                ])
+                .arg(args.repeat.clamp(1, 3).to_string())
+                .output()?;
+            String::from_utf8_lossy(&output.stdout)
+                .trim()
+                .parse::<f64>()
+                .ok()
+        } else {
+            None
+        };
+        let breakdown: Vec<String> = stages
+            .iter()
+            .map(|(s, ms)| format!("{s} {ms:.1}"))
+            .collect();
+        println!(
+            "{size}: analysis {total_ms:.1} ms (best of {}; stages, best each: {}); surfalize {}",
+            args.repeat,
+            breakdown.join(", "),
+            match surfalize_ms {
+                Some(ms) => format!("{ms:.0} ms, {:.1}× ours", ms / total_ms),
+                None => "not run (pip install surfalize)".into(),
+            }
+        );
+    }
+    let _ = std::fs::remove_dir_all(&work);
+    println!(
+        "analysis: plane form, every parameter, spectra, ACF and statistics of the twill's height \
+         field at 0.015 mm/px, {} threads; surfalize 0.19 on the same µm field: level() then the \
+         same parameters (best of up to 3).",
+        rayon::current_num_threads()
+    );
     Ok(())
 }

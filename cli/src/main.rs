@@ -2,6 +2,7 @@
 //! parses arguments, shows progress, and reports errors. One module per command; [`ui`] holds
 //! what they share.
 
+mod analyze;
 mod bench;
 mod calibrate;
 mod devices;
@@ -30,6 +31,8 @@ struct Cli {
 enum Command {
     /// Reconstruct normals, albedo, height and meshes from a capture folder.
     Reconstruct(reconstruct::ReconstructArgs),
+    /// ISO 25178 roughness parameters, spectra and statistics of a scan into analysis.json.
+    Analyze(analyze::AnalyzeArgs),
     /// Render a capture folder of a known synthetic surface (with ground truth).
     Synth(synth::SynthArgs),
     /// Time each stage on synthetic inputs against a numpy/scipy baseline.
@@ -48,6 +51,7 @@ enum Command {
 fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Command::Reconstruct(args) => reconstruct::run(args),
+        Command::Analyze(args) => analyze::run(args),
         Command::Synth(args) => synth::run(args),
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),

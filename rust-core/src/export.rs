@@ -15,9 +15,14 @@ use std::time::Instant;
 
 use serde_json::{json, Map, Value};
 
+use crate::analysis::{analyze, Analysis, AnalysisOptions};
+use crate::capture::frame::{Frame, Samples};
 use crate::capture::manifest::lights_summary_json;
 use crate::capture::{Capture, CAPTURE_FORMAT};
+use crate::color::Encoding;
 use crate::error::{Error, Result};
+use crate::grid::Grid;
+use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::maps::{self, NormalConvention};
 use crate::mesh::{Mesh, MeshOptions, ObjMaterial};
 use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstruction};
@@ -25,7 +30,7 @@ use crate::preview;
 use crate::progress::{Progress, Timings};
 use crate::staging::{self, Staging};
 use crate::texture::statistics::{albedo_grey_statistics, height_statistics};
-use crate::texture::Texture;
+use crate::texture::{Provenance, Texture};
 
 /// The `format` of `report.json`.
 pub const REPORT_FORMAT: &str = "microtexture-report/1";
@@ -187,7 +192,14 @@ fn write(
     timings
         .stages
         .push(("write", start.elapsed().as_secs_f64() * 1e3));
-    let report = report_json(texture, diagnostics, &mesh, height_range, &timings, options);
+    let analysis = timings.time("analysis", || analyze(texture, &AnalysisOptions::default()));
+    let mut report = report_json(texture, diagnostics, &mesh, height_range, &timings, options);
+    // The default analysis (plane form, no S/L filter); a texture too small for it is still
+    // written, with the reason.
+    report["analysis"] = match analysis {
+        Ok(analysis) => analysis.to_json(),
+        Err(error) => json!({"error": error.to_string()}),
+    };
     staging::write_bytes(
         &staging.path("report.json"),
         (serde_json::to_string_pretty(&report).expect("JSON value") + "\n").as_bytes(),
@@ -286,6 +298,73 @@ fn report_json(
     put("timings_ms", Value::Object(timings_ms));
     put("peak_memory_mib", json!(peak_resident_memory_mib()));
     Value::Object(report)
+}
+
+/// The file [`write_analysis`] writes.
+pub const ANALYSIS_FILE: &str = "analysis.json";
+
+/// Writes `analysis.json` into `dir` (created if missing), all or nothing; an existing one is
+/// replaced only with `replace`.
+pub fn write_analysis(dir: &Path, analysis: &Analysis, replace: bool) -> Result<()> {
+    let staging = Staging::new(dir, &[ANALYSIS_FILE], replace)?;
+    staging::write_json(&staging.path(ANALYSIS_FILE), &analysis.to_json())?;
+    staging.commit()
+}
+
+/// Reads the texture a reconstruction folder holds back: `height.tiff` (mm), `normals.tiff`,
+/// `albedo.png` (sRGB, linearised) and `pixel_size_mm` from `report.json`.
+pub fn read_texture(dir: &Path) -> Result<Texture> {
+    let report_path = dir.join("report.json");
+    let text = std::fs::read_to_string(&report_path).map_err(|e| Error::io(&report_path, e))?;
+    let format_error = |message: String| Error::Format {
+        path: report_path.clone(),
+        message,
+    };
+    let report: Value =
+        serde_json::from_str(&text).map_err(|e| format_error(format!("not JSON: {e}")))?;
+    if report["format"] != REPORT_FORMAT {
+        return Err(format_error(format!(
+            "`format` is {}, expected \"{REPORT_FORMAT}\"",
+            report["format"]
+        )));
+    }
+    let pixel_size_mm = report["pixel_size_mm"]
+        .as_f64()
+        .ok_or_else(|| format_error("`pixel_size_mm` missing or not a number".into()))?;
+    let pixel_size_mm = check_pixel_size_mm(pixel_size_mm)
+        .map_err(|e| format_error(format!("`pixel_size_mm`: {e}")))?;
+    let heights_mm = maps::read_tiff_grid(&dir.join("height.tiff"))?;
+    let normals = maps::read_tiff_rgb_grid(&dir.join("normals.tiff"))?;
+    let albedo_path = dir.join("albedo.png");
+    let frame = Frame::read(&albedo_path)?;
+    let albedo = match (&frame.samples, frame.channels) {
+        (Samples::U8(samples), 3) => Grid::from_vec(
+            frame.width,
+            frame.height,
+            samples
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]].map(|v| Encoding::Srgb.decode(v as f32 / 255.0)))
+                .collect(),
+        )
+        .expect("decoded size"),
+        _ => {
+            return Err(Error::Image {
+                path: albedo_path,
+                message: "expected an 8-bit RGB PNG, as `reconstruct` writes".into(),
+            })
+        }
+    };
+    let mut provenance = Provenance::new("read");
+    provenance.sources.push(dir.to_owned());
+    Texture::new(
+        HeightField {
+            heights_mm,
+            pixel_size_mm,
+        },
+        normals,
+        albedo,
+        provenance,
+    )
 }
 
 /// Mean, median, 95th percentile and maximum of the fit residual.

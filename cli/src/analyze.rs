@@ -1,0 +1,122 @@
+//! `microtexture analyze`: ISO 25178 parameters, spectra and the thesis' statistics of a
+//! reconstruction folder, a capture folder (reconstructed first) or a float height TIFF, into
+//! `analysis.json` (`microtexture::analysis`).
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use microtexture::analysis::filter::Form;
+use microtexture::analysis::{analyze, analyze_height, Analysis, AnalysisOptions};
+use microtexture::export::{read_texture, write_analysis, ANALYSIS_FILE};
+use microtexture::heightfield::{check_pixel_size_mm, HeightField};
+use microtexture::maps::read_tiff_grid;
+use microtexture::{reconstruct, Capture, NoProgress, ReconstructOptions};
+
+use crate::ui::CliResult;
+
+#[derive(Args)]
+pub struct AnalyzeArgs {
+    /// A reconstruction folder (report.json, height.tiff, …), a capture folder (capture.json;
+    /// reconstructed with the default options first) or a float height TIFF in mm.
+    input: PathBuf,
+    /// Output folder for analysis.json (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Pixel size in mm (required for a height TIFF, refused otherwise).
+    #[arg(long)]
+    pixel_size_mm: Option<f64>,
+    /// F-operator: `plane`, `poly:N` (N = 1..10) or `none`.
+    #[arg(long, default_value = "plane")]
+    form: Form,
+    /// S-filter nesting index λs in mm (ISO 16610-61 Gaussian low-pass; default: none).
+    #[arg(long)]
+    s_filter_mm: Option<f64>,
+    /// L-filter nesting index λc in mm (ISO 16610-61 Gaussian high-pass; default: none).
+    #[arg(long)]
+    l_filter_mm: Option<f64>,
+    /// Choose λs and λc from the ISO 25178-3 preferred series for this pixel size and field.
+    #[arg(long)]
+    iso_nesting: bool,
+    /// Replace an existing analysis.json.
+    #[arg(long)]
+    force: bool,
+    /// No summary on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run(args: AnalyzeArgs) -> CliResult {
+    let options = AnalysisOptions {
+        form: args.form,
+        s_filter_mm: args.s_filter_mm,
+        l_filter_mm: args.l_filter_mm,
+        iso_nesting: args.iso_nesting,
+    };
+    let analysis = analyze_input(&args.input, args.pixel_size_mm, &options)?;
+    write_analysis(&args.out, &analysis, args.force)?;
+    if !args.quiet {
+        let p = &analysis.parameters;
+        eprintln!(
+            "{}×{} px: Sa {:.3} µm, Sq {:.3} µm, Sdq {:.3}, Sal {}, Std {:.1}°, dominant period {:.4} mm; {}",
+            analysis.width,
+            analysis.height,
+            p.height.sa_um,
+            p.height.sq_um,
+            p.hybrid.sdq,
+            p.spatial
+                .sal_mm
+                .map_or("undefined".into(), |v| format!("{v:.4} mm")),
+            p.spatial.std_deg,
+            analysis.spectrum.summary.dominant_period_mm,
+            args.out.join(ANALYSIS_FILE).display()
+        );
+    }
+    Ok(())
+}
+
+fn analyze_input(
+    input: &Path,
+    pixel_size_mm: Option<f64>,
+    options: &AnalysisOptions,
+) -> Result<Analysis, Box<dyn std::error::Error>> {
+    let only_for_tiff = |kind: &str| -> Result<(), Box<dyn std::error::Error>> {
+        match pixel_size_mm {
+            Some(_) => Err(format!(
+                "--pixel-size-mm: {} is {kind}, which states its own pixel size; the option is for a height TIFF",
+                input.display()
+            )
+            .into()),
+            None => Ok(()),
+        }
+    };
+    if input.join("report.json").is_file() {
+        only_for_tiff("a reconstruction folder")?;
+        return Ok(analyze(&read_texture(input)?, options)?);
+    }
+    if input.join("capture.json").is_file() {
+        only_for_tiff("a capture folder")?;
+        let capture = Capture::open(input)?;
+        let reconstruction =
+            reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)?;
+        return Ok(analyze(&reconstruction.texture, options)?);
+    }
+    if input.is_file() {
+        let pixel_size_mm = pixel_size_mm.ok_or_else(|| {
+            format!(
+                "--pixel-size-mm: required for the height TIFF {}",
+                input.display()
+            )
+        })?;
+        let height = HeightField {
+            heights_mm: read_tiff_grid(input)?,
+            pixel_size_mm: check_pixel_size_mm(pixel_size_mm)
+                .map_err(|e| format!("--pixel-size-mm: {e}"))?,
+        };
+        return Ok(analyze_height(&height, options)?);
+    }
+    Err(format!(
+        "{}: neither a reconstruction folder (report.json), a capture folder (capture.json) nor a height TIFF",
+        input.display()
+    )
+    .into())
+}
