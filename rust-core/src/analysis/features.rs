@@ -8,11 +8,11 @@
 //! lowest bounding saddle, a saddle between two basins being the lowest, over their common
 //! boundary, of the higher of two adjacent pixels — is merged into the neighbour across that
 //! saddle, the more extreme peak surviving, until every motif is at least the threshold high.
-//! Computed here by flooding: pixels in order of decreasing height join the basin of their
-//! highest already-flooded neighbour (their steepest-descent basin), and the meeting of two
-//! motifs at a pixel is their saddle; the motif whose extremum is less extreme has then met its
-//! lowest saddle and is merged if its local height is below the threshold — the order of Wolf's
-//! merges, by a union-find over basins, in O(pixels · log pixels) for the sort.
+//! Computed here as a flooding of the basin graph: the saddles between adjacent basins are
+//! visited in order of decreasing height (a union-find over basins); at each, the motif whose
+//! peak is lower has met its lowest saddle and is merged if its local height is below the
+//! threshold, otherwise both motifs are significant — the outcome of Wolf's merges by smallest
+//! local height, with the per-pixel work (steepest ascent, saddles) parallel and in scan order.
 //! **Edge motifs**: a motif any of whose pixels lies on the field's border is incomplete and
 //! excluded (surfalize's and MountainsMap's default).
 //!
@@ -58,15 +58,14 @@ struct Motifs {
     significant: Vec<bool>,
 }
 
-impl Motifs {
-    fn root(&mut self, mut b: u32) -> u32 {
-        while self.parent[b as usize] != b {
-            let grandparent = self.parent[self.parent[b as usize] as usize];
-            self.parent[b as usize] = grandparent;
-            b = grandparent;
-        }
-        b
+/// Root of `b` in a union-find forest, halving paths on the way.
+fn find(parent: &mut [u32], mut b: u32) -> u32 {
+    while parent[b as usize] != b {
+        let grandparent = parent[parent[b as usize] as usize];
+        parent[b as usize] = grandparent;
+        b = grandparent;
     }
+    b
 }
 
 /// One significant hill: its peak pixel (row-major index) and whether its motif reaches the
@@ -79,6 +78,67 @@ pub struct Hill {
 
 /// Every significant hill of `z` on a `width × height` grid (module doc), border ones included.
 pub fn significant_hills(z: &[f64], (width, height): (usize, usize)) -> Vec<Hill> {
+    let threshold = WOLF_PRUNING_PERCENT / 100.0 * sz(z);
+    let (basin_of, peaks) = hill_basins(z, (width, height));
+    let edges = saddles(z, &basin_of, (width, height));
+    let mut motifs = Motifs {
+        parent: (0..peaks.len() as u32).collect(),
+        significant: vec![false; peaks.len()],
+        peak: peaks,
+    };
+    // Meetings of motifs in order of decreasing saddle height (module doc).
+    for (key, saddle) in edges {
+        let (a, b) = (
+            find(&mut motifs.parent, (key >> 32) as u32),
+            find(&mut motifs.parent, key as u32),
+        );
+        if a == b {
+            continue;
+        }
+        let (sa, sb) = (
+            motifs.significant[a as usize],
+            motifs.significant[b as usize],
+        );
+        if sa && sb {
+            continue;
+        }
+        let peak_height = |m: u32| z[motifs.peak[m as usize] as usize];
+        // The lower peak's motif (or the undecided one beside a significant motif) has
+        // reached its lowest saddle.
+        let (elder, younger) = match (sa, sb) {
+            (true, false) => (a, b),
+            (false, true) => (b, a),
+            _ if peak_height(a) >= peak_height(b) => (a, b),
+            _ => (b, a),
+        };
+        if peak_height(younger) - saddle < threshold {
+            motifs.parent[younger as usize] = elder;
+        } else {
+            motifs.significant[younger as usize] = true;
+            // The elder's peak is higher still: it has passed its lowest saddle too.
+            motifs.significant[elder as usize] = true;
+        }
+    }
+    let motif_of: Vec<u32> = (0..motifs.parent.len() as u32)
+        .map(|b| find(&mut motifs.parent, b))
+        .collect();
+    let mut on_border = vec![false; motifs.parent.len()];
+    let border = (0..width)
+        .flat_map(|c| [c, (height - 1) * width + c])
+        .chain((0..height).flat_map(|r| [r * width, r * width + width - 1]));
+    for pixel in border {
+        on_border[motif_of[basin_of[pixel] as usize] as usize] = true;
+    }
+    (0..motifs.parent.len())
+        .filter(|&m| motif_of[m] == m as u32)
+        .map(|m| Hill {
+            peak: motifs.peak[m] as usize,
+            touches_border: on_border[m],
+        })
+        .collect()
+}
+
+fn sz(z: &[f64]) -> f64 {
     let (lo, hi) = z
         .par_iter()
         .fold(
@@ -89,104 +149,93 @@ pub fn significant_hills(z: &[f64], (width, height): (usize, usize)) -> Vec<Hill
             || (f64::INFINITY, f64::NEG_INFINITY),
             |a, b| (a.0.min(b.0), a.1.max(b.1)),
         );
-    let threshold = WOLF_PRUNING_PERCENT / 100.0 * (hi - lo);
-    let mut order: Vec<u32> = (0..z.len() as u32).collect();
-    // Decreasing height; ties by index keep the flooding deterministic.
-    order.par_sort_unstable_by(|&a, &b| z[b as usize].total_cmp(&z[a as usize]).then(a.cmp(&b)));
+    hi - lo
+}
 
-    const UNFLOODED: u32 = u32::MAX;
-    let mut basin = vec![UNFLOODED; z.len()];
-    let mut motifs = Motifs {
-        parent: Vec::new(),
-        peak: Vec::new(),
-        significant: Vec::new(),
-    };
+/// The steepest-ascent basin of every pixel and each basin's peak pixel: every pixel points to
+/// its highest strictly higher 8-neighbour (the first of equals); pixels without one are peaks,
+/// and 8-connected peaks (a plateau, necessarily of one height) are one basin's seed.
+fn hill_basins(z: &[f64], (width, height): (usize, usize)) -> (Vec<u32>, Vec<u32>) {
     let (w, h) = (width as i64, height as i64);
-    for &pixel in &order {
-        let (c, r) = (
-            (pixel as usize % width) as i64,
-            (pixel as usize / width) as i64,
-        );
-        let mut flooded = [0usize; 8];
-        let mut count = 0;
-        for (dc, dr) in NEIGHBOURS {
-            let (nc, nr) = (c + dc, r + dr);
-            if nc >= 0 && nr >= 0 && nc < w && nr < h {
-                let n = (nr * w + nc) as usize;
-                if basin[n] != UNFLOODED {
-                    flooded[count] = n;
-                    count += 1;
+    let neighbours = move |p: usize| {
+        let (c, r) = ((p % width) as i64, (p / width) as i64);
+        NEIGHBOURS
+            .into_iter()
+            .map(move |(dc, dr)| (c + dc, r + dr))
+            .filter(move |&(nc, nr)| nc >= 0 && nr >= 0 && nc < w && nr < h)
+            .map(move |(nc, nr)| (nr * w + nc) as usize)
+    };
+    let mut parent: Vec<u32> = (0..z.len())
+        .into_par_iter()
+        .map(|p| {
+            let mut best = p;
+            for n in neighbours(p) {
+                if z[n] > z[best] {
+                    best = n;
                 }
             }
-        }
-        let flooded = &flooded[..count];
-        // Steepest descent on −z: the highest flooded neighbour (first of equals).
-        let highest = flooded
-            .iter()
-            .copied()
-            .fold(None, |best: Option<usize>, n| match best {
-                Some(b) if z[b] >= z[n] => Some(b),
-                _ => Some(n),
-            });
-        let own = match highest {
-            Some(n) => basin[n],
-            None => {
-                let id = motifs.parent.len() as u32;
-                motifs.parent.push(id);
-                motifs.peak.push(pixel);
-                motifs.significant.push(false);
-                id
-            }
-        };
-        basin[pixel as usize] = own;
-        let saddle = z[pixel as usize];
-        for &n in flooded {
-            let (a, b) = (motifs.root(own), motifs.root(basin[n]));
-            if a == b {
-                continue;
-            }
-            let (sa, sb) = (
-                motifs.significant[a as usize],
-                motifs.significant[b as usize],
-            );
-            if sa && sb {
-                continue;
-            }
-            let peak_height = |m: u32| z[motifs.peak[m as usize] as usize];
-            // The lower peak's motif (or the undecided one beside a significant motif) has
-            // reached its lowest saddle.
-            let (elder, younger) = match (sa, sb) {
-                (true, false) => (a, b),
-                (false, true) => (b, a),
-                _ if peak_height(a) >= peak_height(b) => (a, b),
-                _ => (b, a),
-            };
-            if peak_height(younger) - saddle < threshold {
-                motifs.parent[younger as usize] = elder;
-            } else {
-                motifs.significant[younger as usize] = true;
-                // The elder's peak is higher still: it has passed its lowest saddle too.
-                motifs.significant[elder as usize] = true;
-            }
-        }
-    }
-    let motif_of: Vec<u32> = (0..motifs.parent.len() as u32)
-        .map(|b| motifs.root(b))
-        .collect();
-    let mut on_border = vec![false; motifs.parent.len()];
-    let border = (0..width)
-        .flat_map(|c| [c, (height - 1) * width + c])
-        .chain((0..height).flat_map(|r| [r * width, r * width + width - 1]));
-    for pixel in border {
-        on_border[motif_of[basin[pixel] as usize] as usize] = true;
-    }
-    (0..motifs.parent.len())
-        .filter(|&m| motif_of[m] == m as u32)
-        .map(|m| Hill {
-            peak: motifs.peak[m] as usize,
-            touches_border: on_border[m],
+            best as u32
         })
-        .collect()
+        .collect();
+    // Join neighbouring peaks: union each with the peaks before it in scan order.
+    let is_peak: Vec<bool> = parent
+        .par_iter()
+        .enumerate()
+        .map(|(p, &up)| up == p as u32)
+        .collect();
+    for p in (0..z.len()).filter(|&p| is_peak[p]) {
+        for n in neighbours(p).filter(|&n| n < p && is_peak[n]) {
+            let (a, b) = (find(&mut parent, p as u32), find(&mut parent, n as u32));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut basin_of = vec![u32::MAX; z.len()];
+    let mut peaks = Vec::new();
+    for p in 0..z.len() {
+        let root = find(&mut parent, p as u32) as usize;
+        if basin_of[root] == u32::MAX {
+            basin_of[root] = peaks.len() as u32;
+            peaks.push(root as u32);
+        }
+        basin_of[p] = basin_of[root];
+    }
+    (basin_of, peaks)
+}
+
+/// Saddles between adjacent basins, `(lower id << 32 | higher id, height)`, in order of
+/// decreasing height: the highest, over the common boundary, of the lower of two 8-adjacent
+/// pixels.
+fn saddles(z: &[f64], basin_of: &[u32], (width, height): (usize, usize)) -> Vec<(u64, f64)> {
+    // Right, down-left, down, down-right: every adjacent pair once.
+    let mut edges: Vec<(u64, f64)> = (0..height)
+        .into_par_iter()
+        .flat_map_iter(|r| {
+            let mut row = Vec::new();
+            for c in 0..width {
+                let p = r * width + c;
+                let forward = [(1i64, 0i64), (-1, 1), (0, 1), (1, 1)];
+                for (dc, dr) in forward {
+                    let (nc, nr) = (c as i64 + dc, r as i64 + dr);
+                    if nc < 0 || nc >= width as i64 || nr >= height as i64 {
+                        continue;
+                    }
+                    let n = nr as usize * width + nc as usize;
+                    let (a, b) = (basin_of[p], basin_of[n]);
+                    if a != b {
+                        let key = (a.min(b) as u64) << 32 | a.max(b) as u64;
+                        row.push((key, z[p].min(z[n])));
+                    }
+                }
+            }
+            row
+        })
+        .collect();
+    edges.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    edges.dedup_by_key(|e| e.0);
+    edges.par_sort_unstable_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    edges
 }
 
 /// Spd and Spc of `z` (mm) on a `width × height` grid of `pixel_size_mm` pixels.

@@ -24,7 +24,6 @@ pub mod spectrum;
 use serde_json::{json, Map, Value};
 
 use crate::error::{Error, Result};
-use crate::grid::Grid;
 use crate::heightfield::HeightField;
 use crate::progress::Timings;
 use crate::texture::statistics::{albedo_grey_statistics, height_statistics, TextureStatistics};
@@ -66,16 +65,13 @@ pub struct Parameters {
     pub features: FeatureParameters,
 }
 
-/// The spectra of the scale-limited surface.
+/// The spectra of the scale-limited surface (the 2D PSD and the thesis' FFT magnitude as
+/// images: [`Spectra::psd_image`], [`Spectra::fft_magnitude_image`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpectrumAnalysis {
     pub summary: SpectrumSummary,
     pub radial: RadialPsd,
     pub angular: AngularSpectrum,
-    /// 2D PSD of the periodic component (mm⁴), zero frequency at the centre, fy up.
-    pub psd_image: Grid<f32>,
-    /// The thesis' 2D FFT magnitude of the mean-removed height, same layout.
-    pub fft_magnitude_image: Grid<f32>,
 }
 
 /// The result of [`analyze`].
@@ -139,26 +135,28 @@ pub fn analyze_height(height: &HeightField, options: &AnalysisOptions) -> Result
         hybrid::hybrid_parameters(&z, size, pixel_size_mm)
     });
     let material_ratio = timings.time("functional", || MaterialRatioCurve::new(&z));
-    let features = timings.time("features", || {
-        features::feature_parameters(&z, size, pixel_size_mm)
-    });
-    let (summary, radial, angular, psd_image, fft_magnitude_image) =
-        timings.time("spectrum", || {
-            let spectra = Spectra::new(&z, size, pixel_size_mm);
-            let radial = spectra.radial_psd();
-            (
-                spectra.summary(&radial),
-                radial,
-                spectra.angular_spectrum(),
-                spectra.psd_image(),
-                spectra.fft_magnitude_image(),
-            )
-        });
-    let acf = timings.time("autocorrelation", || Autocorrelation::new(&z, size));
-    let spatial = timings.time("spatial", || {
-        spatial::spatial_parameters(&acf, &angular, pixel_size_mm)
-    });
-    drop(acf);
+    // The flooding of the features is sequential: it runs beside the FFT-bound stages.
+    let mut feature_timings = Timings::default();
+    let (features, (summary, radial, angular, spatial)) = rayon::join(
+        || {
+            feature_timings.time("features", || {
+                features::feature_parameters(&z, size, pixel_size_mm)
+            })
+        },
+        || {
+            let (summary, radial, angular) = timings.time("spectrum", || {
+                let spectra = Spectra::new(&z, size, pixel_size_mm);
+                let radial = spectra.radial_psd();
+                (spectra.summary(&radial), radial, spectra.angular_spectrum())
+            });
+            let acf = timings.time("autocorrelation", || Autocorrelation::new(&z, size));
+            let spatial = timings.time("spatial", || {
+                spatial::spatial_parameters(&acf, &angular, pixel_size_mm)
+            });
+            (summary, radial, angular, spatial)
+        },
+    );
+    timings.stages.extend(feature_timings.stages);
     let height_statistics = timings.time("statistics", || {
         height_statistics(height.heights_mm.as_slice())
     });
@@ -179,8 +177,6 @@ pub fn analyze_height(height: &HeightField, options: &AnalysisOptions) -> Result
             summary,
             radial,
             angular,
-            psd_image,
-            fft_magnitude_image,
         },
         height_statistics,
         albedo_statistics: None,
