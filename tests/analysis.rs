@@ -364,3 +364,69 @@ fn a_twill_dominant_period_is_its_weave_period_within_one_pixel() {
         assert!((s.dominant_period_mm - 0.5).abs() < 0.015, "seed {seed}");
     }
 }
+
+/// surfalize's Spd (µm⁻²) and Spc (µm⁻¹) of a raw f32 µm field with `step` µm pixels.
+const SURFALIZE_FEATURES: &str = r#"
+import json, sys, warnings
+import numpy as np
+from surfalize import Surface
+path, width, height, step = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4])
+z = np.fromfile(path, dtype='<f4').reshape(height, width).astype(float)
+warnings.simplefilter('ignore')
+s = Surface(z, step, step)
+print(json.dumps({"Spd": s.Spd(), "Spc": s.Spc()}))
+"#;
+
+#[test]
+#[ignore = "needs surfalize (pip)"]
+fn feature_parameters_agree_with_surfalize() {
+    let dir = tempfile::tempdir().unwrap();
+    // Surfaces without plateaus: on the sandpaper's exactly flat ground between grains the
+    // order of equal saddles decides ties, and the counts differ by one hill (53 against 54).
+    for surface in [Surface::Twill, Surface::Jacquard, Surface::FdmLayers] {
+        let texture = sample_surface(surface, 320, 240, 0.015, 4).unwrap();
+        let (name, field) = (surface.as_str(), texture.height_field());
+        let path = dir.path().join(format!("{name}.f32"));
+        let bytes: Vec<u8> = field
+            .heights_mm
+            .as_slice()
+            .iter()
+            .flat_map(|z| ((*z as f64 * 1e3) as f32).to_le_bytes())
+            .collect();
+        std::fs::write(&path, bytes).unwrap();
+        let output = std::process::Command::new("python3")
+            .args(["-c", SURFALIZE_FEATURES])
+            .arg(&path)
+            .args(["320", "240", "15"])
+            .output()
+            .expect("python3");
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        // Python's JSON writes an undefined Spc (no interior hill) as NaN.
+        let theirs: Value =
+            serde_json::from_str(&String::from_utf8_lossy(&output.stdout).replace("NaN", "null"))
+                .unwrap();
+        let ours = analyze_height(field, &options(Form::None, None, None))
+            .unwrap()
+            .parameters
+            .features;
+        let their_spd = theirs["Spd"].as_f64().unwrap() * 1e6;
+        let their_spc = theirs["Spc"].as_f64().map(|v| v * 1e3);
+        eprintln!(
+            "{name}: Spd {} vs surfalize {their_spd} per mm², Spc {:?} vs {their_spc:?} per mm",
+            ours.spd_per_mm2, ours.spc_per_mm
+        );
+        assert!(
+            (ours.spd_per_mm2 - their_spd).abs() <= 0.01 * their_spd,
+            "{name} Spd"
+        );
+        match (ours.spc_per_mm, their_spc) {
+            (Ok(a), Some(b)) => assert!((a / b - 1.0).abs() < 0.01, "{name} Spc {a} vs {b}"),
+            (Err(_), None) => {}
+            (a, b) => panic!("{name} Spc: ours {a:?}, surfalize {b:?}"),
+        }
+    }
+}
