@@ -926,3 +926,110 @@ fn ctrl_c_stops_a_scan_with_the_leds_off_and_no_folder() {
         "leftovers beside the scan"
     );
 }
+
+/// The shipped sample reconstructed into `dir/twill`.
+fn reconstructed_sample(dir: &Path) -> PathBuf {
+    let reconstruction = dir.join("twill");
+    microtexture_ok(&[
+        "reconstruct",
+        path(&twill_sample()),
+        "--out",
+        path(&reconstruction),
+        "--quiet",
+    ]);
+    reconstruction
+}
+
+#[test]
+fn analyze_reads_a_reconstruction_a_capture_and_a_height_tiff_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let reconstruction = reconstructed_sample(dir.path());
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(reconstruction.join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["analysis"]["format"], "microtexture-analysis/1");
+    let read = |out: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(out.join("analysis.json")).unwrap()).unwrap()
+    };
+    let (from_folder, from_capture, from_tiff) = (
+        dir.path().join("a"),
+        dir.path().join("b"),
+        dir.path().join("c"),
+    );
+    microtexture_ok(&[
+        "analyze",
+        path(&reconstruction),
+        "--out",
+        path(&from_folder),
+        "--quiet",
+    ]);
+    microtexture_ok(&[
+        "analyze",
+        path(&twill_sample()),
+        "--out",
+        path(&from_capture),
+        "--quiet",
+    ]);
+    let tiff = reconstruction.join("height.tiff");
+    microtexture_ok(&[
+        "analyze",
+        path(&tiff),
+        "--pixel-size-mm",
+        "0.015",
+        "--out",
+        path(&from_tiff),
+        "--quiet",
+    ]);
+    let (a, b, c) = (read(&from_folder), read(&from_capture), read(&from_tiff));
+    // The same height field three ways: the same parameters; report.json holds the default
+    // analysis, the same as analyze's.
+    assert_eq!(a["parameters"], b["parameters"]);
+    assert_eq!(a["parameters"], c["parameters"]);
+    assert_eq!(a["parameters"], report["analysis"]["parameters"]);
+    assert!(a["statistics"]["albedo_grey"].is_object() && c["statistics"]["albedo_grey"].is_null());
+    assert_eq!(a["filters"]["F"]["operator"], "plane");
+    assert!(a["filters"]["S"].is_null() && a["filters"]["L"].is_null());
+    // The twill's yarn pitch is 0.5 mm.
+    let period = a["spectrum"]["summary"]["dominant_period_mm"]
+        .as_f64()
+        .unwrap();
+    assert!((period - 0.5).abs() < 0.015, "{period}");
+}
+
+#[test]
+fn analyze_errors_name_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let reconstruction = reconstructed_sample(dir.path());
+    let out = dir.path().join("out");
+    let tiff = reconstruction.join("height.tiff");
+    let folder = path(&reconstruction);
+    for (args, expected) in [
+        (vec![folder, "--form", "poly:11"], "--form"),
+        (vec![folder, "--s-filter-mm", "0.01"], "s_filter_mm"),
+        (vec![folder, "--l-filter-mm=-1"], "l_filter_mm"),
+        (
+            vec![folder, "--s-filter-mm", "0.5", "--l-filter-mm", "0.2"],
+            "l_filter_mm",
+        ),
+        (
+            vec![folder, "--iso-nesting", "--s-filter-mm", "0.1"],
+            "iso_nesting",
+        ),
+        (vec![folder, "--pixel-size-mm", "0.01"], "--pixel-size-mm"),
+        (vec![path(&tiff)], "--pixel-size-mm"),
+        (vec![path(&tiff), "--pixel-size-mm", "0"], "--pixel-size-mm"),
+        (vec![path(dir.path())], "neither a reconstruction folder"),
+    ] {
+        let mut all = vec!["analyze"];
+        all.extend(&args);
+        all.extend(["--out", path(&out)]);
+        let result = microtexture(&all);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert!(
+            !result.status.success() && !stderr.contains("panicked"),
+            "{args:?}: {stderr}"
+        );
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?} left an output");
+    }
+}

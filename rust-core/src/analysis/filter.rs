@@ -171,9 +171,7 @@ pub fn iso_nesting_indexes(
         .find(|&v| v >= shortest * (1.0 - 1e-9))
         .unwrap_or(shortest);
     let longest = width.min(height) as f64 * pixel_size_mm / L_NESTING_INDEXES_PER_FIELD;
-    let l = series()
-        .filter(|&v| v <= longest * (1.0 + 1e-9) && v > s)
-        .last();
+    let l = series().rfind(|&v| v <= longest * (1.0 + 1e-9) && v > s);
     (s, l)
 }
 

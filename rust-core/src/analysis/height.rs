@@ -5,7 +5,6 @@
 //! `Sz = Sp + Sv`. Means are over all pixels (the discrete form of the areal integrals, each
 //! pixel one sample); heights are positive toward the camera, so peaks are up.
 
-use rayon::prelude::*;
 use serde_json::{json, Value};
 
 /// µm per mm.
@@ -25,11 +24,10 @@ pub struct HeightParameters {
 /// The height parameters of `z` (mm).
 pub fn height_parameters(z: &[f64]) -> HeightParameters {
     let n = z.len().max(1) as f64;
-    let mean = z.par_iter().sum::<f64>() / n;
-    let (abs, m2, m3, m4, lo, hi) = z
-        .par_iter()
-        .fold(
-            || (0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY),
+    let mean = super::mean(z);
+    let (abs, m2, m3, m4, lo, hi) = super::in_blocks(z, |block| {
+        block.iter().fold(
+            (0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY),
             |(a, m2, m3, m4, lo, hi), &v| {
                 let d = v - mean;
                 let d2 = d * d;
@@ -43,19 +41,21 @@ pub fn height_parameters(z: &[f64]) -> HeightParameters {
                 )
             },
         )
-        .reduce(
-            || (0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY),
-            |a, b| {
-                (
-                    a.0 + b.0,
-                    a.1 + b.1,
-                    a.2 + b.2,
-                    a.3 + b.3,
-                    a.4.min(b.4),
-                    a.5.max(b.5),
-                )
-            },
-        );
+    })
+    .into_iter()
+    .fold(
+        (0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY),
+        |a, b| {
+            (
+                a.0 + b.0,
+                a.1 + b.1,
+                a.2 + b.2,
+                a.3 + b.3,
+                a.4.min(b.4),
+                a.5.max(b.5),
+            )
+        },
+    );
     let sq = (m2 / n).sqrt();
     let moment = |m: f64, power: i32| {
         if sq > 0.0 {

@@ -57,7 +57,10 @@ pub fn hybrid_parameters(
             }
             (dx2, dy2, area)
         })
-        .reduce(|| (0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
+        // Per row, then summed in row order: the same on any number of threads.
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold((0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
     let mean = |sum: f64, count: usize| if count > 0 { sum / count as f64 } else { 0.0 };
     let sdq =
         (mean(sum_dx2, height * (width - 1)) + mean(sum_dy2, (height - 1) * width)).sqrt() / d;

@@ -71,7 +71,7 @@ pub struct Autocorrelation {
 impl Autocorrelation {
     /// The ACF of `z` (mean removed here).
     pub fn new(z: &[f64], (width, height): (usize, usize)) -> Autocorrelation {
-        let mean = z.par_iter().sum::<f64>() / z.len() as f64;
+        let mean = super::mean(z);
         let centred: Vec<f64> = z.par_iter().map(|v| v - mean).collect();
         let padded = (smooth_length(2 * width - 1), smooth_length(2 * height - 1));
         let fft = RealFft2d::new((width, height), padded);

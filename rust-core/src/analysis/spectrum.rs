@@ -111,7 +111,7 @@ pub struct SpectrumSummary {
 impl Spectra {
     /// The spectra of `z` (mm; the mean is removed here).
     pub fn new(z: &[f64], (width, height): (usize, usize), pixel_size_mm: f64) -> Spectra {
-        let mean = z.par_iter().sum::<f64>() / z.len() as f64;
+        let mean = super::mean(z);
         let centred: Vec<f64> = z.par_iter().map(|v| v - mean).collect();
         let fft = RealFft2d::new((width, height), (width, height));
         let raw = fft.forward(&centred);
@@ -133,6 +133,8 @@ impl Spectra {
                     column.iter().map(|v| v.norm_sqr()).sum::<f64>()
                         * spectra.column_weight(kx) as f64
                 })
+                .collect::<Vec<_>>()
+                .iter()
                 .sum::<f64>()
         };
         let periodic_energy = energy(&spectra.periodic);
@@ -187,34 +189,50 @@ impl Spectra {
             })
     }
 
+    /// Per bin of `bin_of(|f|, (fx, fy))` (`None`: left out), the weighted sum of `value` and
+    /// the full-plane sample count; per column in parallel, summed in column order, so the same
+    /// on any number of threads.
+    fn binned(
+        &self,
+        bins: usize,
+        bin_of: impl Fn(f64, (f64, f64)) -> Option<usize> + Sync,
+        value: impl Fn(usize, usize) -> f64 + Sync,
+    ) -> (Vec<f64>, Vec<usize>) {
+        let columns: Vec<(Vec<f64>, Vec<usize>)> = (0..self.columns())
+            .into_par_iter()
+            .map(|kx| {
+                let (mut sums, mut samples) = (vec![0.0; bins], vec![0usize; bins]);
+                let weight = self.column_weight(kx);
+                for ky in 0..self.height {
+                    let (fx, fy) = self.frequency(kx, ky);
+                    if let Some(bin) = bin_of(fx.hypot(fy), (fx, fy)) {
+                        sums[bin] += value(kx, ky) * weight as f64;
+                        samples[bin] += weight;
+                    }
+                }
+                (sums, samples)
+            })
+            .collect();
+        columns.into_iter().fold(
+            (vec![0.0; bins], vec![0usize; bins]),
+            |(mut a, mut n), (b, m)| {
+                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                n.iter_mut().zip(m).for_each(|(x, y)| *x += y);
+                (a, n)
+            },
+        )
+    }
+
     pub fn radial_psd(&self) -> RadialPsd {
         let (lowest, nyquist) = self.frequency_range();
         let per_decade = RADIAL_BINS_PER_DECADE as f64;
         let count = ((nyquist / lowest).log10() * per_decade).ceil().max(1.0) as usize;
         let bin_of = |f: f64| ((f / lowest).log10() * per_decade).floor() as usize;
-        let (sums, samples) = self
-            .bins()
-            .filter(|&(_, _, (fx, fy), _)| {
-                let f = fx.hypot(fy);
-                f > 0.0 && f <= nyquist * (1.0 + 1e-12)
-            })
-            .fold(
-                || (vec![0.0; count], vec![0usize; count]),
-                |(mut sums, mut samples), (kx, ky, (fx, fy), weight)| {
-                    let bin = bin_of(fx.hypot(fy)).min(count - 1);
-                    sums[bin] += self.psd(kx, ky) * weight as f64;
-                    samples[bin] += weight;
-                    (sums, samples)
-                },
-            )
-            .reduce(
-                || (vec![0.0; count], vec![0usize; count]),
-                |(mut a, mut n), (b, m)| {
-                    a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
-                    n.iter_mut().zip(m).for_each(|(x, y)| *x += y);
-                    (a, n)
-                },
-            );
+        let (sums, samples) = self.binned(
+            count,
+            |f, _| (f > 0.0 && f <= nyquist * (1.0 + 1e-12)).then(|| bin_of(f).min(count - 1)),
+            |kx, ky| self.psd(kx, ky),
+        );
         let mut radial = RadialPsd {
             frequency_per_mm: Vec::new(),
             psd_mm4: Vec::new(),
@@ -241,30 +259,16 @@ impl Spectra {
     pub fn angular_spectrum(&self) -> AngularSpectrum {
         let bins = (180.0 / ANGLE_STEP_DEG).round() as usize;
         let disc = self.frequency_range().1;
-        let (sums, samples) = self
-            .bins()
-            .filter(|&(_, _, (fx, fy), _)| {
-                let f = fx.hypot(fy);
-                f > 0.0 && f <= disc
-            })
-            .fold(
-                || (vec![0.0; bins], vec![0usize; bins]),
-                |(mut sums, mut samples), (kx, ky, (fx, fy), weight)| {
+        let (sums, samples) = self.binned(
+            bins,
+            |f, (fx, fy)| {
+                (f > 0.0 && f <= disc).then(|| {
                     let angle = fy.atan2(fx).to_degrees().rem_euclid(180.0);
-                    let bin = (angle / ANGLE_STEP_DEG).round() as usize % bins;
-                    sums[bin] += self.periodic[kx * self.height + ky].norm() * weight as f64;
-                    samples[bin] += weight;
-                    (sums, samples)
-                },
-            )
-            .reduce(
-                || (vec![0.0; bins], vec![0usize; bins]),
-                |(mut a, mut n), (b, m)| {
-                    a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
-                    n.iter_mut().zip(m).for_each(|(x, y)| *x += y);
-                    (a, n)
-                },
-            );
+                    (angle / ANGLE_STEP_DEG).round() as usize % bins
+                })
+            },
+            |kx, ky| self.periodic[kx * self.height + ky].norm(),
+        );
         AngularSpectrum {
             angle_deg: (0..bins).map(|b| b as f64 * ANGLE_STEP_DEG).collect(),
             amplitude: sums
@@ -335,10 +339,7 @@ impl Spectra {
             });
             sxy / sxx
         });
-        let psd_integral_mm2 = self
-            .bins()
-            .map(|(kx, ky, _, weight)| self.psd(kx, ky) * weight as f64)
-            .sum::<f64>()
+        let psd_integral_mm2 = self.binned(1, |_, _| Some(0), |kx, ky| self.psd(kx, ky)).0[0]
             * self.frequency_step_squared();
         SpectrumSummary {
             dominant_period_mm: 1.0 / fx.hypot(fy),
