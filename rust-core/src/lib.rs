@@ -18,7 +18,8 @@
 //!   model.
 //! - **Science**: [`calibrate`] (chrome ball, LED ring, flat-field fit), [`solve`] (photometric
 //!   stereo, [`solve::robust`]), [`plausibility`] (impossible observations and normals),
-//!   [`integrate`] (normal integration).
+//!   [`integrate`] (normal integration), [`analysis`] (ISO 25178 areal parameters, spectra
+//!   and the thesis' statistics of a texture).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`export`] (any
 //!   texture, with a reconstruction's diagnostics when it has them).
@@ -34,6 +35,7 @@
 #![deny(unreachable_pub)]
 #![deny(missing_docs)]
 
+pub mod analysis;
 pub mod calibrate;
 pub mod capture;
 pub mod color;
