@@ -1690,3 +1690,48 @@ fn analyze_errors_name_the_option() {
         assert!(!out.exists(), "{args:?} left an output");
     }
 }
+
+#[test]
+fn option_values_a_command_would_refuse_are_refused_naming_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let sample = twill_sample();
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &[
+                "reconstruct",
+                path(&sample),
+                "--out",
+                path(&out),
+                "--mesh-step",
+                "0",
+            ],
+            "--mesh-step",
+        ),
+        (&["synth", "--out", path(&out), "--count", "2"], "--count"),
+        (
+            &[
+                "synth",
+                "--out",
+                path(&out),
+                "--lights",
+                "distant",
+                "--elevation-deg",
+                "95",
+            ],
+            "--elevation-deg",
+        ),
+    ];
+    for (args, option) in cases {
+        let result = microtexture(args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert!(
+            !result.status.success() && stderr.contains(option),
+            "{args:?}: {stderr}"
+        );
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    // Listing devices opens no serial port unless asked to.
+    let listed = microtexture_ok(&["devices"]);
+    assert!(String::from_utf8_lossy(&listed.stdout).contains("not opened; --probe"));
+}

@@ -66,8 +66,15 @@ pub fn run(args: BenchArgs) -> CliResult {
     if args.analysis {
         return analysis_bench(&args);
     }
+    // The working tree's script first (the binary may have been built elsewhere), then the
+    // source tree it was built from.
     let script = args.python_script.clone().unwrap_or_else(|| {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/numpy_reference.py")
+        let here = Path::new("bench/numpy_reference.py");
+        if here.is_file() {
+            here.to_owned()
+        } else {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/numpy_reference.py")
+        }
     });
     let work = std::env::temp_dir().join(format!("microtexture-bench-{}", std::process::id()));
     std::fs::create_dir_all(&work)?;
@@ -284,9 +291,11 @@ fn numpy_baseline(
             })
         }
         Ok(out) => {
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            // A traceback's last line says what is wrong (e.g. No module named 'scipy').
+            let reason = stderr.trim().lines().last().unwrap_or("it failed");
             eprintln!(
-                "note: numpy baseline skipped: {}",
-                String::from_utf8_lossy(&out.stderr).trim()
+                "note: numpy baseline skipped ({reason}); pip install numpy scipy, or pass --no-python"
             );
             None
         }

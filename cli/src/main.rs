@@ -42,8 +42,8 @@ enum Command {
     /// Calibrate the device.
     #[command(subcommand)]
     Calibrate(calibrate::CalibrateCommand),
-    /// List serial ports (and which one is the LED ring) and cameras.
-    Devices,
+    /// List serial ports and cameras; with --probe, ask each port whether it is the LED ring.
+    Devices(devices::DevicesArgs),
     /// Scan a sample with the LED ring and the camera into a capture folder.
     Scan(scan::ScanArgs),
 }
@@ -56,7 +56,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),
         Command::Calibrate(command) => calibrate::run(command),
-        Command::Devices => devices::run(),
+        Command::Devices(args) => devices::run(args),
         Command::Scan(args) => scan::run(args),
     };
     match result {

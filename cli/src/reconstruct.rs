@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use clap::builder::TypedValueParser;
 use clap::Args;
 use microtexture::capture::{ReadLimits, DEFAULT_DECODE_BUDGET_BYTES};
 use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions};
@@ -37,8 +38,8 @@ pub struct ReconstructArgs {
     /// Normal-map PNG convention: `opengl` (+Y up) or `directx` (Y flipped).
     #[arg(long, default_value = "opengl")]
     normal_convention: NormalConvention,
-    /// Use every N-th pixel row and column for the meshes.
-    #[arg(long, default_value_t = 1)]
+    /// Use every N-th pixel row and column for the meshes (1 or more).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..).map(|v| v as usize))]
     mesh_step: usize,
     /// Override the capture's `encoding` (`srgb` or `linear`).
     #[arg(long)]

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use clap::builder::TypedValueParser;
 use clap::Args;
 use microtexture::lights::Ring;
 use microtexture::maps::BitDepth;
@@ -28,8 +29,8 @@ pub struct SynthArgs {
     /// Light model: `ring` (near-field LEDs) or `distant`.
     #[arg(long, default_value = "ring")]
     lights: String,
-    /// Number of LEDs / lights.
-    #[arg(long, default_value_t = 8)]
+    /// Number of LEDs / lights (3 or more: fewer cannot determine a normal).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(3..).map(|v| v as usize))]
     count: usize,
     /// Ring radius from the optical axis, mm.
     #[arg(long, default_value_t = 10.25)]
@@ -37,8 +38,9 @@ pub struct SynthArgs {
     /// Ring height above the sample plane, mm.
     #[arg(long, default_value_t = 20.0)]
     ring_height_mm: f64,
-    /// Elevation of distant lights above the sample plane, degrees.
-    #[arg(long, default_value_t = 60.0)]
+    /// Elevation of distant lights above the sample plane, degrees (above 0, below 90: at 90
+    /// all lights coincide).
+    #[arg(long, default_value_t = 60.0, value_parser = parse_elevation_deg)]
     elevation_deg: f64,
     /// Image encoding: `srgb` or `linear`.
     #[arg(long, default_value = "srgb")]
@@ -90,6 +92,13 @@ pub struct SynthArgs {
     /// Replace existing files.
     #[arg(long)]
     force: bool,
+}
+
+fn parse_elevation_deg(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|e| *e > 0.0 && *e < 90.0)
+        .ok_or_else(|| format!("`{s}`: expected an angle above 0 and below 90 degrees"))
 }
 
 pub fn run(args: SynthArgs) -> CliResult {

@@ -296,14 +296,10 @@ fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
         mt_light_model::Distant => LightModel::Distant {
             directions: vectors(lights.directions, "desc.lights.directions")?,
         },
+        // A ring count that differs from image_count is the validator's to report, as from a
+        // file (MT_STATUS_MANIFEST, naming `ring.images`).
         mt_light_model::Ring => {
             let ring = &lights.ring;
-            if ring.count != count {
-                return Err(Failure::invalid(format!(
-                    "`desc.lights.ring.count` is {} but `desc.image_count` is {count}: one image per LED",
-                    ring.count
-                )));
-            }
             LightModel::Ring(Ring {
                 count: ring.count,
                 radius_mm: ring.radius_mm,

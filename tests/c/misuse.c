@@ -227,8 +227,8 @@ static void bad_memory_images(void) {
     desc = good;
     desc.lights.model = MT_LIGHT_MODEL_RING;
     desc.lights.ring = (mt_ring){.count = 8, .radius_mm = 10, .height_mm = 20, .first_azimuth_deg = 0};
-    EXPECT(mt_capture_from_memory(&desc, &capture), MT_STATUS_INVALID_ARGUMENT,
-           "`desc.lights.ring.count` is 8 but `desc.image_count` is 4");
+    EXPECT(mt_capture_from_memory(&desc, &capture), MT_STATUS_MANIFEST,
+           "field `ring.images`: expected an array of 8 image file names (one per LED)");
     desc.lights.ring.count = 4;
     desc.lights.ring.radius_mm = 0.0;
     EXPECT(mt_capture_from_memory(&desc, &capture), MT_STATUS_MANIFEST, "field `ring.radius_mm`");

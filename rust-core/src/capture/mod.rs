@@ -429,7 +429,11 @@ impl Default for ReadLimits {
 /// the folder whose canonical path is `folder`, once links are resolved.
 fn contained_file(folder: &Path, dir: &Path, name: &str, field: &str) -> Result<PathBuf> {
     let path = dir.join(name);
-    let resolved = fs::canonicalize(&path).map_err(|e| Error::io(&path, e))?;
+    // A missing or unreadable image is the image's fault, whatever the path it came by.
+    let resolved = fs::canonicalize(&path).map_err(|e| Error::Image {
+        path: path.clone(),
+        message: format!("(field `{field}`) cannot be read: {e}"),
+    })?;
     if !resolved.starts_with(folder) {
         return Err(Error::Image {
             path,
