@@ -521,6 +521,16 @@ mt_status mt_capture_open_with_profile(const char *folder,
                                        const char *profile,
                                        mt_capture **out_capture);
 
+// Opens `folder` like `mt_capture_open` — or, with a non-NULL `profile`, like
+// `mt_capture_open_with_profile` — with the images' decoded size limited to
+// `max_decoded_mib` MiB (`mt_capture_open` allows 1024): it is read from the image headers
+// before anything is decoded, and a capture over it fails at once with `MT_STATUS_BUDGET`.
+// 0 is an invalid argument. On success `*out_capture` receives a new handle.
+mt_status mt_capture_open_limited(const char *folder,
+                                  const char *profile,
+                                  uint64_t max_decoded_mib,
+                                  mt_capture **out_capture);
+
 // Builds a capture from images in caller memory (copied; `desc` and its arrays may be freed
 // afterwards). Validated like a `capture.json`: messages name the field, e.g.
 // `ring.radius_mm`. On success `*out_capture` receives a new handle.

@@ -437,11 +437,44 @@ fn c_misuse_gets_the_right_status_and_message() {
     std::fs::write(corrupt.join("led_3.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
     let out = scratch.path().join("out");
     std::fs::create_dir(&out).unwrap();
-    let output = run(&exe, &[&twill_sample(), &corrupt, &out]);
+    let unsafe_dir = scratch.path().join("unsafe");
+    unsafe_captures(&unsafe_dir);
+    let output = run(&exe, &[&twill_sample(), &corrupt, &out, &unsafe_dir]);
     // "misuse: N checks, 0 failures"
     let summary = fields(&output, "misuse:");
     assert_eq!(summary[2], "0", "{output}");
     assert!(summary[0].parse::<usize>().unwrap() >= 60, "{output}");
+}
+
+/// Copies of the sample under `dir`: `escape/` names `../led_0.png`, `linked/` has `led_2.png`
+/// linked to a file outside it, `fifo/` has a FIFO as `led_5.png`.
+fn unsafe_captures(dir: &Path) {
+    let copy = |name: &str| -> PathBuf {
+        let folder = dir.join(name);
+        std::fs::create_dir_all(&folder).unwrap();
+        for entry in std::fs::read_dir(twill_sample()).unwrap() {
+            let path = entry.unwrap().path();
+            std::fs::copy(&path, folder.join(path.file_name().unwrap())).unwrap();
+        }
+        folder
+    };
+    let escape = copy("escape");
+    let manifest = std::fs::read_to_string(escape.join("capture.json")).unwrap();
+    std::fs::write(
+        escape.join("capture.json"),
+        manifest.replacen("\"led_0.png\"", "\"../led_0.png\"", 1),
+    )
+    .unwrap();
+    let linked = copy("linked");
+    std::fs::rename(linked.join("led_2.png"), dir.join("outside.png")).unwrap();
+    std::os::unix::fs::symlink(dir.join("outside.png"), linked.join("led_2.png")).unwrap();
+    let fifo = copy("fifo");
+    std::fs::remove_file(fifo.join("led_5.png")).unwrap();
+    assert!(Command::new("mkfifo")
+        .arg(fifo.join("led_5.png"))
+        .status()
+        .unwrap()
+        .success());
 }
 
 #[test]

@@ -6,7 +6,7 @@ use std::ffi::{c_char, c_void};
 use std::path::Path;
 use std::sync::Arc;
 
-use microtexture_core::capture::{Capture, Frame, Manifest, ManifestFields, Samples};
+use microtexture_core::capture::{Capture, Frame, Manifest, ManifestFields, ReadLimits, Samples};
 use microtexture_core::color::Encoding;
 use microtexture_core::lights::{LightModel, Ring};
 use microtexture_core::nalgebra::Vector3;
@@ -196,6 +196,41 @@ pub unsafe extern "C" fn mt_capture_open_with_profile(
         let folder = handle::path(folder, "folder")?;
         let profile = handle::path(profile, "profile")?;
         let capture = Capture::open_with_profile(&folder, &profile)?;
+        out.write(handle::into_raw(Arc::new(capture)));
+        Ok(())
+    })
+}
+
+/// Opens `folder` like `mt_capture_open` — or, with a non-NULL `profile`, like
+/// `mt_capture_open_with_profile` — with the images' decoded size limited to
+/// `max_decoded_mib` MiB (`mt_capture_open` allows 1024): it is read from the image headers
+/// before anything is decoded, and a capture over it fails at once with `MT_STATUS_BUDGET`.
+/// 0 is an invalid argument. On success `*out_capture` receives a new handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_capture_open_limited(
+    folder: *const c_char,
+    profile: *const c_char,
+    max_decoded_mib: u64,
+    out_capture: *mut *mut mt_capture,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_capture, "out_capture")?;
+        let folder = handle::path(folder, "folder")?;
+        let profile = match profile.is_null() {
+            true => None,
+            false => Some(handle::path(profile, "profile")?),
+        };
+        let max_decoded_bytes = max_decoded_mib
+            .checked_mul(1 << 20)
+            .filter(|&bytes| bytes > 0)
+            .ok_or_else(|| {
+                Failure::invalid(format!(
+                    "`max_decoded_mib` is {max_decoded_mib}: expected 1 to {} MiB",
+                    u64::MAX >> 20
+                ))
+            })?;
+        let limits = ReadLimits { max_decoded_bytes };
+        let capture = Capture::open_limited(&folder, profile.as_deref(), &limits)?;
         out.write(handle::into_raw(Arc::new(capture)));
         Ok(())
     })

@@ -274,14 +274,36 @@ static void bad_memory_images(void) {
     mt_capture_free(capture);
 }
 
+/* Captures that try to make the library read outside their folder, block it, or exhaust it
+ * (prepared by tests/ffi.rs under UNSAFE_DIR). */
+static void unsafe_captures(const char *capture_dir, const char *unsafe_dir) {
+    mt_capture *capture = UNTOUCHED;
+    char folder[4096];
+    snprintf(folder, sizeof folder, "%s/escape", unsafe_dir);
+    EXPECT(mt_capture_open(folder, &capture), MT_STATUS_MANIFEST,
+           "field `ring.images[0]`: expected the name of an image file in the capture folder");
+    snprintf(folder, sizeof folder, "%s/linked", unsafe_dir);
+    EXPECT(mt_capture_open(folder, &capture), MT_STATUS_IMAGE, "outside the capture folder");
+    snprintf(folder, sizeof folder, "%s/fifo", unsafe_dir);
+    EXPECT(mt_capture_open(folder, &capture), MT_STATUS_IMAGE, "led_5.png: (field `ring.images[5]`) is not a regular file");
+    EXPECT(mt_capture_open_limited(capture_dir, NULL, 5, &capture), MT_STATUS_BUDGET,
+           "would decode to 8 MiB, more than the decode budget of 5 MiB");
+    EXPECT(mt_capture_open_limited(capture_dir, NULL, 0, &capture), MT_STATUS_INVALID_ARGUMENT,
+           "`max_decoded_mib` is 0");
+    EXPECT_TRUE(capture == UNTOUCHED);
+    CHECK(mt_capture_open_limited(capture_dir, NULL, 8, &capture));
+    mt_capture_free(capture);
+}
+
 int main(int argc, char **argv) {
-    if (argc != 4) {
-        fprintf(stderr, "usage: %s CAPTURE_DIR CORRUPT_CAPTURE_DIR SCRATCH_DIR\n", argv[0]);
+    if (argc != 5) {
+        fprintf(stderr, "usage: %s CAPTURE_DIR CORRUPT_CAPTURE_DIR SCRATCH_DIR UNSAFE_DIR\n", argv[0]);
         return 2;
     }
     last_error_rules();
     null_handles_and_out_pointers(argv[1]);
     bad_folders(argv[2]);
+    unsafe_captures(argv[1], argv[4]);
     bad_options_and_buffers(argv[1], argv[3]);
     bad_memory_images();
     printf("misuse: %d checks, %d failures\n", checks, failures);
