@@ -181,6 +181,11 @@ fn manifest_errors_name_the_field() {
             vec!["pixel_size_mm"],
         ),
         (
+            "absurd pixel size",
+            |m| m["pixel_size_mm"] = 1e308.into(),
+            vec!["capture.json", "pixel_size_mm", "at most 1000"],
+        ),
+        (
             "missing pixel size",
             |m| {
                 m.as_object_mut().unwrap().remove("pixel_size_mm");

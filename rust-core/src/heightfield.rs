@@ -8,15 +8,19 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::lights::SamplePlane;
 
-/// Checks an object-space pixel size — finite and > 0 mm — the one check of `pixel_size_mm`,
-/// wherever one enters (a manifest, a texture, a mesh, a calibration).
+/// Largest accepted pixel size, mm: a metre per pixel is already no micro-texture, and bounding
+/// it keeps every derived length (field size, mesh extent) finite.
+pub const MAX_PIXEL_SIZE_MM: f64 = 1000.0;
+
+/// Checks an object-space pixel size — > 0 and at most [`MAX_PIXEL_SIZE_MM`] — the one check of
+/// `pixel_size_mm`, wherever one enters (a manifest, a texture, a mesh, a calibration).
 pub fn check_pixel_size_mm(pixel_size_mm: f64) -> Result<f64> {
-    if pixel_size_mm.is_finite() && pixel_size_mm > 0.0 {
+    if pixel_size_mm > 0.0 && pixel_size_mm <= MAX_PIXEL_SIZE_MM {
         Ok(pixel_size_mm)
     } else {
         Err(Error::parameter(
             "pixel_size_mm",
-            format!("{pixel_size_mm} mm; must be finite and > 0"),
+            format!("{pixel_size_mm} mm; must be > 0 and at most {MAX_PIXEL_SIZE_MM} mm"),
         ))
     }
 }

@@ -25,6 +25,9 @@ use crate::grid::Grid;
 use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::staging;
 
+/// Largest mesh extent or relief, mm (1000 km): beyond it f32 vertices lose their precision.
+pub const MAX_MESH_EXTENT_MM: f64 = 1e9;
+
 /// An indexed triangle mesh in mm.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Mesh {
@@ -126,6 +129,19 @@ impl Mesh {
             return Err(Error::parameter(
                 "height field",
                 format!("non-finite height at column {}, row {}", i % w, i / w),
+            ));
+        }
+        // Vertices are f32 millimetres: extents must stay far inside its range.
+        let (lo, hi) = height.range_mm();
+        let relief_mm = f64::from(lo.abs().max(hi.abs())) * exaggeration
+            + options.base_thickness_mm.unwrap_or(0.0);
+        let extent_mm = w.max(h) as f64 * height.pixel_size_mm;
+        if !(relief_mm < MAX_MESH_EXTENT_MM && extent_mm < MAX_MESH_EXTENT_MM) {
+            return Err(Error::parameter(
+                "mesh size",
+                format!(
+                    "{extent_mm:e} mm across with {relief_mm:e} mm of relief and base: a mesh in f32 millimetres must stay within {MAX_MESH_EXTENT_MM:e} mm (check the pixel size and the relief exaggeration)"
+                ),
             ));
         }
 

@@ -149,6 +149,13 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER,
            "invalid relief exaggeration: -2; must be finite and > 0");
     mesh_options = mt_mesh_options_default();
+    mesh_options.relief_exaggeration = 1e300;
+    EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER,
+           "a mesh in f32 millimetres must stay within");
+    mesh_options = mt_mesh_options_default();
+    mesh_options.base_thickness_mm = 1e300;
+    EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER, "invalid mesh size");
+    mesh_options = mt_mesh_options_default();
     mesh_options.base_thickness_mm = -1.0;
     EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER, "invalid base thickness");
     EXPECT(mt_mesh_build(reconstruction, NULL, &mesh), MT_STATUS_NULL_ARGUMENT, "`options` is NULL");
@@ -209,7 +216,7 @@ static void bad_memory_images(void) {
     mt_capture_desc desc = good;
     desc.pixel_size_mm = -1.0;
     EXPECT(mt_capture_from_memory(&desc, &capture), MT_STATUS_MANIFEST,
-           "field `pixel_size_mm`: expected a positive number in mm, found -1.0");
+           "field `pixel_size_mm`: expected a positive number in mm (at most 1000), found -1.0");
     desc = good;
     desc.encoding = MT_ENCODING_FROM_CAPTURE;
     EXPECT(mt_capture_from_memory(&desc, &capture), MT_STATUS_INVALID_ARGUMENT,

@@ -100,7 +100,7 @@ impl Manifest {
         if check_pixel_size_mm(fields.pixel_size_mm).is_err() {
             return Err(check.error(
                 "pixel_size_mm",
-                "a positive number in mm",
+                "a positive number in mm (at most 1000)",
                 Some(&json!(fields.pixel_size_mm)),
             ));
         }
