@@ -992,7 +992,7 @@ fn devices_and_pipes_are_never_read_as_manifests_or_images() {
     assert!(start.elapsed().as_secs() < 5, "blocked on a FIFO");
 
     let profile_out = dir.path().join("out");
-    let result = microtexture(&[
+    let stderr = failure_message(&[
         "reconstruct",
         path(&capture),
         "--profile",
@@ -1001,9 +1001,8 @@ fn devices_and_pipes_are_never_read_as_manifests_or_images() {
         path(&profile_out),
         "--quiet",
     ]);
-    let stderr = String::from_utf8_lossy(&result.stderr);
     assert!(
-        !result.status.success() && stderr.contains("/dev/zero: is not a regular file"),
+        stderr.contains("/dev/zero: is not a regular file"),
         "{stderr}"
     );
 }
@@ -1042,7 +1041,7 @@ fn control_characters_from_a_manifest_are_escaped_when_printed() {
     assert!(stderr.contains("\\u{1b}[2Jwipe"), "{stderr}");
     // A file name with one is refused by the validator, which quotes it as JSON.
     edit_manifest(&capture, |m| m["dark"] = "\u{1b}[31mred.png".into());
-    let result = microtexture(&[
+    let stderr = failure_message(&[
         "reconstruct",
         path(&capture),
         "--out",
@@ -1050,11 +1049,7 @@ fn control_characters_from_a_manifest_are_escaped_when_printed() {
         "--force",
         "--quiet",
     ]);
-    let stderr = String::from_utf8_lossy(&result.stderr);
-    assert!(
-        !result.status.success() && stderr.contains("field `dark`"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("field `dark`"), "{stderr}");
     assert!(!stderr.contains('\u{1b}'), "{stderr:?}");
 }
 
@@ -1140,7 +1135,7 @@ fn force_replaces_only_this_programs_files_and_never_an_input() {
     // Outputs into the capture folder may not replace its images.
     std::fs::rename(capture.join("led_3.png"), capture.join("height.png")).unwrap();
     edit_manifest(&capture, |m| m["ring"]["images"][3] = "height.png".into());
-    let result = microtexture(&[
+    let stderr = failure_message(&[
         "reconstruct",
         path(&capture),
         "--out",
@@ -1148,11 +1143,7 @@ fn force_replaces_only_this_programs_files_and_never_an_input() {
         "--force",
         "--quiet",
     ]);
-    let stderr = String::from_utf8_lossy(&result.stderr);
-    assert!(
-        !result.status.success() && stderr.contains("height.png: is an input"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("height.png: is an input"), "{stderr}");
     assert!(!capture.join("height.tiff").exists());
     assert!(leftovers(&capture).is_empty(), "{:?}", leftovers(&capture));
 }
@@ -1177,16 +1168,15 @@ fn five_megapixel_capture() -> &'static Path {
     capture
 }
 
-#[test]
-fn a_second_run_into_the_same_folder_fails_at_once() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    let mut first = Command::new(env!("CARGO_BIN_EXE_microtexture"))
+/// A reconstruction of the 5 MP capture into `out`, started and waited for until it has claimed
+/// the folder.
+fn reconstruction_claiming(out: &Path) -> std::process::Child {
+    let child = Command::new(env!("CARGO_BIN_EXE_microtexture"))
         .args([
             "reconstruct",
             path(five_megapixel_capture()),
             "--out",
-            path(&out),
+            path(out),
             "--quiet",
         ])
         .spawn()
@@ -1195,10 +1185,18 @@ fn a_second_run_into_the_same_folder_fails_at_once() {
     while !out.join(".microtexture.lock").exists() {
         assert!(
             std::time::Instant::now() < deadline,
-            "the first run never claimed its folder"
+            "the run never claimed its folder"
         );
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    child
+}
+
+#[test]
+fn a_second_run_into_the_same_folder_fails_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut first = reconstruction_claiming(&out);
     let start = std::time::Instant::now();
     let second = microtexture(&[
         "reconstruct",
@@ -1235,21 +1233,7 @@ fn signal(child: &std::process::Child, name: &str) {
 fn sigterm_during_a_reconstruction_leaves_nothing_behind() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let child = Command::new(env!("CARGO_BIN_EXE_microtexture"))
-        .args([
-            "reconstruct",
-            path(five_megapixel_capture()),
-            "--out",
-            path(&out),
-            "--quiet",
-        ])
-        .spawn()
-        .unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
-    while !out.join(".microtexture.lock").exists() {
-        assert!(std::time::Instant::now() < deadline);
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    let child = reconstruction_claiming(&out);
     std::thread::sleep(std::time::Duration::from_millis(400));
     signal(&child, "TERM");
     let status = child.wait_with_output().unwrap().status;

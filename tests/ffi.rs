@@ -446,6 +446,19 @@ fn c_misuse_gets_the_right_status_and_message() {
     assert!(summary[0].parse::<usize>().unwrap() >= 60, "{output}");
 }
 
+/// The `width × height` unit normals a C test wrote to `path` as raw f32 triples.
+fn read_normals(
+    path: &Path,
+    width: usize,
+    height: usize,
+) -> microtexture_core::grid::Grid<[f32; 3]> {
+    let triples = read_floats(path)
+        .chunks_exact(3)
+        .map(|n| [n[0], n[1], n[2]])
+        .collect();
+    microtexture_core::grid::Grid::from_vec(width, height, triples).expect("one normal per pixel")
+}
+
 /// Copies of the sample under `dir`: `escape/` names `../led_0.png`, `linked/` has `led_2.png`
 /// linked to a file outside it, `fifo/` has a FIFO as `led_5.png`.
 fn unsafe_captures(dir: &Path) {
@@ -515,16 +528,7 @@ fn c_scan_of_simulated_devices_reconstructs_and_every_fault_is_reported() {
         0,
     )
     .unwrap();
-    let normals = read_floats(&out.join("normals.f32"));
-    let estimate = microtexture_core::grid::Grid::from_vec(
-        160,
-        120,
-        normals
-            .chunks_exact(3)
-            .map(|n| [n[0], n[1], n[2]])
-            .collect(),
-    )
-    .unwrap();
+    let estimate = read_normals(&out.join("normals.f32"), 160, 120);
     let error = microtexture_e2e::mean_angular_error_deg(&estimate, truth.normals(), 2);
     eprintln!("C scan of simulated devices: {error:.3}° mean normal error");
     assert!(error < 1.0, "{error:.3}°");
@@ -566,16 +570,7 @@ fn c_scans_with_the_shipped_profiles_reconstruct_within_half_a_degree() {
             ["640", "480", "images", "8"],
             "{output}"
         );
-        let normals = read_floats(&out.join("normals.f32"));
-        let estimate = microtexture_core::grid::Grid::from_vec(
-            640,
-            480,
-            normals
-                .chunks_exact(3)
-                .map(|n| [n[0], n[1], n[2]])
-                .collect(),
-        )
-        .unwrap();
+        let estimate = read_normals(&out.join("normals.f32"), 640, 480);
         let error = microtexture_e2e::mean_angular_error_deg(&estimate, truth.normals(), 4);
         eprintln!("mt_scan with samples/profiles/{profile}.json: {error:.3}°");
         assert!(error <= 0.5, "{profile}: {error:.3}°");

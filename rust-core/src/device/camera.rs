@@ -3,7 +3,7 @@
 //! Media Foundation / AVFoundation) and by the simulation ([`crate::sim::camera`]).
 
 use crate::capture::Frame;
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// A source of frames.
 pub trait Camera {
@@ -27,7 +27,7 @@ pub fn open(selector: &str, resolution: Option<(u32, u32)>) -> Result<Box<dyn Ca
     #[cfg(not(feature = "camera"))]
     {
         let _ = resolution;
-        Err(Error::Device {
+        Err(crate::error::Error::Device {
             device: format!("camera {selector}"),
             message: "this build has no camera support: rebuild with the cargo feature `camera` (see the README for its system packages), or scan simulated devices".into(),
         })
