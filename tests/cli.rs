@@ -1724,3 +1724,21 @@ fn option_values_a_command_would_refuse_are_refused_naming_the_option() {
     let listed = microtexture_ok(&["devices"]);
     assert!(String::from_utf8_lossy(&listed.stdout).contains("not opened; --probe"));
 }
+
+#[test]
+fn a_flat_field_with_zero_or_negative_gains_is_refused_where_it_enters() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = sample_copy(dir.path());
+    for gain in [0.0, -1.0] {
+        edit_manifest(&capture, |m| {
+            m["flat_field"] = serde_json::json!({
+                "format": "microtexture-flatfield/1", "degree": 0, "width": 640, "height": 480,
+                "coefficients": vec![vec![gain]; 8],
+            });
+        });
+        assert_fails_cleanly(
+            &capture,
+            &["flat_field", "the gain of light 0 at pixel (0, 0)"],
+        );
+    }
+}

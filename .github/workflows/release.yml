@@ -22,24 +22,24 @@ jobs:
     steps:
       - uses: actions/checkout@v4
       - uses: dtolnay/rust-toolchain@stable
-      - run: cargo build --release -p microtexture-ffi -p microtexture-cli
+      - run: cargo build --profile dist -p microtexture-ffi -p microtexture-cli
       - uses: actions/upload-artifact@v4
         with:
           name: native-linux-x64
           path: |
-            target/release/libmicrotexture.so
-            target/release/microtexture
+            target/dist/libmicrotexture.so
+            target/dist/microtexture
 
   native-windows:
     runs-on: windows-latest
     steps:
       - uses: actions/checkout@v4
       - uses: dtolnay/rust-toolchain@stable
-      - run: cargo build --release -p microtexture-ffi
+      - run: cargo build --profile dist -p microtexture-ffi
       - uses: actions/upload-artifact@v4
         with:
           name: native-win-x64
-          path: target/release/microtexture.dll
+          path: target/dist/microtexture.dll
 
   native-macos:
     runs-on: macos-latest
@@ -49,11 +49,11 @@ jobs:
         with:
           targets: aarch64-apple-darwin,x86_64-apple-darwin
       - run: |
-          cargo build --release -p microtexture-ffi --target aarch64-apple-darwin
-          cargo build --release -p microtexture-ffi --target x86_64-apple-darwin
+          cargo build --profile dist -p microtexture-ffi --target aarch64-apple-darwin
+          cargo build --profile dist -p microtexture-ffi --target x86_64-apple-darwin
           lipo -create -output libmicrotexture.dylib \
-            target/aarch64-apple-darwin/release/libmicrotexture.dylib \
-            target/x86_64-apple-darwin/release/libmicrotexture.dylib
+            target/aarch64-apple-darwin/dist/libmicrotexture.dylib \
+            target/x86_64-apple-darwin/dist/libmicrotexture.dylib
           lipo libmicrotexture.dylib -verify_arch arm64 x86_64
           # Ad-hoc signature: arm64 macOS loads only signed code (a Developer ID signature and
           # notarisation need the project's certificate).

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use crate::color::Encoding;
 use crate::error::{Error, Result};
 use crate::lights::SamplePlane;
-use flat_field::Correction;
+use flat_field::{Correction, FlatField};
 pub use frame::{Frame, Samples};
 use linearize::Linearizer;
 pub use manifest::{
@@ -225,7 +225,11 @@ impl Capture {
                     ),
                 ))
             }
-            field => field.clone().map(Correction::new),
+            Some(field) => {
+                check_gains(field)?;
+                Some(Correction::new(field.clone()))
+            }
+            None => None,
         };
         let capture = Capture {
             linearizer: Linearizer::new(manifest.encoding, &frames, dark.as_ref()),
@@ -451,6 +455,32 @@ fn contained_file(folder: &Path, dir: &Path, name: &str, field: &str) -> Result<
         });
     }
     Ok(path)
+}
+
+/// Smallest accepted flat-field gain: the images are divided by it, so a gain near zero or
+/// below it would turn noise into huge or negative intensities.
+const MIN_FLAT_FIELD_GAIN: f64 = 0.05;
+
+/// Refuses a flat field whose gain is not a positive finite number somewhere in the field
+/// (checked on a 16-pixel grid and the last row and column; the gains are smooth).
+fn check_gains(field: &FlatField) -> Result<()> {
+    let grid = |n: usize| (0..n).step_by(16).chain(std::iter::once(n - 1));
+    for k in 0..field.coefficients.len() {
+        for row in grid(field.height) {
+            for col in grid(field.width) {
+                let gain = field.gain(k, col, row);
+                if !(gain.is_finite() && gain >= MIN_FLAT_FIELD_GAIN) {
+                    return Err(Error::parameter(
+                        "flat_field",
+                        format!(
+                            "the gain of light {k} at pixel ({col}, {row}) is {gain}: the images are divided by it, so it must be at least {MIN_FLAT_FIELD_GAIN}"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_folder(dir: &Path) -> Result<()> {
