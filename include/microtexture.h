@@ -83,6 +83,8 @@ enum mt_status
   // Reading the input would take more than its budget (e.g. images that decode to more
   // than the decode budget).
   MT_STATUS_BUDGET = 2009,
+  // The system could not provide the memory a step needs (checked before the step).
+  MT_STATUS_OUT_OF_MEMORY = 2010,
   // Another failure of the library.
   MT_STATUS_OTHER = 2099,
 };

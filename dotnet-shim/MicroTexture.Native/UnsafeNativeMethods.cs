@@ -26,6 +26,7 @@ namespace MicroTexture.Native
         Device = 2007,
         Busy = 2008,
         Budget = 2009,
+        OutOfMemory = 2010,
         Other = 2099,
     }
 

@@ -45,6 +45,8 @@ pub enum mt_status {
     /// Reading the input would take more than its budget (e.g. images that decode to more
     /// than the decode budget).
     Budget = 2009,
+    /// The system could not provide the memory a step needs (checked before the step).
+    OutOfMemory = 2010,
     /// Another failure of the library.
     Other = 2099,
 }
@@ -79,6 +81,7 @@ impl From<Error> for Failure {
             Error::OutputExists { .. } | Error::Output { .. } => mt_status::OutputExists,
             Error::Busy { .. } => mt_status::Busy,
             Error::Budget { .. } => mt_status::Budget,
+            Error::OutOfMemory { .. } => mt_status::OutOfMemory,
             Error::Io { .. } => mt_status::Io,
             Error::Cancelled => mt_status::Cancelled,
             Error::Device { .. } => mt_status::Device,

@@ -69,6 +69,15 @@ pub enum Error {
         /// The budget, bytes.
         budget_bytes: u64,
     },
+    /// The system could not provide the memory a step needs (reserved before the step, so the
+    /// call fails instead of the process aborting mid-way).
+    #[error("{what} needs about {} MiB, which the system cannot provide now", bytes.div_ceil(1 << 20))]
+    OutOfMemory {
+        /// The step.
+        what: &'static str,
+        /// Its estimated peak working memory, bytes.
+        bytes: usize,
+    },
     /// Another run is writing into the output folder.
     #[error("{}: another microtexture run is writing into this folder; wait for it or choose another", path.display())]
     Busy {
@@ -97,6 +106,16 @@ pub enum Error {
     Cancelled,
 }
 
+/// Reserves `bytes` of memory and gives it back at once: a step calls this with its estimated
+/// peak before it starts, so a system that cannot provide it gets [`Error::OutOfMemory`] rather
+/// than an abort in the middle of the work (where allocation failure is not recoverable).
+pub fn reserve_working_memory(what: &'static str, bytes: usize) -> Result<()> {
+    let mut probe: Vec<u8> = Vec::new();
+    probe
+        .try_reserve_exact(bytes)
+        .map_err(|_| Error::OutOfMemory { what, bytes })
+}
+
 impl Error {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
@@ -115,3 +134,19 @@ impl Error {
 
 /// Result with the library's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_impossible_reservation_is_an_error_not_an_abort() {
+        assert!(reserve_working_memory("a test", 1 << 20).is_ok());
+        let refused = reserve_working_memory("a test", usize::MAX / 2).unwrap_err();
+        assert!(matches!(refused, Error::OutOfMemory { .. }));
+        assert!(
+            refused.to_string().starts_with("a test needs about"),
+            "{refused}"
+        );
+    }
+}

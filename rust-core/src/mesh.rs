@@ -148,6 +148,8 @@ impl Mesh {
         let cols = samples(w, options.step);
         let rows = samples(h, options.step);
         let (nx, ny) = (cols.len(), rows.len());
+        // Positions, UVs, colours and two triangles per vertex: about 64 bytes a vertex.
+        crate::error::reserve_working_memory("the mesh", nx * ny * 64)?;
         let pixel = height.pixel_size_mm;
         let xs: Vec<f32> = cols
             .iter()

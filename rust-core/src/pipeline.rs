@@ -54,6 +54,10 @@ pub struct Diagnostics {
     pub plausibility: Plausibility,
 }
 
+/// Peak working memory of a reconstruction per pixel, bytes (measured: 5 MP peaks near 700 MiB
+/// with every output; the reconstruction alone stays below this).
+const RECONSTRUCTION_BYTES_PER_PIXEL: usize = 160;
+
 /// Everything a reconstruction computes.
 #[derive(Debug, Clone)]
 pub struct Reconstruction {
@@ -79,6 +83,11 @@ pub fn reconstruct(
             Err(Error::Cancelled)
         }
     };
+    // Solve outputs, slopes, the integrator's buffers and the texture: about 160 bytes a pixel.
+    crate::error::reserve_working_memory(
+        "the reconstruction",
+        capture.width() * capture.height() * RECONSTRUCTION_BYTES_PER_PIXEL,
+    )?;
     stage(0.0, "solve")?;
     let mut solution = timings.time("solve", || solve(capture, options.solver, None))?;
     let plausibility = timings.time("plausibility", || {
