@@ -1742,3 +1742,31 @@ fn a_flat_field_with_zero_or_negative_gains_is_refused_where_it_enters() {
         );
     }
 }
+
+#[test]
+fn a_profile_cannot_make_a_scan_write_outside_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut profile: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(workspace().join("samples/profiles/ring.json")).unwrap(),
+    )
+    .unwrap();
+    profile["ring"]["images"][1] = "../escape.png".into();
+    let profile_path = dir.path().join("profile.json");
+    std::fs::write(&profile_path, profile.to_string()).unwrap();
+    let capture = dir.path().join("scans/one");
+    let e = failure_message(&[
+        "scan",
+        "--simulate",
+        "twill",
+        "--profile",
+        path(&profile_path),
+        "--out",
+        path(&capture),
+        "--quiet",
+    ]);
+    assert!(
+        e.contains("profile.json") && e.contains("ring.images[1]"),
+        "{e}"
+    );
+    assert!(!dir.path().join("scans/escape.png").exists() && !capture.exists());
+}

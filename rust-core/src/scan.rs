@@ -273,6 +273,12 @@ pub fn scan_devices(
             ring_fault,
             camera_fault,
         } => {
+            if *width < 2 || *height < 2 {
+                return Err(Error::parameter(
+                    "simulated size",
+                    format!("{width}×{height} pixels: at least 2×2 are needed for a height field"),
+                ));
+            }
             // Known before the first LED lights: the images must fit the profile's flat field.
             if let Some(field) = &profile.flat_field {
                 if (field.width, field.height) != (*width, *height) {

@@ -257,6 +257,15 @@ static void bad_memory_images(void) {
     memcpy(bad, images, sizeof bad);
     bad[0].pixels = NULL;
     EXPECT(mt_capture_from_memory(&desc, &capture), MT_STATUS_NULL_ARGUMENT, "`desc.images[0].pixels` is NULL");
+    /* Float samples far outside 0..1 are not linear intensities: refused where they enter. */
+    float huge[16];
+    for (int i = 0; i < 16; i++) {
+        huge[i] = 1e30f;
+    }
+    memcpy(bad, images, sizeof bad);
+    bad[1] = (mt_image){.pixels = huge, .width = 4, .height = 4, .stride_bytes = 16, .channels = 1,
+                        .pixel_type = MT_PIXEL_TYPE_F32};
+    EXPECT(mt_capture_from_memory(&desc, &capture), MT_STATUS_IMAGE, "not a linear intensity");
     memcpy(bad, images, sizeof bad);
     bad[3].channels = 2;
     EXPECT(mt_capture_from_memory(&desc, &capture), MT_STATUS_INVALID_ARGUMENT,

@@ -142,6 +142,10 @@ int main(int argc, char **argv) {
            "`options` is NULL");
     EXPECT(mt_scan(profile, scratch, &options, NULL, NULL, NULL, NULL), MT_STATUS_NULL_ARGUMENT,
            "`out_capture` is NULL");
+    /* A simulated size that cannot make a height field is a parameter error, before any LED. */
+    options = simulated();
+    options.simulated_width = 0;
+    EXPECT(faulty_scan(profile, scratch, 9, options), MT_STATUS_PARAMETER, "invalid simulated size: 0×120");
 
     printf("scan-misuse: %d checks, %d failures\n", checks, failures);
     return failures == 0 ? 0 : 1;

@@ -35,6 +35,9 @@ pub const MANIFEST_FILE: &str = "capture.json";
 pub const PROFILE_FORMAT: &str = "microtexture-profile/1";
 /// The usual file name of a device profile.
 pub const PROFILE_FILE: &str = "profile.json";
+/// Largest accepted relative LED intensity: LEDs of one ring differ by tens of percent; beyond
+/// this the light matrix loses all precision.
+pub const MAX_RELATIVE_INTENSITY: f64 = 1000.0;
 /// How far from unit length a manifest direction may be before it is rejected.
 pub const UNIT_TOLERANCE: f64 = 1e-3;
 
@@ -132,10 +135,10 @@ impl Manifest {
                         "the LED position [x, y, z] in mm from the optical axis at the sample plane",
                         position,
                     )?;
-                    if !positive(intensity) {
+                    if !(positive(intensity) && intensity <= MAX_RELATIVE_INTENSITY) {
                         return Err(check.error(
                             &format!("point_lights[{k}].intensity"),
-                            "a positive number in relative units (1 = nominal)",
+                            "a positive number in relative units (1 = nominal, at most 1000)",
                             Some(&json!(intensity)),
                         ));
                     }

@@ -182,12 +182,16 @@ impl Capture {
                 )));
             }
             if let Samples::F32(values) = &frame.samples {
-                if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+                if let Some(index) = values
+                    .iter()
+                    .position(|v| v.is_nan() || v.abs() > MAX_FLOAT_SAMPLE)
+                {
                     let pixel = index / frame.channels;
                     return Err(image_error(format!(
-                        "pixel (column {}, row {}) is not a finite number",
+                        "pixel (column {}, row {}) is {}, not a linear intensity (float samples are 0..1, at most {MAX_FLOAT_SAMPLE} in magnitude)",
                         pixel % width,
-                        pixel / width
+                        pixel / width,
+                        values[index]
                     )));
                 }
             }
@@ -409,6 +413,10 @@ impl Capture {
         }
     }
 }
+
+/// Largest accepted magnitude of a float sample (full scale is 1): a float image holding far more
+/// is not a linear image of this scene, and its squares would overflow the solver's f32.
+pub const MAX_FLOAT_SAMPLE: f32 = 1000.0;
 
 /// What reading a capture may take.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
