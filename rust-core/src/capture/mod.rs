@@ -121,7 +121,14 @@ impl Capture {
             .dark
             .is_some()
             .then(|| frames.pop().expect("dark frame"));
-        let mut capture = Capture::new(manifest, frames, dark)?;
+        // `new` names images as the manifest does; a folder's errors give their full path.
+        let mut capture = Capture::new(manifest, frames, dark).map_err(|e| match e {
+            Error::Image { path, message } if path.is_relative() => Error::Image {
+                path: dir.join(path),
+                message,
+            },
+            other => other,
+        })?;
         capture.source = Some(dir.to_owned());
         capture.warnings.extend(warnings);
         Ok(capture)
