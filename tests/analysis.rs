@@ -186,16 +186,8 @@ fn the_grating_lies_along_y_and_the_anisotropic_field_has_std_120_degrees() {
 fn gwyddion_agrees_where_its_definitions_are_the_same() {
     let gwyddion = reference("gwyddion");
     // Gwyddion reports the excess kurtosis; its `Sku` field already adds 3 back, checked here.
-    let names: &[(&str, &str, f64)] = &[
-        ("Sa_um", "Sa", 1.0),
-        ("Sq_um", "Sq", 1.0),
-        ("Ssk", "Ssk", 1.0),
-        ("Sku", "Sku", 1.0),
-        ("Sp_um", "Sp", 1.0),
-        ("Sv_um", "Sv", 1.0),
-        ("Sz_um", "Sz", 1.0),
-        ("Sdq", "Sdq", 1.0),
-    ];
+    // The height parameters and Sdq: where the two tools' definitions agree.
+    let names = &SURFALIZE_NAMES[..8];
     let mut failures = Vec::new();
     for (case, analysis) in fixture_cases() {
         if let Some(theirs) = gwyddion.get(case) {
