@@ -2,14 +2,10 @@
 //! periodic + smooth decomposition, its radial and angular averages, the dominant period and
 //! direction, the PSD slope and Hurst exponent, and the thesis' 2D FFT magnitude.
 //!
-//! **Periodic + smooth decomposition** (L. Moisan, "Periodic plus smooth image decomposition",
-//! J. Math. Imaging Vis. 39, 2011): a field that does not tile has jumps across opposite
-//! borders, which the DFT sees as edges — a bright cross along the frequency axes. Writing
-//! `u = p + s`, with `s` smooth (its discrete Laplacian is zero inside and it carries the border
-//! jumps) and `p` periodic, `ŝ(kx, ky) = v̂(kx, ky) / (2cos(2πkx/W) + 2cos(2πky/H) − 4)`
-//! (`ŝ(0, 0) = 0`), where `v` is zero except on the border: `v = u(opposite) − u` across the
-//! first and last row and column. `v̂` needs only two 1D FFTs (of the row and of the column
-//! jumps), so the decomposition costs one 2D FFT, that of `u`; `p̂ = û − ŝ`.
+//! **Periodic + smooth decomposition** ([`crate::periodic`], Moisan 2011): a field that does not
+//! tile has jumps across opposite borders, which the DFT sees as edges — a bright cross along the
+//! frequency axes; the PSD is that of the periodic component, `p̂ = û − ŝ`, at the cost of the
+//! one 2D FFT of `u`.
 //!
 //! **Normalisation.** `PSD(f) = g·|p̂(k)|²·Δ²/(W·H)` in mm⁴ (mm² of height per mm⁻² of
 //! frequency) at `f = (kx/(W·Δ), −ky/(H·Δ))` (y up). Like a window, the decomposition changes
@@ -40,10 +36,10 @@
 
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
-use realfft::RealFftPlanner;
 use serde_json::{json, Value};
 
 use crate::grid::Grid;
+use crate::periodic::smooth_component_spectrum;
 use crate::transform::{signed_frequency_index, RealFft2d};
 
 /// Log-spaced bins per decade of the radial PSD.
@@ -404,52 +400,6 @@ impl Spectra {
     }
 }
 
-/// `ŝ` of Moisan's decomposition (module doc) on the half plane, column-major.
-fn smooth_component_spectrum(u: &[f64], w: usize, h: usize) -> Vec<Complex<f64>> {
-    // Row jumps a(col) = u(last row) − u(first row) sit at rows 0 (+a) and H−1 (−a); column
-    // jumps b(row) = u(row, last col) − u(row, first col) at columns 0 (+b) and W−1 (−b).
-    let row_jump: Vec<f64> = (0..w).map(|c| u[(h - 1) * w + c] - u[c]).collect();
-    let column_jump: Vec<f64> = (0..h).map(|r| u[r * w + w - 1] - u[r * w]).collect();
-    let mut planner = RealFftPlanner::<f64>::new();
-    let spectrum_of = |data: &[f64], planner: &mut RealFftPlanner<f64>| {
-        let fft = planner.plan_fft_forward(data.len());
-        let mut input = data.to_vec();
-        let mut out = fft.make_output_vec();
-        fft.process(&mut input, &mut out).expect("planned sizes");
-        out
-    };
-    let a_hat = spectrum_of(&row_jump, &mut planner);
-    // The column jumps need every row frequency, not only half: mirror by conjugation.
-    let b_half = spectrum_of(&column_jump, &mut planner);
-    let b_hat = |ky: usize| {
-        if ky < b_half.len() {
-            b_half[ky]
-        } else {
-            b_half[h - ky].conj()
-        }
-    };
-    let tau = std::f64::consts::TAU;
-    let mut s = vec![Complex::default(); (w / 2 + 1) * h];
-    s.par_chunks_mut(h).enumerate().for_each(|(kx, column)| {
-        let ex = Complex::from_polar(1.0, tau * kx as f64 / w as f64);
-        for (ky, out) in column.iter_mut().enumerate() {
-            if kx == 0 && ky == 0 {
-                continue;
-            }
-            let ey = Complex::from_polar(1.0, tau * ky as f64 / h as f64);
-            // v̂ = a(kx)·(1 − e^{2πi ky/H}) + b(ky)·(1 − e^{2πi kx/W}): a row at H−1 carries the
-            // phase e^{−2πi ky (H−1)/H} = e^{2πi ky/H}.
-            let v = a_hat[kx] * (Complex::new(1.0, 0.0) - ey)
-                + b_hat(ky) * (Complex::new(1.0, 0.0) - ex);
-            let denominator = 2.0 * (tau * kx as f64 / w as f64).cos()
-                + 2.0 * (tau * ky as f64 / h as f64).cos()
-                - 4.0;
-            *out = v / denominator;
-        }
-    });
-    s
-}
-
 impl RadialPsd {
     /// As written into `analysis.json`.
     pub fn to_json(&self) -> Value {
@@ -513,42 +463,6 @@ impl SpectrumSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_smooth_component_from_two_1d_ffts_equals_the_2d_fft_of_the_border_image() {
-        let (w, h) = (9, 6);
-        let u: Vec<f64> = (0..w * h)
-            .map(|i| ((i * 31 % 17) as f64).cos() + 0.05 * i as f64)
-            .collect();
-        let fast = smooth_component_spectrum(&u, w, h);
-        // v: zero except the border jumps; ŝ = v̂ / (2cos + 2cos − 4).
-        let mut v = vec![0.0; w * h];
-        for c in 0..w {
-            let jump = u[(h - 1) * w + c] - u[c];
-            v[c] += jump;
-            v[(h - 1) * w + c] -= jump;
-        }
-        for r in 0..h {
-            let jump = u[r * w + w - 1] - u[r * w];
-            v[r * w] += jump;
-            v[r * w + w - 1] -= jump;
-        }
-        let v_hat = RealFft2d::new((w, h), (w, h)).forward(&v);
-        let tau = std::f64::consts::TAU;
-        for kx in 0..w / 2 + 1 {
-            for ky in 0..h {
-                let d = 2.0 * (tau * kx as f64 / w as f64).cos()
-                    + 2.0 * (tau * ky as f64 / h as f64).cos()
-                    - 4.0;
-                let slow = if kx == 0 && ky == 0 {
-                    Complex::default()
-                } else {
-                    v_hat[kx * h + ky] / d
-                };
-                assert!((fast[kx * h + ky] - slow).norm() < 1e-12, "({kx},{ky})");
-            }
-        }
-    }
 
     #[test]
     fn the_periodic_component_of_a_ramp_has_no_border_cross() {

@@ -16,8 +16,8 @@ use crate::device::ring::Rgb;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::lights::LightModel;
+use crate::rng::Rng;
 use crate::sim::render::{self, RenderOptions};
-use crate::sim::rng::Rng;
 use crate::texture::Texture;
 
 /// Linear levels of the sRGB encoding table: fine enough that the steepest part of the curve

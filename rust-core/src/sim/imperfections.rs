@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 
 use crate::error::{Error, Result};
 use crate::lights::SamplePlane;
-use crate::sim::rng::hash_signed;
+use crate::rng::hash_signed;
 
 /// What real LEDs and optics add to the light model — what a flat field
 /// ([`crate::capture::flat_field`]) corrects. The default adds nothing.

@@ -7,16 +7,16 @@
 //! not model; [`write_capture`] writes a capture folder of the [`crate::capture`] contract. The
 //! simulated LED ring ([`ring`]) speaks the real protocol on a pseudo-terminal and the simulated
 //! camera ([`camera`]) renders under whichever LEDs it has on, so the real driver and scan code
-//! run against them. Everything is deterministic in its seeds ([`rng`]).
+//! run against them. Everything is deterministic in its seeds ([`crate::rng`]).
 
 pub mod camera;
 mod capture_folder;
 pub mod imperfections;
 pub mod render;
 pub mod ring;
-pub mod rng;
 pub mod surfaces;
 
+pub use crate::rng::Rng;
 pub use capture_folder::{
     jittered_ring, led_image_name, ring_like_distant_directions, write_capture, CaptureSpec,
     DARK_FILE, GROUND_TRUTH_DIR,
@@ -26,7 +26,6 @@ pub use render::{
     render, render_chrome_ball, render_dark, ChromeBall, RenderOptions, Specular,
     DISTANT_LIGHT_RADIUS_DEG, LED_RADIUS_MM,
 };
-pub use rng::Rng;
 pub use surfaces::{sample_analytic, sample_surface, AnalyticSurface, Surface};
 
 #[cfg(test)]

@@ -16,8 +16,8 @@ use rayon::prelude::*;
 
 use crate::grid::Grid;
 use crate::lights::{point_irradiance_at, LightModel};
+use crate::rng::{hash, Rng};
 use crate::sim::imperfections::LedResponse;
-use crate::sim::rng::{hash, Rng};
 use crate::texture::Texture;
 
 /// Blinn–Phong specular lobe: `strength · E · max(0, n·ĥ)^shininess`, white.

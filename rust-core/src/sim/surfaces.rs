@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::heightfield::HeightField;
 use crate::lights::SamplePlane;
-use crate::sim::rng::{hash, hash_signed, Rng};
+use crate::rng::{hash, hash_signed, Rng};
 use crate::texture::{Provenance, Texture};
 
 /// A known micro-texture. Scales suit a ~9.6 × 7.2 mm field at 0.015 mm/px: heights of a few

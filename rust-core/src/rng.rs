@@ -1,4 +1,4 @@
-//! Deterministic randomness for simulation: SplitMix64 (Steele, Lea & Flood 2014) as a stream
+//! Deterministic randomness for simulation and synthesis: SplitMix64 (Steele, Lea & Flood 2014) as a stream
 //! ([`Rng`], with Box–Muller normals) and as a stateless hash of integer words, so a value
 //! depends only on its seed and coordinates, never on thread scheduling.
 
