@@ -9,7 +9,8 @@
 //! `tests/layers.rs`).
 //! - **Foundation**: [`error`], [`grid`], [`color`] (sRGB, luminance, quantisation),
 //!   [`progress`] (progress, cancellation, timings), [`staging`] (all-or-nothing output),
-//!   [`stats`] (median, MAD), [`lights`] (the light model), [`transform`] (DCT),
+//!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`lights`] (the light model),
+//!   [`transform`] (DCT, 2D FFT), [`periodic`] (periodic + smooth decomposition),
 //!   [`heightfield`].
 //! - **Texture**: [`texture`] — the currency every later stage consumes — and
 //!   [`texture::statistics`].
@@ -19,7 +20,8 @@
 //! - **Science**: [`calibrate`] (chrome ball, LED ring, flat-field fit), [`solve`] (photometric
 //!   stereo, [`solve::robust`]), [`plausibility`] (impossible observations and normals),
 //!   [`integrate`] (normal integration), [`analysis`] (ISO 25178 areal parameters, spectra
-//!   and the thesis' statistics of a texture).
+//!   and the thesis' statistics of a texture), [`remix`] (seamless tiles, synthesis, blending
+//!   and metrology-steered textures, from Textures to Textures).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`export`] (any
 //!   texture, with a reconstruction's diagnostics when it has them).
@@ -48,12 +50,15 @@ pub mod integrate;
 pub mod lights;
 pub mod maps;
 pub mod mesh;
+pub mod periodic;
 pub mod pipeline;
 pub mod plausibility;
 pub mod preview;
 pub mod progress;
 #[cfg(feature = "reference")]
 pub mod reference;
+pub mod remix;
+pub mod rng;
 pub mod scan;
 pub mod sim;
 pub mod solve;

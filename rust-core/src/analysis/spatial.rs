@@ -184,7 +184,7 @@ impl Autocorrelation {
 }
 
 /// Weights of samples −1, 0, 1, 2 at fraction `t` of Keys' cubic convolution (a = −½).
-fn keys_weights(t: f64) -> [f64; 4] {
+pub(crate) fn keys_weights(t: f64) -> [f64; 4] {
     let (t2, t3) = (t * t, t * t * t);
     [
         -0.5 * t3 + t2 - 0.5 * t,
