@@ -1770,3 +1770,98 @@ fn a_profile_cannot_make_a_scan_write_outside_its_folder() {
     );
     assert!(!dir.path().join("scans/escape.png").exists() && !capture.exists());
 }
+
+#[test]
+fn remix_commands_write_texture_folders_that_read_back_and_name_bad_options() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scan = d.join("scan");
+    microtexture_ok(&[
+        "reconstruct",
+        path(&twill_sample()),
+        "--out",
+        path(&scan),
+        "--quiet",
+    ]);
+    let read_report = |folder: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(folder.join("report.json")).unwrap()).unwrap()
+    };
+    let grown = d.join("grown");
+    microtexture_ok(&[
+        "remix",
+        "grow",
+        path(&scan),
+        "--size-mm",
+        "12x6",
+        "--method",
+        "random-phase",
+        "--seed",
+        "7",
+        "--out",
+        path(&grown),
+        "--quiet",
+    ]);
+    let report = read_report(&grown);
+    // 12 × 6 mm at the sample's 0.015 mm/px.
+    assert_eq!(
+        (report["width"].as_u64(), report["height"].as_u64()),
+        (Some(800), Some(400))
+    );
+    assert_eq!(report["provenance"]["parameters"]["method"], "random-phase");
+    assert_eq!(report["provenance"]["parameters"]["seed"], 7);
+    assert!(report["provenance"]["sources"][0]
+        .as_str()
+        .unwrap()
+        .ends_with("scan"));
+    // A remix folder is a source like a scan: match it to Sq = 4 µm, and the report's own
+    // analysis says so.
+    let matched = d.join("matched");
+    microtexture_ok(&[
+        "remix",
+        "match",
+        path(&grown),
+        "--sq-um",
+        "4",
+        "--out",
+        path(&matched),
+        "--quiet",
+    ]);
+    let sq = read_report(&matched)["analysis"]["parameters"]["Sq_um"]
+        .as_f64()
+        .unwrap();
+    assert!((sq - 4.0).abs() < 0.08, "Sq {sq} µm");
+    // Errors name the option; nothing is written.
+    for (args, expected) in [
+        (
+            vec![
+                "grow",
+                path(&scan),
+                "--size-mm",
+                "0.05x6",
+                "--method",
+                "quilting",
+            ],
+            "--size-mm",
+        ),
+        (
+            vec!["match", path(&scan), "--ssk", "3", "--sku", "2"],
+            "--sku",
+        ),
+        (
+            vec!["blend", path(&scan), path(&grown), "--t", "1.5"],
+            "--t",
+        ),
+        (
+            vec!["tile", path(&twill_sample())],
+            "not a reconstruction or remix folder",
+        ),
+    ] {
+        let bad = d.join("bad");
+        let mut full = vec!["remix"];
+        full.extend(args);
+        full.extend(["--out", path(&bad)]);
+        let message = failure_message(&full);
+        assert!(message.contains(expected), "{full:?}: {message}");
+        assert!(!bad.exists(), "{full:?} left {}", bad.display());
+    }
+}

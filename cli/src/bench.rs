@@ -40,6 +40,11 @@ pub struct BenchArgs {
     /// stage, against surfalize (if `import surfalize` works) on the same field in the same run.
     #[arg(long)]
     analysis: bool,
+    /// Time remixing instead: random-phase synthesis of 50 × 50 mm against numpy's
+    /// (bench/numpy_random_phase.py) in the same run, and by-example noise over 10 and 100 mm in
+    /// tiles with the peak memory.
+    #[arg(long)]
+    remix: bool,
 }
 
 /// One row of results.
@@ -68,14 +73,27 @@ pub fn run(args: BenchArgs) -> CliResult {
     }
     // The working tree's script first (the binary may have been built elsewhere), then the
     // source tree it was built from.
-    let script = args.python_script.clone().unwrap_or_else(|| {
-        let here = Path::new("bench/numpy_reference.py");
+    let bench_script = |name: &str| {
+        let here = Path::new("bench").join(name);
         if here.is_file() {
-            here.to_owned()
+            here
         } else {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/numpy_reference.py")
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../bench")
+                .join(name)
         }
-    });
+    };
+    if args.remix {
+        let script = args
+            .python_script
+            .clone()
+            .unwrap_or_else(|| bench_script("numpy_random_phase.py"));
+        return crate::bench_remix::remix_bench(args.repeat, &script, args.no_python);
+    }
+    let script = args
+        .python_script
+        .clone()
+        .unwrap_or_else(|| bench_script("numpy_reference.py"));
     let work = std::env::temp_dir().join(format!("microtexture-bench-{}", std::process::id()));
     std::fs::create_dir_all(&work)?;
     let result = run_sizes(&args, &script, &work);

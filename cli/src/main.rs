@@ -4,10 +4,12 @@
 
 mod analyze;
 mod bench;
+mod bench_remix;
 mod calibrate;
 mod devices;
 mod eval;
 mod reconstruct;
+mod remix;
 mod scan;
 mod synth;
 mod ui;
@@ -33,6 +35,9 @@ enum Command {
     Reconstruct(reconstruct::ReconstructArgs),
     /// ISO 25178 roughness parameters, spectra and statistics of a scan into analysis.json.
     Analyze(analyze::AnalyzeArgs),
+    /// New textures from scans: seamless tiles, synthesis to any size, blends, target roughness.
+    #[command(subcommand)]
+    Remix(remix::RemixCommand),
     /// Render a capture folder of a known synthetic surface (with ground truth).
     Synth(synth::SynthArgs),
     /// Time each stage on synthetic inputs against a numpy/scipy baseline.
@@ -52,6 +57,7 @@ fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Command::Reconstruct(args) => reconstruct::run(args),
         Command::Analyze(args) => analyze::run(args),
+        Command::Remix(command) => remix::run(command),
         Command::Synth(args) => synth::run(args),
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),

@@ -340,7 +340,10 @@ fn report_json(
     }
     timings_ms.insert("total".into(), json!(timings.total()));
     put("timings_ms", Value::Object(timings_ms));
-    put("peak_memory_mib", json!(peak_resident_memory_mib()));
+    put(
+        "peak_memory_mib",
+        json!(crate::progress::peak_resident_memory_mib()),
+    );
     Value::Object(report)
 }
 
@@ -424,12 +427,4 @@ fn residual_json(diagnostics: &Diagnostics) -> Value {
         "p95": quantile(0.95),
         "max": quantile(1.0),
     })
-}
-
-/// The process's peak resident set (Linux `VmHWM`), MiB; `None` where unavailable.
-fn peak_resident_memory_mib() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib / 1024.0)
 }

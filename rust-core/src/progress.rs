@@ -1,5 +1,5 @@
-//! Progress reporting with cancellation, and per-stage wall-clock timings: what every long
-//! operation (reconstruction, scan, export) reports through.
+//! Progress reporting with cancellation, per-stage wall-clock timings and the process's peak
+//! memory: what every long operation (reconstruction, scan, export) reports through.
 
 use std::time::Instant;
 
@@ -54,4 +54,12 @@ impl Timings {
     pub fn total(&self) -> f64 {
         self.stages.iter().map(|(_, t)| t).sum()
     }
+}
+
+/// The process's peak resident set (Linux `VmHWM`), MiB; `None` where unavailable.
+pub fn peak_resident_memory_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
 }

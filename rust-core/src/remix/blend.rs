@@ -156,7 +156,10 @@ fn weight_map(mix: &Mix, size: (usize, usize), pixel_size_mm: f64) -> Result<Vec
             })
             .collect(),
         Mix::Attractors(points) => {
-            if let Some(p) = points.iter().find(|p| p.radius_mm.is_nan() || p.radius_mm <= 0.0) {
+            if let Some(p) = points
+                .iter()
+                .find(|p| p.radius_mm.is_nan() || p.radius_mm <= 0.0)
+            {
                 return Err(Error::parameter(
                     "attractor",
                     format!("radius {} mm; must be > 0", p.radius_mm),

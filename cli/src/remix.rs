@@ -1,0 +1,335 @@
+//! `microtexture remix tile|grow|blend|match`: new textures from reconstruction (or remix)
+//! folders (`microtexture::remix`), written as texture folders like `reconstruct`'s outputs.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Subcommand, ValueEnum};
+use microtexture::capture::frame::{Frame, Samples};
+use microtexture::export::{read_texture, write_texture, ExportOptions};
+use microtexture::maps::NormalConvention;
+use microtexture::remix::blend::{blend, Attractor, BlendMethod, Mix};
+use microtexture::remix::by_example::ByExampleNoise;
+use microtexture::remix::quilting::{quilt, QuiltOptions};
+use microtexture::remix::random_phase::random_phase;
+use microtexture::remix::steer::{steer, Targets};
+use microtexture::remix::tile::seamless_tile;
+use microtexture::remix::SizeMm;
+use microtexture::{Grid, Texture, Timings};
+
+use crate::ui::{remove_staging_on_interrupt, CliResult};
+
+#[derive(Subcommand)]
+pub enum RemixCommand {
+    /// A seamless tile (periodic + smooth decomposition), optionally of whole weave repeats.
+    Tile {
+        /// Reconstruction or remix folder (report.json, height.tiff, normals.tiff, albedo.png).
+        input: PathBuf,
+        /// Crop to a whole number of the texture's structural periods first (woven, knitted).
+        #[arg(long)]
+        whole_periods: bool,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
+    /// Synthesise a texture of any size from a scan.
+    Grow {
+        /// Reconstruction or remix folder.
+        input: PathBuf,
+        /// Output size in mm, WIDTHxHEIGHT (e.g. 20x20).
+        #[arg(long)]
+        size_mm: SizeMm,
+        /// `random-phase` (stochastic: sandpaper, leather), `quilting` (structured: weaves,
+        /// prints) or `by-example` (any; evaluated pixel by pixel).
+        #[arg(long, value_enum)]
+        method: GrowMethod,
+        /// Seed of the random choices (the same seed gives the same texture).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Quilting block or by-example cell side, mm (default: from the source's size).
+        #[arg(long)]
+        patch_mm: Option<f64>,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
+    /// Blend two scans of one pixel size (on their common centred window).
+    Blend {
+        /// Reconstruction or remix folder A (t = 0).
+        a: PathBuf,
+        /// Reconstruction or remix folder B (t = 1).
+        b: PathBuf,
+        /// Weight of B everywhere, 0..1.
+        #[arg(long, conflicts_with_all = ["mask", "attractor"])]
+        t: Option<f64>,
+        /// Grey image of B's weight per pixel (black A, white B), the common window's size.
+        #[arg(long, conflicts_with = "attractor")]
+        mask: Option<PathBuf>,
+        /// A point pulling towards B: x,y,radius in mm on the sample plane (origin at the
+        /// centre, y up); repeatable.
+        #[arg(long, value_parser = parse_attractor)]
+        attractor: Vec<Attractor>,
+        /// `auto` (histogram if either scan is structured), `spectral` or `histogram`.
+        #[arg(long, value_enum, default_value = "auto")]
+        method: BlendChoice,
+        /// Seed of the shared random phase (spectral blends).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
+    /// Steer a scan to target roughness: Sq, Ssk, Sku, PSD slope; scale, stretch, rotate.
+    Match {
+        /// Reconstruction or remix folder.
+        input: PathBuf,
+        /// Target RMS height Sq, µm.
+        #[arg(long)]
+        sq_um: Option<f64>,
+        /// Target skewness Ssk.
+        #[arg(long, allow_hyphen_values = true)]
+        ssk: Option<f64>,
+        /// Target kurtosis Sku (3 for a Gaussian).
+        #[arg(long)]
+        sku: Option<f64>,
+        /// Target slope of the log–log radial PSD (negative).
+        #[arg(long, allow_hyphen_values = true)]
+        psd_slope: Option<f64>,
+        /// Lateral scale of the features (2: twice as large).
+        #[arg(long, default_value_t = 1.0)]
+        scale: f64,
+        /// Stretch along the lay direction.
+        #[arg(long, default_value_t = 1.0)]
+        stretch: f64,
+        /// Rotation of the features, degrees counter-clockwise.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        rotate_deg: f64,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
+}
+
+#[derive(Args)]
+pub struct OutputArgs {
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Normal-map PNG convention: `opengl` (+Y up) or `directx` (Y flipped).
+    #[arg(long, default_value = "opengl")]
+    normal_convention: NormalConvention,
+    /// Replace existing outputs.
+    #[arg(long)]
+    force: bool,
+    /// No summary on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum GrowMethod {
+    RandomPhase,
+    Quilting,
+    ByExample,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum BlendChoice {
+    Auto,
+    Spectral,
+    Histogram,
+}
+
+fn parse_attractor(text: &str) -> Result<Attractor, String> {
+    let numbers: Option<Vec<f64>> = text.split(',').map(|v| v.trim().parse().ok()).collect();
+    match numbers.as_deref() {
+        Some(&[x_mm, y_mm, radius_mm]) => Ok(Attractor {
+            x_mm,
+            y_mm,
+            radius_mm,
+        }),
+        _ => Err(format!("`{text}`: expected x,y,radius in mm")),
+    }
+}
+
+/// The library's parameter names as this command's options.
+fn option_error(error: microtexture::Error) -> Box<dyn std::error::Error> {
+    const OPTIONS: &[&str] = &[
+        "size_mm",
+        "patch_mm",
+        "t",
+        "mask",
+        "attractor",
+        "sq_um",
+        "ssk",
+        "sku",
+        "psd_slope",
+        "scale",
+        "stretch",
+        "rotate_deg",
+    ];
+    match &error {
+        microtexture::Error::Parameter { name, message } if OPTIONS.contains(name) => {
+            format!("--{}: {message}", name.replace('_', "-")).into()
+        }
+        _ => error.into(),
+    }
+}
+
+fn source(path: &Path) -> Result<Texture, Box<dyn std::error::Error>> {
+    if !path.join("report.json").is_file() {
+        return Err(format!(
+            "{}: not a reconstruction or remix folder (no report.json); run `microtexture \
+             reconstruct` on a capture first",
+            path.display()
+        )
+        .into());
+    }
+    Ok(read_texture(path)?)
+}
+
+/// A grey mask image as weights 0..1.
+fn read_mask(path: &Path) -> Result<Grid<f32>, Box<dyn std::error::Error>> {
+    let frame = Frame::read(path).map_err(|e| format!("--mask: {e}"))?;
+    let channels = frame.channels;
+    let scale = |v: f32, full: f32| v / full;
+    let grey: Vec<f32> = match &frame.samples {
+        Samples::U8(s) => s
+            .iter()
+            .step_by(channels)
+            .map(|&v| scale(v as f32, 255.0))
+            .collect(),
+        Samples::U16(s) => s
+            .iter()
+            .step_by(channels)
+            .map(|&v| scale(v as f32, 65535.0))
+            .collect(),
+        Samples::F32(s) => s.iter().step_by(channels).copied().collect(),
+    };
+    Ok(Grid::from_vec(frame.width, frame.height, grey).expect("decoded size"))
+}
+
+pub fn run(command: RemixCommand) -> CliResult {
+    remove_staging_on_interrupt()?;
+    let mut timings = Timings::default();
+    let (texture, output, summary) = match command {
+        RemixCommand::Tile {
+            input,
+            whole_periods,
+            output,
+        } => {
+            let from = source(&input)?;
+            let (tile, periods) = timings
+                .time("remix", || seamless_tile(&from, whole_periods))
+                .map_err(option_error)?;
+            let d = from.pixel_size_mm();
+            let period = |p: Option<f64>| p.map_or("none".into(), |p| format!("{:.4} mm", p * d));
+            let summary = format!(
+                "tile, periods x {} y {}",
+                period(periods.x_px),
+                period(periods.y_px)
+            );
+            (tile, output, summary)
+        }
+        RemixCommand::Grow {
+            input,
+            size_mm,
+            method,
+            seed,
+            patch_mm,
+            output,
+        } => {
+            let from = source(&input)?;
+            let d = from.pixel_size_mm();
+            let size = size_mm.pixels(d).map_err(option_error)?;
+            let grown = timings
+                .time("remix", || match method {
+                    GrowMethod::RandomPhase => random_phase(&from, size, seed),
+                    GrowMethod::Quilting => {
+                        let options = match patch_mm {
+                            Some(mm) => QuiltOptions::with_block((mm / d).round() as usize),
+                            None => QuiltOptions::for_source(&from),
+                        };
+                        quilt(&from, size, options, seed)
+                    }
+                    GrowMethod::ByExample => ByExampleNoise::new(&from, patch_mm, seed)
+                        .and_then(|noise| noise.evaluate((0, 0), size)),
+                })
+                .map_err(option_error)?;
+            (grown, output, format!("grown, seed {seed}"))
+        }
+        RemixCommand::Blend {
+            a,
+            b,
+            t,
+            mask,
+            attractor,
+            method,
+            seed,
+            output,
+        } => {
+            let (a, b) = (source(&a)?, source(&b)?);
+            let mix = match (t, mask) {
+                (Some(t), _) => Mix::Uniform(t),
+                (None, Some(mask)) => Mix::Map(read_mask(&mask)?),
+                (None, None) if !attractor.is_empty() => Mix::Attractors(attractor),
+                (None, None) => {
+                    return Err("give the weight of B: --t, --mask or --attractor".into())
+                }
+            };
+            let method = match method {
+                BlendChoice::Auto => None,
+                BlendChoice::Spectral => Some(BlendMethod::Spectral),
+                BlendChoice::Histogram => Some(BlendMethod::Histogram),
+            };
+            let (blended, used) = timings
+                .time("remix", || blend(&a, &b, &mix, method, seed))
+                .map_err(option_error)?;
+            (blended, output, format!("{} blend", used.as_str()))
+        }
+        RemixCommand::Match {
+            input,
+            sq_um,
+            ssk,
+            sku,
+            psd_slope,
+            scale,
+            stretch,
+            rotate_deg,
+            output,
+        } => {
+            let from = source(&input)?;
+            let targets = Targets {
+                sq_um,
+                ssk,
+                sku,
+                psd_slope,
+                scale,
+                stretch,
+                rotate_deg,
+            };
+            let steered = timings
+                .time("remix", || steer(&from, &targets))
+                .map_err(option_error)?;
+            let parameters = &steered.provenance().parameters;
+            let summary = format!(
+                "requested {}, achieved {}",
+                parameters["requested"], parameters["achieved"]
+            );
+            (steered, output, summary)
+        }
+    };
+    let export = ExportOptions {
+        normal_convention: output.normal_convention,
+        replace: output.force,
+        ..ExportOptions::default()
+    };
+    let report = write_texture(&output.out, &texture, &timings, &export)?;
+    if !output.quiet {
+        let (w, h) = texture.size();
+        let d = texture.pixel_size_mm();
+        eprintln!(
+            "{w}×{h} px ({:.2} × {:.2} mm): {summary}; {:.0} ms; outputs in {}",
+            w as f64 * d,
+            h as f64 * d,
+            report.total_ms,
+            output.out.display()
+        );
+    }
+    Ok(())
+}
