@@ -422,3 +422,129 @@ fn feature_parameters_agree_with_surfalize() {
         }
     }
 }
+
+#[test]
+fn a_stylus_sliding_across_a_sinusoid_feels_speed_over_period_and_all_its_variance() {
+    use microtexture::analysis::haptic::{HapticCard, HapticOptions};
+    // Waves of 0.37 mm along x (crests along y), 13.5 periods across the field: it does not
+    // tile, so the decomposition's leakage is part of what is checked.
+    let (a, lambda) = (0.004, 0.37);
+    let field = oblique_sinusoid((500, 340), 0.01, a, lambda, 0.0);
+    let analysis = analyze_height(&field, &options(Form::None, None, None)).unwrap();
+    let variance = a * a / 2.0;
+    for speed_mm_s in [50.0, 200.0] {
+        for (direction_deg, spatial_frequency) in [
+            (0.0, 1.0 / lambda),
+            (60.0, 0.5 / lambda),
+            (180.0, 1.0 / lambda),
+        ] {
+            let card = HapticCard::new(
+                &analysis,
+                &HapticOptions {
+                    speed_mm_s,
+                    direction_deg,
+                },
+            )
+            .unwrap();
+            let v = &card.vibration;
+            let peak = v.peak_frequency_hz.unwrap();
+            let expected = speed_mm_s * spatial_frequency;
+            eprintln!(
+                "v {speed_mm_s} mm/s at {direction_deg}°: peak {peak} Hz (expected {expected}, \
+                 bins of {} Hz), RMS {} µm",
+                v.frequency_step_hz, v.rms_displacement_um
+            );
+            assert!(
+                (peak - expected).abs() <= v.frequency_step_hz,
+                "peak {peak} Hz, expected {expected} Hz"
+            );
+            // Parseval: ∫ S df_t over the vibration plus what does not vary along the path is
+            // the wave's variance A²/2.
+            let integral: f64 = v.psd_mm2_per_hz.iter().sum::<f64>() * v.frequency_step_hz;
+            let total = integral + v.zero_frequency_variance_mm2;
+            assert!(
+                (total / variance - 1.0).abs() < 0.01,
+                "∫S df + zero-frequency variance = {total} mm², A²/2 = {variance} mm²"
+            );
+            assert!(v.zero_frequency_variance_mm2 < 0.01 * variance);
+        }
+        // Along the crests there is nothing to feel: the variance is all at zero frequency.
+        let along = HapticCard::new(
+            &analysis,
+            &HapticOptions {
+                speed_mm_s,
+                direction_deg: 90.0,
+            },
+        )
+        .unwrap();
+        let v = &along.vibration;
+        assert!(
+            (v.zero_frequency_variance_mm2 / variance - 1.0).abs() < 0.01,
+            "{}",
+            v.zero_frequency_variance_mm2
+        );
+        assert!(v.rms_displacement_um < 0.1 * a / 2f64.sqrt() * 1e3, "{v:?}");
+    }
+}
+
+#[test]
+fn the_vibration_spectrum_is_the_profile_psd_scaled_by_the_speed() {
+    use microtexture::analysis::haptic::{HapticCard, HapticOptions};
+    // S(f) = P(f/v)/v: doubling the speed doubles every frequency and halves every density,
+    // and leaves the felt variance alone.
+    let twill = sample_surface(Surface::Twill, 320, 240, 0.015, 2).unwrap();
+    let analysis = analyze(&twill, &AnalysisOptions::default()).unwrap();
+    let card = |speed_mm_s| {
+        HapticCard::new(
+            &analysis,
+            &HapticOptions {
+                speed_mm_s,
+                direction_deg: 30.0,
+            },
+        )
+        .unwrap()
+        .vibration
+    };
+    let (slow, fast) = (card(40.0), card(80.0));
+    assert_eq!(slow.frequency_hz.len(), fast.frequency_hz.len());
+    for i in 0..slow.frequency_hz.len() {
+        assert!((fast.frequency_hz[i] / slow.frequency_hz[i] - 2.0).abs() < 1e-12);
+        assert!(
+            (fast.psd_mm2_per_hz[i] * 2.0 - slow.psd_mm2_per_hz[i]).abs()
+                <= 1e-12 * slow.psd_mm2_per_hz[i].abs().max(1e-300)
+        );
+    }
+    assert!((fast.rms_displacement_um / slow.rms_displacement_um - 1.0).abs() < 1e-9);
+    // The felt variance and the zero-frequency rest are the surface's Sq².
+    let sq_mm = analysis.parameters.height.sq_um * 1e-3;
+    let felt = (slow.rms_displacement_um * 1e-3).powi(2) + slow.zero_frequency_variance_mm2;
+    assert!(
+        (felt / (sq_mm * sq_mm) - 1.0).abs() < 0.01,
+        "{felt} vs {}",
+        sq_mm * sq_mm
+    );
+}
+
+#[test]
+fn haptic_options_out_of_range_are_refused_naming_the_field() {
+    use microtexture::analysis::haptic::{HapticCard, HapticOptions};
+    let field = oblique_sinusoid((64, 48), 0.01, 0.001, 0.1, 0.0);
+    let analysis = analyze_height(&field, &AnalysisOptions::default()).unwrap();
+    for (speed_mm_s, direction_deg, field) in [
+        (0.0, 0.0, "speed_mm_s"),
+        (-5.0, 0.0, "speed_mm_s"),
+        (f64::NAN, 0.0, "speed_mm_s"),
+        (1e9, 0.0, "speed_mm_s"),
+        (100.0, f64::INFINITY, "direction_deg"),
+    ] {
+        let error = HapticCard::new(
+            &analysis,
+            &HapticOptions {
+                speed_mm_s,
+                direction_deg,
+            },
+        )
+        .unwrap_err();
+        assert!(error.to_string().contains(field), "{error}");
+    }
+}

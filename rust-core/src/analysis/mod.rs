@@ -16,6 +16,7 @@
 pub mod features;
 pub mod filter;
 pub mod functional;
+pub mod haptic;
 pub mod height;
 pub mod hybrid;
 pub mod spatial;
@@ -89,10 +90,14 @@ pub struct Parameters {
     pub features: FeatureParameters,
 }
 
-/// The spectra of the scale-limited surface (the 2D PSD and the thesis' FFT magnitude as
-/// images: [`Spectra::psd_image`], [`Spectra::fft_magnitude_image`]).
+/// The spectra of the scale-limited surface and what is read from them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpectrumAnalysis {
+    /// The 2D spectra themselves: the PSD and the thesis' FFT magnitude as images
+    /// ([`Spectra::psd_image`], [`Spectra::fft_magnitude_image`]), profile spectra
+    /// ([`Spectra::profile_psd`]). Two half-plane arrays of complex numbers: 16·(W/2 + 1)·H bytes
+    /// each (5 MiB for 640×480, 80 MiB for 5 MP), kept for plots and the haptic card.
+    pub spectra: Spectra,
     /// Dominant period and lay, PSD slope.
     pub summary: SpectrumSummary,
     /// The radially averaged PSD.
@@ -171,23 +176,24 @@ pub fn analyze_height(height: &HeightField, options: &AnalysisOptions) -> Result
     let material_ratio = timings.time("functional", || MaterialRatioCurve::new(&z));
     // The flooding of the features is sequential: it runs beside the FFT-bound stages.
     let mut feature_timings = Timings::default();
-    let (features, (summary, radial, angular, spatial)) = rayon::join(
+    let (features, (spectra, summary, radial, angular, spatial)) = rayon::join(
         || {
             feature_timings.time("features", || {
                 features::feature_parameters(&z, size, pixel_size_mm)
             })
         },
         || {
-            let (summary, radial, angular) = timings.time("spectrum", || {
+            let (spectra, summary, radial, angular) = timings.time("spectrum", || {
                 let spectra = Spectra::new(&z, size, pixel_size_mm);
                 let radial = spectra.radial_psd();
-                (spectra.summary(&radial), radial, spectra.angular_spectrum())
+                let (summary, angular) = (spectra.summary(&radial), spectra.angular_spectrum());
+                (spectra, summary, radial, angular)
             });
             let acf = timings.time("autocorrelation", || Autocorrelation::new(&z, size));
             let spatial = timings.time("spatial", || {
                 spatial::spatial_parameters(&acf, &angular, pixel_size_mm)
             });
-            (summary, radial, angular, spatial)
+            (spectra, summary, radial, angular, spatial)
         },
     );
     timings.stages.extend(feature_timings.stages);
@@ -208,6 +214,7 @@ pub fn analyze_height(height: &HeightField, options: &AnalysisOptions) -> Result
         },
         material_ratio,
         spectrum: SpectrumAnalysis {
+            spectra,
             summary,
             radial,
             angular,
@@ -224,6 +231,17 @@ fn resolve_filters(
     pixel_size_mm: f64,
     size: (usize, usize),
 ) -> Result<AppliedFilters> {
+    if let Form::Polynomial(degree) = options.form {
+        if !(1..=filter::MAX_FORM_DEGREE).contains(&degree) {
+            return Err(Error::parameter(
+                "form",
+                format!(
+                    "a polynomial of degree {degree}: expected 1..={}",
+                    filter::MAX_FORM_DEGREE
+                ),
+            ));
+        }
+    }
     let (s_filter_mm, l_filter_mm) = if options.iso_nesting {
         if options.s_filter_mm.is_some() || options.l_filter_mm.is_some() {
             return Err(Error::parameter(

@@ -33,6 +33,15 @@
 //! every direction sees the same radii and the square's corners do not favour the diagonals —
 //! excluding zero frequency.
 //!
+//! **Profile PSD along a direction** `u = (cos θ, sin θ)`: the one-sided 1D PSD of the height
+//! profiles running along `u`, in mm³ (mm² of height per mm⁻¹). By the projection-slice theorem
+//! the 1D spectrum of profiles along `u` is the 2D PSD integrated across `u`: each 2D sample
+//! goes to the bin of its projection `|f·u|`, bins of width `δ = 1/(Δ·(W|cos θ| + H|sin θ|))`
+//! (one cycle over the field's extent along `u`: `1/(W·Δ)` along x, exactly the DFT's step)
+//! centred on multiples of δ, and a bin's PSD is its variance `Σ PSD·Δf_x·Δf_y` over δ. So
+//! `Σ P·δ` plus the variance at zero frequency along `u` (texture that varies only across the
+//! profiles) is the 2D PSD's integral, Sq².
+//!
 //! **Dominant period and direction**: the PSD maximum over non-zero frequencies, refined by a
 //! parabola through the log PSD at the neighbouring bins along each axis (sub-bin accuracy for a
 //! peak between bins); the period is `1/|f|`, the direction that of `f`. The lay (the direction
@@ -56,6 +65,7 @@ pub const FIT_LOW_CYCLES: f64 = 4.0;
 pub const FIT_HIGH_NYQUIST_FRACTION: f64 = 4.0;
 
 /// The half-plane spectra of a field: the raw FFT and that of its periodic component.
+#[derive(Clone, PartialEq)]
 pub struct Spectra {
     width: usize,
     height: usize,
@@ -66,6 +76,18 @@ pub struct Spectra {
     periodic: Vec<Complex<f64>>,
     /// `g` of the module doc.
     variance_gain: f64,
+}
+
+impl std::fmt::Debug for Spectra {
+    /// The size and gain, not the millions of coefficients.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Spectra")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("pixel_size_mm", &self.pixel_size_mm)
+            .field("variance_gain", &self.variance_gain)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The radially averaged PSD.
@@ -90,6 +112,21 @@ pub struct AngularSpectrum {
     pub samples: Vec<usize>,
 }
 
+/// The one-sided PSD of the profiles along one direction (module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfilePsd {
+    /// The profiles' direction, degrees counter-clockwise from +x (y up).
+    pub direction_deg: f64,
+    /// Bin width δ, mm⁻¹.
+    pub frequency_step_per_mm: f64,
+    /// Bin centres δ, 2δ, …, mm⁻¹ (zero frequency is [`ProfilePsd::zero_frequency_variance_mm2`]).
+    pub frequency_per_mm: Vec<f64>,
+    /// One-sided PSD at those frequencies, mm³.
+    pub psd_mm3: Vec<f64>,
+    /// Variance at zero frequency along the direction, mm²: texture across the profiles only.
+    pub zero_frequency_variance_mm2: f64,
+}
+
 /// What the spectrum says about the texture.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpectrumSummary {
@@ -103,6 +140,9 @@ pub struct SpectrumSummary {
     pub psd_slope: Option<f64>,
     /// Hurst exponent from the PSD slope (`None` with it).
     pub hurst_exponent: Option<f64>,
+    /// The fitted power law's PSD at 1 mm⁻¹, mm⁴: `PSD(f) ≈ prefactor · (f / 1 mm⁻¹)^slope` over
+    /// the band (`None` with the slope).
+    pub psd_prefactor_mm4: Option<f64>,
     /// The fitted band, mm⁻¹.
     pub fit_band_per_mm: (f64, f64),
     /// `Σ PSD·Δf²`, mm²: the analysed surface's mean square height.
@@ -253,6 +293,35 @@ impl Spectra {
         radial
     }
 
+    /// The PSD of the profiles along `direction_deg` (module doc).
+    pub fn profile_psd(&self, direction_deg: f64) -> ProfilePsd {
+        let (sin, cos) = direction_deg.to_radians().sin_cos();
+        let extent_px = self.width as f64 * cos.abs() + self.height as f64 * sin.abs();
+        let step = 1.0 / (self.pixel_size_mm * extent_px);
+        // The largest projection, |fx| ≤ 1/(2Δ) and |fy| ≤ 1/(2Δ), in bins (and one to spare).
+        let bins = ((cos.abs() + sin.abs()) * 0.5 / self.pixel_size_mm / step).ceil() as usize + 2;
+        let (variance, _) = self.binned(
+            bins,
+            |_, (fx, fy)| {
+                Some((((fx * cos + fy * sin).abs() / step).round() as usize).min(bins - 1))
+            },
+            |kx, ky| self.psd(kx, ky),
+        );
+        let df2 = self.frequency_step_squared();
+        let mut profile = ProfilePsd {
+            direction_deg,
+            frequency_step_per_mm: step,
+            frequency_per_mm: Vec::with_capacity(bins - 1),
+            psd_mm3: Vec::with_capacity(bins - 1),
+            zero_frequency_variance_mm2: variance[0] * df2,
+        };
+        for (bin, v) in variance.iter().enumerate().skip(1) {
+            profile.frequency_per_mm.push(bin as f64 * step);
+            profile.psd_mm3.push(v * df2 / step);
+        }
+        profile
+    }
+
     /// Lowest non-zero frequency and the smaller Nyquist frequency, mm⁻¹.
     fn frequency_range(&self) -> (f64, f64) {
         let d = self.pixel_size_mm;
@@ -335,7 +404,8 @@ impl Spectra {
             .filter(|&(&f, &p)| f >= band.0 && f <= band.1 && p > 0.0)
             .map(|(f, p)| (f.log10(), p.log10()))
             .collect();
-        let psd_slope = (points.len() >= 3).then(|| {
+        // (slope, intercept) of the least-squares line of log10 PSD against log10 |f|.
+        let fit = (points.len() >= 3).then(|| {
             let n = points.len() as f64;
             let (mx, my) = points
                 .iter()
@@ -343,8 +413,10 @@ impl Spectra {
             let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(sxy, sxx), (x, y)| {
                 (sxy + (x - mx) * (y - my), sxx + (x - mx).powi(2))
             });
-            sxy / sxx
+            let slope = sxy / sxx;
+            (slope, my - slope * mx)
         });
+        let psd_slope = fit.map(|(slope, _)| slope);
         let psd_integral_mm2 = self.binned(1, |_, _| Some(0), |kx, ky| self.psd(kx, ky)).0[0]
             * self.frequency_step_squared();
         SpectrumSummary {
@@ -353,6 +425,7 @@ impl Spectra {
             lay_direction_deg: (direction + 90.0).rem_euclid(180.0),
             psd_slope,
             hurst_exponent: psd_slope.map(|s| -s / 2.0 - 1.0),
+            psd_prefactor_mm4: fit.map(|(_, intercept)| 10f64.powf(intercept)),
             fit_band_per_mm: band,
             psd_integral_mm2,
             periodic_variance_fraction: 1.0 / self.variance_gain,
@@ -502,6 +575,7 @@ impl SpectrumSummary {
             "lay_direction_deg": self.lay_direction_deg,
             "psd_slope": self.psd_slope,
             "hurst_exponent": self.hurst_exponent,
+            "psd_fit_prefactor_mm4": self.psd_prefactor_mm4,
             "fit_band_per_mm": [self.fit_band_per_mm.0, self.fit_band_per_mm.1],
             "psd_integral_mm2": self.psd_integral_mm2,
             "periodic_variance_fraction": self.periodic_variance_fraction,
