@@ -1643,6 +1643,68 @@ fn analyze_reads_a_reconstruction_a_capture_and_a_height_tiff_alike() {
 }
 
 #[test]
+fn analyze_writes_plots_and_the_haptic_card_and_force_without_plots_removes_the_old_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let reconstruction = reconstructed_sample(dir.path());
+    let out = dir.path().join("analysis");
+    let plots = [
+        "histograms.png",
+        "abbott_firestone.png",
+        "radial_psd.png",
+        "psd.png",
+        "fft_magnitude.png",
+        "haptic.png",
+    ];
+    microtexture_ok(&[
+        "analyze",
+        path(&reconstruction),
+        "--out",
+        path(&out),
+        "--speed-mm-s",
+        "50",
+        "--direction-deg",
+        "-30",
+        "--quiet",
+    ]);
+    for file in plots {
+        let image = image::open(out.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert!(image.width() >= 400 && image.height() >= 300, "{file}");
+    }
+    let haptic: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("haptic.json")).unwrap()).unwrap();
+    assert_eq!(haptic["format"], "microtexture-haptic/1");
+    assert_eq!(haptic["sliding"]["speed_mm_s"], 50.0);
+    assert_eq!(haptic["sliding"]["direction_deg"], -30.0);
+    // The twill's weave period 0.5 mm at 50 mm/s: vibration around 100 Hz (along −30°, the yarns
+    // cross the path at other periods too, so only the order of magnitude is checked here).
+    let peak = haptic["vibration"]["peak_frequency_hz"].as_f64().unwrap();
+    assert!((20.0..500.0).contains(&peak), "{peak} Hz");
+    // Again into the same folder: refused without --force; with it and --no-plots, the folder
+    // holds the new analysis and no plot of the old one.
+    let again = [
+        "analyze",
+        path(&reconstruction),
+        "--out",
+        path(&out),
+        "--no-plots",
+        "--quiet",
+    ];
+    let refused = microtexture(&again);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("already exists"));
+    let mut forced = again.to_vec();
+    forced.push("--force");
+    microtexture_ok(&forced);
+    for file in plots {
+        assert!(
+            !out.join(file).exists(),
+            "{file} of the earlier run is still there"
+        );
+    }
+    assert!(out.join("analysis.json").is_file() && out.join("haptic.json").is_file());
+}
+
+#[test]
 fn analyze_errors_name_the_option() {
     let dir = tempfile::tempdir().unwrap();
     let reconstruction = reconstructed_sample(dir.path());
@@ -1665,6 +1727,8 @@ fn analyze_errors_name_the_option() {
         (vec![path(&tiff)], "--pixel-size-mm"),
         (vec![path(&tiff), "--pixel-size-mm", "0"], "--pixel-size-mm"),
         (vec![path(dir.path())], "neither a reconstruction folder"),
+        (vec![folder, "--speed-mm-s", "0"], "speed_mm_s"),
+        (vec![folder, "--direction-deg", "inf"], "direction_deg"),
     ] {
         let mut all = vec!["analyze"];
         all.extend(&args);

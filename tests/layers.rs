@@ -34,7 +34,7 @@ const LAYERS: &[&[&str]] = &[
         "analysis",
     ],
     &["pipeline"],
-    &["mesh", "maps", "preview", "export"],
+    &["mesh", "maps", "preview", "plots", "export"],
     &["device"],
     &["scan"],
 ];

@@ -1,25 +1,27 @@
 //! `microtexture analyze`: ISO 25178 parameters, spectra and the thesis' statistics of a
 //! reconstruction folder, a capture folder (reconstructed first) or a float height TIFF, into
-//! `analysis.json` (`microtexture::analysis`).
+//! `analysis.json` (`microtexture::analysis`), with its plots (`microtexture::plots`) and the
+//! haptic card (`microtexture::analysis::haptic`).
 
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 use microtexture::analysis::filter::Form;
+use microtexture::analysis::haptic::{HapticOptions, DEFAULT_SPEED_MM_S};
 use microtexture::analysis::{analyze, analyze_height, Analysis, AnalysisOptions};
-use microtexture::export::{read_texture, write_analysis, ANALYSIS_FILE};
+use microtexture::export::{read_texture, write_analysis, AnalysisExport, ANALYSIS_FILE};
 use microtexture::heightfield::{check_pixel_size_mm, HeightField};
 use microtexture::maps::read_tiff_grid;
 use microtexture::{reconstruct, Capture, NoProgress, ReconstructOptions};
 
-use crate::ui::CliResult;
+use crate::ui::{remove_staging_on_interrupt, CliResult};
 
 #[derive(Args)]
 pub struct AnalyzeArgs {
     /// A reconstruction folder (report.json, height.tiff, …), a capture folder (capture.json;
     /// reconstructed with the default options first) or a float height TIFF in mm.
     input: PathBuf,
-    /// Output folder for analysis.json (created if missing).
+    /// Output folder for analysis.json, the plots and the haptic card (created if missing).
     #[arg(long)]
     out: PathBuf,
     /// Pixel size in mm (required for a height TIFF, refused otherwise).
@@ -37,7 +39,16 @@ pub struct AnalyzeArgs {
     /// Choose λs and λc from the ISO 25178-3 preferred series for this pixel size and field.
     #[arg(long)]
     iso_nesting: bool,
-    /// Replace an existing analysis.json.
+    /// Sliding speed of the haptic card's contact, mm/s.
+    #[arg(long, default_value_t = DEFAULT_SPEED_MM_S)]
+    speed_mm_s: f64,
+    /// Sliding direction of the haptic card's contact, degrees counter-clockwise from +x (y up).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    direction_deg: f64,
+    /// Write analysis.json and haptic.json only, no PNG plots.
+    #[arg(long)]
+    no_plots: bool,
+    /// Replace an existing analysis (and remove its files this run does not write).
     #[arg(long)]
     force: bool,
     /// No summary on stderr.
@@ -46,14 +57,26 @@ pub struct AnalyzeArgs {
 }
 
 pub fn run(args: AnalyzeArgs) -> CliResult {
+    remove_staging_on_interrupt()?;
     let options = AnalysisOptions {
         form: args.form,
         s_filter_mm: args.s_filter_mm,
         l_filter_mm: args.l_filter_mm,
         iso_nesting: args.iso_nesting,
     };
+    let export = AnalysisExport {
+        plots: !args.no_plots,
+        haptic: Some(
+            HapticOptions {
+                speed_mm_s: args.speed_mm_s,
+                direction_deg: args.direction_deg,
+            }
+            .checked()?,
+        ),
+        replace: args.force,
+    };
     let analysis = analyze_input(&args.input, args.pixel_size_mm, &options)?;
-    write_analysis(&args.out, &analysis, args.force)?;
+    write_analysis(&args.out, &analysis, &export)?;
     if !args.quiet {
         let p = &analysis.parameters;
         eprintln!(

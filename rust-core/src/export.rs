@@ -9,12 +9,16 @@
 //! max→65535; the range is in the report), `residual.tiff` (f32 RMS fit residual),
 //! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]), `mesh.obj` +
 //! `mesh.mtl`, `mesh.ply`, `mesh.stl`, `preview.png`, `report.json`.
+//!
+//! An [`Analysis`] is written the same way by [`write_analysis`]: `analysis.json`, its plots
+//! ([`crate::plots`]) and the haptic card (`haptic.json`, `haptic.png`).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde_json::{json, Map, Value};
 
+use crate::analysis::haptic::{HapticCard, HapticOptions};
 use crate::analysis::{analyze, Analysis, AnalysisOptions};
 use crate::capture::frame::{Frame, Samples};
 use crate::capture::manifest::lights_summary_json;
@@ -26,6 +30,7 @@ use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::maps::{self, NormalConvention};
 use crate::mesh::{Mesh, MeshOptions, ObjMaterial};
 use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstruction};
+use crate::plots;
 use crate::preview;
 use crate::progress::{Progress, Timings};
 use crate::staging::{self, Staging};
@@ -344,14 +349,103 @@ fn report_json(
     Value::Object(report)
 }
 
-/// The file [`write_analysis`] writes.
+/// The analysis itself, [`write_analysis`]'s first file.
 pub const ANALYSIS_FILE: &str = "analysis.json";
+/// The haptic card's numbers.
+pub const HAPTIC_FILE: &str = "haptic.json";
 
-/// Writes `analysis.json` into `dir` (created if missing), all or nothing; an existing one is
-/// replaced only with `replace`.
-pub fn write_analysis(dir: &Path, analysis: &Analysis, replace: bool) -> Result<()> {
-    let staging = Staging::new(dir, &[ANALYSIS_FILE], replace)?;
-    staging::write_json(&staging.path(ANALYSIS_FILE), &analysis.to_json())?;
+/// What [`write_analysis`] writes besides [`ANALYSIS_FILE`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnalysisExport {
+    /// Draw the plots ([`plots::PLOT_FILES`], and [`plots::HAPTIC_CARD_FILE`] with the card).
+    pub plots: bool,
+    /// Write the haptic card for a contact sliding so ([`HAPTIC_FILE`]).
+    pub haptic: Option<HapticOptions>,
+    /// Replace outputs that exist already.
+    pub replace: bool,
+}
+
+impl Default for AnalysisExport {
+    /// Plots and the haptic card at the default sliding; nothing replaced.
+    fn default() -> Self {
+        AnalysisExport {
+            plots: true,
+            haptic: Some(HapticOptions::default()),
+            replace: false,
+        }
+    }
+}
+
+/// Every file [`write_analysis`] may write.
+pub fn analysis_files() -> Vec<&'static str> {
+    let mut files = vec![ANALYSIS_FILE, HAPTIC_FILE, plots::HAPTIC_CARD_FILE];
+    files.extend(plots::PLOT_FILES);
+    files
+}
+
+/// Writes `analysis.json` into `dir` (created if missing), with the plots and the haptic card
+/// as `export` asks, all or nothing. Existing outputs are replaced only with `export.replace`,
+/// and then the analysis files of an earlier run that this one does not write are removed, so
+/// the folder never mixes two analyses. The haptic card's options are checked before anything
+/// is written.
+pub fn write_analysis(dir: &Path, analysis: &Analysis, export: &AnalysisExport) -> Result<()> {
+    let card = export
+        .haptic
+        .map(|options| HapticCard::new(analysis, &options))
+        .transpose()?;
+    let mut files = vec![ANALYSIS_FILE];
+    if card.is_some() {
+        files.push(HAPTIC_FILE);
+    }
+    if export.plots {
+        files.extend(plots::PLOT_FILES);
+        if card.is_some() {
+            files.push(plots::HAPTIC_CARD_FILE);
+        }
+    }
+    let mut staging = Staging::new(dir, &files, export.replace)?;
+    if export.replace {
+        staging.retire(
+            analysis_files()
+                .into_iter()
+                .filter(|f| !files.contains(f))
+                .map(str::to_owned),
+        );
+    }
+    type Job<'a> = Box<dyn FnOnce() -> Result<()> + Send + 'a>;
+    let staging_ref = &staging;
+    let plot = |file: &'static str, draw: fn(&Analysis) -> Result<plots::Plot>| -> Job<'_> {
+        Box::new(move || draw(analysis)?.write_png(&staging_ref.path(file)))
+    };
+    let mut jobs: Vec<Job<'_>> = vec![Box::new(|| {
+        staging::write_json(&staging_ref.path(ANALYSIS_FILE), &analysis.to_json())
+    })];
+    if let Some(card) = &card {
+        jobs.push(Box::new(move || {
+            staging::write_json(&staging_ref.path(HAPTIC_FILE), &card.to_json(analysis))
+        }));
+        if export.plots {
+            jobs.push(Box::new(move || {
+                plots::haptic_card(card)?.write_png(&staging_ref.path(plots::HAPTIC_CARD_FILE))
+            }));
+        }
+    }
+    if export.plots {
+        jobs.extend([
+            plot(plots::HISTOGRAMS_FILE, plots::histograms),
+            plot(plots::ABBOTT_FIRESTONE_FILE, plots::abbott_firestone),
+            plot(plots::RADIAL_PSD_FILE, plots::radial_psd),
+            plot(plots::PSD_FILE, plots::psd_image),
+            plot(plots::FFT_MAGNITUDE_FILE, plots::fft_magnitude_image),
+        ]);
+    }
+    let mut results: Vec<Option<Result<()>>> = jobs.iter().map(|_| None).collect();
+    rayon::scope(|scope| {
+        for (job, slot) in jobs.into_iter().zip(results.iter_mut()) {
+            scope.spawn(move |_| *slot = Some(job()));
+        }
+    });
+    results.into_iter().flatten().collect::<Result<Vec<()>>>()?;
     staging.commit()
 }
 

@@ -18,11 +18,12 @@
 //!   model.
 //! - **Science**: [`calibrate`] (chrome ball, LED ring, flat-field fit), [`solve`] (photometric
 //!   stereo, [`solve::robust`]), [`plausibility`] (impossible observations and normals),
-//!   [`integrate`] (normal integration), [`analysis`] (ISO 25178 areal parameters, spectra
-//!   and the thesis' statistics of a texture).
+//!   [`integrate`] (normal integration), [`analysis`] (ISO 25178 areal parameters, spectra, the
+//!   haptic card and the thesis' statistics of a texture).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
-//! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`export`] (any
-//!   texture, with a reconstruction's diagnostics when it has them).
+//! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`plots`] (an
+//!   analysis's plots and haptic card, drawn with `plotters`), [`export`] (any texture, with a
+//!   reconstruction's diagnostics when it has them; an analysis with its plots).
 //! - **Devices**: [`device`] (the LED ring's protocol and driver, cameras), and [`scan`]
 //!   (devices → capture folder) above them.
 //! - Apart: [`sim`] (known surfaces, rendering, simulated devices — imported by production
@@ -50,6 +51,7 @@ pub mod maps;
 pub mod mesh;
 pub mod pipeline;
 pub mod plausibility;
+pub mod plots;
 pub mod preview;
 pub mod progress;
 #[cfg(feature = "reference")]
