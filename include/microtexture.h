@@ -289,6 +289,27 @@ typedef uint32_t mt_camera_fault;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// The F-operator: what is removed before analysis.
+enum mt_form
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Nothing (parameters are still taken about the mean height).
+  MT_FORM_NONE = 0,
+  // The least-squares plane.
+  MT_FORM_PLANE = 1,
+  // The least-squares polynomial of total degree `form_degree` (1..10).
+  MT_FORM_POLYNOMIAL = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_form mt_form;
+#else
+typedef uint32_t mt_form;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // A loaded capture: validated manifest and decoded images. Immutable; free with
 // `mt_capture_free`.
 typedef struct mt_capture mt_capture;
@@ -299,6 +320,100 @@ typedef struct mt_mesh mt_mesh;
 // A reconstruction: normals, albedo and height of one capture, and the fit's diagnostics.
 // Immutable; free with `mt_reconstruction_free`.
 typedef struct mt_reconstruction mt_reconstruction;
+
+// How to analyse; start from `mt_analysis_options_default()`.
+typedef struct {
+  // An `mt_form`.
+  uint32_t form;
+  // The polynomial's degree for `MT_FORM_POLYNOMIAL` (1..10); ignored otherwise.
+  uint32_t form_degree;
+  // S-filter nesting index λs, mm (ISO 16610-61 Gaussian low-pass); 0 for none.
+  double s_filter_mm;
+  // L-filter nesting index λc, mm (ISO 16610-61 Gaussian high-pass); 0 for none.
+  double l_filter_mm;
+  // 1: choose λs and λc from the ISO 25178-3 preferred series for the pixel size and field
+  // (then both filter fields must be 0); 0: use them as given.
+  uint8_t iso_nesting;
+} mt_analysis_options;
+
+// What `mt_write_analysis` writes besides `analysis.json`; start from
+// `mt_analysis_export_options_default()`.
+typedef struct {
+  // Sliding speed of the haptic card's contact, mm/s (> 0, at most 10 000).
+  double speed_mm_s;
+  // Sliding direction of the haptic card's contact, degrees counter-clockwise from +x.
+  double direction_deg;
+  // 1: the PNG plots and `haptic.png`; 0: only `analysis.json` and `haptic.json`.
+  uint8_t plots;
+  // 1: replace an earlier analysis in the folder; 0: fail with `MT_STATUS_OUTPUT_EXISTS`.
+  uint8_t replace;
+} mt_analysis_export_options;
+
+// Every parameter of an analysis (units in the names, as in `analysis.json`). Undefined values
+// (Sal, Str or Spc where `analysis.json` gives a reason; the PSD slope and Hurst exponent with
+// too few bins in the fitted band) are NaN.
+typedef struct {
+  // The S-filter's nesting index as applied, mm; 0 for none.
+  double s_filter_mm;
+  // The L-filter's nesting index as applied, mm; 0 for none.
+  double l_filter_mm;
+  // Arithmetic mean height, µm.
+  double sa_um;
+  // Root-mean-square height, µm.
+  double sq_um;
+  // Skewness.
+  double ssk;
+  // Kurtosis (3 for a Gaussian surface; Gwyddion reports Sku − 3).
+  double sku;
+  // Maximum peak height, µm.
+  double sp_um;
+  // Maximum pit depth, µm.
+  double sv_um;
+  // Maximum height, µm.
+  double sz_um;
+  // Root-mean-square gradient.
+  double sdq;
+  // Developed interfacial area ratio, %.
+  double sdr_percent;
+  // Autocorrelation length (s = 0.2), mm; NaN when undefined.
+  double sal_mm;
+  // Texture aspect ratio; NaN when undefined.
+  double str;
+  // Texture direction, degrees counter-clockwise from +x (y up), 0..180.
+  double std_deg;
+  // Core height, µm.
+  double sk_um;
+  // Reduced peak height, µm.
+  double spk_um;
+  // Reduced dale height, µm.
+  double svk_um;
+  // Material ratio at the top of the core, %.
+  double smr1_percent;
+  // Material ratio at the bottom of the core, %.
+  double smr2_percent;
+  // Peak material volume at p = 10 %, ml/m².
+  double vmp_ml_m2;
+  // Core material volume (p = 10 %, q = 80 %), ml/m².
+  double vmc_ml_m2;
+  // Core void volume (p = 10 %, q = 80 %), ml/m².
+  double vvc_ml_m2;
+  // Dale void volume at q = 80 %, ml/m².
+  double vvv_ml_m2;
+  // Density of peaks, mm⁻².
+  double spd_per_mm2;
+  // Arithmetic mean peak curvature, mm⁻¹; NaN when undefined (no interior hill).
+  double spc_per_mm;
+  // Wavelength of the strongest spectral peak, mm.
+  double dominant_period_mm;
+  // Direction of the dominant wave vector, degrees 0..180.
+  double dominant_direction_deg;
+  // The lay, perpendicular to the dominant wave vector, degrees 0..180.
+  double lay_direction_deg;
+  // Slope of log PSD against log |f| over the fitted band; NaN when undefined.
+  double psd_slope;
+  // Hurst exponent −slope/2 − 1; NaN when undefined.
+  double hurst_exponent;
+} mt_analysis;
 
 // One image in caller memory: `height` rows of `width` pixels of `channels` interleaved
 // samples, top row first, each row starting `stride_bytes` after the previous one. Copied by
@@ -509,6 +624,30 @@ typedef struct {
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+// The defaults of `microtexture analyze`: plane form, no S- or L-filter.
+mt_analysis_options mt_analysis_options_default(void);
+
+// The defaults of `microtexture analyze`: plots, a contact sliding at 100 mm/s along +x, no
+// replacing.
+mt_analysis_export_options mt_analysis_export_options_default(void);
+
+// Analyses the texture of `reconstruction` (its height, as stored) as `options` say and writes
+// every parameter into `*out_analysis`: the numbers of `microtexture analyze`'s `analysis.json`.
+// A bad option is `MT_STATUS_INVALID_ARGUMENT` (an unknown `form`, a flag other than 0 or 1) or
+// `MT_STATUS_PARAMETER` (a degree or nesting index out of range, λs ≥ λc), naming the field.
+mt_status mt_analyze(const mt_reconstruction *reconstruction,
+                     const mt_analysis_options *options,
+                     mt_analysis *out_analysis);
+
+// Analyses `reconstruction` as `options` say and writes `analysis.json` into `folder`
+// (NUL-terminated UTF-8; created if missing) with `haptic.json` and, with
+// `export_options.plots`, the PNG plots and `haptic.png` — what `microtexture analyze` writes.
+// All are staged and moved into place together: a failure leaves no partial output.
+mt_status mt_write_analysis(const mt_reconstruction *reconstruction,
+                            const mt_analysis_options *options,
+                            const char *folder,
+                            const mt_analysis_export_options *export_options);
 
 // Opens a capture folder: reads `capture.json` (format `microtexture-capture/1`) and decodes
 // its images. `folder` is a NUL-terminated UTF-8 path. On success `*out_capture` receives a new

@@ -4,7 +4,7 @@
 //!
 //! Where `valgrind` is on the PATH every program runs under memcheck (full leak check, any
 //! error or definite/indirect/possible leak fails the test; `tests/c/valgrind.supp` names the
-//! two process-lifetime caches that are not leaks); `MT_VALGRIND=0` skips it, and under `CI`
+//! process-lifetime caches that are not leaks); `MT_VALGRIND=0` skips it, and under `CI`
 //! its absence fails.
 
 use std::path::{Path, PathBuf};
@@ -419,6 +419,127 @@ fn check_statistics(output: &str, expected: &Reconstruction) {
             stats.histogram.iter().sum::<u64>()
         );
     }
+}
+
+#[test]
+fn c_analysis_of_the_sample_is_the_rust_apis_bit_for_bit() {
+    use microtexture_core::analysis::filter::Form;
+    use microtexture_core::analysis::{analyze, AnalysisOptions};
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("analyze", scratch.path());
+    let output = run(&exe, &[&twill_sample(), scratch.path()]);
+    let capture = Capture::open(&twill_sample()).expect("sample");
+    let texture = rust_reconstruction(&capture).texture;
+    for (tag, options) in [
+        ("default", AnalysisOptions::default()),
+        (
+            "poly2_s0.05_l2.5",
+            AnalysisOptions {
+                form: Form::Polynomial(2),
+                s_filter_mm: Some(0.05),
+                l_filter_mm: Some(2.5),
+                iso_nesting: false,
+            },
+        ),
+        (
+            "none_iso",
+            AnalysisOptions {
+                form: Form::None,
+                iso_nesting: true,
+                ..AnalysisOptions::default()
+            },
+        ),
+    ] {
+        let analysis = analyze(&texture, &options).unwrap();
+        // `analysis TAG name value …`: the fields after the tag.
+        let line = &fields(&output, &format!("analysis {tag}"))[1..];
+        let json = analysis.to_json();
+        // Every parameter of analysis.json (null: NaN in C), the spectrum's summary and the
+        // filters as applied.
+        let (parameters, summary) = (&json["parameters"], &json["spectrum"]["summary"]);
+        let mut expected: Vec<(&str, Option<f64>)> = [
+            ("sa_um", "Sa_um"),
+            ("sq_um", "Sq_um"),
+            ("ssk", "Ssk"),
+            ("sku", "Sku"),
+            ("sp_um", "Sp_um"),
+            ("sv_um", "Sv_um"),
+            ("sz_um", "Sz_um"),
+            ("sdq", "Sdq"),
+            ("sdr_percent", "Sdr_percent"),
+            ("sal_mm", "Sal_mm"),
+            ("str", "Str"),
+            ("std_deg", "Std_deg"),
+            ("sk_um", "Sk_um"),
+            ("spk_um", "Spk_um"),
+            ("svk_um", "Svk_um"),
+            ("smr1_percent", "Smr1_percent"),
+            ("smr2_percent", "Smr2_percent"),
+            ("vmp_ml_m2", "Vmp_ml_m2"),
+            ("vmc_ml_m2", "Vmc_ml_m2"),
+            ("vvc_ml_m2", "Vvc_ml_m2"),
+            ("vvv_ml_m2", "Vvv_ml_m2"),
+            ("spd_per_mm2", "Spd_per_mm2"),
+            ("spc_per_mm", "Spc_per_mm"),
+        ]
+        .into_iter()
+        .map(|(c, json_name)| (c, parameters[json_name].as_f64()))
+        .collect();
+        for name in [
+            "dominant_period_mm",
+            "dominant_direction_deg",
+            "lay_direction_deg",
+            "psd_slope",
+            "hurst_exponent",
+        ] {
+            expected.push((name, summary[name].as_f64()));
+        }
+        expected.push((
+            "s_filter_mm",
+            Some(analysis.filters.s_filter_mm.unwrap_or(0.0)),
+        ));
+        expected.push((
+            "l_filter_mm",
+            Some(analysis.filters.l_filter_mm.unwrap_or(0.0)),
+        ));
+        assert_eq!(
+            line.len(),
+            2 * expected.len(),
+            "{tag}: every field printed once"
+        );
+        for (name, value) in expected {
+            let c: f64 = line[line.iter().position(|f| *f == name).unwrap() + 1]
+                .parse()
+                .unwrap();
+            match value {
+                Some(v) => assert_eq!(c.to_bits(), v.to_bits(), "{tag} {name}: C {c}, Rust {v}"),
+                None => assert!(c.is_nan(), "{tag} {name}: C {c}, undefined in Rust"),
+            }
+        }
+    }
+    // The options took effect: the filters as applied, ISO nesting's choice for 0.015 mm pixels.
+    assert_eq!(
+        number(&fields(&output, "analysis poly2_s0.05_l2.5"), "l_filter_mm"),
+        2.5
+    );
+    assert_eq!(
+        number(&fields(&output, "analysis none_iso"), "s_filter_mm"),
+        0.05
+    );
+    // mt_write_analysis wrote what `microtexture analyze` writes, at the stated speed.
+    let written = scratch.path().join("analysis");
+    for file in [
+        "analysis.json",
+        "haptic.json",
+        "histograms.png",
+        "psd.png",
+        "haptic.png",
+    ] {
+        assert!(written.join(file).is_file(), "{file}");
+    }
+    let haptic: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(written.join("haptic.json")).unwrap()).unwrap();
+    assert_eq!(haptic["sliding"]["speed_mm_s"], 50.0);
 }
 
 #[test]

@@ -25,6 +25,7 @@
 #![allow(non_camel_case_types, clippy::missing_safety_doc)]
 #![deny(unreachable_pub, missing_docs)]
 
+mod analysis;
 mod c_enum;
 mod capture;
 mod export;
@@ -34,6 +35,7 @@ mod reconstruct;
 mod scan;
 mod status;
 
+pub use analysis::*;
 pub use capture::*;
 pub use export::*;
 pub use mesh::*;

@@ -27,7 +27,7 @@ static const char *last_error(void) {
         }                                                                               \
     } while (0)
 
-static void *checked_malloc(size_t bytes) {
+static inline void *checked_malloc(size_t bytes) {
     void *memory = malloc(bytes);
     if (memory == NULL) {
         fprintf(stderr, "out of memory\n");

@@ -86,6 +86,68 @@ static void bad_folders(const char *corrupt_dir) {
     EXPECT_TRUE(capture == UNTOUCHED);
 }
 
+/* Bad analysis options: each refused naming the field, the result left alone. */
+static void bad_analyses(const mt_reconstruction *reconstruction, const char *scratch_dir) {
+    mt_analysis analysis;
+    memset(&analysis, 0xA5, sizeof analysis);
+    const mt_analysis untouched = analysis;
+    mt_analysis_options options = mt_analysis_options_default();
+    EXPECT(mt_analyze(NULL, &options, &analysis), MT_STATUS_NULL_ARGUMENT, "`reconstruction` is NULL");
+    EXPECT(mt_analyze(reconstruction, NULL, &analysis), MT_STATUS_NULL_ARGUMENT, "`options` is NULL");
+    EXPECT(mt_analyze(reconstruction, &options, NULL), MT_STATUS_NULL_ARGUMENT, "`out_analysis` is NULL");
+    options.form = 3;
+    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_INVALID_ARGUMENT,
+           "`options.form` is 3: expected MT_FORM_NONE (0) or MT_FORM_PLANE (1) or MT_FORM_POLYNOMIAL (2)");
+    options = mt_analysis_options_default();
+    options.form = MT_FORM_POLYNOMIAL;
+    options.form_degree = 11;
+    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_PARAMETER,
+           "invalid form: a polynomial of degree 11: expected 1..=10");
+    options = mt_analysis_options_default();
+    options.iso_nesting = 2;
+    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_INVALID_ARGUMENT,
+           "`options.iso_nesting` is 2: expected 0 (no) or 1 (yes)");
+    options = mt_analysis_options_default();
+    options.iso_nesting = 1;
+    options.l_filter_mm = 1.0;
+    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_PARAMETER, "iso_nesting");
+    options = mt_analysis_options_default();
+    options.s_filter_mm = 0.5;
+    options.l_filter_mm = 0.2;
+    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_PARAMETER, "l_filter_mm");
+    options = mt_analysis_options_default();
+    options.s_filter_mm = -1.0;
+    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_PARAMETER, "s_filter_mm");
+    EXPECT_TRUE(memcmp(&analysis, &untouched, sizeof analysis) == 0);
+
+    char folder[4096];
+    snprintf(folder, sizeof folder, "%s/analysis", scratch_dir);
+    options = mt_analysis_options_default();
+    mt_analysis_export_options export_options = mt_analysis_export_options_default();
+    export_options.speed_mm_s = 0.0;
+    EXPECT(mt_write_analysis(reconstruction, &options, folder, &export_options), MT_STATUS_PARAMETER,
+           "invalid speed_mm_s: 0");
+    export_options = mt_analysis_export_options_default();
+    export_options.plots = 7;
+    EXPECT(mt_write_analysis(reconstruction, &options, folder, &export_options), MT_STATUS_INVALID_ARGUMENT,
+           "`export_options.plots` is 7");
+    export_options = mt_analysis_export_options_default();
+    EXPECT(mt_write_analysis(reconstruction, &options, NULL, &export_options), MT_STATUS_NULL_ARGUMENT,
+           "`folder` is NULL");
+    EXPECT(mt_write_analysis(reconstruction, &options, folder, NULL), MT_STATUS_NULL_ARGUMENT,
+           "`export_options` is NULL");
+    /* Nothing was written by the refusals; the second write into a folder needs replace. */
+    FILE *file = fopen(folder, "r");
+    EXPECT_TRUE(file == NULL);
+    if (file != NULL) {
+        fclose(file);
+    }
+    export_options.plots = 0;
+    CHECK(mt_write_analysis(reconstruction, &options, folder, &export_options));
+    EXPECT(mt_write_analysis(reconstruction, &options, folder, &export_options), MT_STATUS_OUTPUT_EXISTS,
+           "analysis.json: already exists");
+}
+
 static void bad_options_and_buffers(const char *capture_dir, const char *scratch_dir) {
     mt_capture *capture = NULL;
     CHECK(mt_capture_open(capture_dir, &capture));
@@ -196,6 +258,7 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     export_options.replace = 1;
     CHECK(mt_write_outputs(reconstruction, folder, &export_options));
     free(buffer);
+    bad_analyses(reconstruction, scratch_dir);
     mt_reconstruction_free(reconstruction);
 }
 
