@@ -53,7 +53,8 @@ namespace MicroTexture.Native.Tests
         {
             List<Type> structs = BoundaryStructs().ToList();
             Assert.That(structs.Select(t => t.Name), Has.Member("NativeReconstructOptions").And.Member("NativeScanOptions")
-                .And.Member("NativeExportOptions").And.Member("NativeTextureStatistics"));
+                .And.Member("NativeExportOptions").And.Member("NativeTextureStatistics")
+                .And.Member("NativeAnalysisOptions").And.Member("NativeAnalysisExportOptions").And.Member("NativeAnalysis"));
             var problems = new List<string>();
             foreach (Type type in structs)
             {

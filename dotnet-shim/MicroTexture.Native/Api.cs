@@ -308,6 +308,25 @@ namespace MicroTexture.Native
             };
         }
 
+        /// <summary>Every ISO 25178 parameter of the height (and the spectrum's summary), as
+        /// microtexture analyze computes them.</summary>
+        public AnalysisParameters Analyze(AnalysisOptions options = null)
+        {
+            var native = (options ?? new AnalysisOptions()).ToNative();
+            MicroTextureException.Check(UnsafeNativeMethods.mt_analyze(Handle, ref native, out NativeAnalysis analysis));
+            return new AnalysisParameters(analysis);
+        }
+
+        /// <summary>Writes analysis.json, haptic.json and (unless export.Plots is false) the plots
+        /// and haptic.png into folder, all or nothing.</summary>
+        public void WriteAnalysis(string folder, AnalysisOptions options = null, AnalysisExportOptions export = null)
+        {
+            var native = (options ?? new AnalysisOptions()).ToNative();
+            var nativeExport = (export ?? new AnalysisExportOptions()).ToNative();
+            MicroTextureException.Check(UnsafeNativeMethods.mt_write_analysis(Handle, ref native,
+                Utf8.NulTerminated(folder, nameof(folder)), ref nativeExport));
+        }
+
         public void Dispose() => Handle.Dispose();
     }
 

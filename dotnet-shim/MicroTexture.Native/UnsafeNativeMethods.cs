@@ -117,6 +117,62 @@ namespace MicroTexture.Native
         public fixed ulong Histogram[UnsafeNativeMethods.HistogramBins];
     }
 
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeAnalysisOptions
+    {
+        public uint Form;
+        public uint FormDegree;
+        public double SFilterMm;
+        public double LFilterMm;
+        public byte IsoNesting;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeAnalysisExportOptions
+    {
+        public double SpeedMmS;
+        public double DirectionDeg;
+        public byte Plots;
+        public byte Replace;
+    }
+
+    /// <summary>mt_analysis: the filters as applied, then every parameter in AnalysisParameters.Names'
+    /// order.</summary>
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeAnalysis
+    {
+        public double SFilterMm;
+        public double LFilterMm;
+        public double SaUm;
+        public double SqUm;
+        public double Ssk;
+        public double Sku;
+        public double SpUm;
+        public double SvUm;
+        public double SzUm;
+        public double Sdq;
+        public double SdrPercent;
+        public double SalMm;
+        public double Str;
+        public double StdDeg;
+        public double SkUm;
+        public double SpkUm;
+        public double SvkUm;
+        public double Smr1Percent;
+        public double Smr2Percent;
+        public double VmpMlM2;
+        public double VmcMlM2;
+        public double VvcMlM2;
+        public double VvvMlM2;
+        public double SpdPerMm2;
+        public double SpcPerMm;
+        public double DominantPeriodMm;
+        public double DominantDirectionDeg;
+        public double LayDirectionDeg;
+        public double PsdSlope;
+        public double HurstExponent;
+    }
+
     [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
     internal delegate void NativeProgressCallback(IntPtr userData, double fraction, IntPtr stage);
 
@@ -195,6 +251,20 @@ namespace MicroTexture.Native
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern Status mt_write_outputs(ReconstructionHandle reconstruction, byte[] folder,
             ref NativeExportOptions options);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeAnalysisOptions mt_analysis_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeAnalysisExportOptions mt_analysis_export_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_analyze(ReconstructionHandle reconstruction, ref NativeAnalysisOptions options,
+            out NativeAnalysis analysis);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_write_analysis(ReconstructionHandle reconstruction,
+            ref NativeAnalysisOptions options, byte[] folder, ref NativeAnalysisExportOptions exportOptions);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern NativeMeshOptions mt_mesh_options_default();

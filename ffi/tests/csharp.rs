@@ -16,6 +16,7 @@ const MIRRORS: &[(&str, &str)] = &[
     ("CaptureEncoding", "mt_encoding"),
     ("NormalConvention", "mt_normal_convention"),
     ("TextureMap", "mt_map"),
+    ("SurfaceForm", "mt_form"),
 ];
 
 /// Each C# struct of `MicroTexture.Native` (`UnsafeNativeMethods.cs`) and the C struct it mirrors.
@@ -28,6 +29,9 @@ const STRUCT_MIRRORS: &[(&str, &str)] = &[
     ("NativeReconstructionInfo", "mt_reconstruction_info"),
     ("NativeMeshInfo", "mt_mesh_info"),
     ("NativeTextureStatistics", "mt_texture_statistics"),
+    ("NativeAnalysisOptions", "mt_analysis_options"),
+    ("NativeAnalysisExportOptions", "mt_analysis_export_options"),
+    ("NativeAnalysis", "mt_analysis"),
 ];
 
 /// `source` without comments, and without preprocessor lines.
