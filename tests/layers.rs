@@ -37,7 +37,7 @@ const LAYERS: &[&[&str]] = &[
         "remix",
     ],
     &["pipeline"],
-    &["mesh", "maps", "preview", "export"],
+    &["mesh", "maps", "preview", "plots", "export"],
     &["device"],
     &["scan"],
 ];
