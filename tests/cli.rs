@@ -426,6 +426,53 @@ fn numpy_reference_computes_the_same_height_field() {
 }
 
 #[test]
+fn bench_without_its_oracle_says_why_in_one_line_and_finds_the_script_from_the_working_tree() {
+    let bench = |dir: &Path, pythonpath: &Path| {
+        let result = Command::new(env!("CARGO_BIN_EXE_microtexture"))
+            .args(["bench", "--sizes", "48x32", "--repeat", "1", "--json"])
+            .current_dir(dir)
+            .env("PYTHONPATH", pythonpath)
+            .output()
+            .expect("run microtexture bench");
+        let stderr = String::from_utf8_lossy(&result.stderr).into_owned();
+        assert!(result.status.success(), "{stderr}");
+        let row: serde_json::Value = serde_json::from_slice(&result.stdout).unwrap();
+        assert!(row["numpy_ms"].is_null(), "the baseline ran: {row}");
+        stderr
+    };
+    // A Python whose scipy import fails, however the machine is set up.
+    let scratch = tempfile::tempdir().unwrap();
+    let no_scipy = scratch.path().join("no-scipy");
+    std::fs::create_dir(&no_scipy).unwrap();
+    std::fs::write(
+        no_scipy.join("sitecustomize.py"),
+        "import sys\n\
+         class Block:\n    \
+             def find_spec(self, name, path=None, target=None):\n        \
+                 if name.split('.')[0] == 'scipy':\n            \
+                     raise ModuleNotFoundError(\"No module named 'scipy'\")\n\
+         sys.meta_path.insert(0, Block())\n",
+    )
+    .unwrap();
+    // Run from a sub-folder of the source tree: the script is found above it.
+    let stderr = bench(&workspace().join("samples"), &no_scipy);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("note: numpy baseline skipped")
+            && (stderr.contains("scipy") || stderr.contains("numpy") || stderr.contains("python3"))
+            && !stderr.contains("Traceback"),
+        "{stderr}"
+    );
+    // Outside any source tree there is no script, whatever the binary was built from.
+    let stderr = bench(scratch.path(), &no_scipy);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("no bench/numpy_reference.py in the current folder or above it"),
+        "{stderr}"
+    );
+}
+
+#[test]
 #[ignore = "needs ../shared (see README: Test data)"]
 fn chrome_ball_calibration_plugs_into_a_capture_and_reconstructs_the_grey_ball() {
     let shared = microtexture_e2e::shared_data()

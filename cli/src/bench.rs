@@ -23,7 +23,8 @@ pub struct BenchArgs {
     /// Runs per stage; the best is reported.
     #[arg(long, default_value_t = 5)]
     repeat: usize,
-    /// The numpy reference script (default: bench/numpy_reference.py of this source tree).
+    /// The numpy reference script (default: bench/numpy_reference.py of the source tree the
+    /// command runs in, found from the current folder upwards).
     #[arg(long)]
     python_script: Option<PathBuf>,
     /// Skip the numpy baseline.
@@ -66,24 +67,41 @@ pub fn run(args: BenchArgs) -> CliResult {
     if args.analysis {
         return analysis_bench(&args);
     }
-    // The working tree's script first (the binary may have been built elsewhere), then the
-    // source tree it was built from.
-    let script = args.python_script.clone().unwrap_or_else(|| {
-        let here = Path::new("bench/numpy_reference.py");
-        if here.is_file() {
-            here.to_owned()
-        } else {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../bench/numpy_reference.py")
+    let script = match (&args.python_script, args.no_python) {
+        (_, true) => None,
+        (Some(script), false) => Some(script.clone()),
+        (None, false) => {
+            let found = working_tree_script();
+            if found.is_none() {
+                eprintln!(
+                    "note: numpy baseline skipped: no {REFERENCE_SCRIPT} in the current folder or \
+                     above it (run from the source tree, or pass --python-script PATH or --no-python)"
+                );
+            }
+            found
         }
-    });
+    };
     let work = std::env::temp_dir().join(format!("microtexture-bench-{}", std::process::id()));
     std::fs::create_dir_all(&work)?;
-    let result = run_sizes(&args, &script, &work);
+    let result = run_sizes(&args, script.as_deref(), &work);
     let _ = std::fs::remove_dir_all(&work);
     result
 }
 
-fn run_sizes(args: &BenchArgs, script: &Path, work: &Path) -> CliResult {
+/// The numpy reference, relative to the source tree's root.
+const REFERENCE_SCRIPT: &str = "bench/numpy_reference.py";
+
+/// [`REFERENCE_SCRIPT`] of the working tree: in the current folder or the nearest one above it
+/// that has it (the binary may be installed, or built into a target folder elsewhere).
+fn working_tree_script() -> Option<PathBuf> {
+    let here = std::env::current_dir().ok()?;
+    here.ancestors()
+        .map(|dir| dir.join(REFERENCE_SCRIPT))
+        .find(|script| script.is_file())
+}
+
+/// `script`: the numpy reference to run, `None` to skip it.
+fn run_sizes(args: &BenchArgs, script: Option<&Path>, work: &Path) -> CliResult {
     if !args.json {
         println!(
             "{:>10} {:>9} {:>11} {:>10} {:>9} {:>7} {:>9} {:>8} {:>9}",
@@ -152,7 +170,7 @@ fn run_sizes(args: &BenchArgs, script: &Path, work: &Path) -> CliResult {
 fn measure(
     args: &BenchArgs,
     size: &str,
-    script: &Path,
+    script: Option<&Path>,
     work: &Path,
 ) -> Result<Row, Box<dyn std::error::Error>> {
     let (width, height) = parse_size(size)?;
@@ -174,9 +192,7 @@ fn measure(
         integrate(&normals, pixel, Integration::Poisson);
     });
     let heights = integrate(&normals, pixel, Integration::Poisson);
-    let numpy = if args.no_python {
-        None
-    } else {
+    let numpy = script.and_then(|script| {
         numpy_baseline(
             &capture,
             heights.as_slice(),
@@ -184,7 +200,7 @@ fn measure(
             &work.join(format!("numpy-{width}x{height}")),
             args.repeat,
         )
-    };
+    });
     let (cli_ms, cli_peak_mib) =
         cli_run(&capture_dir, &work.join(format!("out-{width}x{height}")))?;
     Ok(Row {
