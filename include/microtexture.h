@@ -397,10 +397,18 @@ typedef struct {
 typedef struct {
   // An `mt_normal_convention`.
   uint32_t normal_convention;
-  // The meshes written (`mesh.obj`, `mesh.ply`, `mesh.stl`).
+  // How the meshes written are built.
   mt_mesh_options mesh;
-  // 1: replace outputs that exist already; 0: fail with `MT_STATUS_OUTPUT_EXISTS`.
+  // 1: replace outputs that exist already (and remove this library's outputs of an earlier
+  // run that this set does not write); 0: fail with `MT_STATUS_OUTPUT_EXISTS`.
   uint8_t replace;
+  // 1: write `mesh.obj` with its material `mesh.mtl`; 0: not.
+  uint8_t mesh_obj;
+  // 1: write `mesh.ply`; 0: not.
+  uint8_t mesh_ply;
+  // 1: write `mesh.stl`; 0: not. With all three 0 no mesh is built: only the maps, the
+  // preview and `report.json` (whose `outputs` lists the files written).
+  uint8_t mesh_stl;
 } mt_export_options;
 
 // Histogram-moment texture descriptors of a map (Gonzalez & Woods, Table 11.2), in the map's
@@ -544,14 +552,14 @@ mt_status mt_capture_get_info(const mt_capture *capture, mt_capture_info *out_in
 // Releases a capture (NULL is ignored). Reconstructions made from it stay valid.
 void mt_capture_free(mt_capture *capture);
 
-// The defaults of the command line: OpenGL normals, full-resolution open-sheet meshes, no
-// replacing.
+// The defaults of the command line: OpenGL normals, full-resolution open-sheet meshes in every
+// format, no replacing.
 mt_export_options mt_export_options_default(void);
 
-// Writes every output of `reconstruction` into `folder` (NUL-terminated UTF-8; created if
+// Writes the outputs of `reconstruction` into `folder` (NUL-terminated UTF-8; created if
 // missing): the same files as `microtexture reconstruct` (`height.tiff`, `normals.png`,
-// `mesh.obj`, `report.json`, …). All are staged and moved into place together: a failure
-// leaves no partial output.
+// `report.json`, …), with the meshes `options` asks for. All are staged and moved into place
+// together: a failure leaves no partial output.
 mt_status mt_write_outputs(const mt_reconstruction *reconstruction,
                            const char *folder,
                            const mt_export_options *options);

@@ -111,6 +111,57 @@ fn shipped_sample_reconstructs_into_every_output() {
     assert!(forced.status.success());
 }
 
+#[test]
+fn meshes_none_writes_the_maps_only_and_the_report_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let sample = twill_sample();
+    let reconstruct = |extra: &[&str]| {
+        let mut args = vec!["reconstruct", path(&sample), "--out", path(&out), "--quiet"];
+        args.extend(extra);
+        microtexture_ok(&args);
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
+                .unwrap();
+        let mut on_disk: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        on_disk.sort();
+        let mut listed: Vec<String> = report["outputs"]
+            .as_array()
+            .expect("report.json lists its outputs")
+            .iter()
+            .map(|name| name.as_str().unwrap().to_owned())
+            .collect();
+        listed.sort();
+        assert_eq!(listed, on_disk, "report.json and the folder disagree");
+        (report, on_disk)
+    };
+    // The default writes every mesh; `--meshes none --force` replaces the set with the maps
+    // only, and the earlier meshes go with the old set.
+    let (report, on_disk) = reconstruct(&[]);
+    assert_eq!(on_disk.len(), microtexture::export::OUTPUT_FILES.len());
+    assert_eq!(
+        report["mesh"]["formats"],
+        serde_json::json!(["obj", "ply", "stl"])
+    );
+    let (report, on_disk) = reconstruct(&["--meshes", "none", "--force"]);
+    assert!(
+        on_disk.iter().all(|name| !name.starts_with("mesh.")),
+        "{on_disk:?}"
+    );
+    assert!(report["mesh"].is_null(), "{}", report["mesh"]);
+    for map in ["height.tiff", "normals.png", "albedo.png", "preview.png"] {
+        assert!(
+            on_disk.contains(&map.to_owned()),
+            "{map} missing: {on_disk:?}"
+        );
+    }
+    let (_, on_disk) = reconstruct(&["--meshes", "ply", "--force"]);
+    assert!(on_disk.contains(&"mesh.ply".to_owned()) && !on_disk.contains(&"mesh.obj".to_owned()));
+}
+
 /// Runs `microtexture` with `RAYON_NUM_THREADS=threads`, failing the test if it hangs.
 fn microtexture_on_threads(threads: usize, args: &[&str]) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_microtexture"))
@@ -1732,7 +1783,7 @@ fn option_values_a_command_would_refuse_are_refused_naming_the_option() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let sample = twill_sample();
-    let cases: [(&[&str], &str); 3] = [
+    let cases: [(&[&str], &str); 4] = [
         (
             &[
                 "reconstruct",
@@ -1743,6 +1794,17 @@ fn option_values_a_command_would_refuse_are_refused_naming_the_option() {
                 "0",
             ],
             "--mesh-step",
+        ),
+        (
+            &[
+                "reconstruct",
+                path(&sample),
+                "--out",
+                path(&out),
+                "--meshes",
+                "obj,fbx",
+            ],
+            "--meshes",
         ),
         (&["synth", "--out", path(&out), "--count", "2"], "--count"),
         (

@@ -335,6 +335,36 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         serde_json::from_str(&std::fs::read_to_string(out.join("outputs/report.json")).unwrap())
             .unwrap();
     assert_eq!(report["mesh"]["step"], 2);
+    // Every mesh by default; with the three mesh flags 0 the maps only, as report.json says.
+    let listing = |dir: &Path| -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    let with_meshes = listing(&out.join("outputs"));
+    for mesh in ["mesh.obj", "mesh.mtl", "mesh.ply", "mesh.stl"] {
+        assert!(with_meshes.contains(&mesh.to_owned()), "{with_meshes:?}");
+    }
+    let maps_only = listing(&out.join("maps_only"));
+    assert!(
+        maps_only.iter().all(|name| !name.starts_with("mesh.")),
+        "{maps_only:?}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("maps_only/report.json")).unwrap())
+            .unwrap();
+    assert!(report["mesh"].is_null());
+    let mut listed: Vec<String> = report["outputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap().to_owned())
+        .collect();
+    listed.sort();
+    assert_eq!(listed, maps_only);
 }
 
 /// Mesh counts and extents against the grid's geometry (x = (col + 0.5 − W/2)·Δ, …).

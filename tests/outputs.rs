@@ -5,7 +5,9 @@
 use std::path::Path;
 
 use microtexture::capture::Capture;
-use microtexture::export::{write_reconstruction, ExportOptions};
+use microtexture::export::{
+    claim_outputs, reconstruct_into, write_reconstruction, ExportOptions, MeshFormats,
+};
 use microtexture::maps::{read_tiff_grid, NormalConvention};
 use microtexture::mesh::MeshOptions;
 use microtexture::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
@@ -26,9 +28,16 @@ fn reconstruct_sample(
             step,
             ..MeshOptions::default()
         },
-        replace: false,
+        ..ExportOptions::default()
     };
-    let report = write_reconstruction(out, &reconstruction, &Timings::default(), &options).unwrap();
+    let report = write_reconstruction(
+        out,
+        &reconstruction,
+        &Timings::default(),
+        &options,
+        &mut NoProgress,
+    )
+    .unwrap();
     (capture, reconstruction, report.json)
 }
 
@@ -240,4 +249,156 @@ fn normal_png_encodes_normals_in_opengl_and_directx_conventions() {
         );
         assert_eq!((g[0], g[2]), (d[0], d[2]));
     }
+}
+
+/// The names in a folder, sorted.
+fn folder_listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// Reconstructs the sample into `out` through `reconstruct_into` (what the CLI runs), recording
+/// every progress report.
+fn recorded_reconstruction(out: &Path, export: &ExportOptions) -> Vec<(f64, String)> {
+    let capture = Capture::open(&twill_sample()).unwrap();
+    let mut heard = Vec::new();
+    let claim = claim_outputs(out, export).unwrap();
+    reconstruct_into(
+        claim,
+        &capture,
+        &ReconstructOptions::default(),
+        export,
+        &Timings::default(),
+        &mut |fraction: f64, stage: &str| {
+            heard.push((fraction, stage.to_owned()));
+            true
+        },
+    )
+    .unwrap();
+    heard
+}
+
+#[test]
+fn progress_of_a_reconstruction_rises_to_one_with_a_step_for_every_file_written() {
+    for formats in [MeshFormats::ALL, MeshFormats::NONE] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let export = ExportOptions {
+            mesh_formats: formats,
+            ..ExportOptions::default()
+        };
+        let heard = recorded_reconstruction(&out, &export);
+        assert!(
+            heard.windows(2).all(|w| w[0].0 <= w[1].0),
+            "{formats}: progress went back: {heard:?}"
+        );
+        assert_eq!(heard.first().map(|(f, _)| *f), Some(0.0), "{heard:?}");
+        assert_eq!(heard.last(), Some(&(1.0, "done".to_owned())), "{heard:?}");
+        // The write stage: one report before the files, then one as each is complete. What is
+        // on disk decides how many: every file but report.json (written after the analysis)
+        // and mesh.mtl (written with mesh.obj).
+        let write: Vec<f64> = heard
+            .iter()
+            .filter(|(_, stage)| stage == "write")
+            .map(|(fraction, _)| *fraction)
+            .collect();
+        let files_on_disk = folder_listing(&out)
+            .into_iter()
+            .filter(|name| name != "report.json" && name != "mesh.mtl")
+            .count();
+        assert_eq!(write.len(), 1 + files_on_disk, "{formats}: {heard:?}");
+        assert!(
+            write.windows(2).all(|w| w[0] < w[1]),
+            "{formats}: every file written moves the progress on: {write:?}"
+        );
+        // The write spans most of the bar, not a single point of it.
+        assert!(write[write.len() - 1] - write[0] > 0.4, "{write:?}");
+    }
+}
+
+#[test]
+fn a_cancel_during_the_write_leaves_no_output_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let capture = Capture::open(&twill_sample()).unwrap();
+    let export = ExportOptions::default();
+    let claim = claim_outputs(&out, &export).unwrap();
+    let mut writes = 0;
+    let result = reconstruct_into(
+        claim,
+        &capture,
+        &ReconstructOptions::default(),
+        &export,
+        &Timings::default(),
+        &mut |_: f64, stage: &str| {
+            writes += usize::from(stage == "write");
+            writes < 4
+        },
+    );
+    assert!(
+        matches!(result, Err(microtexture::Error::Cancelled)),
+        "{result:?}"
+    );
+    assert!(
+        !out.exists(),
+        "a cancelled write left {:?}",
+        folder_listing(&out)
+    );
+}
+
+#[test]
+fn without_meshes_only_the_maps_are_written_and_the_report_lists_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = Capture::open(&twill_sample()).unwrap();
+    let reconstruction =
+        reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress).unwrap();
+    let out = dir.path().join("out");
+    let export = |mesh_formats| ExportOptions {
+        mesh_formats,
+        replace: true,
+        ..ExportOptions::default()
+    };
+    let write = |formats: MeshFormats| {
+        write_reconstruction(
+            &out,
+            &reconstruction,
+            &Timings::default(),
+            &export(formats),
+            &mut NoProgress,
+        )
+        .unwrap()
+        .json
+    };
+    let outputs = |report: &serde_json::Value| -> Vec<String> {
+        let mut names: Vec<String> = report["outputs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap().to_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    // A first run with every mesh, then one with STL only, then none, into the same folder:
+    // each leaves exactly the files its report lists.
+    let all = write(MeshFormats::ALL);
+    assert_eq!(outputs(&all), folder_listing(&out));
+    assert!(folder_listing(&out).contains(&"mesh.obj".to_owned()));
+    let stl: MeshFormats = "stl".parse().unwrap();
+    let report = write(stl);
+    assert_eq!(outputs(&report), folder_listing(&out));
+    assert_eq!(report["mesh"]["formats"], serde_json::json!(["stl"]));
+    let report = write(MeshFormats::NONE);
+    let listing = folder_listing(&out);
+    assert_eq!(outputs(&report), listing);
+    assert!(
+        listing.iter().all(|name| !name.starts_with("mesh.")),
+        "{listing:?}"
+    );
+    assert!(report["mesh"].is_null(), "{}", report["mesh"]);
+    assert_eq!(listing.len(), 9, "{listing:?}");
 }

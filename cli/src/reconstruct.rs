@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::builder::TypedValueParser;
 use clap::Args;
 use microtexture::capture::{ReadLimits, DEFAULT_DECODE_BUDGET_BYTES};
-use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions};
+use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions, MeshFormats};
 use microtexture::integrate::Integration;
 use microtexture::maps::NormalConvention;
 use microtexture::mesh::MeshOptions;
@@ -38,6 +38,9 @@ pub struct ReconstructArgs {
     /// Normal-map PNG convention: `opengl` (+Y up) or `directx` (Y flipped).
     #[arg(long, default_value = "opengl")]
     normal_convention: NormalConvention,
+    /// The mesh files to write: `none`, or any of `obj`, `ply`, `stl` separated by commas.
+    #[arg(long, default_value_t = MeshFormats::ALL)]
+    meshes: MeshFormats,
     /// Use every N-th pixel row and column for the meshes (1 or more).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..).map(|v| v as usize))]
     mesh_step: usize,
@@ -63,6 +66,7 @@ pub fn run(args: ReconstructArgs) -> CliResult {
             step: args.mesh_step,
             ..MeshOptions::default()
         },
+        mesh_formats: args.meshes,
         replace: args.force,
     };
     let claim = claim_outputs(&args.out, &export)?;
@@ -86,8 +90,9 @@ pub fn run(args: ReconstructArgs) -> CliResult {
         integration: args.integration,
         remove_plane: args.remove_plane,
     };
+    // Decoding fills the first 10 %, the reconstruction and every output file the rest.
     let mut progress = |fraction: f64, stage: &str| {
-        bar.set_position((10.0 + fraction * 60.0) as u64);
+        bar.set_position((10.0 + fraction * 90.0) as u64);
         bar.set_message(stage.to_string());
         true
     };

@@ -3,9 +3,9 @@
 
 use std::ffi::c_char;
 
-use microtexture_core::export::{write_reconstruction, ExportOptions};
+use microtexture_core::export::{write_reconstruction, ExportOptions, MeshFormats};
 use microtexture_core::maps::NormalConvention;
-use microtexture_core::progress::Timings;
+use microtexture_core::progress::{NoProgress, Timings};
 use microtexture_core::texture::statistics::{self, albedo_grey_statistics, height_statistics};
 
 use crate::c_enum::{checked_c_enum, CEnum};
@@ -34,10 +34,18 @@ checked_c_enum!(mt_normal_convention, [Opengl, Directx]);
 pub struct mt_export_options {
     /// An `mt_normal_convention`.
     pub normal_convention: u32,
-    /// The meshes written (`mesh.obj`, `mesh.ply`, `mesh.stl`).
+    /// How the meshes written are built.
     pub mesh: mt_mesh_options,
-    /// 1: replace outputs that exist already; 0: fail with `MT_STATUS_OUTPUT_EXISTS`.
+    /// 1: replace outputs that exist already (and remove this library's outputs of an earlier
+    /// run that this set does not write); 0: fail with `MT_STATUS_OUTPUT_EXISTS`.
     pub replace: u8,
+    /// 1: write `mesh.obj` with its material `mesh.mtl`; 0: not.
+    pub mesh_obj: u8,
+    /// 1: write `mesh.ply`; 0: not.
+    pub mesh_ply: u8,
+    /// 1: write `mesh.stl`; 0: not. With all three 0 no mesh is built: only the maps, the
+    /// preview and `report.json` (whose `outputs` lists the files written).
+    pub mesh_stl: u8,
 }
 
 /// Which map `mt_reconstruction_statistics` describes.
@@ -75,8 +83,8 @@ pub struct mt_texture_statistics {
     pub histogram: [u64; MT_HISTOGRAM_BINS],
 }
 
-/// The defaults of the command line: OpenGL normals, full-resolution open-sheet meshes, no
-/// replacing.
+/// The defaults of the command line: OpenGL normals, full-resolution open-sheet meshes in every
+/// format, no replacing.
 #[unsafe(no_mangle)]
 pub extern "C" fn mt_export_options_default() -> mt_export_options {
     let defaults = ExportOptions::default();
@@ -84,13 +92,16 @@ pub extern "C" fn mt_export_options_default() -> mt_export_options {
         normal_convention: mt_normal_convention::Opengl as u32,
         mesh: from_mesh_options(&defaults.mesh),
         replace: u8::from(defaults.replace),
+        mesh_obj: u8::from(defaults.mesh_formats.obj),
+        mesh_ply: u8::from(defaults.mesh_formats.ply),
+        mesh_stl: u8::from(defaults.mesh_formats.stl),
     }
 }
 
-/// Writes every output of `reconstruction` into `folder` (NUL-terminated UTF-8; created if
+/// Writes the outputs of `reconstruction` into `folder` (NUL-terminated UTF-8; created if
 /// missing): the same files as `microtexture reconstruct` (`height.tiff`, `normals.png`,
-/// `mesh.obj`, `report.json`, …). All are staged and moved into place together: a failure
-/// leaves no partial output.
+/// `report.json`, …), with the meshes `options` asks for. All are staged and moved into place
+/// together: a failure leaves no partial output.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_write_outputs(
     reconstruction: *const mt_reconstruction,
@@ -111,6 +122,11 @@ pub unsafe extern "C" fn mt_write_outputs(
         let export = ExportOptions {
             normal_convention,
             mesh: to_mesh_options(&options.mesh),
+            mesh_formats: MeshFormats {
+                obj: handle::flag(options.mesh_obj, "options.mesh_obj")?,
+                ply: handle::flag(options.mesh_ply, "options.mesh_ply")?,
+                stl: handle::flag(options.mesh_stl, "options.mesh_stl")?,
+            },
             replace: handle::flag(options.replace, "options.replace")?,
         };
         write_reconstruction(
@@ -118,6 +134,7 @@ pub unsafe extern "C" fn mt_write_outputs(
             &reconstructed.reconstruction,
             &Timings::default(),
             &export,
+            &mut NoProgress,
         )?;
         Ok(())
     })

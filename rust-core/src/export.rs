@@ -7,11 +7,18 @@
 //! Files: `normals.tiff` (f32 unit normals), `normals.png` (16-bit, (n+1)/2, OpenGL +Y up by
 //! default), `albedo.png` (8-bit sRGB), `height.tiff` (f32 mm), `height.png` (16-bit, min→0,
 //! max→65535; the range is in the report), `residual.tiff` (f32 RMS fit residual),
-//! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]), `mesh.obj` +
-//! `mesh.mtl`, `mesh.ply`, `mesh.stl`, `preview.png`, `report.json`.
+//! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]), the meshes
+//! asked for ([`MeshFormats`]: `mesh.obj` + `mesh.mtl`, `mesh.ply`, `mesh.stl`), `preview.png`,
+//! `report.json` (which lists the files written, `outputs`).
+//!
+//! Progress: the files are written in parallel, and [`Progress`] hears `"write"` once before
+//! them and again as each one is complete (from the calling thread), then `"analysis"` and
+//! `"done"`; a cancel is honoured when the files in flight are complete, before anything is
+//! moved into place.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, TryRecvError};
+use std::time::{Duration, Instant};
 
 use serde_json::{json, Map, Value};
 
@@ -27,7 +34,7 @@ use crate::maps::{self, NormalConvention};
 use crate::mesh::{Mesh, MeshOptions, ObjMaterial};
 use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstruction};
 use crate::preview;
-use crate::progress::{Progress, Timings};
+use crate::progress::{Part, Progress, Timings};
 use crate::staging::{self, Staging};
 use crate::texture::statistics::{albedo_grey_statistics, height_statistics};
 use crate::texture::{Provenance, Texture};
@@ -35,7 +42,7 @@ use crate::texture::{Provenance, Texture};
 /// The `format` of `report.json`.
 pub const REPORT_FORMAT: &str = "microtexture-report/1";
 
-/// Every file [`write_reconstruction`] produces.
+/// Every file [`write_reconstruction`] can produce, in the order `report.json` lists them.
 pub const OUTPUT_FILES: &[&str] = &[
     "normals.tiff",
     "normals.png",
@@ -52,6 +59,99 @@ pub const OUTPUT_FILES: &[&str] = &[
     "report.json",
 ];
 
+/// The files only a reconstruction's [`Diagnostics`] add.
+const DIAGNOSTIC_FILES: [&str; 2] = ["residual.tiff", "confidence.tiff"];
+
+/// Which mesh files are written beside the maps (the maps, the preview and the report always
+/// are). The default is every format, as `microtexture reconstruct` writes; text form
+/// `obj,ply,stl` (any subset, comma-separated) or `none`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MeshFormats {
+    /// `mesh.obj` with its material `mesh.mtl` (the albedo and the normal map as textures).
+    pub obj: bool,
+    /// `mesh.ply`: binary, with vertex colours and UVs.
+    pub ply: bool,
+    /// `mesh.stl`: binary.
+    pub stl: bool,
+}
+
+impl MeshFormats {
+    /// Every mesh format.
+    pub const ALL: MeshFormats = MeshFormats {
+        obj: true,
+        ply: true,
+        stl: true,
+    };
+    /// No mesh file: the maps only.
+    pub const NONE: MeshFormats = MeshFormats {
+        obj: false,
+        ply: false,
+        stl: false,
+    };
+
+    /// Whether any mesh file is written.
+    pub fn any(self) -> bool {
+        self.obj || self.ply || self.stl
+    }
+
+    /// The names of the formats, as the text form lists them.
+    pub fn names(self) -> Vec<&'static str> {
+        [("obj", self.obj), ("ply", self.ply), ("stl", self.stl)]
+            .into_iter()
+            .filter_map(|(name, on)| on.then_some(name))
+            .collect()
+    }
+
+    /// Whether `file` (one of [`OUTPUT_FILES`]) is a mesh file this set leaves out.
+    fn leaves_out(self, file: &str) -> bool {
+        match file {
+            "mesh.obj" | "mesh.mtl" => !self.obj,
+            "mesh.ply" => !self.ply,
+            "mesh.stl" => !self.stl,
+            _ => false,
+        }
+    }
+}
+
+impl Default for MeshFormats {
+    fn default() -> MeshFormats {
+        MeshFormats::ALL
+    }
+}
+
+impl std::fmt::Display for MeshFormats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.names().as_slice() {
+            [] => f.write_str("none"),
+            names => f.write_str(&names.join(",")),
+        }
+    }
+}
+
+impl std::str::FromStr for MeshFormats {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        if s.trim() == "none" {
+            return Ok(MeshFormats::NONE);
+        }
+        let mut formats = MeshFormats::NONE;
+        for name in s.split(',').map(str::trim) {
+            let format = match name {
+                "obj" => &mut formats.obj,
+                "ply" => &mut formats.ply,
+                "stl" => &mut formats.stl,
+                _ => {
+                    return Err(format!(
+                        "`{s}`: expected `none` or mesh formats among obj, ply, stl separated by commas (e.g. `obj,stl`)"
+                    ))
+                }
+            };
+            *format = true;
+        }
+        Ok(formats)
+    }
+}
+
 /// How to write the outputs.
 #[derive(Debug, Clone, Default)]
 pub struct ExportOptions {
@@ -59,8 +159,24 @@ pub struct ExportOptions {
     pub normal_convention: NormalConvention,
     /// How the meshes are built.
     pub mesh: MeshOptions,
-    /// Replace outputs that exist already.
+    /// Which mesh files are written.
+    pub mesh_formats: MeshFormats,
+    /// Replace outputs that exist already (and remove this program's outputs of an earlier run
+    /// that this set does not write, so the folder holds one consistent set).
     pub replace: bool,
+}
+
+impl ExportOptions {
+    /// The files these options write, in the order of [`OUTPUT_FILES`]: every one but the
+    /// mesh files left out, and, without a reconstruction's `diagnostics`, its two maps.
+    pub fn files(&self, diagnostics: bool) -> Vec<&'static str> {
+        OUTPUT_FILES
+            .iter()
+            .copied()
+            .filter(|f| !self.mesh_formats.leaves_out(f))
+            .filter(|f| diagnostics || !DIAGNOSTIC_FILES.contains(f))
+            .collect()
+    }
 }
 
 /// The headline numbers of a written report (the full report is `json`).
@@ -76,46 +192,76 @@ pub struct Report {
     pub json: Value,
 }
 
-/// The files only a reconstruction's [`Diagnostics`] add.
-const DIAGNOSTIC_FILES: [&str; 2] = ["residual.tiff", "confidence.tiff"];
+/// Where [`reconstruct_into`]'s progress puts the end of the reconstruction (solve, plausibility,
+/// integration); the outputs fill the rest. Measured on the 640×480 sample with every output:
+/// ~80 ms of reconstruction before ~280 ms of files and ~130 ms of analysis.
+const RECONSTRUCTION_SHARE: f64 = 0.2;
+
+/// Where the writing's progress puts the end of the files (one step per file); the analysis
+/// and `report.json` fill the rest (the same measurement).
+const FILES_SHARE: f64 = 0.7;
 
 /// Writes all outputs of `reconstruction` into `dir`. `prior` holds the times of stages run
-/// before the reconstruction (e.g. decoding), reported with the others.
+/// before the reconstruction (e.g. decoding), reported with the others; `progress` hears the
+/// writing (see the module doc) and may cancel it.
 pub fn write_reconstruction(
     dir: &Path,
     reconstruction: &Reconstruction,
     prior: &Timings,
     options: &ExportOptions,
+    progress: &mut dyn Progress,
 ) -> Result<Report> {
     let mut timings = prior.clone();
     timings
         .stages
         .extend(reconstruction.timings.stages.iter().copied());
-    write(
-        dir,
+    let claim = claim(dir, options, true)?;
+    write_staged(
+        claim,
         &reconstruction.texture,
         Some(&reconstruction.diagnostics),
         timings,
         options,
+        progress,
     )
 }
 
 /// An output folder claimed for a reconstruction's outputs ([`claim_outputs`]): no other run
 /// writes into it until it is committed or dropped.
 #[derive(Debug)]
-pub struct OutputClaim(Staging);
-
-/// Claims `dir` for every output of a reconstruction before any work is done: fails at once if
-/// another run writes there, or (unless `export.replace`) if an output exists.
-pub fn claim_outputs(dir: &Path, export: &ExportOptions) -> Result<OutputClaim> {
-    Staging::new(dir, OUTPUT_FILES, export.replace).map(OutputClaim)
+pub struct OutputClaim {
+    staging: Staging,
+    /// The files it was claimed for, which are the files written.
+    files: Vec<&'static str>,
 }
 
-/// Reconstructs `capture` and writes every output into the claimed folder: what `microtexture
+/// Claims `dir` for the outputs of a reconstruction with `export` before any work is done:
+/// fails at once if another run writes there, or (unless `export.replace`) if an output exists.
+pub fn claim_outputs(dir: &Path, export: &ExportOptions) -> Result<OutputClaim> {
+    claim(dir, export, true)
+}
+
+/// Claims `dir` for the files `export` writes; with `replace`, this program's other outputs in
+/// it (an earlier run's meshes or diagnostics) go when the new set is committed.
+fn claim(dir: &Path, export: &ExportOptions, diagnostics: bool) -> Result<OutputClaim> {
+    let files = export.files(diagnostics);
+    let mut staging = Staging::new(dir, &files, export.replace)?;
+    if export.replace {
+        staging.retire(
+            OUTPUT_FILES
+                .iter()
+                .filter(|f| !files.contains(f))
+                .map(|f| f.to_string()),
+        );
+    }
+    Ok(OutputClaim { staging, files })
+}
+
+/// Reconstructs `capture` and writes its outputs into the claimed folder: what `microtexture
 /// reconstruct`, a scan's `--reconstruct` and the C ABI do. Outputs that would replace one of
 /// the capture's own files are refused. `prior` holds the times of earlier stages (e.g.
-/// decoding); `progress` hears the reconstruction's stages and then `"write"`, and may cancel
-/// before writing.
+/// decoding); `progress` hears the reconstruction's stages in `0..0.2` and the writing's (see
+/// the module doc) in `0.2..=1`, and may cancel either.
 pub fn reconstruct_into(
     claim: OutputClaim,
     capture: &Capture,
@@ -124,119 +270,232 @@ pub fn reconstruct_into(
     prior: &Timings,
     progress: &mut dyn Progress,
 ) -> Result<(Reconstruction, Report)> {
-    let OutputClaim(staging) = claim;
-    staging.refuse_inputs(
-        OUTPUT_FILES,
-        capture.input_files().iter().map(PathBuf::as_path),
+    // With `replace` the commit may also retire any other output of this program.
+    let touched = if export.replace {
+        OUTPUT_FILES
+    } else {
+        &claim.files[..]
+    };
+    claim
+        .staging
+        .refuse_inputs(touched, capture.input_files().iter().map(PathBuf::as_path))?;
+    let reconstruction = reconstruct(
+        capture,
+        options,
+        &mut Part::new(progress, 0.0, RECONSTRUCTION_SHARE),
     )?;
-    let reconstruction = reconstruct(capture, options, progress)?;
-    if !progress.report(1.0, "write") {
-        return Err(Error::Cancelled);
-    }
     let mut timings = prior.clone();
     timings
         .stages
         .extend(reconstruction.timings.stages.iter().copied());
     let report = write_staged(
-        staging,
+        claim,
         &reconstruction.texture,
         Some(&reconstruction.diagnostics),
         timings,
         export,
+        &mut Part::new(progress, RECONSTRUCTION_SHARE, 1.0),
     )?;
     Ok((reconstruction, report))
 }
 
-/// Writes the outputs of any texture into `dir`: every file of [`OUTPUT_FILES`] but the
-/// reconstruction's diagnostics. `timings` holds the stages that made it.
+/// Writes the outputs of any texture into `dir`: the files of [`ExportOptions::files`] but the
+/// reconstruction's diagnostics. `timings` holds the stages that made it; `progress` hears the
+/// writing (see the module doc).
 pub fn write_texture(
     dir: &Path,
     texture: &Texture,
     timings: &Timings,
     options: &ExportOptions,
+    progress: &mut dyn Progress,
 ) -> Result<Report> {
-    write(dir, texture, None, timings.clone(), options)
+    let claim = claim(dir, options, false)?;
+    write_staged(claim, texture, None, timings.clone(), options, progress)
 }
 
-fn write(
-    dir: &Path,
-    texture: &Texture,
-    diagnostics: Option<&Diagnostics>,
-    timings: Timings,
-    options: &ExportOptions,
-) -> Result<Report> {
-    let files: Vec<&str> = OUTPUT_FILES
-        .iter()
-        .copied()
-        .filter(|f| diagnostics.is_some() || !DIAGNOSTIC_FILES.contains(f))
-        .collect();
-    let staging = Staging::new(dir, &files, options.replace)?;
-    write_staged(staging, texture, diagnostics, timings, options)
+/// One output's writer, run on the thread pool.
+type Job<'a> = Box<dyn FnOnce() -> Result<()> + Send + 'a>;
+
+/// Runs `jobs` on the thread pool and hands each result to `finished` on the calling thread as
+/// it comes, with the number finished so far; an error of `finished` (a cancel) is returned once
+/// every job is over, since they borrow what they write. The calling thread runs queued jobs
+/// itself while it waits when it is one of the pool's, so a pool of one thread cannot deadlock.
+fn run_jobs<'a>(
+    jobs: impl Iterator<Item = Job<'a>>,
+    mut finished: impl FnMut(usize, Result<()>) -> Result<()>,
+) -> Result<()> {
+    let (sender, receiver) = mpsc::channel();
+    let mut outcome = Ok(());
+    rayon::in_place_scope(|scope| {
+        for job in jobs {
+            let sender = sender.clone();
+            scope.spawn(move |_| {
+                // The receiver outlives the scope.
+                let _ = sender.send(job());
+            });
+        }
+        drop(sender);
+        let mut done = 0;
+        // `None` once every sender is gone: a job panicked (the scope then re-raises it).
+        while let Some(result) = next_result(&receiver) {
+            done += 1;
+            let heard = finished(done, result);
+            if outcome.is_ok() {
+                outcome = heard;
+            }
+        }
+    });
+    outcome
 }
 
-/// Writes the outputs into a claimed `staging` and commits them.
+/// The next job's result; `None` when no job is left to send one.
+fn next_result(receiver: &Receiver<Result<()>>) -> Option<Result<()>> {
+    loop {
+        match receiver.try_recv() {
+            Ok(result) => return Some(result),
+            Err(TryRecvError::Disconnected) => return None,
+            Err(TryRecvError::Empty) => {}
+        }
+        match rayon::yield_now() {
+            Some(rayon::Yield::Executed) => {}
+            // Every job left is running on another thread of the pool.
+            Some(rayon::Yield::Idle) => match receiver.recv_timeout(Duration::from_millis(1)) {
+                Ok(result) => return Some(result),
+                Err(RecvTimeoutError::Disconnected) => return None,
+                Err(RecvTimeoutError::Timeout) => {}
+            },
+            // Not a thread of the pool: the pool runs the jobs.
+            None => return receiver.recv().ok(),
+        }
+    }
+}
+
+/// Writes the claimed files, reporting progress in `0..=1` (files to [`FILES_SHARE`], then the
+/// analysis and the report), and commits them.
 fn write_staged(
-    staging: Staging,
+    claim: OutputClaim,
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
     mut timings: Timings,
     options: &ExportOptions,
+    progress: &mut dyn Progress,
 ) -> Result<Report> {
-    let mesh_options = &options.mesh;
+    let OutputClaim { staging, files } = claim;
+    let mut stage = |fraction: f64, name: &str| {
+        if progress.report(fraction, name) {
+            Ok(())
+        } else {
+            Err(Error::Cancelled)
+        }
+    };
+    stage(0.0, "write")?;
     let start = Instant::now();
     let (height, normals, albedo) = (texture.height_field(), texture.normals(), texture.albedo());
-    let mesh = Mesh::from_height_field(height, Some(albedo), mesh_options)?;
+    let mesh = if options.mesh_formats.any() {
+        Some(Mesh::from_height_field(
+            height,
+            Some(albedo),
+            &options.mesh,
+        )?)
+    } else {
+        None
+    };
     let material = ObjMaterial {
         name: "scan".into(),
         albedo_texture: "albedo.png".into(),
         normal_texture: Some("normals.png".into()),
     };
-    type Job<'a> = Box<dyn FnOnce() -> Result<()> + Send + 'a>;
-    // Each job reports into its own slot; nothing blocks inside the scope, so this cannot
-    // deadlock however few threads the pool has.
-    let mut jobs: Vec<Job<'_>> = vec![
-        Box::new(|| maps::write_tiff_rgb_f32(&staging.path("normals.tiff"), normals)),
-        Box::new(|| {
-            maps::write_normal_png(
-                &staging.path("normals.png"),
-                normals,
-                options.normal_convention,
-            )
-        }),
-        Box::new(|| maps::write_albedo_png(&staging.path("albedo.png"), albedo)),
-        Box::new(|| maps::write_tiff_f32(&staging.path("height.tiff"), &height.heights_mm)),
+    let mut height_range = (0f32, 0f32);
+    let range = &mut height_range;
+    let staged = &staging;
+    let mut jobs: Vec<(&str, Job<'_>)> = vec![
+        (
+            "normals.tiff",
+            Box::new(|| maps::write_tiff_rgb_f32(&staged.path("normals.tiff"), normals)),
+        ),
+        (
+            "normals.png",
+            Box::new(|| {
+                maps::write_normal_png(
+                    &staged.path("normals.png"),
+                    normals,
+                    options.normal_convention,
+                )
+            }),
+        ),
+        (
+            "albedo.png",
+            Box::new(|| maps::write_albedo_png(&staged.path("albedo.png"), albedo)),
+        ),
+        (
+            "height.tiff",
+            Box::new(|| maps::write_tiff_f32(&staged.path("height.tiff"), &height.heights_mm)),
+        ),
+        (
+            "height.png",
+            Box::new(move || {
+                *range = maps::write_height_png(&staged.path("height.png"), &height.heights_mm)?;
+                Ok(())
+            }),
+        ),
+        (
+            "preview.png",
+            Box::new(|| {
+                preview::write_preview_png(&staged.path("preview.png"), height, albedo, normals)
+            }),
+        ),
     ];
-    if let Some(diagnostics) = diagnostics {
-        jobs.push(Box::new(|| {
-            maps::write_tiff_f32(&staging.path("residual.tiff"), &diagnostics.residual)
-        }));
-        jobs.push(Box::new(|| {
-            maps::write_tiff_f32(&staging.path("confidence.tiff"), &diagnostics.confidence)
-        }));
+    if let Some(d) = diagnostics {
+        jobs.push((
+            "residual.tiff",
+            Box::new(|| maps::write_tiff_f32(&staged.path("residual.tiff"), &d.residual)),
+        ));
+        jobs.push((
+            "confidence.tiff",
+            Box::new(|| maps::write_tiff_f32(&staged.path("confidence.tiff"), &d.confidence)),
+        ));
     }
-    jobs.extend([
-        Box::new(|| mesh.write_obj(&staging.path("mesh.obj"), Some(&material))) as Job<'_>,
-        Box::new(|| mesh.write_ply(&staging.path("mesh.ply"))),
-        Box::new(|| mesh.write_stl(&staging.path("mesh.stl"))),
-        Box::new(|| {
-            preview::write_preview_png(&staging.path("preview.png"), height, albedo, normals)
-        }),
-    ]);
-    let mut results: Vec<Option<Result<()>>> = jobs.iter().map(|_| None).collect();
-    let mut height_range = Ok((0f32, 0f32));
-    rayon::scope(|scope| {
-        for (job, slot) in jobs.into_iter().zip(results.iter_mut()) {
-            scope.spawn(move |_| *slot = Some(job()));
+    if let Some(mesh) = &mesh {
+        let material = &material;
+        jobs.push((
+            "mesh.obj",
+            Box::new(move || mesh.write_obj(&staged.path("mesh.obj"), Some(material))),
+        ));
+        jobs.push((
+            "mesh.ply",
+            Box::new(|| mesh.write_ply(&staged.path("mesh.ply"))),
+        ));
+        jobs.push((
+            "mesh.stl",
+            Box::new(|| mesh.write_stl(&staged.path("mesh.stl"))),
+        ));
+    }
+    jobs.retain(|(name, _)| files.contains(name));
+    let count = jobs.len();
+    let mut failure = None;
+    run_jobs(jobs.into_iter().map(|(_, job)| job), |done, result| {
+        if let Err(error) = result {
+            failure.get_or_insert(error);
         }
-        height_range = maps::write_height_png(&staging.path("height.png"), &height.heights_mm);
-    });
-    results.into_iter().flatten().collect::<Result<Vec<()>>>()?;
-    let height_range = height_range?;
+        stage(FILES_SHARE * done as f64 / count as f64, "write")
+    })?;
+    if let Some(error) = failure {
+        return Err(error);
+    }
     timings
         .stages
         .push(("write", start.elapsed().as_secs_f64() * 1e3));
+    stage(FILES_SHARE, "analysis")?;
     let analysis = timings.time("analysis", || analyze(texture, &AnalysisOptions::default()));
-    let mut report = report_json(texture, diagnostics, &mesh, height_range, &timings, options);
+    let mut report = report_json(
+        texture,
+        diagnostics,
+        mesh.as_ref(),
+        height_range,
+        &timings,
+        options,
+        &files,
+    );
     // The default analysis (plane form, no S/L filter); a texture too small for it is still
     // written, with the reason.
     report["analysis"] = match analysis {
@@ -248,6 +507,7 @@ fn write_staged(
         (serde_json::to_string_pretty(&report).expect("JSON value") + "\n").as_bytes(),
     )?;
     staging.commit()?;
+    let _ = progress.report(1.0, "done");
     Ok(Report {
         height_min_mm: height_range.0 as f64,
         height_max_mm: height_range.1 as f64,
@@ -259,10 +519,11 @@ fn write_staged(
 fn report_json(
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
-    mesh: &Mesh,
+    mesh: Option<&Mesh>,
     (min_mm, max_mm): (f32, f32),
     timings: &Timings,
     options: &ExportOptions,
+    files: &[&str],
 ) -> Value {
     let (width, height) = texture.size();
     let mut report = Map::new();
@@ -273,6 +534,7 @@ fn report_json(
     if diagnostics.is_some() {
         put("capture_format", json!(CAPTURE_FORMAT));
     }
+    put("outputs", json!(files));
     let source = texture.provenance().sources.first();
     put("source", json!(source.map(|p| p.display().to_string())));
     put("width", json!(width));
@@ -311,14 +573,16 @@ fn report_json(
         "normal_convention",
         json!(options.normal_convention.as_str()),
     );
+    // The meshes written (null when none was asked for).
     put(
         "mesh",
-        json!({
+        json!(mesh.map(|mesh| json!({
+            "formats": options.mesh_formats.names(),
             "step": options.mesh.step,
             "vertices": mesh.positions_mm.len(),
             "triangles": mesh.triangles.len(),
             "units": "mm",
-        }),
+        }))),
     );
     if let Some(d) = diagnostics {
         put("residual", residual_json(d));
@@ -432,4 +696,58 @@ fn peak_resident_memory_mib() -> Option<f64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib / 1024.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs three jobs with `run_jobs`, returning the counts `finished` heard, in order.
+    fn three_jobs() -> Vec<usize> {
+        let mut heard = Vec::new();
+        let jobs: Vec<Job<'_>> = (0..3).map(|_| Box::new(|| Ok(())) as Job<'_>).collect();
+        run_jobs(jobs.into_iter(), |done, result| {
+            heard.push(done);
+            result
+        })
+        .unwrap();
+        heard
+    }
+
+    #[test]
+    fn jobs_report_one_by_one_from_inside_and_outside_a_pool_of_one_thread() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        // Called from the pool's only thread, which must run the jobs itself.
+        assert_eq!(pool.install(three_jobs), [1, 2, 3]);
+        assert_eq!(three_jobs(), [1, 2, 3]);
+    }
+
+    #[test]
+    fn mesh_formats_read_and_print_as_the_command_line_writes_them() {
+        for text in ["obj,ply,stl", "none", "stl", "obj,stl"] {
+            let formats: MeshFormats = text.parse().unwrap();
+            assert_eq!(formats.to_string(), text);
+        }
+        assert_eq!(
+            "ply, obj".parse(),
+            Ok(MeshFormats {
+                stl: false,
+                ..MeshFormats::ALL
+            })
+        );
+        let error = "obj,fbx".parse::<MeshFormats>().unwrap_err();
+        assert!(
+            error.contains("`obj,fbx`") && error.contains("obj, ply, stl"),
+            "{error}"
+        );
+        assert!("".parse::<MeshFormats>().is_err());
+        let options = ExportOptions {
+            mesh_formats: MeshFormats::NONE,
+            ..ExportOptions::default()
+        };
+        assert_eq!(options.files(false).len(), OUTPUT_FILES.len() - 4 - 2);
+    }
 }

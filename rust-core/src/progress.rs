@@ -15,6 +15,28 @@ impl<F: FnMut(f64, &str) -> bool> Progress for F {
     }
 }
 
+/// A part of a longer operation: the fractions `0..=1` it reports become `start..=end` of the
+/// whole, passed on to the whole's [`Progress`] with the stage names unchanged.
+pub struct Part<'a> {
+    whole: &'a mut dyn Progress,
+    start: f64,
+    end: f64,
+}
+
+impl<'a> Part<'a> {
+    /// The part from `start` to `end` (fractions of the whole, `start <= end`) of `whole`.
+    pub fn new(whole: &'a mut dyn Progress, start: f64, end: f64) -> Part<'a> {
+        Part { whole, start, end }
+    }
+}
+
+impl Progress for Part<'_> {
+    fn report(&mut self, fraction: f64, stage: &str) -> bool {
+        self.whole
+            .report(self.start + fraction * (self.end - self.start), stage)
+    }
+}
+
 /// Ignores progress and never cancels.
 pub struct NoProgress;
 

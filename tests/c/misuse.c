@@ -31,6 +31,9 @@ static void last_error_rules(void) {
     EXPECT_TRUE(mt_last_error_length() == length);
     mt_mesh_options defaults = mt_mesh_options_default();
     EXPECT_TRUE(defaults.step == 1);
+    /* The command line's default: every mesh format. */
+    mt_export_options export_defaults = mt_export_options_default();
+    EXPECT_TRUE(export_defaults.mesh_obj == 1 && export_defaults.mesh_ply == 1 && export_defaults.mesh_stl == 1);
     /* A successful call clears it. */
     mt_reconstruct_options options = mt_reconstruct_options_default();
     (void)options;
@@ -194,6 +197,10 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     EXPECT(mt_write_outputs(reconstruction, folder, &export_options), MT_STATUS_INVALID_ARGUMENT,
            "`options.replace` is 255: expected 0 (no) or 1 (yes)");
     export_options.replace = 1;
+    export_options.mesh_ply = 2;
+    EXPECT(mt_write_outputs(reconstruction, folder, &export_options), MT_STATUS_INVALID_ARGUMENT,
+           "`options.mesh_ply` is 2: expected 0 (no) or 1 (yes)");
+    export_options.mesh_ply = 1;
     CHECK(mt_write_outputs(reconstruction, folder, &export_options));
     free(buffer);
     mt_reconstruction_free(reconstruction);

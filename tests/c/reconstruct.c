@@ -1,6 +1,7 @@
 /* Reconstructs a capture folder and the same images from memory through the C API, writes the
  * maps as raw floats for the harness to compare with the Rust API, meshes the result and prints
- * counts, extents and statistics.
+ * counts, extents and statistics; writes the outputs into OUT_DIR/outputs (every mesh, step 2)
+ * and OUT_DIR/maps_only (no mesh).
  *
  * usage: reconstruct CAPTURE_DIR PROFILE RAW_DIR OUT_DIR
  * PROFILE is a device profile describing CAPTURE_DIR's images; RAW_DIR holds desc.txt ("width height channels count radius_mm height_mm first_azimuth_deg
@@ -222,6 +223,13 @@ int main(int argc, char **argv) {
     snprintf(outputs, sizeof outputs, "%s/outputs", out_dir);
     mt_export_options export_options = mt_export_options_default();
     export_options.mesh.step = 2;
+    CHECK(mt_write_outputs(reconstruction, outputs, &export_options));
+    /* The maps only: no mesh is built or written. */
+    snprintf(outputs, sizeof outputs, "%s/maps_only", out_dir);
+    export_options = mt_export_options_default();
+    export_options.mesh_obj = 0;
+    export_options.mesh_ply = 0;
+    export_options.mesh_stl = 0;
     CHECK(mt_write_outputs(reconstruction, outputs, &export_options));
     mt_reconstruction_free(reconstruction);
     printf("done\n");
