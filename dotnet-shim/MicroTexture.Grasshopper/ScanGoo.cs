@@ -87,6 +87,7 @@ namespace MicroTexture.Grasshopper
             writer.SetInt32("mesh_step", request.Mesh.Step);
             writer.SetDouble("relief_exaggeration", request.Mesh.ReliefExaggeration);
             writer.SetDouble("base_thickness_mm", request.Mesh.BaseThicknessMm);
+            writer.SetString("meshes", request.Meshes.ToString());
             writer.SetBoolean("replace", request.Replace);
             return true;
         }
@@ -117,6 +118,8 @@ namespace MicroTexture.Grasshopper
                     ReliefExaggeration = reader.GetDouble("relief_exaggeration"),
                     BaseThicknessMm = reader.GetDouble("base_thickness_mm"),
                 },
+                // Saved before mesh files were optional: none, as Reconstruct now defaults to.
+                Meshes = reader.ItemExists("meshes") ? MeshFormats.Parse(reader.GetString("meshes")) : MeshFormats.None,
                 Replace = reader.GetBoolean("replace"),
             };
             Value = new Scan(request, null);

@@ -44,6 +44,19 @@ namespace MicroTexture.Grasshopper
             throw new ArgumentException(input + ": unknown `" + text + "`; expected " + string.Join(", ", names));
         }
 
+        /// <summary>The value read by parse, its ArgumentException prefixed with the input's name.</summary>
+        internal static T Named<T>(string input, Func<T> parse)
+        {
+            try
+            {
+                return parse();
+            }
+            catch (ArgumentException error)
+            {
+                throw new ArgumentException(input + ": " + error.Message);
+            }
+        }
+
         /// <summary>FrankotChellappa → frankot-chellappa.</summary>
         internal static string Hyphenated<T>(T value) where T : struct => Hyphenated(value.ToString());
 

@@ -32,6 +32,7 @@ namespace MicroTexture.Native.Tests
                     Assert.IsFalse(first.ReusedOutputs);
                     folder = first.OutputFolder;
                     Assert.IsTrue(File.Exists(first.MapPath("height.png")));
+                    Assert.IsFalse(File.Exists(first.MapPath("mesh.obj")), "mesh files are written only when asked for");
                 }
                 Dictionary<string, string> written = Snapshot(root);
 

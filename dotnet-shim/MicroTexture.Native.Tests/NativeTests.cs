@@ -213,6 +213,47 @@ namespace MicroTexture.Native.Tests
         }
 
         [Test]
+        public void OnlyTheMeshFilesAskedForAreWritten()
+        {
+            string folder = TestData.ScratchPath();
+            try
+            {
+                using (var capture = Capture.Open(Sample))
+                using (var reconstruction = capture.Reconstruct())
+                {
+                    var coarse = new MeshOptions { Step = 8 };
+                    reconstruction.WriteOutputs(folder, mesh: coarse, meshes: MeshFormats.None);
+                    string[] files = Directory.GetFiles(folder).Select(Path.GetFileName).ToArray();
+                    Assert.IsFalse(files.Any(f => f.StartsWith("mesh.")), string.Join(" ", files));
+                    CollectionAssert.IsSubsetOf(new[] { "height.tiff", "height.png", "normals.png", "albedo.png", "report.json" }, files);
+                    string report = File.ReadAllText(Path.Combine(folder, "report.json"));
+                    StringAssert.Contains("\"mesh\": null", report);
+                    foreach (string file in files)
+                    {
+                        StringAssert.Contains("\"" + file + "\"", report, "report.json lists " + file);
+                    }
+
+                    // STL only replaces the set: the new mesh, no other.
+                    reconstruction.WriteOutputs(folder, mesh: coarse, replace: true, meshes: MeshFormats.Parse("stl"));
+                    files = Directory.GetFiles(folder).Select(Path.GetFileName).ToArray();
+                    CollectionAssert.AreEqual(new[] { "mesh.stl" }, files.Where(f => f.StartsWith("mesh.")).ToArray());
+                }
+                Assert.AreEqual("obj,stl", MeshFormats.Parse("stl, obj").ToString());
+                Assert.AreEqual("none", MeshFormats.Parse("none").ToString());
+                Assert.AreEqual("obj,ply,stl", MeshFormats.All.ToString());
+                var error = Assert.Throws<ArgumentException>(() => MeshFormats.Parse("obj,fbx"));
+                StringAssert.StartsWith("`obj,fbx`: expected none or mesh formats among obj, ply, stl", error.Message);
+            }
+            finally
+            {
+                if (Directory.Exists(folder))
+                {
+                    Directory.Delete(folder, true);
+                }
+            }
+        }
+
+        [Test]
         public void DisposingFreesTheNativeMemory()
         {
             // Each round holds ~20 MB of native memory (images, maps, mesh): without the frees

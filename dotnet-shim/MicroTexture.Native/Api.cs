@@ -2,6 +2,7 @@
 // into managed arrays. Units are in the names (mm); the frame is the library's (x right,
 // y up, z toward the camera).
 using System;
+using System.Linq;
 using System.Runtime.ExceptionServices;
 using System.Runtime.InteropServices;
 using System.Threading;
@@ -82,6 +83,51 @@ namespace MicroTexture.Native
             native.ReliefExaggeration = ReliefExaggeration;
             native.BaseThicknessMm = BaseThicknessMm;
             return native;
+        }
+    }
+
+    /// <summary>Which mesh files WriteOutputs writes beside the maps: mesh.obj (with its material
+    /// mesh.mtl), mesh.ply, mesh.stl. Written as on the command line (--meshes): "none", or the
+    /// formats separated by commas ("obj,ply,stl").</summary>
+    public sealed class MeshFormats
+    {
+        public bool Obj { get; set; }
+        public bool Ply { get; set; }
+        public bool Stl { get; set; }
+
+        /// <summary>No mesh file: the maps, the preview and report.json only.</summary>
+        public static MeshFormats None => new MeshFormats();
+        /// <summary>Every mesh file (what the command line writes by default).</summary>
+        public static MeshFormats All => new MeshFormats { Obj = true, Ply = true, Stl = true };
+
+        /// <summary>"none", or obj, ply and stl in any subset, separated by commas; anything else is
+        /// an ArgumentException naming the text.</summary>
+        public static MeshFormats Parse(string text)
+        {
+            var formats = new MeshFormats();
+            if ((text ?? "").Trim() == "none")
+            {
+                return formats;
+            }
+            foreach (string name in (text ?? "").Split(','))
+            {
+                switch (name.Trim())
+                {
+                    case "obj": formats.Obj = true; break;
+                    case "ply": formats.Ply = true; break;
+                    case "stl": formats.Stl = true; break;
+                    default:
+                        throw new ArgumentException("`" + text + "`: expected none or mesh formats among obj, ply, stl separated by commas (e.g. obj,stl)");
+                }
+            }
+            return formats;
+        }
+
+        public override string ToString()
+        {
+            string names = string.Join(",", new[] { Obj ? "obj" : null, Ply ? "ply" : null, Stl ? "stl" : null }
+                .Where(name => name != null));
+            return names.Length == 0 ? "none" : names;
         }
     }
 
@@ -272,15 +318,23 @@ namespace MicroTexture.Native
             }
         }
 
-        /// <summary>Writes every output (height.tiff, height.png, normals.png, albedo.png, meshes,
-        /// report.json, …) into folder, all or nothing.</summary>
+        /// <summary>Writes the outputs (height.tiff, height.png, normals.png, albedo.png, the meshes of
+        /// meshes — null: every one, as the command line — report.json, …) into folder, all or
+        /// nothing. With replace, this library's outputs of an earlier run that this set does not
+        /// write (meshes left out now) are removed with the old set.</summary>
         public void WriteOutputs(string folder, NormalConvention normalConvention = NormalConvention.OpenGl,
-            MeshOptions mesh = null, bool replace = false)
+            MeshOptions mesh = null, bool replace = false, MeshFormats meshes = null)
         {
             var native = UnsafeNativeMethods.mt_export_options_default();
             native.NormalConvention = (uint)normalConvention;
             native.Mesh = (mesh ?? new MeshOptions()).ToNative();
             native.Replace = UnsafeNativeMethods.Flag(replace);
+            if (meshes != null)
+            {
+                native.MeshObj = UnsafeNativeMethods.Flag(meshes.Obj);
+                native.MeshPly = UnsafeNativeMethods.Flag(meshes.Ply);
+                native.MeshStl = UnsafeNativeMethods.Flag(meshes.Stl);
+            }
             MicroTextureException.Check(UnsafeNativeMethods.mt_write_outputs(Handle,
                 Utf8.NulTerminated(folder, nameof(folder)), ref native));
         }

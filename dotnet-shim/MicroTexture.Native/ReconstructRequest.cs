@@ -30,8 +30,11 @@ namespace MicroTexture.Native
         public string Profile { get; set; }
         public ReconstructOptions Options { get; set; } = new ReconstructOptions();
         public NormalConvention NormalConvention { get; set; } = NormalConvention.OpenGl;
-        /// <summary>The meshes written with the maps (mesh.obj, mesh.ply, mesh.stl).</summary>
+        /// <summary>How the meshes written with the maps are built.</summary>
         public MeshOptions Mesh { get; set; } = new MeshOptions();
+        /// <summary>The mesh files written with the maps: none unless asked for (Rhino meshes are
+        /// built in memory from the reconstruction; these are files for other programs).</summary>
+        public MeshFormats Meshes { get; set; } = MeshFormats.None;
         /// <summary>null: a folder of CacheRoot named by the key.</summary>
         public string OutputFolder { get; set; }
         /// <summary>Replace outputs in OutputFolder that other inputs made (the cache's own
@@ -52,7 +55,8 @@ namespace MicroTexture.Native
                 .Append(" remove-plane=").Append(Options.RemovePlane).Append('\n');
             text.Append(NormalConvention).Append(" mesh step=").Append(Mesh.Step)
                 .Append(" relief=").Append(Mesh.ReliefExaggeration.ToString("R", CultureInfo.InvariantCulture))
-                .Append(" base-mm=").Append(Mesh.BaseThicknessMm.ToString("R", CultureInfo.InvariantCulture)).Append('\n');
+                .Append(" base-mm=").Append(Mesh.BaseThicknessMm.ToString("R", CultureInfo.InvariantCulture))
+                .Append(" meshes=").Append(Meshes).Append('\n');
             if (Profile != null)
             {
                 AppendStamp(text, "profile", new FileInfo(Profile));
@@ -102,7 +106,7 @@ namespace MicroTexture.Native
                     bool reused = File.Exists(keyFile) && File.ReadAllText(keyFile) == key;
                     if (!reused)
                     {
-                        reconstruction.WriteOutputs(folder, NormalConvention, Mesh, Replace || OutputFolder == null);
+                        reconstruction.WriteOutputs(folder, NormalConvention, Mesh, Replace || OutputFolder == null, Meshes);
                         File.WriteAllText(keyFile, key);
                     }
                     return new CachedReconstruction(reconstruction, folder, reused);

@@ -73,6 +73,9 @@ namespace MicroTexture.Native
         public uint NormalConvention;
         public NativeMeshOptions Mesh;
         public byte Replace;
+        public byte MeshObj;
+        public byte MeshPly;
+        public byte MeshStl;
     }
 
     [StructLayout(LayoutKind.Sequential)]

@@ -17,7 +17,7 @@ namespace MicroTexture.Grasshopper.Components
 
         public override Guid ComponentGuid => new Guid("B1F4E1A2-6C0D-4F7B-8E0A-5D9C3A7E2F10");
         protected override System.Drawing.Bitmap Icon => Tab.Icon("Reconstruct");
-        protected override int CancelInput => 10;
+        protected override int CancelInput => 11;
 
         protected override void RegisterInputParams(GH_InputParamManager pManager)
         {
@@ -32,6 +32,7 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddTextParameter("Encoding", "E", "from-capture, srgb or linear: how the images relate to radiance", GH_ParamAccess.item, Tab.Hyphenated(CaptureEncoding.FromCapture));
             pManager.AddTextParameter("Normal map", "N", "open-gl (green up: Rhino, Blender) or direct-x (green down: Unreal, 3ds Max)", GH_ParamAccess.item, Tab.Hyphenated(NormalConvention.OpenGl));
             pManager.AddIntegerParameter("Mesh step", "St", "The written meshes use every Step-th pixel row and column", GH_ParamAccess.item, 1);
+            pManager.AddTextParameter("Meshes", "M", "Mesh files to write beside the maps: none, or obj, ply, stl separated by commas (Height Mesh makes Rhino meshes without them)", GH_ParamAccess.item, "none");
             pManager.AddBooleanParameter("Replace", "R", "Replace outputs in Output that other inputs made", GH_ParamAccess.item, false);
             pManager.AddBooleanParameter("Cancel", "X", "Cancels the running reconstructions while true: connect a button", GH_ParamAccess.item, false);
         }
@@ -48,7 +49,7 @@ namespace MicroTexture.Grasshopper.Components
         protected override ReconstructRequest Read(IGH_DataAccess DA)
         {
             string capture = null, profile = null, output = null, solver = null, integration = null, encoding = null,
-                normals = null;
+                normals = null, meshes = null;
             bool removePlane = false, replace = false;
             int meshStep = 1;
             if (!DA.GetData(0, ref capture))
@@ -63,7 +64,12 @@ namespace MicroTexture.Grasshopper.Components
             DA.GetData(6, ref encoding);
             DA.GetData(7, ref normals);
             DA.GetData(8, ref meshStep);
-            DA.GetData(9, ref replace);
+            DA.GetData(9, ref meshes);
+            DA.GetData(10, ref replace);
+            if (meshStep < 1)
+            {
+                throw new ArgumentException("Mesh step: " + meshStep + "; expected 1 or more");
+            }
             return new ReconstructRequest
             {
                 CaptureFolder = capture,
@@ -78,6 +84,7 @@ namespace MicroTexture.Grasshopper.Components
                 },
                 NormalConvention = Tab.Option<NormalConvention>(normals, "Normal map"),
                 Mesh = new MeshOptions { Step = meshStep },
+                Meshes = Tab.Named("Meshes", () => MeshFormats.Parse(meshes)),
                 Replace = replace,
             };
         }
