@@ -40,6 +40,9 @@
 #define MT_VERSION_PATCH 0
 
 
+// The flat field's total polynomial degree of `microtexture calibrate flat` (0–8 are accepted).
+#define MT_FLAT_FIELD_DEFAULT_DEGREE 5
+
 // Bins of the histogram in `mt_texture_statistics`.
 #define MT_HISTOGRAM_BINS 256
 
@@ -300,6 +303,19 @@ typedef struct mt_mesh mt_mesh;
 // Immutable; free with `mt_reconstruction_free`.
 typedef struct mt_reconstruction mt_reconstruction;
 
+// What a device profile states beyond its lights (`pixel_size_mm`, `encoding` and `dark` of
+// `profile.json`); start from `mt_device_description_default()`.
+typedef struct {
+  // Object-space size of one pixel, mm (> 0, at most 1000). The default, 0, must be set.
+  double pixel_size_mm;
+  // How the device's images relate to radiance: `MT_ENCODING_SRGB` (the default) or
+  // `MT_ENCODING_LINEAR`.
+  uint32_t encoding;
+  // File name of the dark frame (all LEDs off) in the device's captures (NUL-terminated
+  // UTF-8), or NULL (the default) for a device without one.
+  const char *dark;
+} mt_device_description;
+
 // One image in caller memory: `height` rows of `width` pixels of `channels` interleaved
 // samples, top row first, each row starting `stride_bytes` after the previous one. Copied by
 // `mt_capture_from_memory`; the caller keeps ownership.
@@ -517,6 +533,58 @@ typedef struct {
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+// The defaults of the command line: sRGB images, no dark frame, and no pixel size (0: set it).
+mt_device_description mt_device_description_default(void);
+
+// Calibrates distant lights from the chrome-ball images of `sphere_folder`, as `microtexture
+// calibrate lights`: the images its `capture.json` names, or else every PNG, TIFF or JPEG in it
+// but masks and dark frames, in natural file-name order. Writes the calibration
+// (`microtexture-calibration/1`: the `lights` array for `capture.json`, the ball's circle, each
+// highlight and its confidence) to `out_calibration`, or with NULL to `calibration.json` in
+// `sphere_folder`; and, unless `out_profile` is NULL, a device profile of those lights that
+// `device` describes (`device` may be NULL only without a profile). `mask` (NULL: the ball is
+// found in the images) is a 0/255 silhouette of the ball. All paths are NUL-terminated UTF-8.
+// Existing outputs are replaced only when `replace` is 1. Only the named files are written,
+// each atomically, and only after every check and the calibration succeeded: a failure leaves
+// them as they were.
+mt_status mt_calibrate_lights(const char *sphere_folder,
+                              const char *mask,
+                              const char *out_calibration,
+                              const char *out_profile,
+                              const mt_device_description *device,
+                              uint8_t replace);
+
+// Calibrates the near-field LED positions, as `microtexture calibrate ring`, from
+// `sphere_folder_count` (2 or more) chrome-ball folders `sphere_folders` — the ball of diameter
+// `ball_diameter_mm` resting on the sample plane at a different place in each, the same image
+// names (one per LED) in every folder. Writes the device profile `out_profile` (`point_lights`,
+// described by `device`) and the details (per LED its rays' distance and spread, per ball its
+// centre) to `out_calibration`, or with NULL to `calibration.json` beside the profile. Paths
+// are NUL-terminated UTF-8; `replace`, and what is written when, as in `mt_calibrate_lights`.
+mt_status mt_calibrate_ring(const char *const *sphere_folders,
+                            size_t sphere_folder_count,
+                            double ball_diameter_mm,
+                            const char *out_profile,
+                            const mt_device_description *device,
+                            const char *out_calibration,
+                            uint8_t replace);
+
+// Fits the flat field, as `microtexture calibrate flat`: per-LED gain polynomials of total
+// degree `degree` (0–8; `MT_FLAT_FIELD_DEFAULT_DEGREE` is the command line's) to the images of
+// a white card in `white_folder`, named as in the device profile `profile` and taken with its
+// device (with its dark frame, if it names one). Clipped images and targets that are not a
+// uniform white card are refused (`MT_STATUS_IMAGE`, `MT_STATUS_PARAMETER`). The profile with
+// its flat field is written to `out_profile` (an existing file is replaced only when `replace`
+// is 1), or — only with `in_place` 1 and `out_profile` NULL — over `profile` itself; exactly one
+// of the two must be given. Paths are NUL-terminated UTF-8; a failure leaves every file as it
+// was.
+mt_status mt_calibrate_flat(const char *white_folder,
+                            const char *profile,
+                            uint32_t degree,
+                            const char *out_profile,
+                            uint8_t in_place,
+                            uint8_t replace);
 
 // Opens a capture folder: reads `capture.json` (format `microtexture-capture/1`) and decodes
 // its images. `folder` is a NUL-terminated UTF-8 path. On success `*out_capture` receives a new

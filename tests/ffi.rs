@@ -606,3 +606,246 @@ fn c_scans_with_the_shipped_profiles_reconstruct_within_half_a_degree() {
         assert!(error <= 0.5, "{profile}: {error:.3}°");
     }
 }
+
+/// Renders the chrome-ball and white-card captures of one device as built (the README's
+/// calibration steps on a rendered device, at 320×240 and 0.03 mm/px to stay quick under
+/// memcheck, with 6 mm balls): an 8-LED ring with LEDs up to ~0.5 mm off where drawn, ±20 % gains, a cos^1.5
+/// lobe, 25 % vignetting. Returns the four ball folders, the white card and a ball under
+/// distant lights.
+fn calibration_captures(dir: &Path) -> (Vec<PathBuf>, PathBuf, PathBuf) {
+    use microtexture_core::sim::{self, CaptureSpec, ChromeBall, LedResponse, RenderOptions};
+    let ring = Ring {
+        count: 8,
+        radius_mm: 10.25,
+        height_mm: 20.0,
+        first_azimuth_deg: 0.0,
+    };
+    let device = CaptureSpec {
+        width: 320,
+        height: 240,
+        pixel_size_mm: 0.03,
+        lights: sim::jittered_ring(&ring, 0.3, 7),
+        render: RenderOptions {
+            noise_sigma: 0.002,
+            seed: 7,
+            led_response: LedResponse {
+                gain_spread: 0.2,
+                lobe_exponent: 1.5,
+                vignetting: 0.25,
+                seed: 7,
+            },
+            ..RenderOptions::default()
+        },
+        ..CaptureSpec::default()
+    };
+    let ball_at = |centre_mm: [f64; 2], diameter_mm: f64| {
+        Some(ChromeBall {
+            centre_mm,
+            diameter_mm,
+        })
+    };
+    // 6 mm balls: at 0.03 mm/px the LEDs' highlights in a 3 mm ball would be a pixel across.
+    let balls: Vec<PathBuf> = [[-1.7, 0.5], [1.7, -0.5], [1.7, 0.5], [-1.7, -0.5]]
+        .iter()
+        .enumerate()
+        .map(|(k, &place)| {
+            let folder = dir.join(format!("ball_{k}"));
+            let spec = CaptureSpec {
+                chrome_ball: ball_at(place, 6.0),
+                ..device.clone()
+            };
+            sim::write_capture(&spec, &folder, false).unwrap();
+            folder
+        })
+        .collect();
+    let white = dir.join("white");
+    let mut spec = CaptureSpec {
+        surface: sim::Surface::WhiteCard,
+        dark_frame: true,
+        ..device.clone()
+    };
+    spec.render.ambient = 0.02;
+    sim::write_capture(&spec, &white, false).unwrap();
+    let distant = dir.join("distant");
+    let spec = CaptureSpec {
+        lights: microtexture_core::lights::LightModel::Distant {
+            directions: sim::ring_like_distant_directions(8, 60.0),
+        },
+        chrome_ball: ball_at([0.0, 0.0], 6.0),
+        encoding: Encoding::Linear,
+        ..device
+    };
+    sim::write_capture(&spec, &distant, false).unwrap();
+    (balls, white, distant)
+}
+
+fn json_file(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn c_calibrations_write_what_the_rust_api_writes_and_find_the_rendered_device() {
+    use microtexture_core::calibrate::{
+        calibrate_flat_into, calibrate_lights_into, calibrate_ring_into, DeviceDescription,
+        ProfileDestination, ProfileOutput,
+    };
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("calibrate", scratch.path());
+    let inputs = scratch.path().join("inputs");
+    let (balls, white, distant) = calibration_captures(&inputs);
+    let c = scratch.path().join("c");
+    for folder in ["lights", "ring"] {
+        std::fs::create_dir_all(c.join(folder)).unwrap();
+    }
+    let mut args: Vec<&Path> = vec![&c, &distant];
+    args.extend(balls.iter().map(PathBuf::as_path));
+    args.push(&white);
+    let output = run(&exe, &args);
+    let summary = fields(&output, "calibrate:");
+    assert_eq!(summary[2], "0", "{output}");
+
+    // The same calibrations through the Rust API (what `microtexture calibrate` runs).
+    let rust = scratch.path().join("rust");
+    for folder in ["lights", "ring"] {
+        std::fs::create_dir_all(rust.join(folder)).unwrap();
+    }
+    let linear = DeviceDescription {
+        pixel_size_mm: 0.03,
+        encoding: Encoding::Linear,
+        dark: None,
+    };
+    calibrate_lights_into(
+        &distant,
+        None,
+        Some(&rust.join("lights/calibration.json")),
+        Some(ProfileOutput {
+            path: &rust.join("lights/profile.json"),
+            device: &linear,
+        }),
+        false,
+    )
+    .unwrap();
+    let ring_device = DeviceDescription {
+        pixel_size_mm: 0.03,
+        encoding: Encoding::Srgb,
+        dark: Some("dark.png".into()),
+    };
+    let ball_dirs: Vec<&Path> = balls.iter().map(PathBuf::as_path).collect();
+    calibrate_ring_into(
+        &ball_dirs,
+        6.0,
+        ProfileOutput {
+            path: &rust.join("ring/profile.json"),
+            device: &ring_device,
+        },
+        None,
+        false,
+    )
+    .unwrap();
+    calibrate_flat_into(
+        &white,
+        &rust.join("ring/profile.json"),
+        microtexture_core::calibrate::flat_field::DEFAULT_DEGREE,
+        ProfileDestination::File(&rust.join("flat.json")),
+        false,
+    )
+    .unwrap();
+    for file in [
+        "lights/calibration.json",
+        "lights/profile.json",
+        "ring/profile.json",
+        "ring/calibration.json",
+        "flat.json",
+    ] {
+        assert!(
+            std::fs::read(c.join(file)).unwrap() == std::fs::read(rust.join(file)).unwrap(),
+            "{file} written through the C API differs from the Rust API's"
+        );
+    }
+    // In place: the same profile as into a new file.
+    assert_eq!(
+        std::fs::read(c.join("inplace.json")).unwrap(),
+        std::fs::read(c.join("flat.json")).unwrap()
+    );
+    // The default calibration.json went into the ball's folder and nothing else anywhere.
+    assert!(distant.join("calibration.json").is_file());
+    assert_eq!(
+        std::fs::read(distant.join("calibration.json")).unwrap(),
+        std::fs::read(c.join("lights/calibration.json")).unwrap()
+    );
+    let mut written: Vec<String> = walk(&c)
+        .into_iter()
+        .map(|p| p.strip_prefix(&c).unwrap().display().to_string())
+        .collect();
+    written.sort();
+    assert_eq!(
+        written,
+        [
+            "flat.json",
+            "inplace.json",
+            "lights/calibration.json",
+            "lights/profile.json",
+            "ring/calibration.json",
+            "ring/profile.json"
+        ]
+    );
+    let inputs_now = walk(&inputs);
+    assert!(
+        inputs_now
+            .iter()
+            .all(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.')),
+        "temporary files left: {inputs_now:?}"
+    );
+
+    // Against the rendered device: the LED positions and the distant directions.
+    let truth = json_file(&balls[0].join("capture.json"));
+    let calibrated = json_file(&c.join("ring/profile.json"));
+    let vector = |v: &serde_json::Value, key: &str| -> [f64; 3] {
+        let a = v[key].as_array().unwrap();
+        [0, 1, 2].map(|i| a[i].as_f64().unwrap())
+    };
+    let worst_mm = truth["point_lights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(calibrated["point_lights"].as_array().unwrap())
+        .map(|(t, c)| {
+            let (t, c) = (vector(t, "position_mm"), vector(c, "position_mm"));
+            (0..3).map(|i| (t[i] - c[i]).powi(2)).sum::<f64>().sqrt()
+        })
+        .fold(0.0, f64::max);
+    let truth = json_file(&distant.join("capture.json"));
+    let calibrated = json_file(&c.join("lights/calibration.json"));
+    let worst_deg = truth["lights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(calibrated["lights"].as_array().unwrap())
+        .map(|(t, c)| {
+            let (t, c) = (vector(t, "direction"), vector(c, "direction"));
+            let dot: f64 = (0..3).map(|i| t[i] * c[i]).sum();
+            dot.clamp(-1.0, 1.0).acos().to_degrees()
+        })
+        .fold(0.0, f64::max);
+    eprintln!("C calibrations: LED positions worst {worst_mm:.3} mm off, distant lights worst {worst_deg:.3}°");
+    assert!(worst_mm <= 0.3, "{worst_mm:.3} mm");
+    assert!(worst_deg <= 0.5, "{worst_deg:.3}°");
+    let flat = json_file(&c.join("flat.json"));
+    assert_eq!(flat["flat_field"]["degree"], 5);
+    assert_eq!(flat["dark"], "dark.png");
+}
+
+/// Every file under `dir`, recursively.
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            files.extend(walk(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
+}

@@ -5,10 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
-use microtexture::calibrate::{self, DeviceDescription};
+use microtexture::calibrate::flat_field::DEFAULT_DEGREE;
+use microtexture::calibrate::{self, DeviceDescription, ProfileDestination, ProfileOutput};
 use microtexture::heightfield::check_pixel_size_mm;
-use microtexture::staging::{refuse_existing, write_json};
-use microtexture::{Encoding, Manifest};
+use microtexture::Encoding;
 
 use crate::ui::{printable, CliResult};
 
@@ -88,7 +88,7 @@ pub struct FlatArgs {
     #[arg(long)]
     profile: PathBuf,
     /// Total degree of the per-LED polynomial gain (0–8).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = DEFAULT_DEGREE)]
     degree: usize,
     /// Where to write the profile with its flat field.
     #[arg(
@@ -133,19 +133,26 @@ fn device_of(device: &ProfileArgs) -> Result<DeviceDescription, Box<dyn std::err
 }
 
 fn run_lights(args: LightsArgs) -> CliResult {
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| args.sphere_dir.join("calibration.json"));
-    refuse_existing(&out, args.device.force)?;
-    if let Some(profile) = &args.profile {
-        refuse_existing(profile, args.device.force)?;
-        pixel_size_mm(&args.device)?; // before the work, not after it
-    }
-    let (images, calibration) =
-        calibrate::calibrate_lights_in_folder(&args.sphere_dir, args.mask.as_deref())?;
-    write_json(&out, &calibration.to_json(&images))?;
-    for ((image, direction), confidence) in images
+    let device = match &args.profile {
+        // The pixel size is checked before the work, not after it.
+        Some(_) => Some(device_of(&args.device)?),
+        None => None,
+    };
+    let profile = args
+        .profile
+        .as_deref()
+        .zip(device.as_ref())
+        .map(|(path, device)| ProfileOutput { path, device });
+    let written = calibrate::calibrate_lights_into(
+        &args.sphere_dir,
+        args.mask.as_deref(),
+        args.out.as_deref(),
+        profile,
+        args.device.force,
+    )?;
+    let calibration = &written.calibration;
+    for ((image, direction), confidence) in written
+        .images
         .iter()
         .zip(&calibration.directions)
         .zip(&calibration.confidence)
@@ -161,81 +168,75 @@ fn run_lights(args: LightsArgs) -> CliResult {
         circle.centre_px[0],
         circle.centre_px[1],
         circle.radius_px,
-        out.display()
+        written.calibration_file.display()
     );
     if let Some(path) = &args.profile {
-        let profile = device_of(&args.device)?.profile(path, calibration.light_model(), images)?;
-        write_profile(path, &profile)?;
         eprintln!("wrote the device profile {}", path.display());
     }
     Ok(())
 }
 
 fn run_ring(args: RingArgs) -> CliResult {
-    let out = args.out.clone().unwrap_or_else(|| {
-        args.profile
-            .parent()
-            .unwrap_or(Path::new("."))
-            .join("calibration.json")
-    });
-    refuse_existing(&args.profile, args.device.force)?;
-    refuse_existing(&out, args.device.force)?;
-    let pixel_size_mm = pixel_size_mm(&args.device)?;
+    let device = device_of(&args.device)?;
     let dirs: Vec<&Path> = args.sphere_dirs.iter().map(PathBuf::as_path).collect();
-    let (images, balls, ring) =
-        calibrate::calibrate_ring_in_folders(&dirs, pixel_size_mm, args.ball_diameter_mm)?;
-    for (k, image) in images.iter().enumerate() {
+    let written = calibrate::calibrate_ring_into(
+        &dirs,
+        args.ball_diameter_mm,
+        ProfileOutput {
+            path: &args.profile,
+            device: &device,
+        },
+        args.out.as_deref(),
+        args.device.force,
+    )?;
+    let ring = &written.ring;
+    for (k, image) in written.images.iter().enumerate() {
         let [x, y, z] = ring.positions_mm[k];
         eprintln!(
             "{image}: LED at ({x:.3}, {y:.3}, {z:.3}) mm; rays {:.3} mm RMS from it, {:.1}° apart",
             ring.ray_rms_mm[k], ring.ray_spread_deg[k]
         );
     }
-    let profile =
-        device_of(&args.device)?.profile(&args.profile, ring.light_model(), images.clone())?;
-    write_json(&out, &ring.to_json(&images, &balls))?;
-    write_profile(&args.profile, &profile)?;
     eprintln!(
         "wrote {} and the device profile {}",
-        out.display(),
+        written.calibration_file.display(),
         args.profile.display()
     );
     Ok(())
 }
 
 fn run_flat(args: FlatArgs) -> CliResult {
-    let out = args.out.clone().unwrap_or_else(|| args.profile.clone());
-    if !args.in_place {
-        refuse_existing(&out, args.force)?;
+    let destination = match &args.out {
+        Some(out) => ProfileDestination::File(out),
+        None => ProfileDestination::InPlace,
+    };
+    let written = calibrate::calibrate_flat_into(
+        &args.white_dir,
+        &args.profile,
+        args.degree,
+        destination,
+        args.force,
+    )?;
+    for warning in &written.warnings {
+        eprintln!("warning: {}", printable(warning));
     }
-    let (profile, warnings) = Manifest::read_profile(&args.profile)?;
-    for warning in warnings {
-        eprintln!("warning: {}", printable(&warning));
-    }
-    let (profile, residual_percent) =
-        calibrate::profile_with_flat_field(&profile, &args.white_dir, args.degree)?;
-    let field = profile.flat_field.as_ref().expect("fitted");
-    for ((image, coefficients), residual) in profile
+    let field = written.profile.flat_field.as_ref().expect("fitted");
+    for ((image, coefficients), residual) in written
+        .profile
         .images
         .iter()
         .zip(&field.coefficients)
-        .zip(&residual_percent)
+        .zip(&written.residual_percent)
     {
         eprintln!(
             "{image}: mean gain {:.3}, fit residual {residual:.2} % RMS",
             coefficients[0]
         );
     }
-    write_profile(&out, &profile)?;
     eprintln!(
         "wrote the degree-{} flat field into {}",
         args.degree,
-        out.display()
+        written.profile_file.display()
     );
-    Ok(())
-}
-
-fn write_profile(path: &Path, profile: &Manifest) -> CliResult {
-    microtexture::staging::write_bytes(path, profile.to_profile_json().as_bytes())?;
     Ok(())
 }

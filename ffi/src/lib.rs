@@ -26,6 +26,7 @@
 #![deny(unreachable_pub, missing_docs)]
 
 mod c_enum;
+mod calibrate;
 mod capture;
 mod export;
 mod handle;
@@ -34,6 +35,7 @@ mod reconstruct;
 mod scan;
 mod status;
 
+pub use calibrate::*;
 pub use capture::*;
 pub use export::*;
 pub use mesh::*;

@@ -29,6 +29,9 @@ use crate::heightfield::check_pixel_size_mm;
 use crate::lights::{LightModel, SamplePlane};
 use crate::stats::inlier_band;
 
+/// The total degree of the gain polynomials unless another is asked for: the thesis' degree 5.
+pub const DEFAULT_DEGREE: usize = 5;
+
 /// Subsampling step of the fit, in pixels per direction.
 const STEP: usize = 4;
 

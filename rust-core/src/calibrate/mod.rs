@@ -29,6 +29,7 @@
 //! [column, column + 1) × [row, row + 1), its centre is at (column + 0.5, row + 0.5), row downward.
 
 pub mod circle;
+mod files;
 pub mod flat_field;
 mod folder;
 pub mod highlight;
@@ -42,6 +43,10 @@ use crate::color::Encoding;
 use crate::error::{Error, Result};
 use crate::lights::LightModel;
 pub use circle::{fit_circle, fit_circle_points, Circle, Silhouette};
+pub use files::{
+    calibrate_flat_into, calibrate_lights_into, calibrate_ring_into, FlatWritten, LightsWritten,
+    ProfileDestination, ProfileOutput, RingWritten, CALIBRATION_FILE,
+};
 pub use folder::{calibrate_lights_in_folder, calibrate_ring_in_folders, read_grey};
 use highlight::highlight;
 pub use highlight::{find_highlight, light_from_highlight};
