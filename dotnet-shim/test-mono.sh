@@ -4,7 +4,7 @@
 # against the compile-only stubs. Prints "N passed, N failed, N ignored" for the tests.
 #
 # usage: dotnet-shim/test-mono.sh TARGET_DIR CLI_OUTPUT
-#   TARGET_DIR  holds libmicrotexture.so (e.g. target/release)
+#   TARGET_DIR  holds libmicrotexture.so and the microtexture CLI (e.g. target/release)
 #   CLI_OUTPUT  the folder where `microtexture reconstruct samples/twill` wrote its outputs
 set -euo pipefail
 shim="$(cd "$(dirname "$0")" && pwd)"
@@ -25,11 +25,14 @@ if [ -d "$shim/MicroTexture.Grasshopper" ]; then
     "$shim/typecheck-grasshopper.sh" "$out"
 fi
 
+calibration="$out/calibration"
+"$shim/calibration-inputs.sh" "$target" "$calibration"
+
 cp "$target/libmicrotexture.so" "$out/"
 cp "$nunit_framework" "$out/"
 cd "$out"
 status=0
-MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" LD_LIBRARY_PATH="$out" \
+MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" MT_CALIBRATION="$calibration" LD_LIBRARY_PATH="$out" \
     nunit-console -nologo -noshadow -xml="$out/nunit-result.xml" "$out/MicroTexture.Native.Tests.dll" \
     > "$out/nunit-console.log" 2>&1 || status=$?
 # The summary comes last (after the console log when something failed).

@@ -80,7 +80,8 @@ jobs:
       - run: |
           chmod +x target/release/microtexture
           target/release/microtexture reconstruct samples/twill --out "$RUNNER_TEMP/twill" --quiet
-          MT_SAMPLE="$PWD/samples/twill" MT_CLI_OUTPUT="$RUNNER_TEMP/twill" \
+          dotnet-shim/calibration-inputs.sh target/release "$RUNNER_TEMP/calibration"
+          MT_SAMPLE="$PWD/samples/twill" MT_CLI_OUTPUT="$RUNNER_TEMP/twill" MT_CALIBRATION="$RUNNER_TEMP/calibration" \
             dotnet test -c Release dotnet-shim/MicroTexture.Native.Tests
       - run: dotnet build -c Release dotnet-shim/MicroTexture.Grasshopper
       - uses: actions/upload-artifact@v4

@@ -13,6 +13,7 @@ namespace MicroTexture.Grasshopper
     {
         internal const string Name = "MicroTexture";
         internal const string Scan = "Scan";
+        internal const string Calibrate = "Calibrate";
 
         /// <summary>A 24×24 icon embedded as MicroTexture.Grasshopper.Icons.NAME.png.</summary>
         internal static Bitmap Icon(string name)

@@ -1,6 +1,7 @@
 // What the tests share: the environment that dotnet-shim/test-mono.sh sets (the shipped sample,
-// MT_SAMPLE, and the folder where the CLI reconstructed it, MT_CLI_OUTPUT), scratch folders and
-// the process's resident memory.
+// MT_SAMPLE, the folder where the CLI reconstructed it, MT_CLI_OUTPUT, and calibration inputs with
+// the CLI's calibrations of them, MT_CALIBRATION), scratch folders and the process's resident
+// memory.
 using System;
 using System.IO;
 using System.Linq;
@@ -12,6 +13,9 @@ namespace MicroTexture.Native.Tests
     {
         internal static string Sample => Required("MT_SAMPLE");
         internal static string CliOutput => Required("MT_CLI_OUTPUT");
+        /// <summary>Chrome-ball and white-card captures rendered by the CLI (ball_0 … ball_3, distant,
+        /// white) and the CLI's calibrations of them (cli/).</summary>
+        internal static string Calibration => Required("MT_CALIBRATION");
 
         private static string Required(string variable)
         {

@@ -79,6 +79,14 @@ namespace MicroTexture.Native
     }
 
     [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeDeviceDescription
+    {
+        public double PixelSizeMm;
+        public uint Encoding;
+        public IntPtr Dark;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
     internal struct NativeCaptureInfo
     {
         public UIntPtr Width;
@@ -223,5 +231,21 @@ namespace MicroTexture.Native
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern void mt_mesh_free(IntPtr mesh);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeDeviceDescription mt_device_description_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_calibrate_lights(byte[] sphereFolder, byte[] mask, byte[] outCalibration,
+            byte[] outProfile, ref NativeDeviceDescription device, byte replace);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_calibrate_ring(IntPtr[] sphereFolders, UIntPtr sphereFolderCount,
+            double ballDiameterMm, byte[] outProfile, ref NativeDeviceDescription device, byte[] outCalibration,
+            byte replace);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_calibrate_flat(byte[] whiteFolder, byte[] profile, uint degree,
+            byte[] outProfile, byte inPlace, byte replace);
     }
 }

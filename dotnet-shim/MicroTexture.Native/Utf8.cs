@@ -16,8 +16,11 @@ namespace MicroTexture.Native
             {
                 throw new ArgumentNullException(name);
             }
-            return Encoding.UTF8.GetBytes(text + "\0");
+            return NulTerminatedOrNull(text);
         }
+
+        /// <summary>text as NUL-terminated UTF-8, or null (NULL for the library) for null.</summary>
+        internal static byte[] NulTerminatedOrNull(string text) => text == null ? null : Encoding.UTF8.GetBytes(text + "\0");
 
         /// <summary>The NUL-terminated UTF-8 string at native (null for NULL).</summary>
         internal static string FromNative(IntPtr native)

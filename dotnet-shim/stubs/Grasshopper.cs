@@ -47,6 +47,9 @@ namespace Grasshopper.Kernel
         /// <summary>grasshopper-stubs-typed: Iteration(self) -> int (property).</summary>
         int Iteration { get; }
         bool GetData<T>(int index, ref T destination);
+        /// <summary>SDK (developer.rhino3d.com/api/grasshopper, IGH_DataAccess.GetDataList&lt;T&gt;):
+        /// bool GetDataList&lt;T&gt;(int index, List&lt;T&gt; list).</summary>
+        bool GetDataList<T>(int index, List<T> list);
         bool SetData(int paramIndex, object data);
         bool SetDataList(int paramIndex, IEnumerable data);
     }

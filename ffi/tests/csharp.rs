@@ -24,6 +24,7 @@ const STRUCT_MIRRORS: &[(&str, &str)] = &[
     ("NativeScanOptions", "mt_scan_options"),
     ("NativeMeshOptions", "mt_mesh_options"),
     ("NativeExportOptions", "mt_export_options"),
+    ("NativeDeviceDescription", "mt_device_description"),
     ("NativeCaptureInfo", "mt_capture_info"),
     ("NativeReconstructionInfo", "mt_reconstruction_info"),
     ("NativeMeshInfo", "mt_mesh_info"),

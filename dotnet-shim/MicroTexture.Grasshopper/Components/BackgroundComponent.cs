@@ -37,8 +37,8 @@ namespace MicroTexture.Grasshopper.Components
         private List<Job> solving = new List<Job>();
         private int expiryPosted;
 
-        protected BackgroundComponent(string name, string nickname, string description)
-            : base(name, nickname, description, Tab.Name, Tab.Scan)
+        protected BackgroundComponent(string name, string nickname, string description, string subCategory = Tab.Scan)
+            : base(name, nickname, description, Tab.Name, subCategory)
         {
         }
 

@@ -1,5 +1,4 @@
 using System;
-using System.Collections.Generic;
 using System.IO;
 using System.Threading;
 using Grasshopper.Kernel;
@@ -12,9 +11,7 @@ namespace MicroTexture.Grasshopper.Components
     /// the last result stays on the outputs until the next press.</summary>
     public class ScanSampleComponent : BackgroundComponent<ScanSampleComponent.Request, Scan>
     {
-        /// <summary>Per item: whether Scan was true in the last solution, and the presses so far
-        /// (a press is a new scan even with unchanged inputs; a held toggle is not).</summary>
-        private readonly Dictionary<int, KeyValuePair<bool, int>> presses = new Dictionary<int, KeyValuePair<bool, int>>();
+        private readonly ButtonPresses presses = new ButtonPresses();
 
         public ScanSampleComponent()
             : base("Scan Sample", "Scan",
@@ -63,10 +60,7 @@ namespace MicroTexture.Grasshopper.Components
         {
             bool scan = false;
             DA.GetData(0, ref scan);
-            presses.TryGetValue(DA.Iteration, out KeyValuePair<bool, int> last);
-            int press = scan && !last.Key ? last.Value + 1 : last.Value;
-            presses[DA.Iteration] = new KeyValuePair<bool, int>(scan, press);
-            var request = new Request { Press = press };
+            var request = new Request { Press = presses.Record(DA.Iteration, scan) };
             string capture = null, output = null, ring = null, camera = null, simulate = null;
             bool replace = false;
             if (!scan || !DA.GetData(1, ref request.Profile) || !DA.GetData(2, ref capture))
