@@ -279,11 +279,11 @@ pub fn reconstruct_into(
     claim
         .staging
         .refuse_inputs(touched, capture.input_files().iter().map(PathBuf::as_path))?;
-    let reconstruction = reconstruct(
-        capture,
-        options,
-        &mut Part::new(progress, 0.0, RECONSTRUCTION_SHARE),
-    )?;
+    let mut part = Part::new(progress, 0.0, RECONSTRUCTION_SHARE);
+    // The reconstruction's "done" is not the run's: the writing follows at the same fraction.
+    let reconstruction = reconstruct(capture, options, &mut |fraction: f64, stage: &str| {
+        stage == "done" || part.report(fraction, stage)
+    })?;
     let mut timings = prior.clone();
     timings
         .stages
