@@ -111,6 +111,57 @@ fn shipped_sample_reconstructs_into_every_output() {
     assert!(forced.status.success());
 }
 
+#[test]
+fn meshes_none_writes_the_maps_only_and_the_report_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let sample = twill_sample();
+    let reconstruct = |extra: &[&str]| {
+        let mut args = vec!["reconstruct", path(&sample), "--out", path(&out), "--quiet"];
+        args.extend(extra);
+        microtexture_ok(&args);
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
+                .unwrap();
+        let mut on_disk: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        on_disk.sort();
+        let mut listed: Vec<String> = report["outputs"]
+            .as_array()
+            .expect("report.json lists its outputs")
+            .iter()
+            .map(|name| name.as_str().unwrap().to_owned())
+            .collect();
+        listed.sort();
+        assert_eq!(listed, on_disk, "report.json and the folder disagree");
+        (report, on_disk)
+    };
+    // The default writes every mesh; `--meshes none --force` replaces the set with the maps
+    // only, and the earlier meshes go with the old set.
+    let (report, on_disk) = reconstruct(&[]);
+    assert_eq!(on_disk.len(), microtexture::export::OUTPUT_FILES.len());
+    assert_eq!(
+        report["mesh"]["formats"],
+        serde_json::json!(["obj", "ply", "stl"])
+    );
+    let (report, on_disk) = reconstruct(&["--meshes", "none", "--force"]);
+    assert!(
+        on_disk.iter().all(|name| !name.starts_with("mesh.")),
+        "{on_disk:?}"
+    );
+    assert!(report["mesh"].is_null(), "{}", report["mesh"]);
+    for map in ["height.tiff", "normals.png", "albedo.png", "preview.png"] {
+        assert!(
+            on_disk.contains(&map.to_owned()),
+            "{map} missing: {on_disk:?}"
+        );
+    }
+    let (_, on_disk) = reconstruct(&["--meshes", "ply", "--force"]);
+    assert!(on_disk.contains(&"mesh.ply".to_owned()) && !on_disk.contains(&"mesh.obj".to_owned()));
+}
+
 /// Runs `microtexture` with `RAYON_NUM_THREADS=threads`, failing the test if it hangs.
 fn microtexture_on_threads(threads: usize, args: &[&str]) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_microtexture"))
@@ -422,6 +473,53 @@ fn numpy_reference_computes_the_same_height_field() {
     assert!(
         disagreement < 1e-4,
         "heights differ by {disagreement} of the range"
+    );
+}
+
+#[test]
+fn bench_without_its_oracle_says_why_in_one_line_and_finds_the_script_from_the_working_tree() {
+    let bench = |dir: &Path, pythonpath: &Path| {
+        let result = Command::new(env!("CARGO_BIN_EXE_microtexture"))
+            .args(["bench", "--sizes", "48x32", "--repeat", "1", "--json"])
+            .current_dir(dir)
+            .env("PYTHONPATH", pythonpath)
+            .output()
+            .expect("run microtexture bench");
+        let stderr = String::from_utf8_lossy(&result.stderr).into_owned();
+        assert!(result.status.success(), "{stderr}");
+        let row: serde_json::Value = serde_json::from_slice(&result.stdout).unwrap();
+        assert!(row["numpy_ms"].is_null(), "the baseline ran: {row}");
+        stderr
+    };
+    // A Python whose scipy import fails, however the machine is set up.
+    let scratch = tempfile::tempdir().unwrap();
+    let no_scipy = scratch.path().join("no-scipy");
+    std::fs::create_dir(&no_scipy).unwrap();
+    std::fs::write(
+        no_scipy.join("sitecustomize.py"),
+        "import sys\n\
+         class Block:\n    \
+             def find_spec(self, name, path=None, target=None):\n        \
+                 if name.split('.')[0] == 'scipy':\n            \
+                     raise ModuleNotFoundError(\"No module named 'scipy'\")\n\
+         sys.meta_path.insert(0, Block())\n",
+    )
+    .unwrap();
+    // Run from a sub-folder of the source tree: the script is found above it.
+    let stderr = bench(&workspace().join("samples"), &no_scipy);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("note: numpy baseline skipped")
+            && (stderr.contains("scipy") || stderr.contains("numpy") || stderr.contains("python3"))
+            && !stderr.contains("Traceback"),
+        "{stderr}"
+    );
+    // Outside any source tree there is no script, whatever the binary was built from.
+    let stderr = bench(scratch.path(), &no_scipy);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("no bench/numpy_reference.py in the current folder or above it"),
+        "{stderr}"
     );
 }
 
@@ -1749,7 +1847,7 @@ fn option_values_a_command_would_refuse_are_refused_naming_the_option() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let sample = twill_sample();
-    let cases: [(&[&str], &str); 3] = [
+    let cases: [(&[&str], &str); 4] = [
         (
             &[
                 "reconstruct",
@@ -1760,6 +1858,17 @@ fn option_values_a_command_would_refuse_are_refused_naming_the_option() {
                 "0",
             ],
             "--mesh-step",
+        ),
+        (
+            &[
+                "reconstruct",
+                path(&sample),
+                "--out",
+                path(&out),
+                "--meshes",
+                "obj,fbx",
+            ],
+            "--meshes",
         ),
         (&["synth", "--out", path(&out), "--count", "2"], "--count"),
         (

@@ -13,7 +13,7 @@ use microtexture::remix::random_phase::random_phase;
 use microtexture::remix::steer::{steer, Targets};
 use microtexture::remix::tile::{seamless_tile, structural_periods};
 use microtexture::sim::{sample_surface, Surface};
-use microtexture::{Texture, Timings};
+use microtexture::{NoProgress, Texture, Timings};
 
 /// The project's microscope pixel, mm.
 const PIXEL_MM: f64 = 0.015;
@@ -512,8 +512,14 @@ fn a_remix_is_written_and_read_back_as_a_texture_with_its_provenance() {
     let texture = source(Surface::Twill, 1);
     let (tile, _) = seamless_tile(&texture, true).unwrap();
     let out = dir.path().join("tile");
-    let report =
-        write_texture(&out, &tile, &Timings::default(), &ExportOptions::default()).unwrap();
+    let report = write_texture(
+        &out,
+        &tile,
+        &Timings::default(),
+        &ExportOptions::default(),
+        &mut NoProgress,
+    )
+    .unwrap();
     assert_eq!(report.json["provenance"]["method"], "remix tile");
     assert_eq!(
         report.json["provenance"]["parameters"]["whole_periods"],

@@ -14,7 +14,7 @@ use microtexture::remix::random_phase::random_phase;
 use microtexture::remix::steer::{steer, Targets};
 use microtexture::remix::tile::seamless_tile;
 use microtexture::remix::SizeMm;
-use microtexture::{Grid, Texture, Timings};
+use microtexture::{Grid, NoProgress, Texture, Timings};
 
 use crate::ui::{remove_staging_on_interrupt, CliResult};
 
@@ -319,7 +319,7 @@ pub fn run(command: RemixCommand) -> CliResult {
         replace: output.force,
         ..ExportOptions::default()
     };
-    let report = write_texture(&output.out, &texture, &timings, &export)?;
+    let report = write_texture(&output.out, &texture, &timings, &export, &mut NoProgress)?;
     if !output.quiet {
         let (w, h) = texture.size();
         let d = texture.pixel_size_mm();

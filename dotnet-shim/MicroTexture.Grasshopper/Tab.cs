@@ -13,6 +13,7 @@ namespace MicroTexture.Grasshopper
     {
         internal const string Name = "MicroTexture";
         internal const string Scan = "Scan";
+        internal const string Calibrate = "Calibrate";
 
         /// <summary>A 24×24 icon embedded as MicroTexture.Grasshopper.Icons.NAME.png.</summary>
         internal static Bitmap Icon(string name)
@@ -42,6 +43,19 @@ namespace MicroTexture.Grasshopper
             }
             string[] names = Enum.GetNames(typeof(T)).Select(Hyphenated).ToArray();
             throw new ArgumentException(input + ": unknown `" + text + "`; expected " + string.Join(", ", names));
+        }
+
+        /// <summary>The value read by parse, its ArgumentException prefixed with the input's name.</summary>
+        internal static T Named<T>(string input, Func<T> parse)
+        {
+            try
+            {
+                return parse();
+            }
+            catch (ArgumentException error)
+            {
+                throw new ArgumentException(input + ": " + error.Message);
+            }
         }
 
         /// <summary>FrankotChellappa → frankot-chellappa.</summary>

@@ -27,6 +27,7 @@
 
 mod analysis;
 mod c_enum;
+mod calibrate;
 mod capture;
 mod export;
 mod handle;
@@ -36,6 +37,7 @@ mod scan;
 mod status;
 
 pub use analysis::*;
+pub use calibrate::*;
 pub use capture::*;
 pub use export::*;
 pub use mesh::*;
