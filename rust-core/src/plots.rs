@@ -198,6 +198,61 @@ fn span(lo: f64, hi: f64) -> (f64, f64) {
     }
 }
 
+/// The x and y extents of `points`, `None` without any.
+fn extents(points: &[(f64, f64)]) -> Option<((f64, f64), (f64, f64))> {
+    (!points.is_empty()).then(|| {
+        let fold = |v: &dyn Fn(&(f64, f64)) -> f64| {
+            points
+                .iter()
+                .map(v)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(x), b.max(x))
+                })
+        };
+        (fold(&|p| p.0), fold(&|p| p.1))
+    })
+}
+
+/// Sizes of a chart's frame, in pixels and points.
+struct ChartFrame {
+    caption_pt: f64,
+    margin: u32,
+    label_areas: (u32, u32),
+    /// Tick labels; axis descriptions are one point larger.
+    label_pt: f64,
+}
+
+/// A chart with logarithmic axes on a plot's drawing area.
+type LogLogChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
+
+/// A log–log chart over `x` × `y` with the house grid and labels.
+fn log_log_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    caption: &str,
+    frame: ChartFrame,
+    (x, y): ((f64, f64), (f64, f64)),
+    (x_desc, y_desc): (&str, &str),
+) -> DrawResult<LogLogChart<'a, 'b>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, font(frame.caption_pt))
+        .margin(frame.margin)
+        .x_label_area_size(frame.label_areas.0)
+        .y_label_area_size(frame.label_areas.1)
+        .build_cartesian_2d((x.0..x.1).log_scale(), (y.0..y.1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_label_formatter(&|v| number(*v))
+        .y_label_formatter(&|v| number(*v))
+        .label_style(font(frame.label_pt))
+        .axis_desc_style(font(frame.label_pt + 1.0))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    Ok(chart)
+}
+
 /// [`HISTOGRAMS_FILE`]: the height histogram (µm) beside the albedo's (only the height for a
 /// height field alone).
 pub fn histograms(analysis: &Analysis) -> Result<Plot> {
@@ -402,39 +457,24 @@ pub fn radial_psd(analysis: &Analysis) -> Result<Plot> {
         .filter(|&(&f, &p)| f > 0.0 && p > 0.0)
         .map(|(&f, &p)| (f, p))
         .collect();
-    let (f0, f1) = points
-        .iter()
-        .fold((f64::INFINITY, 0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (p0, p1) = points
-        .iter()
-        .fold((f64::INFINITY, 0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    let (f0, f1) = if points.is_empty() {
-        (0.1, 10.0)
-    } else {
-        (f0 / 1.2, f1 * 1.2)
-    };
-    let (p0, p1) = if points.is_empty() {
-        (1e-12, 1e-6)
-    } else {
-        (p0 / 3.0, p1 * 3.0)
+    let ((f0, f1), (p0, p1)) = match extents(&points) {
+        Some(((f0, f1), (p0, p1))) => ((f0 / 1.2, f1 * 1.2), (p0 / 3.0, p1 * 3.0)),
+        None => ((0.1, 10.0), (1e-12, 1e-6)),
     };
     Ok(Plot::draw(RADIAL_PSD_FILE, PLOT_SIZE, |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption("Radially averaged PSD (periodic component)", font(18.0))
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
-            .build_cartesian_2d((f0..f1).log_scale(), (p0..p1).log_scale())?;
-        chart
-            .configure_mesh()
-            .x_desc("spatial frequency |f| (mm⁻¹)")
-            .y_desc("PSD (mm⁴)")
-            .x_label_formatter(&|v| number(*v))
-            .y_label_formatter(&|v| number(*v))
-            .label_style(font(13.0))
-            .axis_desc_style(font(14.0))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
+        let frame = ChartFrame {
+            caption_pt: 18.0,
+            margin: 15,
+            label_areas: (50, 80),
+            label_pt: 13.0,
+        };
+        let mut chart = log_log_chart(
+            root,
+            "Radially averaged PSD (periodic component)",
+            frame,
+            ((f0, f1), (p0, p1)),
+            ("spatial frequency |f| (mm⁻¹)", "PSD (mm⁴)"),
+        )?;
         let (b0, b1) = summary.fit_band_per_mm;
         let band = colour(Palette::AREA).mix(0.15);
         chart
@@ -660,22 +700,10 @@ pub fn haptic_card(card: &HapticCard) -> Result<Plot> {
         .filter(|&(&f, &s)| f > 0.0 && s > 0.0)
         .map(|(&f, &s)| (f, s))
         .collect();
-    let (f0, f1) = points
-        .iter()
-        .fold((f64::INFINITY, 0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (s1, s0) = points
-        .iter()
-        .fold((0f64, f64::INFINITY), |(a, b), p| (a.max(p.1), b.min(p.1)));
-    let (f0, f1) = if points.is_empty() {
-        (1.0, 1e3)
-    } else {
-        (f0, f1 * 1.1)
-    };
     // Seven decades below the peak are plenty; deeper is numerical dust.
-    let (s0, s1) = if points.is_empty() {
-        (1e-12, 1e-6)
-    } else {
-        ((s0 / 2.0).max(s1 * 1e-7), s1 * 3.0)
+    let ((f0, f1), (s0, s1)) = match extents(&points) {
+        Some(((f0, f1), (s0, s1))) => ((f0, f1 * 1.1), ((s0 / 2.0).max(s1 * 1e-7), s1 * 3.0)),
+        None => ((1.0, 1e3), (1e-12, 1e-6)),
     };
     Ok(Plot::draw(HAPTIC_CARD_FILE, HAPTIC_CARD_SIZE, |root| {
         let (text, chart_area) = root.split_horizontally(290);
@@ -696,22 +724,19 @@ pub fn haptic_card(card: &HapticCard) -> Result<Plot> {
                 font(15.0),
             ))?;
         }
-        let mut chart = ChartBuilder::on(&chart_area)
-            .caption("vibration under the contact", font(16.0))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(75)
-            .build_cartesian_2d((f0..f1).log_scale(), (s0..s1).log_scale())?;
-        chart
-            .configure_mesh()
-            .x_desc("temporal frequency (Hz)")
-            .y_desc("PSD (mm²/Hz)")
-            .x_label_formatter(&|v| number(*v))
-            .y_label_formatter(&|v| number(*v))
-            .label_style(font(12.0))
-            .axis_desc_style(font(13.0))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
+        let frame = ChartFrame {
+            caption_pt: 16.0,
+            margin: 12,
+            label_areas: (45, 75),
+            label_pt: 12.0,
+        };
+        let mut chart = log_log_chart(
+            &chart_area,
+            "vibration under the contact",
+            frame,
+            ((f0, f1), (s0, s1)),
+            ("temporal frequency (Hz)", "PSD (mm²/Hz)"),
+        )?;
         chart.draw_series(LineSeries::new(
             points.iter().map(|&(f, s)| (f, s.max(s0))),
             colour(Palette::CURVE).stroke_width(1),
