@@ -79,30 +79,51 @@ pub enum RemixCommand {
     Match {
         /// Reconstruction or remix folder.
         input: PathBuf,
-        /// Target RMS height Sq, µm.
-        #[arg(long)]
-        sq_um: Option<f64>,
-        /// Target skewness Ssk.
-        #[arg(long, allow_hyphen_values = true)]
-        ssk: Option<f64>,
-        /// Target kurtosis Sku (3 for a Gaussian).
-        #[arg(long)]
-        sku: Option<f64>,
-        /// Target slope of the log–log radial PSD (negative).
-        #[arg(long, allow_hyphen_values = true)]
-        psd_slope: Option<f64>,
-        /// Lateral scale of the features (2: twice as large).
-        #[arg(long, default_value_t = 1.0)]
-        scale: f64,
-        /// Stretch along the lay direction.
-        #[arg(long, default_value_t = 1.0)]
-        stretch: f64,
-        /// Rotation of the features, degrees counter-clockwise.
-        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-        rotate_deg: f64,
+        #[command(flatten)]
+        targets: TargetArgs,
         #[command(flatten)]
         output: OutputArgs,
     },
+}
+
+/// The targets of `remix match` (`microtexture::remix::steer::Targets`).
+#[derive(Args)]
+pub struct TargetArgs {
+    /// Target RMS height Sq, µm.
+    #[arg(long)]
+    sq_um: Option<f64>,
+    /// Target skewness Ssk.
+    #[arg(long, allow_hyphen_values = true)]
+    ssk: Option<f64>,
+    /// Target kurtosis Sku (3 for a Gaussian).
+    #[arg(long)]
+    sku: Option<f64>,
+    /// Target slope of the log–log radial PSD (negative).
+    #[arg(long, allow_hyphen_values = true)]
+    psd_slope: Option<f64>,
+    /// Lateral scale of the features (2: twice as large).
+    #[arg(long, default_value_t = 1.0)]
+    scale: f64,
+    /// Stretch along the lay direction.
+    #[arg(long, default_value_t = 1.0)]
+    stretch: f64,
+    /// Rotation of the features, degrees counter-clockwise.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    rotate_deg: f64,
+}
+
+impl From<TargetArgs> for Targets {
+    fn from(t: TargetArgs) -> Targets {
+        Targets {
+            sq_um: t.sq_um,
+            ssk: t.ssk,
+            sku: t.sku,
+            psd_slope: t.psd_slope,
+            scale: t.scale,
+            stretch: t.stretch,
+            rotate_deg: t.rotate_deg,
+        }
+    }
 }
 
 #[derive(Args)]
@@ -284,25 +305,11 @@ pub fn run(command: RemixCommand) -> CliResult {
         }
         RemixCommand::Match {
             input,
-            sq_um,
-            ssk,
-            sku,
-            psd_slope,
-            scale,
-            stretch,
-            rotate_deg,
+            targets,
             output,
         } => {
             let from = source(&input)?;
-            let targets = Targets {
-                sq_um,
-                ssk,
-                sku,
-                psd_slope,
-                scale,
-                stretch,
-                rotate_deg,
-            };
+            let targets = Targets::from(targets);
             let steered = timings
                 .time("remix", || steer(&from, &targets))
                 .map_err(option_error)?;
