@@ -244,14 +244,8 @@ fn spectral(a: &Planes, b: &Planes, mix: &Mix, weights: &[f64], seed: u64) -> (P
 fn histogram(a: &Planes, b: &Planes, weights: &[f64]) -> Planes {
     let mut out = Planes::zeroed(a.size(), a.pixel_size_mm);
     for c in 0..4 {
-        let (ga, gb) = (
-            GaussianTransform::gaussianise(&a.channels[c]),
-            GaussianTransform::gaussianise(&b.channels[c]),
-        );
-        let (ta, tb) = (
-            GaussianTransform::new(&a.channels[c]),
-            GaussianTransform::new(&b.channels[c]),
-        );
+        let (ta, ga) = GaussianTransform::with_scores(&a.channels[c]);
+        let (tb, gb) = GaussianTransform::with_scores(&b.channels[c]);
         // Gaussian scores have mean 0 and variance 1 (by construction), so ρ = mean(G_A·G_B).
         let rho = ga.iter().zip(&gb).map(|(x, y)| x * y).sum::<f64>() / ga.len() as f64;
         out.channels[c] = (0..ga.len())

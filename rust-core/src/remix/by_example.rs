@@ -24,9 +24,9 @@
 //! Tiling", JCGT 8(4), 2019, §3): the weights are squared ([`BLEND_EXPONENT`]) and renormalised
 //! before the blend, so more of each triangle is mostly one sample. The blend decouples slopes
 //! from heights — a steep flank of one sample lands on whatever height the mix has — so the
-//! blended zones carry more slope than the source: measured on rendered textures, Sdq +0–3 %
-//! (twill, jacquard) to +7–8 % (sandpaper, FDM layers) with these weights; higher exponents
-//! steepen the transitions instead and do no better.
+//! blended zones carry more slope than the source: measured on rendered textures with these
+//! weights, Sdq +0.9 % (jacquard), +4.7 % (twill), +6.8 % (FDM layers), +7.9 % (sandpaper);
+//! higher exponents steepen the transitions instead and do no better.
 //!
 //! The blend keeps each channel's histogram and, within a triangle, the source's
 //! autocorrelation; it does not decorrelate the colour channels first (the paper's optional PCA
@@ -84,13 +84,14 @@ impl ByExampleNoise {
             ));
         }
         let planes = Planes::levelled(texture)?;
-        let gaussian = std::array::from_fn(|c| {
-            GaussianTransform::gaussianise(&planes.channels[c])
-                .into_iter()
-                .map(|g| g as f32)
-                .collect()
-        });
-        let transforms = std::array::from_fn(|c| GaussianTransform::new(&planes.channels[c]));
+        let prepared = planes
+            .channels
+            .each_ref()
+            .map(|c| GaussianTransform::with_scores(c));
+        let gaussian = prepared
+            .each_ref()
+            .map(|(_, scores)| scores.iter().map(|&g| g as f32).collect());
+        let transforms = prepared.map(|(transform, _)| transform);
         Ok(ByExampleNoise {
             source_size: (w, h),
             pixel_size_mm: d,
@@ -149,53 +150,51 @@ impl ByExampleNoise {
         }
     }
 
+    /// Height and albedo channels at output pixel `(x, y)` (module doc).
+    fn value(&self, x: i64, y: i64) -> [f64; 4] {
+        let (sw, sh) = self.source_size;
+        let mut triangle = self.triangle(x as f64, y as f64);
+        let total: f64 = triangle
+            .iter_mut()
+            .map(|t| {
+                t.1 = t.1.max(0.0).powi(BLEND_EXPONENT);
+                t.1
+            })
+            .sum();
+        triangle.iter_mut().for_each(|t| t.1 /= total);
+        let norm = triangle.iter().map(|t| t.1 * t.1).sum::<f64>().sqrt();
+        let mut blended = [0.0; 4];
+        for &(vertex, weight) in &triangle {
+            let (ox, oy) = self.offset(vertex);
+            // Within the source by the choice of centres; clamped against rounding only.
+            let sx = (x + ox).clamp(0, sw as i64 - 1) as usize;
+            let sy = (y + oy).clamp(0, sh as i64 - 1) as usize;
+            for (channel, b) in blended.iter_mut().enumerate() {
+                *b += weight * self.gaussian[channel][sy * sw + sx] as f64;
+            }
+        }
+        std::array::from_fn(|channel| self.transforms[channel].inverse(blended[channel] / norm))
+    }
+
     /// Height and albedo planes of the `size` region whose top-left pixel is `origin` (pixels
     /// of the unbounded output plane).
     fn planes(&self, origin: (i64, i64), size: (usize, usize)) -> Planes {
-        let (sw, sh) = self.source_size;
         let mut out = Planes::zeroed(size, self.pixel_size_mm);
-        let rows: Vec<Vec<[f64; 4]>> = (0..size.1)
-            .into_par_iter()
-            .map(|r| {
+        let w = size.0;
+        let [height, red, green, blue] = &mut out.channels;
+        height
+            .par_chunks_mut(w)
+            .zip(red.par_chunks_mut(w))
+            .zip(green.par_chunks_mut(w))
+            .zip(blue.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(r, (((height, red), green), blue))| {
                 let y = origin.1 + r as i64;
-                (0..size.0)
-                    .map(|c| {
-                        let x = origin.0 + c as i64;
-                        let mut triangle = self.triangle(x as f64, y as f64);
-                        let total: f64 = triangle
-                            .iter_mut()
-                            .map(|t| {
-                                t.1 = t.1.max(0.0).powi(BLEND_EXPONENT);
-                                t.1
-                            })
-                            .sum();
-                        triangle.iter_mut().for_each(|t| t.1 /= total);
-                        let norm = triangle.iter().map(|t| t.1 * t.1).sum::<f64>().sqrt();
-                        let mut blended = [0.0; 4];
-                        for &(vertex, weight) in &triangle {
-                            let (ox, oy) = self.offset(vertex);
-                            // Within the source by the choice of centres; clamped against
-                            // rounding only.
-                            let sx = (x + ox).clamp(0, sw as i64 - 1) as usize;
-                            let sy = (y + oy).clamp(0, sh as i64 - 1) as usize;
-                            for (channel, b) in blended.iter_mut().enumerate() {
-                                *b += weight * self.gaussian[channel][sy * sw + sx] as f64;
-                            }
-                        }
-                        std::array::from_fn(|channel| {
-                            self.transforms[channel].inverse(blended[channel] / norm)
-                        })
-                    })
-                    .collect()
-            })
-            .collect();
-        for (r, row) in rows.into_iter().enumerate() {
-            for (c, values) in row.into_iter().enumerate() {
-                for (channel, v) in values.into_iter().enumerate() {
-                    out.channels[channel][r * size.0 + c] = v;
+                for c in 0..w {
+                    let [z, r, g, b] = self.value(origin.0 + c as i64, y);
+                    (height[c], red[c], green[c], blue[c]) = (z, r, g, b);
                 }
-            }
-        }
+            });
         out
     }
 

@@ -26,11 +26,12 @@ const LUT_SIZE: usize = 4096;
 const LUT_RANGE: f64 = 5.5;
 
 impl GaussianTransform {
-    /// The distribution of `values` (not empty).
-    pub(crate) fn new(values: &[f64]) -> GaussianTransform {
+    /// The distribution of `values` (not empty) and their Gaussian scores ([`Self::gaussianise`]),
+    /// from one sort.
+    pub(crate) fn with_scores(values: &[f64]) -> (GaussianTransform, Vec<f64>) {
         assert!(!values.is_empty(), "a distribution of no values");
-        let mut sorted = values.to_vec();
-        sorted.par_sort_unstable_by(f64::total_cmp);
+        let order = rank_order(values);
+        let sorted = order.iter().map(|&i| values[i]).collect();
         let mut transform = GaussianTransform {
             sorted,
             inverse_table: Vec::new(),
@@ -41,7 +42,7 @@ impl GaussianTransform {
                 transform.quantile(normal_cdf(g))
             })
             .collect();
-        transform
+        (transform, scores(&order))
     }
 
     /// The empirical quantile at probability `u`, linear between order statistics placed at
@@ -57,14 +58,7 @@ impl GaussianTransform {
 
     /// `T` of every value of `values` by rank: standard-normal scores, same order.
     pub(crate) fn gaussianise(values: &[f64]) -> Vec<f64> {
-        let n = values.len();
-        let mut order: Vec<usize> = (0..n).collect();
-        order.par_sort_unstable_by(|&a, &b| values[a].total_cmp(&values[b]).then(a.cmp(&b)));
-        let mut out = vec![0.0; n];
-        for (rank, &i) in order.iter().enumerate() {
-            out[i] = normal_quantile((rank as f64 + 0.5) / n as f64);
-        }
-        out
+        scores(&rank_order(values))
     }
 
     /// `T⁻¹(g)`, from the table (linear between entries).
@@ -78,6 +72,23 @@ impl GaussianTransform {
         let t = position - i as f64;
         self.inverse_table[i] * (1.0 - t) + self.inverse_table[i + 1] * t
     }
+}
+
+/// Indices of `values` in increasing order (ties by index).
+fn rank_order(values: &[f64]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.par_sort_unstable_by(|&a, &b| values[a].total_cmp(&values[b]).then(a.cmp(&b)));
+    order
+}
+
+/// The standard-normal score `Φ⁻¹((rank + ½)/n)` of each value, given their rank order.
+fn scores(order: &[usize]) -> Vec<f64> {
+    let n = order.len();
+    let mut out = vec![0.0; n];
+    for (rank, &i) in order.iter().enumerate() {
+        out[i] = normal_quantile((rank as f64 + 0.5) / n as f64);
+    }
+    out
 }
 
 /// The standard normal CDF `Φ(x) = ½ erfc(−x/√2)`.
@@ -189,7 +200,8 @@ mod tests {
                     .powf(1.3)
             })
             .collect();
-        let g = GaussianTransform::gaussianise(&values);
+        let (transform, g) = GaussianTransform::with_scores(&values);
+        assert_eq!(g, GaussianTransform::gaussianise(&values));
         for i in 0..values.len() {
             for j in [(i * 31) % 2000, (i * 17 + 5) % 2000] {
                 if values[i] < values[j] {
@@ -202,7 +214,6 @@ mod tests {
             mean.abs() < 1e-9 && (variance - 1.0).abs() < 0.01,
             "{mean} {variance}"
         );
-        let transform = GaussianTransform::new(&values);
         let restored: Vec<f64> = g.iter().map(|&g| transform.inverse(g)).collect();
         let scale = values.iter().cloned().fold(0.0, f64::max);
         for (r, v) in restored.iter().zip(&values) {

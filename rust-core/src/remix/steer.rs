@@ -36,7 +36,7 @@ use super::{check_source, mean_variance, provenance, Planes};
 use crate::analysis::filter::{remove_form, Form};
 use crate::analysis::spatial::keys_weights;
 use crate::analysis::spectrum::Spectra;
-use crate::analysis::{analyze, AnalysisOptions};
+use crate::analysis::{analyze, analyze_height, AnalysisOptions};
 use crate::error::{Error, Result};
 use crate::heightfield::Edges;
 use crate::periodic::periodic_component;
@@ -133,13 +133,11 @@ pub fn steer(texture: &Texture, targets: &Targets) -> Result<Texture> {
     } else {
         Edges::OneSided
     };
-    let requested = requested_json(targets);
-    let draft = planes.into_texture(edges, provenance("remix match", &[texture], json!({})))?;
-    let achieved = analyze(&draft, &AnalysisOptions::default())?;
+    // The achieved values are those of the result's own analysis: its height, as stored.
+    let achieved = analyze_height(&planes.height_field(), &AnalysisOptions::default())?;
     let height = achieved.parameters.height;
-    let mut provenance = draft.provenance().clone();
-    provenance.parameters = json!({
-        "requested": requested,
+    let parameters = json!({
+        "requested": requested_json(targets),
         "achieved": {
             "Sq_um": height.sq_um,
             "Ssk": height.ssk,
@@ -150,12 +148,7 @@ pub fn steer(texture: &Texture, targets: &Targets) -> Result<Texture> {
         },
         "size_px": [size.0, size.1],
     });
-    Texture::new(
-        draft.height_field().clone(),
-        draft.normals().clone(),
-        draft.albedo().clone(),
-        provenance,
-    )
+    planes.into_texture(edges, provenance("remix match", &[texture], parameters))
 }
 
 fn check_targets(t: &Targets) -> Result<()> {
