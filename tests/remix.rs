@@ -529,4 +529,3 @@ fn a_remix_is_written_and_read_back_as_a_texture_with_its_provenance() {
     assert_eq!(back.size(), tile.size());
     assert_eq!(back.height_field(), tile.height_field());
 }
-
