@@ -4,17 +4,13 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand, ValueEnum};
-use microtexture::capture::frame::{Frame, Samples};
 use microtexture::export::{read_texture, write_texture, ExportOptions};
 use microtexture::maps::NormalConvention;
-use microtexture::remix::blend::{blend, Attractor, BlendMethod, Mix};
-use microtexture::remix::by_example::ByExampleNoise;
-use microtexture::remix::quilting::{quilt, QuiltOptions};
-use microtexture::remix::random_phase::random_phase;
+use microtexture::remix::blend::{blend, read_weight_map, Attractor, BlendMethod, Mix};
 use microtexture::remix::steer::{steer, Targets};
 use microtexture::remix::tile::seamless_tile;
-use microtexture::remix::SizeMm;
-use microtexture::{Grid, NoProgress, Texture, Timings};
+use microtexture::remix::{grow, GrowMethod, SizeMm};
+use microtexture::{NoProgress, Texture, Timings};
 
 use crate::ui::{remove_staging_on_interrupt, CliResult};
 
@@ -40,7 +36,7 @@ pub enum RemixCommand {
         /// `random-phase` (stochastic: sandpaper, leather), `quilting` (structured: weaves,
         /// prints) or `by-example` (any; evaluated pixel by pixel).
         #[arg(long, value_enum)]
-        method: GrowMethod,
+        method: GrowChoice,
         /// Seed of the random choices (the same seed gives the same texture).
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -143,10 +139,20 @@ pub struct OutputArgs {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-pub enum GrowMethod {
+pub enum GrowChoice {
     RandomPhase,
     Quilting,
     ByExample,
+}
+
+impl From<GrowChoice> for GrowMethod {
+    fn from(choice: GrowChoice) -> GrowMethod {
+        match choice {
+            GrowChoice::RandomPhase => GrowMethod::RandomPhase,
+            GrowChoice::Quilting => GrowMethod::Quilting,
+            GrowChoice::ByExample => GrowMethod::ByExample,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -204,27 +210,6 @@ fn source(path: &Path) -> Result<Texture, Box<dyn std::error::Error>> {
     Ok(read_texture(path)?)
 }
 
-/// A grey mask image as weights 0..1.
-fn read_mask(path: &Path) -> Result<Grid<f32>, Box<dyn std::error::Error>> {
-    let frame = Frame::read(path).map_err(|e| format!("--mask: {e}"))?;
-    let channels = frame.channels;
-    let scale = |v: f32, full: f32| v / full;
-    let grey: Vec<f32> = match &frame.samples {
-        Samples::U8(s) => s
-            .iter()
-            .step_by(channels)
-            .map(|&v| scale(v as f32, 255.0))
-            .collect(),
-        Samples::U16(s) => s
-            .iter()
-            .step_by(channels)
-            .map(|&v| scale(v as f32, 65535.0))
-            .collect(),
-        Samples::F32(s) => s.iter().step_by(channels).copied().collect(),
-    };
-    Ok(Grid::from_vec(frame.width, frame.height, grey).expect("decoded size"))
-}
-
 pub fn run(command: RemixCommand) -> CliResult {
     remove_staging_on_interrupt()?;
     let mut timings = Timings::default();
@@ -256,20 +241,9 @@ pub fn run(command: RemixCommand) -> CliResult {
             output,
         } => {
             let from = source(&input)?;
-            let d = from.pixel_size_mm();
-            let size = size_mm.pixels(d).map_err(option_error)?;
             let grown = timings
-                .time("remix", || match method {
-                    GrowMethod::RandomPhase => random_phase(&from, size, seed),
-                    GrowMethod::Quilting => {
-                        let options = match patch_mm {
-                            Some(mm) => QuiltOptions::with_block((mm / d).round() as usize),
-                            None => QuiltOptions::for_source(&from),
-                        };
-                        quilt(&from, size, options, seed)
-                    }
-                    GrowMethod::ByExample => ByExampleNoise::new(&from, patch_mm, seed)
-                        .and_then(|noise| noise.evaluate((0, 0), size)),
+                .time("remix", || {
+                    grow(&from, size_mm, method.into(), seed, patch_mm)
                 })
                 .map_err(option_error)?;
             (grown, output, format!("grown, seed {seed}"))
@@ -287,7 +261,7 @@ pub fn run(command: RemixCommand) -> CliResult {
             let (a, b) = (source(&a)?, source(&b)?);
             let mix = match (t, mask) {
                 (Some(t), _) => Mix::Uniform(t),
-                (None, Some(mask)) => Mix::Map(read_mask(&mask)?),
+                (None, Some(mask)) => Mix::Map(read_weight_map(&mask).map_err(option_error)?),
                 (None, None) if !attractor.is_empty() => Mix::Attractors(attractor),
                 (None, None) => {
                     return Err("give the weight of B: --t, --mask or --attractor".into())

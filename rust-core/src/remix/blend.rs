@@ -22,6 +22,8 @@
 //! **Auto** picks histogram when either source is structured (a repeat of autocorrelation
 //! ≥ [`super::tile::STRUCTURE_THRESHOLD`], [`super::tile::structural_periods`]), else spectral.
 
+use std::path::Path;
+
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
@@ -29,6 +31,7 @@ use super::histogram::GaussianTransform;
 use super::random_phase::{fft_size, random_phase_field, spot_spectra, synthesise};
 use super::tile::structural_periods;
 use super::{check_source, mean_variance, provenance, Planes};
+use crate::capture::frame::{Frame, Samples};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::heightfield::Edges;
@@ -74,6 +77,27 @@ pub enum Mix {
     Map(Grid<f32>),
     /// The largest pull of these attractors.
     Attractors(Vec<Attractor>),
+}
+
+/// The grey image at `path` as [`Mix::Map`] weights: its first channel over the format's full
+/// scale (8 and 16 bit: 0 black … 1 white; float images as stored). Errors name `mask`.
+pub fn read_weight_map(path: &Path) -> Result<Grid<f32>> {
+    let frame = Frame::read(path).map_err(|e| Error::parameter("mask", e.to_string()))?;
+    let channels = frame.channels;
+    let grey: Vec<f32> = match &frame.samples {
+        Samples::U8(s) => s
+            .iter()
+            .step_by(channels)
+            .map(|&v| v as f32 / 255.0)
+            .collect(),
+        Samples::U16(s) => s
+            .iter()
+            .step_by(channels)
+            .map(|&v| v as f32 / 65535.0)
+            .collect(),
+        Samples::F32(s) => s.iter().step_by(channels).copied().collect(),
+    };
+    Ok(Grid::from_vec(frame.width, frame.height, grey).expect("one sample per pixel"))
 }
 
 /// Blends `a` and `b` (module doc); `method` `None` chooses. Returns the blend and the method

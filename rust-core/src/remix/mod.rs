@@ -30,6 +30,10 @@ use crate::grid::Grid;
 use crate::heightfield::{Edges, HeightField};
 use crate::texture::{Provenance, Texture};
 
+use by_example::ByExampleNoise;
+use quilting::{quilt, QuiltOptions};
+use random_phase::random_phase;
+
 /// Most pixels of one remixed texture held whole (64 Mpx: 1.1 GB of f64 working planes); larger
 /// by-example fields are evaluated by region ([`by_example::ByExampleNoise::evaluate`]).
 pub const MAX_OUTPUT_PIXELS: usize = 64 << 20;
@@ -158,6 +162,59 @@ impl Planes {
             Grid::from_vec(w, h, albedo).expect("one albedo per pixel"),
             provenance,
         )
+    }
+}
+
+/// How [`grow`] synthesises a larger texture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GrowMethod {
+    /// [`random_phase`]: stochastic textures (sandpaper, leather).
+    RandomPhase,
+    /// [`quilting`]: structured textures (weaves, prints).
+    Quilting,
+    /// [`by_example`]: any texture, evaluated pixel by pixel.
+    ByExample,
+}
+
+/// A texture of `size_mm` grown from `texture` by `method`, deterministic in `seed`.
+/// `patch_mm` is the quilting block's or the by-example cell's side (default: each method's own,
+/// from the source's size; random-phase has none and refuses one). Errors name `size_mm` or
+/// `patch_mm`.
+pub fn grow(
+    texture: &Texture,
+    size_mm: SizeMm,
+    method: GrowMethod,
+    seed: u64,
+    patch_mm: Option<f64>,
+) -> Result<Texture> {
+    let d = texture.pixel_size_mm();
+    let size = size_mm.pixels(d)?;
+    if let Some(mm) = patch_mm {
+        if method == GrowMethod::RandomPhase {
+            return Err(Error::parameter(
+                "patch_mm",
+                "random-phase synthesis has no patch: it uses the whole source".to_string(),
+            ));
+        }
+        if !(mm.is_finite() && mm > 0.0) {
+            return Err(Error::parameter(
+                "patch_mm",
+                format!("{mm} mm; expected a positive side in mm"),
+            ));
+        }
+    }
+    match method {
+        GrowMethod::RandomPhase => random_phase(texture, size, seed),
+        GrowMethod::Quilting => {
+            let options = match patch_mm {
+                Some(mm) => QuiltOptions::with_block((mm / d).round() as usize),
+                None => QuiltOptions::for_source(texture),
+            };
+            quilt(texture, size, options, seed)
+        }
+        GrowMethod::ByExample => {
+            ByExampleNoise::new(texture, patch_mm, seed)?.evaluate((0, 0), size)
+        }
     }
 }
 

@@ -124,4 +124,128 @@ impl Texture {
     pub fn size(&self) -> (usize, usize) {
         (self.height.width(), self.height.height())
     }
+
+    /// This texture at `factor` times the pixel size, for previews: each output pixel is the
+    /// mean of a `factor` × `factor` block (height and albedo averaged, normals averaged and
+    /// renormalised, as a mipmap level), whole blocks only, so up to `factor − 1` columns and
+    /// rows at the right and bottom are dropped. The provenance is `"downsample"` with the
+    /// factor and the source's method and parameters. Errors name `factor`: it must be at least
+    /// 1 and leave at least 2 × 2 pixels.
+    pub fn downsampled(&self, factor: usize) -> Result<Texture> {
+        let (w, h) = self.size();
+        let (dw, dh) = (w / factor.max(1), h / factor.max(1));
+        if factor == 0 || dw < 2 || dh < 2 {
+            return Err(Error::parameter(
+                "factor",
+                format!("{factor} for a {w}×{h} texture; expected 1 up to the factor leaving 2×2 pixels"),
+            ));
+        }
+        let heights = block_means(&self.height.heights_mm.map(|&z| [z]), factor).map(|&[z]| z);
+        let albedo = block_means(&self.albedo, factor);
+        let normals = block_means(&self.normals, factor).map(|&[x, y, z]| {
+            let length = (x * x + y * y + z * z).sqrt();
+            if length > 0.0 {
+                [x / length, y / length, z / length]
+            } else {
+                [0.0, 0.0, 1.0]
+            }
+        });
+        let mut provenance = Provenance::new("downsample");
+        provenance.sources = self.provenance.sources.clone();
+        provenance.parameters = json!({
+            "factor": factor,
+            "source_method": self.provenance.method,
+            "source_parameters": self.provenance.parameters,
+        });
+        Texture::new(
+            HeightField {
+                heights_mm: heights,
+                pixel_size_mm: self.pixel_size_mm() * factor as f64,
+            },
+            normals,
+            albedo,
+            provenance,
+        )
+    }
+}
+
+/// The mean of each whole `factor` × `factor` block of `grid`.
+fn block_means<const N: usize>(grid: &Grid<[f32; N]>, factor: usize) -> Grid<[f32; N]> {
+    Grid::from_fn(grid.width() / factor, grid.height() / factor, |col, row| {
+        let mut sum = [0f64; N];
+        for r in row * factor..(row + 1) * factor {
+            for value in &grid.row(r)[col * factor..(col + 1) * factor] {
+                for (total, v) in sum.iter_mut().zip(value) {
+                    *total += *v as f64;
+                }
+            }
+        }
+        sum.map(|total| (total / (factor * factor) as f64) as f32)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 7 × 5 texture with heights `col + 10·row²` mm, albedo `(col, row, 1)/10` and normals
+    /// tilted along x by the column.
+    fn texture() -> Texture {
+        let (w, h) = (7, 5);
+        let height = HeightField {
+            heights_mm: Grid::from_fn(w, h, |c, r| (c + 10 * r * r) as f32),
+            pixel_size_mm: 0.02,
+        };
+        let albedo = Grid::from_fn(w, h, |c, r| [c as f32 / 10.0, r as f32 / 10.0, 0.1]);
+        let normals = Grid::from_fn(w, h, |c, _| {
+            let x = c as f32 / 10.0;
+            [x, 0.0, (1.0 - x * x).sqrt()]
+        });
+        Texture::new(height, normals, albedo, Provenance::new("test")).unwrap()
+    }
+
+    #[test]
+    fn downsampling_averages_whole_blocks_at_the_coarser_pixel() {
+        let coarse = texture().downsampled(2).unwrap();
+        // The seventh column and fifth row make no whole block.
+        assert_eq!(coarse.size(), (3, 2));
+        assert_eq!(coarse.pixel_size_mm(), 0.04);
+        for (c, r) in [(0, 0), (2, 0), (1, 1), (2, 1)] {
+            // Mean of col over 2c, 2c+1 and of 10·row² over 2r, 2r+1.
+            let expected = 2.0 * c as f64
+                + 0.5
+                + 10.0 * ((2 * r) as f64).powi(2) / 2.0
+                + 10.0 * ((2 * r + 1) as f64).powi(2) / 2.0;
+            let got = *coarse.height_field().heights_mm.get(c, r) as f64;
+            assert!(
+                (got - expected).abs() < 1e-5,
+                "({c}, {r}): {got} vs {expected}"
+            );
+            let [red, green, blue] = *coarse.albedo().get(c, r);
+            assert!((red as f64 - (2.0 * c as f64 + 0.5) / 10.0).abs() < 1e-6);
+            assert!((green as f64 - (2.0 * r as f64 + 0.5) / 10.0).abs() < 1e-6);
+            assert!((blue - 0.1).abs() < 1e-7);
+            let [x, y, z] = *coarse.normals().get(c, r);
+            assert!(
+                ((x * x + y * y + z * z).sqrt() - 1.0).abs() < 1e-6,
+                "unit normals"
+            );
+            assert!(x > 0.0 && y == 0.0, "tilt along x kept");
+        }
+        assert_eq!(coarse.provenance().method, "downsample");
+        assert_eq!(coarse.provenance().parameters["factor"], 2);
+        assert_eq!(coarse.provenance().parameters["source_method"], "test");
+    }
+
+    #[test]
+    fn downsampling_by_one_keeps_the_maps_and_bad_factors_are_named() {
+        let texture = texture();
+        let same = texture.downsampled(1).unwrap();
+        assert_eq!(same.height_field(), texture.height_field());
+        assert_eq!(same.albedo(), texture.albedo());
+        for factor in [0, 3, 100] {
+            let error = texture.downsampled(factor).unwrap_err().to_string();
+            assert!(error.starts_with("invalid factor:"), "{factor}: {error}");
+        }
+    }
 }
