@@ -189,10 +189,11 @@ pub fn quilt(
                 let mut refined: Vec<((usize, usize), f64)> = scored[..REFINED.min(scored.len())]
                     .par_iter()
                     .flat_map_iter(|&((x, y), _)| {
-                        let (x, y) = (x as i64, y as i64);
-                        (-REFINE_RADIUS_PX..=REFINE_RADIUS_PX).flat_map(move |dy| {
-                            (-REFINE_RADIUS_PX..=REFINE_RADIUS_PX).map(move |dx| (x + dx, y + dy))
-                        })
+                        // The window row by row, as one flat range (nested inclusive ranges
+                        // trip memcheck's uninitialised-value check on their niche).
+                        let side = 2 * REFINE_RADIUS_PX + 1;
+                        let (x, y) = (x as i64 - REFINE_RADIUS_PX, y as i64 - REFINE_RADIUS_PX);
+                        (0..side * side).map(move |k| (x + k % side, y + k / side))
                     })
                     .filter(|&(x, y)| {
                         x >= 0 && y >= 0 && (x as usize) < positions.0 && (y as usize) < positions.1
