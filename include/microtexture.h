@@ -7,9 +7,12 @@
  * Conventions:
  * - Fallible functions return an mt_status. On failure, mt_last_error() gives a message naming
  *   the argument or field at fault; it is kept per thread and cleared by the next call.
- * - Handles (mt_capture, mt_reconstruction, mt_mesh) are opaque and immutable once made. Each
- *   is released by its _free function, which accepts NULL. A reconstruction keeps its capture
- *   alive; freeing the capture first is fine.
+ * - Handles (mt_capture, mt_reconstruction, mt_texture, mt_mesh) are opaque and immutable once
+ *   made. Each is released by its _free function, which accepts NULL. A reconstruction keeps its
+ *   capture alive; freeing the capture first is fine. The one borrowed handle is a
+ *   reconstruction's texture (mt_reconstruction_texture): it lives as long as the
+ *   reconstruction and is never freed. Meshing, analysis, writing and remixing take textures:
+ *   a reconstruction's, one read from a folder (mt_texture_open), or a remix's.
  * - Out-pointers are written only on success. NULL pointers and short buffers are errors
  *   (MT_STATUS_NULL_ARGUMENT, MT_STATUS_BUFFER_TOO_SMALL), never undefined behaviour.
  * - Enum-valued inputs are uint32_t fields, checked: an unknown value is
@@ -225,7 +228,7 @@ typedef uint32_t mt_normal_convention;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-// Which map `mt_reconstruction_statistics` describes.
+// Which map `mt_texture_map_statistics` describes.
 enum mt_map
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
@@ -313,6 +316,50 @@ typedef uint32_t mt_form;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// How `mt_remix_grow` synthesises.
+enum mt_grow_method
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Random-phase noise (Galerne, Gousseau & Morel 2011): stochastic textures (sandpaper,
+  // leather).
+  MT_GROW_METHOD_RANDOM_PHASE = 0,
+  // Image quilting with minimum-error cuts (Efros & Freeman 2001): structured textures
+  // (weaves, prints).
+  MT_GROW_METHOD_QUILTING = 1,
+  // By-example noise with histogram-preserving blending (Heitz & Neyret 2018): any texture.
+  MT_GROW_METHOD_BY_EXAMPLE = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_grow_method mt_grow_method;
+#else
+typedef uint32_t mt_grow_method;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// How `mt_remix_blend` blends.
+enum mt_blend_method
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Histogram if either texture is structured (repeats), else spectral.
+  MT_BLEND_METHOD_AUTO = 0,
+  // Log-PSD interpolation under a shared random phase (stochastic textures).
+  MT_BLEND_METHOD_SPECTRAL = 1,
+  // Histogram-preserving mixing (structured textures).
+  MT_BLEND_METHOD_HISTOGRAM = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_blend_method mt_blend_method;
+#else
+typedef uint32_t mt_blend_method;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // A loaded capture: validated manifest and decoded images. Immutable; free with
 // `mt_capture_free`.
 typedef struct mt_capture mt_capture;
@@ -320,9 +367,16 @@ typedef struct mt_capture mt_capture;
 // A triangle mesh in mm with UVs and vertex colours. Immutable; free with `mt_mesh_free`.
 typedef struct mt_mesh mt_mesh;
 
-// A reconstruction: normals, albedo and height of one capture, and the fit's diagnostics.
-// Immutable; free with `mt_reconstruction_free`.
+// A reconstruction: the texture of one capture (normals, albedo and height;
+// `mt_reconstruction_texture`) and the fit's diagnostics. Immutable; free with
+// `mt_reconstruction_free`.
 typedef struct mt_reconstruction mt_reconstruction;
+
+// Height (mm), unit normals and linear RGB albedo of one surface on one pixel grid, with how it
+// was made. Immutable. A texture from `mt_texture_open`, `mt_texture_downsample` or a
+// `mt_remix_*` function is owned by the caller (free it with `mt_texture_free`); the one of
+// `mt_reconstruction_texture` belongs to its reconstruction.
+typedef struct mt_texture mt_texture;
 
 // How to analyse; start from `mt_analysis_options_default()`.
 typedef struct {
@@ -524,7 +578,7 @@ typedef struct {
   double base_thickness_mm;
 } mt_mesh_options;
 
-// How `mt_write_outputs` writes; start from `mt_export_options_default()`.
+// How `mt_write_outputs` and `mt_texture_write` write; start from `mt_export_options_default()`.
 typedef struct {
   // An `mt_normal_convention`.
   uint32_t normal_convention;
@@ -541,29 +595,6 @@ typedef struct {
   // preview and `report.json` (whose `outputs` lists the files written).
   uint8_t mesh_stl;
 } mt_export_options;
-
-// Histogram-moment texture descriptors of a map (Gonzalez & Woods, Table 11.2), in the map's
-// unit (mm for the height).
-typedef struct {
-  // Mean.
-  double mean;
-  // Variance (the unit squared).
-  double variance;
-  // Standard deviation.
-  double std_dev;
-  // Third standardised moment.
-  double skewness;
-  // Σ pᵢ² over the bins: 1 for a constant map.
-  double uniformity;
-  // −Σ pᵢ log₂ pᵢ, bits (at most 8).
-  double entropy_bits;
-  // Lower edge of the histogram's range.
-  double histogram_min;
-  // Upper edge of the histogram's range.
-  double histogram_max;
-  // Counts per bin.
-  uint64_t histogram[MT_HISTOGRAM_BINS];
-} mt_texture_statistics;
 
 // Counts of a mesh.
 typedef struct {
@@ -589,22 +620,91 @@ typedef struct {
 // the call only); `user_data` is passed through.
 typedef void (*mt_progress_callback)(void *user_data, double fraction, const char *stage);
 
-// Sizes and range of a reconstruction.
+// What a reconstruction holds beyond its texture (`mt_reconstruction_texture`).
 typedef struct {
-  // Map width in pixels (the capture's).
-  size_t width;
-  // Map height in pixels.
-  size_t height;
-  // Object-space size of one pixel, mm.
-  double pixel_size_mm;
-  // Lowest height, mm (the black point of `height.png`).
-  double height_min_mm;
-  // Highest height, mm (the white point of `height.png`).
-  double height_max_mm;
-  // Bytes of the maps the handle holds: what to report to a garbage collector (e.g. .NET's
-  // `GC.AddMemoryPressure`) for a handle owned by a managed object.
+  // Bytes of the texture's maps and the fit's diagnostics: what to report to a garbage
+  // collector (e.g. .NET's `GC.AddMemoryPressure`) for a handle owned by a managed object.
   size_t memory_bytes;
 } mt_reconstruction_info;
+
+// Choices of `mt_remix_tile`; start from `mt_tile_options_default()`.
+typedef struct {
+  // 1: crop to a whole number of the texture's structural periods first (woven, knitted),
+  // so the tile repeats the structure; 0: the whole texture.
+  uint8_t whole_periods;
+} mt_tile_options;
+
+// Choices of `mt_remix_grow`; start from `mt_grow_options_default()`.
+typedef struct {
+  // Output width (along x), mm.
+  double width_mm;
+  // Output height (along y), mm.
+  double height_mm;
+  // An `mt_grow_method`.
+  uint32_t method;
+  // Seed of the random choices: the same seed gives the same texture.
+  uint64_t seed;
+  // Quilting block or by-example cell side, mm; 0 chooses from the source's size
+  // (random-phase has none: it must be 0).
+  double patch_mm;
+} mt_grow_options;
+
+// A point that pulls a blend towards B: weight 1 at it, falling smoothly to 0 at `radius_mm`;
+// on the sample plane (origin at the centre, y up), mm.
+typedef struct {
+  // x, mm.
+  double x_mm;
+  // y, mm.
+  double y_mm;
+  // Reach, mm (> 0).
+  double radius_mm;
+} mt_attractor;
+
+// Choices of `mt_remix_blend`; start from `mt_blend_options_default()`. B's weight is, of
+// `mask`, `attractors` and `t`, the first one given: giving both a mask and attractors is an
+// error.
+typedef struct {
+  // Weight of B everywhere, 0..1 (0: A, 1: B).
+  double t;
+  // A grey image of B's weight per pixel (black A, white B) the size of the common window
+  // (NUL-terminated UTF-8 path), or NULL.
+  const char *mask;
+  // `attractor_count` attractors (B's weight is the largest pull), or NULL.
+  const mt_attractor *attractors;
+  // Number of `attractors`.
+  size_t attractor_count;
+  // An `mt_blend_method`.
+  uint32_t method;
+  // Seed of the shared random phase (spectral blends).
+  uint64_t seed;
+} mt_blend_options;
+
+// Targets of `mt_remix_match`; start from `mt_match_targets_default()` (NaN: keep the
+// source's value).
+typedef struct {
+  // RMS height Sq, µm; NaN keeps it.
+  double sq_um;
+  // Skewness Ssk; NaN keeps it.
+  double ssk;
+  // Kurtosis Sku (3 for a Gaussian); NaN keeps it.
+  double sku;
+  // Slope of the log–log radial PSD (negative); NaN keeps it.
+  double psd_slope;
+  // Lateral scale of the features (2: twice as large); 1 keeps them.
+  double scale;
+  // Stretch along the lay direction; 1 keeps it.
+  double stretch;
+  // Rotation of the features, degrees counter-clockwise; 0 keeps it.
+  double rotate_deg;
+} mt_match_targets;
+
+// The structural periods `mt_remix_tile` found (from the autocorrelation).
+typedef struct {
+  // Along x (image right), mm; 0 where the texture does not repeat.
+  double x_mm;
+  // Along y (image up), mm; 0 where the texture does not repeat.
+  double y_mm;
+} mt_tile_periods;
 
 // How and with what to scan; start from `mt_scan_options_default()`.
 typedef struct {
@@ -645,6 +745,46 @@ typedef struct {
   uint32_t simulated_fault_after;
 } mt_scan_options;
 
+// Sizes and height range of a texture.
+typedef struct {
+  // Map width in pixels.
+  size_t width;
+  // Map height in pixels.
+  size_t height;
+  // Object-space size of one pixel, mm.
+  double pixel_size_mm;
+  // Lowest height, mm (the black point of `height.png`).
+  double height_min_mm;
+  // Highest height, mm (the white point of `height.png`).
+  double height_max_mm;
+  // Bytes of the maps: what to report to a garbage collector (e.g. .NET's
+  // `GC.AddMemoryPressure`) for a handle owned by a managed object.
+  size_t memory_bytes;
+} mt_texture_info;
+
+// Histogram-moment texture descriptors of a map (Gonzalez & Woods, Table 11.2), in the map's
+// unit (mm for the height).
+typedef struct {
+  // Mean.
+  double mean;
+  // Variance (the unit squared).
+  double variance;
+  // Standard deviation.
+  double std_dev;
+  // Third standardised moment.
+  double skewness;
+  // Σ pᵢ² over the bins: 1 for a constant map.
+  double uniformity;
+  // −Σ pᵢ log₂ pᵢ, bits (at most 8).
+  double entropy_bits;
+  // Lower edge of the histogram's range.
+  double histogram_min;
+  // Upper edge of the histogram's range.
+  double histogram_max;
+  // Counts per bin.
+  uint64_t histogram[MT_HISTOGRAM_BINS];
+} mt_texture_statistics;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -656,19 +796,19 @@ mt_analysis_options mt_analysis_options_default(void);
 // replacing.
 mt_analysis_export_options mt_analysis_export_options_default(void);
 
-// Analyses the texture of `reconstruction` (its height, as stored) as `options` say and writes
+// Analyses `texture` (its height, as stored) as `options` say and writes
 // every parameter into `*out_analysis`: the numbers of `microtexture analyze`'s `analysis.json`.
 // A bad option is `MT_STATUS_INVALID_ARGUMENT` (an unknown `form`, a flag other than 0 or 1) or
 // `MT_STATUS_PARAMETER` (a degree or nesting index out of range, λs ≥ λc), naming the field.
-mt_status mt_analyze(const mt_reconstruction *reconstruction,
+mt_status mt_analyze(const mt_texture *texture,
                      const mt_analysis_options *options,
                      mt_analysis *out_analysis);
 
-// Analyses `reconstruction` as `options` say and writes `analysis.json` into `folder`
+// Analyses `texture` as `options` say and writes `analysis.json` into `folder`
 // (NUL-terminated UTF-8; created if missing) with `haptic.json` and, with
 // `export_options.plots`, the PNG plots and `haptic.png` — what `microtexture analyze` writes.
 // All are staged and moved into place together: a failure leaves no partial output.
-mt_status mt_write_analysis(const mt_reconstruction *reconstruction,
+mt_status mt_write_analysis(const mt_texture *texture,
                             const mt_analysis_options *options,
                             const char *folder,
                             const mt_analysis_export_options *export_options);
@@ -771,21 +911,15 @@ mt_status mt_write_outputs(const mt_reconstruction *reconstruction,
                            const char *folder,
                            const mt_export_options *options);
 
-// Writes the texture statistics of one map (an `mt_map`) of `reconstruction` into `*out_stats`
-// — the numbers of `report.json`'s `statistics`.
-mt_status mt_reconstruction_statistics(const mt_reconstruction *reconstruction,
-                                       uint32_t map,
-                                       mt_texture_statistics *out_stats);
-
 // The defaults: every pixel, true scale, open sheet.
 mt_mesh_options mt_mesh_options_default(void);
 
-// Meshes the height field of `reconstruction`: a vertex at the centre of every `step`-th
+// Meshes the height field of `texture`: a vertex at the centre of every `step`-th
 // pixel at x = (col + 0.5 − W/2)·Δ, y = (H/2 − row − 0.5)·Δ, z = height·exaggeration (mm; x
 // right, y up, z toward the camera), triangles counter-clockwise seen from +z, UVs in OpenGL
 // convention (v up), colours the albedo in 8-bit sRGB. On success `*out_mesh` receives a new
 // handle.
-mt_status mt_mesh_build(const mt_reconstruction *reconstruction,
+mt_status mt_mesh_build(const mt_texture *texture,
                         const mt_mesh_options *options,
                         mt_mesh **out_mesh);
 
@@ -821,27 +955,57 @@ mt_status mt_reconstruct(const mt_capture *capture,
                          const int32_t *cancel,
                          mt_reconstruction **out_reconstruction);
 
-// Writes the sizes and height range of `reconstruction` into `*out_info`.
+// Writes what `reconstruction` holds into `*out_info`.
 mt_status mt_reconstruction_get_info(const mt_reconstruction *reconstruction,
                                      mt_reconstruction_info *out_info);
 
-// Copies the unit normals, width × height × 3 floats [x, y, z] per pixel, rows top first.
-mt_status mt_reconstruction_copy_normals(const mt_reconstruction *reconstruction,
-                                         float *buffer,
-                                         size_t buffer_len);
-
-// Copies the albedo, width × height × 3 floats of linear RGB reflectance, rows top first.
-mt_status mt_reconstruction_copy_albedo(const mt_reconstruction *reconstruction,
-                                        float *buffer,
-                                        size_t buffer_len);
-
-// Copies the height, width × height floats in mm (positive toward the camera), rows top first.
-mt_status mt_reconstruction_copy_height_mm(const mt_reconstruction *reconstruction,
-                                           float *buffer,
-                                           size_t buffer_len);
-
 // Releases a reconstruction (NULL is ignored).
 void mt_reconstruction_free(mt_reconstruction *reconstruction);
+
+// The defaults: the whole texture.
+mt_tile_options mt_tile_options_default(void);
+
+// The defaults of `microtexture remix grow`: 20 × 20 mm by random-phase noise, seed 1, no
+// patch size.
+mt_grow_options mt_grow_options_default(void);
+
+// The defaults: half of each, method chosen by the textures, seed 1, no mask or attractors.
+mt_blend_options mt_blend_options_default(void);
+
+// The defaults: every statistic kept, no scale, stretch or rotation.
+mt_match_targets mt_match_targets_default(void);
+
+// A seamless tile of `texture` (periodic + smooth decomposition of height and albedo,
+// Moisan 2011), cropped first to whole structural periods if `options` ask. On success
+// `*out_texture` receives a new handle and `*out_periods` (may be NULL) the periods found.
+mt_status mt_remix_tile(const mt_texture *texture,
+                        const mt_tile_options *options,
+                        mt_texture **out_texture,
+                        mt_tile_periods *out_periods);
+
+// A texture of `options.width_mm` × `options.height_mm` synthesised from `texture` at its
+// pixel size, deterministic in `options.seed` (what `microtexture remix grow` makes). On
+// success `*out_texture` receives a new handle.
+mt_status mt_remix_grow(const mt_texture *texture,
+                        const mt_grow_options *options,
+                        mt_texture **out_texture);
+
+// A blend of `a` (weight 0) and `b` (weight 1) of one pixel size on their common centred
+// window (what `microtexture remix blend` makes). On success `*out_texture` receives a new
+// handle and `*out_method` (may be NULL) the `mt_blend_method` used (spectral or histogram).
+mt_status mt_remix_blend(const mt_texture *a,
+                         const mt_texture *b,
+                         const mt_blend_options *options,
+                         mt_texture **out_texture,
+                         uint32_t *out_method);
+
+// `texture` steered to `targets`: the spectrum rescaled, stretched and rotated, then the
+// heights remapped to the target Sq, Ssk, Sku and PSD slope (what `microtexture remix match`
+// makes; the achieved values are in the written `report.json`, or from `mt_analyze`). On
+// success `*out_texture` receives a new handle.
+mt_status mt_remix_match(const mt_texture *texture,
+                         const mt_match_targets *targets,
+                         mt_texture **out_texture);
 
 // The defaults: auto-detected ring, camera 0 at its highest resolution, 1 frame discarded and
 // up to 8 more until the image settles, 2 averaged frames, full white, no replacing, real devices (simulated: 640 × 480, no faults).
@@ -875,6 +1039,52 @@ mt_status mt_last_error(char *buffer, size_t buffer_len);
 // The library version (`MT_VERSION` of the header it was built with), a static
 // NUL-terminated string.
 const char *mt_version(void);
+
+// Reads the texture of a reconstruction or remix folder (NUL-terminated UTF-8; `report.json`,
+// `height.tiff`, `normals.tiff`, `albedo.png`, as `microtexture reconstruct` and `microtexture
+// remix` write them). On success `*out_texture` receives a new handle.
+mt_status mt_texture_open(const char *folder, mt_texture **out_texture);
+
+// The texture of `reconstruction`, valid while the reconstruction is: do not free it. NULL for
+// a NULL reconstruction.
+const mt_texture *mt_reconstruction_texture(const mt_reconstruction *reconstruction);
+
+// Writes the sizes and height range of `texture` into `*out_info`.
+mt_status mt_texture_get_info(const mt_texture *texture, mt_texture_info *out_info);
+
+// Copies the unit normals, width × height × 3 floats [x, y, z] per pixel, rows top first.
+mt_status mt_texture_copy_normals(const mt_texture *texture, float *buffer, size_t buffer_len);
+
+// Copies the albedo, width × height × 3 floats of linear RGB reflectance, rows top first.
+mt_status mt_texture_copy_albedo(const mt_texture *texture, float *buffer, size_t buffer_len);
+
+// Copies the height, width × height floats in mm (positive toward the camera), rows top first.
+mt_status mt_texture_copy_height_mm(const mt_texture *texture, float *buffer, size_t buffer_len);
+
+// Writes the texture statistics of one map (an `mt_map`) of `texture` into `*out_stats` — the
+// numbers of `report.json`'s `statistics`.
+mt_status mt_texture_map_statistics(const mt_texture *texture,
+                                    uint32_t map,
+                                    mt_texture_statistics *out_stats);
+
+// `texture` at `factor` times its pixel size, for previews: each pixel the mean of a
+// `factor` × `factor` block (normals renormalised), whole blocks only. A factor of 0, or one
+// that leaves fewer than 2 × 2 pixels, is `MT_STATUS_PARAMETER`. On success `*out_texture`
+// receives a new handle.
+mt_status mt_texture_downsample(const mt_texture *texture, size_t factor, mt_texture **out_texture);
+
+// Writes the outputs of `texture` into `folder` (NUL-terminated UTF-8; created if missing):
+// the files `microtexture remix` writes (`height.tiff`, `normals.png`, `albedo.png`, the meshes
+// `options` asks for, `report.json` with the texture's provenance, …) — a reconstruction's
+// without its fit diagnostics (`mt_write_outputs` writes those). All are staged and moved into
+// place together: a failure leaves no partial output.
+mt_status mt_texture_write(const mt_texture *texture,
+                           const char *folder,
+                           const mt_export_options *options);
+
+// Releases a texture made by `mt_texture_open`, `mt_texture_downsample` or `mt_remix_*` (NULL
+// is ignored). Never pass the texture of `mt_reconstruction_texture`.
+void mt_texture_free(mt_texture *texture);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -970,3 +970,145 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     }
     files
 }
+
+#[test]
+fn c_remixes_are_the_rust_apis_and_every_misuse_is_named() {
+    use microtexture_core::analysis::{analyze, AnalysisOptions};
+    use microtexture_core::export::{
+        read_texture, write_reconstruction, ExportOptions, MeshFormats,
+    };
+    use microtexture_core::progress::Timings;
+    use microtexture_core::remix::blend::{blend, Attractor, BlendMethod, Mix};
+    use microtexture_core::remix::steer::{steer, Targets};
+    use microtexture_core::remix::tile::seamless_tile;
+    use microtexture_core::remix::{grow, GrowMethod, SizeMm};
+    use microtexture_core::Texture;
+
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("remix", scratch.path());
+    let capture = Capture::open(&twill_sample()).expect("sample");
+    let folder = scratch.path().join("twill");
+    let export = ExportOptions {
+        mesh_formats: MeshFormats::default(),
+        ..ExportOptions::default()
+    };
+    let reconstruction = rust_reconstruction(&capture);
+    write_reconstruction(
+        &folder,
+        &reconstruction,
+        &Timings::default(),
+        &export,
+        &mut NoProgress,
+    )
+    .unwrap();
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&folder, &out]);
+    let summary = fields(&output, "remix:");
+    assert_eq!(summary[2], "0", "{output}");
+
+    // The same calls through the Rust API, from the folder as the C program read it.
+    let source = read_texture(&folder).unwrap().downsampled(4).unwrap();
+    let heights = |t: &Texture| t.height_field().heights_mm.as_slice().to_vec();
+    let check = |tag: &str, expected: &Texture| {
+        let c = read_floats(&out.join(format!("{tag}_height.f32")));
+        assert_identical(&c, &heights(expected), tag);
+        let line = fields(&output, tag);
+        let (w, h) = expected.size();
+        assert_eq!(line[1..3], [w.to_string(), h.to_string()], "{tag} size");
+        assert_eq!(number(&line, "pixel_size_mm"), expected.pixel_size_mm());
+    };
+    check("source", &source);
+    // The preview is the 4 × 4 mean at four times the pixel size.
+    assert_eq!(source.size(), (160, 120));
+    assert_eq!(
+        source.pixel_size_mm(),
+        4.0 * reconstruction.texture.pixel_size_mm()
+    );
+
+    let (tile, periods) = seamless_tile(&source, true).unwrap();
+    check("tile", &tile);
+    let d = source.pixel_size_mm();
+    let periods_line = fields(&output, "periods");
+    assert_eq!(
+        number(&periods_line, "x_mm"),
+        periods.x_px.map_or(0.0, |p| p * d)
+    );
+    assert_eq!(
+        number(&periods_line, "y_mm"),
+        periods.y_px.map_or(0.0, |p| p * d)
+    );
+    let size_mm = SizeMm {
+        width_mm: 7.5,
+        height_mm: 6.0,
+    };
+    for (tag, method) in [
+        ("random_phase", GrowMethod::RandomPhase),
+        ("quilting", GrowMethod::Quilting),
+        ("by_example", GrowMethod::ByExample),
+    ] {
+        let grown = grow(&source, size_mm, method, 7, None).unwrap();
+        // 7.5 × 6 mm at 0.06 mm.
+        assert_eq!(grown.size(), (125, 100), "{tag}");
+        check(tag, &grown);
+    }
+    let (blended, used) = blend(&source, &tile, &Mix::Uniform(0.3), None, 3).unwrap();
+    check("blend", &blended);
+    // MT_BLEND_METHOD_SPECTRAL, MT_BLEND_METHOD_HISTOGRAM.
+    let expected_method = match used {
+        BlendMethod::Spectral => 1,
+        BlendMethod::Histogram => 2,
+    };
+    assert_eq!(fields(&output, "blended_by"), [expected_method.to_string()]);
+    let attractors = vec![
+        Attractor {
+            x_mm: -1.0,
+            y_mm: 0.5,
+            radius_mm: 1.5,
+        },
+        Attractor {
+            x_mm: 2.0,
+            y_mm: -1.0,
+            radius_mm: 1.0,
+        },
+    ];
+    let (attracted, _) = blend(
+        &source,
+        &tile,
+        &Mix::Attractors(attractors),
+        Some(BlendMethod::Histogram),
+        1,
+    )
+    .unwrap();
+    check("attracted", &attracted);
+    let targets = Targets {
+        sq_um: Some(5.0),
+        ssk: Some(-0.3),
+        ..Targets::default()
+    };
+    let matched = steer(&source, &targets).unwrap();
+    check("match", &matched);
+    // The achieved roughness, from mt_analyze, is the requested.
+    let achieved = fields(&output, "achieved");
+    let p = analyze(&matched, &AnalysisOptions::default())
+        .unwrap()
+        .parameters;
+    assert_eq!(number(&achieved, "sq_um"), p.height.sq_um);
+    assert!(
+        (number(&achieved, "sq_um") - 5.0).abs() <= 0.02 * 5.0,
+        "{output}"
+    );
+    assert!(
+        (number(&achieved, "ssk") + 0.3).abs() <= 0.02 * 0.3,
+        "{output}"
+    );
+    // mt_texture_write wrote a texture folder that reads back as the matched texture, with its
+    // provenance, the STL and no other mesh.
+    let written = out.join("matched");
+    assert!(written.join("mesh.stl").is_file() && !written.join("mesh.obj").exists());
+    let read_back = read_texture(&written).unwrap();
+    assert_identical(&heights(&read_back), &heights(&matched), "matched folder");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(written.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["provenance"]["method"], "remix match", "{report}");
+}

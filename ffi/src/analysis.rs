@@ -1,4 +1,4 @@
-//! Texture analysis of a reconstruction (`microtexture::analysis::analyze`): every ISO 25178
+//! Texture analysis (`microtexture::analysis::analyze`): every ISO 25178
 //! parameter and the spectrum's summary into a caller's struct, and `analysis.json` with its
 //! plots and haptic card into a folder (`microtexture::export::write_analysis`).
 
@@ -11,8 +11,8 @@ use microtexture_core::export::{write_analysis, AnalysisExport};
 
 use crate::c_enum::{checked_c_enum, CEnum};
 use crate::handle::{self, Out};
-use crate::reconstruct::mt_reconstruction;
 use crate::status::{boundary, mt_status, FfiResult};
+use crate::texture::mt_texture;
 
 /// The F-operator: what is removed before analysis.
 #[repr(u32)]
@@ -164,21 +164,21 @@ fn to_analysis_options(options: &mt_analysis_options) -> FfiResult<AnalysisOptio
     })
 }
 
-/// Analyses the texture of `reconstruction` (its height, as stored) as `options` say and writes
+/// Analyses `texture` (its height, as stored) as `options` say and writes
 /// every parameter into `*out_analysis`: the numbers of `microtexture analyze`'s `analysis.json`.
 /// A bad option is `MT_STATUS_INVALID_ARGUMENT` (an unknown `form`, a flag other than 0 or 1) or
 /// `MT_STATUS_PARAMETER` (a degree or nesting index out of range, λs ≥ λc), naming the field.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_analyze(
-    reconstruction: *const mt_reconstruction,
+    texture: *const mt_texture,
     options: *const mt_analysis_options,
     out_analysis: *mut mt_analysis,
 ) -> mt_status {
     boundary(|| {
         let out = Out::new(out_analysis, "out_analysis")?;
-        let reconstruction = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
+        let texture = handle::borrow(texture, "texture")?;
         let options = to_analysis_options(handle::input(options, "options")?)?;
-        let analysis = analyze(&reconstruction.texture, &options)?;
+        let analysis = analyze(texture, &options)?;
         let p = &analysis.parameters;
         let summary = &analysis.spectrum.summary;
         let (height, hybrid, spatial) = (&p.height, &p.hybrid, &p.spatial);
@@ -220,19 +220,19 @@ pub unsafe extern "C" fn mt_analyze(
     })
 }
 
-/// Analyses `reconstruction` as `options` say and writes `analysis.json` into `folder`
+/// Analyses `texture` as `options` say and writes `analysis.json` into `folder`
 /// (NUL-terminated UTF-8; created if missing) with `haptic.json` and, with
 /// `export_options.plots`, the PNG plots and `haptic.png` — what `microtexture analyze` writes.
 /// All are staged and moved into place together: a failure leaves no partial output.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_write_analysis(
-    reconstruction: *const mt_reconstruction,
+    texture: *const mt_texture,
     options: *const mt_analysis_options,
     folder: *const c_char,
     export_options: *const mt_analysis_export_options,
 ) -> mt_status {
     boundary(|| {
-        let reconstruction = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
+        let texture = handle::borrow(texture, "texture")?;
         let options = to_analysis_options(handle::input(options, "options")?)?;
         let folder = handle::path(folder, "folder")?;
         let export = handle::input(export_options, "export_options")?;
@@ -247,7 +247,7 @@ pub unsafe extern "C" fn mt_write_analysis(
             ),
             replace: handle::flag(export.replace, "export_options.replace")?,
         };
-        let analysis = analyze(&reconstruction.texture, &options)?;
+        let analysis = analyze(texture, &options)?;
         write_analysis(&folder, &analysis, &export)?;
         Ok(())
     })

@@ -115,8 +115,8 @@ mod tests {
 
     use super::*;
     use crate::{
-        mt_camera_fault, mt_encoding, mt_form, mt_integration, mt_light_model, mt_map,
-        mt_normal_convention, mt_pixel_type, mt_ring_fault, mt_solver,
+        mt_blend_method, mt_camera_fault, mt_encoding, mt_form, mt_grow_method, mt_integration,
+        mt_light_model, mt_map, mt_normal_convention, mt_pixel_type, mt_ring_fault, mt_solver,
     };
 
     fn constants<E: CEnum>() -> impl Iterator<Item = (String, u32)> {
@@ -150,6 +150,8 @@ mod tests {
             .chain(constants::<mt_ring_fault>())
             .chain(constants::<mt_camera_fault>())
             .chain(constants::<mt_form>())
+            .chain(constants::<mt_grow_method>())
+            .chain(constants::<mt_blend_method>())
             .collect();
         assert_eq!(derived, in_header);
     }

@@ -8,8 +8,10 @@
 //! - Every fallible function returns an [`mt_status`]; on failure a message naming the argument
 //!   or field at fault is kept per thread ([`mt_last_error`]). Each call clears it first.
 //! - No panic crosses the boundary: every body runs inside [`status::boundary`].
-//! - Handles ([`mt_capture`], [`mt_reconstruction`], [`mt_mesh`]) are opaque, created by one
-//!   function, read through `const` pointers, and released by their `_free`, which accepts NULL.
+//! - Handles ([`mt_capture`], [`mt_reconstruction`], [`mt_texture`], [`mt_mesh`]) are opaque,
+//!   created by one function, read through `const` pointers, and released by their `_free`,
+//!   which accepts NULL. The one borrowed handle, a reconstruction's texture
+//!   ([`mt_reconstruction_texture`]), lives as long as its reconstruction and is never freed.
 //! - Out-pointers are written only on success; NULL pointers and short buffers are errors.
 //! - Enum-valued inputs are `uint32_t` fields checked against the enum, so a bad value is an
 //!   error rather than undefined behaviour. Flags are `uint8_t` fields checked to be 0 or 1,
@@ -33,8 +35,10 @@ mod export;
 mod handle;
 mod mesh;
 mod reconstruct;
+mod remix;
 mod scan;
 mod status;
+mod texture;
 
 pub use analysis::*;
 pub use calibrate::*;
@@ -42,5 +46,7 @@ pub use capture::*;
 pub use export::*;
 pub use mesh::*;
 pub use reconstruct::*;
+pub use remix::*;
 pub use scan::*;
 pub use status::*;
+pub use texture::*;

@@ -1,11 +1,11 @@
-//! Meshes of a reconstruction (`microtexture::mesh::Mesh::from_height_field`) and copies of
+//! Meshes of a texture (`microtexture::mesh::Mesh::from_height_field`) and copies of
 //! their arrays into caller buffers.
 
 use microtexture_core::mesh::{Mesh, MeshOptions};
 
 use crate::handle::{self, copy_out, Handle, Out};
-use crate::reconstruct::mt_reconstruction;
 use crate::status::{boundary, mt_status, FfiResult};
+use crate::texture::mt_texture;
 
 /// A triangle mesh in mm with UVs and vertex colours. Immutable; free with `mt_mesh_free`.
 pub struct mt_mesh {
@@ -60,26 +60,23 @@ pub(crate) fn to_mesh_options(options: &mt_mesh_options) -> MeshOptions {
     }
 }
 
-/// Meshes the height field of `reconstruction`: a vertex at the centre of every `step`-th
+/// Meshes the height field of `texture`: a vertex at the centre of every `step`-th
 /// pixel at x = (col + 0.5 − W/2)·Δ, y = (H/2 − row − 0.5)·Δ, z = height·exaggeration (mm; x
 /// right, y up, z toward the camera), triangles counter-clockwise seen from +z, UVs in OpenGL
 /// convention (v up), colours the albedo in 8-bit sRGB. On success `*out_mesh` receives a new
 /// handle.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_mesh_build(
-    reconstruction: *const mt_reconstruction,
+    texture: *const mt_texture,
     options: *const mt_mesh_options,
     out_mesh: *mut *mut mt_mesh,
 ) -> mt_status {
     boundary(|| {
         let out = Out::new(out_mesh, "out_mesh")?;
-        let reconstruction = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
+        let texture = handle::borrow(texture, "texture")?;
         let options = to_mesh_options(handle::input(options, "options")?);
-        let mesh = Mesh::from_height_field(
-            reconstruction.texture.height_field(),
-            Some(reconstruction.texture.albedo()),
-            &options,
-        )?;
+        let mesh =
+            Mesh::from_height_field(texture.height_field(), Some(texture.albedo()), &options)?;
         out.write(handle::into_raw(mesh));
         Ok(())
     })

@@ -12,11 +12,13 @@ use microtexture_core::solve::Solver;
 
 use crate::c_enum::{checked_c_enum, CEnum};
 use crate::capture::{mt_capture, mt_encoding};
-use crate::handle::{self, copy_out, Handle, Out};
+use crate::handle::{self, Handle, Out};
 use crate::status::{boundary, mt_status, Failure, FfiResult};
+use crate::texture::texture_bytes;
 
-/// A reconstruction: normals, albedo and height of one capture, and the fit's diagnostics.
-/// Immutable; free with `mt_reconstruction_free`.
+/// A reconstruction: the texture of one capture (normals, albedo and height;
+/// `mt_reconstruction_texture`) and the fit's diagnostics. Immutable; free with
+/// `mt_reconstruction_free`.
 pub struct mt_reconstruction {
     _private: [u8; 0],
 }
@@ -75,21 +77,11 @@ pub struct mt_reconstruct_options {
 pub type mt_progress_callback =
     Option<unsafe extern "C" fn(user_data: *mut c_void, fraction: f64, stage: *const c_char)>;
 
-/// Sizes and range of a reconstruction.
+/// What a reconstruction holds beyond its texture (`mt_reconstruction_texture`).
 #[repr(C)]
 pub struct mt_reconstruction_info {
-    /// Map width in pixels (the capture's).
-    pub width: usize,
-    /// Map height in pixels.
-    pub height: usize,
-    /// Object-space size of one pixel, mm.
-    pub pixel_size_mm: f64,
-    /// Lowest height, mm (the black point of `height.png`).
-    pub height_min_mm: f64,
-    /// Highest height, mm (the white point of `height.png`).
-    pub height_max_mm: f64,
-    /// Bytes of the maps the handle holds: what to report to a garbage collector (e.g. .NET's
-    /// `GC.AddMemoryPressure`) for a handle owned by a managed object.
+    /// Bytes of the texture's maps and the fit's diagnostics: what to report to a garbage
+    /// collector (e.g. .NET's `GC.AddMemoryPressure`) for a handle owned by a managed object.
     pub memory_bytes: usize,
 }
 
@@ -176,7 +168,7 @@ pub(crate) fn caller_progress(
     })
 }
 
-/// Writes the sizes and height range of `reconstruction` into `*out_info`.
+/// Writes what `reconstruction` holds into `*out_info`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_reconstruction_get_info(
     reconstruction: *const mt_reconstruction,
@@ -188,18 +180,9 @@ pub unsafe extern "C" fn mt_reconstruction_get_info(
             texture,
             diagnostics,
             ..
-        } = reconstructed(reconstruction)?;
-        let height = texture.height_field();
-        let (min, max) = height.range_mm();
+        } = &handle::borrow(reconstruction, "reconstruction")?.reconstruction;
         out.write(mt_reconstruction_info {
-            width: height.width(),
-            height: height.height(),
-            pixel_size_mm: height.pixel_size_mm,
-            height_min_mm: min as f64,
-            height_max_mm: max as f64,
-            memory_bytes: size_of_val(texture.normals().as_slice())
-                + size_of_val(texture.albedo().as_slice())
-                + size_of_val(height.heights_mm.as_slice())
+            memory_bytes: texture_bytes(texture)
                 + size_of_val(diagnostics.residual.as_slice())
                 + size_of_val(diagnostics.kept.as_slice())
                 + size_of_val(diagnostics.confidence.as_slice()),
@@ -208,71 +191,8 @@ pub unsafe extern "C" fn mt_reconstruction_get_info(
     })
 }
 
-/// Copies the unit normals, width × height × 3 floats [x, y, z] per pixel, rows top first.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn mt_reconstruction_copy_normals(
-    reconstruction: *const mt_reconstruction,
-    buffer: *mut f32,
-    buffer_len: usize,
-) -> mt_status {
-    boundary(|| {
-        let normals = &reconstructed(reconstruction)?.texture.normals();
-        copy_out(
-            buffer,
-            buffer_len,
-            normals.as_slice().as_flattened(),
-            "the normals (width × height × 3)",
-        )
-    })
-}
-
-/// Copies the albedo, width × height × 3 floats of linear RGB reflectance, rows top first.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn mt_reconstruction_copy_albedo(
-    reconstruction: *const mt_reconstruction,
-    buffer: *mut f32,
-    buffer_len: usize,
-) -> mt_status {
-    boundary(|| {
-        let albedo = &reconstructed(reconstruction)?.texture.albedo();
-        copy_out(
-            buffer,
-            buffer_len,
-            albedo.as_slice().as_flattened(),
-            "the albedo (width × height × 3)",
-        )
-    })
-}
-
-/// Copies the height, width × height floats in mm (positive toward the camera), rows top first.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn mt_reconstruction_copy_height_mm(
-    reconstruction: *const mt_reconstruction,
-    buffer: *mut f32,
-    buffer_len: usize,
-) -> mt_status {
-    boundary(|| {
-        let height = &reconstructed(reconstruction)?
-            .texture
-            .height_field()
-            .heights_mm;
-        copy_out(
-            buffer,
-            buffer_len,
-            height.as_slice(),
-            "the height (width × height)",
-        )
-    })
-}
-
 /// Releases a reconstruction (NULL is ignored).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_reconstruction_free(reconstruction: *mut mt_reconstruction) {
     crate::status::guard((), || handle::free(reconstruction))
-}
-
-unsafe fn reconstructed<'a>(
-    reconstruction: *const mt_reconstruction,
-) -> FfiResult<&'a Reconstruction> {
-    Ok(&handle::borrow(reconstruction, "reconstruction")?.reconstruction)
 }

@@ -17,6 +17,8 @@ const MIRRORS: &[(&str, &str)] = &[
     ("NormalConvention", "mt_normal_convention"),
     ("TextureMap", "mt_map"),
     ("SurfaceForm", "mt_form"),
+    ("GrowMethod", "mt_grow_method"),
+    ("BlendMethod", "mt_blend_method"),
 ];
 
 /// Each C# struct of `MicroTexture.Native` (`UnsafeNativeMethods.cs`) and the C struct it mirrors.
@@ -28,6 +30,13 @@ const STRUCT_MIRRORS: &[(&str, &str)] = &[
     ("NativeDeviceDescription", "mt_device_description"),
     ("NativeCaptureInfo", "mt_capture_info"),
     ("NativeReconstructionInfo", "mt_reconstruction_info"),
+    ("NativeTextureInfo", "mt_texture_info"),
+    ("NativeTileOptions", "mt_tile_options"),
+    ("NativeTilePeriods", "mt_tile_periods"),
+    ("NativeGrowOptions", "mt_grow_options"),
+    ("NativeAttractor", "mt_attractor"),
+    ("NativeBlendOptions", "mt_blend_options"),
+    ("NativeMatchTargets", "mt_match_targets"),
     ("NativeMeshInfo", "mt_mesh_info"),
     ("NativeTextureStatistics", "mt_texture_statistics"),
     ("NativeAnalysisOptions", "mt_analysis_options"),

@@ -13,10 +13,10 @@
     X(spd_per_mm2) X(spc_per_mm) X(dominant_period_mm) X(dominant_direction_deg)                \
     X(lay_direction_deg) X(psd_slope) X(hurst_exponent)
 
-static void print_analysis(const mt_reconstruction *reconstruction, const mt_analysis_options *options,
+static void print_analysis(const mt_texture *texture, const mt_analysis_options *options,
                            const char *tag) {
     mt_analysis analysis;
-    CHECK(mt_analyze(reconstruction, options, &analysis));
+    CHECK(mt_analyze(texture, options, &analysis));
     printf("analysis %s", tag);
 #define PRINT_FIELD(name) printf(" " #name " %.17g", analysis.name);
     MT_ANALYSIS_FIELDS(PRINT_FIELD)
@@ -35,25 +35,26 @@ int main(int argc, char **argv) {
     mt_reconstruction *reconstruction = NULL;
     CHECK(mt_reconstruct(capture, &reconstruct_options, NULL, NULL, NULL, &reconstruction));
     mt_capture_free(capture);
+    const mt_texture *texture = mt_reconstruction_texture(reconstruction);
 
     mt_analysis_options options = mt_analysis_options_default();
-    print_analysis(reconstruction, &options, "default");
+    print_analysis(texture, &options, "default");
     options.form = MT_FORM_POLYNOMIAL;
     options.form_degree = 2;
     options.s_filter_mm = 0.05;
     options.l_filter_mm = 2.5;
-    print_analysis(reconstruction, &options, "poly2_s0.05_l2.5");
+    print_analysis(texture, &options, "poly2_s0.05_l2.5");
     options = mt_analysis_options_default();
     options.form = MT_FORM_NONE;
     options.iso_nesting = 1;
-    print_analysis(reconstruction, &options, "none_iso");
+    print_analysis(texture, &options, "none_iso");
 
     char folder[4096];
     snprintf(folder, sizeof folder, "%s/analysis", argv[2]);
     mt_analysis_export_options export_options = mt_analysis_export_options_default();
     export_options.speed_mm_s = 50.0;
     options = mt_analysis_options_default();
-    CHECK(mt_write_analysis(reconstruction, &options, folder, &export_options));
+    CHECK(mt_write_analysis(texture, &options, folder, &export_options));
     mt_reconstruction_free(reconstruction);
     printf("done\n");
     return 0;

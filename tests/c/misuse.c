@@ -58,18 +58,26 @@ static void null_handles_and_out_pointers(const char *capture_dir) {
            "`capture` is NULL");
     mt_reconstruction_info info;
     EXPECT(mt_reconstruction_get_info(NULL, &info), MT_STATUS_NULL_ARGUMENT, "`reconstruction` is NULL");
+    EXPECT_TRUE(mt_reconstruction_texture(NULL) == NULL);
+    mt_texture_info texture_info;
+    EXPECT(mt_texture_get_info(NULL, &texture_info), MT_STATUS_NULL_ARGUMENT, "`texture` is NULL");
     float value;
-    EXPECT(mt_reconstruction_copy_height_mm(NULL, &value, 1), MT_STATUS_NULL_ARGUMENT,
-           "`reconstruction` is NULL");
+    EXPECT(mt_texture_copy_height_mm(NULL, &value, 1), MT_STATUS_NULL_ARGUMENT, "`texture` is NULL");
+    mt_texture *texture = UNTOUCHED;
+    EXPECT(mt_texture_open(NULL, &texture), MT_STATUS_NULL_ARGUMENT, "`folder` is NULL");
+    EXPECT(mt_texture_open("/nonexistent/texture", &texture), MT_STATUS_IO, "/nonexistent/texture");
+    EXPECT(mt_texture_downsample(NULL, 2, &texture), MT_STATUS_NULL_ARGUMENT, "`texture` is NULL");
+    EXPECT_TRUE(texture == UNTOUCHED);
+    mt_texture_free(NULL);
     mt_mesh_options mesh_options = mt_mesh_options_default();
     mt_mesh *mesh = UNTOUCHED;
-    EXPECT(mt_mesh_build(NULL, &mesh_options, &mesh), MT_STATUS_NULL_ARGUMENT, "`reconstruction` is NULL");
+    EXPECT(mt_mesh_build(NULL, &mesh_options, &mesh), MT_STATUS_NULL_ARGUMENT, "`texture` is NULL");
     mt_mesh_info mesh_info;
     EXPECT(mt_mesh_get_info(NULL, &mesh_info), MT_STATUS_NULL_ARGUMENT, "`mesh` is NULL");
     EXPECT(mt_mesh_copy_vertices_mm(NULL, &value, 1), MT_STATUS_NULL_ARGUMENT, "`mesh` is NULL");
     mt_texture_statistics stats;
-    EXPECT(mt_reconstruction_statistics(NULL, MT_MAP_HEIGHT_MM, &stats), MT_STATUS_NULL_ARGUMENT,
-           "`reconstruction` is NULL");
+    EXPECT(mt_texture_map_statistics(NULL, MT_MAP_HEIGHT_MM, &stats), MT_STATUS_NULL_ARGUMENT,
+           "`texture` is NULL");
     mt_export_options export_options = mt_export_options_default();
     EXPECT(mt_write_outputs(NULL, "/tmp/never", &export_options), MT_STATUS_NULL_ARGUMENT,
            "`reconstruction` is NULL");
@@ -90,37 +98,37 @@ static void bad_folders(const char *corrupt_dir) {
 }
 
 /* Bad analysis options: each refused naming the field, the result left alone. */
-static void bad_analyses(const mt_reconstruction *reconstruction, const char *scratch_dir) {
+static void bad_analyses(const mt_texture *texture, const char *scratch_dir) {
     mt_analysis analysis;
     memset(&analysis, 0xA5, sizeof analysis);
     const mt_analysis untouched = analysis;
     mt_analysis_options options = mt_analysis_options_default();
-    EXPECT(mt_analyze(NULL, &options, &analysis), MT_STATUS_NULL_ARGUMENT, "`reconstruction` is NULL");
-    EXPECT(mt_analyze(reconstruction, NULL, &analysis), MT_STATUS_NULL_ARGUMENT, "`options` is NULL");
-    EXPECT(mt_analyze(reconstruction, &options, NULL), MT_STATUS_NULL_ARGUMENT, "`out_analysis` is NULL");
+    EXPECT(mt_analyze(NULL, &options, &analysis), MT_STATUS_NULL_ARGUMENT, "`texture` is NULL");
+    EXPECT(mt_analyze(texture, NULL, &analysis), MT_STATUS_NULL_ARGUMENT, "`options` is NULL");
+    EXPECT(mt_analyze(texture, &options, NULL), MT_STATUS_NULL_ARGUMENT, "`out_analysis` is NULL");
     options.form = 3;
-    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_INVALID_ARGUMENT,
+    EXPECT(mt_analyze(texture, &options, &analysis), MT_STATUS_INVALID_ARGUMENT,
            "`options.form` is 3: expected MT_FORM_NONE (0) or MT_FORM_PLANE (1) or MT_FORM_POLYNOMIAL (2)");
     options = mt_analysis_options_default();
     options.form = MT_FORM_POLYNOMIAL;
     options.form_degree = 11;
-    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_PARAMETER,
+    EXPECT(mt_analyze(texture, &options, &analysis), MT_STATUS_PARAMETER,
            "invalid form: a polynomial of degree 11: expected 1..=10");
     options = mt_analysis_options_default();
     options.iso_nesting = 2;
-    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_INVALID_ARGUMENT,
+    EXPECT(mt_analyze(texture, &options, &analysis), MT_STATUS_INVALID_ARGUMENT,
            "`options.iso_nesting` is 2: expected 0 (no) or 1 (yes)");
     options = mt_analysis_options_default();
     options.iso_nesting = 1;
     options.l_filter_mm = 1.0;
-    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_PARAMETER, "iso_nesting");
+    EXPECT(mt_analyze(texture, &options, &analysis), MT_STATUS_PARAMETER, "iso_nesting");
     options = mt_analysis_options_default();
     options.s_filter_mm = 0.5;
     options.l_filter_mm = 0.2;
-    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_PARAMETER, "l_filter_mm");
+    EXPECT(mt_analyze(texture, &options, &analysis), MT_STATUS_PARAMETER, "l_filter_mm");
     options = mt_analysis_options_default();
     options.s_filter_mm = -1.0;
-    EXPECT(mt_analyze(reconstruction, &options, &analysis), MT_STATUS_PARAMETER, "s_filter_mm");
+    EXPECT(mt_analyze(texture, &options, &analysis), MT_STATUS_PARAMETER, "s_filter_mm");
     EXPECT_TRUE(memcmp(&analysis, &untouched, sizeof analysis) == 0);
 
     char folder[4096];
@@ -128,16 +136,16 @@ static void bad_analyses(const mt_reconstruction *reconstruction, const char *sc
     options = mt_analysis_options_default();
     mt_analysis_export_options export_options = mt_analysis_export_options_default();
     export_options.speed_mm_s = 0.0;
-    EXPECT(mt_write_analysis(reconstruction, &options, folder, &export_options), MT_STATUS_PARAMETER,
+    EXPECT(mt_write_analysis(texture, &options, folder, &export_options), MT_STATUS_PARAMETER,
            "invalid speed_mm_s: 0");
     export_options = mt_analysis_export_options_default();
     export_options.plots = 7;
-    EXPECT(mt_write_analysis(reconstruction, &options, folder, &export_options), MT_STATUS_INVALID_ARGUMENT,
+    EXPECT(mt_write_analysis(texture, &options, folder, &export_options), MT_STATUS_INVALID_ARGUMENT,
            "`export_options.plots` is 7");
     export_options = mt_analysis_export_options_default();
-    EXPECT(mt_write_analysis(reconstruction, &options, NULL, &export_options), MT_STATUS_NULL_ARGUMENT,
+    EXPECT(mt_write_analysis(texture, &options, NULL, &export_options), MT_STATUS_NULL_ARGUMENT,
            "`folder` is NULL");
-    EXPECT(mt_write_analysis(reconstruction, &options, folder, NULL), MT_STATUS_NULL_ARGUMENT,
+    EXPECT(mt_write_analysis(texture, &options, folder, NULL), MT_STATUS_NULL_ARGUMENT,
            "`export_options` is NULL");
     /* Nothing was written by the refusals; the second write into a folder needs replace. */
     FILE *file = fopen(folder, "r");
@@ -146,8 +154,8 @@ static void bad_analyses(const mt_reconstruction *reconstruction, const char *sc
         fclose(file);
     }
     export_options.plots = 0;
-    CHECK(mt_write_analysis(reconstruction, &options, folder, &export_options));
-    EXPECT(mt_write_analysis(reconstruction, &options, folder, &export_options), MT_STATUS_OUTPUT_EXISTS,
+    CHECK(mt_write_analysis(texture, &options, folder, &export_options));
+    EXPECT(mt_write_analysis(texture, &options, folder, &export_options), MT_STATUS_OUTPUT_EXISTS,
            "analysis.json: already exists");
 }
 
@@ -190,44 +198,55 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     options.remove_plane = 1;
     CHECK(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction));
     mt_capture_free(capture);
+    const mt_texture *texture = mt_reconstruction_texture(reconstruction);
+    mt_texture_info texture_info;
+    CHECK(mt_texture_get_info(texture, &texture_info));
+    size_t pixels = texture_info.width * texture_info.height;
+    /* The texture's normals, albedo and height as floats; the reconstruction's also its residual
+     * and confidence. */
+    EXPECT_TRUE(texture_info.memory_bytes == pixels * (3 + 3 + 1) * sizeof(float));
     mt_reconstruction_info info;
     CHECK(mt_reconstruction_get_info(reconstruction, &info));
-    size_t pixels = info.width * info.height;
-    /* At least the normals, albedo, height, residual and confidence, as floats. */
     EXPECT_TRUE(info.memory_bytes >= pixels * (3 + 3 + 1 + 1 + 1) * sizeof(float));
     float *buffer = checked_malloc(3 * pixels * sizeof(float));
-    EXPECT(mt_reconstruction_copy_height_mm(reconstruction, buffer, pixels - 1), MT_STATUS_BUFFER_TOO_SMALL,
+    EXPECT(mt_texture_copy_height_mm(texture, buffer, pixels - 1), MT_STATUS_BUFFER_TOO_SMALL,
            "`buffer_len` is 307199, but the height (width × height) needs 307200 elements");
-    EXPECT(mt_reconstruction_copy_normals(reconstruction, buffer, pixels), MT_STATUS_BUFFER_TOO_SMALL,
+    EXPECT(mt_texture_copy_normals(texture, buffer, pixels), MT_STATUS_BUFFER_TOO_SMALL,
            "needs 921600 elements");
-    EXPECT(mt_reconstruction_copy_albedo(reconstruction, NULL, 3 * pixels), MT_STATUS_NULL_ARGUMENT,
+    EXPECT(mt_texture_copy_albedo(texture, NULL, 3 * pixels), MT_STATUS_NULL_ARGUMENT,
            "`buffer` is NULL");
     EXPECT(mt_reconstruction_get_info(reconstruction, NULL), MT_STATUS_NULL_ARGUMENT, "`out_info` is NULL");
+    EXPECT(mt_texture_get_info(texture, NULL), MT_STATUS_NULL_ARGUMENT, "`out_info` is NULL");
+    mt_texture *downsampled = UNTOUCHED;
+    EXPECT(mt_texture_downsample(texture, 0, &downsampled), MT_STATUS_PARAMETER, "invalid factor: 0");
+    EXPECT(mt_texture_downsample(texture, 300, &downsampled), MT_STATUS_PARAMETER, "leaving 2×2 pixels");
+    EXPECT(mt_texture_downsample(texture, 2, NULL), MT_STATUS_NULL_ARGUMENT, "`out_texture` is NULL");
+    EXPECT_TRUE(downsampled == UNTOUCHED);
 
     mt_mesh_options mesh_options = mt_mesh_options_default();
     mt_mesh *mesh = UNTOUCHED;
     mesh_options.step = 0;
-    EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER,
+    EXPECT(mt_mesh_build(texture, &mesh_options, &mesh), MT_STATUS_PARAMETER,
            "invalid mesh step: must be at least 1");
     mesh_options = mt_mesh_options_default();
     mesh_options.relief_exaggeration = -2.0;
-    EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER,
+    EXPECT(mt_mesh_build(texture, &mesh_options, &mesh), MT_STATUS_PARAMETER,
            "invalid relief exaggeration: -2; must be finite and > 0");
     mesh_options = mt_mesh_options_default();
     mesh_options.relief_exaggeration = 1e300;
-    EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER,
+    EXPECT(mt_mesh_build(texture, &mesh_options, &mesh), MT_STATUS_PARAMETER,
            "a mesh in f32 millimetres must stay within");
     mesh_options = mt_mesh_options_default();
     mesh_options.base_thickness_mm = 1e300;
-    EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER, "invalid mesh size");
+    EXPECT(mt_mesh_build(texture, &mesh_options, &mesh), MT_STATUS_PARAMETER, "invalid mesh size");
     mesh_options = mt_mesh_options_default();
     mesh_options.base_thickness_mm = -1.0;
-    EXPECT(mt_mesh_build(reconstruction, &mesh_options, &mesh), MT_STATUS_PARAMETER, "invalid base thickness");
-    EXPECT(mt_mesh_build(reconstruction, NULL, &mesh), MT_STATUS_NULL_ARGUMENT, "`options` is NULL");
+    EXPECT(mt_mesh_build(texture, &mesh_options, &mesh), MT_STATUS_PARAMETER, "invalid base thickness");
+    EXPECT(mt_mesh_build(texture, NULL, &mesh), MT_STATUS_NULL_ARGUMENT, "`options` is NULL");
     EXPECT_TRUE(mesh == UNTOUCHED);
     mesh_options = mt_mesh_options_default();
     mesh_options.step = 64;
-    CHECK(mt_mesh_build(reconstruction, &mesh_options, &mesh));
+    CHECK(mt_mesh_build(texture, &mesh_options, &mesh));
     mt_mesh_info mesh_info;
     CHECK(mt_mesh_get_info(mesh, &mesh_info));
     uint32_t indices[3];
@@ -239,9 +258,9 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     mt_mesh_free(mesh);
 
     mt_texture_statistics stats;
-    EXPECT(mt_reconstruction_statistics(reconstruction, 5, &stats), MT_STATUS_INVALID_ARGUMENT,
+    EXPECT(mt_texture_map_statistics(texture, 5, &stats), MT_STATUS_INVALID_ARGUMENT,
            "`map` is 5: expected MT_MAP_HEIGHT_MM (0) or MT_MAP_ALBEDO_GREY (1)");
-    EXPECT(mt_reconstruction_statistics(reconstruction, MT_MAP_HEIGHT_MM, NULL), MT_STATUS_NULL_ARGUMENT,
+    EXPECT(mt_texture_map_statistics(texture, MT_MAP_HEIGHT_MM, NULL), MT_STATUS_NULL_ARGUMENT,
            "`out_stats` is NULL");
 
     char folder[4096];
@@ -265,7 +284,7 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     export_options.mesh_ply = 1;
     CHECK(mt_write_outputs(reconstruction, folder, &export_options));
     free(buffer);
-    bad_analyses(reconstruction, scratch_dir);
+    bad_analyses(texture, scratch_dir);
     mt_reconstruction_free(reconstruction);
 }
 

@@ -26,19 +26,19 @@ static void on_progress(void *user_data, double fraction, const char *stage) {
     printf("progress %.2f %s\n", fraction, stage);
 }
 
-static void write_maps(const mt_reconstruction *reconstruction, const char *out_dir, const char *tag) {
-    mt_reconstruction_info info;
-    CHECK(mt_reconstruction_get_info(reconstruction, &info));
+static void write_maps(const mt_texture *texture, const char *out_dir, const char *tag) {
+    mt_texture_info info;
+    CHECK(mt_texture_get_info(texture, &info));
     size_t pixels = info.width * info.height;
     float *values = checked_malloc(3 * pixels * sizeof(float));
     char path[4096];
-    CHECK(mt_reconstruction_copy_height_mm(reconstruction, values, pixels));
+    CHECK(mt_texture_copy_height_mm(texture, values, pixels));
     snprintf(path, sizeof path, "%s/%s_height.f32", out_dir, tag);
     write_floats(path, values, pixels);
-    CHECK(mt_reconstruction_copy_normals(reconstruction, values, 3 * pixels));
+    CHECK(mt_texture_copy_normals(texture, values, 3 * pixels));
     snprintf(path, sizeof path, "%s/%s_normals.f32", out_dir, tag);
     write_floats(path, values, 3 * pixels);
-    CHECK(mt_reconstruction_copy_albedo(reconstruction, values, 3 * pixels));
+    CHECK(mt_texture_copy_albedo(texture, values, 3 * pixels));
     snprintf(path, sizeof path, "%s/%s_albedo.f32", out_dir, tag);
     write_floats(path, values, 3 * pixels);
     free(values);
@@ -93,12 +93,12 @@ static mt_capture *capture_from_memory(const char *raw_dir) {
     return capture;
 }
 
-static void print_mesh(const mt_reconstruction *reconstruction, size_t step, double base_thickness_mm) {
+static void print_mesh(const mt_texture *texture, size_t step, double base_thickness_mm) {
     mt_mesh_options options = mt_mesh_options_default();
     options.step = step;
     options.base_thickness_mm = base_thickness_mm;
     mt_mesh *mesh = NULL;
-    CHECK(mt_mesh_build(reconstruction, &options, &mesh));
+    CHECK(mt_mesh_build(texture, &options, &mesh));
     mt_mesh_info info;
     CHECK(mt_mesh_get_info(mesh, &info));
     float *vertices = checked_malloc(3 * info.vertex_count * sizeof(float));
@@ -143,9 +143,9 @@ static void print_mesh(const mt_reconstruction *reconstruction, size_t step, dou
     mt_mesh_free(mesh);
 }
 
-static void print_statistics(const mt_reconstruction *reconstruction, uint32_t map, const char *name) {
+static void print_statistics(const mt_texture *texture, uint32_t map, const char *name) {
     mt_texture_statistics stats;
-    CHECK(mt_reconstruction_statistics(reconstruction, map, &stats));
+    CHECK(mt_texture_map_statistics(texture, map, &stats));
     uint64_t total = 0;
     for (size_t bin = 0; bin < MT_HISTOGRAM_BINS; ++bin) {
         total += stats.histogram[bin];
@@ -183,41 +183,41 @@ int main(int argc, char **argv) {
     /* The reconstruction keeps what it needs of the capture. */
     mt_capture_free(capture);
     printf("progress_calls %d\n", progress_calls);
-    write_maps(reconstruction, out_dir, "folder");
+    write_maps(mt_reconstruction_texture(reconstruction), out_dir, "folder");
 
     /* The same images through a device profile, and with the encoding overridden. */
     mt_capture *profiled = NULL;
     CHECK(mt_capture_open_with_profile(capture_dir, profile, &profiled));
     mt_reconstruction *from_profile = NULL;
     CHECK(mt_reconstruct(profiled, &options, NULL, NULL, NULL, &from_profile));
-    write_maps(from_profile, out_dir, "profile");
+    write_maps(mt_reconstruction_texture(from_profile), out_dir, "profile");
     mt_reconstruction_free(from_profile);
     mt_reconstruct_options linear = mt_reconstruct_options_default();
     linear.encoding = MT_ENCODING_LINEAR;
     mt_reconstruction *as_linear = NULL;
     CHECK(mt_reconstruct(profiled, &linear, NULL, NULL, NULL, &as_linear));
-    write_maps(as_linear, out_dir, "linear");
+    write_maps(mt_reconstruction_texture(as_linear), out_dir, "linear");
     mt_reconstruction_free(as_linear);
     mt_reconstruct_options robust = mt_reconstruct_options_default();
     robust.solver = MT_SOLVER_ROBUST;
     robust.integration = MT_INTEGRATION_WEIGHTED_POISSON;
     mt_reconstruction *robustly = NULL;
     CHECK(mt_reconstruct(profiled, &robust, NULL, NULL, NULL, &robustly));
-    write_maps(robustly, out_dir, "robust");
+    write_maps(mt_reconstruction_texture(robustly), out_dir, "robust");
     mt_reconstruction_free(robustly);
     mt_capture_free(profiled);
 
     mt_capture *memory = capture_from_memory(raw_dir);
     mt_reconstruction *from_memory = NULL;
     CHECK(mt_reconstruct(memory, &options, NULL, NULL, NULL, &from_memory));
-    write_maps(from_memory, out_dir, "memory");
+    write_maps(mt_reconstruction_texture(from_memory), out_dir, "memory");
     mt_reconstruction_free(from_memory);
     mt_capture_free(memory);
 
-    print_mesh(reconstruction, 1, 0.0);
-    print_mesh(reconstruction, 4, 0.5);
-    print_statistics(reconstruction, MT_MAP_HEIGHT_MM, "height");
-    print_statistics(reconstruction, MT_MAP_ALBEDO_GREY, "albedo_grey");
+    print_mesh(mt_reconstruction_texture(reconstruction), 1, 0.0);
+    print_mesh(mt_reconstruction_texture(reconstruction), 4, 0.5);
+    print_statistics(mt_reconstruction_texture(reconstruction), MT_MAP_HEIGHT_MM, "height");
+    print_statistics(mt_reconstruction_texture(reconstruction), MT_MAP_ALBEDO_GREY, "albedo_grey");
 
     char outputs[4096];
     snprintf(outputs, sizeof outputs, "%s/outputs", out_dir);

@@ -70,7 +70,7 @@ int main(int argc, char **argv) {
     mt_capture_free(capture);
     size_t count = info.width * info.height * 3;
     float *normals = checked_malloc(count * sizeof *normals);
-    CHECK(mt_reconstruction_copy_normals(reconstruction, normals, count));
+    CHECK(mt_texture_copy_normals(mt_reconstruction_texture(reconstruction), normals, count));
     mt_reconstruction_free(reconstruction);
     char path[4096];
     snprintf(path, sizeof path, "%s/normals.f32", scratch);

@@ -21,15 +21,16 @@ static void *run(void *argument) {
     mt_capture_open(NULL, &never);
     mt_reconstruct_options options = mt_reconstruct_options_default();
     mt_reconstruction *reconstruction = NULL;
-    mt_reconstruction_info info;
+    mt_texture_info info;
     char message[64];
     job->own_error_kept = mt_last_error(message, sizeof message) == MT_STATUS_OK &&
                           strcmp(message, "`folder` is NULL") == 0;
     CHECK(mt_reconstruct(job->capture, &options, NULL, NULL, NULL, &reconstruction));
-    CHECK(mt_reconstruction_get_info(reconstruction, &info));
+    const mt_texture *texture = mt_reconstruction_texture(reconstruction);
+    CHECK(mt_texture_get_info(texture, &info));
     job->pixels = info.width * info.height;
     job->height = checked_malloc(job->pixels * sizeof(float));
-    CHECK(mt_reconstruction_copy_height_mm(reconstruction, job->height, job->pixels));
+    CHECK(mt_texture_copy_height_mm(texture, job->height, job->pixels));
     mt_reconstruction_free(reconstruction);
     return NULL;
 }
