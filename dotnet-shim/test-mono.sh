@@ -27,12 +27,19 @@ fi
 
 calibration="$out/calibration"
 "$shim/calibration-inputs.sh" "$target" "$calibration"
+# The CLI's remixes of its reconstruction, which the wrapper's (RemixTests.cs) must equal.
+remix="$out/remix"
+for method in random-phase quilting by-example; do
+    "$target/microtexture" remix grow "$cli_output" --size-mm 6x4.5 --method "$method" --seed 7 \
+        --out "$remix/$method" --quiet
+done
+"$target/microtexture" remix match "$cli_output" --sq-um 5 --ssk -0.3 --out "$remix/match" --quiet
 
 cp "$target/libmicrotexture.so" "$out/"
 cp "$nunit_framework" "$out/"
 cd "$out"
 status=0
-MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" MT_CALIBRATION="$calibration" LD_LIBRARY_PATH="$out" \
+MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" MT_CALIBRATION="$calibration" MT_REMIX="$remix" LD_LIBRARY_PATH="$out" \
     nunit-console -nologo -noshadow -xml="$out/nunit-result.xml" "$out/MicroTexture.Native.Tests.dll" \
     > "$out/nunit-console.log" 2>&1 || status=$?
 # The summary comes last (after the console log when something failed).

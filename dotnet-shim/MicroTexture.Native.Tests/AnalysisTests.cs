@@ -31,7 +31,7 @@ namespace MicroTexture.Native.Tests
             using (var capture = Capture.Open(TestData.Sample))
             using (var reconstruction = capture.Reconstruct())
             {
-                AnalysisParameters parameters = reconstruction.Analyze();
+                AnalysisParameters parameters = reconstruction.Texture.Analyze();
                 Assert.AreEqual(AnalysisParameters.Names.Count, parameters.Values.Count);
                 foreach (string name in AnalysisParameters.Names)
                 {
@@ -59,21 +59,21 @@ namespace MicroTexture.Native.Tests
             using (var capture = Capture.Open(TestData.Sample))
             using (var reconstruction = capture.Reconstruct())
             {
-                AnalysisParameters raw = reconstruction.Analyze(new AnalysisOptions { Form = SurfaceForm.None });
-                AnalysisParameters banded = reconstruction.Analyze(new AnalysisOptions { SFilterMm = 0.05, LFilterMm = 1.0 });
+                AnalysisParameters raw = reconstruction.Texture.Analyze(new AnalysisOptions { Form = SurfaceForm.None });
+                AnalysisParameters banded = reconstruction.Texture.Analyze(new AnalysisOptions { SFilterMm = 0.05, LFilterMm = 1.0 });
                 Assert.AreEqual(1.0, banded.LFilterMm);
                 // The L-filter removes the long waves: less height left.
                 Assert.Less(banded["Sq_um"], raw["Sq_um"]);
                 var error = Assert.Throws<MicroTextureException>(() =>
-                    reconstruction.Analyze(new AnalysisOptions { SFilterMm = 0.5, LFilterMm = 0.2 }));
+                    reconstruction.Texture.Analyze(new AnalysisOptions { SFilterMm = 0.5, LFilterMm = 0.2 }));
                 Assert.AreEqual(Status.Parameter, error.Status);
                 StringAssert.Contains("l_filter_mm", error.Message);
                 error = Assert.Throws<MicroTextureException>(() =>
-                    reconstruction.Analyze(new AnalysisOptions { Form = (SurfaceForm)9 }));
+                    reconstruction.Texture.Analyze(new AnalysisOptions { Form = (SurfaceForm)9 }));
                 Assert.AreEqual(Status.InvalidArgument, error.Status);
                 StringAssert.Contains("MT_FORM_POLYNOMIAL (2)", error.Message);
                 Assert.Throws<ArgumentOutOfRangeException>(() =>
-                    reconstruction.Analyze(new AnalysisOptions { Form = SurfaceForm.Polynomial, FormDegree = -1 }));
+                    reconstruction.Texture.Analyze(new AnalysisOptions { Form = SurfaceForm.Polynomial, FormDegree = -1 }));
                 Assert.Throws<ArgumentException>(() => { double unused = raw["Sa"]; });
             }
         }
@@ -87,16 +87,16 @@ namespace MicroTexture.Native.Tests
                 using (var capture = Capture.Open(TestData.Sample))
                 using (var reconstruction = capture.Reconstruct())
                 {
-                    reconstruction.WriteAnalysis(folder, null, new AnalysisExportOptions { SpeedMmS = 40.0 });
+                    reconstruction.Texture.WriteAnalysis(folder, null, new AnalysisExportOptions { SpeedMmS = 40.0 });
                     foreach (string file in new[] { "analysis.json", "haptic.json", "histograms.png", "abbott_firestone.png",
                                  "radial_psd.png", "psd.png", "fft_magnitude.png", "haptic.png" })
                     {
                         Assert.IsTrue(File.Exists(Path.Combine(folder, file)), file);
                     }
                     StringAssert.Contains("\"speed_mm_s\": 40.0", File.ReadAllText(Path.Combine(folder, "haptic.json")));
-                    var error = Assert.Throws<MicroTextureException>(() => reconstruction.WriteAnalysis(folder));
+                    var error = Assert.Throws<MicroTextureException>(() => reconstruction.Texture.WriteAnalysis(folder));
                     Assert.AreEqual(Status.OutputExists, error.Status);
-                    error = Assert.Throws<MicroTextureException>(() => reconstruction.WriteAnalysis(folder, null,
+                    error = Assert.Throws<MicroTextureException>(() => reconstruction.Texture.WriteAnalysis(folder, null,
                         new AnalysisExportOptions { SpeedMmS = -1.0, Replace = true }));
                     Assert.AreEqual(Status.Parameter, error.Status);
                     StringAssert.Contains("speed_mm_s", error.Message);

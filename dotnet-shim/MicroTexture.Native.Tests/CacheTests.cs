@@ -40,7 +40,7 @@ namespace MicroTexture.Native.Tests
                 {
                     Assert.IsTrue(second.ReusedOutputs);
                     Assert.AreEqual(folder, second.OutputFolder);
-                    Assert.AreEqual(640 * 480, second.Reconstruction.CopyHeightMm().Length);
+                    Assert.AreEqual(640 * 480, second.Reconstruction.Texture.CopyHeightMm().Length);
                 }
                 CollectionAssert.AreEquivalent(written, Snapshot(root), "the second solve changed files");
 

@@ -23,16 +23,16 @@ namespace MicroTexture.Native.Tests
             using (var capture = Capture.Open(Sample))
             using (var reconstruction = capture.Reconstruct())
             {
-                Assert.AreEqual(width, reconstruction.Width);
-                Assert.AreEqual(height, reconstruction.Height);
-                float[] heights = reconstruction.CopyHeightMm();
+                Assert.AreEqual(width, reconstruction.Texture.Width);
+                Assert.AreEqual(height, reconstruction.Texture.Height);
+                float[] heights = reconstruction.Texture.CopyHeightMm();
                 Assert.AreEqual(cli.Length, heights.Length);
                 int differing = Enumerable.Range(0, cli.Length)
                     .Count(i => BitConverter.ToInt32(BitConverter.GetBytes(cli[i]), 0)
                                 != BitConverter.ToInt32(BitConverter.GetBytes(heights[i]), 0));
                 Assert.AreEqual(0, differing, "heights differing from the CLI's height.tiff");
-                Assert.AreEqual(cli.Min(), reconstruction.HeightMinMm, 0.0);
-                Assert.AreEqual(cli.Max(), reconstruction.HeightMaxMm, 0.0);
+                Assert.AreEqual(cli.Min(), reconstruction.Texture.HeightMinMm, 0.0);
+                Assert.AreEqual(cli.Max(), reconstruction.Texture.HeightMaxMm, 0.0);
             }
         }
 
@@ -49,7 +49,7 @@ namespace MicroTexture.Native.Tests
                 using (var expected = viaManifest.Reconstruct())
                 using (var actual = viaProfile.Reconstruct())
                 {
-                    CollectionAssert.AreEqual(expected.CopyHeightMm(), actual.CopyHeightMm());
+                    CollectionAssert.AreEqual(expected.Texture.CopyHeightMm(), actual.Texture.CopyHeightMm());
                 }
             }
             finally
@@ -75,9 +75,9 @@ namespace MicroTexture.Native.Tests
                 using (var reconstruction = capture.Reconstruct())
                 {
                     Assert.AreEqual(8, capture.ImageCount);
-                    Assert.AreEqual(160, reconstruction.Width);
-                    Assert.AreEqual(160 * 120, reconstruction.CopyHeightMm().Length);
-                    Assert.Greater(reconstruction.HeightMaxMm, reconstruction.HeightMinMm);
+                    Assert.AreEqual(160, reconstruction.Texture.Width);
+                    Assert.AreEqual(160 * 120, reconstruction.Texture.CopyHeightMm().Length);
+                    Assert.Greater(reconstruction.Texture.HeightMaxMm, reconstruction.Texture.HeightMinMm);
                 }
                 Assert.AreEqual(9, progressCalls, "one call per image and one when done");
                 Assert.IsTrue(File.Exists(Path.Combine(folder, "capture.json")));
@@ -137,19 +137,19 @@ namespace MicroTexture.Native.Tests
             using (var capture = Capture.Open(Sample))
             using (var reconstruction = capture.Reconstruct())
             {
-                MeshData mesh = reconstruction.BuildMesh(new MeshOptions { Step = 4 });
-                int w = reconstruction.Width, h = reconstruction.Height;
+                MeshData mesh = reconstruction.Texture.BuildMesh(new MeshOptions { Step = 4 });
+                int w = reconstruction.Texture.Width, h = reconstruction.Texture.Height;
                 int columns = (w - 1 + 3) / 4 + 1, rows = (h - 1 + 3) / 4 + 1;
                 Assert.AreEqual(columns * rows, mesh.VertexCount);
                 Assert.AreEqual(2 * (columns - 1) * (rows - 1), mesh.TriangleCount);
                 Assert.AreEqual(mesh.VertexCount - 1, mesh.Triangles.Max());
-                double halfWidthMm = (w / 2.0 - 0.5) * reconstruction.PixelSizeMm;
+                double halfWidthMm = (w / 2.0 - 0.5) * reconstruction.Texture.PixelSizeMm;
                 float[] x = Enumerable.Range(0, mesh.VertexCount).Select(v => mesh.VerticesMm[3 * v]).ToArray();
                 Assert.AreEqual(-halfWidthMm, x.Min(), 1e-6);
                 Assert.AreEqual(halfWidthMm, x.Max(), 1e-6);
                 Assert.AreEqual(3 * mesh.VertexCount, mesh.Colors.Length);
                 Assert.IsTrue(mesh.Uvs.All(u => u > 0 && u < 1), "texel-centre UVs inside 0..1");
-                Assert.Throws<MicroTextureException>(() => reconstruction.BuildMesh(new MeshOptions { ReliefExaggeration = 0 }));
+                Assert.Throws<MicroTextureException>(() => reconstruction.Texture.BuildMesh(new MeshOptions { ReliefExaggeration = 0 }));
             }
         }
 
@@ -176,8 +176,8 @@ namespace MicroTexture.Native.Tests
             using (var capture = Capture.Open(Sample))
             using (var reconstruction = capture.Reconstruct())
             {
-                TextureStatistics stats = reconstruction.Statistics(TextureMap.HeightMm);
-                float[] heights = reconstruction.CopyHeightMm();
+                TextureStatistics stats = reconstruction.Texture.Statistics(TextureMap.HeightMm);
+                float[] heights = reconstruction.Texture.CopyHeightMm();
                 double mean = heights.Select(v => (double)v).Average();
                 Assert.AreEqual(mean, stats.Mean, 1e-12);
                 Assert.AreEqual(heights.Min(), stats.HistogramMin, 0.0);
@@ -264,7 +264,7 @@ namespace MicroTexture.Native.Tests
                 using (var capture = Capture.Open(Sample))
                 using (var reconstruction = capture.Reconstruct())
                 {
-                    reconstruction.BuildMesh(new MeshOptions { Step = 4 });
+                    reconstruction.Texture.BuildMesh(new MeshOptions { Step = 4 });
                 }
                 if (round == 4)
                 {

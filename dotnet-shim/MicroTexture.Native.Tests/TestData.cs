@@ -1,7 +1,7 @@
 // What the tests share: the environment that dotnet-shim/test-mono.sh sets (the shipped sample,
-// MT_SAMPLE, the folder where the CLI reconstructed it, MT_CLI_OUTPUT, and calibration inputs with
-// the CLI's calibrations of them, MT_CALIBRATION), scratch folders and the process's resident
-// memory.
+// MT_SAMPLE, the folder where the CLI reconstructed it, MT_CLI_OUTPUT, calibration inputs with the
+// CLI's calibrations of them, MT_CALIBRATION, and the CLI's remixes, MT_REMIX), scratch folders
+// and the process's resident memory.
 using System;
 using System.IO;
 using System.Linq;
@@ -16,6 +16,9 @@ namespace MicroTexture.Native.Tests
         /// <summary>Chrome-ball and white-card captures rendered by the CLI (ball_0 … ball_3, distant,
         /// white) and the CLI's calibrations of them (cli/).</summary>
         internal static string Calibration => Required("MT_CALIBRATION");
+        /// <summary>The CLI's remixes of CliOutput: grow 6x4.5 mm seed 7 by random-phase, quilting
+        /// and by-example (one folder each) and match --sq-um 5 --ssk -0.3 (match/).</summary>
+        internal static string Remix => Required("MT_REMIX");
 
         private static string Required(string variable)
         {

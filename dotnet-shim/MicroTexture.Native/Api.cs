@@ -131,6 +131,26 @@ namespace MicroTexture.Native
         }
     }
 
+    /// <summary>The export options of Reconstruction.WriteOutputs and Texture.Write.</summary>
+    internal static class ExportOptions
+    {
+        internal static NativeExportOptions ToNative(NormalConvention normalConvention, MeshOptions mesh,
+            bool replace, MeshFormats meshes)
+        {
+            var native = UnsafeNativeMethods.mt_export_options_default();
+            native.NormalConvention = (uint)normalConvention;
+            native.Mesh = (mesh ?? new MeshOptions()).ToNative();
+            native.Replace = UnsafeNativeMethods.Flag(replace);
+            if (meshes != null)
+            {
+                native.MeshObj = UnsafeNativeMethods.Flag(meshes.Obj);
+                native.MeshPly = UnsafeNativeMethods.Flag(meshes.Ply);
+                native.MeshStl = UnsafeNativeMethods.Flag(meshes.Stl);
+            }
+            return native;
+        }
+    }
+
     /// <summary>Histogram-moment texture descriptors of one map, in its unit (mm for height).</summary>
     public sealed class TextureStatistics
     {
@@ -239,7 +259,8 @@ namespace MicroTexture.Native
         public void Dispose() => Handle.Dispose();
     }
 
-    /// <summary>The result of a reconstruction; maps are row-major, top image row first.</summary>
+    /// <summary>The result of a reconstruction: its Texture (maps row-major, top image row first)
+    /// and the fit's diagnostics, which WriteOutputs writes beside the maps.</summary>
     public sealed class Reconstruction : IDisposable
     {
         internal readonly ReconstructionHandle Handle;
@@ -247,76 +268,15 @@ namespace MicroTexture.Native
         internal Reconstruction(ReconstructionHandle handle)
         {
             Handle = handle;
-            handle.AddMemoryPressure(Info().MemoryBytes);
-        }
-
-        public int Width => (int)Info().Width;
-        public int Height => (int)Info().Height;
-        public double PixelSizeMm => Info().PixelSizeMm;
-        /// <summary>Lowest height, mm: the black point of height.png.</summary>
-        public double HeightMinMm => Info().HeightMinMm;
-        /// <summary>Highest height, mm: the white point of height.png.</summary>
-        public double HeightMaxMm => Info().HeightMaxMm;
-
-        private NativeReconstructionInfo Info()
-        {
             MicroTextureException.Check(
                 UnsafeNativeMethods.mt_reconstruction_get_info(Handle, out NativeReconstructionInfo info));
-            return info;
+            handle.AddMemoryPressure(info.MemoryBytes);
+            Texture = new Texture(TextureHandle.Borrow(handle));
         }
 
-        /// <summary>Height in mm, Width × Height values, positive toward the camera.</summary>
-        public float[] CopyHeightMm()
-        {
-            var values = new float[Width * Height];
-            MicroTextureException.Check(
-                UnsafeNativeMethods.mt_reconstruction_copy_height_mm(Handle, values, (UIntPtr)values.Length));
-            return values;
-        }
-
-        /// <summary>Unit normals, Width × Height × [x, y, z].</summary>
-        public float[] CopyNormals()
-        {
-            var values = new float[3 * Width * Height];
-            MicroTextureException.Check(
-                UnsafeNativeMethods.mt_reconstruction_copy_normals(Handle, values, (UIntPtr)values.Length));
-            return values;
-        }
-
-        /// <summary>Linear RGB albedo, Width × Height × [r, g, b].</summary>
-        public float[] CopyAlbedo()
-        {
-            var values = new float[3 * Width * Height];
-            MicroTextureException.Check(
-                UnsafeNativeMethods.mt_reconstruction_copy_albedo(Handle, values, (UIntPtr)values.Length));
-            return values;
-        }
-
-        public MeshData BuildMesh(MeshOptions options = null)
-        {
-            var native = (options ?? new MeshOptions()).ToNative();
-            MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_build(Handle, ref native, out MeshHandle mesh));
-            using (mesh)
-            {
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_get_info(mesh, out NativeMeshInfo info));
-                int vertices = (int)info.VertexCount, triangles = (int)info.TriangleCount;
-                var data = new MeshData
-                {
-                    VerticesMm = new float[3 * vertices],
-                    Triangles = new int[3 * triangles],
-                    Uvs = new float[2 * vertices],
-                    Colors = new byte[3 * vertices],
-                };
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_vertices_mm(mesh, data.VerticesMm,
-                    (UIntPtr)data.VerticesMm.Length));
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_triangles(mesh, data.Triangles,
-                    (UIntPtr)data.Triangles.Length));
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_uvs(mesh, data.Uvs, (UIntPtr)data.Uvs.Length));
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_colors(mesh, data.Colors,
-                    (UIntPtr)data.Colors.Length));
-                return data;
-            }
-        }
+        /// <summary>The reconstructed surface: maps, meshes, analysis and remixing. Part of this
+        /// reconstruction: disposed with it.</summary>
+        public Texture Texture { get; }
 
         /// <summary>Writes the outputs (height.tiff, height.png, normals.png, albedo.png, the meshes of
         /// meshes — null: every one, as the command line — report.json, …) into folder, all or
@@ -325,63 +285,16 @@ namespace MicroTexture.Native
         public void WriteOutputs(string folder, NormalConvention normalConvention = NormalConvention.OpenGl,
             MeshOptions mesh = null, bool replace = false, MeshFormats meshes = null)
         {
-            var native = UnsafeNativeMethods.mt_export_options_default();
-            native.NormalConvention = (uint)normalConvention;
-            native.Mesh = (mesh ?? new MeshOptions()).ToNative();
-            native.Replace = UnsafeNativeMethods.Flag(replace);
-            if (meshes != null)
-            {
-                native.MeshObj = UnsafeNativeMethods.Flag(meshes.Obj);
-                native.MeshPly = UnsafeNativeMethods.Flag(meshes.Ply);
-                native.MeshStl = UnsafeNativeMethods.Flag(meshes.Stl);
-            }
+            var native = ExportOptions.ToNative(normalConvention, mesh, replace, meshes);
             MicroTextureException.Check(UnsafeNativeMethods.mt_write_outputs(Handle,
                 Utf8.NulTerminated(folder, nameof(folder)), ref native));
         }
 
-        public unsafe TextureStatistics Statistics(TextureMap map)
+        public void Dispose()
         {
-            MicroTextureException.Check(
-                UnsafeNativeMethods.mt_reconstruction_statistics(Handle, (uint)map, out NativeTextureStatistics s));
-            var histogram = new ulong[UnsafeNativeMethods.HistogramBins];
-            for (int bin = 0; bin < histogram.Length; ++bin)
-            {
-                histogram[bin] = s.Histogram[bin];
-            }
-            return new TextureStatistics
-            {
-                Mean = s.Mean,
-                Variance = s.Variance,
-                StdDev = s.StdDev,
-                Skewness = s.Skewness,
-                Uniformity = s.Uniformity,
-                EntropyBits = s.EntropyBits,
-                HistogramMin = s.HistogramMin,
-                HistogramMax = s.HistogramMax,
-                Histogram = histogram,
-            };
+            Texture.Dispose();
+            Handle.Dispose();
         }
-
-        /// <summary>Every ISO 25178 parameter of the height (and the spectrum's summary), as
-        /// microtexture analyze computes them.</summary>
-        public AnalysisParameters Analyze(AnalysisOptions options = null)
-        {
-            var native = (options ?? new AnalysisOptions()).ToNative();
-            MicroTextureException.Check(UnsafeNativeMethods.mt_analyze(Handle, ref native, out NativeAnalysis analysis));
-            return new AnalysisParameters(analysis);
-        }
-
-        /// <summary>Writes analysis.json, haptic.json and (unless export.Plots is false) the plots
-        /// and haptic.png into folder, all or nothing.</summary>
-        public void WriteAnalysis(string folder, AnalysisOptions options = null, AnalysisExportOptions export = null)
-        {
-            var native = (options ?? new AnalysisOptions()).ToNative();
-            var nativeExport = (export ?? new AnalysisExportOptions()).ToNative();
-            MicroTextureException.Check(UnsafeNativeMethods.mt_write_analysis(Handle, ref native,
-                Utf8.NulTerminated(folder, nameof(folder)), ref nativeExport));
-        }
-
-        public void Dispose() => Handle.Dispose();
     }
 
     /// <summary>What and how to scan; the defaults are those of mt_scan_options_default.</summary>

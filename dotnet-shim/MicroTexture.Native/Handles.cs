@@ -50,6 +50,36 @@ namespace MicroTexture.Native
         protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_reconstruction_free(native);
     }
 
+    /// <summary>A texture: owned (from mt_texture_open, a downsample or a remix; freed with
+    /// mt_texture_free) or a reconstruction's (borrowed: the reconstruction's handle is kept alive
+    /// by reference count until this one is released, and nothing is freed).</summary>
+    internal sealed class TextureHandle : NativeHandle
+    {
+        private ReconstructionHandle owner;
+
+        internal static TextureHandle Borrow(ReconstructionHandle owner)
+        {
+            var texture = new TextureHandle();
+            bool added = false;
+            owner.DangerousAddRef(ref added);
+            texture.owner = owner;
+            texture.SetHandle(UnsafeNativeMethods.mt_reconstruction_texture(owner));
+            return texture;
+        }
+
+        protected override void Free(IntPtr native)
+        {
+            if (owner != null)
+            {
+                owner.DangerousRelease();
+            }
+            else
+            {
+                UnsafeNativeMethods.mt_texture_free(native);
+            }
+        }
+    }
+
     internal sealed class MeshHandle : NativeHandle
     {
         protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_mesh_free(native);

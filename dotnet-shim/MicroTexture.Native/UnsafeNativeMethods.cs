@@ -99,12 +99,72 @@ namespace MicroTexture.Native
     [StructLayout(LayoutKind.Sequential)]
     internal struct NativeReconstructionInfo
     {
+        public UIntPtr MemoryBytes;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeTextureInfo
+    {
         public UIntPtr Width;
         public UIntPtr Height;
         public double PixelSizeMm;
         public double HeightMinMm;
         public double HeightMaxMm;
         public UIntPtr MemoryBytes;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeTileOptions
+    {
+        public byte WholePeriods;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeTilePeriods
+    {
+        public double XMm;
+        public double YMm;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeGrowOptions
+    {
+        public double WidthMm;
+        public double HeightMm;
+        public uint Method;
+        public ulong Seed;
+        public double PatchMm;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeAttractor
+    {
+        public double XMm;
+        public double YMm;
+        public double RadiusMm;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeBlendOptions
+    {
+        public double T;
+        public IntPtr Mask;
+        public IntPtr Attractors;
+        public UIntPtr AttractorCount;
+        public uint Method;
+        public ulong Seed;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeMatchTargets
+    {
+        public double SqUm;
+        public double Ssk;
+        public double Sku;
+        public double PsdSlope;
+        public double Scale;
+        public double Stretch;
+        public double RotateDeg;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -238,23 +298,72 @@ namespace MicroTexture.Native
             out NativeReconstructionInfo info);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern Status mt_reconstruction_copy_normals(ReconstructionHandle reconstruction,
-            [Out] float[] buffer, UIntPtr bufferLen);
-
-        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern Status mt_reconstruction_copy_albedo(ReconstructionHandle reconstruction,
-            [Out] float[] buffer, UIntPtr bufferLen);
-
-        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern Status mt_reconstruction_copy_height_mm(ReconstructionHandle reconstruction,
-            [Out] float[] buffer, UIntPtr bufferLen);
-
-        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern void mt_reconstruction_free(IntPtr reconstruction);
 
+        /// <summary>Borrowed: valid while the reconstruction is, never freed.</summary>
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern Status mt_reconstruction_statistics(ReconstructionHandle reconstruction, uint map,
+        internal static extern IntPtr mt_reconstruction_texture(ReconstructionHandle reconstruction);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_open(byte[] folder, out TextureHandle texture);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_get_info(TextureHandle texture, out NativeTextureInfo info);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_copy_normals(TextureHandle texture, [Out] float[] buffer,
+            UIntPtr bufferLen);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_copy_albedo(TextureHandle texture, [Out] float[] buffer,
+            UIntPtr bufferLen);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_copy_height_mm(TextureHandle texture, [Out] float[] buffer,
+            UIntPtr bufferLen);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_map_statistics(TextureHandle texture, uint map,
             out NativeTextureStatistics statistics);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_downsample(TextureHandle texture, UIntPtr factor,
+            out TextureHandle downsampled);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_write(TextureHandle texture, byte[] folder,
+            ref NativeExportOptions options);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern void mt_texture_free(IntPtr texture);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeTileOptions mt_tile_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeGrowOptions mt_grow_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeBlendOptions mt_blend_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeMatchTargets mt_match_targets_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_remix_tile(TextureHandle texture, ref NativeTileOptions options,
+            out TextureHandle tile, out NativeTilePeriods periods);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_remix_grow(TextureHandle texture, ref NativeGrowOptions options,
+            out TextureHandle grown);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_remix_blend(TextureHandle a, TextureHandle b, ref NativeBlendOptions options,
+            out TextureHandle blended, out uint method);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_remix_match(TextureHandle texture, ref NativeMatchTargets targets,
+            out TextureHandle matched);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern NativeExportOptions mt_export_options_default();
@@ -270,18 +379,18 @@ namespace MicroTexture.Native
         internal static extern NativeAnalysisExportOptions mt_analysis_export_options_default();
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern Status mt_analyze(ReconstructionHandle reconstruction, ref NativeAnalysisOptions options,
+        internal static extern Status mt_analyze(TextureHandle texture, ref NativeAnalysisOptions options,
             out NativeAnalysis analysis);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern Status mt_write_analysis(ReconstructionHandle reconstruction,
+        internal static extern Status mt_write_analysis(TextureHandle texture,
             ref NativeAnalysisOptions options, byte[] folder, ref NativeAnalysisExportOptions exportOptions);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern NativeMeshOptions mt_mesh_options_default();
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
-        internal static extern Status mt_mesh_build(ReconstructionHandle reconstruction, ref NativeMeshOptions options,
+        internal static extern Status mt_mesh_build(TextureHandle texture, ref NativeMeshOptions options,
             out MeshHandle mesh);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
