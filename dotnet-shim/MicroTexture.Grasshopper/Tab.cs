@@ -14,6 +14,11 @@ namespace MicroTexture.Grasshopper
         internal const string Name = "MicroTexture";
         internal const string Scan = "Scan";
         internal const string Calibrate = "Calibrate";
+        internal const string Remix = "Remix";
+
+        /// <summary>The description of every input that takes a scan or a remixed texture.</summary>
+        internal const string TextureInputDescription =
+            "A scan from Reconstruct, or a texture from Tile, Grow, Blend or Match";
 
         /// <summary>A 24×24 icon embedded as MicroTexture.Grasshopper.Icons.NAME.png.</summary>
         internal static Bitmap Icon(string name)

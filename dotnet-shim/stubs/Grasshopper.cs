@@ -104,7 +104,9 @@ namespace Grasshopper.Kernel
             public IGH_Param this[int index] { get { throw null; } }
             public int AddTextParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddTextParameter(string name, string nickname, string description, GH_ParamAccess access, string @default) { throw null; }
+            public int AddNumberParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddNumberParameter(string name, string nickname, string description, GH_ParamAccess access, double @default) { throw null; }
+            public int AddPointParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddIntegerParameter(string name, string nickname, string description, GH_ParamAccess access, int @default) { throw null; }
             public int AddBooleanParameter(string name, string nickname, string description, GH_ParamAccess access, bool @default) { throw null; }
             public int AddGenericParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }

@@ -70,11 +70,21 @@ namespace Rhino.Geometry
         public MeshFace(int a, int b, int c) { throw null; }
     }
 
-    /// <summary>RhinoCommon: struct Plane with static WorldXY and a ToString override.</summary>
+    /// <summary>RhinoCommon: struct Plane with static WorldXY, a ToString override and
+    /// ClosestParameter(Point3d testPoint, out double s, out double t) -> bool.</summary>
     public struct Plane
     {
         public static Plane WorldXY { get { throw null; } }
+        public bool ClosestParameter(Point3d testPoint, out double s, out double t) { throw null; }
         public override string ToString() { throw null; }
+    }
+
+    /// <summary>rhino-stubs-typed: struct Point3d with properties X, Y, Z (float).</summary>
+    public struct Point3d
+    {
+        public double X { get { throw null; } set { } }
+        public double Y { get { throw null; } set { } }
+        public double Z { get { throw null; } set { } }
     }
 
     /// <summary>RhinoCommon: struct Transform, static PlaneToPlane(Plane plane0, Plane plane1).</summary>

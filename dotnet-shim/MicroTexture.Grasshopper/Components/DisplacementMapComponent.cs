@@ -5,10 +5,11 @@ using Rhino;
 using Rhino.Display;
 using Rhino.DocObjects;
 using Rhino.Render;
+using RhinoTexture = Rhino.DocObjects.Texture;
 
 namespace MicroTexture.Grasshopper.Components
 {
-    /// <summary>Scan → a Rhino physically based material of its maps, and the 16-bit height image
+    /// <summary>Scan or texture → a Rhino physically based material of its maps, and the 16-bit height image
     /// with its black and white points in model units for Rhino's displacement.</summary>
     public class DisplacementMapComponent : ScanComponent
     {
@@ -30,24 +31,25 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddGenericParameter("Preview", "P", "Display material for Custom Preview: albedo.png as texture, normals.png as bump", GH_ParamAccess.item);
         }
 
-        protected override void Solve(IGH_DataAccess DA, Scan scan)
+        protected override void Solve(IGH_DataAccess DA, TextureSource source)
         {
             double unitsPerMm = Tab.ModelUnitsPerMm();
-            CachedReconstruction result = scan.Result;
-            DA.SetData(0, result.MapPath("height.png"));
-            DA.SetData(1, result.Reconstruction.HeightMinMm * unitsPerMm);
-            DA.SetData(2, result.Reconstruction.HeightMaxMm * unitsPerMm);
+            string maps = source.MapsFolder;
+            Func<string, string> MapPath = file => System.IO.Path.Combine(maps, file);
+            DA.SetData(0, MapPath("height.png"));
+            DA.SetData(1, source.Texture.HeightMinMm * unitsPerMm);
+            DA.SetData(2, source.Texture.HeightMaxMm * unitsPerMm);
 
-            var material = new Material { Name = "microtexture " + System.IO.Path.GetFileName(scan.Request.CaptureFolder) };
+            var material = new Material { Name = "microtexture " + source.Name };
             material.ToPhysicallyBased();
-            material.PhysicallyBased.SetTexture(new Texture { FileName = result.MapPath("albedo.png") }, TextureType.PBR_BaseColor);
-            material.PhysicallyBased.SetTexture(new Texture { FileName = result.MapPath("normals.png") }, TextureType.Bump);
-            material.PhysicallyBased.SetTexture(new Texture { FileName = result.MapPath("height.png") }, TextureType.PBR_Displacement);
+            material.PhysicallyBased.SetTexture(new RhinoTexture { FileName = MapPath("albedo.png") }, TextureType.PBR_BaseColor);
+            material.PhysicallyBased.SetTexture(new RhinoTexture { FileName = MapPath("normals.png") }, TextureType.Bump);
+            material.PhysicallyBased.SetTexture(new RhinoTexture { FileName = MapPath("height.png") }, TextureType.PBR_Displacement);
             DA.SetData(3, RenderMaterial.FromMaterial(material, RhinoDoc.ActiveDoc));
 
             var preview = new DisplayMaterial();
-            preview.SetBitmapTexture(result.MapPath("albedo.png"), true);
-            preview.SetBumpTexture(result.MapPath("normals.png"), true);
+            preview.SetBitmapTexture(MapPath("albedo.png"), true);
+            preview.SetBumpTexture(MapPath("normals.png"), true);
             DA.SetData(4, preview);
         }
     }

@@ -2,12 +2,13 @@ using System;
 using System.Globalization;
 using System.Threading;
 using Grasshopper.Kernel;
+using Grasshopper.Kernel.Types;
 using MicroTexture.Native;
 using Rhino.Geometry;
 
 namespace MicroTexture.Grasshopper.Components
 {
-    /// <summary>Scan → Rhino mesh in model units on a plane, with UVs and albedo vertex colours;
+    /// <summary>Scan or texture → Rhino mesh in model units on a plane, with UVs and albedo vertex colours;
     /// built in the background, one task per item.</summary>
     public class HeightMeshComponent : BackgroundComponent<HeightMeshComponent.Request, Mesh>
     {
@@ -22,7 +23,7 @@ namespace MicroTexture.Grasshopper.Components
 
         protected override void RegisterInputParams(GH_InputParamManager pManager)
         {
-            pManager.AddGenericParameter("Scan", "S", "A scan from Reconstruct", GH_ParamAccess.item);
+            pManager.AddGenericParameter("Scan", "S", Tab.TextureInputDescription, GH_ParamAccess.item);
             pManager.AddIntegerParameter("Step", "St", "Use every Step-th pixel row and column", GH_ParamAccess.item, 4);
             pManager.AddNumberParameter("Relief", "Rx", "Relief exaggeration (1 = true scale)", GH_ParamAccess.item, 1.0);
             pManager.AddNumberParameter("Base mm", "B", "Solid base below the lowest point, mm (0 = open sheet)", GH_ParamAccess.item, 0.0);
@@ -36,7 +37,7 @@ namespace MicroTexture.Grasshopper.Components
 
         public sealed class Request
         {
-            public Scan Scan;
+            public TextureSource Source;
             public MeshOptions Options;
             public Plane Plane;
             public double ModelUnitsPerMm;
@@ -44,11 +45,12 @@ namespace MicroTexture.Grasshopper.Components
 
         protected override Request Read(IGH_DataAccess DA)
         {
-            ScanGoo scan = null;
+            IGH_Goo goo = null;
             int step = 4;
             double relief = 1.0, baseMm = 0.0;
             Plane plane = Plane.WorldXY;
-            if (!DA.GetData(0, ref scan) || !scan.IsValid)
+            TextureSource source = DA.GetData(0, ref goo) ? TextureSource.Of(goo, "Scan") : null;
+            if (source == null)
             {
                 return null;
             }
@@ -58,14 +60,14 @@ namespace MicroTexture.Grasshopper.Components
             DA.GetData(4, ref plane);
             return new Request
             {
-                Scan = scan.Value,
+                Source = source,
                 Options = new MeshOptions { Step = step, ReliefExaggeration = relief, BaseThicknessMm = baseMm },
                 Plane = plane,
                 ModelUnitsPerMm = Tab.ModelUnitsPerMm(),
             };
         }
 
-        protected override string Key(Request request) => string.Join(" ", request.Scan.Id, request.Options.Step,
+        protected override string Key(Request request) => string.Join(" ", request.Source.Id, request.Options.Step,
             request.Options.ReliefExaggeration.ToString("R", CultureInfo.InvariantCulture),
             request.Options.BaseThicknessMm.ToString("R", CultureInfo.InvariantCulture), request.Plane,
             request.ModelUnitsPerMm.ToString("R", CultureInfo.InvariantCulture));
@@ -73,7 +75,7 @@ namespace MicroTexture.Grasshopper.Components
         protected override Mesh Work(Request request, Action<string> progress, CancellationToken cancel)
         {
             progress("meshing");
-            MeshData mesh = request.Scan.Reconstruction.BuildMesh(request.Options);
+            MeshData mesh = request.Source.Texture.BuildMesh(request.Options);
             cancel.ThrowIfCancellationRequested();
             return MeshConversion.ToRhino(mesh, request.ModelUnitsPerMm, request.Plane);
         }

@@ -1,10 +1,11 @@
 using System;
 using Grasshopper.Kernel;
+using Grasshopper.Kernel.Types;
 
 namespace MicroTexture.Grasshopper.Components
 {
-    /// <summary>A component working on one scan from Reconstruct: the MicroTexture tab, the
-    /// Scan input first, and failures shown as runtime messages.</summary>
+    /// <summary>A component working on one scan from Reconstruct or texture from a remix: the
+    /// MicroTexture tab, that input first, and failures shown as runtime messages.</summary>
     public abstract class ScanComponent : GH_Component
     {
         protected ScanComponent(string name, string nickname, string description)
@@ -14,7 +15,7 @@ namespace MicroTexture.Grasshopper.Components
 
         protected sealed override void RegisterInputParams(GH_InputParamManager pManager)
         {
-            pManager.AddGenericParameter("Scan", "S", "A scan from Reconstruct", GH_ParamAccess.item);
+            pManager.AddGenericParameter("Scan", "S", Tab.TextureInputDescription, GH_ParamAccess.item);
             RegisterOptions(pManager);
         }
 
@@ -23,14 +24,18 @@ namespace MicroTexture.Grasshopper.Components
 
         protected sealed override void SolveInstance(IGH_DataAccess DA)
         {
-            ScanGoo scan = null;
-            if (!DA.GetData(0, ref scan) || !scan.IsValid)
+            IGH_Goo goo = null;
+            if (!DA.GetData(0, ref goo))
             {
                 return;
             }
             try
             {
-                Solve(DA, scan.Value);
+                TextureSource source = TextureSource.Of(goo, "Scan");
+                if (source != null)
+                {
+                    Solve(DA, source);
+                }
             }
             catch (Exception error)
             {
@@ -38,6 +43,6 @@ namespace MicroTexture.Grasshopper.Components
             }
         }
 
-        protected abstract void Solve(IGH_DataAccess DA, Scan scan);
+        protected abstract void Solve(IGH_DataAccess DA, TextureSource source);
     }
 }

@@ -3,11 +3,12 @@ using System.Globalization;
 using System.Linq;
 using System.Threading;
 using Grasshopper.Kernel;
+using Grasshopper.Kernel.Types;
 using MicroTexture.Native;
 
 namespace MicroTexture.Grasshopper.Components
 {
-    /// <summary>Scan → the histogram-moment statistics of the height (mm) and albedo, and every
+    /// <summary>Scan or texture → the histogram-moment statistics of the height (mm) and albedo, and every
     /// ISO 25178 parameter of the height with the filters as inputs (microtexture analyze's
     /// numbers); computed in the background, one task per item.</summary>
     public class TextureStatsComponent : BackgroundComponent<TextureStatsComponent.Request, TextureStatsComponent.Result>
@@ -26,7 +27,7 @@ namespace MicroTexture.Grasshopper.Components
 
         protected override void RegisterInputParams(GH_InputParamManager pManager)
         {
-            pManager.AddGenericParameter("Scan", "S", "A scan from Reconstruct", GH_ParamAccess.item);
+            pManager.AddGenericParameter("Scan", "S", Tab.TextureInputDescription, GH_ParamAccess.item);
             pManager.AddTextParameter("Form", "F", "F-operator removed first: plane, poly:N (N = 1..10) or none", GH_ParamAccess.item, "plane");
             pManager.AddNumberParameter("S-filter mm", "λs", "S-filter nesting index, mm (ISO 16610-61 Gaussian low-pass); 0 = none", GH_ParamAccess.item, 0.0);
             pManager.AddNumberParameter("L-filter mm", "λc", "L-filter nesting index, mm (ISO 16610-61 Gaussian high-pass); 0 = none", GH_ParamAccess.item, 0.0);
@@ -59,7 +60,7 @@ namespace MicroTexture.Grasshopper.Components
 
         public sealed class Request
         {
-            public Scan Scan;
+            public TextureSource Source;
             public AnalysisOptions Options;
         }
 
@@ -92,11 +93,12 @@ namespace MicroTexture.Grasshopper.Components
 
         protected override Request Read(IGH_DataAccess DA)
         {
-            ScanGoo scan = null;
+            IGH_Goo goo = null;
             string form = "plane";
             double sFilterMm = 0.0, lFilterMm = 0.0;
             bool isoNesting = false;
-            if (!DA.GetData(0, ref scan) || !scan.IsValid)
+            TextureSource source = DA.GetData(0, ref goo) ? TextureSource.Of(goo, "Scan") : null;
+            if (source == null)
             {
                 return null;
             }
@@ -108,24 +110,24 @@ namespace MicroTexture.Grasshopper.Components
             options.SFilterMm = sFilterMm;
             options.LFilterMm = lFilterMm;
             options.IsoNesting = isoNesting;
-            return new Request { Scan = scan.Value, Options = options };
+            return new Request { Source = source, Options = options };
         }
 
-        protected override string Key(Request request) => string.Join(" ", request.Scan.Id, request.Options.Form,
+        protected override string Key(Request request) => string.Join(" ", request.Source.Id, request.Options.Form,
             request.Options.FormDegree, request.Options.SFilterMm.ToString("R", CultureInfo.InvariantCulture),
             request.Options.LFilterMm.ToString("R", CultureInfo.InvariantCulture), request.Options.IsoNesting);
 
         protected override Result Work(Request request, Action<string> progress, CancellationToken cancel)
         {
             progress("analysing");
-            Reconstruction reconstruction = request.Scan.Reconstruction;
+            Texture texture = request.Source.Texture;
             var result = new Result
             {
-                Height = reconstruction.Statistics(TextureMap.HeightMm),
-                Albedo = reconstruction.Statistics(TextureMap.AlbedoGrey),
+                Height = texture.Statistics(TextureMap.HeightMm),
+                Albedo = texture.Statistics(TextureMap.AlbedoGrey),
             };
             cancel.ThrowIfCancellationRequested();
-            result.Analysis = reconstruction.Analyze(request.Options);
+            result.Analysis = texture.Analyze(request.Options);
             return result;
         }
 
