@@ -168,6 +168,87 @@ fn every_method_keeps_the_sources_roughness_on_four_rendered_textures() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// A rendered capture of `surface` (`seed`) under the shipped ring (8 LEDs, 8-bit sRGB, noise),
+/// reconstructed: a scan, with the reconstruction's own errors.
+fn scan(surface: Surface, seed: u64, folder: &std::path::Path) -> Texture {
+    use microtexture::pipeline::{reconstruct, ReconstructOptions};
+    use microtexture::sim::{write_capture, CaptureSpec};
+    let spec = CaptureSpec {
+        surface,
+        surface_seed: seed,
+        width: 470,
+        height: 350,
+        ..CaptureSpec::default()
+    };
+    let folder = folder.join(format!("{}-{seed}", surface.as_str()));
+    write_capture(&spec, &folder, false).unwrap();
+    let capture = microtexture::Capture::open(&folder).unwrap();
+    reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)
+        .unwrap()
+        .texture
+}
+
+/// The same on scans ([`scan`]): each method keeps the scan's Sq and Sal within 5 % and its Sdq
+/// within 5 % (by-example 10 %); the sandpaper's Sal, as on the rendered textures, may also lie
+/// in the range of other scans of it (by-example shortens it by 7 %, within that range).
+/// Quilting is for structured textures and is not asked to keep a sandpaper scan: its cuts
+/// avoid the sparse grains and it loses 8.5 % of the Sq (measured; random-phase keeps it).
+#[test]
+fn every_method_keeps_the_roughness_of_reconstructed_rendered_scans() {
+    let size = (700, 560);
+    let scratch = tempfile::tempdir().unwrap();
+    let mut failures = Vec::new();
+    for surface in Surface::TEXTURES {
+        let source = scan(surface, 3, scratch.path());
+        let truth = analysis(&source);
+        let label = |m: &str| format!("{} scan {m}", surface.as_str());
+        let sal = truth.parameters.spatial.sal_mm.unwrap();
+        let sal_range = if surface == Surface::Sandpaper {
+            (20..24)
+                .map(|seed| {
+                    let other = analysis(&scan(surface, seed, scratch.path()));
+                    other.parameters.spatial.sal_mm.unwrap()
+                })
+                .fold((sal, sal), |(lo, hi), v| (lo.min(v), hi.max(v)))
+        } else {
+            (sal, sal)
+        };
+        let tolerances = |slope| Tolerances {
+            height_and_length: 0.05,
+            slope,
+            shape: None,
+            sal_range,
+        };
+        let mut outputs = vec![
+            (
+                "random-phase",
+                random_phase(&source, size, 11).unwrap(),
+                0.05,
+            ),
+            (
+                "by-example",
+                ByExampleNoise::new(&source, None, 11)
+                    .and_then(|noise| noise.evaluate((0, 0), size))
+                    .unwrap(),
+                0.10,
+            ),
+        ];
+        if surface != Surface::Sandpaper {
+            let options = QuiltOptions::for_source(&source);
+            outputs.push(("quilting", quilt(&source, size, options, 11).unwrap(), 0.05));
+        }
+        for (method, out, slope) in outputs {
+            failures.extend(statistics_kept(
+                &label(method),
+                &truth,
+                &analysis(&out),
+                &tolerances(slope),
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 /// The 99th percentile of the height steps across the borders of `texture` tiled 2 × 2, and
 /// that of the steps inside it, mm.
 fn seam_and_interior_steps(texture: &Texture) -> (f64, f64) {

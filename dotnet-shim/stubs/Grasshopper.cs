@@ -104,6 +104,7 @@ namespace Grasshopper.Kernel
             public IGH_Param this[int index] { get { throw null; } }
             public int AddTextParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddTextParameter(string name, string nickname, string description, GH_ParamAccess access, string @default) { throw null; }
+            // SDK: AddNumberParameter and AddPointParameter without a default (optional inputs, lists).
             public int AddNumberParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddNumberParameter(string name, string nickname, string description, GH_ParamAccess access, double @default) { throw null; }
             public int AddPointParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
@@ -117,6 +118,7 @@ namespace Grasshopper.Kernel
         public class GH_OutputParamManager
         {
             public int AddTextParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
+            // SDK: AddNumberParameter and AddPointParameter without a default (optional inputs, lists).
             public int AddNumberParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddIntegerParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddMeshParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }

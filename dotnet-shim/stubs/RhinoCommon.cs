@@ -70,8 +70,9 @@ namespace Rhino.Geometry
         public MeshFace(int a, int b, int c) { throw null; }
     }
 
-    /// <summary>RhinoCommon: struct Plane with static WorldXY, a ToString override and
-    /// ClosestParameter(Point3d testPoint, out double s, out double t) -> bool.</summary>
+    /// <summary>RhinoCommon: struct Plane with static WorldXY and a ToString override;
+    /// rhino-stubs-typed: ClosestParameter(self, testPoint: Point3d) -> tuple[bool, float, float]
+    /// (C#: bool with out s, out t).</summary>
     public struct Plane
     {
         public static Plane WorldXY { get { throw null; } }
