@@ -25,7 +25,8 @@
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`plots`] (an
 //!   analysis's plots and haptic card, drawn with `plotters`), [`export`] (any texture, with a
-//!   reconstruction's diagnostics when it has them; an analysis with its plots).
+//!   reconstruction's diagnostics when it has them; an analysis with its plots), [`displace`]
+//!   (a texture's relief on a design's mesh: OBJ, PLY and STL in and out).
 //! - **Devices**: [`device`] (the LED ring's protocol and driver, cameras), and [`scan`]
 //!   (devices → capture folder) above them.
 //! - Apart: [`sim`] (known surfaces, rendering, simulated devices — imported by production
@@ -43,6 +44,7 @@ pub mod calibrate;
 pub mod capture;
 pub mod color;
 pub mod device;
+pub mod displace;
 pub mod error;
 pub mod export;
 pub mod grid;
