@@ -7,6 +7,7 @@ mod bench;
 mod bench_remix;
 mod calibrate;
 mod devices;
+mod displace;
 mod eval;
 mod reconstruct;
 mod remix;
@@ -38,6 +39,8 @@ enum Command {
     /// New textures from scans: seamless tiles, synthesis to any size, blends, target roughness.
     #[command(subcommand)]
     Remix(remix::RemixCommand),
+    /// Put a texture's relief on a design: a mesh (OBJ, PLY, STL) displaced along its normals.
+    Displace(displace::DisplaceArgs),
     /// Render a capture folder of a known synthetic surface (with ground truth).
     Synth(synth::SynthArgs),
     /// Time each stage on synthetic inputs against a numpy/scipy baseline.
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         Command::Reconstruct(args) => reconstruct::run(args),
         Command::Analyze(args) => analyze::run(args),
         Command::Remix(command) => remix::run(command),
+        Command::Displace(args) => displace::run(args),
         Command::Synth(args) => synth::run(args),
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),

@@ -81,7 +81,7 @@ pub struct SynthArgs {
     vignetting: f64,
     /// Put a chrome ball resting on the surface here (x,y in mm from the optical axis);
     /// writes no ground truth then.
-    #[arg(long, value_parser = parse_point_mm)]
+    #[arg(long, value_parser = parse_point_mm::<2>)]
     chrome_ball_at_mm: Option<[f64; 2]>,
     /// Diameter of the chrome ball, mm.
     #[arg(long, default_value_t = 3.0)]

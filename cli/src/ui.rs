@@ -30,12 +30,15 @@ pub fn parse_size(s: &str) -> Result<(usize, usize), String> {
         .ok_or_else(|| format!("`{s}`: expected WIDTHxHEIGHT in pixels, e.g. 640x480"))
 }
 
-/// `x,y` in mm.
-pub fn parse_point_mm(s: &str) -> Result<[f64; 2], String> {
+/// `N` numbers in mm separated by commas: a point `x,y` or `x,y,z`.
+pub fn parse_point_mm<const N: usize>(s: &str) -> Result<[f64; N], String> {
     let numbers: Option<Vec<f64>> = s.split(',').map(|v| v.trim().parse().ok()).collect();
     numbers
-        .and_then(|v| <[f64; 2]>::try_from(v).ok())
-        .ok_or_else(|| format!("`{s}`: expected two numbers x,y in mm"))
+        .and_then(|v| <[f64; N]>::try_from(v).ok())
+        .ok_or_else(|| {
+            let names = ["x", "y", "z"][..N.min(3)].join(",");
+            format!("`{s}`: expected {N} numbers {names} in mm")
+        })
 }
 
 /// Prints `error` and its chain of causes on stderr, with what the user can do on the command

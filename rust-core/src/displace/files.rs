@@ -290,25 +290,26 @@ fn ply_header(bytes: &[u8]) -> std::result::Result<(String, Vec<Element>, usize)
 
 fn read_ply(path: &Path, bytes: &[u8], max_faces: usize) -> Result<TargetMesh> {
     let (format, elements, body_at) = ply_header(bytes).map_err(|e| format_error(path, e))?;
-    let mut body =
-        match format.as_str() {
-            "ascii" => Body::Ascii(
-                std::str::from_utf8(&bytes[body_at..])
-                    .map_err(|_| format_error(path, "an ascii PLY whose body is not text"))?
-                    .split_ascii_whitespace(),
-            ),
-            "binary_little_endian" | "binary_big_endian" => Body::Binary {
-                bytes,
-                at: body_at,
-                big_endian: format == "binary_big_endian",
-            },
-            _ => return Err(format_error(
+    let mut body = match format.as_str() {
+        "ascii" => Body::Ascii(
+            std::str::from_utf8(&bytes[body_at..])
+                .map_err(|_| format_error(path, "an ascii PLY whose body is not text"))?
+                .split_ascii_whitespace(),
+        ),
+        "binary_little_endian" | "binary_big_endian" => Body::Binary {
+            bytes,
+            at: body_at,
+            big_endian: format == "binary_big_endian",
+        },
+        _ => {
+            return Err(format_error(
                 path,
                 format!(
                     "format `{format}`: expected ascii, binary_little_endian or binary_big_endian"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     let mut target = TargetMesh::default();
     let mut uvs = Vec::new();
     for element in &elements {

@@ -220,7 +220,7 @@ impl DisplaceOptions {
     fn check(&self) -> Result<()> {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let checks = [
-            ("relief exaggeration", self.relief_exaggeration, ""),
+            ("relief_exaggeration", self.relief_exaggeration, ""),
             ("unit_mm", self.unit_mm, " mm"),
             ("tile_mm", self.tile.width_mm, " mm"),
             ("tile_mm", self.tile.height_mm.unwrap_or(1.0), " mm"),

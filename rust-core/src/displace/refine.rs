@@ -12,9 +12,10 @@
 //!
 //! Ties between equally long edges are broken by their vertex numbers, so every triangle sharing
 //! an edge agrees on the order, and the result is deterministic. The threshold of a pass is
-//! `max(target, longest / √2)`: the longest edges go first, so when the face budget stops the
-//! refinement — before a pass that would exceed it, counted exactly before anything is
-//! allocated — the mesh is refined about evenly. Corner texture coordinates are interpolated at
+//! `max(target, longest / √2)`: the longest edges go first, so the mesh is refined about evenly.
+//! The triangles a pass would make are counted exactly before anything is allocated; when they
+//! would exceed the face budget, the last pass splits only the longest edges, its threshold
+//! bisected up to the budget, and the refinement stops. Corner texture coordinates are interpolated at
 //! the midpoints within each triangle, so the two sides of a UV seam each keep their own.
 
 use rayon::prelude::*;
@@ -25,6 +26,9 @@ use crate::progress::Progress;
 
 /// How much the threshold drops per pass, relative to the longest edge.
 const PASS_FRACTION: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+/// Bisections of the last pass's threshold when the budget stops the refinement.
+const BUDGET_BISECTIONS: usize = 12;
 
 /// Peak bytes per face of a pass (edge table, the old and the new surface) and of the sampling
 /// after it, about.
@@ -103,6 +107,7 @@ pub fn refine(
     progress: &mut dyn Progress,
 ) -> Result<Refinement> {
     let mut passes = 0;
+    let mut budget_reached = false;
     loop {
         let edges = Edges::of(&surface.triangles);
         let length2: Vec<f64> = edges
@@ -124,29 +129,49 @@ pub fn refine(
                 stopped_at_face_budget,
             })
         };
-        if longest_edge_mm <= target_edge_mm {
-            return done(false);
+        if budget_reached || longest_edge_mm <= target_edge_mm {
+            return done(budget_reached);
         }
         // Passes left if every one shrinks the longest edge by PASS_FRACTION.
         let left = (longest_edge_mm / target_edge_mm).ln() / PASS_FRACTION.recip().ln();
         if !progress.report(passes as f64 / (passes as f64 + left.max(1.0)), "refine") {
             return Err(Error::Cancelled);
         }
-        let threshold2 = target_edge_mm.max(longest_edge_mm * PASS_FRACTION).powi(2);
         let longest = longest_corners(&surface.triangles, &edges, &length2);
-        let marked = mark(&edges, &length2, threshold2, &surface.triangles, &longest);
-        let faces: usize = surface
-            .triangles
-            .par_iter()
-            .enumerate()
-            .map(|(t, _)| {
-                1 + (0..3)
-                    .filter(|&k| marked[edges.of_corner[3 * t + k] as usize])
-                    .count()
-            })
-            .sum();
+        let marked_with_faces = |threshold2: f64| {
+            let marked = mark(&edges, &length2, threshold2, &surface.triangles, &longest);
+            let faces: usize = (0..surface.triangles.len())
+                .into_par_iter()
+                .map(|t| {
+                    1 + (0..3)
+                        .filter(|&k| marked[edges.of_corner[3 * t + k] as usize])
+                        .count()
+                })
+                .sum();
+            (marked, faces)
+        };
+        let threshold2 = target_edge_mm.max(longest_edge_mm * PASS_FRACTION).powi(2);
+        let (mut marked, mut faces) = marked_with_faces(threshold2);
         if faces > max_faces {
-            return done(true);
+            // The last pass: only the longest edges, as many as the budget allows (the
+            // threshold bisected between this pass's and the longest edge).
+            let (mut over, mut within) = (threshold2, longest_edge_mm.powi(2));
+            let mut best = None;
+            for _ in 0..BUDGET_BISECTIONS {
+                let middle = 0.5 * (over + within);
+                let (m, f) = marked_with_faces(middle);
+                if f <= max_faces {
+                    within = middle;
+                    best = Some((m, f));
+                } else {
+                    over = middle;
+                }
+            }
+            match best {
+                Some((m, f)) if f > surface.triangles.len() => (marked, faces) = (m, f),
+                _ => return done(true),
+            }
+            budget_reached = true;
         }
         reserve_working_memory("the refined mesh", faces.saturating_mul(BYTES_PER_FACE))?;
         split(surface, &edges, &marked, &longest, faces);
@@ -387,11 +412,17 @@ mod tests {
     }
 
     #[test]
-    fn the_budget_stops_before_a_pass_that_would_exceed_it() {
-        let mut s = tetrahedron();
-        let r = refine(&mut s, 0.01, 500, &mut NoProgress).unwrap();
-        assert!(r.stopped_at_face_budget);
-        assert!(s.triangles.len() <= 500 && s.triangles.len() > 500 / 4);
-        assert!(r.longest_edge_mm > 0.01);
+    fn the_budget_stops_the_refinement_close_below_it() {
+        for budget in [500, 4321, 20_000] {
+            let mut s = tetrahedron();
+            let r = refine(&mut s, 0.001, budget, &mut NoProgress).unwrap();
+            assert!(r.stopped_at_face_budget);
+            let faces = s.triangles.len();
+            assert!(
+                faces <= budget && faces as f64 > 0.8 * budget as f64,
+                "{faces} of {budget}"
+            );
+            assert!(r.longest_edge_mm > 0.001);
+        }
     }
 }
