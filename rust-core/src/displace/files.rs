@@ -519,3 +519,186 @@ pub fn displace_file(
     progress.report(1.0, "written");
     Ok(displaced.report)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tetrahedron, outward: positions and triangles.
+    const CORNERS: [[f64; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.5, 0.0, 0.0],
+        [0.0, 2.0, 0.0],
+        [0.0, 0.0, 0.5],
+    ];
+    const FACES: [[u32; 3]; 4] = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
+
+    fn written(name: &str, bytes: &[u8]) -> (tempfile::TempDir, std::path::PathBuf) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        (dir, path)
+    }
+
+    /// Positions of each triangle's corners, for comparing meshes numbered differently.
+    fn corners(target: &TargetMesh) -> Vec<[[f64; 3]; 3]> {
+        target
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| target.positions[v as usize]))
+            .collect()
+    }
+
+    fn expected() -> Vec<[[f64; 3]; 3]> {
+        FACES
+            .iter()
+            .map(|t| t.map(|v| CORNERS[v as usize]))
+            .collect()
+    }
+
+    fn binary_ply(big_endian: bool) -> Vec<u8> {
+        let format = if big_endian {
+            "binary_big_endian"
+        } else {
+            "binary_little_endian"
+        };
+        let mut bytes = format!(
+            "ply\nformat {format} 1.0\ncomment extra properties and elements are read past\n\
+             element vertex 4\nproperty double x\nproperty float y\nproperty float z\n\
+             property uchar red\nproperty float s\nproperty float t\n\
+             element face 3\nproperty list uchar int vertex_indices\nproperty ushort flags\n\
+             element edge 1\nproperty int a\nproperty int b\nend_header\n"
+        )
+        .into_bytes();
+        let mut put = |b: &[u8]| {
+            let mut b = b.to_vec();
+            if big_endian {
+                b.reverse();
+            }
+            bytes.extend_from_slice(&b);
+        };
+        for (k, p) in CORNERS.iter().enumerate() {
+            put(&p[0].to_le_bytes());
+            put(&(p[1] as f32).to_le_bytes());
+            put(&(p[2] as f32).to_le_bytes());
+            put(&[200]);
+            put(&(k as f32 * 0.25).to_le_bytes());
+            put(&0.5f32.to_le_bytes());
+        }
+        // One quad (fan-triangulated into the first two faces) and two triangles.
+        put(&[3]);
+        for v in FACES[0] {
+            put(&(v as i32).to_le_bytes());
+        }
+        put(&7u16.to_le_bytes());
+        put(&[4]);
+        for v in [2u32, 3, 0, 1] {
+            put(&(v as i32).to_le_bytes());
+        }
+        put(&7u16.to_le_bytes());
+        put(&[3]);
+        for v in FACES[3] {
+            put(&(v as i32).to_le_bytes());
+        }
+        put(&7u16.to_le_bytes());
+        put(&1i32.to_le_bytes());
+        put(&2i32.to_le_bytes());
+        bytes
+    }
+
+    #[test]
+    fn ply_in_every_encoding_and_stl_in_both_give_the_same_triangles() {
+        let ascii_ply = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+             property float z\nproperty float nx\nelement face 4\nproperty list uchar uint vertex_index\nend_header\n\
+             0 0 0 9\n1.5 0 0 9\n0 2 0 9\n0 0 0.5 9\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
+        let (_a, path) = written("t.ply", ascii_ply.as_bytes());
+        let read = read_target(&path, 100).unwrap();
+        assert_eq!(corners(&read), expected());
+        assert!(read.uvs.is_none());
+        for big_endian in [false, true] {
+            let (_b, path) = written("T.PLY", &binary_ply(big_endian));
+            let read = read_target(&path, 100).unwrap();
+            // The quad (2, 3, 0, 1) fans into (2, 3, 0) and (2, 0, 1): faces 3 and 0 turned.
+            assert_eq!(
+                read.triangles,
+                vec![[0, 2, 1], [2, 3, 0], [2, 0, 1], [0, 3, 2]]
+            );
+            assert_eq!(read.positions, CORNERS.to_vec());
+            assert_eq!(read.uvs.as_ref().unwrap()[3], [0.75, 0.5]);
+        }
+        let mut ascii_stl = String::from("solid tetra\n");
+        let mut binary_stl = vec![b' '; 80];
+        binary_stl.extend_from_slice(&4u32.to_le_bytes());
+        for t in expected() {
+            ascii_stl += "  facet normal 0 0 0\n    outer loop\n";
+            binary_stl.extend_from_slice(&[0; 12]);
+            for p in t {
+                ascii_stl += &format!("      vertex {} {} {}\n", p[0], p[1], p[2]);
+                for c in p {
+                    binary_stl.extend_from_slice(&(c as f32).to_le_bytes());
+                }
+            }
+            ascii_stl += "    endloop\n  endfacet\n";
+            binary_stl.extend_from_slice(&[0, 0]);
+        }
+        ascii_stl += "endsolid tetra\n";
+        for bytes in [ascii_stl.as_bytes(), &binary_stl] {
+            let (_c, path) = written("t.stl", bytes);
+            let read = read_target(&path, 100).unwrap();
+            assert_eq!(corners(&read), expected());
+        }
+    }
+
+    #[test]
+    fn broken_files_are_refused_naming_the_file_and_what_is_wrong() {
+        let refused = |name: &str, bytes: &[u8], max_faces: usize, what: &str| {
+            let (_d, path) = written(name, bytes);
+            let message = read_target(&path, max_faces).unwrap_err().to_string();
+            assert!(
+                message.contains(name) && message.contains(what),
+                "{message}"
+            );
+        };
+        let mut truncated = binary_ply(false);
+        truncated.truncate(truncated.len() - 30);
+        refused("cut.ply", &truncated, 100, "face 1: the file ends early");
+        refused(
+            "many.ply",
+            &binary_ply(false),
+            2,
+            "more than the face budget of 2",
+        );
+        refused(
+            "le.ply",
+            b"ply\nformat binary_middle_endian 1.0\nend_header\n",
+            100,
+            "binary_middle_endian",
+        );
+        refused(
+            "xy.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n0\n",
+            100,
+            "lacks x, y or z",
+        );
+        refused("junk.stl", &[7u8; 200], 100, "neither a binary STL");
+        refused(
+            "bad.stl",
+            b"solid x\nfacet\nouter loop\nvertex 1 2\n",
+            100,
+            "line 4",
+        );
+        refused("empty.obj", b"# nothing\n", 100, "holds no triangles");
+        refused(
+            "range.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n",
+            100,
+            "",
+        );
+        refused(
+            "mesh.fbx",
+            b"",
+            100,
+            "expected a mesh file ending in .obj, .ply or .stl",
+        );
+    }
+}
