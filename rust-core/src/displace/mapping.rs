@@ -112,7 +112,7 @@ impl Projection {
                         m.max(q[e1].hypot(q[e2]).hypot(axial))
                     })
                 });
-                if !(radius > 0.0) {
+                if radius <= 0.0 {
                     return Err(Error::parameter(
                         "radius_mm",
                         "the design has no extent around the axis: give --radius-mm or another axis or origin",

@@ -73,7 +73,7 @@ impl TargetMesh {
     /// A target from flat arrays, as a C caller holds them: `xyz` (3 per vertex), `indices`
     /// (3 per triangle) and optionally `uv` (2 per vertex).
     pub fn from_arrays(xyz: &[f64], indices: &[u32], uv: Option<&[f64]>) -> Result<TargetMesh> {
-        if xyz.len() % 3 != 0 || indices.len() % 3 != 0 {
+        if !xyz.len().is_multiple_of(3) || !indices.len().is_multiple_of(3) {
             return Err(Error::parameter(
                 "target mesh",
                 format!(

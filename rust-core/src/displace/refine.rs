@@ -370,7 +370,7 @@ mod tests {
             assert_eq!(directed.get(&(b, a)), Some(&1));
         }
         // Children tile their parent: same plane, same winding, areas summing to the parent's.
-        let mut sums = vec![[0.0f64; 3]; 4];
+        let mut sums = [[0.0f64; 3]; 4];
         for (t, &tri) in s.triangles.iter().enumerate() {
             let a = area2(&s, tri);
             let parent = s.parents[t] as usize;
