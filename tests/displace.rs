@@ -264,15 +264,7 @@ fn independent_normals(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<[f
                 .sum::<f64>()
                 .sqrt()
         };
-        let (u, v) = (
-            [0, 1, 2].map(|k| p[1][k] - p[0][k]),
-            [0, 1, 2].map(|k| p[2][k] - p[0][k]),
-        );
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let n = area_normal(p);
         let length = n.iter().map(|c| c * c).sum::<f64>().sqrt();
         for k in 0..3 {
             let (a, b, c) = (
@@ -294,6 +286,34 @@ fn independent_normals(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<[f
             s.map(|c| c / length)
         })
         .collect()
+}
+
+/// Twice the triangle's area times its unit normal.
+fn area_normal(p: [[f64; 3]; 3]) -> [f64; 3] {
+    let (u, v) = (
+        [0, 1, 2].map(|k| p[1][k] - p[0][k]),
+        [0, 1, 2].map(|k| p[2][k] - p[0][k]),
+    );
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}
+
+fn displaced(
+    target: &TargetMesh,
+    texture: &Texture,
+    mapping: Mapping,
+    width_mm: f64,
+    max_faces: usize,
+) -> microtexture::Result<Displacement> {
+    displace(
+        target,
+        texture,
+        &options(mapping, width_mm, max_faces),
+        &mut NoProgress,
+    )
 }
 
 fn options(mapping: Mapping, width_mm: f64, max_faces: usize) -> DisplaceOptions {
@@ -341,15 +361,7 @@ fn a_displaced_cylinder_stays_watertight_and_each_vertex_moves_by_its_bicubic_he
     let mut integral = 0.0;
     for t in &d.triangles {
         let p = t.map(|v| d.base_positions[v as usize]);
-        let (u, v) = (
-            [0, 1, 2].map(|k| p[1][k] - p[0][k]),
-            [0, 1, 2].map(|k| p[2][k] - p[0][k]),
-        );
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let n = area_normal(p);
         let area = 0.5 * n.iter().map(|c| c * c).sum::<f64>().sqrt();
         integral += area / 3.0 * t.iter().map(|&v| d.offsets_mm[v as usize]).sum::<f64>();
     }
@@ -378,28 +390,14 @@ fn a_displaced_box_has_no_crack_at_its_edges_and_takes_the_mean_of_both_projecti
         6 * 16,
         "each face has its own vertices"
     );
-    let d = displace(
-        &target,
-        &texture,
-        &options(Mapping::Box, 1.1, 40_000),
-        &mut NoProgress,
-    )
-    .unwrap();
+    let d = displaced(&target, &texture, Mapping::Box, 1.1, 40_000).unwrap();
     assert_eq!(d.report.welded_vertices, 8 + 12 * 2 + 6 * 4);
     let truth = Truth::new(&texture, [1.1, 1.1 * 23.0 / 37.0]);
     // Projections seen from outside each face, from the refined triangles' own normals.
     let mut distinct: Vec<Vec<[u64; 2]>> = vec![Vec::new(); d.base_positions.len()];
     for t in &d.triangles {
         let p = t.map(|v| d.base_positions[v as usize]);
-        let (u, v) = (
-            [0, 1, 2].map(|k| p[1][k] - p[0][k]),
-            [0, 1, 2].map(|k| p[2][k] - p[0][k]),
-        );
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let n = area_normal(p);
         for &vertex in t {
             let q = [0, 1, 2].map(|k| d.base_positions[vertex as usize][k] - centre[k]);
             let axis = (0..3).fold(
@@ -480,13 +478,7 @@ fn uvs_at(target: &TargetMesh, p: [f64; 3]) -> Vec<[f64; 2]> {
 fn uv_seams_get_one_value_the_mean_of_both_sides_and_do_not_open() {
     let texture = texture();
     let target = cylinder([0.0, 0.0, 0.0], 2.0, 3.0, 12, 2, true);
-    let d = displace(
-        &target,
-        &texture,
-        &options(Mapping::Uv, 2.5, 8_000),
-        &mut NoProgress,
-    )
-    .unwrap();
+    let d = displaced(&target, &texture, Mapping::Uv, 2.5, 8_000).unwrap();
     assert_eq!(d.report.welded_vertices, 12 * 3 + 2);
     let truth = Truth::new(&texture, [2.5, 2.5 * 23.0 / 37.0]);
     let (mut seam, mut around) = (0, 0);
@@ -520,13 +512,7 @@ fn uv_seams_get_one_value_the_mean_of_both_sides_and_do_not_open() {
 fn written_meshes_read_back_with_tobj_watertight_at_the_displaced_positions() {
     let texture = texture();
     let target = cylinder([0.0, 0.0, 0.0], 3.0, 4.0, 16, 2, false);
-    let d = displace(
-        &target,
-        &texture,
-        &options(Mapping::Spherical, 2.0, 10_000),
-        &mut NoProgress,
-    )
-    .unwrap();
+    let d = displaced(&target, &texture, Mapping::Spherical, 2.0, 10_000).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("displaced.obj");
     write_displaced(&d.mesh().unwrap(), &path).unwrap();
@@ -565,21 +551,9 @@ fn written_meshes_read_back_with_tobj_watertight_at_the_displaced_positions() {
 fn designs_over_the_face_budget_and_uv_mapping_without_uvs_are_refused() {
     let texture = texture();
     let target = cylinder([0.0; 3], 1.0, 1.0, 16, 2, false);
-    let refused = displace(
-        &target,
-        &texture,
-        &options(Mapping::Planar, 1.0, 10),
-        &mut NoProgress,
-    )
-    .unwrap_err();
+    let refused = displaced(&target, &texture, Mapping::Planar, 1.0, 10).unwrap_err();
     assert!(refused.to_string().contains("max_faces"), "{refused}");
-    let refused = displace(
-        &target,
-        &texture,
-        &options(Mapping::Uv, 1.0, 1000),
-        &mut NoProgress,
-    )
-    .unwrap_err();
+    let refused = displaced(&target, &texture, Mapping::Uv, 1.0, 1000).unwrap_err();
     assert!(
         refused.to_string().contains("texture coordinates"),
         "{refused}"
@@ -595,13 +569,7 @@ fn trimesh_reads_our_outputs_and_writes_inputs_we_read() {
     let texture = texture();
     let dir = tempfile::tempdir().unwrap();
     let target = box_mesh([0.0; 3], [4.0, 3.0, 2.0], 2);
-    let d = displace(
-        &target,
-        &texture,
-        &options(Mapping::Box, 1.0, 20_000),
-        &mut NoProgress,
-    )
-    .unwrap();
+    let d = displaced(&target, &texture, Mapping::Box, 1.0, 20_000).unwrap();
     let volume = assert_watertight(&d.positions(), &d.triangles);
     let mesh = d.mesh().unwrap();
     for name in ["box.obj", "box.ply", "box.stl"] {
