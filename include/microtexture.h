@@ -360,6 +360,52 @@ typedef uint32_t mt_blend_method;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// How the texture's coordinates are found on the design.
+enum mt_mapping
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // Projected along the axis.
+  MT_MAPPING_PLANAR = 0,
+  // Projected along the axis nearest each face's normal.
+  MT_MAPPING_BOX = 1,
+  // Wrapped around the axis (whole tiles around).
+  MT_MAPPING_CYLINDRICAL = 2,
+  // Longitude and latitude around the origin (whole tiles around).
+  MT_MAPPING_SPHERICAL = 3,
+  // The design's own texture coordinates (one UV unit is one tile).
+  MT_MAPPING_UV = 4,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_mapping mt_mapping;
+#else
+typedef uint32_t mt_mapping;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+// A coordinate axis of the design.
+enum mt_axis
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // x.
+  MT_AXIS_X = 0,
+  // y.
+  MT_AXIS_Y = 1,
+  // z.
+  MT_AXIS_Z = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_axis mt_axis;
+#else
+typedef uint32_t mt_axis;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // A loaded capture: validated manifest and decoded images. Immutable; free with
 // `mt_capture_free`.
 typedef struct mt_capture mt_capture;
@@ -567,6 +613,78 @@ typedef struct {
   size_t memory_bytes;
 } mt_capture_info;
 
+// Choices of `mt_displace`; start from `mt_displace_options_default()`.
+typedef struct {
+  // An `mt_mapping`.
+  uint32_t mapping;
+  // An `mt_axis`: the planar projection's direction, the cylinder's axis, the sphere's pole.
+  uint32_t axis;
+  // 1: project from `origin_*_mm`; 0: from the centre of the design's bounding box.
+  uint8_t origin_given;
+  // The projections' origin, x, mm.
+  double origin_x_mm;
+  // The projections' origin, y, mm.
+  double origin_y_mm;
+  // The projections' origin, z, mm.
+  double origin_z_mm;
+  // The cylinder's or sphere's radius, mm; 0: the design's largest distance from the axis
+  // or origin.
+  double radius_mm;
+  // What one texture tile covers on the design along the texture's x, mm.
+  double tile_width_mm;
+  // The same along the texture's y, mm; 0: from the width and the tile's aspect ratio.
+  double tile_height_mm;
+  // 1: crop the texture to whole structural periods before making it seamless.
+  uint8_t whole_periods;
+  // Multiplies the heights (> 0); 1 keeps true scale.
+  double relief_exaggeration;
+  // Most triangles of the result: refinement stops there.
+  size_t max_faces;
+  // mm per unit of the design's coordinates (1: the design is in mm; 25.4: inches).
+  double unit_mm;
+} mt_displace_options;
+
+// A design to displace: flat arrays as a CAD mesh holds them.
+typedef struct {
+  // `vertex_count` × 3 coordinates [x, y, z] in the design's units.
+  const double *positions;
+  // Vertices.
+  size_t vertex_count;
+  // `triangle_count` × 3 vertex indices, counter-clockwise seen from outside.
+  const uint32_t *triangles;
+  // Triangles.
+  size_t triangle_count;
+  // `vertex_count` × 2 texture coordinates [u, v] (v up), or NULL; needed by
+  // `MT_MAPPING_UV`.
+  const double *uvs;
+} mt_design;
+
+// Called before each stage with the fraction done (0..1) and the stage's name (valid during
+// the call only); `user_data` is passed through.
+typedef void (*mt_progress_callback)(void *user_data, double fraction, const char *stage);
+
+// What `mt_displace` did.
+typedef struct {
+  // Vertices after welding coincident ones.
+  size_t welded_vertices;
+  // Refinement passes run.
+  size_t passes;
+  // The edge length refinement aims at (one texture pixel on the design), mm.
+  double texture_pixel_mm;
+  // The longest edge of the result, mm.
+  double longest_edge_mm;
+  // 1 when refinement stopped at `max_faces` before reaching the texture pixel.
+  uint8_t stopped_at_face_budget;
+  // The tile on the design as applied (whole tiles around a cylinder or sphere), mm.
+  double tile_width_mm;
+  // The same along the texture's y, mm.
+  double tile_height_mm;
+  // The smallest offset along the normals, mm.
+  double offset_min_mm;
+  // The largest offset along the normals, mm.
+  double offset_max_mm;
+} mt_displace_report;
+
 // How to mesh a height field; start from `mt_mesh_options_default()`.
 typedef struct {
   // Keep every `step`-th pixel column and row (≥ 1); the last ones are always kept.
@@ -598,10 +716,15 @@ typedef struct {
 
 // Counts of a mesh.
 typedef struct {
-  // Vertices; each has a position (3 floats), a UV (2 floats) and a colour (3 bytes).
+  // Vertices; each has a position (3 floats) and, where the mesh has them, a UV (2 floats)
+  // and a colour (3 bytes).
   size_t vertex_count;
   // Triangles; each is 3 vertex indices.
   size_t triangle_count;
+  // 1: every vertex has a UV (a height-field mesh); 0: none (a displaced design).
+  uint8_t has_uvs;
+  // 1: every vertex has a colour (a height-field mesh); 0: none.
+  uint8_t has_colors;
 } mt_mesh_info;
 
 // Choices of a reconstruction; start from `mt_reconstruct_options_default()`.
@@ -615,10 +738,6 @@ typedef struct {
   // 1: subtract the least-squares plane from the height; 0: only the mean.
   uint8_t remove_plane;
 } mt_reconstruct_options;
-
-// Called before each stage with the fraction done (0..1) and the stage's name (valid during
-// the call only); `user_data` is passed through.
-typedef void (*mt_progress_callback)(void *user_data, double fraction, const char *stage);
 
 // What a reconstruction holds beyond its texture (`mt_reconstruction_texture`).
 typedef struct {
@@ -899,6 +1018,26 @@ mt_status mt_capture_get_info(const mt_capture *capture, mt_capture_info *out_in
 // Releases a capture (NULL is ignored). Reconstructions made from it stay valid.
 void mt_capture_free(mt_capture *capture);
 
+// The defaults of `microtexture displace`: planar along z from the bounding box's centre, a
+// 10 mm tile of the texture's aspect, true relief, the default face budget, a design in mm.
+mt_displace_options mt_displace_options_default(void);
+
+// Displaces `design` by the height of `texture`, tiled seamlessly as `options` say: the design
+// is welded, refined (conforming, so a closed design stays closed) until its edges are one
+// texture pixel or `options.max_faces` is reached, and each vertex moved along its
+// angle-weighted normal by the bicubically sampled height × exaggeration (positive outward).
+// `progress` (may be NULL) hears weld, refine and sample; `cancel` as in `mt_reconstruct`. On
+// success `*out_mesh` receives the result in the design's units (no UVs or colours) and
+// `*out_report` (may be NULL) what was done.
+mt_status mt_displace(const mt_texture *texture,
+                      const mt_design *design,
+                      const mt_displace_options *options,
+                      mt_progress_callback progress,
+                      void *user_data,
+                      const int32_t *cancel,
+                      mt_mesh **out_mesh,
+                      mt_displace_report *out_report);
+
 // The defaults of the command line: OpenGL normals, full-resolution open-sheet meshes in every
 // format, no replacing.
 mt_export_options mt_export_options_default(void);
@@ -926,16 +1065,19 @@ mt_status mt_mesh_build(const mt_texture *texture,
 // Writes the counts of `mesh` into `*out_info`.
 mt_status mt_mesh_get_info(const mt_mesh *mesh, mt_mesh_info *out_info);
 
-// Copies the vertex positions, vertex_count × 3 floats [x, y, z] in mm.
+// Copies the vertex positions, vertex_count × 3 floats [x, y, z]: mm for a height-field mesh,
+// the design's units for a displaced design.
 mt_status mt_mesh_copy_vertices_mm(const mt_mesh *mesh, float *buffer, size_t buffer_len);
 
 // Copies the triangles, triangle_count × 3 vertex indices (counter-clockwise seen from outside).
 mt_status mt_mesh_copy_triangles(const mt_mesh *mesh, uint32_t *buffer, size_t buffer_len);
 
-// Copies the texture coordinates, vertex_count × 2 floats [u, v] in 0..1, v up.
+// Copies the texture coordinates, vertex_count × 2 floats [u, v] in 0..1, v up (nothing for a
+// mesh without UVs: `mt_mesh_info.has_uvs`).
 mt_status mt_mesh_copy_uvs(const mt_mesh *mesh, float *buffer, size_t buffer_len);
 
-// Copies the vertex colours, vertex_count × 3 bytes of 8-bit sRGB.
+// Copies the vertex colours, vertex_count × 3 bytes of 8-bit sRGB (nothing for a mesh without
+// colours: `mt_mesh_info.has_colors`).
 mt_status mt_mesh_copy_colors(const mt_mesh *mesh, uint8_t *buffer, size_t buffer_len);
 
 // Releases a mesh (NULL is ignored).

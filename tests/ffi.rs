@@ -1112,3 +1112,126 @@ fn c_remixes_are_the_rust_apis_and_every_misuse_is_named() {
         serde_json::from_slice(&std::fs::read(written.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["provenance"]["method"], "remix match", "{report}");
 }
+
+/// The u32 values (native byte order) a C test wrote to `path`.
+fn read_u32s(path: &Path) -> Vec<u32> {
+    std::fs::read(path)
+        .expect("raw u32s from the C test")
+        .chunks_exact(4)
+        .map(|b| u32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
+        .collect()
+}
+
+#[test]
+fn c_displacement_is_the_rust_apis_keeps_a_box_closed_and_names_every_misuse() {
+    use microtexture_core::displace::{displace, DisplaceOptions, Mapping, TargetMesh, TileSize};
+    use microtexture_core::export::{
+        read_texture, write_reconstruction, ExportOptions, MeshFormats,
+    };
+    use microtexture_core::progress::Timings;
+    use std::collections::HashMap;
+
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("displace", scratch.path());
+    let capture = Capture::open(&twill_sample()).expect("sample");
+    let folder = scratch.path().join("twill");
+    let export = ExportOptions {
+        mesh_formats: MeshFormats::default(),
+        ..ExportOptions::default()
+    };
+    write_reconstruction(
+        &folder,
+        &rust_reconstruction(&capture),
+        &Timings::default(),
+        &export,
+        &mut NoProgress,
+    )
+    .unwrap();
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&folder, &out]);
+    assert_eq!(fields(&output, "displace:")[2], "0", "{output}");
+
+    let texture = read_texture(&folder).unwrap();
+    let box_positions = [
+        3., -2., 1., 23., -2., 1., 23., 8., 1., 3., 8., 1., 3., -2., 7., 23., -2., 7., 23., 8., 7.,
+        3., 8., 7.,
+    ];
+    let box_triangles = [
+        0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 1, 5, 0, 5, 4, 1, 2, 6, 1, 6, 5, 2, 3, 7, 2, 7, 6,
+        3, 0, 4, 3, 4, 7,
+    ];
+    let quad_positions = [0., 0., 0., 12., 0., 0., 12., 8., 0., 0., 8., 0.];
+    let quad_uvs = [0., 0., 1.5, 0., 1.5, 1., 0., 1.];
+    let mut box_options = DisplaceOptions::new(
+        Mapping::Box,
+        TileSize {
+            width_mm: 4.0,
+            height_mm: None,
+        },
+    );
+    box_options.relief_exaggeration = 10.0;
+    box_options.max_faces = 40000;
+    let mut quad_options = DisplaceOptions::new(
+        Mapping::Uv,
+        TileSize {
+            width_mm: 8.0,
+            height_mm: None,
+        },
+    );
+    quad_options.max_faces = 5000;
+    quad_options.unit_mm = 10.0;
+    let designs = [
+        (
+            "box",
+            TargetMesh::from_arrays(&box_positions, &box_triangles, None).unwrap(),
+            box_options,
+        ),
+        (
+            "quad",
+            TargetMesh::from_arrays(&quad_positions, &[0, 1, 2, 0, 2, 3], Some(&quad_uvs)).unwrap(),
+            quad_options,
+        ),
+    ];
+    for (tag, design, options) in designs {
+        let displaced = displace(&design, &texture, &options, &mut NoProgress).unwrap();
+        let mesh = displaced.mesh().unwrap();
+        let vertices = read_floats(&out.join(format!("{tag}_vertices.raw")));
+        let triangles = read_u32s(&out.join(format!("{tag}_triangles.raw")));
+        assert_identical(&vertices, mesh.positions_mm.as_flattened(), tag);
+        assert_eq!(triangles, mesh.triangles.as_flattened(), "{tag} triangles");
+        let line = fields(&output, tag);
+        assert_eq!(
+            number(&line, "has_uvs"),
+            0.0,
+            "{tag}: a displaced design has no UVs"
+        );
+        assert!(
+            mesh.triangles.len() > 20 * design.triangles.len(),
+            "{tag} refined"
+        );
+        if tag == "box" {
+            // Closed and consistently oriented: every directed edge once, its reverse once.
+            let mut directed: HashMap<(u32, u32), usize> = HashMap::new();
+            for t in &mesh.triangles {
+                for k in 0..3 {
+                    *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+                }
+            }
+            assert!(
+                directed
+                    .iter()
+                    .all(|(&(a, b), &n)| n == 1 && directed.get(&(b, a)) == Some(&1)),
+                "the displaced box is watertight and oriented"
+            );
+            let report = fields(&output, "box_report");
+            let r = &displaced.report;
+            assert_eq!(number(&report, "passes"), r.passes as f64);
+            assert_eq!(number(&report, "longest_edge_mm"), r.longest_edge_mm);
+            assert_eq!(
+                report[report.len() - 1],
+                u8::from(r.stopped_at_face_budget).to_string()
+            );
+        }
+    }
+}

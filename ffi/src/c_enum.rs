@@ -115,8 +115,9 @@ mod tests {
 
     use super::*;
     use crate::{
-        mt_blend_method, mt_camera_fault, mt_encoding, mt_form, mt_grow_method, mt_integration,
-        mt_light_model, mt_map, mt_normal_convention, mt_pixel_type, mt_ring_fault, mt_solver,
+        mt_axis, mt_blend_method, mt_camera_fault, mt_encoding, mt_form, mt_grow_method,
+        mt_integration, mt_light_model, mt_map, mt_mapping, mt_normal_convention, mt_pixel_type,
+        mt_ring_fault, mt_solver,
     };
 
     fn constants<E: CEnum>() -> impl Iterator<Item = (String, u32)> {
@@ -152,6 +153,8 @@ mod tests {
             .chain(constants::<mt_form>())
             .chain(constants::<mt_grow_method>())
             .chain(constants::<mt_blend_method>())
+            .chain(constants::<mt_mapping>())
+            .chain(constants::<mt_axis>())
             .collect();
         assert_eq!(derived, in_header);
     }

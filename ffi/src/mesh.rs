@@ -32,10 +32,15 @@ pub struct mt_mesh_options {
 /// Counts of a mesh.
 #[repr(C)]
 pub struct mt_mesh_info {
-    /// Vertices; each has a position (3 floats), a UV (2 floats) and a colour (3 bytes).
+    /// Vertices; each has a position (3 floats) and, where the mesh has them, a UV (2 floats)
+    /// and a colour (3 bytes).
     pub vertex_count: usize,
     /// Triangles; each is 3 vertex indices.
     pub triangle_count: usize,
+    /// 1: every vertex has a UV (a height-field mesh); 0: none (a displaced design).
+    pub has_uvs: u8,
+    /// 1: every vertex has a colour (a height-field mesh); 0: none.
+    pub has_colors: u8,
 }
 
 /// The defaults: every pixel, true scale, open sheet.
@@ -94,12 +99,15 @@ pub unsafe extern "C" fn mt_mesh_get_info(
         out.write(mt_mesh_info {
             vertex_count: mesh.positions_mm.len(),
             triangle_count: mesh.triangles.len(),
+            has_uvs: u8::from(!mesh.uvs.is_empty()),
+            has_colors: u8::from(!mesh.colors.is_empty()),
         });
         Ok(())
     })
 }
 
-/// Copies the vertex positions, vertex_count × 3 floats [x, y, z] in mm.
+/// Copies the vertex positions, vertex_count × 3 floats [x, y, z]: mm for a height-field mesh,
+/// the design's units for a displaced design.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_mesh_copy_vertices_mm(
     mesh: *const mt_mesh,
@@ -135,7 +143,8 @@ pub unsafe extern "C" fn mt_mesh_copy_triangles(
     })
 }
 
-/// Copies the texture coordinates, vertex_count × 2 floats [u, v] in 0..1, v up.
+/// Copies the texture coordinates, vertex_count × 2 floats [u, v] in 0..1, v up (nothing for a
+/// mesh without UVs: `mt_mesh_info.has_uvs`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_mesh_copy_uvs(
     mesh: *const mt_mesh,
@@ -153,7 +162,8 @@ pub unsafe extern "C" fn mt_mesh_copy_uvs(
     })
 }
 
-/// Copies the vertex colours, vertex_count × 3 bytes of 8-bit sRGB.
+/// Copies the vertex colours, vertex_count × 3 bytes of 8-bit sRGB (nothing for a mesh without
+/// colours: `mt_mesh_info.has_colors`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn mt_mesh_copy_colors(
     mesh: *const mt_mesh,

@@ -12,7 +12,7 @@ use microtexture_core::{Error, Texture};
 
 use crate::c_enum::{checked_c_enum, CEnum};
 use crate::handle::{self, Out};
-use crate::status::{boundary, mt_status, Failure, FfiResult};
+use crate::status::{boundary, fields, mt_status, Failure, FfiResult};
 use crate::texture::mt_texture;
 
 /// How `mt_remix_grow` synthesises.
@@ -229,8 +229,7 @@ pub unsafe extern "C" fn mt_remix_grow(
             height_mm: options.height_mm,
         };
         let patch_mm = (options.patch_mm != 0.0).then_some(options.patch_mm);
-        let grown = grow(texture, size_mm, method, options.seed, patch_mm)
-            .map_err(|e| fields(e, "options"))?;
+        let grown = grow(texture, size_mm, method, options.seed, patch_mm).map_err(remix_fields)?;
         out.write(handle::into_raw(grown));
         Ok(())
     })
@@ -265,14 +264,11 @@ pub unsafe extern "C" fn mt_remix_blend(
                      comes from one of them",
                 ))
             }
-            (Some(mask), true) => {
-                Mix::Map(read_weight_map(mask.as_ref()).map_err(|e| fields(e, "options"))?)
-            }
+            (Some(mask), true) => Mix::Map(read_weight_map(mask.as_ref()).map_err(remix_fields)?),
             (None, false) => Mix::Attractors(attractors),
             (None, true) => Mix::Uniform(options.t),
         };
-        let (blended, used) =
-            blend(a, b, &mix, method, options.seed).map_err(|e| fields(e, "options"))?;
+        let (blended, used) = blend(a, b, &mix, method, options.seed).map_err(remix_fields)?;
         // SAFETY: NULL or a valid `uint32_t` by the caller's contract.
         if let Some(out_method) = unsafe { out_method.as_mut() } {
             *out_method = match used {
@@ -329,26 +325,23 @@ pub unsafe extern "C" fn mt_remix_match(
             stretch: t.stretch,
             rotate_deg: t.rotate_deg,
         };
-        let steered = steer(texture, &targets).map_err(|e| fields(e, "targets"))?;
+        let steered = steer(texture, &targets).map_err(|e| fields(e, "targets", &[]))?;
         out.write(handle::into_raw(steered));
         Ok(())
     })
 }
 
-/// The library's error with its parameter named as the caller's argument, or as the field of
-/// the caller's struct `within` (`size_mm` is the pair `width_mm`, `height_mm`).
-fn fields(error: Error, within: &str) -> Failure {
-    match error {
-        Error::Parameter { name, message } => {
-            let field = match name {
-                "a" | "b" => format!("`{name}`"),
-                "source" => "`texture`".to_string(),
-                "size_mm" => format!("`{within}.width_mm` × `{within}.height_mm`"),
-                "attractor" => format!("`{within}.attractors`"),
-                name => format!("`{within}.{name}`"),
-            };
-            Failure::new(mt_status::Parameter, format!("{field}: {message}"))
-        }
-        other => other.into(),
-    }
+/// A remix's error with its parameter named as the caller's argument or `options` field.
+fn remix_fields(error: Error) -> Failure {
+    fields(
+        error,
+        "options",
+        &[
+            ("a", "`a`"),
+            ("b", "`b`"),
+            ("source", "`texture`"),
+            ("size_mm", "`options.width_mm` × `options.height_mm`"),
+            ("attractor", "`options.attractors`"),
+        ],
+    )
 }

@@ -94,6 +94,22 @@ impl From<Error> for Failure {
 
 pub(crate) type FfiResult<T = ()> = Result<T, Failure>;
 
+/// The library's `error` with its parameter named as the caller knows it: by `rename` (library
+/// name → the caller's argument or field, as displayed), else as the field of the caller's
+/// struct `within` (`options.radius_mm`). Other errors convert as they are.
+pub(crate) fn fields(error: Error, within: &str, rename: &[(&str, &str)]) -> Failure {
+    match error {
+        Error::Parameter { name, message } => {
+            let field = rename
+                .iter()
+                .find(|(from, _)| *from == name)
+                .map_or_else(|| format!("`{within}.{name}`"), |(_, to)| to.to_string());
+            Failure::new(mt_status::Parameter, format!("{field}: {message}"))
+        }
+        other => other.into(),
+    }
+}
+
 thread_local! {
     static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
 }

@@ -19,6 +19,8 @@ const MIRRORS: &[(&str, &str)] = &[
     ("SurfaceForm", "mt_form"),
     ("GrowMethod", "mt_grow_method"),
     ("BlendMethod", "mt_blend_method"),
+    ("DisplaceMapping", "mt_mapping"),
+    ("DisplaceAxis", "mt_axis"),
 ];
 
 /// Each C# struct of `MicroTexture.Native` (`UnsafeNativeMethods.cs`) and the C struct it mirrors.
@@ -37,6 +39,9 @@ const STRUCT_MIRRORS: &[(&str, &str)] = &[
     ("NativeAttractor", "mt_attractor"),
     ("NativeBlendOptions", "mt_blend_options"),
     ("NativeMatchTargets", "mt_match_targets"),
+    ("NativeDesign", "mt_design"),
+    ("NativeDisplaceOptions", "mt_displace_options"),
+    ("NativeDisplaceReport", "mt_displace_report"),
     ("NativeMeshInfo", "mt_mesh_info"),
     ("NativeTextureStatistics", "mt_texture_statistics"),
     ("NativeAnalysisOptions", "mt_analysis_options"),

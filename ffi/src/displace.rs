@@ -1,0 +1,264 @@
+//! Displacement onto a design (`microtexture::displace`): a caller's triangle mesh (a Rhino
+//! mesh's vertex and face arrays) refined and moved along its normals by a texture's height,
+//! returned as an `mt_mesh` in the design's units.
+
+use std::ffi::c_void;
+
+use microtexture_core::displace::{
+    displace, Axis, DisplaceOptions, Mapping, TargetMesh, TileSize, DEFAULT_MAX_FACES,
+};
+
+use crate::c_enum::{checked_c_enum, CEnum};
+use crate::handle::{self, Out};
+use crate::mesh::mt_mesh;
+use crate::reconstruct::{caller_progress, mt_progress_callback};
+use crate::status::{boundary, fields, mt_status, Failure, FfiResult};
+use crate::texture::mt_texture;
+
+/// How the texture's coordinates are found on the design.
+#[repr(u32)]
+#[derive(Clone, Copy)]
+pub enum mt_mapping {
+    /// Projected along the axis.
+    Planar = 0,
+    /// Projected along the axis nearest each face's normal.
+    Box = 1,
+    /// Wrapped around the axis (whole tiles around).
+    Cylindrical = 2,
+    /// Longitude and latitude around the origin (whole tiles around).
+    Spherical = 3,
+    /// The design's own texture coordinates (one UV unit is one tile).
+    Uv = 4,
+}
+checked_c_enum!(mt_mapping, [Planar, Box, Cylindrical, Spherical, Uv]);
+
+/// A coordinate axis of the design.
+#[repr(u32)]
+#[derive(Clone, Copy)]
+pub enum mt_axis {
+    /// x.
+    X = 0,
+    /// y.
+    Y = 1,
+    /// z.
+    Z = 2,
+}
+checked_c_enum!(mt_axis, [X, Y, Z]);
+
+/// A design to displace: flat arrays as a CAD mesh holds them.
+#[repr(C)]
+pub struct mt_design {
+    /// `vertex_count` × 3 coordinates [x, y, z] in the design's units.
+    pub positions: *const f64,
+    /// Vertices.
+    pub vertex_count: usize,
+    /// `triangle_count` × 3 vertex indices, counter-clockwise seen from outside.
+    pub triangles: *const u32,
+    /// Triangles.
+    pub triangle_count: usize,
+    /// `vertex_count` × 2 texture coordinates [u, v] (v up), or NULL; needed by
+    /// `MT_MAPPING_UV`.
+    pub uvs: *const f64,
+}
+
+/// Choices of `mt_displace`; start from `mt_displace_options_default()`.
+#[repr(C)]
+pub struct mt_displace_options {
+    /// An `mt_mapping`.
+    pub mapping: u32,
+    /// An `mt_axis`: the planar projection's direction, the cylinder's axis, the sphere's pole.
+    pub axis: u32,
+    /// 1: project from `origin_*_mm`; 0: from the centre of the design's bounding box.
+    pub origin_given: u8,
+    /// The projections' origin, x, mm.
+    pub origin_x_mm: f64,
+    /// The projections' origin, y, mm.
+    pub origin_y_mm: f64,
+    /// The projections' origin, z, mm.
+    pub origin_z_mm: f64,
+    /// The cylinder's or sphere's radius, mm; 0: the design's largest distance from the axis
+    /// or origin.
+    pub radius_mm: f64,
+    /// What one texture tile covers on the design along the texture's x, mm.
+    pub tile_width_mm: f64,
+    /// The same along the texture's y, mm; 0: from the width and the tile's aspect ratio.
+    pub tile_height_mm: f64,
+    /// 1: crop the texture to whole structural periods before making it seamless.
+    pub whole_periods: u8,
+    /// Multiplies the heights (> 0); 1 keeps true scale.
+    pub relief_exaggeration: f64,
+    /// Most triangles of the result: refinement stops there.
+    pub max_faces: usize,
+    /// mm per unit of the design's coordinates (1: the design is in mm; 25.4: inches).
+    pub unit_mm: f64,
+}
+
+/// What `mt_displace` did.
+#[repr(C)]
+pub struct mt_displace_report {
+    /// Vertices after welding coincident ones.
+    pub welded_vertices: usize,
+    /// Refinement passes run.
+    pub passes: usize,
+    /// The edge length refinement aims at (one texture pixel on the design), mm.
+    pub texture_pixel_mm: f64,
+    /// The longest edge of the result, mm.
+    pub longest_edge_mm: f64,
+    /// 1 when refinement stopped at `max_faces` before reaching the texture pixel.
+    pub stopped_at_face_budget: u8,
+    /// The tile on the design as applied (whole tiles around a cylinder or sphere), mm.
+    pub tile_width_mm: f64,
+    /// The same along the texture's y, mm.
+    pub tile_height_mm: f64,
+    /// The smallest offset along the normals, mm.
+    pub offset_min_mm: f64,
+    /// The largest offset along the normals, mm.
+    pub offset_max_mm: f64,
+}
+
+/// The defaults of `microtexture displace`: planar along z from the bounding box's centre, a
+/// 10 mm tile of the texture's aspect, true relief, the default face budget, a design in mm.
+#[unsafe(no_mangle)]
+pub extern "C" fn mt_displace_options_default() -> mt_displace_options {
+    mt_displace_options {
+        mapping: mt_mapping::Planar as u32,
+        axis: mt_axis::Z as u32,
+        origin_given: 0,
+        origin_x_mm: 0.0,
+        origin_y_mm: 0.0,
+        origin_z_mm: 0.0,
+        radius_mm: 0.0,
+        tile_width_mm: 10.0,
+        tile_height_mm: 0.0,
+        whole_periods: 0,
+        relief_exaggeration: 1.0,
+        max_faces: DEFAULT_MAX_FACES,
+        unit_mm: 1.0,
+    }
+}
+
+/// Displaces `design` by the height of `texture`, tiled seamlessly as `options` say: the design
+/// is welded, refined (conforming, so a closed design stays closed) until its edges are one
+/// texture pixel or `options.max_faces` is reached, and each vertex moved along its
+/// angle-weighted normal by the bicubically sampled height × exaggeration (positive outward).
+/// `progress` (may be NULL) hears weld, refine and sample; `cancel` as in `mt_reconstruct`. On
+/// success `*out_mesh` receives the result in the design's units (no UVs or colours) and
+/// `*out_report` (may be NULL) what was done.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_displace(
+    texture: *const mt_texture,
+    design: *const mt_design,
+    options: *const mt_displace_options,
+    progress: mt_progress_callback,
+    user_data: *mut c_void,
+    cancel: *const i32,
+    out_mesh: *mut *mut mt_mesh,
+    out_report: *mut mt_displace_report,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_mesh, "out_mesh")?;
+        let texture = handle::borrow(texture, "texture")?;
+        let target = target(handle::input(design, "design")?)?;
+        let options = to_displace_options(handle::input(options, "options")?)?;
+        let mut report = caller_progress(progress, user_data, cancel)?;
+        let displaced = displace(&target, texture, &options, &mut report).map_err(|e| {
+            fields(
+                e,
+                "options",
+                &[
+                    (
+                        "tile_mm",
+                        "`options.tile_width_mm` or `options.tile_height_mm`",
+                    ),
+                    ("origin_mm", "`options.origin_x_mm`, `_y_mm`, `_z_mm`"),
+                    ("target mesh", "`design`"),
+                ],
+            )
+        })?;
+        let mesh = displaced.mesh()?;
+        let r = &displaced.report;
+        // SAFETY: NULL or a valid `mt_displace_report` by the caller's contract.
+        if let Some(out_report) = unsafe { out_report.as_mut() } {
+            *out_report = mt_displace_report {
+                welded_vertices: r.welded_vertices,
+                passes: r.passes,
+                texture_pixel_mm: r.texture_pixel_mm,
+                longest_edge_mm: r.longest_edge_mm,
+                stopped_at_face_budget: u8::from(r.stopped_at_face_budget),
+                tile_width_mm: r.tile_mm[0],
+                tile_height_mm: r.tile_mm[1],
+                offset_min_mm: r.offset_range_mm[0],
+                offset_max_mm: r.offset_range_mm[1],
+            };
+        }
+        out.write(handle::into_raw(mesh));
+        Ok(())
+    })
+}
+
+/// The library's target of the caller's arrays; NULL arrays with non-zero counts are errors.
+fn target(design: &mt_design) -> FfiResult<TargetMesh> {
+    /// `count` × `per` values at `data`, which may be NULL only when `count` is 0.
+    fn values<'a, T>(data: *const T, count: usize, per: usize, name: &str) -> FfiResult<&'a [T]> {
+        if count == 0 {
+            return Ok(&[]);
+        }
+        if data.is_null() {
+            return Err(handle::null(name));
+        }
+        let len = count.checked_mul(per).ok_or_else(|| {
+            Failure::invalid(format!("`{name}`: {count} × {per} values overflow"))
+        })?;
+        // SAFETY: `count` × `per` valid values by the caller's contract.
+        Ok(unsafe { std::slice::from_raw_parts(data, len) })
+    }
+    let positions = values(design.positions, design.vertex_count, 3, "design.positions")?;
+    let triangles = values(
+        design.triangles,
+        design.triangle_count,
+        3,
+        "design.triangles",
+    )?;
+    let uvs = if design.uvs.is_null() {
+        None
+    } else {
+        Some(values(design.uvs, design.vertex_count, 2, "design.uvs")?)
+    };
+    TargetMesh::from_arrays(positions, triangles, uvs)
+        .map_err(|e| fields(e, "design", &[("target mesh", "`design`")]))
+}
+
+fn to_displace_options(options: &mt_displace_options) -> FfiResult<DisplaceOptions> {
+    let mapping = match mt_mapping::from_raw(options.mapping, "options.mapping")? {
+        mt_mapping::Planar => Mapping::Planar,
+        mt_mapping::Box => Mapping::Box,
+        mt_mapping::Cylindrical => Mapping::Cylindrical,
+        mt_mapping::Spherical => Mapping::Spherical,
+        mt_mapping::Uv => Mapping::Uv,
+    };
+    let axis = match mt_axis::from_raw(options.axis, "options.axis")? {
+        mt_axis::X => Axis::X,
+        mt_axis::Y => Axis::Y,
+        mt_axis::Z => Axis::Z,
+    };
+    // 0 is "from the design"; any other value (negative, NaN) is the library's to refuse.
+    let given = |value: f64| (value != 0.0).then_some(value);
+    Ok(DisplaceOptions {
+        mapping,
+        axis,
+        origin_mm: handle::flag(options.origin_given, "options.origin_given")?.then_some([
+            options.origin_x_mm,
+            options.origin_y_mm,
+            options.origin_z_mm,
+        ]),
+        radius_mm: given(options.radius_mm),
+        tile: TileSize {
+            width_mm: options.tile_width_mm,
+            height_mm: given(options.tile_height_mm),
+        },
+        whole_periods: handle::flag(options.whole_periods, "options.whole_periods")?,
+        relief_exaggeration: options.relief_exaggeration,
+        max_faces: options.max_faces,
+        unit_mm: options.unit_mm,
+    })
+}
