@@ -34,12 +34,15 @@ for method in random-phase quilting by-example; do
         --out "$remix/$method" --quiet
 done
 "$target/microtexture" remix match "$cli_output" --sq-um 5 --ssk -0.3 --out "$remix/match" --quiet
+# The CLI's displacement of the sample box (DisplaceTests.cs).
+"$target/microtexture" displace "$root/samples/designs/box.stl" --texture "$cli_output" --mapping box \
+    --tile-mm 5 --relief-exaggeration 10 --max-faces 50000 --out "$remix/box-displaced.stl" --quiet
 
 cp "$target/libmicrotexture.so" "$out/"
 cp "$nunit_framework" "$out/"
 cd "$out"
 status=0
-MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" MT_CALIBRATION="$calibration" MT_REMIX="$remix" LD_LIBRARY_PATH="$out" \
+MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" MT_CALIBRATION="$calibration" MT_REMIX="$remix" MT_DESIGNS="$root/samples/designs" LD_LIBRARY_PATH="$out" \
     nunit-console -nologo -noshadow -xml="$out/nunit-result.xml" "$out/MicroTexture.Native.Tests.dll" \
     > "$out/nunit-console.log" 2>&1 || status=$?
 # The summary comes last (after the console log when something failed).

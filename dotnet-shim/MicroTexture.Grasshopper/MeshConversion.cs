@@ -7,8 +7,9 @@ namespace MicroTexture.Grasshopper
     internal static class MeshConversion
     {
         /// <summary>A Rhino mesh of mesh, its vertices scaled from mm into model units and placed
-        /// on plane (the scan's x right, y up, z toward the camera → the plane's x, y, normal).
-        /// Built with the bulk list calls, so it may run off the UI thread in one pass.</summary>
+        /// on plane (the scan's x right, y up, z toward the camera → the plane's x, y, normal),
+        /// with its UVs and colours where it has them. Built with the bulk list calls, so it may
+        /// run off the UI thread in one pass.</summary>
         internal static Mesh ToRhino(MeshData mesh, double modelUnitsPerMm, Plane plane)
         {
             int vertices = mesh.VertexCount, triangles = mesh.TriangleCount;
@@ -20,8 +21,14 @@ namespace MicroTexture.Grasshopper
             {
                 points[v] = new Point3f(mesh.VerticesMm[3 * v] * scale, mesh.VerticesMm[3 * v + 1] * scale,
                     mesh.VerticesMm[3 * v + 2] * scale);
-                uvs[v] = new Point2f(mesh.Uvs[2 * v], mesh.Uvs[2 * v + 1]);
-                colors[v] = Color.FromArgb(mesh.Colors[3 * v], mesh.Colors[3 * v + 1], mesh.Colors[3 * v + 2]);
+                if (mesh.Uvs.Length > 0)
+                {
+                    uvs[v] = new Point2f(mesh.Uvs[2 * v], mesh.Uvs[2 * v + 1]);
+                }
+                if (mesh.Colors.Length > 0)
+                {
+                    colors[v] = Color.FromArgb(mesh.Colors[3 * v], mesh.Colors[3 * v + 1], mesh.Colors[3 * v + 2]);
+                }
             }
             var faces = new MeshFace[triangles];
             for (int t = 0; t < triangles; ++t)
@@ -31,8 +38,14 @@ namespace MicroTexture.Grasshopper
             var rhino = new Mesh();
             rhino.Vertices.AddVertices(points);
             rhino.Faces.AddFaces(faces);
-            rhino.TextureCoordinates.AddRange(uvs);
-            rhino.VertexColors.AppendColors(colors);
+            if (mesh.Uvs.Length > 0)
+            {
+                rhino.TextureCoordinates.AddRange(uvs);
+            }
+            if (mesh.Colors.Length > 0)
+            {
+                rhino.VertexColors.AppendColors(colors);
+            }
             rhino.Normals.ComputeNormals();
             rhino.Transform(Transform.PlaneToPlane(Plane.WorldXY, plane));
             rhino.Compact();

@@ -1,7 +1,7 @@
 // What the tests share: the environment that dotnet-shim/test-mono.sh sets (the shipped sample,
 // MT_SAMPLE, the folder where the CLI reconstructed it, MT_CLI_OUTPUT, calibration inputs with the
-// CLI's calibrations of them, MT_CALIBRATION, and the CLI's remixes, MT_REMIX), scratch folders
-// and the process's resident memory.
+// CLI's calibrations of them, MT_CALIBRATION, the CLI's remixes and displacement, MT_REMIX, and the
+// sample designs, MT_DESIGNS), scratch folders and the process's resident memory.
 using System;
 using System.IO;
 using System.Linq;
@@ -19,6 +19,8 @@ namespace MicroTexture.Native.Tests
         /// <summary>The CLI's remixes of CliOutput: grow 6x4.5 mm seed 7 by random-phase, quilting
         /// and by-example (one folder each) and match --sq-um 5 --ssk -0.3 (match/).</summary>
         internal static string Remix => Required("MT_REMIX");
+        /// <summary>samples/designs: the sample designs of microtexture displace.</summary>
+        internal static string Designs => Required("MT_DESIGNS");
 
         private static string Required(string variable)
         {

@@ -165,9 +165,10 @@ namespace MicroTexture.Native
         public ulong[] Histogram { get; internal set; }
     }
 
-    /// <summary>A mesh copied out of the library: vertices in mm (3 per vertex), triangle
-    /// indices (3 per triangle, counter-clockwise from outside), UVs (2 per vertex, v up) and
-    /// 8-bit sRGB colours (3 per vertex).</summary>
+    /// <summary>A mesh copied out of the library: vertices (3 per vertex: mm for a height mesh,
+    /// the design's units for a displaced design), triangle indices (3 per triangle,
+    /// counter-clockwise from outside), UVs (2 per vertex, v up) and 8-bit sRGB colours (3 per
+    /// vertex) — both empty for a displaced design.</summary>
     public sealed class MeshData
     {
         public float[] VerticesMm { get; internal set; }
@@ -176,6 +177,33 @@ namespace MicroTexture.Native
         public byte[] Colors { get; internal set; }
         public int VertexCount => VerticesMm.Length / 3;
         public int TriangleCount => Triangles.Length / 3;
+
+        internal static MeshData Copy(MeshHandle mesh)
+        {
+            MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_get_info(mesh, out NativeMeshInfo info));
+            int vertices = (int)info.VertexCount, triangles = (int)info.TriangleCount;
+            var data = new MeshData
+            {
+                VerticesMm = new float[3 * vertices],
+                Triangles = new int[3 * triangles],
+                Uvs = new float[info.HasUvs == 1 ? 2 * vertices : 0],
+                Colors = new byte[info.HasColors == 1 ? 3 * vertices : 0],
+            };
+            MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_vertices_mm(mesh, data.VerticesMm,
+                (UIntPtr)data.VerticesMm.Length));
+            MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_triangles(mesh, data.Triangles,
+                (UIntPtr)data.Triangles.Length));
+            if (data.Uvs.Length > 0)
+            {
+                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_uvs(mesh, data.Uvs, (UIntPtr)data.Uvs.Length));
+            }
+            if (data.Colors.Length > 0)
+            {
+                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_colors(mesh, data.Colors,
+                    (UIntPtr)data.Colors.Length));
+            }
+            return data;
+        }
     }
 
     /// <summary>A capture (capture.json and its images), opened by the library.</summary>

@@ -81,23 +81,7 @@ namespace MicroTexture.Native
             MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_build(Handle, ref native, out MeshHandle mesh));
             using (mesh)
             {
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_get_info(mesh, out NativeMeshInfo info));
-                int vertices = (int)info.VertexCount, triangles = (int)info.TriangleCount;
-                var data = new MeshData
-                {
-                    VerticesMm = new float[3 * vertices],
-                    Triangles = new int[3 * triangles],
-                    Uvs = new float[2 * vertices],
-                    Colors = new byte[3 * vertices],
-                };
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_vertices_mm(mesh, data.VerticesMm,
-                    (UIntPtr)data.VerticesMm.Length));
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_triangles(mesh, data.Triangles,
-                    (UIntPtr)data.Triangles.Length));
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_uvs(mesh, data.Uvs, (UIntPtr)data.Uvs.Length));
-                MicroTextureException.Check(UnsafeNativeMethods.mt_mesh_copy_colors(mesh, data.Colors,
-                    (UIntPtr)data.Colors.Length));
-                return data;
+                return MeshData.Copy(mesh);
             }
         }
 

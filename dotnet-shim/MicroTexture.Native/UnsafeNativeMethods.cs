@@ -172,6 +172,50 @@ namespace MicroTexture.Native
     {
         public UIntPtr VertexCount;
         public UIntPtr TriangleCount;
+        public byte HasUvs;
+        public byte HasColors;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeDesign
+    {
+        public IntPtr Positions;
+        public UIntPtr VertexCount;
+        public IntPtr Triangles;
+        public UIntPtr TriangleCount;
+        public IntPtr Uvs;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeDisplaceOptions
+    {
+        public uint Mapping;
+        public uint Axis;
+        public byte OriginGiven;
+        public double OriginXMm;
+        public double OriginYMm;
+        public double OriginZMm;
+        public double RadiusMm;
+        public double TileWidthMm;
+        public double TileHeightMm;
+        public byte WholePeriods;
+        public double ReliefExaggeration;
+        public UIntPtr MaxFaces;
+        public double UnitMm;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeDisplaceReport
+    {
+        public UIntPtr WeldedVertices;
+        public UIntPtr Passes;
+        public double TexturePixelMm;
+        public double LongestEdgeMm;
+        public byte StoppedAtFaceBudget;
+        public double TileWidthMm;
+        public double TileHeightMm;
+        public double OffsetMinMm;
+        public double OffsetMaxMm;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -385,6 +429,14 @@ namespace MicroTexture.Native
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern Status mt_write_analysis(TextureHandle texture,
             ref NativeAnalysisOptions options, byte[] folder, ref NativeAnalysisExportOptions exportOptions);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeDisplaceOptions mt_displace_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_displace(TextureHandle texture, ref NativeDesign design,
+            ref NativeDisplaceOptions options, NativeProgressCallback progress, IntPtr userData, IntPtr cancel,
+            out MeshHandle mesh, out NativeDisplaceReport report);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern NativeMeshOptions mt_mesh_options_default();

@@ -108,6 +108,7 @@ namespace Grasshopper.Kernel
             public int AddNumberParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddNumberParameter(string name, string nickname, string description, GH_ParamAccess access, double @default) { throw null; }
             public int AddPointParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
+            public int AddMeshParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }
             public int AddIntegerParameter(string name, string nickname, string description, GH_ParamAccess access, int @default) { throw null; }
             public int AddBooleanParameter(string name, string nickname, string description, GH_ParamAccess access, bool @default) { throw null; }
             public int AddGenericParameter(string name, string nickname, string description, GH_ParamAccess access) { throw null; }

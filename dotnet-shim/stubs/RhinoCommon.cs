@@ -114,18 +114,26 @@ namespace Rhino.Geometry.Collections
     {
         /// <summary>RhinoCommon: public void AddVertices(IEnumerable&lt;Point3f&gt; vertices), since 5.0.</summary>
         public void AddVertices(IEnumerable<Point3f> vertices) { }
+        /// <summary>rhino-stubs-typed: Count (int), ToPoint3dArray(self) -> Iterable[Point3d] (C#: Point3d[]).</summary>
+        public int Count { get { throw null; } }
+        public Point3d[] ToPoint3dArray() { throw null; }
     }
 
     public class MeshFaceList
     {
         /// <summary>RhinoCommon: public int[] AddFaces(IEnumerable&lt;MeshFace&gt; faces), since 5.0.</summary>
         public int[] AddFaces(IEnumerable<MeshFace> faces) { throw null; }
+        /// <summary>rhino-stubs-typed: ToIntArray(self, asTriangles: bool) -> Iterable[int] (C#: int[]; quads split).</summary>
+        public int[] ToIntArray(bool asTriangles) { throw null; }
     }
 
     public class MeshTextureCoordinateList
     {
         /// <summary>RhinoCommon: public bool AddRange(Point2f[] textureCoordinates), since 5.0.</summary>
         public bool AddRange(Point2f[] textureCoordinates) { throw null; }
+        /// <summary>rhino-stubs-typed: Count (int), ToFloatArray(self) -> Iterable[float] (C#: float[], u, v pairs).</summary>
+        public int Count { get { throw null; } }
+        public float[] ToFloatArray() { throw null; }
     }
 
     public class MeshVertexColorList
