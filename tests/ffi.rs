@@ -971,28 +971,18 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     files
 }
 
-#[test]
-fn c_remixes_are_the_rust_apis_and_every_misuse_is_named() {
-    use microtexture_core::analysis::{analyze, AnalysisOptions};
-    use microtexture_core::export::{
-        read_texture, write_reconstruction, ExportOptions, MeshFormats,
-    };
+/// The sample reconstructed by the Rust API and written (no meshes) into `dir/twill`: a texture
+/// folder for `mt_texture_open`.
+fn sample_texture_folder(dir: &Path) -> (PathBuf, Reconstruction) {
+    use microtexture_core::export::{write_reconstruction, ExportOptions, MeshFormats};
     use microtexture_core::progress::Timings;
-    use microtexture_core::remix::blend::{blend, Attractor, BlendMethod, Mix};
-    use microtexture_core::remix::steer::{steer, Targets};
-    use microtexture_core::remix::tile::seamless_tile;
-    use microtexture_core::remix::{grow, GrowMethod, SizeMm};
-    use microtexture_core::Texture;
-
-    let scratch = tempfile::tempdir().unwrap();
-    let exe = compile("remix", scratch.path());
     let capture = Capture::open(&twill_sample()).expect("sample");
-    let folder = scratch.path().join("twill");
+    let reconstruction = rust_reconstruction(&capture);
+    let folder = dir.join("twill");
     let export = ExportOptions {
         mesh_formats: MeshFormats::default(),
         ..ExportOptions::default()
     };
-    let reconstruction = rust_reconstruction(&capture);
     write_reconstruction(
         &folder,
         &reconstruction,
@@ -1001,6 +991,22 @@ fn c_remixes_are_the_rust_apis_and_every_misuse_is_named() {
         &mut NoProgress,
     )
     .unwrap();
+    (folder, reconstruction)
+}
+
+#[test]
+fn c_remixes_are_the_rust_apis_and_every_misuse_is_named() {
+    use microtexture_core::analysis::{analyze, AnalysisOptions};
+    use microtexture_core::export::read_texture;
+    use microtexture_core::remix::blend::{blend, Attractor, BlendMethod, Mix};
+    use microtexture_core::remix::steer::{steer, Targets};
+    use microtexture_core::remix::tile::seamless_tile;
+    use microtexture_core::remix::{grow, GrowMethod, SizeMm};
+    use microtexture_core::Texture;
+
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("remix", scratch.path());
+    let (folder, reconstruction) = sample_texture_folder(scratch.path());
     let out = scratch.path().join("out");
     std::fs::create_dir(&out).unwrap();
     let output = run(&exe, &[&folder, &out]);
@@ -1125,28 +1131,12 @@ fn read_u32s(path: &Path) -> Vec<u32> {
 #[test]
 fn c_displacement_is_the_rust_apis_keeps_a_box_closed_and_names_every_misuse() {
     use microtexture_core::displace::{displace, DisplaceOptions, Mapping, TargetMesh, TileSize};
-    use microtexture_core::export::{
-        read_texture, write_reconstruction, ExportOptions, MeshFormats,
-    };
-    use microtexture_core::progress::Timings;
+    use microtexture_core::export::read_texture;
     use std::collections::HashMap;
 
     let scratch = tempfile::tempdir().unwrap();
     let exe = compile("displace", scratch.path());
-    let capture = Capture::open(&twill_sample()).expect("sample");
-    let folder = scratch.path().join("twill");
-    let export = ExportOptions {
-        mesh_formats: MeshFormats::default(),
-        ..ExportOptions::default()
-    };
-    write_reconstruction(
-        &folder,
-        &rust_reconstruction(&capture),
-        &Timings::default(),
-        &export,
-        &mut NoProgress,
-    )
-    .unwrap();
+    let (folder, _) = sample_texture_folder(scratch.path());
     let out = scratch.path().join("out");
     std::fs::create_dir(&out).unwrap();
     let output = run(&exe, &[&folder, &out]);
