@@ -55,23 +55,18 @@ namespace MicroTexture.Grasshopper.Components
             double t = 0.5, radiusMm = 2.0;
             var points = new List<Point3d>();
             string mask = null, method = null;
-            int seed = 1;
             DA.GetData(2, ref t);
             DA.GetDataList(3, points);
             DA.GetData(4, ref radiusMm);
             DA.GetData(5, ref mask);
             DA.GetData(6, ref method);
-            DA.GetData(7, ref seed);
-            if (seed < 0)
-            {
-                throw new ArgumentException("Seed: " + seed + "; expected 0 or more");
-            }
+            ulong seed = ReadSeed(DA, 7);
             var options = new BlendOptions
             {
                 T = t,
                 MaskPath = mask,
                 Method = Tab.Option<BlendMethod>(method, "Method"),
-                Seed = (ulong)seed,
+                Seed = seed,
             };
             request.Sources.Add(a);
             request.Sources.Add(b);

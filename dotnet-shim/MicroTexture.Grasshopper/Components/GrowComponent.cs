@@ -36,22 +36,17 @@ namespace MicroTexture.Grasshopper.Components
             }
             double widthMm = 20.0, heightMm = 20.0, patchMm = 0.0;
             string method = null;
-            int seed = 1;
             DA.GetData(1, ref widthMm);
             DA.GetData(2, ref heightMm);
             DA.GetData(3, ref method);
-            DA.GetData(4, ref seed);
+            ulong seed = ReadSeed(DA, 4);
             DA.GetData(5, ref patchMm);
-            if (seed < 0)
-            {
-                throw new ArgumentException("Seed: " + seed + "; expected 0 or more");
-            }
             var options = new GrowOptions
             {
                 WidthMm = widthMm,
                 HeightMm = heightMm,
                 Method = Tab.Option<GrowMethod>(method, "Method"),
-                Seed = (ulong)seed,
+                Seed = seed,
                 PatchMm = patchMm,
             };
             request.Sources.Add(source);

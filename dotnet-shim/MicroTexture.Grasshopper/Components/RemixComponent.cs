@@ -144,6 +144,18 @@ namespace MicroTexture.Grasshopper.Components
             return DA.GetData(index, ref goo) ? TextureSource.Of(goo, input) : null;
         }
 
+        /// <summary>The seed at input index (0 or more; Grasshopper integers are signed).</summary>
+        protected static ulong ReadSeed(IGH_DataAccess DA, int index)
+        {
+            int seed = 1;
+            DA.GetData(index, ref seed);
+            if (seed < 0)
+            {
+                throw new ArgumentException("Seed: " + seed + "; expected 0 or more");
+            }
+            return (ulong)seed;
+        }
+
         protected static string Number(double value) => value.ToString("R", CultureInfo.InvariantCulture);
     }
 }
