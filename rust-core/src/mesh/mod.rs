@@ -25,6 +25,10 @@ use crate::grid::Grid;
 use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::staging;
 
+pub mod adaptive;
+
+pub use adaptive::AdaptiveOptions;
+
 /// Largest mesh extent or relief, mm (1000 km): beyond it f32 vertices lose their precision.
 pub const MAX_MESH_EXTENT_MM: f64 = 1e9;
 
@@ -75,124 +79,37 @@ pub struct ObjMaterial {
 }
 
 impl Mesh {
-    /// Meshes `height` (see the module doc). `albedo` (linear RGB, same size) becomes the vertex
-    /// colours. Fails on `step` 0, a field smaller than 2 × 2, non-finite heights, a
-    /// non-positive or non-finite pixel size, exaggeration or thickness, or an albedo of
-    /// another size.
+    /// Meshes `height` on the grid (see the module doc). `albedo` (linear RGB, same size)
+    /// becomes the vertex colours. Fails on `step` 0, a field smaller than 2 × 2, non-finite
+    /// heights, a non-positive or non-finite pixel size, exaggeration or thickness, or an albedo
+    /// of another size.
     pub fn from_height_field(
         height: &HeightField,
         albedo: Option<&Grid<[f32; 3]>>,
         options: &MeshOptions,
     ) -> Result<Mesh> {
-        let (w, h) = (height.width(), height.height());
-        let positive = |v: f64| v.is_finite() && v > 0.0;
         if options.step == 0 {
             return Err(Error::parameter("mesh step", "must be at least 1"));
         }
-        // The last column and row are always kept, so ≥ 2 samples per axis iff ≥ 2 pixels.
-        if w < 2 || h < 2 {
-            return Err(Error::parameter(
-                "height field",
-                format!("is {w}×{h} pixels; a mesh needs at least 2×2"),
-            ));
-        }
-        check_pixel_size_mm(height.pixel_size_mm)?;
-        let exaggeration = options.relief_exaggeration;
-        if !positive(exaggeration) {
-            return Err(Error::parameter(
-                "relief exaggeration",
-                format!("{exaggeration}; must be finite and > 0"),
-            ));
-        }
-        if let Some(t) = options.base_thickness_mm.filter(|&t| !positive(t)) {
-            return Err(Error::parameter(
-                "base thickness",
-                format!("{t} mm; must be finite and > 0"),
-            ));
-        }
-        if let Some(a) = albedo.filter(|a| a.width() != w || a.height() != h) {
-            return Err(Error::parameter(
-                "albedo",
-                format!(
-                    "is {}×{} pixels but the height field is {w}×{h}",
-                    a.width(),
-                    a.height()
-                ),
-            ));
-        }
-        if let Some(i) = height
-            .heights_mm
-            .as_slice()
-            .iter()
-            .position(|z| !z.is_finite())
-        {
-            return Err(Error::parameter(
-                "height field",
-                format!("non-finite height at column {}, row {}", i % w, i / w),
-            ));
-        }
-        // Vertices are f32 millimetres: extents must stay far inside its range.
-        let (lo, hi) = height.range_mm();
-        let relief_mm = f64::from(lo.abs().max(hi.abs())) * exaggeration
-            + options.base_thickness_mm.unwrap_or(0.0);
-        let extent_mm = w.max(h) as f64 * height.pixel_size_mm;
-        if !(relief_mm < MAX_MESH_EXTENT_MM && extent_mm < MAX_MESH_EXTENT_MM) {
-            return Err(Error::parameter(
-                "mesh size",
-                format!(
-                    "{extent_mm:e} mm across with {relief_mm:e} mm of relief and base: a mesh in f32 millimetres must stay within {MAX_MESH_EXTENT_MM:e} mm (check the pixel size and the relief exaggeration)"
-                ),
-            ));
-        }
-
+        check(height, albedo, options)?;
+        let (w, h) = (height.width(), height.height());
         let cols = samples(w, options.step);
         let rows = samples(h, options.step);
         let (nx, ny) = (cols.len(), rows.len());
-        // Positions, UVs, colours and two triangles per vertex: about 64 bytes a vertex.
-        crate::error::reserve_working_memory("the mesh", nx * ny * 64)?;
-        let pixel = height.pixel_size_mm;
-        let xs: Vec<f32> = cols
-            .iter()
-            .map(|&c| ((c as f64 + 0.5 - w as f64 / 2.0) * pixel) as f32)
-            .collect();
-        let us: Vec<f32> = cols
-            .iter()
-            .map(|&c| ((c as f64 + 0.5) / w as f64) as f32)
-            .collect();
         let ring_len = if options.base_thickness_mm.is_some() {
             2 * (nx + ny) - 4
         } else {
             0
         };
-        let vertex_count = nx * ny + ring_len;
-        if vertex_count > u32::MAX as usize {
-            return Err(Error::parameter(
-                "mesh step",
-                format!("{vertex_count} vertices exceed 32-bit indices; use a larger step"),
-            ));
-        }
-
-        let mut mesh = Mesh {
-            positions_mm: Vec::with_capacity(vertex_count),
-            uvs: Vec::with_capacity(vertex_count),
-            colors: Vec::with_capacity(if albedo.is_some() { vertex_count } else { 0 }),
-            triangles: Vec::with_capacity(2 * (nx - 1) * (ny - 1) + 3 * ring_len),
-        };
+        let mut mesh = Mesh::with_capacity(
+            nx * ny + ring_len,
+            2 * (nx - 1) * (ny - 1) + 3 * ring_len,
+            albedo.is_some(),
+        )?;
+        let sheet = Sheet::new(height, albedo, options.relief_exaggeration);
         for &row in &rows {
-            let y = ((h as f64 / 2.0 - row as f64 - 0.5) * pixel) as f32;
-            let v = (1.0 - (row as f64 + 0.5) / h as f64) as f32;
-            let heights = height.heights_mm.row(row);
-            for (i, &col) in cols.iter().enumerate() {
-                let z = (heights[col] as f64 * exaggeration) as f32;
-                mesh.positions_mm.push([xs[i], y, z]);
-                mesh.uvs.push([us[i], v]);
-            }
-            if let Some(albedo) = albedo {
-                let linear = albedo.row(row);
-                mesh.colors.extend(
-                    cols.iter()
-                        .map(|&col| linear[col].map(|c| Encoding::Srgb.encode_u8(c))),
-                );
+            for &col in &cols {
+                sheet.push_vertex(&mut mesh, col, row);
             }
         }
 
@@ -213,21 +130,114 @@ impl Mesh {
         }
 
         if let Some(thickness) = options.base_thickness_mm {
-            mesh.close_base(nx, ny, thickness);
+            // The boundary counter-clockwise seen from +z, from the lower-left corner.
+            let mut ring = Vec::with_capacity(ring_len);
+            ring.extend((0..nx - 1).map(|i| index(i, ny - 1)));
+            ring.extend((1..ny).rev().map(|j| index(nx - 1, j)));
+            ring.extend((1..nx).rev().map(|i| index(i, 0)));
+            ring.extend((0..ny - 1).map(|j| index(0, j)));
+            mesh.close_base(&ring, nx + ny - 2, thickness);
         }
         Ok(mesh)
     }
 
-    /// Adds walls and a flat bottom under the `nx × ny` sheet occupying the first vertices.
-    fn close_base(&mut self, nx: usize, ny: usize, thickness_mm: f64) {
-        let index = |i: usize, j: usize| (j * nx + i) as u32;
-        // The boundary counter-clockwise seen from +z, from the lower-left corner.
-        let mut ring = Vec::with_capacity(2 * (nx + ny) - 4);
-        ring.extend((0..nx - 1).map(|i| index(i, ny - 1)));
-        ring.extend((1..ny).rev().map(|j| index(nx - 1, j)));
-        ring.extend((1..nx).rev().map(|i| index(i, 0)));
-        ring.extend((0..ny - 1).map(|j| index(0, j)));
+    /// Meshes `height` adaptively ([`adaptive`]): the fewest vertices the greedy insertion needs
+    /// so that no pixel centre is more than `adaptive.max_error_um` from the mesh's z (after
+    /// exaggeration), or `adaptive.max_triangles` sheet triangles. Vertices, UVs, colours and
+    /// the base are those of [`Mesh::from_height_field`] at the pixels kept; `options.step` must
+    /// be 1. Returns the mesh and the largest deviation left, µm.
+    pub fn adaptive(
+        height: &HeightField,
+        albedo: Option<&Grid<[f32; 3]>>,
+        options: &MeshOptions,
+        adaptive: &AdaptiveOptions,
+    ) -> Result<(Mesh, f64)> {
+        if options.step != 1 {
+            return Err(Error::parameter(
+                "mesh step",
+                format!(
+                    "{}: a step applies to the full grid only; the adaptive mesh chooses its own vertices",
+                    options.step
+                ),
+            ));
+        }
+        adaptive.check()?;
+        check(height, albedo, options)?;
+        let exaggeration = options.relief_exaggeration;
+        let (w, h) = (height.width(), height.height());
+        // The triangulation's working memory: at most the grid's, about 100 bytes a vertex.
+        crate::error::reserve_working_memory("the adaptive mesh", w * h * 100)?;
+        let tolerance_mm = adaptive.max_error_um * 1e-3 / exaggeration;
+        let budget = adaptive.max_triangles.unwrap_or(usize::MAX);
+        let triangulation = adaptive::triangulate(&height.heights_mm, tolerance_mm, budget);
+        let pixels = &triangulation.pixels;
+        let border =
+            |[c, r]: [u32; 2]| c == 0 || r == 0 || c as usize == w - 1 || r as usize == h - 1;
+        let ring_len = if options.base_thickness_mm.is_some() {
+            pixels.iter().filter(|&&p| border(p)).count()
+        } else {
+            0
+        };
+        let mut mesh = Mesh::with_capacity(
+            pixels.len() + ring_len,
+            triangulation.triangles.len() + 3 * ring_len,
+            albedo.is_some(),
+        )?;
+        let sheet = Sheet::new(height, albedo, exaggeration);
+        for &[col, row] in pixels {
+            sheet.push_vertex(&mut mesh, col as usize, row as usize);
+        }
+        mesh.triangles = triangulation.triangles;
+        if let Some(thickness) = options.base_thickness_mm {
+            // Perimeter position counter-clockwise seen from +z, from the lower-left corner.
+            let (right, bottom) = ((w - 1) as u64, (h - 1) as u64);
+            let perimeter = |[c, r]: [u32; 2]| {
+                let (c, r) = (c as u64, r as u64);
+                if r == bottom {
+                    c
+                } else if c == right {
+                    right + (bottom - r)
+                } else if r == 0 {
+                    right + bottom + (right - c)
+                } else {
+                    2 * right + bottom + r
+                }
+            };
+            let mut ring: Vec<u32> = (0..pixels.len() as u32)
+                .filter(|&v| border(pixels[v as usize]))
+                .collect();
+            ring.sort_unstable_by_key(|&v| perimeter(pixels[v as usize]));
+            let corner = ring
+                .iter()
+                .position(|&v| pixels[v as usize] == [right as u32, 0])
+                .expect("the corners are vertices");
+            mesh.close_base(&ring, corner, thickness);
+        }
+        Ok((mesh, triangulation.max_error * 1e3 * exaggeration))
+    }
 
+    /// An empty mesh with room for `vertices` and `triangles`, its working memory reserved.
+    fn with_capacity(vertices: usize, triangles: usize, colors: bool) -> Result<Mesh> {
+        if vertices > u32::MAX as usize {
+            return Err(Error::parameter(
+                "mesh step",
+                format!("{vertices} vertices exceed 32-bit indices; use a larger step"),
+            ));
+        }
+        // Positions, UVs, colours and two triangles per vertex: about 64 bytes a vertex.
+        crate::error::reserve_working_memory("the mesh", vertices * 64)?;
+        Ok(Mesh {
+            positions_mm: Vec::with_capacity(vertices),
+            uvs: Vec::with_capacity(vertices),
+            colors: Vec::with_capacity(if colors { vertices } else { 0 }),
+            triangles: Vec::with_capacity(triangles),
+        })
+    }
+
+    /// Adds walls and a flat bottom under the sheet whose boundary is `ring` (vertex indices
+    /// counter-clockwise seen from +z, from the lower-left corner; the upper-right corner at
+    /// position `corner`).
+    fn close_base(&mut self, ring: &[u32], corner: usize, thickness_mm: f64) {
         let lowest = self
             .positions_mm
             .iter()
@@ -235,7 +245,7 @@ impl Mesh {
             .fold(f64::INFINITY, f64::min);
         let base_z = (lowest - thickness_mm) as f32;
         let base0 = self.positions_mm.len() as u32;
-        for &top in &ring {
+        for &top in ring {
             let [x, y, _] = self.positions_mm[top as usize];
             self.positions_mm.push([x, y, base_z]);
             self.uvs.push(self.uvs[top as usize]);
@@ -255,12 +265,12 @@ impl Mesh {
         }
 
         // Bottom: zip chain A (lower-left → lower-right → upper-right, counter-clockwise) with
-        // chain B (lower-left → upper-left → upper-right, clockwise). Collinear triples only
-        // arise with a shared end corner, so the first and last triangles take the corners and
-        // no other triangle touches them; every other rung joins two different sides.
-        let corner = nx + ny - 2; // ring position of the upper-right corner
+        // chain B (lower-left → upper-left → upper-right, clockwise), advancing the one whose
+        // next vertex is nearer along its arc. Collinear triples only arise with a shared end
+        // corner, so the first and last triangles take the corners and no other triangle
+        // touches them; every other rung joins two different sides.
         let chain_a: Vec<u32> = (0..=corner).map(|i| base0 + i as u32).collect();
-        let chain_b: Vec<u32> = (0..=corner).map(|j| base0 + ((n - j) % n) as u32).collect();
+        let chain_b: Vec<u32> = (corner..=n).rev().map(|j| base0 + (j % n) as u32).collect();
         let arc = |chain: &[u32]| {
             let mut length = vec![0.0f64; chain.len()];
             for s in 1..chain.len() {
@@ -275,12 +285,12 @@ impl Mesh {
         };
         let (arc_a, arc_b) = (arc(&chain_a), arc(&chain_b));
         let (a, b) = (|i: usize| chain_a[i], |j: usize| chain_b[j]);
-        let last = corner - 1;
+        let (last_a, last_b) = (chain_a.len() - 2, chain_b.len() - 2);
         // Clockwise seen from +z, so the bottom faces down.
         self.triangles.push([a(0), b(1), a(1)]);
         let (mut i, mut j) = (1, 1);
-        while i < last || j < last {
-            let advance_a = j == last || (i < last && arc_a[i + 1] <= arc_b[j + 1]);
+        while i < last_a || j < last_b {
+            let advance_a = j == last_b || (i < last_a && arc_a[i + 1] <= arc_b[j + 1]);
             if advance_a {
                 self.triangles.push([a(i), b(j), a(i + 1)]);
                 i += 1;
@@ -289,7 +299,7 @@ impl Mesh {
                 j += 1;
             }
         }
-        self.triangles.push([a(last), b(last), a(corner)]);
+        self.triangles.push([a(last_a), b(last_b), a(corner)]);
     }
 
     /// Writes a Wavefront OBJ (positions in mm, texture coordinates, triangles) and, with a
@@ -455,6 +465,108 @@ impl Mesh {
             }
             buf.extend_from_slice(&record);
         })
+    }
+}
+
+/// Checks what both meshers need: a field of at least 2 × 2 finite heights, a valid pixel size,
+/// exaggeration and thickness, an albedo of the field's size, and extents f32 can hold.
+fn check(
+    height: &HeightField,
+    albedo: Option<&Grid<[f32; 3]>>,
+    options: &MeshOptions,
+) -> Result<()> {
+    let (w, h) = (height.width(), height.height());
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    // The last column and row are always kept, so ≥ 2 samples per axis iff ≥ 2 pixels.
+    if w < 2 || h < 2 {
+        return Err(Error::parameter(
+            "height field",
+            format!("is {w}×{h} pixels; a mesh needs at least 2×2"),
+        ));
+    }
+    check_pixel_size_mm(height.pixel_size_mm)?;
+    let exaggeration = options.relief_exaggeration;
+    if !positive(exaggeration) {
+        return Err(Error::parameter(
+            "relief exaggeration",
+            format!("{exaggeration}; must be finite and > 0"),
+        ));
+    }
+    if let Some(t) = options.base_thickness_mm.filter(|&t| !positive(t)) {
+        return Err(Error::parameter(
+            "base thickness",
+            format!("{t} mm; must be finite and > 0"),
+        ));
+    }
+    if let Some(a) = albedo.filter(|a| a.width() != w || a.height() != h) {
+        return Err(Error::parameter(
+            "albedo",
+            format!(
+                "is {}×{} pixels but the height field is {w}×{h}",
+                a.width(),
+                a.height()
+            ),
+        ));
+    }
+    if let Some(i) = height
+        .heights_mm
+        .as_slice()
+        .iter()
+        .position(|z| !z.is_finite())
+    {
+        return Err(Error::parameter(
+            "height field",
+            format!("non-finite height at column {}, row {}", i % w, i / w),
+        ));
+    }
+    // Vertices are f32 millimetres: extents must stay far inside its range.
+    let (lo, hi) = height.range_mm();
+    let relief_mm =
+        f64::from(lo.abs().max(hi.abs())) * exaggeration + options.base_thickness_mm.unwrap_or(0.0);
+    let extent_mm = w.max(h) as f64 * height.pixel_size_mm;
+    if !(relief_mm < MAX_MESH_EXTENT_MM && extent_mm < MAX_MESH_EXTENT_MM) {
+        return Err(Error::parameter(
+            "mesh size",
+            format!(
+                "{extent_mm:e} mm across with {relief_mm:e} mm of relief and base: a mesh in f32 millimetres must stay within {MAX_MESH_EXTENT_MM:e} mm (check the pixel size and the relief exaggeration)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The sheet's vertex at a pixel centre: position, UV and colour as the module doc defines them.
+struct Sheet<'a> {
+    height: &'a HeightField,
+    albedo: Option<&'a Grid<[f32; 3]>>,
+    exaggeration: f64,
+}
+
+impl<'a> Sheet<'a> {
+    fn new(height: &'a HeightField, albedo: Option<&'a Grid<[f32; 3]>>, exaggeration: f64) -> Self {
+        Sheet {
+            height,
+            albedo,
+            exaggeration,
+        }
+    }
+
+    fn push_vertex(&self, mesh: &mut Mesh, col: usize, row: usize) {
+        let (w, h) = (self.height.width() as f64, self.height.height() as f64);
+        let pixel = self.height.pixel_size_mm;
+        let (c, r) = (col as f64, row as f64);
+        let z = self.height.heights_mm.row(row)[col] as f64 * self.exaggeration;
+        mesh.positions_mm.push([
+            ((c + 0.5 - w / 2.0) * pixel) as f32,
+            ((h / 2.0 - r - 0.5) * pixel) as f32,
+            z as f32,
+        ]);
+        mesh.uvs
+            .push([((c + 0.5) / w) as f32, (1.0 - (r + 0.5) / h) as f32]);
+        if let Some(albedo) = self.albedo {
+            mesh.colors
+                .push(albedo.row(row)[col].map(|v| Encoding::Srgb.encode_u8(v)));
+        }
     }
 }
 
