@@ -28,6 +28,7 @@ fn reconstruct_sample(
             step,
             ..MeshOptions::default()
         },
+        adaptive: None,
         ..ExportOptions::default()
     };
     let report = write_reconstruction(

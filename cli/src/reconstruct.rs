@@ -9,7 +9,7 @@ use microtexture::capture::{ReadLimits, DEFAULT_DECODE_BUDGET_BYTES};
 use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions, MeshFormats};
 use microtexture::integrate::Integration;
 use microtexture::maps::NormalConvention;
-use microtexture::mesh::MeshOptions;
+use microtexture::mesh::{AdaptiveOptions, MeshOptions};
 use microtexture::solve::Solver;
 use microtexture::{Capture, Encoding, ReconstructOptions, Timings};
 
@@ -41,9 +41,16 @@ pub struct ReconstructArgs {
     /// The mesh files to write: `none`, or any of `obj`, `ply`, `stl` separated by commas.
     #[arg(long, default_value_t = MeshFormats::ALL)]
     meshes: MeshFormats,
-    /// Use every N-th pixel row and column for the meshes (1 or more).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..).map(|v| v as usize))]
-    mesh_step: usize,
+    /// Largest vertical deviation of the meshes from the height at any pixel centre, µm
+    /// (adaptive meshes; default 1); 0 keeps the full grid.
+    #[arg(long, conflicts_with = "mesh_step")]
+    mesh_error_um: Option<f64>,
+    /// Most triangles of an adaptive mesh (it stops there even above the error).
+    #[arg(long, conflicts_with = "mesh_step")]
+    mesh_max_triangles: Option<usize>,
+    /// Mesh the grid of every N-th pixel row and column (1 or more) instead of adaptively.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..).map(|v| v as usize))]
+    mesh_step: Option<usize>,
     /// Override the capture's `encoding` (`srgb` or `linear`).
     #[arg(long)]
     encoding: Option<Encoding>,
@@ -58,14 +65,41 @@ pub struct ReconstructArgs {
     quiet: bool,
 }
 
+/// The adaptive meshing asked for; `None` for the grid (`--mesh-step`, or `--mesh-error-um 0`).
+fn mesh_density(args: &ReconstructArgs) -> Result<Option<AdaptiveOptions>, String> {
+    if args.mesh_step.is_some() || args.mesh_error_um == Some(0.0) {
+        if args.mesh_max_triangles.is_some() {
+            return Err(
+                "--mesh-max-triangles applies to adaptive meshes, not to the grid of --mesh-error-um 0"
+                    .into(),
+            );
+        }
+        return Ok(None);
+    }
+    let adaptive = AdaptiveOptions {
+        max_error_um: args
+            .mesh_error_um
+            .unwrap_or(AdaptiveOptions::default().max_error_um),
+        max_triangles: args.mesh_max_triangles,
+    };
+    adaptive.check().map_err(|e| {
+        format!(
+            "--mesh-error-um {} / --mesh-max-triangles: {e}",
+            adaptive.max_error_um
+        )
+    })?;
+    Ok(Some(adaptive))
+}
+
 pub fn run(args: ReconstructArgs) -> CliResult {
     remove_staging_on_interrupt()?;
     let export = ExportOptions {
         normal_convention: args.normal_convention,
         mesh: MeshOptions {
-            step: args.mesh_step,
+            step: args.mesh_step.unwrap_or(1),
             ..MeshOptions::default()
         },
+        adaptive: mesh_density(&args)?,
         mesh_formats: args.meshes,
         replace: args.force,
     };

@@ -122,6 +122,9 @@ pub unsafe extern "C" fn mt_write_outputs(
         let export = ExportOptions {
             normal_convention,
             mesh: to_mesh_options(&options.mesh),
+            // The C ABI's meshes stay the grid of `options.mesh.step` until it exposes a
+            // tolerance (issue 15).
+            adaptive: None,
             mesh_formats: MeshFormats {
                 obj: handle::flag(options.mesh_obj, "options.mesh_obj")?,
                 ply: handle::flag(options.mesh_ply, "options.mesh_ply")?,

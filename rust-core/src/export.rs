@@ -35,7 +35,7 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::maps::{self, NormalConvention};
-use crate::mesh::{Mesh, MeshOptions, ObjMaterial};
+use crate::mesh::{AdaptiveOptions, Mesh, MeshOptions, ObjMaterial};
 use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstruction};
 use crate::plots;
 use crate::preview;
@@ -158,17 +158,34 @@ impl std::str::FromStr for MeshFormats {
 }
 
 /// How to write the outputs.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ExportOptions {
     /// Green channel of `normals.png`.
     pub normal_convention: NormalConvention,
     /// How the meshes are built.
     pub mesh: MeshOptions,
+    /// Mesh adaptively to this error ([`Mesh::adaptive`]; `mesh.step` must then be 1); `None`:
+    /// the grid of every `mesh.step`-th pixel ([`Mesh::from_height_field`]).
+    pub adaptive: Option<AdaptiveOptions>,
     /// Which mesh files are written.
     pub mesh_formats: MeshFormats,
     /// Replace outputs that exist already (and remove this program's outputs of an earlier run
     /// that this set does not write, so the folder holds one consistent set).
     pub replace: bool,
+}
+
+impl Default for ExportOptions {
+    /// OpenGL normals, every mesh format, adaptive meshes at the default error (1 µm), nothing
+    /// replaced.
+    fn default() -> Self {
+        ExportOptions {
+            normal_convention: NormalConvention::default(),
+            mesh: MeshOptions::default(),
+            adaptive: Some(AdaptiveOptions::default()),
+            mesh_formats: MeshFormats::default(),
+            replace: false,
+        }
+    }
 }
 
 impl ExportOptions {
@@ -394,17 +411,20 @@ fn write_staged(
         }
     };
     stage(0.0, "write")?;
-    let start = Instant::now();
     let (height, normals, albedo) = (texture.height_field(), texture.normals(), texture.albedo());
+    // The mesh and, when adaptive, the largest deviation it has left (µm).
     let mesh = if options.mesh_formats.any() {
-        Some(Mesh::from_height_field(
-            height,
-            Some(albedo),
-            &options.mesh,
-        )?)
+        let built = timings.time("mesh", || match &options.adaptive {
+            Some(adaptive) => Mesh::adaptive(height, Some(albedo), &options.mesh, adaptive)
+                .map(|(mesh, error_um)| (mesh, Some(error_um))),
+            None => Mesh::from_height_field(height, Some(albedo), &options.mesh)
+                .map(|mesh| (mesh, None)),
+        })?;
+        Some(built)
     } else {
         None
     };
+    let start = Instant::now();
     let material = ObjMaterial {
         name: "scan".into(),
         albedo_texture: "albedo.png".into(),
@@ -460,7 +480,7 @@ fn write_staged(
             Box::new(|| maps::write_tiff_f32(&staged.path("confidence.tiff"), &d.confidence)),
         ));
     }
-    if let Some(mesh) = &mesh {
+    if let Some((mesh, _)) = &mesh {
         let material = &material;
         jobs.push((
             "mesh.obj",
@@ -495,7 +515,7 @@ fn write_staged(
     let mut report = report_json(
         texture,
         diagnostics,
-        mesh.as_ref(),
+        mesh.as_ref().map(|(mesh, error_um)| (mesh, *error_um)),
         height_range,
         &timings,
         options,
@@ -524,7 +544,7 @@ fn write_staged(
 fn report_json(
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
-    mesh: Option<&Mesh>,
+    mesh: Option<(&Mesh, Option<f64>)>,
     (min_mm, max_mm): (f32, f32),
     timings: &Timings,
     options: &ExportOptions,
@@ -578,14 +598,21 @@ fn report_json(
         "normal_convention",
         json!(options.normal_convention.as_str()),
     );
-    // The meshes written (null when none was asked for).
+    // The meshes written (null when none was asked for): a grid of `step`, or adaptive to
+    // `max_error_um` (requested) with the largest deviation at any pixel centre left.
     put(
         "mesh",
-        json!(mesh.map(|mesh| json!({
+        json!(mesh.map(|(mesh, error_um)| json!({
             "formats": options.mesh_formats.names(),
+            "kind": if error_um.is_some() { "adaptive" } else { "grid" },
             "step": options.mesh.step,
+            "max_error_um": options.adaptive.map(|a| a.max_error_um),
+            "max_triangles": options.adaptive.and_then(|a| a.max_triangles),
+            "deviation_um": error_um,
+            "error_definition": error_um.map(|_| "largest |mesh z − height| over every pixel centre, the mesh evaluated as the plane of the triangle holding the centre"),
             "vertices": mesh.positions_mm.len(),
             "triangles": mesh.triangles.len(),
+            "grid_triangles": 2 * (width - 1) * (height - 1),
             "units": "mm",
         }))),
     );

@@ -26,7 +26,12 @@
 //! Cost: each insertion rasterises the few triangles it creates, about O(N log N) pixel visits
 //! for N pixels; one thread, no allocation beyond the triangle arrays.
 
+use std::collections::HashMap;
+
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
+
 use crate::grid::Grid;
 
 /// How finely [`super::Mesh::adaptive`] approximates the height field.
@@ -84,18 +89,176 @@ pub(crate) struct Triangulation {
 }
 
 /// Triangulates `heights` (finite, at least 2 × 2) until no pixel centre deviates by more than
-/// `tolerance` (the heights' unit) or the triangles reach `max_triangles`.
+/// `tolerance` (the heights' unit) or the triangles reach `max_triangles` (`usize::MAX`: no
+/// budget). Without a budget the field is cut into tiles meshed in parallel (module doc).
 pub(crate) fn triangulate(
     heights: &Grid<f32>,
     tolerance: f64,
     max_triangles: usize,
 ) -> Triangulation {
-    let mut delatin = Delatin::new(heights);
-    while delatin.worst_error() > tolerance && delatin.triangles.len() / 3 < max_triangles {
-        delatin.step();
-        delatin.flush();
+    let whole = Rect {
+        x0: 0,
+        y0: 0,
+        x1: heights.width() as i64 - 1,
+        y1: heights.height() as i64 - 1,
+    };
+    if max_triangles < usize::MAX {
+        // One greedy order over the whole field is what a budget means.
+        let mut delatin = Delatin::new(heights, whole, None);
+        while delatin.worst_error() > tolerance && delatin.triangles.len() / 3 < max_triangles {
+            delatin.step();
+            delatin.flush();
+        }
+        return delatin.finish();
     }
-    delatin.finish()
+    tiled(heights, whole, tolerance)
+}
+
+/// A rectangle of pixel centres, corners included.
+#[derive(Debug, Clone, Copy)]
+struct Rect {
+    x0: i64,
+    y0: i64,
+    x1: i64,
+    y1: i64,
+}
+
+/// Tile side, pixels: small enough that the first, field-wide rasterisations of one greedy
+/// order are not repeated over millions of pixels and that two cores share the work evenly;
+/// large enough that the tile borders' forced vertices stay a small share (~1 %).
+const TILE_PX: i64 = 256;
+
+/// The tiled triangulation: every tile border — the field's own border included — is first
+/// simplified as a profile ([`simplify_profile`]: the 1D greedy insertion, bound exact on its
+/// pixels), then each tile is refined from its border vertices with candidates only strictly
+/// inside it, so neighbours share exactly the same border vertices and no crack can open.
+fn tiled(heights: &Grid<f32>, whole: Rect, tolerance: f64) -> Triangulation {
+    let cuts = |n: i64| {
+        let tiles = (n + TILE_PX - 1) / TILE_PX;
+        (0..=tiles)
+            .map(move |k| k * n / tiles)
+            .collect::<Vec<i64>>()
+    };
+    let (xs, ys) = (cuts(whole.x1), cuts(whole.y1));
+    let height = |x: i64, y: i64| heights.row(y as usize)[x as usize] as f64;
+    // Vertices kept along each horizontal segment (row ys[j], columns xs[i]..xs[i+1]) and each
+    // vertical one (column xs[i], rows ys[j]..ys[j+1]), as offsets from the segment's start.
+    let mut border_error = 0f64;
+    let mut simplify = |n: i64, at: &dyn Fn(i64) -> f64| {
+        let (kept, error) = simplify_profile(n, at, tolerance);
+        border_error = border_error.max(error);
+        kept
+    };
+    let horizontal: Vec<Vec<Vec<i64>>> = ys
+        .iter()
+        .map(|&y| {
+            xs.windows(2)
+                .map(|x| simplify(x[1] - x[0], &|i| height(x[0] + i, y)))
+                .collect()
+        })
+        .collect();
+    let vertical: Vec<Vec<Vec<i64>>> = xs
+        .iter()
+        .map(|&x| {
+            ys.windows(2)
+                .map(|y| simplify(y[1] - y[0], &|i| height(x, y[0] + i)))
+                .collect()
+        })
+        .collect();
+    let tiles: Vec<(usize, usize)> = (0..ys.len() - 1)
+        .flat_map(|j| (0..xs.len() - 1).map(move |i| (i, j)))
+        .collect();
+    let meshed: Vec<Triangulation> = tiles
+        .par_iter()
+        .map(|&(i, j)| {
+            let rect = Rect {
+                x0: xs[i],
+                y0: ys[j],
+                x1: xs[i + 1],
+                y1: ys[j + 1],
+            };
+            let mut border: Vec<[i64; 2]> = Vec::new();
+            for (y, kept) in [
+                (rect.y0, &horizontal[j][i]),
+                (rect.y1, &horizontal[j + 1][i]),
+            ] {
+                border.extend(kept.iter().map(|&k| [rect.x0 + k, y]));
+            }
+            for (x, kept) in [(rect.x0, &vertical[i][j]), (rect.x1, &vertical[i + 1][j])] {
+                border.extend(kept.iter().map(|&k| [x, rect.y0 + k]));
+            }
+            let mut delatin = Delatin::new(heights, rect, Some(&border));
+            while delatin.worst_error() > tolerance {
+                delatin.step();
+                delatin.flush();
+            }
+            delatin.finish()
+        })
+        .collect();
+
+    // One vertex per pixel: tiles share their border vertices.
+    let mut merged = Triangulation {
+        pixels: Vec::new(),
+        triangles: Vec::new(),
+        max_error: border_error,
+    };
+    let mut shared: HashMap<[u32; 2], u32> = HashMap::new();
+    for (tile, &(i, j)) in meshed.into_iter().zip(&tiles) {
+        let on_border = |[x, y]: [u32; 2]| {
+            let (x, y) = (x as i64, y as i64);
+            x == xs[i] || x == xs[i + 1] || y == ys[j] || y == ys[j + 1]
+        };
+        let global: Vec<u32> = tile
+            .pixels
+            .iter()
+            .map(|&p| {
+                let next = merged.pixels.len() as u32;
+                let id = if on_border(p) {
+                    *shared.entry(p).or_insert(next)
+                } else {
+                    next
+                };
+                if id == next {
+                    merged.pixels.push(p);
+                }
+                id
+            })
+            .collect();
+        merged
+            .triangles
+            .extend(tile.triangles.iter().map(|t| t.map(|v| global[v as usize])));
+        merged.max_error = merged.max_error.max(tile.max_error);
+    }
+    merged
+}
+
+/// The offsets `0 ..= n` kept along a profile `at(0 ..= n)` so that its linear interpolation
+/// is within `tolerance` at every offset (both ends always kept; greedy insertion of the worst
+/// offset, the 1D case of the 2D scheme), and the largest deviation left.
+fn simplify_profile(n: i64, at: &dyn Fn(i64) -> f64, tolerance: f64) -> (Vec<i64>, f64) {
+    let mut kept = vec![0, n];
+    let mut error = 0f64;
+    let mut spans = vec![(0, n)];
+    while let Some((a, b)) = spans.pop() {
+        let (za, zb) = (at(a), at(b));
+        let mut worst = (a, 0f64);
+        for i in a + 1..b {
+            let line = za + (zb - za) * (i - a) as f64 / (b - a) as f64;
+            let dz = (at(i) - line).abs();
+            if dz > worst.1 {
+                worst = (i, dz);
+            }
+        }
+        if worst.1 > tolerance {
+            kept.push(worst.0);
+            spans.push((a, worst.0));
+            spans.push((worst.0, b));
+        } else {
+            error = error.max(worst.1);
+        }
+    }
+    kept.sort_unstable();
+    (kept, error)
 }
 
 /// Twice the signed area of (a, b, c), positive when counter-clockwise seen from +z: pixel rows
@@ -115,6 +278,35 @@ fn in_circle(a: [i64; 2], b: [i64; 2], c: [i64; 2], p: [i64; 2]) -> bool {
     dx * (ey * cp - bp * fy) - dy * (ex * cp - bp * fx) + ap * (ex * fy - ey * fx) < 0
 }
 
+/// |plane − height| at offset `x` along a span: the one formula both scans use, so the second
+/// finds the maximum the first saw.
+#[inline(always)]
+fn deviation(base: f64, slope: f64, x: f64, h: f32) -> f64 {
+    (base + slope * x - h as f64).abs()
+}
+
+/// The largest [`deviation`] along `span`, in four independent lanes the compiler vectorises
+/// (offsets counted in exact f64 integers; the rare row that beats the triangle's worst so far
+/// is scanned again for the pixel).
+fn largest_deviation(span: &[f32], base: f64, slope: f64) -> f64 {
+    let mut largest = [0.0f64; 4];
+    let mut x = [0.0, 1.0, 2.0, 3.0];
+    let chunks = span.chunks_exact(4);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for l in 0..4 {
+            let dz = deviation(base, slope, x[l], chunk[l]);
+            largest[l] = if dz > largest[l] { dz } else { largest[l] };
+            x[l] += 4.0;
+        }
+    }
+    for (l, &h) in rest.iter().enumerate() {
+        let dz = deviation(base, slope, x[l], h);
+        largest[l] = if dz > largest[l] { dz } else { largest[l] };
+    }
+    largest[0].max(largest[1]).max(largest[2].max(largest[3]))
+}
+
 const NONE: i32 = -1;
 
 /// The triangulation under construction: triangles as vertex triples with, per half-edge, the
@@ -123,6 +315,8 @@ const NONE: i32 = -1;
 struct Delatin<'a> {
     heights: &'a [f32],
     width: usize,
+    /// The pixels that may become vertices.
+    search: Rect,
     coords: Vec<[i64; 2]>,
     triangles: Vec<u32>,
     halfedges: Vec<i32>,
@@ -138,11 +332,21 @@ struct Delatin<'a> {
 }
 
 impl<'a> Delatin<'a> {
-    fn new(heights: &'a Grid<f32>) -> Delatin<'a> {
-        let (w, h) = (heights.width() as i64, heights.height() as i64);
+    /// The two triangles of `rect`; with `border`, those border pixels inserted first and
+    /// candidates sought only strictly inside `rect` (a tile whose border is fixed).
+    fn new(heights: &'a Grid<f32>, rect: Rect, border: Option<&[[i64; 2]]>) -> Delatin<'a> {
         let mut d = Delatin {
             heights: heights.as_slice(),
             width: heights.width(),
+            search: match border {
+                Some(_) => Rect {
+                    x0: rect.x0 + 1,
+                    y0: rect.y0 + 1,
+                    x1: rect.x1 - 1,
+                    y1: rect.y1 - 1,
+                },
+                None => rect,
+            },
             coords: Vec::new(),
             triangles: Vec::new(),
             halfedges: Vec::new(),
@@ -152,12 +356,32 @@ impl<'a> Delatin<'a> {
             heap: Vec::new(),
             pending: Vec::new(),
         };
-        let p0 = d.add_point([0, 0]);
-        let p1 = d.add_point([w - 1, 0]);
-        let p2 = d.add_point([0, h - 1]);
-        let p3 = d.add_point([w - 1, h - 1]);
+        let p0 = d.add_point([rect.x0, rect.y0]);
+        let p1 = d.add_point([rect.x1, rect.y0]);
+        let p2 = d.add_point([rect.x0, rect.y1]);
+        let p3 = d.add_point([rect.x1, rect.y1]);
         let t0 = d.add_triangle([p3, p0, p2], [NONE; 3], None);
         d.add_triangle([p0, p3, p1], [t0 as i32, NONE, NONE], None);
+        for &p in border.unwrap_or_default() {
+            if d.coords[..4].contains(&p) {
+                continue;
+            }
+            // The border half-edge through p.
+            let e = (0..d.halfedges.len())
+                .find(|&e| {
+                    let (a, b) = (
+                        d.coords[d.triangles[e] as usize],
+                        d.coords[d.triangles[e - e % 3 + (e + 1) % 3] as usize],
+                    );
+                    d.halfedges[e] == NONE
+                        && orient(a, b, p) == 0
+                        && (0..2).all(|k| a[k].min(b[k]) <= p[k] && p[k] <= a[k].max(b[k]))
+                })
+                .expect("a border pixel lies on a border edge");
+            let pn = d.add_point(p);
+            d.unqueue(e / 3);
+            d.split_edge(pn, e);
+        }
         d.flush();
         d
     }
@@ -214,49 +438,84 @@ impl<'a> Delatin<'a> {
     }
 
     /// The pixel centre of triangle (p0, p1, p2) farthest from its plane, and that distance
-    /// (0 when it is a vertex). Scans the bounding box row by row with incremental edge
-    /// functions, starting each row at the first pixel inside and stopping at the last.
+    /// (0 when it is a vertex). Row by row, the span of pixels inside (closed edges) follows
+    /// exactly from the three integer edge functions, and the plane's height along the span is
+    /// `base + slope·i`.
     fn find_candidate(&self, p0: [i64; 2], p1: [i64; 2], p2: [i64; 2]) -> ([i64; 2], f64) {
+        let s = self.search;
         let min = [0, 1].map(|k| p0[k].min(p1[k]).min(p2[k]));
         let max = [0, 1].map(|k| p0[k].max(p1[k]).max(p2[k]));
-        // Edge functions at the box's corner and their steps along x and y.
-        let mut w00 = orient(p1, p2, min);
-        let mut w01 = orient(p2, p0, min);
-        let mut w02 = orient(p0, p1, min);
-        let (a01, b01) = (p1[1] - p0[1], p0[0] - p1[0]);
-        let (a12, b12) = (p2[1] - p1[1], p1[0] - p2[0]);
-        let (a20, b20) = (p0[1] - p2[1], p2[0] - p0[0]);
+        let rows = min[1].max(s.y0)..=max[1].min(s.y1);
+        let columns = (min[0].max(s.x0) - min[0], max[0].min(s.x1) - min[0]);
+        // Edge functions (twice the barycentric weights times the area) at the box's first
+        // column of the row, with their steps along x (a) and y (b).
+        let mut w = [
+            orient(p1, p2, min),
+            orient(p2, p0, min),
+            orient(p0, p1, min),
+        ];
+        let a = [p2[1] - p1[1], p0[1] - p2[1], p1[1] - p0[1]];
+        let b = [p1[0] - p2[0], p2[0] - p0[0], p0[0] - p1[0]];
         let area = orient(p0, p1, p2) as f64;
-        let [z0, z1, z2] = [p0, p1, p2].map(|p| self.height(p) / area);
+        let z = [p0, p1, p2].map(|p| self.height(p) / area);
+        let mut edge = [0i64; 3];
+        let slope = z[0] * a[0] as f64 + z[1] * a[1] as f64 + z[2] * a[2] as f64;
         let mut worst = (p0, 0.0f64);
-        for y in min[1]..=max[1] {
-            let mut dx = 0;
-            for (w, a) in [(w00, a12), (w01, a20), (w02, a01)] {
-                if w < 0 && a > 0 {
-                    dx = dx.max((-w + a - 1) / a);
-                }
-            }
-            let (mut w0, mut w1, mut w2) = (w00 + a12 * dx, w01 + a20 * dx, w02 + a01 * dx);
-            let row = &self.heights[y as usize * self.width..(y as usize + 1) * self.width];
-            let mut was_inside = false;
-            for x in min[0] + dx..=max[0] {
-                if w0 >= 0 && w1 >= 0 && w2 >= 0 {
-                    was_inside = true;
-                    let z = z0 * w0 as f64 + z1 * w1 as f64 + z2 * w2 as f64;
-                    let dz = (z - row[x as usize] as f64).abs();
-                    if dz > worst.1 {
-                        worst = ([x, y], dz);
+        for k in 0..3 {
+            w[k] += b[k] * (rows.start() - min[1]);
+        }
+        for y in rows {
+            // Columns `min + lo ..= min + hi` have every w_k + a_k·dx ≥ 0 (and are searched):
+            // each edge's first (a_k > 0) or last (a_k < 0) such dx, walked from the row above
+            // (an edge moves by about b_k/a_k a row, so the walks add up to the perimeter).
+            let (mut lo, mut hi) = columns;
+            for k in 0..3 {
+                let (w, a, edge) = (w[k], a[k], &mut edge[k]);
+                match a.signum() {
+                    1 => {
+                        while w + a * *edge < 0 {
+                            *edge += 1;
+                        }
+                        while w + a * (*edge - 1) >= 0 {
+                            *edge -= 1;
+                        }
+                        lo = lo.max(*edge);
                     }
-                } else if was_inside {
-                    break;
+                    -1 => {
+                        while w + a * *edge < 0 {
+                            *edge -= 1;
+                        }
+                        while w + a * (*edge + 1) >= 0 {
+                            *edge += 1;
+                        }
+                        hi = hi.min(*edge);
+                    }
+                    _ if w < 0 => hi = -1,
+                    _ => {}
                 }
-                w0 += a12;
-                w1 += a20;
-                w2 += a01;
             }
-            w00 += b12;
-            w01 += b20;
-            w02 += b01;
+            if lo <= hi {
+                let base = z[0] * (w[0] + a[0] * lo) as f64
+                    + z[1] * (w[1] + a[1] * lo) as f64
+                    + z[2] * (w[2] + a[2] * lo) as f64;
+                let start = y as usize * self.width + (min[0] + lo) as usize;
+                let span = &self.heights[start..=start + (hi - lo) as usize];
+                if largest_deviation(span, base, slope) > worst.1 {
+                    for (i, &h) in span.iter().enumerate() {
+                        let dz = deviation(base, slope, i as f64, h);
+                        if dz > worst.1 {
+                            worst = ([min[0] + lo + i as i64, y], dz);
+                        }
+                    }
+                }
+            }
+            for k in 0..3 {
+                w[k] += b[k];
+            }
+        }
+        // A vertex's own height may come back an ulp off through the division by the area.
+        if [p0, p1, p2].contains(&worst.0) {
+            worst.1 = 0.0;
         }
         worst
     }
