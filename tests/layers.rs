@@ -37,7 +37,7 @@ const LAYERS: &[&[&str]] = &[
         "remix",
     ],
     &["pipeline"],
-    &["mesh", "maps", "preview", "plots", "export"],
+    &["mesh", "maps", "preview", "plots", "print", "export"],
     &["device"],
     &["scan"],
 ];

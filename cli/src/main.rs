@@ -8,6 +8,7 @@ mod bench_remix;
 mod calibrate;
 mod devices;
 mod eval;
+mod print;
 mod reconstruct;
 mod remix;
 mod scan;
@@ -40,6 +41,8 @@ enum Command {
     Remix(remix::RemixCommand),
     /// Render a capture folder of a known synthetic surface (with ground truth).
     Synth(synth::SynthArgs),
+    /// A watertight solid for 3D printing (3MF or STL) from a reconstruction or remix folder.
+    Print(print::PrintArgs),
     /// Time each stage on synthetic inputs against a numpy/scipy baseline.
     Bench(bench::BenchArgs),
     /// Mean angular error and solve time of every solver on DiLiGenT (and bunny) objects.
@@ -59,6 +62,7 @@ fn main() -> ExitCode {
         Command::Analyze(args) => analyze::run(args),
         Command::Remix(command) => remix::run(command),
         Command::Synth(args) => synth::run(args),
+        Command::Print(args) => print::run(args),
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),
         Command::Calibrate(command) => calibrate::run(command),

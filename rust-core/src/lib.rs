@@ -23,8 +23,9 @@
 //!   haptic card and the thesis' statistics of a texture), [`remix`] (seamless tiles,
 //!   synthesis, blending and metrology-steered textures, from Textures to Textures).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
-//! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`plots`] (an
-//!   analysis's plots and haptic card, drawn with `plotters`), [`export`] (any texture, with a
+//! - **Outputs**: [`mesh`] (grid and adaptive meshes; OBJ, PLY, STL, 3MF), [`maps`] (the one
+//!   PNG/TIFF encoder), [`preview`], [`plots`] (an analysis's plots and haptic card, drawn with
+//!   `plotters`), [`print`] (printable solids and their report), [`export`] (any texture, with a
 //!   reconstruction's diagnostics when it has them; an analysis with its plots).
 //! - **Devices**: [`device`] (the LED ring's protocol and driver, cameras), and [`scan`]
 //!   (devices → capture folder) above them.
@@ -56,6 +57,7 @@ pub mod pipeline;
 pub mod plausibility;
 pub mod plots;
 pub mod preview;
+pub mod print;
 pub mod progress;
 #[cfg(feature = "reference")]
 pub mod reference;

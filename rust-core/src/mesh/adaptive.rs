@@ -278,6 +278,114 @@ fn in_circle(a: [i64; 2], b: [i64; 2], c: [i64; 2], p: [i64; 2]) -> bool {
     dx * (ey * cp - bp * fy) - dy * (ex * cp - bp * fx) + ap * (ex * fy - ey * fx) < 0
 }
 
+/// Calls `span(first pixel, count, base, slope)` for each row's run of pixel centres inside the
+/// counter-clockwise triangle `p` (closed edges) and inside `search`, where the plane through
+/// the vertex values `z` is `base + slope·i` at the run's i-th pixel. The runs follow exactly
+/// from the three integer edge functions, so no pixel is missed or counted outside.
+fn for_each_span(
+    p: [[i64; 2]; 3],
+    z: [f64; 3],
+    search: Rect,
+    mut span: impl FnMut([i64; 2], usize, f64, f64),
+) {
+    let [p0, p1, p2] = p;
+    let min = [0, 1].map(|k| p0[k].min(p1[k]).min(p2[k]));
+    let max = [0, 1].map(|k| p0[k].max(p1[k]).max(p2[k]));
+    let rows = min[1].max(search.y0)..=max[1].min(search.y1);
+    let columns = (
+        min[0].max(search.x0) - min[0],
+        max[0].min(search.x1) - min[0],
+    );
+    // Edge functions (twice the barycentric weights times the area) at the box's first column
+    // of the row, with their steps along x (a) and y (b).
+    let mut w = [
+        orient(p1, p2, min),
+        orient(p2, p0, min),
+        orient(p0, p1, min),
+    ];
+    let a = [p2[1] - p1[1], p0[1] - p2[1], p1[1] - p0[1]];
+    let b = [p1[0] - p2[0], p2[0] - p0[0], p0[0] - p1[0]];
+    let area = orient(p0, p1, p2) as f64;
+    let z = z.map(|z| z / area);
+    let slope = z[0] * a[0] as f64 + z[1] * a[1] as f64 + z[2] * a[2] as f64;
+    let mut edge = [0i64; 3];
+    for k in 0..3 {
+        w[k] += b[k] * (rows.start() - min[1]);
+    }
+    for y in rows {
+        // Columns `min + lo ..= min + hi` have every w_k + a_k·dx ≥ 0 (and are searched): each
+        // edge's first (a_k > 0) or last (a_k < 0) such dx, walked from the row above (an edge
+        // moves by about b_k/a_k a row, so the walks add up to the perimeter).
+        let (mut lo, mut hi) = columns;
+        for k in 0..3 {
+            let (w, a, edge) = (w[k], a[k], &mut edge[k]);
+            match a.signum() {
+                1 => {
+                    while w + a * *edge < 0 {
+                        *edge += 1;
+                    }
+                    while w + a * (*edge - 1) >= 0 {
+                        *edge -= 1;
+                    }
+                    lo = lo.max(*edge);
+                }
+                -1 => {
+                    while w + a * *edge < 0 {
+                        *edge -= 1;
+                    }
+                    while w + a * (*edge + 1) >= 0 {
+                        *edge += 1;
+                    }
+                    hi = hi.min(*edge);
+                }
+                _ if w < 0 => hi = -1,
+                _ => {}
+            }
+        }
+        if lo <= hi {
+            let base = z[0] * (w[0] + a[0] * lo) as f64
+                + z[1] * (w[1] + a[1] * lo) as f64
+                + z[2] * (w[2] + a[2] * lo) as f64;
+            span([min[0] + lo, y], (hi - lo + 1) as usize, base, slope);
+        }
+        for k in 0..3 {
+            w[k] += b[k];
+        }
+    }
+}
+
+/// The piecewise-linear surface of `triangulation` with vertex values `z`, at every pixel
+/// centre of a `width × height` field: what the mesh holds where the field had pixels.
+pub(crate) fn interpolate(
+    triangulation: &Triangulation,
+    z: &[f64],
+    (width, height): (usize, usize),
+) -> Grid<f32> {
+    let whole = Rect {
+        x0: 0,
+        y0: 0,
+        x1: width as i64 - 1,
+        y1: height as i64 - 1,
+    };
+    let mut out = Grid::filled(width, height, 0f32);
+    let cells = out.as_mut_slice();
+    for t in &triangulation.triangles {
+        let p = t.map(|v| triangulation.pixels[v as usize].map(i64::from));
+        for_each_span(
+            p,
+            t.map(|v| z[v as usize]),
+            whole,
+            |[x, y], count, base, slope| {
+                let start = y as usize * width + x as usize;
+                for (i, cell) in cells[start..start + count].iter_mut().enumerate() {
+                    *cell = (base + slope * i as f64) as f32;
+                }
+            },
+        );
+    }
+    out
+}
+
 /// |plane − height| at offset `x` along a span: the one formula both scans use, so the second
 /// finds the maximum the first saw.
 #[inline(always)]
@@ -438,81 +546,27 @@ impl<'a> Delatin<'a> {
     }
 
     /// The pixel centre of triangle (p0, p1, p2) farthest from its plane, and that distance
-    /// (0 when it is a vertex). Row by row, the span of pixels inside (closed edges) follows
-    /// exactly from the three integer edge functions, and the plane's height along the span is
-    /// `base + slope·i`.
+    /// (0 when it is a vertex), among the pixels `search` allows.
     fn find_candidate(&self, p0: [i64; 2], p1: [i64; 2], p2: [i64; 2]) -> ([i64; 2], f64) {
-        let s = self.search;
-        let min = [0, 1].map(|k| p0[k].min(p1[k]).min(p2[k]));
-        let max = [0, 1].map(|k| p0[k].max(p1[k]).max(p2[k]));
-        let rows = min[1].max(s.y0)..=max[1].min(s.y1);
-        let columns = (min[0].max(s.x0) - min[0], max[0].min(s.x1) - min[0]);
-        // Edge functions (twice the barycentric weights times the area) at the box's first
-        // column of the row, with their steps along x (a) and y (b).
-        let mut w = [
-            orient(p1, p2, min),
-            orient(p2, p0, min),
-            orient(p0, p1, min),
-        ];
-        let a = [p2[1] - p1[1], p0[1] - p2[1], p1[1] - p0[1]];
-        let b = [p1[0] - p2[0], p2[0] - p0[0], p0[0] - p1[0]];
-        let area = orient(p0, p1, p2) as f64;
-        let z = [p0, p1, p2].map(|p| self.height(p) / area);
-        let mut edge = [0i64; 3];
-        let slope = z[0] * a[0] as f64 + z[1] * a[1] as f64 + z[2] * a[2] as f64;
         let mut worst = (p0, 0.0f64);
-        for k in 0..3 {
-            w[k] += b[k] * (rows.start() - min[1]);
-        }
-        for y in rows {
-            // Columns `min + lo ..= min + hi` have every w_k + a_k·dx ≥ 0 (and are searched):
-            // each edge's first (a_k > 0) or last (a_k < 0) such dx, walked from the row above
-            // (an edge moves by about b_k/a_k a row, so the walks add up to the perimeter).
-            let (mut lo, mut hi) = columns;
-            for k in 0..3 {
-                let (w, a, edge) = (w[k], a[k], &mut edge[k]);
-                match a.signum() {
-                    1 => {
-                        while w + a * *edge < 0 {
-                            *edge += 1;
-                        }
-                        while w + a * (*edge - 1) >= 0 {
-                            *edge -= 1;
-                        }
-                        lo = lo.max(*edge);
-                    }
-                    -1 => {
-                        while w + a * *edge < 0 {
-                            *edge -= 1;
-                        }
-                        while w + a * (*edge + 1) >= 0 {
-                            *edge += 1;
-                        }
-                        hi = hi.min(*edge);
-                    }
-                    _ if w < 0 => hi = -1,
-                    _ => {}
-                }
-            }
-            if lo <= hi {
-                let base = z[0] * (w[0] + a[0] * lo) as f64
-                    + z[1] * (w[1] + a[1] * lo) as f64
-                    + z[2] * (w[2] + a[2] * lo) as f64;
-                let start = y as usize * self.width + (min[0] + lo) as usize;
-                let span = &self.heights[start..=start + (hi - lo) as usize];
+        let z = [p0, p1, p2].map(|p| self.height(p));
+        for_each_span(
+            [p0, p1, p2],
+            z,
+            self.search,
+            |[x, y], count, base, slope| {
+                let start = y as usize * self.width + x as usize;
+                let span = &self.heights[start..start + count];
                 if largest_deviation(span, base, slope) > worst.1 {
                     for (i, &h) in span.iter().enumerate() {
                         let dz = deviation(base, slope, i as f64, h);
                         if dz > worst.1 {
-                            worst = ([min[0] + lo + i as i64, y], dz);
+                            worst = ([x + i as i64, y], dz);
                         }
                     }
                 }
-            }
-            for k in 0..3 {
-                w[k] += b[k];
-            }
-        }
+            },
+        );
         // A vertex's own height may come back an ulp off through the division by the area.
         if [p0, p1, p2].contains(&worst.0) {
             worst.1 = 0.0;

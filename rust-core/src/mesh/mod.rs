@@ -26,8 +26,10 @@ use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::staging;
 
 pub mod adaptive;
+mod threemf;
 
 pub use adaptive::AdaptiveOptions;
+pub(crate) use adaptive::{interpolate, Triangulation};
 
 /// Largest mesh extent or relief, mm (1000 km): beyond it f32 vertices lose their precision.
 pub const MAX_MESH_EXTENT_MM: f64 = 1e9;
@@ -152,6 +154,18 @@ impl Mesh {
         options: &MeshOptions,
         adaptive: &AdaptiveOptions,
     ) -> Result<(Mesh, f64)> {
+        let (mesh, triangulation) = Mesh::adaptive_parts(height, albedo, options, adaptive)?;
+        let error_um = triangulation.max_error * 1e3 * options.relief_exaggeration;
+        Ok((mesh, error_um))
+    }
+
+    /// [`Mesh::adaptive`] with the triangulation of pixel centres it was built from.
+    pub(crate) fn adaptive_parts(
+        height: &HeightField,
+        albedo: Option<&Grid<[f32; 3]>>,
+        options: &MeshOptions,
+        adaptive: &AdaptiveOptions,
+    ) -> Result<(Mesh, Triangulation)> {
         if options.step != 1 {
             return Err(Error::parameter(
                 "mesh step",
@@ -187,7 +201,7 @@ impl Mesh {
         for &[col, row] in pixels {
             sheet.push_vertex(&mut mesh, col as usize, row as usize);
         }
-        mesh.triangles = triangulation.triangles;
+        mesh.triangles.extend_from_slice(&triangulation.triangles);
         if let Some(thickness) = options.base_thickness_mm {
             // Perimeter position counter-clockwise seen from +z, from the lower-left corner.
             let (right, bottom) = ((w - 1) as u64, (h - 1) as u64);
@@ -213,7 +227,7 @@ impl Mesh {
                 .expect("the corners are vertices");
             mesh.close_base(&ring, corner, thickness);
         }
-        Ok((mesh, triangulation.max_error * 1e3 * exaggeration))
+        Ok((mesh, triangulation))
     }
 
     /// An empty mesh with room for `vertices` and `triangles`, its working memory reserved.
