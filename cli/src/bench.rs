@@ -56,11 +56,16 @@ struct Row {
     numpy: Option<Baseline>,
     cli_ms: f64,
     cli_peak_mib: f64,
+    /// The CLI run's stages as its report.json times them, ms.
+    cli_stages: Vec<(String, f64)>,
 }
 
 /// The numpy run: its time and how far its height field is from ours.
 struct Baseline {
     ms: f64,
+    /// Wall time of one whole `numpy_reference.py` process: start-up, loading the luminances,
+    /// solve, integrate and writing height and normals.
+    process_ms: f64,
     /// max |z_rust − z_numpy| / (max z − min z).
     height_disagreement: f64,
 }
@@ -143,6 +148,9 @@ fn run_sizes(args: &BenchArgs, script: Option<&Path>, work: &Path) -> CliResult 
                     "ratio": row.numpy.as_ref().map(|b| b.ms / rust_ms),
                     "numpy_height_disagreement": row.numpy.as_ref().map(|b| b.height_disagreement),
                     "cli_ms": row.cli_ms, "cli_peak_mib": row.cli_peak_mib,
+                    "cli_stages_ms": row.cli_stages.iter().map(|(s, ms)| (s.clone(), json!(ms))).collect::<serde_json::Map<_, _>>(),
+                    "numpy_process_ms": row.numpy.as_ref().map(|b| b.process_ms),
+                    "process_ratio": row.numpy.as_ref().map(|b| b.process_ms / row.cli_ms),
                     "threads": rayon::current_num_threads(),
                 })
             );
@@ -168,6 +176,21 @@ fn run_sizes(args: &BenchArgs, script: Option<&Path>, work: &Path) -> CliResult 
             row.cli_ms,
             row.cli_peak_mib
         );
+        let stages: Vec<String> = row
+            .cli_stages
+            .iter()
+            .map(|(stage, ms)| format!("{stage} {ms:.0}"))
+            .collect();
+        println!("{:>10}   CLI stages ms: {}", "", stages.join(", "));
+        if let Some(b) = &row.numpy {
+            println!(
+                "{:>10}   whole process: numpy (height + normals only) {:.0} ms, CLI (every default output) {:.0} ms: {:.1}×",
+                "",
+                b.process_ms,
+                row.cli_ms,
+                b.process_ms / row.cli_ms
+            );
+        }
     }
     if !args.json {
         println!(
@@ -216,8 +239,11 @@ fn measure(
             args.repeat,
         )
     });
-    let (cli_ms, cli_peak_mib) =
-        cli_run(&capture_dir, &work.join(format!("out-{width}x{height}")))?;
+    let (cli_ms, cli_peak_mib, cli_stages) = cli_run(
+        &capture_dir,
+        &work.join(format!("out-{width}x{height}")),
+        args.repeat,
+    )?;
     Ok(Row {
         size: size.to_string(),
         solve_ms,
@@ -225,6 +251,7 @@ fn measure(
         numpy,
         cli_ms,
         cli_peak_mib,
+        cli_stages,
     })
 }
 
@@ -289,6 +316,18 @@ fn numpy_baseline(
         .arg("--repeat")
         .arg(repeat.to_string())
         .output();
+    // One more process, timed whole, as a user would run the numpy pipeline.
+    let start = Instant::now();
+    let single = Command::new("python3")
+        .arg(script)
+        .arg(dir)
+        .arg("--out")
+        .arg(&out_dir)
+        .args(["--repeat", "1"])
+        .output();
+    let process_ms = start.elapsed().as_secs_f64() * 1e3;
+    let output = output
+        .and_then(|out| single.map(|single| if single.status.success() { out } else { single }));
     match output {
         Ok(out) if out.status.success() => {
             let timings: Value = serde_json::from_slice(&out.stdout).ok()?;
@@ -318,6 +357,7 @@ fn numpy_baseline(
                 );
             Some(Baseline {
                 ms: timings["solve_ms"].as_f64()? + timings["integrate_ms"].as_f64()?,
+                process_ms,
                 height_disagreement: (max_difference / (hi - lo)) as f64,
             })
         }
@@ -337,23 +377,46 @@ fn numpy_baseline(
     }
 }
 
-/// Runs this executable's `reconstruct` on `capture`; returns wall ms and peak memory in MiB
-/// as recorded in its report.
-fn cli_run(capture: &Path, out: &Path) -> Result<(f64, f64), Box<dyn std::error::Error>> {
-    let start = Instant::now();
-    let status = Command::new(std::env::current_exe()?)
-        .arg("reconstruct")
-        .arg(capture)
-        .arg("--out")
-        .arg(out)
-        .args(["--quiet", "--force"])
-        .status()?;
-    let wall = start.elapsed().as_secs_f64() * 1e3;
-    if !status.success() {
-        return Err(format!("reconstruct of {} failed", capture.display()).into());
+/// Runs this executable's `reconstruct` on `capture` with every default output, best of
+/// `repeat` (at most 3); returns wall ms, peak memory in MiB and the stages of that run as
+/// recorded in its report.
+fn cli_run(
+    capture: &Path,
+    out: &Path,
+    repeat: usize,
+) -> Result<(f64, f64, Vec<(String, f64)>), Box<dyn std::error::Error>> {
+    let mut best = (f64::INFINITY, f64::NAN, Vec::new());
+    for _ in 0..repeat.clamp(1, 3) {
+        let start = Instant::now();
+        let status = Command::new(std::env::current_exe()?)
+            .arg("reconstruct")
+            .arg(capture)
+            .arg("--out")
+            .arg(out)
+            .args(["--quiet", "--force"])
+            .status()?;
+        let wall = start.elapsed().as_secs_f64() * 1e3;
+        if !status.success() {
+            return Err(format!("reconstruct of {} failed", capture.display()).into());
+        }
+        if wall < best.0 {
+            let report: Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("report.json"))?)?;
+            let stages = report["timings_ms"]
+                .as_object()
+                .into_iter()
+                .flatten()
+                .filter(|(stage, _)| *stage != "total")
+                .filter_map(|(stage, ms)| Some((stage.clone(), ms.as_f64()?)))
+                .collect();
+            best = (
+                wall,
+                report["peak_memory_mib"].as_f64().unwrap_or(f64::NAN),
+                stages,
+            );
+        }
     }
-    let report: Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json"))?)?;
-    Ok((wall, report["peak_memory_mib"].as_f64().unwrap_or(f64::NAN)))
+    Ok(best)
 }
 
 /// Frame interval of a 30 fps USB microscope, for the expected wall time of a real scan.

@@ -11,10 +11,14 @@
 //! asked for ([`MeshFormats`]: `mesh.obj` + `mesh.mtl`, `mesh.ply`, `mesh.stl`), `preview.png`,
 //! `report.json` (which lists the files written, `outputs`).
 //!
-//! Progress: the files are written in parallel, and [`Progress`] hears `"write"` once before
-//! them and again as each one is complete (from the calling thread), then `"analysis"` and
-//! `"done"`; a cancel is honoured when the files in flight are complete, before anything is
-//! moved into place.
+//! Meshes are adaptive by default ([`ExportOptions::adaptive`], 1 µm at every pixel centre; the
+//! tolerance and the deviation left are in the report's `mesh`), the full grid on request.
+//!
+//! Progress: the files, the mesh (built, then its files written, in one job) and the default
+//! analysis run in parallel, and [`Progress`] hears `"write"` once before them and again as
+//! each job is complete (from the calling thread), then `"analysis"` (already computed) and
+//! `"done"`; a cancel is honoured when the jobs in flight are complete, before anything is
+//! moved into place. `timings_ms.within_write` gives the mesh's and the analysis' own times.
 //!
 //! An [`Analysis`] is written the same way by [`write_analysis`]: `analysis.json`, its plots
 //! ([`crate::plots`]) and the haptic card (`haptic.json`, `haptic.png`).
@@ -199,6 +203,14 @@ impl ExportOptions {
             .filter(|f| diagnostics || !DIAGNOSTIC_FILES.contains(f))
             .collect()
     }
+}
+
+/// What `report.json` says of the mesh.
+struct MeshSummary {
+    vertices: usize,
+    triangles: usize,
+    /// The adaptive mesh's largest deviation at any pixel centre, µm; `None` for the grid.
+    deviation_um: Option<f64>,
 }
 
 /// The headline numbers of a written report (the full report is `json`).
@@ -412,18 +424,6 @@ fn write_staged(
     };
     stage(0.0, "write")?;
     let (height, normals, albedo) = (texture.height_field(), texture.normals(), texture.albedo());
-    // The mesh and, when adaptive, the largest deviation it has left (µm).
-    let mesh = if options.mesh_formats.any() {
-        let built = timings.time("mesh", || match &options.adaptive {
-            Some(adaptive) => Mesh::adaptive(height, Some(albedo), &options.mesh, adaptive)
-                .map(|(mesh, error_um)| (mesh, Some(error_um))),
-            None => Mesh::from_height_field(height, Some(albedo), &options.mesh)
-                .map(|mesh| (mesh, None)),
-        })?;
-        Some(built)
-    } else {
-        None
-    };
     let start = Instant::now();
     let material = ObjMaterial {
         name: "scan".into(),
@@ -432,8 +432,23 @@ fn write_staged(
     };
     let mut height_range = (0f32, 0f32);
     let range = &mut height_range;
+    // The mesh's size and, when adaptive, the largest deviation it has left (µm); the time of
+    // building it and of the analysis, which run beside the files.
+    let mut mesh_summary: Option<MeshSummary> = None;
+    let mut analysis_slot = None;
+    let mut concurrent_ms = [0.0f64; 2];
+    let [mesh_ms, analysis_ms] = &mut concurrent_ms;
     let staged = &staging;
     let mut jobs: Vec<(&str, Job<'_>)> = vec![
+        (
+            "analysis",
+            Box::new(|| {
+                let started = Instant::now();
+                analysis_slot = Some(analyze(texture, &AnalysisOptions::default()));
+                *analysis_ms = started.elapsed().as_secs_f64() * 1e3;
+                Ok(())
+            }),
+        ),
         (
             "normals.tiff",
             Box::new(|| maps::write_tiff_rgb_f32(&staged.path("normals.tiff"), normals)),
@@ -480,22 +495,45 @@ fn write_staged(
             Box::new(|| maps::write_tiff_f32(&staged.path("confidence.tiff"), &d.confidence)),
         ));
     }
-    if let Some((mesh, _)) = &mesh {
-        let material = &material;
+    if options.mesh_formats.any() {
+        let (material, summary) = (&material, &mut mesh_summary);
+        // One job builds the mesh, then writes its files (small for an adaptive mesh).
         jobs.push((
-            "mesh.obj",
-            Box::new(move || mesh.write_obj(&staged.path("mesh.obj"), Some(material))),
-        ));
-        jobs.push((
-            "mesh.ply",
-            Box::new(|| mesh.write_ply(&staged.path("mesh.ply"))),
-        ));
-        jobs.push((
-            "mesh.stl",
-            Box::new(|| mesh.write_stl(&staged.path("mesh.stl"))),
+            "meshes",
+            Box::new(move || {
+                let started = Instant::now();
+                let (mesh, error_um) = match &options.adaptive {
+                    Some(adaptive) => {
+                        let (mesh, error_um) =
+                            Mesh::adaptive(height, Some(albedo), &options.mesh, adaptive)?;
+                        (mesh, Some(error_um))
+                    }
+                    None => (
+                        Mesh::from_height_field(height, Some(albedo), &options.mesh)?,
+                        None,
+                    ),
+                };
+                *mesh_ms = started.elapsed().as_secs_f64() * 1e3;
+                *summary = Some(MeshSummary {
+                    vertices: mesh.positions_mm.len(),
+                    triangles: mesh.triangles.len(),
+                    deviation_um: error_um,
+                });
+                let formats = options.mesh_formats;
+                if formats.obj {
+                    mesh.write_obj(&staged.path("mesh.obj"), Some(material))?;
+                }
+                if formats.ply {
+                    mesh.write_ply(&staged.path("mesh.ply"))?;
+                }
+                if formats.stl {
+                    mesh.write_stl(&staged.path("mesh.stl"))?;
+                }
+                Ok(())
+            }),
         ));
     }
-    jobs.retain(|(name, _)| files.contains(name));
+    jobs.retain(|(name, _)| matches!(*name, "analysis" | "meshes") || files.contains(name));
     let count = jobs.len();
     let mut failure = None;
     run_jobs(jobs.into_iter().map(|(_, job)| job), |done, result| {
@@ -511,16 +549,19 @@ fn write_staged(
         .stages
         .push(("write", start.elapsed().as_secs_f64() * 1e3));
     stage(FILES_SHARE, "analysis")?;
-    let analysis = timings.time("analysis", || analyze(texture, &AnalysisOptions::default()));
+    let analysis = analysis_slot.expect("the analysis job ran");
     let mut report = report_json(
         texture,
         diagnostics,
-        mesh.as_ref().map(|(mesh, error_um)| (mesh, *error_um)),
+        mesh_summary.as_ref(),
         height_range,
         &timings,
         options,
         &files,
     );
+    // Run beside the files, so inside `write`'s time rather than after it.
+    report["timings_ms"]["within_write"] =
+        json!({"mesh": concurrent_ms[0], "analysis": concurrent_ms[1]});
     // The default analysis (plane form, no S/L filter); a texture too small for it is still
     // written, with the reason.
     report["analysis"] = match analysis {
@@ -544,7 +585,7 @@ fn write_staged(
 fn report_json(
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
-    mesh: Option<(&Mesh, Option<f64>)>,
+    mesh: Option<&MeshSummary>,
     (min_mm, max_mm): (f32, f32),
     timings: &Timings,
     options: &ExportOptions,
@@ -602,16 +643,16 @@ fn report_json(
     // `max_error_um` (requested) with the largest deviation at any pixel centre left.
     put(
         "mesh",
-        json!(mesh.map(|(mesh, error_um)| json!({
+        json!(mesh.map(|mesh| json!({
             "formats": options.mesh_formats.names(),
-            "kind": if error_um.is_some() { "adaptive" } else { "grid" },
+            "kind": if mesh.deviation_um.is_some() { "adaptive" } else { "grid" },
             "step": options.mesh.step,
             "max_error_um": options.adaptive.map(|a| a.max_error_um),
             "max_triangles": options.adaptive.and_then(|a| a.max_triangles),
-            "deviation_um": error_um,
-            "error_definition": error_um.map(|_| "largest |mesh z − height| over every pixel centre, the mesh evaluated as the plane of the triangle holding the centre"),
-            "vertices": mesh.positions_mm.len(),
-            "triangles": mesh.triangles.len(),
+            "deviation_um": mesh.deviation_um,
+            "error_definition": mesh.deviation_um.map(|_| "largest |mesh z − height| over every pixel centre, the mesh evaluated as the plane of the triangle holding the centre"),
+            "vertices": mesh.vertices,
+            "triangles": mesh.triangles,
             "grid_triangles": 2 * (width - 1) * (height - 1),
             "units": "mm",
         }))),

@@ -19,12 +19,22 @@
 //! pixel centres the field is not defined, so nothing is claimed there.) Inside tests use
 //! integer orientation, so no pixel is missed by rounding.
 //!
-//! The result is a triangulation of the whole rectangle of pixel centres: its border consists of
-//! the corner pixels and every pixel inserted on the border, so a solid's walls
-//! ([`super::Mesh`]) close on exactly the border vertices the sheet has.
+//! **Tiles.** Without a triangle budget the field is cut into tiles of about [`TILE_PX`]
+//! pixels. Every tile border (the field's own border included) is first simplified as a
+//! profile — the 1D case of the same greedy insertion, its bound exact on the border's pixels
+//! — and each tile is then refined from its border vertices with candidates strictly inside
+//! it. Neighbours therefore share exactly the same border vertices (no crack, no T-junction),
+//! every pixel centre is bounded by its tile or its border profile, and the tiles run in
+//! parallel. With a budget, one greedy order over the whole field decides which triangles the
+//! budget buys.
 //!
-//! Cost: each insertion rasterises the few triangles it creates, about O(N log N) pixel visits
-//! for N pixels; one thread, no allocation beyond the triangle arrays.
+//! The result is a triangulation of the whole rectangle of pixel centres whose border vertices
+//! are exactly the field-border pixels kept, so a solid's walls ([`super::Mesh`]) close on
+//! them.
+//!
+//! Cost: each insertion rasterises the few triangles it creates (row spans from the integer
+//! edge functions, then a vectorised maximum); a greedy order over a region of n pixels visits
+//! each pixel about log n times, which the small tiles keep short.
 
 use std::collections::HashMap;
 
@@ -123,10 +133,13 @@ struct Rect {
     y1: i64,
 }
 
-/// Tile side, pixels: small enough that the first, field-wide rasterisations of one greedy
-/// order are not repeated over millions of pixels and that two cores share the work evenly;
-/// large enough that the tile borders' forced vertices stay a small share (~1 %).
-const TILE_PX: i64 = 256;
+/// Tile side, pixels. Measured on the reconstructed twill at 1 µm (640×480; instructions
+/// under callgrind and triangles): tiles of 256, 64, 32, 16 and 8 px need 28 311, 27 431,
+/// 26 782, 24 632 and 25 471 triangles and about 300, 220, 175, 110 and 70 M instructions in
+/// the triangulation. The border profiles are cheap and nearly as sparse as the 2D insertion
+/// would make them, and short greedy orders rasterise each pixel fewer times; 16 gives the
+/// fewest triangles at a third of the 256-px cost.
+const TILE_PX: i64 = 16;
 
 /// The tiled triangulation: every tile border — the field's own border included — is first
 /// simplified as a profile ([`simplify_profile`]: the 1D greedy insertion, bound exact on its
