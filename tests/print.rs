@@ -292,12 +292,10 @@ fn solids_are_closed_with_the_analytic_volume_and_the_scaled_extents() {
             (y1 - y0) * s,
             (hi - lo) as f64 * vertical + options.base_mm,
         ];
-        for k in 0..3 {
+        for (k, (&got, &want)) in built.extents_mm.iter().zip(&extents).enumerate() {
             assert!(
-                (built.extents_mm[k] - extents[k]).abs() < 1e-5 * extents[k],
-                "axis {k}: {} vs {}",
-                built.extents_mm[k],
-                extents[k]
+                (got - want).abs() < 1e-5 * want,
+                "axis {k}: {got} vs {want}"
             );
         }
         if adaptive.is_some() {

@@ -384,7 +384,7 @@ fn cli_run(
     capture: &Path,
     out: &Path,
     repeat: usize,
-) -> Result<(f64, f64, Vec<(String, f64)>), Box<dyn std::error::Error>> {
+) -> Result<CliRun, Box<dyn std::error::Error>> {
     let mut best = (f64::INFINITY, f64::NAN, Vec::new());
     for _ in 0..repeat.clamp(1, 3) {
         let start = Instant::now();
@@ -418,6 +418,9 @@ fn cli_run(
     }
     Ok(best)
 }
+
+/// A `reconstruct` run: wall ms, peak memory MiB, and its stages (name, ms).
+type CliRun = (f64, f64, Vec<(String, f64)>);
 
 /// Frame interval of a 30 fps USB microscope, for the expected wall time of a real scan.
 const REAL_FRAME_MS: f64 = 1000.0 / 30.0;

@@ -58,7 +58,7 @@ pub fn run(args: PrintArgs) -> CliResult {
         .mesh_error_um
         .or(defaults.adaptive.map(|a| a.max_error_um));
     let adaptive = match error_um {
-        Some(e) if e == 0.0 => {
+        Some(0.0) => {
             if args.mesh_max_triangles.is_some() {
                 return Err("--mesh-max-triangles applies to adaptive meshes, not to the grid of --mesh-error-um 0".into());
             }
