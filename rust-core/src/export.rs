@@ -350,13 +350,16 @@ pub fn write_texture(
 /// One output's writer, run on the thread pool.
 type Job<'a> = Box<dyn FnOnce() -> Result<()> + Send + 'a>;
 
-/// Runs `jobs` on the thread pool and hands each result to `finished` on the calling thread as
-/// it comes, with the number finished so far; an error of `finished` (a cancel) is returned once
+/// A job of [`run_jobs`]: returns how many output files it wrote.
+type CountedJob<'a> = Box<dyn FnOnce() -> Result<usize> + Send + 'a>;
+
+/// Runs `jobs` on the thread pool and hands each result (the files it wrote) to `finished` on
+/// the calling thread as it comes, with the number of jobs finished so far; an error of `finished` (a cancel) is returned once
 /// every job is over, since they borrow what they write. The calling thread runs queued jobs
 /// itself while it waits when it is one of the pool's, so a pool of one thread cannot deadlock.
 fn run_jobs<'a>(
-    jobs: impl Iterator<Item = Job<'a>>,
-    mut finished: impl FnMut(usize, Result<()>) -> Result<()>,
+    jobs: impl Iterator<Item = CountedJob<'a>>,
+    mut finished: impl FnMut(usize, Result<usize>) -> Result<()>,
 ) -> Result<()> {
     let (sender, receiver) = mpsc::channel();
     let mut outcome = Ok(());
@@ -383,7 +386,7 @@ fn run_jobs<'a>(
 }
 
 /// The next job's result; `None` when no job is left to send one.
-fn next_result(receiver: &Receiver<Result<()>>) -> Option<Result<()>> {
+fn next_result(receiver: &Receiver<Result<usize>>) -> Option<Result<usize>> {
     loop {
         match receiver.try_recv() {
             Ok(result) => return Some(result),
@@ -534,13 +537,29 @@ fn write_staged(
         ));
     }
     jobs.retain(|(name, _)| matches!(*name, "analysis" | "meshes") || files.contains(name));
-    let count = jobs.len();
+    // Progress steps once per file on disk: the analysis writes none (its numbers go into
+    // report.json, written last), the meshes job one per format (mesh.mtl goes with mesh.obj).
+    let files_of = |name: &str| match name {
+        "analysis" => 0,
+        "meshes" => options.mesh_formats.names().len(),
+        _ => 1,
+    };
+    let count: usize = jobs.iter().map(|(name, _)| files_of(name)).sum();
+    let mut written = 0;
     let mut failure = None;
-    run_jobs(jobs.into_iter().map(|(_, job)| job), |done, result| {
-        if let Err(error) = result {
+    let counted = jobs.into_iter().map(|(name, job)| {
+        let files = files_of(name);
+        Box::new(move || job().map(|()| files)) as CountedJob<'_>
+    });
+    run_jobs(counted, |_, result| match result {
+        Ok(files) => (0..files).try_for_each(|_| {
+            written += 1;
+            stage(FILES_SHARE * written as f64 / count as f64, "write")
+        }),
+        Err(error) => {
             failure.get_or_insert(error);
+            Ok(())
         }
-        stage(FILES_SHARE * done as f64 / count as f64, "write")
     })?;
     if let Some(error) = failure {
         return Err(error);
@@ -862,10 +881,12 @@ mod tests {
     /// Runs three jobs with `run_jobs`, returning the counts `finished` heard, in order.
     fn three_jobs() -> Vec<usize> {
         let mut heard = Vec::new();
-        let jobs: Vec<Job<'_>> = (0..3).map(|_| Box::new(|| Ok(())) as Job<'_>).collect();
+        let jobs: Vec<CountedJob<'_>> = (0..3)
+            .map(|_| Box::new(|| Ok(1)) as CountedJob<'_>)
+            .collect();
         run_jobs(jobs.into_iter(), |done, result| {
             heard.push(done);
-            result
+            result.map(drop)
         })
         .unwrap();
         heard
