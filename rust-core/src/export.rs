@@ -882,7 +882,7 @@ mod tests {
     fn three_jobs() -> Vec<usize> {
         let mut heard = Vec::new();
         let jobs: Vec<CountedJob<'_>> = (0..3)
-            .map(|_| Box::new(|| Ok(1)) as CountedJob<'_>)
+            .map(|_| Box::new(|| Ok(1usize)) as CountedJob<'_>)
             .collect();
         run_jobs(jobs.into_iter(), |done, result| {
             heard.push(done);
