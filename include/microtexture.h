@@ -694,6 +694,13 @@ typedef struct {
   // 0 for an open sheet; otherwise close it into a solid whose flat bottom lies this far
   // (mm, > 0) below the lowest vertex.
   double base_thickness_mm;
+  // 0: the grid of `step`; > 0: an adaptive mesh (`step` must be 1) with no pixel centre
+  // farther than this from it vertically, µm after exaggeration (Garland–Heckbert greedy
+  // insertion into a Delaunay triangulation).
+  double max_error_um;
+  // With `max_error_um` > 0, stop at this many sheet triangles (≥ 2) even above the error;
+  // 0: no budget.
+  size_t max_triangles;
 } mt_mesh_options;
 
 // How `mt_write_outputs` and `mt_texture_write` write; start from `mt_export_options_default()`.
@@ -1038,7 +1045,7 @@ mt_status mt_displace(const mt_texture *texture,
                       mt_mesh **out_mesh,
                       mt_displace_report *out_report);
 
-// The defaults of the command line: OpenGL normals, full-resolution open-sheet meshes in every
+// The defaults of the command line: OpenGL normals, open-sheet meshes adaptive to 1 µm in every
 // format, no replacing.
 mt_export_options mt_export_options_default(void);
 
@@ -1050,10 +1057,10 @@ mt_status mt_write_outputs(const mt_reconstruction *reconstruction,
                            const char *folder,
                            const mt_export_options *options);
 
-// The defaults: every pixel, true scale, open sheet.
+// The defaults: every pixel (the full grid), true scale, open sheet.
 mt_mesh_options mt_mesh_options_default(void);
 
-// Meshes the height field of `texture`: a vertex at the centre of every `step`-th
+// Meshes the height field of `texture`: the full grid — a vertex at the centre of every `step`-th
 // pixel at x = (col + 0.5 − W/2)·Δ, y = (H/2 − row − 0.5)·Δ, z = height·exaggeration (mm; x
 // right, y up, z toward the camera), triangles counter-clockwise seen from +z, UVs in OpenGL
 // convention (v up), colours the albedo in 8-bit sRGB. On success `*out_mesh` receives a new

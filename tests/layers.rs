@@ -37,7 +37,9 @@ const LAYERS: &[&[&str]] = &[
         "remix",
     ],
     &["pipeline"],
-    &["mesh", "maps", "preview", "plots", "export", "displace"],
+    &[
+        "mesh", "maps", "preview", "plots", "print", "export", "displace",
+    ],
     &["device"],
     &["scan"],
 ];

@@ -71,6 +71,11 @@ namespace MicroTexture.Native
         public double ReliefExaggeration { get; set; } = 1.0;
         /// <summary>0 for an open sheet; otherwise the solid base below the lowest vertex, mm.</summary>
         public double BaseThicknessMm { get; set; }
+        /// <summary>0: the grid of Step; above 0: an adaptive mesh (Step 1) within this many µm of every
+        /// pixel centre vertically.</summary>
+        public double MaxErrorUm { get; set; }
+        /// <summary>With MaxErrorUm above 0, stop at this many triangles (0: no budget).</summary>
+        public int MaxTriangles { get; set; }
 
         internal NativeMeshOptions ToNative()
         {
@@ -82,6 +87,12 @@ namespace MicroTexture.Native
             native.Step = (UIntPtr)Step;
             native.ReliefExaggeration = ReliefExaggeration;
             native.BaseThicknessMm = BaseThicknessMm;
+            if (MaxTriangles < 0)
+            {
+                throw new ArgumentOutOfRangeException(nameof(MaxTriangles), MaxTriangles, "must not be negative");
+            }
+            native.MaxErrorUm = MaxErrorUm;
+            native.MaxTriangles = (UIntPtr)MaxTriangles;
             return native;
         }
     }

@@ -65,6 +65,8 @@ namespace MicroTexture.Native
         public UIntPtr Step;
         public double ReliefExaggeration;
         public double BaseThicknessMm;
+        public double MaxErrorUm;
+        public UIntPtr MaxTriangles;
     }
 
     [StructLayout(LayoutKind.Sequential)]

@@ -52,9 +52,11 @@ pub(crate) fn to_export_options(options: &mt_export_options) -> FfiResult<Export
         mt_normal_convention::Opengl => NormalConvention::OpenGl,
         mt_normal_convention::Directx => NormalConvention::DirectX,
     };
+    let (mesh, adaptive) = to_mesh_options(&options.mesh);
     Ok(ExportOptions {
         normal_convention,
-        mesh: to_mesh_options(&options.mesh),
+        mesh,
+        adaptive,
         mesh_formats: MeshFormats {
             obj: handle::flag(options.mesh_obj, "options.mesh_obj")?,
             ply: handle::flag(options.mesh_ply, "options.mesh_ply")?,
@@ -64,14 +66,14 @@ pub(crate) fn to_export_options(options: &mt_export_options) -> FfiResult<Export
     })
 }
 
-/// The defaults of the command line: OpenGL normals, full-resolution open-sheet meshes in every
+/// The defaults of the command line: OpenGL normals, open-sheet meshes adaptive to 1 µm in every
 /// format, no replacing.
 #[unsafe(no_mangle)]
 pub extern "C" fn mt_export_options_default() -> mt_export_options {
     let defaults = ExportOptions::default();
     mt_export_options {
         normal_convention: mt_normal_convention::Opengl as u32,
-        mesh: from_mesh_options(&defaults.mesh),
+        mesh: from_mesh_options(&defaults.mesh, defaults.adaptive.as_ref()),
         replace: u8::from(defaults.replace),
         mesh_obj: u8::from(defaults.mesh_formats.obj),
         mesh_ply: u8::from(defaults.mesh_formats.ply),

@@ -1,7 +1,7 @@
 //! Meshes of a texture (`microtexture::mesh::Mesh::from_height_field`) and copies of
 //! their arrays into caller buffers.
 
-use microtexture_core::mesh::{Mesh, MeshOptions};
+use microtexture_core::mesh::{AdaptiveOptions, Mesh, MeshOptions};
 
 use crate::handle::{self, copy_out, Handle, Out};
 use crate::status::{boundary, mt_status, FfiResult};
@@ -27,6 +27,13 @@ pub struct mt_mesh_options {
     /// 0 for an open sheet; otherwise close it into a solid whose flat bottom lies this far
     /// (mm, > 0) below the lowest vertex.
     pub base_thickness_mm: f64,
+    /// 0: the grid of `step`; > 0: an adaptive mesh (`step` must be 1) with no pixel centre
+    /// farther than this from it vertically, µm after exaggeration (Garland–Heckbert greedy
+    /// insertion into a Delaunay triangulation).
+    pub max_error_um: f64,
+    /// With `max_error_um` > 0, stop at this many sheet triangles (≥ 2) even above the error;
+    /// 0: no budget.
+    pub max_triangles: usize,
 }
 
 /// Counts of a mesh.
@@ -43,29 +50,41 @@ pub struct mt_mesh_info {
     pub has_colors: u8,
 }
 
-/// The defaults: every pixel, true scale, open sheet.
+/// The defaults: every pixel (the full grid), true scale, open sheet.
 #[unsafe(no_mangle)]
 pub extern "C" fn mt_mesh_options_default() -> mt_mesh_options {
-    from_mesh_options(&MeshOptions::default())
+    from_mesh_options(&MeshOptions::default(), None)
 }
 
-pub(crate) fn from_mesh_options(options: &MeshOptions) -> mt_mesh_options {
+pub(crate) fn from_mesh_options(
+    options: &MeshOptions,
+    adaptive: Option<&AdaptiveOptions>,
+) -> mt_mesh_options {
     mt_mesh_options {
         step: options.step,
         relief_exaggeration: options.relief_exaggeration,
         base_thickness_mm: options.base_thickness_mm.unwrap_or(0.0),
+        max_error_um: adaptive.map_or(0.0, |a| a.max_error_um),
+        max_triangles: adaptive.and_then(|a| a.max_triangles).unwrap_or(0),
     }
 }
 
-pub(crate) fn to_mesh_options(options: &mt_mesh_options) -> MeshOptions {
-    MeshOptions {
+/// The library's grid options and, with `max_error_um` ≠ 0, adaptive options (negative or NaN
+/// errors and budgets under 2 are the library's to refuse, naming them).
+pub(crate) fn to_mesh_options(options: &mt_mesh_options) -> (MeshOptions, Option<AdaptiveOptions>) {
+    let mesh = MeshOptions {
         step: options.step,
         relief_exaggeration: options.relief_exaggeration,
         base_thickness_mm: (options.base_thickness_mm != 0.0).then_some(options.base_thickness_mm),
-    }
+    };
+    let adaptive = (options.max_error_um != 0.0).then_some(AdaptiveOptions {
+        max_error_um: options.max_error_um,
+        max_triangles: (options.max_triangles != 0).then_some(options.max_triangles),
+    });
+    (mesh, adaptive)
 }
 
-/// Meshes the height field of `texture`: a vertex at the centre of every `step`-th
+/// Meshes the height field of `texture`: the full grid — a vertex at the centre of every `step`-th
 /// pixel at x = (col + 0.5 − W/2)·Δ, y = (H/2 − row − 0.5)·Δ, z = height·exaggeration (mm; x
 /// right, y up, z toward the camera), triangles counter-clockwise seen from +z, UVs in OpenGL
 /// convention (v up), colours the albedo in 8-bit sRGB. On success `*out_mesh` receives a new
@@ -79,9 +98,12 @@ pub unsafe extern "C" fn mt_mesh_build(
     boundary(|| {
         let out = Out::new(out_mesh, "out_mesh")?;
         let texture = handle::borrow(texture, "texture")?;
-        let options = to_mesh_options(handle::input(options, "options")?);
-        let mesh =
-            Mesh::from_height_field(texture.height_field(), Some(texture.albedo()), &options)?;
+        let (options, adaptive) = to_mesh_options(handle::input(options, "options")?);
+        let (height, albedo) = (texture.height_field(), Some(texture.albedo()));
+        let mesh = match adaptive {
+            Some(adaptive) => Mesh::adaptive(height, albedo, &options, &adaptive)?.0,
+            None => Mesh::from_height_field(height, albedo, &options)?,
+        };
         out.write(handle::into_raw(mesh));
         Ok(())
     })

@@ -11,10 +11,14 @@
 //! asked for ([`MeshFormats`]: `mesh.obj` + `mesh.mtl`, `mesh.ply`, `mesh.stl`), `preview.png`,
 //! `report.json` (which lists the files written, `outputs`).
 //!
-//! Progress: the files are written in parallel, and [`Progress`] hears `"write"` once before
-//! them and again as each one is complete (from the calling thread), then `"analysis"` and
-//! `"done"`; a cancel is honoured when the files in flight are complete, before anything is
-//! moved into place.
+//! Meshes are adaptive by default ([`ExportOptions::adaptive`], 1 µm at every pixel centre; the
+//! tolerance and the deviation left are in the report's `mesh`), the full grid on request.
+//!
+//! Progress: the files, the mesh (built, then its files written, in one job) and the default
+//! analysis run in parallel, and [`Progress`] hears `"write"` once before them and again as
+//! each job is complete (from the calling thread), then `"analysis"` (already computed) and
+//! `"done"`; a cancel is honoured when the jobs in flight are complete, before anything is
+//! moved into place. `timings_ms.within_write` gives the mesh's and the analysis' own times.
 //!
 //! An [`Analysis`] is written the same way by [`write_analysis`]: `analysis.json`, its plots
 //! ([`crate::plots`]) and the haptic card (`haptic.json`, `haptic.png`).
@@ -35,7 +39,7 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::maps::{self, NormalConvention};
-use crate::mesh::{Mesh, MeshOptions, ObjMaterial};
+use crate::mesh::{AdaptiveOptions, Mesh, MeshOptions, ObjMaterial};
 use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstruction};
 use crate::plots;
 use crate::preview;
@@ -158,17 +162,34 @@ impl std::str::FromStr for MeshFormats {
 }
 
 /// How to write the outputs.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ExportOptions {
     /// Green channel of `normals.png`.
     pub normal_convention: NormalConvention,
     /// How the meshes are built.
     pub mesh: MeshOptions,
+    /// Mesh adaptively to this error ([`Mesh::adaptive`]; `mesh.step` must then be 1); `None`:
+    /// the grid of every `mesh.step`-th pixel ([`Mesh::from_height_field`]).
+    pub adaptive: Option<AdaptiveOptions>,
     /// Which mesh files are written.
     pub mesh_formats: MeshFormats,
     /// Replace outputs that exist already (and remove this program's outputs of an earlier run
     /// that this set does not write, so the folder holds one consistent set).
     pub replace: bool,
+}
+
+impl Default for ExportOptions {
+    /// OpenGL normals, every mesh format, adaptive meshes at the default error (1 µm), nothing
+    /// replaced.
+    fn default() -> Self {
+        ExportOptions {
+            normal_convention: NormalConvention::default(),
+            mesh: MeshOptions::default(),
+            adaptive: Some(AdaptiveOptions::default()),
+            mesh_formats: MeshFormats::default(),
+            replace: false,
+        }
+    }
 }
 
 impl ExportOptions {
@@ -182,6 +203,14 @@ impl ExportOptions {
             .filter(|f| diagnostics || !DIAGNOSTIC_FILES.contains(f))
             .collect()
     }
+}
+
+/// What `report.json` says of the mesh.
+struct MeshSummary {
+    vertices: usize,
+    triangles: usize,
+    /// The adaptive mesh's largest deviation at any pixel centre, µm; `None` for the grid.
+    deviation_um: Option<f64>,
 }
 
 /// The headline numbers of a written report (the full report is `json`).
@@ -321,13 +350,16 @@ pub fn write_texture(
 /// One output's writer, run on the thread pool.
 type Job<'a> = Box<dyn FnOnce() -> Result<()> + Send + 'a>;
 
-/// Runs `jobs` on the thread pool and hands each result to `finished` on the calling thread as
-/// it comes, with the number finished so far; an error of `finished` (a cancel) is returned once
+/// A job of [`run_jobs`]: returns how many output files it wrote.
+type CountedJob<'a> = Box<dyn FnOnce() -> Result<usize> + Send + 'a>;
+
+/// Runs `jobs` on the thread pool and hands each result (the files it wrote) to `finished` on
+/// the calling thread as it comes, with the number of jobs finished so far; an error of `finished` (a cancel) is returned once
 /// every job is over, since they borrow what they write. The calling thread runs queued jobs
 /// itself while it waits when it is one of the pool's, so a pool of one thread cannot deadlock.
 fn run_jobs<'a>(
-    jobs: impl Iterator<Item = Job<'a>>,
-    mut finished: impl FnMut(usize, Result<()>) -> Result<()>,
+    jobs: impl Iterator<Item = CountedJob<'a>>,
+    mut finished: impl FnMut(usize, Result<usize>) -> Result<()>,
 ) -> Result<()> {
     let (sender, receiver) = mpsc::channel();
     let mut outcome = Ok(());
@@ -354,7 +386,7 @@ fn run_jobs<'a>(
 }
 
 /// The next job's result; `None` when no job is left to send one.
-fn next_result(receiver: &Receiver<Result<()>>) -> Option<Result<()>> {
+fn next_result(receiver: &Receiver<Result<usize>>) -> Option<Result<usize>> {
     loop {
         match receiver.try_recv() {
             Ok(result) => return Some(result),
@@ -394,17 +426,8 @@ fn write_staged(
         }
     };
     stage(0.0, "write")?;
-    let start = Instant::now();
     let (height, normals, albedo) = (texture.height_field(), texture.normals(), texture.albedo());
-    let mesh = if options.mesh_formats.any() {
-        Some(Mesh::from_height_field(
-            height,
-            Some(albedo),
-            &options.mesh,
-        )?)
-    } else {
-        None
-    };
+    let start = Instant::now();
     let material = ObjMaterial {
         name: "scan".into(),
         albedo_texture: "albedo.png".into(),
@@ -412,8 +435,23 @@ fn write_staged(
     };
     let mut height_range = (0f32, 0f32);
     let range = &mut height_range;
+    // The mesh's size and, when adaptive, the largest deviation it has left (µm); the time of
+    // building it and of the analysis, which run beside the files.
+    let mut mesh_summary: Option<MeshSummary> = None;
+    let mut analysis_slot = None;
+    let mut concurrent_ms = [0.0f64; 2];
+    let [mesh_ms, analysis_ms] = &mut concurrent_ms;
     let staged = &staging;
     let mut jobs: Vec<(&str, Job<'_>)> = vec![
+        (
+            "analysis",
+            Box::new(|| {
+                let started = Instant::now();
+                analysis_slot = Some(analyze(texture, &AnalysisOptions::default()));
+                *analysis_ms = started.elapsed().as_secs_f64() * 1e3;
+                Ok(())
+            }),
+        ),
         (
             "normals.tiff",
             Box::new(|| maps::write_tiff_rgb_f32(&staged.path("normals.tiff"), normals)),
@@ -460,29 +498,68 @@ fn write_staged(
             Box::new(|| maps::write_tiff_f32(&staged.path("confidence.tiff"), &d.confidence)),
         ));
     }
-    if let Some(mesh) = &mesh {
-        let material = &material;
+    if options.mesh_formats.any() {
+        let (material, summary) = (&material, &mut mesh_summary);
+        // One job builds the mesh, then writes its files (small for an adaptive mesh).
         jobs.push((
-            "mesh.obj",
-            Box::new(move || mesh.write_obj(&staged.path("mesh.obj"), Some(material))),
-        ));
-        jobs.push((
-            "mesh.ply",
-            Box::new(|| mesh.write_ply(&staged.path("mesh.ply"))),
-        ));
-        jobs.push((
-            "mesh.stl",
-            Box::new(|| mesh.write_stl(&staged.path("mesh.stl"))),
+            "meshes",
+            Box::new(move || {
+                let started = Instant::now();
+                let (mesh, error_um) = match &options.adaptive {
+                    Some(adaptive) => {
+                        let (mesh, error_um) =
+                            Mesh::adaptive(height, Some(albedo), &options.mesh, adaptive)?;
+                        (mesh, Some(error_um))
+                    }
+                    None => (
+                        Mesh::from_height_field(height, Some(albedo), &options.mesh)?,
+                        None,
+                    ),
+                };
+                *mesh_ms = started.elapsed().as_secs_f64() * 1e3;
+                *summary = Some(MeshSummary {
+                    vertices: mesh.positions_mm.len(),
+                    triangles: mesh.triangles.len(),
+                    deviation_um: error_um,
+                });
+                let formats = options.mesh_formats;
+                if formats.obj {
+                    mesh.write_obj(&staged.path("mesh.obj"), Some(material))?;
+                }
+                if formats.ply {
+                    mesh.write_ply(&staged.path("mesh.ply"))?;
+                }
+                if formats.stl {
+                    mesh.write_stl(&staged.path("mesh.stl"))?;
+                }
+                Ok(())
+            }),
         ));
     }
-    jobs.retain(|(name, _)| files.contains(name));
-    let count = jobs.len();
+    jobs.retain(|(name, _)| matches!(*name, "analysis" | "meshes") || files.contains(name));
+    // Progress steps once per file on disk: the analysis writes none (its numbers go into
+    // report.json, written last), the meshes job one per format (mesh.mtl goes with mesh.obj).
+    let files_of = |name: &str| match name {
+        "analysis" => 0,
+        "meshes" => options.mesh_formats.names().len(),
+        _ => 1,
+    };
+    let count: usize = jobs.iter().map(|(name, _)| files_of(name)).sum();
+    let mut written = 0;
     let mut failure = None;
-    run_jobs(jobs.into_iter().map(|(_, job)| job), |done, result| {
-        if let Err(error) = result {
+    let counted = jobs.into_iter().map(|(name, job)| {
+        let files = files_of(name);
+        Box::new(move || job().map(|()| files)) as CountedJob<'_>
+    });
+    run_jobs(counted, |_, result| match result {
+        Ok(files) => (0..files).try_for_each(|_| {
+            written += 1;
+            stage(FILES_SHARE * written as f64 / count as f64, "write")
+        }),
+        Err(error) => {
             failure.get_or_insert(error);
+            Ok(())
         }
-        stage(FILES_SHARE * done as f64 / count as f64, "write")
     })?;
     if let Some(error) = failure {
         return Err(error);
@@ -491,16 +568,19 @@ fn write_staged(
         .stages
         .push(("write", start.elapsed().as_secs_f64() * 1e3));
     stage(FILES_SHARE, "analysis")?;
-    let analysis = timings.time("analysis", || analyze(texture, &AnalysisOptions::default()));
+    let analysis = analysis_slot.expect("the analysis job ran");
     let mut report = report_json(
         texture,
         diagnostics,
-        mesh.as_ref(),
+        mesh_summary.as_ref(),
         height_range,
         &timings,
         options,
         &files,
     );
+    // Run beside the files, so inside `write`'s time rather than after it.
+    report["timings_ms"]["within_write"] =
+        json!({"mesh": concurrent_ms[0], "analysis": concurrent_ms[1]});
     // The default analysis (plane form, no S/L filter); a texture too small for it is still
     // written, with the reason.
     report["analysis"] = match analysis {
@@ -524,7 +604,7 @@ fn write_staged(
 fn report_json(
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
-    mesh: Option<&Mesh>,
+    mesh: Option<&MeshSummary>,
     (min_mm, max_mm): (f32, f32),
     timings: &Timings,
     options: &ExportOptions,
@@ -578,14 +658,21 @@ fn report_json(
         "normal_convention",
         json!(options.normal_convention.as_str()),
     );
-    // The meshes written (null when none was asked for).
+    // The meshes written (null when none was asked for): a grid of `step`, or adaptive to
+    // `max_error_um` (requested) with the largest deviation at any pixel centre left.
     put(
         "mesh",
         json!(mesh.map(|mesh| json!({
             "formats": options.mesh_formats.names(),
+            "kind": if mesh.deviation_um.is_some() { "adaptive" } else { "grid" },
             "step": options.mesh.step,
-            "vertices": mesh.positions_mm.len(),
-            "triangles": mesh.triangles.len(),
+            "max_error_um": options.adaptive.map(|a| a.max_error_um),
+            "max_triangles": options.adaptive.and_then(|a| a.max_triangles),
+            "deviation_um": mesh.deviation_um,
+            "error_definition": mesh.deviation_um.map(|_| "largest |mesh z − height| over every pixel centre, the mesh evaluated as the plane of the triangle holding the centre"),
+            "vertices": mesh.vertices,
+            "triangles": mesh.triangles,
+            "grid_triangles": 2 * (width - 1) * (height - 1),
             "units": "mm",
         }))),
     );
@@ -794,10 +881,12 @@ mod tests {
     /// Runs three jobs with `run_jobs`, returning the counts `finished` heard, in order.
     fn three_jobs() -> Vec<usize> {
         let mut heard = Vec::new();
-        let jobs: Vec<Job<'_>> = (0..3).map(|_| Box::new(|| Ok(())) as Job<'_>).collect();
+        let jobs: Vec<CountedJob<'_>> = (0..3)
+            .map(|_| Box::new(|| Ok(1usize)) as CountedJob<'_>)
+            .collect();
         run_jobs(jobs.into_iter(), |done, result| {
             heard.push(done);
-            result
+            result.map(drop)
         })
         .unwrap();
         heard

@@ -23,10 +23,11 @@
 //!   haptic card and the thesis' statistics of a texture), [`remix`] (seamless tiles,
 //!   synthesis, blending and metrology-steered textures, from Textures to Textures).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
-//! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`plots`] (an
-//!   analysis's plots and haptic card, drawn with `plotters`), [`export`] (any texture, with a
-//!   reconstruction's diagnostics when it has them; an analysis with its plots), [`displace`]
-//!   (a texture's relief on a design's mesh: OBJ, PLY and STL in and out).
+//! - **Outputs**: [`mesh`] (grid and adaptive meshes; OBJ, PLY, STL, 3MF), [`maps`] (the one
+//!   PNG/TIFF encoder), [`preview`], [`plots`] (an analysis's plots and haptic card, drawn with
+//!   `plotters`), [`print`] (printable solids and their report), [`export`] (any texture, with a
+//!   reconstruction's diagnostics when it has them; an analysis with its plots), [`displace`] (a
+//!   texture's relief on a design's mesh: OBJ, PLY and STL in and out).
 //! - **Devices**: [`device`] (the LED ring's protocol and driver, cameras), and [`scan`]
 //!   (devices → capture folder) above them.
 //! - Apart: [`sim`] (known surfaces, rendering, simulated devices — imported by production
@@ -58,6 +59,7 @@ pub mod pipeline;
 pub mod plausibility;
 pub mod plots;
 pub mod preview;
+pub mod print;
 pub mod progress;
 #[cfg(feature = "reference")]
 pub mod reference;

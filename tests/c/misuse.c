@@ -30,10 +30,11 @@ static void last_error_rules(void) {
     /* Reading the message does not change it. */
     EXPECT_TRUE(mt_last_error_length() == length);
     mt_mesh_options defaults = mt_mesh_options_default();
-    EXPECT_TRUE(defaults.step == 1);
-    /* The command line's default: every mesh format. */
+    EXPECT_TRUE(defaults.step == 1 && defaults.max_error_um == 0.0 && defaults.max_triangles == 0);
+    /* The command line's default: every mesh format, adaptive to 1 µm. */
     mt_export_options export_defaults = mt_export_options_default();
     EXPECT_TRUE(export_defaults.mesh_obj == 1 && export_defaults.mesh_ply == 1 && export_defaults.mesh_stl == 1);
+    EXPECT_TRUE(export_defaults.mesh.max_error_um == 1.0 && export_defaults.mesh.step == 1);
     /* A successful call clears it. */
     mt_reconstruct_options options = mt_reconstruct_options_default();
     (void)options;
@@ -245,6 +246,31 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     EXPECT(mt_mesh_build(texture, NULL, &mesh), MT_STATUS_NULL_ARGUMENT, "`options` is NULL");
     EXPECT_TRUE(mesh == UNTOUCHED);
     mesh_options = mt_mesh_options_default();
+    mesh_options.max_error_um = 1.0;
+    mesh_options.step = 2;
+    EXPECT(mt_mesh_build(texture, &mesh_options, &mesh), MT_STATUS_PARAMETER, "a step applies to the full grid only");
+    mesh_options.step = 1;
+    mesh_options.max_error_um = -1.0;
+    EXPECT(mt_mesh_build(texture, &mesh_options, &mesh), MT_STATUS_PARAMETER, "must be finite and ≥ 0");
+    mesh_options.max_error_um = 1.0;
+    mesh_options.max_triangles = 1;
+    EXPECT(mt_mesh_build(texture, &mesh_options, &mesh), MT_STATUS_PARAMETER, "must be at least 2");
+    EXPECT_TRUE(mesh == UNTOUCHED);
+    /* Adaptive to 1 µm: a small share of the grid's 2 × 639 × 479 triangles, within the budget. */
+    mesh_options.max_triangles = 0;
+    CHECK(mt_mesh_build(texture, &mesh_options, &mesh));
+    mt_mesh_info adaptive_info;
+    CHECK(mt_mesh_get_info(mesh, &adaptive_info));
+    EXPECT_TRUE(adaptive_info.triangle_count > 2 && adaptive_info.triangle_count < 2 * 639 * 479 * 15 / 100);
+    EXPECT_TRUE(adaptive_info.has_uvs == 1 && adaptive_info.has_colors == 1);
+    mt_mesh_free(mesh);
+    mesh_options.max_triangles = 1000;
+    CHECK(mt_mesh_build(texture, &mesh_options, &mesh));
+    CHECK(mt_mesh_get_info(mesh, &adaptive_info));
+    EXPECT_TRUE(adaptive_info.triangle_count <= 1000);
+    mt_mesh_free(mesh);
+    mesh = UNTOUCHED;
+    mesh_options = mt_mesh_options_default();
     mesh_options.step = 64;
     CHECK(mt_mesh_build(texture, &mesh_options, &mesh));
     mt_mesh_info mesh_info;
@@ -271,6 +297,7 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
            "`options.normal_convention` is 4");
     export_options = mt_export_options_default();
     export_options.mesh.step = 8;
+    export_options.mesh.max_error_um = 0.0;
     EXPECT(mt_write_outputs(reconstruction, NULL, &export_options), MT_STATUS_NULL_ARGUMENT, "`folder` is NULL");
     CHECK(mt_write_outputs(reconstruction, folder, &export_options));
     EXPECT(mt_write_outputs(reconstruction, folder, &export_options), MT_STATUS_OUTPUT_EXISTS, "already exists");

@@ -223,6 +223,7 @@ int main(int argc, char **argv) {
     snprintf(outputs, sizeof outputs, "%s/outputs", out_dir);
     mt_export_options export_options = mt_export_options_default();
     export_options.mesh.step = 2;
+    export_options.mesh.max_error_um = 0.0; /* the grid of every second pixel */
     CHECK(mt_write_outputs(reconstruction, outputs, &export_options));
     /* The maps only: no mesh is built or written. */
     snprintf(outputs, sizeof outputs, "%s/maps_only", out_dir);
