@@ -134,6 +134,7 @@ pub fn run(args: SynthArgs) -> CliResult {
     let spec = sim::CaptureSpec {
         surface: args.surface,
         surface_seed: args.seed,
+        feature_scale: 1.0,
         width: args.width,
         height: args.height,
         pixel_size_mm: args.pixel_size_mm,

@@ -9,6 +9,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use serde_json::json;
 
 use crate::capture::{Manifest, ManifestFields, MANIFEST_FILE};
 use crate::color::Encoding;
@@ -18,9 +19,9 @@ use crate::lights::{LightModel, Ring};
 use crate::maps::{self, BitDepth};
 use crate::rng::{hash, Rng};
 use crate::sim::render::{render_dark, render_scene, ChromeBall, RenderOptions};
-use crate::sim::surfaces::{sample_surface, Surface};
+use crate::sim::surfaces::{sample_analytic, AnalyticSurface, Surface};
 use crate::staging::{self, Staging};
-use crate::texture::Texture;
+use crate::texture::{Provenance, Texture};
 
 /// The LEDs of `ring`, each moved by a Gaussian offset of `sigma_mm` per axis (seeded): a ring
 /// as built, not as drawn, stated as `point_lights`.
@@ -56,6 +57,9 @@ pub struct CaptureSpec {
     /// Seed of the surface instance ([`crate::sim::AnalyticSurface::new`]); the noise has
     /// `render.seed`.
     pub surface_seed: u64,
+    /// Every length of the surface scaled by this ([`crate::sim::AnalyticSurface::scaled`]: a
+    /// finer or coarser weave, print or grit); 1 as drawn.
+    pub feature_scale: f64,
     /// Image width, pixels.
     pub width: usize,
     /// Image height, pixels.
@@ -84,6 +88,7 @@ impl Default for CaptureSpec {
         CaptureSpec {
             surface: Surface::Twill,
             surface_seed: 0,
+            feature_scale: 1.0,
             width: 640,
             height: 480,
             pixel_size_mm: 0.015,
@@ -212,12 +217,20 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Te
         }
     }
 
-    let sample = sample_surface(
-        spec.surface,
-        spec.width,
-        spec.height,
+    let provenance = Provenance {
+        method: "synth".into(),
+        sources: Vec::new(),
+        parameters: json!({
+            "surface": spec.surface.as_str(),
+            "seed": spec.surface_seed,
+            "feature_scale": spec.feature_scale,
+        }),
+    };
+    let sample = sample_analytic(
+        &AnalyticSurface::scaled(spec.surface, spec.surface_seed, spec.feature_scale)?,
+        (spec.width, spec.height),
         spec.pixel_size_mm,
-        spec.surface_seed,
+        provenance,
     )?;
     let frames = render_scene(
         &sample,

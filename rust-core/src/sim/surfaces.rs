@@ -96,6 +96,8 @@ impl FromStr for Surface {
 pub struct AnalyticSurface {
     surface: Surface,
     model: Model,
+    /// `s` of [`AnalyticSurface::scaled`] (1: as drawn).
+    feature_scale: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -115,31 +117,47 @@ impl AnalyticSurface {
             Surface::Jacquard => Model::Weave(Weave::jacquard(&mut rng)),
             Surface::Sandpaper => Model::Sandpaper(Sandpaper {
                 seed: rng.next_u64(),
-                grain_scale: 1.0,
             }),
             Surface::FdmLayers => Model::Fdm(Fdm::new(&mut rng)),
             Surface::WhiteCard => Model::WhiteCard {
                 seed: rng.next_u64(),
             },
         };
-        AnalyticSurface { surface, model }
+        AnalyticSurface {
+            surface,
+            model,
+            feature_scale: 1.0,
+        }
+    }
+
+    /// The instance of `surface` for `seed` with every length scaled by `feature_scale` (> 0):
+    /// `h_s(x, y) = s·h(x/s, y/s)` and the albedo `a(x/s, y/s)` — the same texture seen at a
+    /// finer or coarser size, with the same slopes. For the weaves `s` scales the yarn pitch
+    /// (a twill of `0.5·s` mm), for the FDM print the layer pitch (`0.2·s` mm) and bead height,
+    /// for sandpaper the grains ([`AnalyticSurface::sandpaper`]).
+    pub fn scaled(surface: Surface, seed: u64, feature_scale: f64) -> Result<AnalyticSurface> {
+        if !(feature_scale.is_finite() && feature_scale > 0.0) {
+            return Err(Error::parameter(
+                "feature_scale",
+                format!("{feature_scale}; must be a finite number > 0"),
+            ));
+        }
+        Ok(AnalyticSurface {
+            feature_scale,
+            ..AnalyticSurface::new(surface, seed)
+        })
     }
 
     /// Sandpaper of a finer or coarser grit: every grain's cell, size and height scaled by
     /// `grain_scale` (> 0; 1 is [`Surface::Sandpaper`] itself, 0.5 grains half as large — a
     /// grit number about twice as high). The layout of grains per cell depends only on `seed`.
     pub fn sandpaper(seed: u64, grain_scale: f64) -> Result<AnalyticSurface> {
-        if !(grain_scale.is_finite() && grain_scale > 0.0) {
-            return Err(Error::parameter(
-                "grain_scale",
-                format!("{grain_scale}; must be a finite number > 0"),
-            ));
-        }
-        let mut surface = AnalyticSurface::new(Surface::Sandpaper, seed);
-        if let Model::Sandpaper(sandpaper) = &mut surface.model {
-            sandpaper.grain_scale = grain_scale;
-        }
-        Ok(surface)
+        AnalyticSurface::scaled(Surface::Sandpaper, seed, grain_scale)
+    }
+
+    /// `s` of [`AnalyticSurface::scaled`].
+    pub fn feature_scale(&self) -> f64 {
+        self.feature_scale
     }
 
     /// Which surface this is.
@@ -149,7 +167,10 @@ impl AnalyticSurface {
 
     /// Height in mm at `(x_mm, y_mm)` and its exact gradient `[∂h/∂x, ∂h/∂y]`.
     pub fn height_gradient(&self, x_mm: f64, y_mm: f64) -> (f64, [f64; 2]) {
-        match &self.model {
+        // h_s(x) = s·h(x/s) has the gradient of h at x/s.
+        let s = self.feature_scale;
+        let (x_mm, y_mm) = (x_mm / s, y_mm / s);
+        let (h, gradient) = match &self.model {
             Model::Weave(w) => {
                 let (h, g, _) = w.evaluate(x_mm, y_mm, false);
                 (h, g)
@@ -160,7 +181,8 @@ impl AnalyticSurface {
             }
             Model::Fdm(f) => f.height_gradient(x_mm, y_mm),
             Model::WhiteCard { .. } => (0.0, [0.0, 0.0]),
-        }
+        };
+        (s * h, gradient)
     }
 
     /// Height in mm at `(x_mm, y_mm)`.
@@ -177,6 +199,7 @@ impl AnalyticSurface {
 
     /// Linear RGB albedo in [0, 1] at `(x_mm, y_mm)`.
     pub fn albedo(&self, x_mm: f64, y_mm: f64) -> [f64; 3] {
+        let (x_mm, y_mm) = (x_mm / self.feature_scale, y_mm / self.feature_scale);
         match &self.model {
             Model::Weave(w) => w.evaluate(x_mm, y_mm, true).2,
             Model::Sandpaper(s) => s.evaluate(x_mm, y_mm).2,
@@ -369,8 +392,6 @@ fn smoothstep(low: f64, high: f64, v: f64) -> f64 {
 #[derive(Debug, Clone)]
 struct Sandpaper {
     seed: u64,
-    /// Scale of cells, grain sizes and heights (1 for [`Surface::Sandpaper`]).
-    grain_scale: f64,
 }
 
 pub(crate) const GRAIN_CELL_MM: f64 = 0.45;
@@ -378,7 +399,7 @@ const SANDPAPER_BASE: [f64; 3] = [0.30, 0.21, 0.13];
 
 impl Sandpaper {
     fn evaluate(&self, x: f64, y: f64) -> (f64, [f64; 2], [f64; 3]) {
-        let cell = GRAIN_CELL_MM * self.grain_scale;
+        let cell = GRAIN_CELL_MM;
         let cx = (x / cell).floor() as i64;
         let cy = (y / cell).floor() as i64;
         let (mut h, mut gx, mut gy, mut tint) = (0.0, 0.0, 0.0, 0.0);
@@ -390,7 +411,7 @@ impl Sandpaper {
                 for _ in 0..grains {
                     let centre_x = (ix as f64 + rng.next_f64()) * cell;
                     let centre_y = (iy as f64 + rng.next_f64()) * cell;
-                    let major = rng.uniform(0.10, 0.35) * self.grain_scale;
+                    let major = rng.uniform(0.10, 0.35);
                     let minor = major * rng.uniform(0.55, 1.0);
                     let peak = major * rng.uniform(0.06, 0.20);
                     let (sin, cos) = rng.uniform(0.0, PI).sin_cos();
