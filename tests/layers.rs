@@ -38,6 +38,7 @@ const LAYERS: &[&[&str]] = &[
     ],
     &["pipeline"],
     &["mesh", "maps", "preview", "plots", "export"],
+    &["library"],
     &["device"],
     &["scan"],
 ];

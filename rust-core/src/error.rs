@@ -1,5 +1,6 @@
 //! Errors, classified by who is at fault: the user's input (manifest, image, parameter),
-//! the physics of the input (degenerate lights), the file system, or a cancellation.
+//! the physics of the input (degenerate lights), the file system, a material library's
+//! refusals, or a cancellation.
 
 use std::path::PathBuf;
 
@@ -99,6 +100,15 @@ pub enum Error {
         /// The device (port, camera name).
         device: String,
         /// What went wrong.
+        message: String,
+    },
+    /// A material library ([`crate::library`]) refused an operation — a record that exists
+    /// already or does not exist, a library busy for too long — or SQLite failed on it.
+    #[error("{}: {message}", path.display())]
+    Library {
+        /// The library file.
+        path: PathBuf,
+        /// What was refused or failed, naming the record.
         message: String,
     },
     /// The caller asked to stop between stages.

@@ -26,6 +26,8 @@
 //! - **Outputs**: [`mesh`], [`maps`] (the one PNG/TIFF encoder), [`preview`], [`plots`] (an
 //!   analysis's plots and haptic card, drawn with `plotters`), [`export`] (any texture, with a
 //!   reconstruction's diagnostics when it has them; an analysis with its plots).
+//! - **Catalogue**: [`library`] (a material library of scans in SQLite: records, descriptors,
+//!   similarity search with reasons — over the analysis and the texture folders of export).
 //! - **Devices**: [`device`] (the LED ring's protocol and driver, cameras), and [`scan`]
 //!   (devices → capture folder) above them.
 //! - Apart: [`sim`] (known surfaces, rendering, simulated devices — imported by production
@@ -48,6 +50,7 @@ pub mod export;
 pub mod grid;
 pub mod heightfield;
 pub mod integrate;
+pub mod library;
 pub mod lights;
 pub mod maps;
 pub mod mesh;

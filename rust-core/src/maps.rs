@@ -163,18 +163,27 @@ pub fn write_normal_png(
 
 /// Writes linear albedo as an 8-bit sRGB PNG (clamped to [0, 1]), atomically.
 pub fn write_albedo_png(path: &Path, albedo: &Grid<[f32; 3]>) -> Result<()> {
-    let bytes: Vec<u8> = albedo
+    let (w, h) = (albedo.width(), albedo.height());
+    write_png(path, &albedo_srgb8(albedo), w, h, ExtendedColorType::Rgb8)
+}
+
+/// The PNG [`write_albedo_png`] writes, in memory (a library record's thumbnail).
+pub fn encode_albedo_png(albedo: &Grid<[f32; 3]>) -> Result<Vec<u8>> {
+    let (w, h) = (albedo.width(), albedo.height());
+    encode_png(&albedo_srgb8(albedo), w, h, ExtendedColorType::Rgb8).map_err(|message| {
+        Error::Parameter {
+            name: "albedo",
+            message,
+        }
+    })
+}
+
+fn albedo_srgb8(albedo: &Grid<[f32; 3]>) -> Vec<u8> {
+    albedo
         .as_slice()
         .iter()
         .flat_map(|rgb| rgb.map(|c| Encoding::Srgb.encode_u8(c)))
-        .collect();
-    write_png(
-        path,
-        &bytes,
-        albedo.width(),
-        albedo.height(),
-        ExtendedColorType::Rgb8,
-    )
+        .collect()
 }
 
 /// Writes a height map as a 16-bit grey PNG, atomically: the lowest finite height → 0, the
@@ -287,19 +296,29 @@ pub(crate) fn write_png(
     height: usize,
     color: ExtendedColorType,
 ) -> Result<()> {
-    let image_error = |message: String| Error::Image {
+    let png = encode_png(data, width, height, color).map_err(|message| Error::Image {
         path: path.to_owned(),
         message,
-    };
+    })?;
+    staging::write_bytes(path, &png)
+}
+
+/// A PNG of `data` in memory; the error says what is wrong.
+fn encode_png(
+    data: &[u8],
+    width: usize,
+    height: usize,
+    color: ExtendedColorType,
+) -> std::result::Result<Vec<u8>, String> {
     let (w, h) = (
-        u32::try_from(width).map_err(|_| image_error("too wide for PNG".into()))?,
-        u32::try_from(height).map_err(|_| image_error("too tall for PNG".into()))?,
+        u32::try_from(width).map_err(|_| "too wide for PNG".to_string())?,
+        u32::try_from(height).map_err(|_| "too tall for PNG".to_string())?,
     );
     let mut bytes = Vec::new();
     PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Adaptive)
         .write_image(data, w, h, color)
-        .map_err(|e| image_error(format!("PNG: {e}")))?;
-    staging::write_bytes(path, &bytes)
+        .map_err(|e| format!("PNG: {e}"))?;
+    Ok(bytes)
 }
 
 #[cfg(test)]

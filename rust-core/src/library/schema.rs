@@ -1,0 +1,293 @@
+//! The library file: a SQLite database (one file per library) marked as ours by
+//! `PRAGMA application_id` ([`APPLICATION_ID`]), its schema versioned by `PRAGMA user_version`
+//! with forward migrations ([`MIGRATIONS`]), in WAL mode with a busy timeout so two processes (a
+//! Grasshopper session and a CLI batch) can write at once — each write is one `BEGIN IMMEDIATE`
+//! transaction, and a writer waits up to [`BUSY_TIMEOUT`] for the other.
+//!
+//! Opening checks, in order, and refuses with an error naming the file: that it exists and is a
+//! regular file; that it starts with SQLite's 16-byte header string (a foreign or empty file is
+//! not a library); that it is not shorter than the page count its header states (a truncated
+//! copy; checked when no write-ahead log is beside it, since a log may hold pages the main file
+//! does not have yet); that its `application_id` is ours (another program's SQLite database);
+//! that its schema is not newer than this build reads; and `PRAGMA quick_check` (damaged pages).
+
+use std::fs;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use rusqlite::{Connection, OpenFlags, TransactionBehavior};
+
+use crate::error::{Error, Result};
+
+/// `PRAGMA application_id` of a microtexture library: "MTLB" in ASCII.
+pub const APPLICATION_ID: i32 = 0x4D54_4C42;
+
+/// How long a write waits for another process's write to end before it fails.
+pub const BUSY_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// The schema's forward migrations: entry `v` takes `user_version` `v` to `v + 1`. A migration
+/// is appended, never edited: libraries written by earlier builds are migrated on open.
+pub const MIGRATIONS: &[&str] = &[
+    // 1: records with their metadata, analysis, descriptor and thumbnail; tags.
+    "CREATE TABLE records (
+        id INTEGER PRIMARY KEY,
+        name TEXT NOT NULL UNIQUE,
+        material TEXT NOT NULL,
+        notes TEXT NOT NULL,
+        sample TEXT,
+        date TEXT,
+        added_utc TEXT NOT NULL,
+        folder TEXT NOT NULL,
+        content_hash TEXT NOT NULL UNIQUE,
+        width INTEGER NOT NULL,
+        height INTEGER NOT NULL,
+        pixel_size_mm REAL NOT NULL,
+        capture_json TEXT NOT NULL,
+        analysis_json TEXT NOT NULL,
+        descriptor BLOB NOT NULL,
+        thumbnail_png BLOB NOT NULL
+    );
+    CREATE TABLE tags (
+        record_id INTEGER NOT NULL REFERENCES records(id) ON DELETE CASCADE,
+        tag TEXT NOT NULL,
+        PRIMARY KEY (record_id, tag)
+    );
+    CREATE INDEX records_by_sample ON records(sample, date);",
+];
+
+/// The schema version this build writes: the number of migrations.
+pub fn schema_version() -> i32 {
+    MIGRATIONS.len() as i32
+}
+
+/// SQLite's header string, the first 16 bytes of every database file.
+const SQLITE_HEADER: &[u8; 16] = b"SQLite format 3\0";
+
+/// An SQLite error on `path`, as the library's error.
+pub(crate) fn sqlite_error(path: &Path, error: rusqlite::Error) -> Error {
+    let busy = matches!(
+        error.sqlite_error_code(),
+        Some(rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked)
+    );
+    let message = if busy {
+        format!(
+            "another process kept the library busy for more than {} s; try again",
+            BUSY_TIMEOUT.as_secs()
+        )
+    } else {
+        format!("SQLite: {error}")
+    };
+    Error::Library {
+        path: path.to_owned(),
+        message,
+    }
+}
+
+fn format_error(path: &Path, message: impl Into<String>) -> Error {
+    Error::Format {
+        path: path.to_owned(),
+        message: message.into(),
+    }
+}
+
+/// Creates a new, empty library at `path`; an existing file is never replaced. The file is
+/// built under a temporary name beside it and linked into place complete.
+pub fn create(path: &Path) -> Result<Connection> {
+    if fs::symlink_metadata(path).is_ok() {
+        return Err(Error::OutputExists {
+            path: path.to_owned(),
+        });
+    }
+    let temporary = temporary_name(path);
+    let built = (|| {
+        let connection = Connection::open(&temporary).map_err(|e| sqlite_error(path, e))?;
+        configure(&connection, path)?;
+        connection
+            .pragma_update(None, "application_id", APPLICATION_ID)
+            .map_err(|e| sqlite_error(path, e))?;
+        migrate(connection, path, 0)?
+            .close()
+            .map_err(|(_, e)| sqlite_error(path, e))
+    })();
+    // The WAL files are gone once the last connection is closed; link then, without replacing.
+    let linked = built.and_then(|()| {
+        fs::hard_link(&temporary, path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::AlreadyExists {
+                Error::OutputExists {
+                    path: path.to_owned(),
+                }
+            } else {
+                Error::io(path, e)
+            }
+        })
+    });
+    for suffix in ["", "-wal", "-shm"] {
+        let _ = fs::remove_file(format!("{}{suffix}", temporary.display()));
+    }
+    linked?;
+    open(path)
+}
+
+fn temporary_name(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.creating-{}", std::process::id()))
+}
+
+/// Opens the library at `path` after the checks of the module doc, migrating an older schema.
+pub fn open(path: &Path) -> Result<Connection> {
+    check_file(path)?;
+    let connection = Connection::open_with_flags(
+        path,
+        OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+    )
+    .map_err(|e| sqlite_error(path, e))?;
+    let damaged = |e: rusqlite::Error| {
+        format_error(
+            path,
+            format!("not a readable SQLite database ({e}); is it truncated or damaged?"),
+        )
+    };
+    let application_id: i32 = connection
+        .pragma_query_value(None, "application_id", |row| row.get(0))
+        .map_err(damaged)?;
+    if application_id != APPLICATION_ID {
+        return Err(format_error(
+            path,
+            format!(
+                "a SQLite database of another program (application_id {application_id:#x}), \
+                 not a microtexture library ({APPLICATION_ID:#x}; create one with `library init`)"
+            ),
+        ));
+    }
+    configure(&connection, path)?;
+    let check: String = connection
+        .query_row("PRAGMA quick_check", [], |row| row.get(0))
+        .map_err(damaged)?;
+    if check != "ok" {
+        return Err(format_error(
+            path,
+            format!("damaged: SQLite's integrity check reports `{check}`"),
+        ));
+    }
+    let version: i32 = connection
+        .pragma_query_value(None, "user_version", |row| row.get(0))
+        .map_err(damaged)?;
+    if version > schema_version() {
+        return Err(format_error(
+            path,
+            format!(
+                "written by a newer microtexture (schema {version}; this one reads up to {})",
+                schema_version()
+            ),
+        ));
+    }
+    migrate(connection, path, version)
+}
+
+/// The checks made before SQLite reads the file.
+fn check_file(path: &Path) -> Result<()> {
+    let metadata = fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if !metadata.is_file() {
+        return Err(format_error(
+            path,
+            "not a regular file: a library is one SQLite file",
+        ));
+    }
+    let mut header = [0u8; 100];
+    let read = fs::File::open(path)
+        .and_then(|mut f| {
+            let mut total = 0;
+            loop {
+                match f.read(&mut header[total..])? {
+                    0 => return Ok(total),
+                    n => total += n,
+                }
+                if total == header.len() {
+                    return Ok(total);
+                }
+            }
+        })
+        .map_err(|e| Error::io(path, e))?;
+    if read < SQLITE_HEADER.len() || &header[..16] != SQLITE_HEADER {
+        return Err(format_error(
+            path,
+            "not a microtexture library: not a SQLite database (create one with `library init`)",
+        ));
+    }
+    if read < header.len() {
+        return Err(format_error(
+            path,
+            format!("truncated: {read} bytes, shorter than SQLite's 100-byte header"),
+        ));
+    }
+    let be32 = |at: usize| u32::from_be_bytes(header[at..at + 4].try_into().expect("4 bytes"));
+    // Page size: 1 stands for 65536 (SQLite file format §1.3.2).
+    let page_size = match u16::from_be_bytes([header[16], header[17]]) {
+        1 => 65536,
+        size => size as u64,
+    };
+    let (change_counter, pages, valid_for) = (be32(24), be32(28) as u64, be32(92));
+    let wal = PathBuf::from(format!("{}-wal", path.display()));
+    if valid_for == change_counter && !wal.exists() && metadata.len() < pages * page_size {
+        return Err(format_error(
+            path,
+            format!(
+                "truncated: {} bytes, but its header states {pages} pages of {page_size} bytes ({} bytes)",
+                metadata.len(),
+                pages * page_size
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// WAL mode, the busy timeout and foreign keys, on every connection.
+fn configure(connection: &Connection, path: &Path) -> Result<()> {
+    connection
+        .busy_timeout(BUSY_TIMEOUT)
+        .map_err(|e| sqlite_error(path, e))?;
+    let mode: String = connection
+        .pragma_update_and_check(None, "journal_mode", "WAL", |row| row.get(0))
+        .map_err(|e| sqlite_error(path, e))?;
+    if !mode.eq_ignore_ascii_case("wal") {
+        return Err(Error::Library {
+            path: path.to_owned(),
+            message: format!(
+                "could not switch to write-ahead logging (journal mode {mode}); is the file on a \
+                 file system without shared memory?"
+            ),
+        });
+    }
+    connection
+        .execute_batch("PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL;")
+        .map_err(|e| sqlite_error(path, e))
+}
+
+/// Applies the migrations after `from` in one transaction each (so a failed one leaves the
+/// library at the version before it).
+fn migrate(mut connection: Connection, path: &Path, from: i32) -> Result<Connection> {
+    for (version, migration) in MIGRATIONS.iter().enumerate().skip(from as usize) {
+        let transaction = connection
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(|e| sqlite_error(path, e))?;
+        // Another process may have migrated while this one waited for the lock.
+        let current: i32 = transaction
+            .pragma_query_value(None, "user_version", |row| row.get(0))
+            .map_err(|e| sqlite_error(path, e))?;
+        if current > version as i32 {
+            continue;
+        }
+        transaction
+            .execute_batch(migration)
+            .map_err(|e| sqlite_error(path, e))?;
+        transaction
+            .pragma_update(None, "user_version", version as i32 + 1)
+            .map_err(|e| sqlite_error(path, e))?;
+        transaction.commit().map_err(|e| sqlite_error(path, e))?;
+    }
+    Ok(connection)
+}
