@@ -46,6 +46,11 @@ pub struct BenchArgs {
     /// tiles with the peak memory.
     #[arg(long)]
     remix: bool,
+    /// Time the material library instead: k-nearest-neighbour search among 100 000 records
+    /// against a naive per-record JSON-decoding search in the same run, and adding a 640×480
+    /// scan.
+    #[arg(long)]
+    library: bool,
 }
 
 /// One row of results.
@@ -71,6 +76,9 @@ pub fn run(args: BenchArgs) -> CliResult {
     }
     if args.analysis {
         return analysis_bench(&args);
+    }
+    if args.library {
+        return crate::bench_library::library_bench(args.repeat);
     }
     if args.remix {
         let script = match (&args.python_script, args.no_python) {

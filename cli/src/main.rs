@@ -4,10 +4,12 @@
 
 mod analyze;
 mod bench;
+mod bench_library;
 mod bench_remix;
 mod calibrate;
 mod devices;
 mod eval;
+mod library;
 mod reconstruct;
 mod remix;
 mod scan;
@@ -38,6 +40,9 @@ enum Command {
     /// New textures from scans: seamless tiles, synthesis to any size, blends, target roughness.
     #[command(subcommand)]
     Remix(remix::RemixCommand),
+    /// A material library: scans with their metrology, searched by similarity.
+    #[command(subcommand)]
+    Library(library::LibraryCommand),
     /// Render a capture folder of a known synthetic surface (with ground truth).
     Synth(synth::SynthArgs),
     /// Time each stage on synthetic inputs against a numpy/scipy baseline.
@@ -58,6 +63,7 @@ fn main() -> ExitCode {
         Command::Reconstruct(args) => reconstruct::run(args),
         Command::Analyze(args) => analyze::run(args),
         Command::Remix(command) => remix::run(command),
+        Command::Library(command) => library::run(command),
         Command::Synth(args) => synth::run(args),
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),

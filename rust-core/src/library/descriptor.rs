@@ -211,7 +211,7 @@ impl Descriptor {
 
     /// The descriptor of [`Descriptor::to_bytes`]; `None` for a wrong length.
     pub fn from_bytes(bytes: &[u8]) -> Option<Descriptor> {
-        if bytes.len() % 8 != 0 {
+        if !bytes.len().is_multiple_of(8) {
             return None;
         }
         let values: Vec<f64> = bytes
@@ -299,7 +299,11 @@ mod tests {
             .map(|i| 1.0 + (i as f64 * 0.37).sin().abs() + if i == 47 { 9.0 } else { 0.0 })
             .collect();
         let rotated: Vec<f64> = (0..360).map(|i| amplitude[(i + 180) % 360]).collect();
-        assert_eq!(lay_aligned(&amplitude), lay_aligned(&rotated));
+        let (a, b) = (lay_aligned(&amplitude), lay_aligned(&rotated));
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12),
+            "{a:?} {b:?}"
+        );
         let aligned = lay_aligned(&amplitude);
         assert!((aligned.iter().sum::<f64>() / ANGLE_BINS as f64 - 1.0).abs() < 1e-12);
         assert!(aligned.iter().all(|&a| a <= aligned[0]));

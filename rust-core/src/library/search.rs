@@ -20,9 +20,10 @@
 //! ties between equal geometries.
 //!
 //! **Index.** The descriptors are one in-memory f32 matrix, each value already centred and
-//! scaled and with a 0/1 mask for missing values, and a query is brute force over it in
-//! parallel followed by a partial selection of the k best: O(N·D) with D = 77 values per record,
-//! a few milliseconds at 100 000 records (`microtexture bench --library`).
+//! scaled, NaN where missing, and a query is brute force over it in
+//! parallel followed by a partial selection of the k best: O(N·D) with D = 88 values per record
+//! (77 and the padding that aligns each group to 8 SIMD lanes), a few milliseconds at 100 000
+//! records (`microtexture bench --library`).
 
 use rayon::prelude::*;
 
@@ -38,11 +39,22 @@ pub const LAY_SCALE: f64 = 0.25;
 pub const COLOUR_SCALE_DELTA_E: f64 = 10.0;
 
 const P: usize = PARAMETERS.len();
-const PSD_AT: usize = P;
-const LAY_AT: usize = PSD_AT + PSD_BINS;
-const COLOUR_AT: usize = LAY_AT + ANGLE_BINS;
+/// SIMD lanes: each group of a row starts at a multiple of this (padded with masked zeros), so
+/// its sums run in [`LANES`] independent accumulators, which the compiler vectorises.
+const LANES: usize = 8;
+const fn padded(n: usize) -> usize {
+    n.div_ceil(LANES) * LANES
+}
+const PSD_AT: usize = padded(P);
+const LAY_AT: usize = PSD_AT + padded(PSD_BINS);
+const COLOUR_AT: usize = LAY_AT + padded(ANGLE_BINS);
 /// f32 values per record in the index.
-const ROW: usize = COLOUR_AT + 4;
+const ROW: usize = COLOUR_AT + LANES;
+/// The colour values: L*, a*, b*, contrast.
+const COLOUR_VALUES: usize = 4;
+/// Blocks of [`LANES`] values per record.
+const BLOCKS: usize = ROW / LANES;
+type Block = [f32; LANES];
 
 /// The weights of the distance (module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,15 +81,25 @@ impl Default for DistanceWeights {
 }
 
 impl DistanceWeights {
-    /// Checks that every weight is finite and ≥ 0, and one geometry weight > 0.
+    /// Checks that every weight is finite and ≥ 0, and not all 0; errors name the field.
     pub fn check(&self) -> crate::error::Result<()> {
-        let all = [self.parameters, self.spectrum, self.lay, self.colour];
-        if all.iter().any(|w| !(w.is_finite() && *w >= 0.0))
-            || self.parameters + self.spectrum + self.lay + self.colour <= 0.0
-        {
+        for (name, weight) in [
+            ("weights.parameters", self.parameters),
+            ("weights.spectrum", self.spectrum),
+            ("weights.lay", self.lay),
+            ("weights.colour", self.colour),
+        ] {
+            if !(weight.is_finite() && weight >= 0.0) {
+                return Err(crate::error::Error::parameter(
+                    name,
+                    format!("{weight}: expected a finite number ≥ 0"),
+                ));
+            }
+        }
+        if self.parameters + self.spectrum + self.lay + self.colour <= 0.0 {
             return Err(crate::error::Error::parameter(
                 "weights",
-                format!("{self:?}: each must be a finite number ≥ 0, and not all 0"),
+                "all four are 0: nothing would be compared",
             ));
         }
         Ok(())
@@ -120,8 +142,8 @@ pub struct Match {
 #[derive(Debug, Clone)]
 pub struct SearchIndex {
     entries: Vec<IndexEntry>,
-    values: Vec<f32>,
-    present: Vec<f32>,
+    /// [`BLOCKS`] blocks of [`LANES`] values per record; NaN where missing (and in padding).
+    values: Vec<Block>,
     centre: [f64; P],
     spread: [f64; P],
 }
@@ -159,16 +181,14 @@ impl SearchIndex {
             spread[i] = variance.sqrt().max(MIN_SPREAD);
         }
         let mut index = SearchIndex {
-            values: Vec::with_capacity(entries.len() * ROW),
-            present: Vec::with_capacity(entries.len() * ROW),
+            values: Vec::with_capacity(entries.len() * BLOCKS),
             entries: Vec::new(),
             centre,
             spread,
         };
         for entry in &entries {
-            let (values, present) = index.row(&entry.descriptor);
-            index.values.extend(values);
-            index.present.extend(present);
+            let row = index.row(&entry.descriptor);
+            index.values.extend(row);
         }
         index.entries = entries;
         index
@@ -179,27 +199,32 @@ impl SearchIndex {
         &self.entries
     }
 
-    /// The scaled values of a descriptor and their masks.
-    fn row(&self, d: &Descriptor) -> ([f32; ROW], [f32; ROW]) {
-        let mut values = [0f64; ROW];
-        for i in 0..P {
-            values[i] = (compared(i, d.parameters[i]) - self.centre[i]) / self.spread[i];
+    /// The scaled values of a descriptor, NaN where missing.
+    fn row(&self, d: &Descriptor) -> [Block; BLOCKS] {
+        // Padding is NaN, so it is masked like a missing value.
+        let mut values = [f64::NAN; ROW];
+        for (i, value) in values[..P].iter_mut().enumerate() {
+            *value = (compared(i, d.parameters[i]) - self.centre[i]) / self.spread[i];
         }
-        for b in 0..PSD_BINS {
-            values[PSD_AT + b] = d.psd_log10[b] / PSD_SCALE_DECADES;
-        }
-        for a in 0..ANGLE_BINS {
-            values[LAY_AT + a] = d.angular[a] / LAY_SCALE;
-        }
-        for c in 0..3 {
-            values[COLOUR_AT + c] = d.colour_lab[c] / COLOUR_SCALE_DELTA_E;
-        }
-        values[COLOUR_AT + 3] = 100.0 * d.albedo_contrast / COLOUR_SCALE_DELTA_E;
-        let present = values.map(|v| if v.is_finite() { 1.0 } else { 0.0 });
-        (
-            values.map(|v| if v.is_finite() { v as f32 } else { 0.0 }),
-            present,
-        )
+        let scaled = |at: usize, group: &[f64], scale: f64, values: &mut [f64; ROW]| {
+            for (value, v) in values[at..at + group.len()].iter_mut().zip(group) {
+                *value = v / scale;
+            }
+        };
+        scaled(PSD_AT, &d.psd_log10, PSD_SCALE_DECADES, &mut values);
+        scaled(LAY_AT, &d.angular, LAY_SCALE, &mut values);
+        scaled(COLOUR_AT, &d.colour_lab, COLOUR_SCALE_DELTA_E, &mut values);
+        values[COLOUR_AT + COLOUR_VALUES - 1] = 100.0 * d.albedo_contrast / COLOUR_SCALE_DELTA_E;
+        std::array::from_fn(|b| {
+            std::array::from_fn(|l| {
+                let v = values[b * LANES + l];
+                if v.is_finite() {
+                    v as f32
+                } else {
+                    f32::NAN
+                }
+            })
+        })
     }
 
     /// The `k` records nearest to `query` (nearest first), leaving out the record `exclude`;
@@ -211,31 +236,32 @@ impl SearchIndex {
         weights: &DistanceWeights,
         exclude: Option<i64>,
     ) -> Vec<Match> {
-        let (q, qp) = self.row(query);
+        let q = self.row(query);
         let w = [weights.parameters, weights.spectrum, weights.lay].map(|w| w as f32);
         let wc = weights.colour as f32;
-        let group = |v: &[f32], p: &[f32], range: std::ops::Range<usize>| {
-            let (mut sum, mut count) = (0f32, 0f32);
-            for j in range {
-                let m = p[j] * qp[j];
-                let d = v[j] - q[j];
-                sum += m * d * d;
-                count += m;
+        // Sum of squared differences over blocks `range` where both values are present (a
+        // difference with a NaN is NaN), and their count, lane by lane: selects
+        // the compiler vectorises, on one stream of memory.
+        let group = |v: &[Block], range: std::ops::Range<usize>| {
+            let (mut sum, mut count) = ([0f32; LANES], [0f32; LANES]);
+            for (v, q) in v[range.clone()].iter().zip(&q[range]) {
+                for lane in 0..LANES {
+                    let d = v[lane] - q[lane];
+                    let present = !d.is_nan();
+                    sum[lane] += if present { d * d } else { 0.0 };
+                    count[lane] += if present { 1.0 } else { 0.0 };
+                }
             }
-            if count > 0.0 {
-                sum / count
-            } else {
-                0.0
-            }
+            (sum.iter().sum::<f32>(), count.iter().sum::<f32>())
         };
+        let mean = |(sum, count): (f32, f32)| if count > 0.0 { sum / count } else { 0.0 };
+        let blocks = |at: usize| at / LANES;
         let parts = |row: usize| -> (f32, f32) {
-            let v = &self.values[row * ROW..(row + 1) * ROW];
-            let p = &self.present[row * ROW..(row + 1) * ROW];
-            let geometry = w[0] * group(v, p, 0..PSD_AT)
-                + w[1] * group(v, p, PSD_AT..LAY_AT)
-                + w[2] * group(v, p, LAY_AT..COLOUR_AT);
-            let colour: f32 = (COLOUR_AT..ROW).map(|j| (v[j] - q[j]).powi(2)).sum();
-            (geometry, wc * colour)
+            let v = &self.values[row * BLOCKS..(row + 1) * BLOCKS];
+            let geometry = w[0] * mean(group(v, 0..blocks(PSD_AT)))
+                + w[1] * mean(group(v, blocks(PSD_AT)..blocks(LAY_AT)))
+                + w[2] * mean(group(v, blocks(LAY_AT)..blocks(COLOUR_AT)));
+            (geometry, wc * group(v, blocks(COLOUR_AT)..BLOCKS).0)
         };
         let mut distances: Vec<(f32, u32)> = (0..self.entries.len())
             .into_par_iter()
@@ -271,6 +297,54 @@ impl SearchIndex {
                 }
             })
             .collect()
+    }
+
+    /// The distance of `a` and `b` (module doc) computed directly in f64 from the descriptors,
+    /// with this index's z-scoring: the reference [`SearchIndex::search`]'s f32 matrix is
+    /// tested against, and the per-record baseline of `microtexture bench --library`.
+    pub fn distance(&self, a: &Descriptor, b: &Descriptor, weights: &DistanceWeights) -> f64 {
+        let mean_square = |pairs: &mut dyn Iterator<Item = (f64, f64)>| {
+            let (sum, count) = pairs
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .fold((0.0, 0usize), |(s, n), (x, y)| (s + (x - y).powi(2), n + 1));
+            if count > 0 {
+                sum / count as f64
+            } else {
+                0.0
+            }
+        };
+        let parameters = mean_square(&mut (0..P).map(|i| {
+            let z =
+                |d: &Descriptor| (compared(i, d.parameters[i]) - self.centre[i]) / self.spread[i];
+            (z(a), z(b))
+        }));
+        let spectrum = mean_square(
+            &mut a
+                .psd_log10
+                .iter()
+                .zip(&b.psd_log10)
+                .map(|(x, y)| (x / PSD_SCALE_DECADES, y / PSD_SCALE_DECADES)),
+        );
+        let lay = mean_square(
+            &mut a
+                .angular
+                .iter()
+                .zip(&b.angular)
+                .map(|(x, y)| (x / LAY_SCALE, y / LAY_SCALE)),
+        );
+        let delta_e_squared: f64 = a
+            .colour_lab
+            .iter()
+            .zip(&b.colour_lab)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum();
+        let contrast = 100.0 * (a.albedo_contrast - b.albedo_contrast);
+        let colour = (delta_e_squared + contrast * contrast) / COLOUR_SCALE_DELTA_E.powi(2);
+        (weights.parameters * parameters
+            + weights.spectrum * spectrum
+            + weights.lay * lay
+            + weights.colour * colour)
+            .sqrt()
     }
 
     /// What agrees and differs most between `query` and `record`, in words with units, the
@@ -434,7 +508,8 @@ mod tests {
         let index = index(&records);
         let found = index.search(&descriptor(2.1, 50.0), 4, &DistanceWeights::default(), None);
         let names: Vec<&str> = found.iter().map(|m| m.name.as_str()).collect();
-        assert_eq!(names, ["r1", "r0", "r2", "r3"]);
+        // Sq is compared by ratios: 2.1 µm is nearer 4 µm (×1.9) than 1 µm (×2.1).
+        assert_eq!(names, ["r1", "r2", "r0", "r3"]);
         assert!(found.windows(2).all(|w| w[0].distance <= w[1].distance));
         let without = index.search(&records[1], 2, &DistanceWeights::default(), Some(1));
         assert_eq!(without.len(), 2);
@@ -456,6 +531,34 @@ mod tests {
                 .any(|r| r.starts_with("colour ΔE 10.0, lighter")),
             "{reasons:?}"
         );
+    }
+
+    #[test]
+    fn the_f32_matrix_gives_the_direct_f64_distance() {
+        let mut records: Vec<Descriptor> = Vec::new();
+        for i in 0..40 {
+            let mut d = descriptor(1.0 + 0.37 * i as f64, 40.0 + (i % 7) as f64);
+            d.parameters[4] = (i as f64 * 0.7).sin();
+            d.psd_log10 = std::array::from_fn(|b| -0.1 * b as f64 + 0.05 * ((i * b) as f64).cos());
+            d.psd_log10[i % PSD_BINS] = f64::NAN;
+            d.angular = std::array::from_fn(|a| 1.0 + 0.5 * ((a + i) as f64 * 0.3).cos());
+            d.albedo_contrast = 0.05 + 0.003 * i as f64;
+            records.push(d);
+        }
+        let index = index(&records);
+        let weights = DistanceWeights {
+            colour: 0.3,
+            ..DistanceWeights::default()
+        };
+        let query = &records[17];
+        for found in index.search(query, 40, &weights, None) {
+            let direct = index.distance(query, &records[found.id as usize], &weights);
+            assert!(
+                (found.distance - direct).abs() <= 1e-4 * direct.max(1.0),
+                "{} vs {direct}",
+                found.distance
+            );
+        }
     }
 
     #[test]

@@ -1,0 +1,264 @@
+//! `microtexture library init|add|list|show|search|remove|export`: a material library of scans
+//! in one SQLite file (`microtexture::library`).
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+use microtexture::library::{table, DistanceWeights, Entry, Library};
+use serde_json::json;
+
+use crate::ui::CliResult;
+
+#[derive(Subcommand)]
+pub enum LibraryCommand {
+    /// Create a new, empty library file.
+    Init {
+        /// The library file to create (e.g. swatches.mtlib).
+        db: PathBuf,
+    },
+    /// Analyse a texture folder and add it (a moved folder's record is relinked).
+    Add {
+        /// The library file.
+        db: PathBuf,
+        /// A reconstruction or remix folder (report.json, height.tiff, normals.tiff, albedo.png).
+        folder: PathBuf,
+        /// The material, e.g. "denim".
+        #[arg(long)]
+        material: String,
+        /// The record's name, unique in the library (default: the folder's name).
+        #[arg(long)]
+        name: Option<String>,
+        /// A tag (repeatable).
+        #[arg(long = "tag")]
+        tags: Vec<String>,
+        /// Free notes.
+        #[arg(long, default_value = "")]
+        notes: String,
+        /// The physical sample this scan is of (with --date).
+        #[arg(long, requires = "date")]
+        sample: Option<String>,
+        /// The day of the scan, YYYY-MM-DD (with --sample).
+        #[arg(long, requires = "sample")]
+        date: Option<String>,
+    },
+    /// List the records.
+    List {
+        /// The library file.
+        db: PathBuf,
+        /// One JSON array instead of lines.
+        #[arg(long)]
+        json: bool,
+    },
+    /// One record in full: metadata, capture, parameters.
+    Show {
+        /// The library file.
+        db: PathBuf,
+        /// The record's name.
+        name: String,
+        /// Write its thumbnail to this PNG file as well.
+        #[arg(long)]
+        thumbnail: Option<PathBuf>,
+    },
+    /// The records most like a texture folder, with the reasons.
+    Search {
+        /// The library file.
+        db: PathBuf,
+        /// The texture folder to match.
+        #[arg(long)]
+        like: PathBuf,
+        /// How many matches.
+        #[arg(long, default_value_t = 5)]
+        k: usize,
+        #[command(flatten)]
+        weights: WeightArgs,
+        /// JSON (each match's name, material, distance and reasons) instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Remove a record.
+    Remove {
+        /// The library file.
+        db: PathBuf,
+        /// The record's name.
+        name: String,
+    },
+    /// Every record's parameters as CSV or JSON, for spreadsheets.
+    Export {
+        /// The library file.
+        db: PathBuf,
+        /// Write CSV to this file.
+        #[arg(long, conflicts_with = "json", required_unless_present = "json")]
+        csv: Option<PathBuf>,
+        /// Write JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Replace an existing output file.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+/// The distance's weights (`microtexture::library::search`).
+#[derive(Args)]
+pub struct WeightArgs {
+    /// Weight of the z-scored ISO parameters.
+    #[arg(long, default_value_t = DistanceWeights::default().parameters)]
+    parameter_weight: f64,
+    /// Weight of the radial PSD.
+    #[arg(long, default_value_t = DistanceWeights::default().spectrum)]
+    spectrum_weight: f64,
+    /// Weight of the lay-aligned angular spectrum.
+    #[arg(long, default_value_t = DistanceWeights::default().lay)]
+    lay_weight: f64,
+    /// Weight of the albedo's colour (0: geometry only).
+    #[arg(long, default_value_t = DistanceWeights::default().colour)]
+    colour_weight: f64,
+}
+
+pub fn run(command: LibraryCommand) -> CliResult {
+    match command {
+        LibraryCommand::Init { db } => {
+            Library::create(&db)?;
+            eprintln!("created the library {}", db.display());
+        }
+        LibraryCommand::Add {
+            db,
+            folder,
+            material,
+            name,
+            tags,
+            notes,
+            sample,
+            date,
+        } => {
+            let mut library = Library::open(&db)?;
+            let entry = Entry {
+                name,
+                material,
+                tags,
+                notes,
+                sample: sample.zip(date),
+            };
+            let added = library.add(&folder, &entry)?;
+            if added.relinked {
+                eprintln!(
+                    "`{}` was in the library already; its folder is now {}",
+                    added.name,
+                    folder.display()
+                );
+            } else {
+                eprintln!("added `{}`", added.name);
+            }
+        }
+        LibraryCommand::List { db, json } => {
+            let records = Library::open(&db)?.list()?;
+            if json {
+                let list: Vec<_> = records
+                    .iter()
+                    .map(|r| {
+                        json!({
+                            "name": r.name,
+                            "material": r.material,
+                            "tags": r.tags,
+                            "sample": r.sample.as_ref().map(|s| &s.0),
+                            "date": r.sample.as_ref().map(|s| &s.1),
+                            "folder": r.folder.display().to_string(),
+                        })
+                    })
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&list)?);
+            } else {
+                for r in &records {
+                    let tags = if r.tags.is_empty() {
+                        String::new()
+                    } else {
+                        format!("  [{}]", r.tags.join(", "))
+                    };
+                    println!("{}\t{}{tags}", r.name, r.material);
+                }
+                eprintln!("{} records", records.len());
+            }
+        }
+        LibraryCommand::Show {
+            db,
+            name,
+            thumbnail,
+        } => {
+            let library = Library::open(&db)?;
+            let record = library.record(&name)?;
+            if let Some(path) = thumbnail {
+                microtexture::staging::write_bytes(&path, &library.thumbnail_png(&name)?)?;
+            }
+            let mut shown = record.to_json();
+            shown["notes"] = json!(record.notes);
+            println!("{}", serde_json::to_string_pretty(&shown)?);
+        }
+        LibraryCommand::Search {
+            db,
+            like,
+            k,
+            weights,
+            json,
+        } => {
+            if k == 0 {
+                return Err("--k: 0 matches asked for; expected 1 or more".into());
+            }
+            let weights = DistanceWeights {
+                parameters: weights.parameter_weight,
+                spectrum: weights.spectrum_weight,
+                lay: weights.lay_weight,
+                colour: weights.colour_weight,
+            };
+            let matches = Library::open(&db)?.search_like(&like, k, &weights)?;
+            if json {
+                let list: Vec<_> = matches
+                    .iter()
+                    .map(|m| {
+                        json!({
+                            "name": m.name,
+                            "material": m.material,
+                            "distance": m.distance,
+                            "geometry_distance": m.geometry_distance,
+                            "colour_distance": m.colour_distance,
+                            "reasons": m.reasons,
+                        })
+                    })
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&list)?);
+            } else {
+                for (rank, m) in matches.iter().enumerate() {
+                    println!(
+                        "{}. {} ({})  distance {:.3} (geometry {:.3}, colour {:.3})\n   {}",
+                        rank + 1,
+                        m.name,
+                        m.material,
+                        m.distance,
+                        m.geometry_distance,
+                        m.colour_distance,
+                        m.reasons.join("; ")
+                    );
+                }
+            }
+        }
+        LibraryCommand::Remove { db, name } => {
+            Library::open(&db)?.remove(&name)?;
+            eprintln!("removed `{name}`");
+        }
+        LibraryCommand::Export {
+            db,
+            csv,
+            json,
+            force,
+        } => {
+            let records = Library::open(&db)?.records()?;
+            // clap requires exactly one of the two.
+            if let Some(path) = csv {
+                table::write_csv(&path, &records, force)?;
+            } else if let Some(path) = json {
+                table::write_json(&path, &records, force)?;
+            }
+            eprintln!("exported {} records", records.len());
+        }
+    }
+    Ok(())
+}
