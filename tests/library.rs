@@ -359,8 +359,8 @@ fn a_foreign_file_is_not_a_library() {
     assert!(matches!(missing, Error::Io { .. }), "{missing:?}");
     let created = dir.path().join("new.mtlib");
     Library::create(&created).unwrap();
-    let twice = Library::create(&created).unwrap_err();
-    assert!(matches!(twice, Error::OutputExists { .. }), "{twice:?}");
+    let twice = Library::create(&created).unwrap_err().to_string();
+    assert!(twice.contains("new.mtlib: exists already"), "{twice}");
 }
 
 /// Records each writer process adds.

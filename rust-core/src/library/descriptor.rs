@@ -85,12 +85,14 @@ pub const PARAMETERS: [Parameter; 7] = [
 pub const PSD_BINS_PER_DECADE: usize = 10;
 /// Lower edge of the first fixed PSD bin, mm⁻¹.
 pub const PSD_LOWEST_PER_MM: f64 = 0.1;
-/// Fixed PSD bins: 0.1 to 100 mm⁻¹ (periods of 10 mm to 10 µm).
-pub const PSD_BINS: usize = 30;
+/// Fixed PSD bins: 0.1 to 25 mm⁻¹ (periods of 10 mm to 40 µm: half the Nyquist frequency of
+/// a 0.01 mm pixel; a finer scan's shorter periods are left out, not misplaced).
+pub const PSD_BINS: usize = 24;
 /// The PSD is compared from this many cycles per shorter field side.
 pub const PSD_LOW_CYCLES: f64 = 2.0;
-/// Bins of the lay-aligned angular spectrum over 0..180°.
-pub const ANGLE_BINS: usize = 36;
+/// Bins of the lay-aligned angular spectrum over 0..180° (10° each: a turn by a multiple of
+/// 10° is an exact shift).
+pub const ANGLE_BINS: usize = 18;
 
 /// The descriptor of one scan (module doc). Undefined values are NaN.
 #[derive(Debug, Clone, PartialEq)]

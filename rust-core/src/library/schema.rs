@@ -94,10 +94,13 @@ fn format_error(path: &Path, message: impl Into<String>) -> Error {
 /// Creates a new, empty library at `path`; an existing file is never replaced. The file is
 /// built under a temporary name beside it and linked into place complete.
 pub fn create(path: &Path) -> Result<Connection> {
+    let exists = || Error::Library {
+        path: path.to_owned(),
+        message: "exists already; a library is never replaced (open it, or choose another file)"
+            .into(),
+    };
     if fs::symlink_metadata(path).is_ok() {
-        return Err(Error::OutputExists {
-            path: path.to_owned(),
-        });
+        return Err(exists());
     }
     let temporary = temporary_name(path);
     let built = (|| {
@@ -114,9 +117,7 @@ pub fn create(path: &Path) -> Result<Connection> {
     let linked = built.and_then(|()| {
         fs::hard_link(&temporary, path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::AlreadyExists {
-                Error::OutputExists {
-                    path: path.to_owned(),
-                }
+                exists()
             } else {
                 Error::io(path, e)
             }

@@ -21,8 +21,8 @@
 //!
 //! **Index.** The descriptors are one in-memory f32 matrix, each value already centred and
 //! scaled, NaN where missing, and a query is brute force over it in
-//! parallel followed by a partial selection of the k best: O(N·D) with D = 88 values per record
-//! (77 and the padding that aligns each group to 8 SIMD lanes), a few milliseconds at 100 000
+//! parallel followed by a partial selection of the k best: O(N·D) with D = 64 values per record
+//! (53 and the padding that aligns each group to 8 SIMD lanes), a few milliseconds at 100 000
 //! records (`microtexture bench --library`).
 
 use rayon::prelude::*;
