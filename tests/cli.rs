@@ -2038,3 +2038,180 @@ fn remix_commands_write_texture_folders_that_read_back_and_name_bad_options() {
         assert!(!bad.exists(), "{full:?} left {}", bad.display());
     }
 }
+
+/// `microtexture library`: scans added, a search whose JSON names each match's material,
+/// distance and reasons, a CSV export with one row per record, and wrong inputs refused naming
+/// the file or option.
+#[test]
+fn library_commands_add_search_export_and_refuse_wrong_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = |surface: &str, seed: &str| {
+        let capture = dir.path().join(format!("{surface}-{seed}-capture"));
+        let out = dir.path().join(format!("{surface}-{seed}"));
+        microtexture_ok(&[
+            "synth",
+            "--out",
+            path(&capture),
+            "--surface",
+            surface,
+            "--seed",
+            seed,
+            "--width",
+            "240",
+            "--height",
+            "180",
+        ]);
+        microtexture_ok(&[
+            "reconstruct",
+            path(&capture),
+            "--out",
+            path(&out),
+            "--quiet",
+            "--meshes",
+            "none",
+        ]);
+        out
+    };
+    let (twill, sand, other_sand) = (
+        scan("twill", "1"),
+        scan("sandpaper", "1"),
+        scan("sandpaper", "2"),
+    );
+    let db = dir.path().join("swatches.mtlib");
+    microtexture_ok(&["library", "init", path(&db)]);
+    microtexture_ok(&[
+        "library",
+        "add",
+        path(&db),
+        path(&twill),
+        "--material",
+        "twill",
+        "--tag",
+        "woven",
+    ]);
+    microtexture_ok(&[
+        "library",
+        "add",
+        path(&db),
+        path(&sand),
+        "--material",
+        "sandpaper",
+        "--name",
+        "P120",
+        "--sample",
+        "S1",
+        "--date",
+        "2026-03-01",
+    ]);
+    let found = microtexture_ok(&[
+        "library",
+        "search",
+        path(&db),
+        "--like",
+        path(&other_sand),
+        "--k",
+        "2",
+        "--json",
+    ]);
+    let found: serde_json::Value = serde_json::from_slice(&found.stdout).unwrap();
+    let found = found.as_array().unwrap();
+    assert_eq!(found.len(), 2);
+    assert_eq!(
+        (found[0]["name"].as_str(), found[0]["material"].as_str()),
+        (Some("P120"), Some("sandpaper"))
+    );
+    assert!(found[0]["distance"].as_f64().unwrap() < found[1]["distance"].as_f64().unwrap());
+    assert!(found[0]["reasons"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|r| r.is_string()));
+    let csv = dir.path().join("swatches.csv");
+    microtexture_ok(&["library", "export", path(&db), "--csv", path(&csv)]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    assert!(lines[0].starts_with("name,material,tags,sample,date") && lines[0].contains(",Sq_um,"));
+    let columns = lines[0].split(',').count();
+    assert!(
+        lines[1..].iter().all(|l| l.split(',').count() == columns),
+        "{text}"
+    );
+
+    let refused = |args: &[&str], expected: &[&str]| {
+        let result = microtexture(args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(1), "{args:?}: {stderr}");
+        for e in expected {
+            assert!(stderr.contains(e), "{args:?}: {stderr} lacks {e}");
+        }
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    };
+    refused(
+        &[
+            "library",
+            "add",
+            path(&db),
+            path(&sand),
+            "--material",
+            "sandpaper",
+        ],
+        &["swatches.mtlib", "record `P120`"],
+    );
+    refused(
+        &[
+            "library",
+            "add",
+            path(&db),
+            path(&other_sand),
+            "--material",
+            "sandpaper",
+            "--sample",
+            "S1",
+            "--date",
+            "2026-02-30",
+        ],
+        &["date", "2026-02-30", "YYYY-MM-DD"],
+    );
+    refused(
+        &[
+            "library",
+            "search",
+            path(&db),
+            "--like",
+            path(&twill),
+            "--k",
+            "0",
+        ],
+        &["--k"],
+    );
+    refused(
+        &["library", "show", path(&db), "P80"],
+        &["no record named `P80`"],
+    );
+    refused(
+        &["library", "init", path(&db)],
+        &["swatches.mtlib", "exists already"],
+    );
+    refused(
+        &["library", "export", path(&db), "--csv", path(&csv)],
+        &["swatches.csv", "already exists"],
+    );
+    refused(
+        &["library", "list", path(&twill.join("report.json"))],
+        &["report.json", "not a SQLite database"],
+    );
+    let cut = dir.path().join("cut.mtlib");
+    std::fs::copy(&db, &cut).unwrap();
+    let length = std::fs::metadata(&cut).unwrap().len();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&cut)
+        .unwrap()
+        .set_len(length / 2)
+        .unwrap();
+    refused(
+        &["library", "list", path(&cut)],
+        &["cut.mtlib", "truncated"],
+    );
+}
