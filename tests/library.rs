@@ -164,7 +164,7 @@ fn a_rotated_scan_or_one_in_another_colour_matches_by_geometry() {
         let id = scans
             .iter()
             .position(|(_, s)| {
-                s.content_hash == scan_record(&original, PathBuf::new()).content_hash
+                s.info.content_hash == scan_record(&original, PathBuf::new()).info.content_hash
             })
             .unwrap() as i64
             + 1;
@@ -277,7 +277,7 @@ fn the_same_scan_is_refused_naming_its_record_and_a_moved_folder_is_relinked() {
         .unwrap();
     assert_eq!((relinked.name.as_str(), relinked.relinked), ("denim", true));
     let record = library.record("denim").unwrap();
-    assert_eq!(record.folder, std::path::absolute(&moved).unwrap());
+    assert_eq!(record.scan.folder, std::path::absolute(&moved).unwrap());
     assert_eq!(library.len().unwrap(), 1);
 
     let other = dir.path().join("sand");
@@ -308,7 +308,7 @@ fn a_truncated_library_file_is_an_error_naming_it() {
     let texture = sample_surface(Surface::Sandpaper, 96, 72, 0.015, 4).unwrap();
     let mut scan = scan_record(&texture, dir.path().join("sand"));
     for i in 0..20 {
-        scan.content_hash = format!("hash {i}");
+        scan.info.content_hash = format!("hash {i}");
         library
             .insert(
                 &scan,
@@ -379,7 +379,7 @@ fn concurrent_writer() {
     let texture = sample_surface(Surface::Twill, 64, 48, 0.015, 1).unwrap();
     let mut scan = scan_record(&texture, PathBuf::from(format!("/scans/{prefix}")));
     for i in 0..RECORDS_PER_WRITER {
-        scan.content_hash = format!("{prefix}-{i}");
+        scan.info.content_hash = format!("{prefix}-{i}");
         library
             .insert(
                 &scan,

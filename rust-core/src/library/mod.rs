@@ -27,7 +27,7 @@ use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
 
 use crate::error::{Error, Result};
 use descriptor::Descriptor;
-pub use record::{Entry, Record, Scan};
+pub use record::{Entry, Record, Scan, ScanInfo};
 use schema::sqlite_error;
 pub use search::{DistanceWeights, IndexEntry, Match, SearchIndex};
 
@@ -118,7 +118,8 @@ impl Library {
     /// Adds a scan read and analysed already ([`Scan::read`], [`Scan::from_analysis`]): the
     /// transaction of [`Library::add`]. `entry.name` defaults to the scan folder's name.
     pub fn insert(&mut self, scan: &Scan, entry: &Entry) -> Result<Added> {
-        let name = record::checked_name(entry, &scan.folder)?;
+        let info = &scan.info;
+        let name = record::checked_name(entry, &info.folder)?;
         let path = self.path.clone();
         let sqlite = |e| sqlite_error(&path, e);
         let transaction = self
@@ -128,12 +129,12 @@ impl Library {
         let existing: Option<(i64, String, String)> = transaction
             .query_row(
                 "SELECT id, name, folder FROM records WHERE content_hash = ?1",
-                [&scan.content_hash],
+                [&info.content_hash],
                 |row| Ok((row.get(0)?, row.get(1)?, row.get(2)?)),
             )
             .optional()
             .map_err(sqlite)?;
-        let folder = scan.folder.display().to_string();
+        let folder = info.folder.display().to_string();
         if let Some((id, existing_name, existing_folder)) = existing {
             let still_there = Path::new(&existing_folder).join("height.tiff").is_file();
             if existing_folder == folder || still_there {
@@ -141,7 +142,7 @@ impl Library {
                     path,
                     message: format!(
                         "{}: this scan is in the library already, as record `{existing_name}` (folder {existing_folder})",
-                        scan.folder.display()
+                        info.folder.display()
                     ),
                 });
             }
@@ -187,12 +188,12 @@ impl Library {
                     sample,
                     date,
                     folder,
-                    scan.content_hash,
-                    scan.size.0 as i64,
-                    scan.size.1 as i64,
-                    scan.pixel_size_mm,
-                    scan.capture.to_string(),
-                    scan.analysis.to_string(),
+                    info.content_hash,
+                    info.size.0 as i64,
+                    info.size.1 as i64,
+                    info.pixel_size_mm,
+                    info.capture.to_string(),
+                    info.analysis.to_string(),
                     scan.descriptor.to_bytes(),
                     scan.thumbnail_png,
                 ],
@@ -311,12 +312,14 @@ impl Library {
             notes: r.get(3)?,
             sample: sample.zip(date),
             added_utc: r.get(6)?,
-            folder: PathBuf::from(r.get::<_, String>(7)?),
-            content_hash: r.get(8)?,
-            size: (r.get::<_, i64>(9)? as usize, r.get::<_, i64>(10)? as usize),
-            pixel_size_mm: r.get(11)?,
-            capture: json(12)?,
-            analysis: json(13)?,
+            scan: ScanInfo {
+                folder: PathBuf::from(r.get::<_, String>(7)?),
+                content_hash: r.get(8)?,
+                size: (r.get::<_, i64>(9)? as usize, r.get::<_, i64>(10)? as usize),
+                pixel_size_mm: r.get(11)?,
+                capture: json(12)?,
+                analysis: json(13)?,
+            },
         })
     }
 
@@ -412,7 +415,7 @@ impl Library {
             .connection
             .query_row(
                 "SELECT id FROM records WHERE content_hash = ?1",
-                [&scan.content_hash],
+                [&scan.info.content_hash],
                 |r| r.get(0),
             )
             .optional()

@@ -56,12 +56,12 @@ pub struct Entry {
     pub sample: Option<(String, String)>,
 }
 
-/// What is read from a texture folder: everything a record stores about the scan.
-#[derive(Debug, Clone)]
-pub struct Scan {
+/// What a record keeps of a texture folder (besides its descriptor and thumbnail).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScanInfo {
     /// The folder, absolute.
     pub folder: PathBuf,
-    /// [`record`](self) module doc, hex.
+    /// The content hash ([`record`](self) module doc), hex.
     pub content_hash: String,
     /// Columns and rows.
     pub size: (usize, usize),
@@ -71,6 +71,13 @@ pub struct Scan {
     pub capture: Value,
     /// `analysis.json` of the default analysis (plane form, no S/L filter), without timings.
     pub analysis: Value,
+}
+
+/// What is read from a texture folder: everything a record stores about the scan.
+#[derive(Debug, Clone)]
+pub struct Scan {
+    /// The folder, hash, size, metadata and analysis.
+    pub info: ScanInfo,
     /// The descriptor.
     pub descriptor: Descriptor,
     /// The thumbnail, PNG.
@@ -110,12 +117,14 @@ impl Scan {
             object.remove("timings_ms");
         }
         Ok(Scan {
-            folder,
-            content_hash: content_hash(texture),
-            size: texture.size(),
-            pixel_size_mm: texture.pixel_size_mm(),
-            capture,
-            analysis: analysis_json,
+            info: ScanInfo {
+                folder,
+                content_hash: content_hash(texture),
+                size: texture.size(),
+                pixel_size_mm: texture.pixel_size_mm(),
+                capture,
+                analysis: analysis_json,
+            },
             descriptor: Descriptor::new(analysis, texture.albedo()),
             thumbnail_png: thumbnail(texture)?,
         })
@@ -259,23 +268,14 @@ pub struct Record {
     pub sample: Option<(String, String)>,
     /// When it was added, UTC, `YYYY-MM-DD HH:MM:SS`.
     pub added_utc: String,
-    /// The texture folder.
-    pub folder: PathBuf,
-    /// The content hash.
-    pub content_hash: String,
-    /// Columns and rows.
-    pub size: (usize, usize),
-    /// Pixel size, mm.
-    pub pixel_size_mm: f64,
-    /// Device and capture metadata.
-    pub capture: Value,
-    /// The analysis (`analysis.json` without timings).
-    pub analysis: Value,
+    /// The scan: folder, content hash, size, metadata, analysis.
+    pub scan: ScanInfo,
 }
 
 impl Record {
     /// The record as JSON (`library show --json`, `library export --json`).
     pub fn to_json(&self) -> Value {
+        let scan = &self.scan;
         json!({
             "name": self.name,
             "material": self.material,
@@ -284,15 +284,15 @@ impl Record {
             "sample": self.sample.as_ref().map(|(s, _)| s),
             "date": self.sample.as_ref().map(|(_, d)| d),
             "added_utc": self.added_utc,
-            "folder": self.folder.display().to_string(),
-            "content_hash": self.content_hash,
-            "width": self.size.0,
-            "height": self.size.1,
-            "pixel_size_mm": self.pixel_size_mm,
-            "capture": self.capture,
-            "filters": self.analysis["filters"],
-            "parameters": self.analysis["parameters"],
-            "spectrum": self.analysis["spectrum"]["summary"],
+            "folder": scan.folder.display().to_string(),
+            "content_hash": scan.content_hash,
+            "width": scan.size.0,
+            "height": scan.size.1,
+            "pixel_size_mm": scan.pixel_size_mm,
+            "capture": scan.capture,
+            "filters": scan.analysis["filters"],
+            "parameters": scan.analysis["parameters"],
+            "spectrum": scan.analysis["spectrum"]["summary"],
         })
     }
 }

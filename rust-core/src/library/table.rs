@@ -21,7 +21,7 @@ pub fn csv(records: &[Record]) -> String {
     // The parameter names of the first record's analysis (every record has the same analysis).
     let parameters: Vec<String> = records
         .first()
-        .and_then(|r| r.analysis["parameters"].as_object())
+        .and_then(|r| r.scan.analysis["parameters"].as_object())
         .map(|p| p.keys().cloned().collect())
         .unwrap_or_default();
     let mut header: Vec<String> = [
@@ -57,18 +57,18 @@ pub fn csv(records: &[Record]) -> String {
                 .map(|s| s.1.clone())
                 .unwrap_or_default(),
             record.added_utc.clone(),
-            record.folder.display().to_string(),
-            record.size.0.to_string(),
-            record.size.1.to_string(),
-            record.pixel_size_mm.to_string(),
+            record.scan.folder.display().to_string(),
+            record.scan.size.0.to_string(),
+            record.scan.size.1.to_string(),
+            record.scan.pixel_size_mm.to_string(),
         ];
         let number = |v: &Value| v.as_f64().map(|v| v.to_string()).unwrap_or_default();
         row.extend(
             parameters
                 .iter()
-                .map(|p| number(&record.analysis["parameters"][p])),
+                .map(|p| number(&record.scan.analysis["parameters"][p])),
         );
-        let summary = &record.analysis["spectrum"]["summary"];
+        let summary = &record.scan.analysis["spectrum"]["summary"];
         row.extend(SPECTRUM_COLUMNS.iter().map(|c| number(&summary[c])));
         text += &line(&row);
     }
