@@ -404,6 +404,8 @@ fn two_processes_adding_500_records_each_lose_none() {
             Command::new(std::env::current_exe().unwrap())
                 .args(["concurrent_writer", "--exact", "--ignored", "--nocapture"])
                 .env("MT_LIBRARY_WRITER", format!("{},{prefix}", path.display()))
+                // The child's own test summary would read as this test's; a failure shows on stderr.
+                .stdout(std::process::Stdio::null())
                 .spawn()
                 .unwrap()
         })
