@@ -40,6 +40,7 @@ const LAYERS: &[&[&str]] = &[
     &[
         "mesh", "maps", "preview", "plots", "print", "export", "displace",
     ],
+    &["library"],
     &["device"],
     &["scan"],
 ];

@@ -4,11 +4,13 @@
 
 mod analyze;
 mod bench;
+mod bench_library;
 mod bench_remix;
 mod calibrate;
 mod devices;
 mod displace;
 mod eval;
+mod library;
 mod print;
 mod reconstruct;
 mod remix;
@@ -42,6 +44,9 @@ enum Command {
     Remix(remix::RemixCommand),
     /// Put a texture's relief on a design: a mesh (OBJ, PLY, STL) displaced along its normals.
     Displace(displace::DisplaceArgs),
+    /// A material library: scans with their metrology, searched by similarity.
+    #[command(subcommand)]
+    Library(library::LibraryCommand),
     /// Render a capture folder of a known synthetic surface (with ground truth).
     Synth(synth::SynthArgs),
     /// A watertight solid for 3D printing (3MF or STL) from a reconstruction or remix folder.
@@ -65,6 +70,7 @@ fn main() -> ExitCode {
         Command::Analyze(args) => analyze::run(args),
         Command::Remix(command) => remix::run(command),
         Command::Displace(args) => displace::run(args),
+        Command::Library(command) => library::run(command),
         Command::Synth(args) => synth::run(args),
         Command::Print(args) => print::run(args),
         Command::Bench(args) => bench::run(args),

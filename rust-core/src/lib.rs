@@ -28,6 +28,8 @@
 //!   `plotters`), [`print`] (printable solids and their report), [`export`] (any texture, with a
 //!   reconstruction's diagnostics when it has them; an analysis with its plots), [`displace`] (a
 //!   texture's relief on a design's mesh: OBJ, PLY and STL in and out).
+//! - **Catalogue**: [`library`] (a material library of scans in SQLite: records, descriptors,
+//!   similarity search with reasons — over the analysis and the texture folders of export).
 //! - **Devices**: [`device`] (the LED ring's protocol and driver, cameras), and [`scan`]
 //!   (devices → capture folder) above them.
 //! - Apart: [`sim`] (known surfaces, rendering, simulated devices — imported by production
@@ -51,6 +53,7 @@ pub mod export;
 pub mod grid;
 pub mod heightfield;
 pub mod integrate;
+pub mod library;
 pub mod lights;
 pub mod maps;
 pub mod mesh;
