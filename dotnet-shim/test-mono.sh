@@ -34,6 +34,8 @@ for method in random-phase quilting by-example; do
         --out "$remix/$method" --quiet
 done
 "$target/microtexture" remix match "$cli_output" --sq-um 5 --ssk -0.3 --out "$remix/match" --quiet
+# The CLI's printable solid of the sample (PrintTests.cs).
+"$target/microtexture" print "$cli_output" --scale 5 --base-mm 2 --out "$remix/solid.3mf" --report "$remix/solid.json" --quiet
 # The CLI's displacement of the sample box (DisplaceTests.cs).
 "$target/microtexture" displace "$root/samples/designs/box.stl" --texture "$cli_output" --mapping box \
     --tile-mm 5 --relief-exaggeration 10 --max-faces 50000 --out "$remix/box-displaced.stl" --quiet

@@ -418,6 +418,10 @@ typedef struct mt_mesh mt_mesh;
 // `mt_reconstruction_free`.
 typedef struct mt_reconstruction mt_reconstruction;
 
+// A printable solid: a closed, consistently oriented mesh in print mm and what was measured on
+// it. Immutable; free with `mt_solid_free`.
+typedef struct mt_solid mt_solid;
+
 // Height (mm), unit normals and linear RGB albedo of one surface on one pixel grid, with how it
 // was made. Immutable. A texture from `mt_texture_open`, `mt_texture_downsample` or a
 // `mt_remix_*` function is owned by the caller (free it with `mt_texture_free`); the one of
@@ -733,6 +737,41 @@ typedef struct {
   // 1: every vertex has a colour (a height-field mesh); 0: none.
   uint8_t has_colors;
 } mt_mesh_info;
+
+// How `mt_print_solid` shapes the print; start from `mt_print_options_default()`.
+typedef struct {
+  // Lateral enlargement, print mm per object mm (> 0; 5 is 5:1).
+  double scale;
+  // Multiplies the enlarged relief (> 0; 1 keeps the true shape).
+  double relief_exaggeration;
+  // Thickness of the base below the lowest point of the top, print mm (> 0).
+  double base_mm;
+  // The top adaptive to this vertical error at every pixel centre, µm at print scale; 0: the
+  // full grid.
+  double max_error_um;
+  // With `max_error_um` > 0, stop the top at this many triangles (≥ 2); 0: no budget.
+  size_t max_triangles;
+  // The printer's smallest lateral feature (nozzle or XY resolution), print mm: the heights
+  // pass the ISO 16610-61 Gaussian S-filter with λs = nozzle_mm / scale first; 0: no filter.
+  double nozzle_mm;
+} mt_print_options;
+
+// What was measured on a solid.
+typedef struct {
+  // Triangles of the top (the mesh's first ones; the rest are walls and bottom).
+  size_t top_triangles;
+  // Largest deviation of the top from the (filtered) print-scale heights at any pixel centre,
+  // µm (0 for the grid).
+  double deviation_um;
+  // Enclosed volume, mm³.
+  double volume_mm3;
+  // Extent along x, mm.
+  double extent_x_mm;
+  // Extent along y, mm.
+  double extent_y_mm;
+  // Extent along z, mm.
+  double extent_z_mm;
+} mt_solid_info;
 
 // Choices of a reconstruction; start from `mt_reconstruct_options_default()`.
 typedef struct {
@@ -1089,6 +1128,39 @@ mt_status mt_mesh_copy_colors(const mt_mesh *mesh, uint8_t *buffer, size_t buffe
 
 // Releases a mesh (NULL is ignored).
 void mt_mesh_free(mt_mesh *mesh);
+
+// The defaults of `microtexture print`: 5:1, true relief, a 2 mm base, the top adaptive to
+// 5 µm at print scale, no filter.
+mt_print_options mt_print_options_default(void);
+
+// Builds the printable solid of `texture` as `options` say. `progress` (may be NULL) hears
+// filter, mesh and analysis; `cancel` as in `mt_reconstruct`. On success `*out_solid` receives
+// a new handle.
+mt_status mt_print_solid(const mt_texture *texture,
+                         const mt_print_options *options,
+                         mt_progress_callback progress,
+                         void *user_data,
+                         const int32_t *cancel,
+                         mt_solid **out_solid);
+
+// Writes what was measured on `solid` into `*out_info`.
+mt_status mt_solid_get_info(const mt_solid *solid, mt_solid_info *out_info);
+
+// The mesh of `solid` (print mm), valid while the solid is: do not free it.
+// NULL for a NULL solid.
+const mt_mesh *mt_solid_mesh(const mt_solid *solid);
+
+// Writes `solid` to `out` (NUL-terminated UTF-8; `.stl` binary STL or `.3mf` by the extension)
+// and, unless `report` is NULL, its report (JSON, format `microtexture-print/1`) in the same
+// folder — what `microtexture print` writes. Both are staged and committed together; existing
+// files are replaced only with `replace` 1.
+mt_status mt_solid_write(const mt_solid *solid,
+                         const char *out,
+                         const char *report,
+                         uint8_t replace);
+
+// Releases a solid (NULL is ignored); its mesh goes with it.
+void mt_solid_free(mt_solid *solid);
 
 // The defaults: least squares, Poisson integration, the capture's encoding, mean removed.
 mt_reconstruct_options mt_reconstruct_options_default(void);

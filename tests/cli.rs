@@ -1386,23 +1386,31 @@ fn sigkill_at_any_instant_leaves_the_old_set_or_the_new_one_never_a_mix() {
         microtexture_ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
     };
     let (old_dir, new_dir) = (dir.path().join("old"), dir.path().join("new"));
-    let start = std::time::Instant::now();
     run(&old_dir, false);
-    let full_run = start.elapsed();
-    run(&new_dir, true);
-    let (old, new) = (output_set(&old_dir), output_set(&new_dir));
-    assert_ne!(old, new);
     let out = dir.path().join("out");
-    let (mut saw_old, mut saw_new) = (0, 0);
-    for step in 0..12 {
-        // From just after the start to just past the end of a run, commit included.
-        let delay = full_run.mul_f64(0.1 + 1.0 * step as f64 / 11.0);
+    let fill_with_old = || {
         let _ = std::fs::remove_dir_all(&out);
         std::fs::create_dir(&out).unwrap();
         for entry in std::fs::read_dir(&old_dir).unwrap() {
             let entry = entry.unwrap();
             std::fs::copy(entry.path(), out.join(entry.file_name())).unwrap();
         }
+    };
+    // The run that is killed replaces the old set: time one of those.
+    fill_with_old();
+    let start = std::time::Instant::now();
+    run(&out, true);
+    let full_run = start.elapsed();
+    run(&new_dir, true);
+    let (old, new) = (output_set(&old_dir), output_set(&new_dir));
+    assert_ne!(old, new);
+    let (mut saw_old, mut saw_new) = (0, 0);
+    const KILLS: usize = 14;
+    for step in 0..KILLS {
+        // From just after the start to well past the end of a run (a loaded machine runs the
+        // killed ones slower than the timed one), commit included.
+        let delay = full_run.mul_f64(0.05 + 2.5 * step as f64 / (KILLS - 1) as f64);
+        fill_with_old();
         let child = Command::new(env!("CARGO_BIN_EXE_microtexture"))
             .args(args(&out, true))
             .spawn()
@@ -1430,7 +1438,9 @@ fn sigkill_at_any_instant_leaves_the_old_set_or_the_new_one_never_a_mix() {
             leftovers(&out)
         );
     }
-    eprintln!("killed 12 times over {full_run:?}: {saw_old} × old set, {saw_new} × new set");
+    eprintln!(
+        "killed {KILLS} times over 2.5 × {full_run:?}: {saw_old} × old set, {saw_new} × new set"
+    );
     assert!(
         saw_old > 0 && saw_new > 0,
         "the kills missed one side: {saw_old} old, {saw_new} new"

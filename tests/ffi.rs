@@ -1225,3 +1225,79 @@ fn c_displacement_is_the_rust_apis_keeps_a_box_closed_and_names_every_misuse() {
         }
     }
 }
+
+#[test]
+fn c_printable_solids_are_the_rust_apis_and_their_files_are_what_the_cli_writes() {
+    use microtexture_core::export::read_texture;
+    use microtexture_core::mesh::AdaptiveOptions;
+    use microtexture_core::print::{solid, write_solid, PrintOptions};
+
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("print", scratch.path());
+    let (folder, _) = sample_texture_folder(scratch.path());
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&folder, &out]);
+    assert_eq!(fields(&output, "print:")[2], "0", "{output}");
+
+    let texture = read_texture(&folder).unwrap().downsampled(4).unwrap();
+    let adaptive = PrintOptions::default();
+    let grid = PrintOptions {
+        adaptive: None,
+        relief_exaggeration: 2.0,
+        smallest_feature_mm: Some(0.4),
+        ..PrintOptions::default()
+    };
+    assert_eq!(
+        adaptive.adaptive,
+        Some(AdaptiveOptions {
+            max_error_um: 5.0,
+            max_triangles: None
+        }),
+        "mt_print_options_default is the library's default"
+    );
+    let rust = scratch.path().join("rust");
+    std::fs::create_dir(&rust).unwrap();
+    for (tag, options, file, report) in [
+        ("adaptive", adaptive, "solid.3mf", Some("solid.json")),
+        ("grid", grid, "solid.stl", None),
+    ] {
+        let built = solid(&texture, &options, &mut NoProgress).unwrap();
+        let vertices = read_floats(&out.join(format!("{tag}_vertices.raw")));
+        let triangles = read_u32s(&out.join(format!("{tag}_triangles.raw")));
+        assert_identical(&vertices, built.mesh.positions_mm.as_flattened(), tag);
+        assert_eq!(
+            triangles,
+            built.mesh.triangles.as_flattened(),
+            "{tag} triangles"
+        );
+        let line = fields(&output, tag);
+        assert_eq!(number(&line, "volume_mm3"), built.volume_mm3, "{tag}");
+        assert_eq!(number(&line, "deviation_um"), built.deviation_um, "{tag}");
+        assert_eq!(number(&line, "top_triangles"), built.top_triangles as f64);
+        // The files are the Rust API's (what `microtexture print` writes): the solid byte for
+        // byte, the report but its timings.
+        write_solid(
+            &rust.join(file),
+            report.map(|r| rust.join(r)).as_deref(),
+            &built,
+            false,
+        )
+        .unwrap();
+        assert_eq!(
+            std::fs::read(out.join(file)).unwrap(),
+            std::fs::read(rust.join(file)).unwrap(),
+            "{file}"
+        );
+        if let Some(name) = report {
+            let without_timings = |dir: &Path| {
+                let mut report = json_file(&dir.join(name));
+                report.as_object_mut().unwrap().remove("timings_ms");
+                report
+            };
+            assert_eq!(without_timings(&out), without_timings(&rust), "{name}");
+            assert_eq!(without_timings(&out)["format"], "microtexture-print/1");
+        }
+    }
+    assert!(!out.join("solid.obj").exists() && !out.join("other.stl").exists());
+}

@@ -17,7 +17,8 @@ namespace MicroTexture.Native.Tests
         /// white) and the CLI's calibrations of them (cli/).</summary>
         internal static string Calibration => Required("MT_CALIBRATION");
         /// <summary>The CLI's remixes of CliOutput: grow 6x4.5 mm seed 7 by random-phase, quilting
-        /// and by-example (one folder each) and match --sq-um 5 --ssk -0.3 (match/).</summary>
+        /// and by-example (one folder each), match --sq-um 5 --ssk -0.3 (match/), its print at 5:1
+        /// (solid.3mf, solid.json) and the displaced sample box (box-displaced.stl).</summary>
         internal static string Remix => Required("MT_REMIX");
         /// <summary>samples/designs: the sample designs of microtexture displace.</summary>
         internal static string Designs => Required("MT_DESIGNS");

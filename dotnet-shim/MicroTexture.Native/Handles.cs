@@ -50,24 +50,25 @@ namespace MicroTexture.Native
         protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_reconstruction_free(native);
     }
 
-    /// <summary>A texture: owned (from mt_texture_open, a downsample or a remix; freed with
-    /// mt_texture_free) or a reconstruction's (borrowed: the reconstruction's handle is kept alive
-    /// by reference count until this one is released, and nothing is freed).</summary>
-    internal sealed class TextureHandle : NativeHandle
+    /// <summary>A handle that is either owned (freed by FreeOwned) or borrowed from another handle
+    /// (a reconstruction's texture, a solid's mesh): the owner is then kept alive by reference count
+    /// until this one is released, and nothing is freed.</summary>
+    internal abstract class BorrowableHandle : NativeHandle
     {
-        private ReconstructionHandle owner;
+        private SafeHandle owner;
 
-        internal static TextureHandle Borrow(ReconstructionHandle owner)
+        /// <summary>Makes this handle the borrowed native pointer that get returns for owner.</summary>
+        protected void BorrowFrom(SafeHandle owner, Func<IntPtr> get)
         {
-            var texture = new TextureHandle();
             bool added = false;
             owner.DangerousAddRef(ref added);
-            texture.owner = owner;
-            texture.SetHandle(UnsafeNativeMethods.mt_reconstruction_texture(owner));
-            return texture;
+            this.owner = owner;
+            SetHandle(get());
         }
 
-        protected override void Free(IntPtr native)
+        protected abstract void FreeOwned(IntPtr native);
+
+        protected sealed override void Free(IntPtr native)
         {
             if (owner != null)
             {
@@ -75,13 +76,40 @@ namespace MicroTexture.Native
             }
             else
             {
-                UnsafeNativeMethods.mt_texture_free(native);
+                FreeOwned(native);
             }
         }
     }
 
-    internal sealed class MeshHandle : NativeHandle
+    /// <summary>A texture: owned (from mt_texture_open, a downsample or a remix) or a
+    /// reconstruction's.</summary>
+    internal sealed class TextureHandle : BorrowableHandle
     {
-        protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_mesh_free(native);
+        internal static TextureHandle Borrow(ReconstructionHandle owner)
+        {
+            var texture = new TextureHandle();
+            texture.BorrowFrom(owner, () => UnsafeNativeMethods.mt_reconstruction_texture(owner));
+            return texture;
+        }
+
+        protected override void FreeOwned(IntPtr native) => UnsafeNativeMethods.mt_texture_free(native);
+    }
+
+    internal sealed class SolidHandle : NativeHandle
+    {
+        protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_solid_free(native);
+    }
+
+    /// <summary>A mesh: owned (mt_mesh_build, mt_displace) or a solid's.</summary>
+    internal sealed class MeshHandle : BorrowableHandle
+    {
+        internal static MeshHandle Borrow(SolidHandle owner)
+        {
+            var mesh = new MeshHandle();
+            mesh.BorrowFrom(owner, () => UnsafeNativeMethods.mt_solid_mesh(owner));
+            return mesh;
+        }
+
+        protected override void FreeOwned(IntPtr native) => UnsafeNativeMethods.mt_mesh_free(native);
     }
 }

@@ -179,6 +179,28 @@ namespace MicroTexture.Native
     }
 
     [StructLayout(LayoutKind.Sequential)]
+    internal struct NativePrintOptions
+    {
+        public double Scale;
+        public double ReliefExaggeration;
+        public double BaseMm;
+        public double MaxErrorUm;
+        public UIntPtr MaxTriangles;
+        public double NozzleMm;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeSolidInfo
+    {
+        public UIntPtr TopTriangles;
+        public double DeviationUm;
+        public double VolumeMm3;
+        public double ExtentXMm;
+        public double ExtentYMm;
+        public double ExtentZMm;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
     internal struct NativeDesign
     {
         public IntPtr Positions;
@@ -439,6 +461,26 @@ namespace MicroTexture.Native
         internal static extern Status mt_displace(TextureHandle texture, ref NativeDesign design,
             ref NativeDisplaceOptions options, NativeProgressCallback progress, IntPtr userData, IntPtr cancel,
             out MeshHandle mesh, out NativeDisplaceReport report);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativePrintOptions mt_print_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_print_solid(TextureHandle texture, ref NativePrintOptions options,
+            NativeProgressCallback progress, IntPtr userData, IntPtr cancel, out SolidHandle solid);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_solid_get_info(SolidHandle solid, out NativeSolidInfo info);
+
+        /// <summary>Borrowed: valid while the solid is, never freed.</summary>
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern IntPtr mt_solid_mesh(SolidHandle solid);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_solid_write(SolidHandle solid, byte[] output, byte[] report, byte replace);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern void mt_solid_free(IntPtr solid);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern NativeMeshOptions mt_mesh_options_default();

@@ -39,6 +39,8 @@ const STRUCT_MIRRORS: &[(&str, &str)] = &[
     ("NativeAttractor", "mt_attractor"),
     ("NativeBlendOptions", "mt_blend_options"),
     ("NativeMatchTargets", "mt_match_targets"),
+    ("NativePrintOptions", "mt_print_options"),
+    ("NativeSolidInfo", "mt_solid_info"),
     ("NativeDesign", "mt_design"),
     ("NativeDisplaceOptions", "mt_displace_options"),
     ("NativeDisplaceReport", "mt_displace_report"),
