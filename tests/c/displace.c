@@ -6,27 +6,8 @@
  * usage: displace TEXTURE_DIR OUT_DIR */
 #include "expect.h"
 
-static void write_raw(const char *out_dir, const char *tag, const char *what, const void *data, size_t bytes) {
-    char path[4096];
-    snprintf(path, sizeof path, "%s/%s_%s.raw", out_dir, tag, what);
-    FILE *file = fopen(path, "wb");
-    if (file == NULL || fwrite(data, 1, bytes, file) != bytes || fclose(file) != 0) {
-        fprintf(stderr, "cannot write %s\n", path);
-        exit(2);
-    }
-}
-
 static void write_mesh(const mt_mesh *mesh, const char *out_dir, const char *tag) {
-    mt_mesh_info info;
-    CHECK(mt_mesh_get_info(mesh, &info));
-    float *vertices = checked_malloc(3 * info.vertex_count * sizeof(float));
-    uint32_t *triangles = checked_malloc(3 * info.triangle_count * sizeof(uint32_t));
-    CHECK(mt_mesh_copy_vertices_mm(mesh, vertices, 3 * info.vertex_count));
-    CHECK(mt_mesh_copy_triangles(mesh, triangles, 3 * info.triangle_count));
-    write_raw(out_dir, tag, "vertices", vertices, 3 * info.vertex_count * sizeof(float));
-    write_raw(out_dir, tag, "triangles", triangles, 3 * info.triangle_count * sizeof(uint32_t));
-    free(vertices);
-    free(triangles);
+    mt_mesh_info info = write_mesh_raw(mesh, out_dir, tag);
     printf("%s vertices %zu triangles %zu has_uvs %u has_colors %u\n", tag, info.vertex_count,
            info.triangle_count, (unsigned)info.has_uvs, (unsigned)info.has_colors);
 }

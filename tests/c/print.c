@@ -7,33 +7,13 @@
  * usage: print TEXTURE_DIR OUT_DIR */
 #include "expect.h"
 
-static void write_raw(const char *out_dir, const char *tag, const char *what, const void *data, size_t bytes) {
-    char path[4096];
-    snprintf(path, sizeof path, "%s/%s_%s.raw", out_dir, tag, what);
-    FILE *file = fopen(path, "wb");
-    if (file == NULL || fwrite(data, 1, bytes, file) != bytes || fclose(file) != 0) {
-        fprintf(stderr, "cannot write %s\n", path);
-        exit(2);
-    }
-}
-
 static void build(const mt_texture *texture, const mt_print_options *options, const char *out_dir,
                   const char *tag, const char *file, const char *report) {
     mt_solid *solid = NULL;
     CHECK(mt_print_solid(texture, options, NULL, NULL, NULL, &solid));
     mt_solid_info info;
     CHECK(mt_solid_get_info(solid, &info));
-    const mt_mesh *mesh = mt_solid_mesh(solid);
-    mt_mesh_info mesh_info;
-    CHECK(mt_mesh_get_info(mesh, &mesh_info));
-    float *vertices = checked_malloc(3 * mesh_info.vertex_count * sizeof(float));
-    uint32_t *triangles = checked_malloc(3 * mesh_info.triangle_count * sizeof(uint32_t));
-    CHECK(mt_mesh_copy_vertices_mm(mesh, vertices, 3 * mesh_info.vertex_count));
-    CHECK(mt_mesh_copy_triangles(mesh, triangles, 3 * mesh_info.triangle_count));
-    write_raw(out_dir, tag, "vertices", vertices, 3 * mesh_info.vertex_count * sizeof(float));
-    write_raw(out_dir, tag, "triangles", triangles, 3 * mesh_info.triangle_count * sizeof(uint32_t));
-    free(vertices);
-    free(triangles);
+    write_mesh_raw(mt_solid_mesh(solid), out_dir, tag);
     printf("%s top_triangles %zu deviation_um %.17g volume_mm3 %.17g extents_mm %.17g %.17g %.17g\n", tag,
            info.top_triangles, info.deviation_um, info.volume_mm3, info.extent_x_mm, info.extent_y_mm,
            info.extent_z_mm);
