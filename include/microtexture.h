@@ -723,6 +723,10 @@ typedef struct {
   // 1: write `mesh.stl`; 0: not. With all three 0 no mesh is built: only the maps, the
   // preview and `report.json` (whose `outputs` lists the files written).
   uint8_t mesh_stl;
+  // NULL: every output; else which outputs to write, NUL-terminated UTF-8 in the form of the
+  // command line's `--outputs` (e.g. `"maps,stl"` or `"-meshes,-analysis"`; README). The
+  // `mesh_*` flags narrow it further: a format whose flag is 0 is not written.
+  const char *outputs;
 } mt_export_options;
 
 // Counts of a mesh.

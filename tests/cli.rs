@@ -112,7 +112,7 @@ fn shipped_sample_reconstructs_into_every_output() {
 }
 
 #[test]
-fn meshes_none_writes_the_maps_only_and_the_report_says_so() {
+fn meshes_and_outputs_select_the_files_and_the_report_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let sample = twill_sample();
@@ -160,6 +160,47 @@ fn meshes_none_writes_the_maps_only_and_the_report_says_so() {
     }
     let (_, on_disk) = reconstruct(&["--meshes", "ply", "--force"]);
     assert!(on_disk.contains(&"mesh.ply".to_owned()) && !on_disk.contains(&"mesh.obj".to_owned()));
+    // `--outputs` picks files and groups, `-` leaves one out, `--meshes` narrows the meshes.
+    let (report, on_disk) = reconstruct(&[
+        "--outputs",
+        "maps,-height.png,meshes,analysis",
+        "--meshes",
+        "obj,stl",
+        "--force",
+    ]);
+    assert_eq!(
+        on_disk,
+        [
+            "albedo.png",
+            "height.tiff",
+            "mesh.mtl",
+            "mesh.obj",
+            "mesh.stl",
+            "normals.png",
+            "normals.tiff",
+            "report.json"
+        ]
+    );
+    assert_eq!(report["analysis"]["format"], "microtexture-analysis/1");
+    let (report, on_disk) = reconstruct(&["--outputs", "-all", "--force"]);
+    assert_eq!(on_disk, ["report.json"]);
+    assert!(report["analysis"].is_null() && report["mesh"].is_null());
+
+    // A usage error: clap's exit code 2.
+    let refused = microtexture(&[
+        "reconstruct",
+        path(&sample),
+        "--out",
+        path(&dir.path().join("refused")),
+        "--outputs",
+        "maps,fbx",
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&refused.stderr);
+    for expected in ["--outputs", "`fbx`", "height.tiff", "meshes"] {
+        assert!(message.contains(expected), "{expected} not in: {message}");
+    }
+    assert!(!dir.path().join("refused").exists());
 }
 
 /// Runs `microtexture` with `RAYON_NUM_THREADS=threads`, failing the test if it hangs.

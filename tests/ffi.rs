@@ -365,6 +365,21 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         .collect();
     listed.sort();
     assert_eq!(listed, maps_only);
+    let selected = listing(&out.join("selected"));
+    assert_eq!(
+        selected,
+        [
+            "height.tiff",
+            "mesh.mtl",
+            "mesh.obj",
+            "mesh.stl",
+            "report.json"
+        ]
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("selected/report.json")).unwrap())
+            .unwrap();
+    assert!(report["analysis"].is_null(), "{}", report["analysis"]);
 }
 
 /// Mesh counts and extents against the grid's geometry (x = (col + 0.5 − W/2)·Δ, …).
@@ -974,15 +989,12 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 /// The sample reconstructed by the Rust API and written (no meshes) into `dir/twill`: a texture
 /// folder for `mt_texture_open`.
 fn sample_texture_folder(dir: &Path) -> (PathBuf, Reconstruction) {
-    use microtexture_core::export::{write_reconstruction, ExportOptions, MeshFormats};
+    use microtexture_core::export::{write_reconstruction, ExportOptions};
     use microtexture_core::progress::Timings;
     let capture = Capture::open(&twill_sample()).expect("sample");
     let reconstruction = rust_reconstruction(&capture);
     let folder = dir.join("twill");
-    let export = ExportOptions {
-        mesh_formats: MeshFormats::default(),
-        ..ExportOptions::default()
-    };
+    let export = ExportOptions::default();
     write_reconstruction(
         &folder,
         &reconstruction,

@@ -38,7 +38,7 @@ const LAYERS: &[&[&str]] = &[
     ],
     &["pipeline"],
     &[
-        "mesh", "maps", "preview", "plots", "print", "export", "displace",
+        "mesh", "maps", "preview", "plots", "print", "outputs", "export", "displace",
     ],
     &["library"],
     &["device"],

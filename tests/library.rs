@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use microtexture::analysis::{analyze, AnalysisOptions};
-use microtexture::export::{write_texture, ExportOptions, MeshFormats};
+use microtexture::export::{write_texture, ExportOptions, MeshFormats, Outputs};
 use microtexture::grid::Grid;
 use microtexture::heightfield::HeightField;
 use microtexture::library::{DistanceWeights, Entry, Library, Scan, SearchIndex};
@@ -219,7 +219,7 @@ fn a_rotated_scan_or_one_in_another_colour_matches_by_geometry() {
 fn texture_folder(surface: Surface, seed: u64, folder: &Path) {
     let texture = sample_surface(surface, 96, 72, 0.015, seed).unwrap();
     let options = ExportOptions {
-        mesh_formats: MeshFormats::NONE,
+        outputs: Outputs::ALL.with_meshes_only(MeshFormats::NONE),
         ..ExportOptions::default()
     };
     write_texture(

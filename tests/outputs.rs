@@ -6,7 +6,8 @@ use std::path::Path;
 
 use microtexture::capture::Capture;
 use microtexture::export::{
-    claim_outputs, reconstruct_into, write_reconstruction, ExportOptions, MeshFormats,
+    claim_outputs, reconstruct_into, write_reconstruction, ExportOptions, MeshFormats, Outputs,
+    OUTPUT_FILES,
 };
 use microtexture::maps::{read_tiff_grid, NormalConvention};
 use microtexture::mesh::MeshOptions;
@@ -289,7 +290,7 @@ fn progress_of_a_reconstruction_rises_to_one_with_a_step_for_every_file_written(
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");
         let export = ExportOptions {
-            mesh_formats: formats,
+            outputs: Outputs::ALL.with_meshes_only(formats),
             ..ExportOptions::default()
         };
         let heard = recorded_reconstruction(&out, &export);
@@ -358,8 +359,8 @@ fn without_meshes_only_the_maps_are_written_and_the_report_lists_them() {
     let reconstruction =
         reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress).unwrap();
     let out = dir.path().join("out");
-    let export = |mesh_formats| ExportOptions {
-        mesh_formats,
+    let export = |formats| ExportOptions {
+        outputs: Outputs::ALL.with_meshes_only(formats),
         replace: true,
         ..ExportOptions::default()
     };
@@ -402,4 +403,56 @@ fn without_meshes_only_the_maps_are_written_and_the_report_lists_them() {
     );
     assert!(report["mesh"].is_null(), "{}", report["mesh"]);
     assert_eq!(listing.len(), 9, "{listing:?}");
+}
+
+#[test]
+fn an_output_selection_writes_exactly_its_files_and_leaves_the_analysis_out_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let capture = Capture::open(&twill_sample()).unwrap();
+    let reconstruction =
+        reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress).unwrap();
+    let out = dir.path().join("out");
+    let write = |text: &str| {
+        let export = ExportOptions {
+            outputs: text.parse().unwrap(),
+            replace: true,
+            ..ExportOptions::default()
+        };
+        write_reconstruction(
+            &out,
+            &reconstruction,
+            &Timings::default(),
+            &export,
+            &mut NoProgress,
+        )
+        .unwrap()
+        .json
+    };
+    let report = write("height.tiff,stl");
+    assert_eq!(
+        folder_listing(&out),
+        ["height.tiff", "mesh.stl", "report.json"]
+    );
+    assert!(report["analysis"].is_null(), "{}", report["analysis"]);
+    // The report's statistics do not depend on the analysis having run.
+    let stored = read_tiff_grid(&out.join("height.tiff")).unwrap();
+    let mean =
+        stored.as_slice().iter().map(|&v| v as f64).sum::<f64>() / stored.as_slice().len() as f64;
+    let reported = report["statistics"]["height"]["mean"].as_f64().unwrap();
+    assert!((reported - mean).abs() < 1e-9, "{reported} vs {mean}");
+
+    // Everything but the meshes, into the same folder: the STL of the run before goes.
+    let report = write("-meshes");
+    let listing = folder_listing(&out);
+    assert!(
+        listing.iter().all(|name| !name.starts_with("mesh.")),
+        "{listing:?}"
+    );
+    assert_eq!(listing.len(), OUTPUT_FILES.len() - 4, "{listing:?}");
+    assert_eq!(report["analysis"]["format"], "microtexture-analysis/1");
+    assert_eq!(
+        report["statistics"]["height"]["mean"].as_f64().unwrap(),
+        reported,
+        "the analysis' statistics are the report's"
+    );
 }

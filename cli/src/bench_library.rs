@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use microtexture::export::{write_reconstruction, ExportOptions, MeshFormats};
+use microtexture::export::{write_reconstruction, ExportOptions, MeshFormats, Outputs};
 use microtexture::library::descriptor::Descriptor;
 use microtexture::library::{DistanceWeights, Entry, IndexEntry, Library, Scan, SearchIndex};
 use microtexture::pipeline::{reconstruct, ReconstructOptions};
@@ -44,7 +44,7 @@ fn scanned(
     let reconstruction = reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)?;
     let out = dir.join(label);
     let export = ExportOptions {
-        mesh_formats: MeshFormats::NONE,
+        outputs: Outputs::ALL.with_meshes_only(MeshFormats::NONE),
         ..ExportOptions::default()
     };
     write_reconstruction(

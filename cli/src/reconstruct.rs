@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::builder::TypedValueParser;
 use clap::Args;
 use microtexture::capture::{ReadLimits, DEFAULT_DECODE_BUDGET_BYTES};
-use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions, MeshFormats};
+use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions, MeshFormats, Outputs};
 use microtexture::integrate::Integration;
 use microtexture::maps::NormalConvention;
 use microtexture::mesh::{AdaptiveOptions, MeshOptions};
@@ -38,7 +38,15 @@ pub struct ReconstructArgs {
     /// Normal-map PNG convention: `opengl` (+Y up) or `directx` (Y flipped).
     #[arg(long, default_value = "opengl")]
     normal_convention: NormalConvention,
-    /// The mesh files to write: `none`, or any of `obj`, `ply`, `stl` separated by commas.
+    /// The outputs to write, comma-separated: file names (`height.tiff`, `mesh.stl`, …) or groups
+    /// (`all`, `maps`, `diagnostics`, `meshes`, `obj`, `ply`, `stl`, `preview`, `analysis` — the
+    /// default analysis in report.json); `-ITEM` leaves one out, and a list that starts with a
+    /// removal starts from `all` (e.g. `maps,stl` or `-meshes,-analysis`). report.json is always
+    /// written.
+    #[arg(long, default_value_t = Outputs::ALL, allow_hyphen_values = true)]
+    outputs: Outputs,
+    /// The mesh files to write: `none`, or any of `obj`, `ply`, `stl` separated by commas (narrows
+    /// `--outputs`).
     #[arg(long, default_value_t = MeshFormats::ALL)]
     meshes: MeshFormats,
     /// Largest vertical deviation of the meshes from the height at any pixel centre, µm
@@ -100,7 +108,7 @@ pub fn run(args: ReconstructArgs) -> CliResult {
             ..MeshOptions::default()
         },
         adaptive: mesh_density(&args)?,
-        mesh_formats: args.meshes,
+        outputs: args.outputs.with_meshes_only(args.meshes),
         replace: args.force,
     };
     let claim = claim_outputs(&args.out, &export)?;

@@ -237,6 +237,16 @@ namespace MicroTexture.Native.Tests
                     reconstruction.WriteOutputs(folder, mesh: coarse, replace: true, meshes: MeshFormats.Parse("stl"));
                     files = Directory.GetFiles(folder).Select(Path.GetFileName).ToArray();
                     CollectionAssert.AreEqual(new[] { "mesh.stl" }, files.Where(f => f.StartsWith("mesh.")).ToArray());
+
+                    // The command line's --outputs selection, narrowed by the mesh formats.
+                    reconstruction.WriteOutputs(folder, mesh: coarse, replace: true, meshes: MeshFormats.Parse("obj"),
+                        outputs: "height.tiff,meshes,-analysis");
+                    files = Directory.GetFiles(folder).Select(Path.GetFileName).OrderBy(f => f, StringComparer.Ordinal).ToArray();
+                    CollectionAssert.AreEqual(new[] { "height.tiff", "mesh.mtl", "mesh.obj", "report.json" }, files);
+                    StringAssert.Contains("\"analysis\": null", File.ReadAllText(Path.Combine(folder, "report.json")));
+                    var refused = Assert.Throws<MicroTextureException>(() =>
+                        reconstruction.WriteOutputs(folder, replace: true, outputs: "maps,fbx"));
+                    StringAssert.Contains("`options.outputs` `fbx` in `maps,fbx`", refused.Message);
                 }
                 Assert.AreEqual("obj,stl", MeshFormats.Parse("stl, obj").ToString());
                 Assert.AreEqual("none", MeshFormats.Parse("none").ToString());

@@ -145,8 +145,10 @@ namespace MicroTexture.Native
     /// <summary>The export options of Reconstruction.WriteOutputs and Texture.Write.</summary>
     internal static class ExportOptions
     {
+        /// <summary>outputs: null for every output, else the command line's --outputs text
+        /// (e.g. "maps,stl" or "-meshes,-analysis"), held in strings until the call.</summary>
         internal static NativeExportOptions ToNative(NormalConvention normalConvention, MeshOptions mesh,
-            bool replace, MeshFormats meshes)
+            bool replace, MeshFormats meshes, string outputs, NativeStrings strings)
         {
             var native = UnsafeNativeMethods.mt_export_options_default();
             native.NormalConvention = (uint)normalConvention;
@@ -158,6 +160,7 @@ namespace MicroTexture.Native
                 native.MeshPly = UnsafeNativeMethods.Flag(meshes.Ply);
                 native.MeshStl = UnsafeNativeMethods.Flag(meshes.Stl);
             }
+            native.Outputs = strings.Add(outputs);
             return native;
         }
     }
@@ -320,13 +323,17 @@ namespace MicroTexture.Native
         /// <summary>Writes the outputs (height.tiff, height.png, normals.png, albedo.png, the meshes of
         /// meshes — null: every one, as the command line — report.json, …) into folder, all or
         /// nothing. With replace, this library's outputs of an earlier run that this set does not
-        /// write (meshes left out now) are removed with the old set.</summary>
+        /// write (meshes left out now) are removed with the old set. outputs selects the outputs as
+        /// the command line's --outputs does (null: every one); meshes narrows its mesh files.</summary>
         public void WriteOutputs(string folder, NormalConvention normalConvention = NormalConvention.OpenGl,
-            MeshOptions mesh = null, bool replace = false, MeshFormats meshes = null)
+            MeshOptions mesh = null, bool replace = false, MeshFormats meshes = null, string outputs = null)
         {
-            var native = ExportOptions.ToNative(normalConvention, mesh, replace, meshes);
-            MicroTextureException.Check(UnsafeNativeMethods.mt_write_outputs(Handle,
-                Utf8.NulTerminated(folder, nameof(folder)), ref native));
+            using (var strings = new NativeStrings())
+            {
+                var native = ExportOptions.ToNative(normalConvention, mesh, replace, meshes, outputs, strings);
+                MicroTextureException.Check(UnsafeNativeMethods.mt_write_outputs(Handle,
+                    Utf8.NulTerminated(folder, nameof(folder)), ref native));
+            }
         }
 
         public void Dispose()

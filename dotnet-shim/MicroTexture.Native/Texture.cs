@@ -100,13 +100,18 @@ namespace MicroTexture.Native
 
         /// <summary>Writes the texture's outputs (height.tiff, height.png, normals.png, albedo.png, the
         /// meshes of meshes — null: every one, as the command line — and report.json with how the
-        /// texture was made) into folder, all or nothing: what microtexture remix writes.</summary>
+        /// texture was made) into folder, all or nothing: what microtexture remix writes. outputs
+        /// selects the outputs as the command line's --outputs does (null: every one); meshes
+        /// narrows its mesh files.</summary>
         public void Write(string folder, NormalConvention normalConvention = NormalConvention.OpenGl,
-            MeshOptions mesh = null, bool replace = false, MeshFormats meshes = null)
+            MeshOptions mesh = null, bool replace = false, MeshFormats meshes = null, string outputs = null)
         {
-            var native = ExportOptions.ToNative(normalConvention, mesh, replace, meshes);
-            MicroTextureException.Check(UnsafeNativeMethods.mt_texture_write(Handle,
-                Utf8.NulTerminated(folder, nameof(folder)), ref native));
+            using (var strings = new NativeStrings())
+            {
+                var native = ExportOptions.ToNative(normalConvention, mesh, replace, meshes, outputs, strings);
+                MicroTextureException.Check(UnsafeNativeMethods.mt_texture_write(Handle,
+                    Utf8.NulTerminated(folder, nameof(folder)), ref native));
+            }
         }
 
         public unsafe TextureStatistics Statistics(TextureMap map)

@@ -78,6 +78,7 @@ namespace MicroTexture.Native
         public byte MeshObj;
         public byte MeshPly;
         public byte MeshStl;
+        public IntPtr Outputs;
     }
 
     [StructLayout(LayoutKind.Sequential)]

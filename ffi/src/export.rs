@@ -3,7 +3,7 @@
 
 use std::ffi::c_char;
 
-use microtexture_core::export::{write_reconstruction, ExportOptions, MeshFormats};
+use microtexture_core::export::{write_reconstruction, ExportOptions, MeshFormats, Outputs};
 use microtexture_core::maps::NormalConvention;
 use microtexture_core::progress::{NoProgress, Timings};
 
@@ -11,7 +11,7 @@ use crate::c_enum::{checked_c_enum, CEnum};
 use crate::handle;
 use crate::mesh::{from_mesh_options, mt_mesh_options, to_mesh_options};
 use crate::reconstruct::mt_reconstruction;
-use crate::status::{boundary, mt_status, FfiResult};
+use crate::status::{boundary, mt_status, Failure, FfiResult};
 
 /// Green channel of `normals.png`.
 #[repr(u32)]
@@ -41,10 +41,18 @@ pub struct mt_export_options {
     /// 1: write `mesh.stl`; 0: not. With all three 0 no mesh is built: only the maps, the
     /// preview and `report.json` (whose `outputs` lists the files written).
     pub mesh_stl: u8,
+    /// NULL: every output; else which outputs to write, NUL-terminated UTF-8 in the form of the
+    /// command line's `--outputs` (e.g. `"maps,stl"` or `"-meshes,-analysis"`; README). The
+    /// `mesh_*` flags narrow it further: a format whose flag is 0 is not written.
+    pub outputs: *const c_char,
 }
 
-/// The library's export options of `options`; bad enum values and flags name their field.
-pub(crate) fn to_export_options(options: &mt_export_options) -> FfiResult<ExportOptions> {
+/// The library's export options of `options`; bad enum values, flags and outputs name their
+/// field.
+///
+/// # Safety
+/// `options.outputs` is NULL or a NUL-terminated string.
+pub(crate) unsafe fn to_export_options(options: &mt_export_options) -> FfiResult<ExportOptions> {
     let normal_convention = match mt_normal_convention::from_raw(
         options.normal_convention,
         "options.normal_convention",
@@ -53,15 +61,21 @@ pub(crate) fn to_export_options(options: &mt_export_options) -> FfiResult<Export
         mt_normal_convention::Directx => NormalConvention::DirectX,
     };
     let (mesh, adaptive) = to_mesh_options(&options.mesh);
+    let outputs = match handle::optional_text(options.outputs, "options.outputs")? {
+        Some(text) => text
+            .parse::<Outputs>()
+            .map_err(|e| Failure::invalid(format!("`options.outputs` {e}")))?,
+        None => Outputs::ALL,
+    };
     Ok(ExportOptions {
         normal_convention,
         mesh,
         adaptive,
-        mesh_formats: MeshFormats {
+        outputs: outputs.with_meshes_only(MeshFormats {
             obj: handle::flag(options.mesh_obj, "options.mesh_obj")?,
             ply: handle::flag(options.mesh_ply, "options.mesh_ply")?,
             stl: handle::flag(options.mesh_stl, "options.mesh_stl")?,
-        },
+        }),
         replace: handle::flag(options.replace, "options.replace")?,
     })
 }
@@ -75,9 +89,10 @@ pub extern "C" fn mt_export_options_default() -> mt_export_options {
         normal_convention: mt_normal_convention::Opengl as u32,
         mesh: from_mesh_options(&defaults.mesh, defaults.adaptive.as_ref()),
         replace: u8::from(defaults.replace),
-        mesh_obj: u8::from(defaults.mesh_formats.obj),
-        mesh_ply: u8::from(defaults.mesh_formats.ply),
-        mesh_stl: u8::from(defaults.mesh_formats.stl),
+        mesh_obj: 1,
+        mesh_ply: 1,
+        mesh_stl: 1,
+        outputs: std::ptr::null(),
     }
 }
 

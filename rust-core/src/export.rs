@@ -40,6 +40,7 @@ use crate::grid::Grid;
 use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::maps::{self, NormalConvention};
 use crate::mesh::{AdaptiveOptions, Mesh, MeshOptions, ObjMaterial};
+pub use crate::outputs::{MeshFormats, Outputs, OUTPUT_FILES};
 use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstruction};
 use crate::plots;
 use crate::preview;
@@ -51,116 +52,6 @@ use crate::texture::{Provenance, Texture};
 /// The `format` of `report.json`.
 pub const REPORT_FORMAT: &str = "microtexture-report/1";
 
-/// Every file [`write_reconstruction`] can produce, in the order `report.json` lists them.
-pub const OUTPUT_FILES: &[&str] = &[
-    "normals.tiff",
-    "normals.png",
-    "albedo.png",
-    "height.tiff",
-    "height.png",
-    "residual.tiff",
-    "confidence.tiff",
-    "mesh.obj",
-    "mesh.mtl",
-    "mesh.ply",
-    "mesh.stl",
-    "preview.png",
-    "report.json",
-];
-
-/// The files only a reconstruction's [`Diagnostics`] add.
-const DIAGNOSTIC_FILES: [&str; 2] = ["residual.tiff", "confidence.tiff"];
-
-/// Which mesh files are written beside the maps (the maps, the preview and the report always
-/// are). The default is every format, as `microtexture reconstruct` writes; text form
-/// `obj,ply,stl` (any subset, comma-separated) or `none`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct MeshFormats {
-    /// `mesh.obj` with its material `mesh.mtl` (the albedo and the normal map as textures).
-    pub obj: bool,
-    /// `mesh.ply`: binary, with vertex colours and UVs.
-    pub ply: bool,
-    /// `mesh.stl`: binary.
-    pub stl: bool,
-}
-
-impl MeshFormats {
-    /// Every mesh format.
-    pub const ALL: MeshFormats = MeshFormats {
-        obj: true,
-        ply: true,
-        stl: true,
-    };
-    /// No mesh file: the maps only.
-    pub const NONE: MeshFormats = MeshFormats {
-        obj: false,
-        ply: false,
-        stl: false,
-    };
-
-    /// Whether any mesh file is written.
-    pub fn any(self) -> bool {
-        self.obj || self.ply || self.stl
-    }
-
-    /// The names of the formats, as the text form lists them.
-    pub fn names(self) -> Vec<&'static str> {
-        [("obj", self.obj), ("ply", self.ply), ("stl", self.stl)]
-            .into_iter()
-            .filter_map(|(name, on)| on.then_some(name))
-            .collect()
-    }
-
-    /// Whether `file` (one of [`OUTPUT_FILES`]) is a mesh file this set leaves out.
-    fn leaves_out(self, file: &str) -> bool {
-        match file {
-            "mesh.obj" | "mesh.mtl" => !self.obj,
-            "mesh.ply" => !self.ply,
-            "mesh.stl" => !self.stl,
-            _ => false,
-        }
-    }
-}
-
-impl Default for MeshFormats {
-    fn default() -> MeshFormats {
-        MeshFormats::ALL
-    }
-}
-
-impl std::fmt::Display for MeshFormats {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.names().as_slice() {
-            [] => f.write_str("none"),
-            names => f.write_str(&names.join(",")),
-        }
-    }
-}
-
-impl std::str::FromStr for MeshFormats {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        if s.trim() == "none" {
-            return Ok(MeshFormats::NONE);
-        }
-        let mut formats = MeshFormats::NONE;
-        for name in s.split(',').map(str::trim) {
-            let format = match name {
-                "obj" => &mut formats.obj,
-                "ply" => &mut formats.ply,
-                "stl" => &mut formats.stl,
-                _ => {
-                    return Err(format!(
-                        "`{s}`: expected `none` or mesh formats among obj, ply, stl separated by commas (e.g. `obj,stl`)"
-                    ))
-                }
-            };
-            *format = true;
-        }
-        Ok(formats)
-    }
-}
-
 /// How to write the outputs.
 #[derive(Debug, Clone)]
 pub struct ExportOptions {
@@ -171,37 +62,31 @@ pub struct ExportOptions {
     /// Mesh adaptively to this error ([`Mesh::adaptive`]; `mesh.step` must then be 1); `None`:
     /// the grid of every `mesh.step`-th pixel ([`Mesh::from_height_field`]).
     pub adaptive: Option<AdaptiveOptions>,
-    /// Which mesh files are written.
-    pub mesh_formats: MeshFormats,
+    /// Which files are written and whether the report carries the default analysis.
+    pub outputs: Outputs,
     /// Replace outputs that exist already (and remove this program's outputs of an earlier run
     /// that this set does not write, so the folder holds one consistent set).
     pub replace: bool,
 }
 
 impl Default for ExportOptions {
-    /// OpenGL normals, every mesh format, adaptive meshes at the default error (1 µm), nothing
+    /// OpenGL normals, every output, adaptive meshes at the default error (1 µm), nothing
     /// replaced.
     fn default() -> Self {
         ExportOptions {
             normal_convention: NormalConvention::default(),
             mesh: MeshOptions::default(),
             adaptive: Some(AdaptiveOptions::default()),
-            mesh_formats: MeshFormats::default(),
+            outputs: Outputs::ALL,
             replace: false,
         }
     }
 }
 
 impl ExportOptions {
-    /// The files these options write, in the order of [`OUTPUT_FILES`]: every one but the
-    /// mesh files left out, and, without a reconstruction's `diagnostics`, its two maps.
+    /// The files these options write, in the order of [`OUTPUT_FILES`] ([`Outputs::files`]).
     pub fn files(&self, diagnostics: bool) -> Vec<&'static str> {
-        OUTPUT_FILES
-            .iter()
-            .copied()
-            .filter(|f| !self.mesh_formats.leaves_out(f))
-            .filter(|f| diagnostics || !DIAGNOSTIC_FILES.contains(f))
-            .collect()
+        self.outputs.files(diagnostics)
     }
 }
 
@@ -498,7 +383,7 @@ fn write_staged(
             Box::new(|| maps::write_tiff_f32(&staged.path("confidence.tiff"), &d.confidence)),
         ));
     }
-    if options.mesh_formats.any() {
+    if options.outputs.mesh_formats().any() {
         let (material, summary) = (&material, &mut mesh_summary);
         // One job builds the mesh, then writes its files (small for an adaptive mesh).
         jobs.push((
@@ -522,7 +407,7 @@ fn write_staged(
                     triangles: mesh.triangles.len(),
                     deviation_um: error_um,
                 });
-                let formats = options.mesh_formats;
+                let formats = options.outputs.mesh_formats();
                 if formats.obj {
                     mesh.write_obj(&staged.path("mesh.obj"), Some(material))?;
                 }
@@ -536,12 +421,16 @@ fn write_staged(
             }),
         ));
     }
-    jobs.retain(|(name, _)| matches!(*name, "analysis" | "meshes") || files.contains(name));
+    jobs.retain(|(name, _)| match *name {
+        "analysis" => options.outputs.analysis(),
+        "meshes" => true,
+        file => files.contains(&file),
+    });
     // Progress steps once per file on disk: the analysis writes none (its numbers go into
     // report.json, written last), the meshes job one per format (mesh.mtl goes with mesh.obj).
     let files_of = |name: &str| match name {
         "analysis" => 0,
-        "meshes" => options.mesh_formats.names().len(),
+        "meshes" => options.outputs.mesh_formats().names().len(),
         _ => 1,
     };
     let count: usize = jobs.iter().map(|(name, _)| files_of(name)).sum();
@@ -568,7 +457,6 @@ fn write_staged(
         .stages
         .push(("write", start.elapsed().as_secs_f64() * 1e3));
     stage(FILES_SHARE, "analysis")?;
-    let analysis = analysis_slot.expect("the analysis job ran");
     let mut report = report_json(
         texture,
         diagnostics,
@@ -577,15 +465,17 @@ fn write_staged(
         &timings,
         options,
         &files,
+        analysis_slot.as_ref().and_then(|a| a.as_ref().ok()),
     );
     // Run beside the files, so inside `write`'s time rather than after it.
     report["timings_ms"]["within_write"] =
         json!({"mesh": concurrent_ms[0], "analysis": concurrent_ms[1]});
     // The default analysis (plane form, no S/L filter); a texture too small for it is still
-    // written, with the reason.
-    report["analysis"] = match analysis {
-        Ok(analysis) => analysis.to_json(),
-        Err(error) => json!({"error": error.to_string()}),
+    // written, with the reason; null when the outputs leave it out.
+    report["analysis"] = match analysis_slot {
+        Some(Ok(analysis)) => analysis.to_json(),
+        Some(Err(error)) => json!({"error": error.to_string()}),
+        None => Value::Null,
     };
     staging::write_bytes(
         &staging.path("report.json"),
@@ -609,6 +499,7 @@ fn report_json(
     timings: &Timings,
     options: &ExportOptions,
     files: &[&str],
+    analysis: Option<&Analysis>,
 ) -> Value {
     let (width, height) = texture.size();
     let mut report = Map::new();
@@ -663,7 +554,7 @@ fn report_json(
     put(
         "mesh",
         json!(mesh.map(|mesh| json!({
-            "formats": options.mesh_formats.names(),
+            "formats": options.outputs.mesh_formats().names(),
             "kind": if mesh.deviation_um.is_some() { "adaptive" } else { "grid" },
             "step": options.mesh.step,
             "max_error_um": options.adaptive.map(|a| a.max_error_um),
@@ -679,11 +570,20 @@ fn report_json(
     if let Some(d) = diagnostics {
         put("residual", residual_json(d));
     }
+    // The analysis computed the same statistics of the stored height and the albedo.
+    let height_stats = analysis.map_or_else(
+        || height_statistics(texture.height_field().heights_mm.as_slice()),
+        |a| a.height_statistics.clone(),
+    );
+    let albedo_stats = match analysis.and_then(|a| a.albedo_statistics.clone()) {
+        Some(stats) => stats,
+        None => albedo_grey_statistics(texture.albedo().as_slice()),
+    };
     put(
         "statistics",
         json!({
-            "height": height_statistics(texture.height_field().heights_mm.as_slice()).to_json("mm"),
-            "albedo_grey": albedo_grey_statistics(texture.albedo().as_slice()).to_json("linear reflectance"),
+            "height": height_stats.to_json("mm"),
+            "albedo_grey": albedo_stats.to_json("linear reflectance"),
         }),
     );
     put("provenance", texture.provenance().to_json());
@@ -901,31 +801,5 @@ mod tests {
         // Called from the pool's only thread, which must run the jobs itself.
         assert_eq!(pool.install(three_jobs), [1, 2, 3]);
         assert_eq!(three_jobs(), [1, 2, 3]);
-    }
-
-    #[test]
-    fn mesh_formats_read_and_print_as_the_command_line_writes_them() {
-        for text in ["obj,ply,stl", "none", "stl", "obj,stl"] {
-            let formats: MeshFormats = text.parse().unwrap();
-            assert_eq!(formats.to_string(), text);
-        }
-        assert_eq!(
-            "ply, obj".parse(),
-            Ok(MeshFormats {
-                stl: false,
-                ..MeshFormats::ALL
-            })
-        );
-        let error = "obj,fbx".parse::<MeshFormats>().unwrap_err();
-        assert!(
-            error.contains("`obj,fbx`") && error.contains("obj, ply, stl"),
-            "{error}"
-        );
-        assert!("".parse::<MeshFormats>().is_err());
-        let options = ExportOptions {
-            mesh_formats: MeshFormats::NONE,
-            ..ExportOptions::default()
-        };
-        assert_eq!(options.files(false).len(), OUTPUT_FILES.len() - 4 - 2);
     }
 }

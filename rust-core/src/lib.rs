@@ -25,7 +25,8 @@
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`mesh`] (grid and adaptive meshes; OBJ, PLY, STL, 3MF), [`maps`] (the one
 //!   PNG/TIFF encoder), [`preview`], [`plots`] (an analysis's plots and haptic card, drawn with
-//!   `plotters`), [`print`] (printable solids and their report), [`export`] (any texture, with a
+//!   `plotters`), [`print`] (printable solids and their report), [`outputs`] (which files a run
+//!   writes), [`export`] (any texture, with a
 //!   reconstruction's diagnostics when it has them; an analysis with its plots), [`displace`] (a
 //!   texture's relief on a design's mesh: OBJ, PLY and STL in and out).
 //! - **Catalogue**: [`library`] (a material library of scans in SQLite: records, descriptors,
@@ -57,6 +58,7 @@ pub mod library;
 pub mod lights;
 pub mod maps;
 pub mod mesh;
+pub mod outputs;
 pub mod periodic;
 pub mod pipeline;
 pub mod plausibility;

@@ -309,6 +309,10 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     EXPECT(mt_write_outputs(reconstruction, folder, &export_options), MT_STATUS_INVALID_ARGUMENT,
            "`options.mesh_ply` is 2: expected 0 (no) or 1 (yes)");
     export_options.mesh_ply = 1;
+    export_options.outputs = "maps,fbx";
+    EXPECT(mt_write_outputs(reconstruction, folder, &export_options), MT_STATUS_INVALID_ARGUMENT,
+           "`options.outputs` `fbx` in `maps,fbx`: expected output files");
+    export_options.outputs = NULL;
     CHECK(mt_write_outputs(reconstruction, folder, &export_options));
     free(buffer);
     bad_analyses(texture, scratch_dir);

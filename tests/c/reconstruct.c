@@ -232,6 +232,12 @@ int main(int argc, char **argv) {
     export_options.mesh_ply = 0;
     export_options.mesh_stl = 0;
     CHECK(mt_write_outputs(reconstruction, outputs, &export_options));
+    /* A selection in the command line's --outputs form, narrowed by a mesh flag. */
+    snprintf(outputs, sizeof outputs, "%s/selected", out_dir);
+    export_options = mt_export_options_default();
+    export_options.outputs = "height.tiff,meshes,-analysis";
+    export_options.mesh_ply = 0;
+    CHECK(mt_write_outputs(reconstruction, outputs, &export_options));
     mt_reconstruction_free(reconstruction);
     printf("done\n");
     return 0;
