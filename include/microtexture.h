@@ -12,7 +12,9 @@
  *   capture alive; freeing the capture first is fine. The one borrowed handle is a
  *   reconstruction's texture (mt_reconstruction_texture): it lives as long as the
  *   reconstruction and is never freed. Meshing, analysis, writing and remixing take textures:
- *   a reconstruction's, one read from a folder (mt_texture_open), or a remix's.
+ *   a reconstruction's, one read from a folder (mt_texture_open), or a remix's. The strings
+ *   of a library's records and matches (mt_library_records, mt_library_matches) belong to
+ *   their handle and live until it is freed.
  * - Out-pointers are written only on success. NULL pointers and short buffers are errors
  *   (MT_STATUS_NULL_ARGUMENT, MT_STATUS_BUFFER_TOO_SMALL), never undefined behaviour.
  * - Enum-valued inputs are uint32_t fields, checked: an unknown value is
@@ -24,7 +26,8 @@
  *
  * Thread safety: handles are independent, so calls on different handles may run concurrently,
  * and so may calls taking the same handle as const. A handle must not be freed while another
- * thread uses it. Reconstruction itself runs on all cores.
+ * thread uses it. An open material library (mt_library, the one handle that changes: records
+ * are added and removed) serialises the calls on it. Reconstruction itself runs on all cores.
  */
 
 #ifndef MICROTEXTURE_H
@@ -91,6 +94,14 @@ enum mt_status
   MT_STATUS_BUDGET = 2009,
   // The system could not provide the memory a step needs (checked before the step).
   MT_STATUS_OUT_OF_MEMORY = 2010,
+  // A material library refused an operation or its file cannot be used: a missing, foreign,
+  // truncated or damaged library file, an unknown record, a scan or name that is in the
+  // library already, a library kept busy by another writer for too long.
+  MT_STATUS_LIBRARY = 2011,
+  // A data file is malformed or not what it should be: a material library file that is
+  // foreign (not SQLite, or another program's database), truncated or damaged; a texture
+  // folder's `report.json`; a design mesh file.
+  MT_STATUS_FORMAT = 2012,
   // Another failure of the library.
   MT_STATUS_OTHER = 2099,
 };
@@ -406,9 +417,41 @@ typedef uint32_t mt_axis;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// The file format of `mt_library_export`.
+enum mt_library_format
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // CSV (RFC 4180, one header line; units in the column names).
+  MT_LIBRARY_FORMAT_CSV = 0,
+  // JSON (format `microtexture-library-export/1`).
+  MT_LIBRARY_FORMAT_JSON = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_library_format mt_library_format;
+#else
+typedef uint32_t mt_library_format;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // A loaded capture: validated manifest and decoded images. Immutable; free with
 // `mt_capture_free`.
 typedef struct mt_capture mt_capture;
+
+// An open material library file. Calls on one library are serialised (it holds one SQLite
+// connection); two libraries — in one process or two — may open the same file and write at
+// once. Free with `mt_library_free`.
+typedef struct mt_library mt_library;
+
+// The `k` records nearest a query (`mt_library_search_folder`, `mt_library_search_texture`),
+// nearest first. Immutable; free with `mt_library_matches_free`.
+typedef struct mt_library_matches mt_library_matches;
+
+// Records of a library (`mt_library_list`, `mt_library_find`), read when the handle was made,
+// with their thumbnails. Immutable; free with `mt_library_records_free`.
+typedef struct mt_library_records mt_library_records;
 
 // A triangle mesh in mm with UVs and vertex colours. Immutable; free with `mt_mesh_free`.
 typedef struct mt_mesh mt_mesh;
@@ -724,6 +767,129 @@ typedef struct {
   // preview and `report.json` (whose `outputs` lists the files written).
   uint8_t mesh_stl;
 } mt_export_options;
+
+// What the caller says about a scan it adds. Strings are NUL-terminated UTF-8.
+typedef struct {
+  // The record's name, unique in its library; NULL: the folder's name.
+  const char *name;
+  // The material, e.g. "denim" (required).
+  const char *material;
+  // `tag_count` tags (NULL when `tag_count` is 0).
+  const char *const *tags;
+  // Number of `tags`.
+  size_t tag_count;
+  // Free notes; NULL: none.
+  const char *notes;
+  // The physical sample the scan is of (with `date`); NULL: none.
+  const char *sample;
+  // The day of the scan, `YYYY-MM-DD` (with `sample`); NULL: none.
+  const char *date;
+} mt_library_entry;
+
+// What `mt_library_add` did.
+typedef struct {
+  // The record's id.
+  int64_t id;
+  // 1: the scan was in the library already and its record now points to the new folder (the
+  // folder was moved); 0: a new record.
+  uint8_t relinked;
+} mt_library_added;
+
+// One record of an `mt_library_records`. Strings and the tag array belong to the records
+// handle. Parameters of the record's default analysis (plane form, no S/L filter) are NaN where
+// undefined.
+typedef struct {
+  // Its id in the library.
+  int64_t id;
+  // Its unique name.
+  const char *name;
+  // Its material.
+  const char *material;
+  // Its tags, sorted.
+  const char *const *tags;
+  // Number of `tags`.
+  size_t tag_count;
+  // Free notes ("" for none).
+  const char *notes;
+  // The physical sample; NULL for none.
+  const char *sample;
+  // The day of the scan, `YYYY-MM-DD`; NULL without a sample.
+  const char *date;
+  // When it was added, UTC, `YYYY-MM-DD HH:MM:SS`.
+  const char *added_utc;
+  // Its texture folder, absolute.
+  const char *folder;
+  // SHA-256 of its maps, hex.
+  const char *content_hash;
+  // Map width, pixels.
+  size_t width;
+  // Map height, pixels.
+  size_t height;
+  // Pixel size, mm.
+  double pixel_size_mm;
+  // Arithmetic mean height, µm.
+  double sa_um;
+  // Root-mean-square height, µm.
+  double sq_um;
+  // Skewness.
+  double ssk;
+  // Kurtosis.
+  double sku;
+  // Maximum height, µm.
+  double sz_um;
+  // Root-mean-square gradient.
+  double sdq;
+  // Autocorrelation length, mm.
+  double sal_mm;
+  // Texture aspect ratio.
+  double str;
+  // Wavelength of the strongest spectral peak, mm.
+  double dominant_period_mm;
+  // The lay, degrees 0..180.
+  double lay_direction_deg;
+  // Slope of log PSD against log |f|.
+  double psd_slope;
+  // Bytes of its thumbnail PNG (`mt_library_records_copy_thumbnail_png`).
+  size_t thumbnail_png_bytes;
+  // The record in full as JSON — every parameter, the spectrum's summary, the capture
+  // metadata: what `microtexture library show` prints.
+  const char *json;
+} mt_library_record;
+
+// How to search; start from `mt_search_options_default()`.
+typedef struct {
+  // How many matches (≥ 1).
+  size_t k;
+  // Weight of the z-scored ISO parameters (finite, ≥ 0).
+  double parameter_weight;
+  // Weight of the radial PSD.
+  double spectrum_weight;
+  // Weight of the lay-aligned angular spectrum.
+  double lay_weight;
+  // Weight of the albedo's colour and contrast (0: geometry only).
+  double colour_weight;
+} mt_search_options;
+
+// One match of an `mt_library_matches`; strings and the reason array belong to the matches
+// handle.
+typedef struct {
+  // The record's id.
+  int64_t id;
+  // The record's name (`mt_library_find` gives its thumbnail and texture).
+  const char *name;
+  // Its material.
+  const char *material;
+  // The distance: √(geometry² + colour²) of `microtexture::library::search`.
+  double distance;
+  // Its geometry part.
+  double geometry_distance;
+  // Its colour part.
+  double colour_distance;
+  // What agrees and differs most, in words with units ("Sq 12 % higher (…)").
+  const char *const *reasons;
+  // Number of `reasons`.
+  size_t reason_count;
+} mt_library_match;
 
 // Counts of a mesh.
 typedef struct {
@@ -1095,6 +1261,112 @@ mt_export_options mt_export_options_default(void);
 mt_status mt_write_outputs(const mt_reconstruction *reconstruction,
                            const char *folder,
                            const mt_export_options *options);
+
+// Creates a new, empty library file at `path` (NUL-terminated UTF-8; an existing file is never
+// replaced: `MT_STATUS_LIBRARY`). On success `*out_library` receives a new handle.
+mt_status mt_library_create(const char *path, mt_library **out_library);
+
+// Opens the library file at `path` (NUL-terminated UTF-8), checked and migrated: a foreign,
+// truncated or damaged file is `MT_STATUS_FORMAT`, a missing one `MT_STATUS_IO`, each naming
+// it. On success `*out_library` receives a new handle.
+mt_status mt_library_open(const char *path, mt_library **out_library);
+
+// Reads and analyses the texture folder `folder` (NUL-terminated UTF-8; a reconstruction or
+// remix folder) and adds it as `entry` says — what `microtexture library add` does: the same scan
+// twice is refused naming its record (`MT_STATUS_LIBRARY`), unless that record's folder no longer
+// holds it, when the record is relinked to `folder`. Bad entry fields are `MT_STATUS_PARAMETER`
+// naming them. On success `*out_added` receives the record's id.
+//
+// An `mt_texture` in memory is added by writing it first (`mt_texture_write`): a record is
+// known by the content hash of its folder's maps, which is what the library reads back.
+mt_status mt_library_add(mt_library *library,
+                         const char *folder,
+                         const mt_library_entry *entry,
+                         mt_library_added *out_added);
+
+// Writes the number of records into `*out_count`.
+mt_status mt_library_count(const mt_library *library, size_t *out_count);
+
+// Every record, by name, with its thumbnail. On success `*out_records` receives a new handle.
+mt_status mt_library_list(const mt_library *library, mt_library_records **out_records);
+
+// The record named `name` (NUL-terminated UTF-8) as a records handle of one; an unknown name is
+// `MT_STATUS_LIBRARY` naming it. On success `*out_records` receives a new handle.
+mt_status mt_library_find(const mt_library *library,
+                          const char *name,
+                          mt_library_records **out_records);
+
+// Removes the record named `name` (NUL-terminated UTF-8) and its tags; an unknown name is
+// `MT_STATUS_LIBRARY` naming it. Its texture folder is left alone.
+mt_status mt_library_remove(mt_library *library, const char *name);
+
+// Writes every record's metadata and ISO parameters to `path` (NUL-terminated UTF-8) as
+// `format` (an `mt_library_format`) — what `microtexture library export` writes; an existing
+// file is replaced only with `replace` 1 (else `MT_STATUS_OUTPUT_EXISTS`).
+mt_status mt_library_export(const mt_library *library,
+                            const char *path,
+                            uint32_t format,
+                            uint8_t replace);
+
+// Writes the number of records of `records` into `*out_count`.
+mt_status mt_library_records_count(const mt_library_records *records, size_t *out_count);
+
+// Writes record `index` (0-based, below the count) of `records` into `*out_record`; its strings
+// are the handle's.
+mt_status mt_library_records_get(const mt_library_records *records,
+                                 size_t index,
+                                 mt_library_record *out_record);
+
+// Copies the thumbnail of record `index` — a PNG of at most 128 pixels on its longer side, the
+// albedo's block means — into `buffer` (`thumbnail_png_bytes` bytes of its `mt_library_record`).
+mt_status mt_library_records_copy_thumbnail_png(const mt_library_records *records,
+                                                size_t index,
+                                                uint8_t *buffer,
+                                                size_t buffer_len);
+
+// Reads the texture of record `index` from its folder (as `mt_texture_open`), e.g. for meshes
+// and maps of a match; a folder moved since is an error naming it. On success `*out_texture`
+// receives a new handle (free it with `mt_texture_free`).
+mt_status mt_library_records_open_texture(const mt_library_records *records,
+                                          size_t index,
+                                          mt_texture **out_texture);
+
+// Releases a records handle (NULL is ignored); its strings go with it.
+void mt_library_records_free(mt_library_records *records);
+
+// The defaults of `microtexture library search`: 5 matches, weights 1, 1, 1 and 0.1 for colour.
+mt_search_options mt_search_options_default(void);
+
+// The `options.k` records most like the texture folder `folder` (NUL-terminated UTF-8; read and
+// analysed now), nearest first — what `microtexture library search --like` finds; the folder's
+// own record is left out. On success `*out_matches` receives a new handle.
+mt_status mt_library_search_folder(const mt_library *library,
+                                   const char *folder,
+                                   const mt_search_options *options,
+                                   mt_library_matches **out_matches);
+
+// The `options.k` records most like `texture` (analysed now, as a folder is), nearest first; a
+// texture read from a record's folder leaves that record out. On success `*out_matches` receives
+// a new handle.
+mt_status mt_library_search_texture(const mt_library *library,
+                                    const mt_texture *texture,
+                                    const mt_search_options *options,
+                                    mt_library_matches **out_matches);
+
+// Writes the number of matches into `*out_count` (fewer than k in a smaller library).
+mt_status mt_library_matches_count(const mt_library_matches *matches, size_t *out_count);
+
+// Writes match `index` (0-based, nearest first) of `matches` into `*out_match`; its strings
+// are the handle's.
+mt_status mt_library_matches_get(const mt_library_matches *matches,
+                                 size_t index,
+                                 mt_library_match *out_match);
+
+// Releases a matches handle (NULL is ignored); its strings go with it.
+void mt_library_matches_free(mt_library_matches *matches);
+
+// Closes a library (NULL is ignored).
+void mt_library_free(mt_library *library);
 
 // The defaults: every pixel (the full grid), true scale, open sheet.
 mt_mesh_options mt_mesh_options_default(void);

@@ -1301,3 +1301,267 @@ fn c_printable_solids_are_the_rust_apis_and_their_files_are_what_the_cli_writes(
     }
     assert!(!out.join("solid.obj").exists() && !out.join("other.stl").exists());
 }
+
+/// A rendered scan of `surface` (320 × 240 under the shipped ring, reconstructed) written into
+/// `folder` as `reconstruct` writes one, without meshes.
+fn rendered_texture_folder(surface: microtexture_core::sim::Surface, seed: u64, folder: &Path) {
+    use microtexture_core::export::{write_reconstruction, ExportOptions, MeshFormats};
+    use microtexture_core::progress::Timings;
+    use microtexture_core::sim::{write_capture, CaptureSpec};
+    let capture_folder = folder.with_extension("capture");
+    let spec = CaptureSpec {
+        surface,
+        surface_seed: seed,
+        width: 320,
+        height: 240,
+        ..CaptureSpec::default()
+    };
+    write_capture(&spec, &capture_folder, false).unwrap();
+    let capture = Capture::open(&capture_folder).unwrap();
+    let export = ExportOptions {
+        mesh_formats: MeshFormats::NONE,
+        ..ExportOptions::default()
+    };
+    write_reconstruction(
+        folder,
+        &rust_reconstruction(&capture),
+        &Timings::default(),
+        &export,
+        &mut NoProgress,
+    )
+    .unwrap();
+}
+
+/// The tab-separated lines of `output` whose first field is `tag`, without it.
+fn tabbed<'a>(output: &'a str, tag: &str) -> Vec<Vec<&'a str>> {
+    output
+        .lines()
+        .filter_map(|line| {
+            let mut fields = line.split('\t');
+            (fields.next() == Some(tag)).then(|| fields.collect())
+        })
+        .collect()
+}
+
+#[test]
+fn c_library_records_and_searches_are_the_rust_apis_and_every_misuse_is_named() {
+    use microtexture_core::analysis::{analyze, AnalysisOptions};
+    use microtexture_core::export::read_texture;
+    use microtexture_core::library::{table, DistanceWeights, Entry, Library, Match, Scan};
+    use microtexture_core::sim::Surface;
+
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("library", scratch.path());
+    let (twill, _) = sample_texture_folder(scratch.path());
+    let sand = scratch.path().join("sand");
+    let fdm = scratch.path().join("fdm");
+    rendered_texture_folder(Surface::Sandpaper, 3, &sand);
+    rendered_texture_folder(Surface::FdmLayers, 2, &fdm);
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&out, &twill, &sand, &fdm]);
+    assert_eq!(fields(&output, "library:")[2], "0", "{output}");
+
+    // The same library made through the Rust API, in its own file: the same entries in the same
+    // order.
+    let mut rust = Library::create(&scratch.path().join("rust.mtlib")).unwrap();
+    let entries = [
+        (
+            &twill,
+            Entry {
+                material: "khaki twill".into(),
+                tags: vec!["woven".into(), "cotton".into()],
+                sample: Some(("T1".into(), "2026-03-01".into())),
+                ..Entry::default()
+            },
+        ),
+        (
+            &sand,
+            Entry {
+                name: Some("P120".into()),
+                material: "sandpaper".into(),
+                notes: "aluminium oxide".into(),
+                ..Entry::default()
+            },
+        ),
+        (
+            &fdm,
+            Entry {
+                material: "PLA print".into(),
+                ..Entry::default()
+            },
+        ),
+    ];
+    for (folder, entry) in &entries {
+        rust.add(folder, entry).unwrap();
+    }
+    let added = tabbed(&output, "added");
+    assert_eq!(added.len(), 3, "{output}");
+    for (line, id) in added.iter().zip(1..) {
+        assert_eq!(line[1..], [id.to_string().as_str(), "0"], "{line:?}");
+    }
+
+    // Records: the Rust API's, with the key parameters of an analysis of each folder made now and
+    // the thumbnail Scan::read makes of it.
+    let records = rust.records().unwrap();
+    let lines = tabbed(&output, "record");
+    let jsons = tabbed(&output, "json");
+    assert_eq!((lines.len(), jsons.len()), (3, 3), "{output}");
+    for ((line, json), record) in lines.iter().zip(&jsons).zip(&records) {
+        let folder = &record.scan.folder;
+        let sample = record.sample.clone().unwrap_or(("-".into(), "-".into()));
+        let expected = [
+            record.id.to_string(),
+            record.name.clone(),
+            record.material.clone(),
+            record.tags.join("|"),
+            record.notes.clone(),
+            sample.0,
+            sample.1,
+            folder.display().to_string(),
+            record.scan.content_hash.clone(),
+            record.scan.size.0.to_string(),
+            record.scan.size.1.to_string(),
+        ];
+        assert_eq!(
+            line[..11],
+            expected.each_ref().map(String::as_str),
+            "{line:?}"
+        );
+        assert_eq!(line[11].parse::<f64>().unwrap(), record.scan.pixel_size_mm);
+        let analysis =
+            analyze(&read_texture(folder).unwrap(), &AnalysisOptions::default()).unwrap();
+        let (h, s) = (&analysis.parameters.height, &analysis.parameters.spatial);
+        let summary = &analysis.spectrum.summary;
+        let parameters = [
+            h.sa_um,
+            h.sq_um,
+            h.ssk,
+            h.sku,
+            h.sz_um,
+            analysis.parameters.hybrid.sdq,
+            s.sal_mm.clone().unwrap_or(f64::NAN),
+            s.str_ratio.clone().unwrap_or(f64::NAN),
+            summary.dominant_period_mm,
+            summary.lay_direction_deg,
+            summary.psd_slope.unwrap_or(f64::NAN),
+        ];
+        for (text, expected) in line[12..23].iter().zip(parameters) {
+            let value: f64 = text.parse().unwrap();
+            assert!(
+                value == expected
+                    || (value - expected).abs() <= 1e-12 * expected.abs()
+                    || (value.is_nan() && expected.is_nan()),
+                "{}: {value} vs {expected}",
+                record.name
+            );
+        }
+        let thumbnail = std::fs::read(out.join(format!("thumbnail_{}.raw", record.id))).unwrap();
+        assert_eq!(line[23], thumbnail.len().to_string());
+        assert_eq!(thumbnail, Scan::read(folder).unwrap().thumbnail_png);
+        // A PNG (its signature and IHDR chunk) of whole blocks of the map, at most 128 pixels
+        // on the longer side.
+        assert_eq!(thumbnail[..8], *b"\x89PNG\r\n\x1a\n");
+        assert_eq!(thumbnail[12..16], *b"IHDR");
+        let be = |at: usize| u32::from_be_bytes(thumbnail[at..at + 4].try_into().unwrap()) as usize;
+        let (w, h) = record.scan.size;
+        let block = w.max(h).div_ceil(128);
+        assert_eq!((be(16), be(20)), (w / block, h / block), "{}", record.name);
+        let mut shown: serde_json::Value = serde_json::from_str(json[0]).unwrap();
+        let mut expected = record.to_json();
+        for value in [&mut shown, &mut expected] {
+            value.as_object_mut().unwrap().remove("added_utc");
+        }
+        assert_eq!(shown, expected, "{}", record.name);
+    }
+    let texture = tabbed(&output, "texture");
+    let twill_texture = read_texture(&twill).unwrap();
+    let (min, max) = twill_texture.height_field().range_mm();
+    let (w, h) = twill_texture.size();
+    let numbers: Vec<f64> = texture[0].iter().map(|t| t.parse().unwrap()).collect();
+    assert_eq!(
+        numbers,
+        [
+            w as f64,
+            h as f64,
+            twill_texture.pixel_size_mm(),
+            min as f64,
+            max as f64
+        ],
+        "the twill record's texture is its folder's"
+    );
+
+    // Searches: the Rust API's on its own library, distances bit for bit, the reasons word for
+    // word; like the folder and like the record's texture alike.
+    let check = |how: &str, expected: &[Match]| {
+        let lines: Vec<_> = tabbed(&output, "match")
+            .into_iter()
+            .filter(|l| l[0] == how)
+            .collect();
+        assert_eq!(lines.len(), expected.len(), "{how}: {output}");
+        for (line, m) in lines.iter().zip(expected) {
+            assert_eq!(
+                line[2..5],
+                [m.id.to_string().as_str(), &m.name, &m.material],
+                "{how}"
+            );
+            let numbers: Vec<f64> = line[5..8].iter().map(|t| t.parse().unwrap()).collect();
+            assert_eq!(
+                numbers,
+                [m.distance, m.geometry_distance, m.colour_distance],
+                "{how} {}",
+                m.name
+            );
+            assert_eq!(line[8], m.reasons.join("|"), "{how} {}", m.name);
+        }
+    };
+    let weights = DistanceWeights::default();
+    let like_twill = rust.search_like(&twill, 2, &weights).unwrap();
+    assert_eq!(like_twill.len(), 2);
+    assert!(
+        like_twill.iter().all(|m| m.name != "twill"),
+        "itself left out"
+    );
+    check("folder", &like_twill);
+    check("texture", &like_twill);
+    let geometry = DistanceWeights {
+        colour: 0.0,
+        ..weights
+    };
+    let like_sand = rust.search_like(&sand, 9, &geometry).unwrap();
+    assert!(like_sand.iter().all(|m| m.colour_distance == 0.0));
+    check("geometry", &like_sand);
+
+    // The exports are the Rust API's but for the time each record was added.
+    let without_added = |text: &str| -> Vec<String> {
+        assert!(!text.contains('"'), "no quoted field here");
+        text.lines()
+            .map(|line| {
+                let mut cells: Vec<&str> = line.split(',').collect();
+                cells.remove(5);
+                cells.join(",")
+            })
+            .collect()
+    };
+    let csv = std::fs::read_to_string(out.join("records.csv")).unwrap();
+    assert!(csv.starts_with("name,material,tags,sample,date,added_utc,"));
+    assert_eq!(without_added(&csv), without_added(&table::csv(&records)));
+    let mut exported = json_file(&out.join("records.json"));
+    let mut expected = table::json(&records);
+    for value in [&mut exported, &mut expected] {
+        for record in value["records"].as_array_mut().unwrap() {
+            record.as_object_mut().unwrap().remove("added_utc");
+        }
+    }
+    assert_eq!(exported, expected);
+
+    // The C program removed P120: the file holds the other two.
+    let names: Vec<String> = Library::open(&out.join("swatches.mtlib"))
+        .unwrap()
+        .list()
+        .unwrap()
+        .into_iter()
+        .map(|s| s.name)
+        .collect();
+    assert_eq!(names, ["fdm", "twill"]);
+}

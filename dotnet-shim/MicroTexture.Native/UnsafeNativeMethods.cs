@@ -27,6 +27,8 @@ namespace MicroTexture.Native
         Busy = 2008,
         Budget = 2009,
         OutOfMemory = 2010,
+        Library = 2011,
+        Format = 2012,
         Other = 2099,
     }
 

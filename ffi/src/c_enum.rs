@@ -116,8 +116,8 @@ mod tests {
     use super::*;
     use crate::{
         mt_axis, mt_blend_method, mt_camera_fault, mt_encoding, mt_form, mt_grow_method,
-        mt_integration, mt_light_model, mt_map, mt_mapping, mt_normal_convention, mt_pixel_type,
-        mt_ring_fault, mt_solver,
+        mt_integration, mt_library_format, mt_light_model, mt_map, mt_mapping,
+        mt_normal_convention, mt_pixel_type, mt_ring_fault, mt_solver,
     };
 
     fn constants<E: CEnum>() -> impl Iterator<Item = (String, u32)> {
@@ -155,6 +155,7 @@ mod tests {
             .chain(constants::<mt_blend_method>())
             .chain(constants::<mt_mapping>())
             .chain(constants::<mt_axis>())
+            .chain(constants::<mt_library_format>())
             .collect();
         assert_eq!(derived, in_header);
     }

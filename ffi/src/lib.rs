@@ -8,7 +8,8 @@
 //! - Every fallible function returns an [`mt_status`]; on failure a message naming the argument
 //!   or field at fault is kept per thread ([`mt_last_error`]). Each call clears it first.
 //! - No panic crosses the boundary: every body runs inside [`status::boundary`].
-//! - Handles ([`mt_capture`], [`mt_reconstruction`], [`mt_texture`], [`mt_mesh`]) are opaque,
+//! - Handles ([`mt_capture`], [`mt_reconstruction`], [`mt_texture`], [`mt_mesh`],
+//!   [`mt_library`], …) are opaque,
 //!   created by one function, read through `const` pointers, and released by their `_free`,
 //!   which accepts NULL. The one borrowed handle, a reconstruction's texture
 //!   ([`mt_reconstruction_texture`]), lives as long as its reconstruction and is never freed.
@@ -19,7 +20,8 @@
 //!
 //! Thread safety: handles are independent and immutable once made, so calls on different
 //! handles — and `const` calls on one handle — may run concurrently; a handle must not be freed
-//! while another thread uses it. The last-error message is per thread.
+//! while another thread uses it. The one mutable handle, an open material library
+//! ([`mt_library`]), serialises the calls on it. The last-error message is per thread.
 //!
 //! Safety: every pointer argument must be NULL or valid for the documented length; the header
 //! states each one. Unsafe functions therefore carry that contract instead of `# Safety`
@@ -34,6 +36,7 @@ mod capture;
 mod displace;
 mod export;
 mod handle;
+mod library;
 mod mesh;
 mod print;
 mod reconstruct;
@@ -47,6 +50,7 @@ pub use calibrate::*;
 pub use capture::*;
 pub use displace::*;
 pub use export::*;
+pub use library::*;
 pub use mesh::*;
 pub use print::*;
 pub use reconstruct::*;

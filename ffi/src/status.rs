@@ -47,6 +47,14 @@ pub enum mt_status {
     Budget = 2009,
     /// The system could not provide the memory a step needs (checked before the step).
     OutOfMemory = 2010,
+    /// A material library refused an operation or its file cannot be used: a missing, foreign,
+    /// truncated or damaged library file, an unknown record, a scan or name that is in the
+    /// library already, a library kept busy by another writer for too long.
+    Library = 2011,
+    /// A data file is malformed or not what it should be: a material library file that is
+    /// foreign (not SQLite, or another program's database), truncated or damaged; a texture
+    /// folder's `report.json`; a design mesh file.
+    Format = 2012,
     /// Another failure of the library.
     Other = 2099,
 }
@@ -85,6 +93,8 @@ impl From<Error> for Failure {
             Error::Io { .. } => mt_status::Io,
             Error::Cancelled => mt_status::Cancelled,
             Error::Device { .. } => mt_status::Device,
+            Error::Library { .. } => mt_status::Library,
+            Error::Format { .. } => mt_status::Format,
             _ => mt_status::Other,
         };
         // Every variant's message already includes its cause.

@@ -25,7 +25,9 @@ use std::path::{Path, PathBuf};
 
 use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
 
+use crate::analysis::{analyze, AnalysisOptions};
 use crate::error::{Error, Result};
+use crate::texture::Texture;
 use descriptor::Descriptor;
 pub use record::{Entry, Record, Scan, ScanInfo};
 use schema::sqlite_error;
@@ -411,15 +413,43 @@ impl Library {
     ) -> Result<Vec<Match>> {
         weights.check()?;
         let scan = Scan::read(folder)?;
+        self.search_descriptor(&scan.descriptor, &scan.info.content_hash, k, weights)
+    }
+
+    /// The `k` records most like `texture` (analysed now, as [`Scan::read`] analyses a folder),
+    /// nearest first; the texture itself is left out when it is in the library (by its content
+    /// hash: a texture read from a record's folder is that record). For callers that hold the
+    /// texture (the C ABI, Grasshopper).
+    pub fn search_texture(
+        &self,
+        texture: &Texture,
+        k: usize,
+        weights: &DistanceWeights,
+    ) -> Result<Vec<Match>> {
+        weights.check()?;
+        let analysis = analyze(texture, &AnalysisOptions::default())?;
+        let descriptor = Descriptor::new(&analysis, texture.albedo());
+        self.search_descriptor(&descriptor, &record::content_hash(texture), k, weights)
+    }
+
+    /// The search of [`Library::search_like`] for a descriptor, leaving out the record whose
+    /// content hash is `content_hash`.
+    fn search_descriptor(
+        &self,
+        descriptor: &Descriptor,
+        content_hash: &str,
+        k: usize,
+        weights: &DistanceWeights,
+    ) -> Result<Vec<Match>> {
         let itself: Option<i64> = self
             .connection
             .query_row(
                 "SELECT id FROM records WHERE content_hash = ?1",
-                [&scan.info.content_hash],
+                [content_hash],
                 |r| r.get(0),
             )
             .optional()
             .map_err(self.sqlite())?;
-        Ok(self.index()?.search(&scan.descriptor, k, weights, itself))
+        Ok(self.index()?.search(descriptor, k, weights, itself))
     }
 }
