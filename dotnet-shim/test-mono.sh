@@ -39,12 +39,32 @@ done
 # The CLI's displacement of the sample box (DisplaceTests.cs).
 "$target/microtexture" displace "$root/samples/designs/box.stl" --texture "$cli_output" --mapping box \
     --tile-mm 5 --relief-exaggeration 10 --max-faces 50000 --out "$remix/box-displaced.stl" --quiet
+# The CLI's material library of its reconstruction and two rendered scans, with what it lists,
+# shows, searches and exports (LibraryTests.cs).
+library="$out/library"
+for surface in sandpaper fdm; do
+    "$target/microtexture" synth --out "$library/$surface-capture" --surface "$surface" --width 320 --height 240 \
+        --seed 2 --force
+    "$target/microtexture" reconstruct "$library/$surface-capture" --out "$library/$surface" --meshes none --quiet
+done
+"$target/microtexture" library init "$library/cli.mtlib"
+"$target/microtexture" library add "$library/cli.mtlib" "$cli_output" --material "khaki twill" --tag woven \
+    --tag cotton --sample T1 --date 2026-03-01
+"$target/microtexture" library add "$library/cli.mtlib" "$library/sandpaper" --material sandpaper --name P120 \
+    --notes "aluminium oxide"
+"$target/microtexture" library add "$library/cli.mtlib" "$library/fdm" --material "PLA print"
+"$target/microtexture" library list "$library/cli.mtlib" --json > "$library/list.json"
+"$target/microtexture" library show "$library/cli.mtlib" P120 --thumbnail "$library/P120.png" > "$library/P120.json"
+"$target/microtexture" library search "$library/cli.mtlib" --like "$cli_output" --k 2 --json > "$library/search.json"
+"$target/microtexture" library search "$library/cli.mtlib" --like "$library/sandpaper" --k 5 --colour-weight 0 \
+    --json > "$library/search-geometry.json"
+"$target/microtexture" library export "$library/cli.mtlib" --csv "$library/export.csv"
 
 cp "$target/libmicrotexture.so" "$out/"
 cp "$nunit_framework" "$out/"
 cd "$out"
 status=0
-MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" MT_CALIBRATION="$calibration" MT_REMIX="$remix" MT_DESIGNS="$root/samples/designs" LD_LIBRARY_PATH="$out" \
+MT_SAMPLE="$root/samples/twill" MT_CLI_OUTPUT="$cli_output" MT_CALIBRATION="$calibration" MT_REMIX="$remix" MT_DESIGNS="$root/samples/designs" MT_LIBRARY="$library" LD_LIBRARY_PATH="$out" \
     nunit-console -nologo -noshadow -xml="$out/nunit-result.xml" "$out/MicroTexture.Native.Tests.dll" \
     > "$out/nunit-console.log" 2>&1 || status=$?
 # The summary comes last (after the console log when something failed).

@@ -1,7 +1,7 @@
 // What the tests share: the environment that dotnet-shim/test-mono.sh sets (the shipped sample,
 // MT_SAMPLE, the folder where the CLI reconstructed it, MT_CLI_OUTPUT, calibration inputs with the
-// CLI's calibrations of them, MT_CALIBRATION, the CLI's remixes and displacement, MT_REMIX, and the
-// sample designs, MT_DESIGNS), scratch folders and the process's resident memory.
+// CLI's calibrations of them, MT_CALIBRATION, the CLI's remixes and displacement, MT_REMIX, the
+// sample designs, MT_DESIGNS, and the CLI's material library, MT_LIBRARY), scratch folders and the process's resident memory.
 using System;
 using System.IO;
 using System.Linq;
@@ -22,6 +22,13 @@ namespace MicroTexture.Native.Tests
         internal static string Remix => Required("MT_REMIX");
         /// <summary>samples/designs: the sample designs of microtexture displace.</summary>
         internal static string Designs => Required("MT_DESIGNS");
+        /// <summary>The CLI's library (cli.mtlib) of CliOutput (khaki twill, tags woven and cotton,
+        /// sample T1 of 2026-03-01), a rendered sandpaper scan (sandpaper/, as P120 with notes) and an
+        /// FDM one (fdm/, PLA print), added in that order; its list --json (list.json), show P120
+        /// (P120.json, P120.png), search --like CliOutput --k 2 --json (search.json), search --like
+        /// sandpaper --k 5 --colour-weight 0 --json (search-geometry.json) and export --csv
+        /// (export.csv).</summary>
+        internal static string Library => Required("MT_LIBRARY");
 
         private static string Required(string variable)
         {

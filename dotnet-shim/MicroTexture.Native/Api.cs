@@ -406,6 +406,23 @@ namespace MicroTexture.Native
             return memory;
         }
 
+        /// <summary>A native array of the strings' copies (IntPtr.Zero for none); a null string is
+        /// a NULL element.</summary>
+        internal IntPtr AddArray(System.Collections.Generic.IList<string> texts)
+        {
+            if (texts.Count == 0)
+            {
+                return IntPtr.Zero;
+            }
+            IntPtr array = Marshal.AllocHGlobal(texts.Count * IntPtr.Size);
+            allocations.Add(array);
+            for (int i = 0; i < texts.Count; ++i)
+            {
+                Marshal.WriteIntPtr(array, i * IntPtr.Size, Add(texts[i]));
+            }
+            return array;
+        }
+
         public void Dispose()
         {
             foreach (IntPtr memory in allocations)

@@ -112,4 +112,19 @@ namespace MicroTexture.Native
 
         protected override void FreeOwned(IntPtr native) => UnsafeNativeMethods.mt_mesh_free(native);
     }
+
+    internal sealed class LibraryHandle : NativeHandle
+    {
+        protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_library_free(native);
+    }
+
+    internal sealed class LibraryRecordsHandle : NativeHandle
+    {
+        protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_library_records_free(native);
+    }
+
+    internal sealed class LibraryMatchesHandle : NativeHandle
+    {
+        protected override void Free(IntPtr native) => UnsafeNativeMethods.mt_library_matches_free(native);
+    }
 }

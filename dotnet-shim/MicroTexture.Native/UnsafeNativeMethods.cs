@@ -314,6 +314,80 @@ namespace MicroTexture.Native
         public double HurstExponent;
     }
 
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeLibraryEntry
+    {
+        public IntPtr Name;
+        public IntPtr Material;
+        public IntPtr Tags;
+        public UIntPtr TagCount;
+        public IntPtr Notes;
+        public IntPtr Sample;
+        public IntPtr Date;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeLibraryAdded
+    {
+        public long Id;
+        public byte Relinked;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeLibraryRecord
+    {
+        public long Id;
+        public IntPtr Name;
+        public IntPtr Material;
+        public IntPtr Tags;
+        public UIntPtr TagCount;
+        public IntPtr Notes;
+        public IntPtr Sample;
+        public IntPtr Date;
+        public IntPtr AddedUtc;
+        public IntPtr Folder;
+        public IntPtr ContentHash;
+        public UIntPtr Width;
+        public UIntPtr Height;
+        public double PixelSizeMm;
+        public double SaUm;
+        public double SqUm;
+        public double Ssk;
+        public double Sku;
+        public double SzUm;
+        public double Sdq;
+        public double SalMm;
+        public double Str;
+        public double DominantPeriodMm;
+        public double LayDirectionDeg;
+        public double PsdSlope;
+        public UIntPtr ThumbnailPngBytes;
+        public IntPtr Json;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeLibraryMatch
+    {
+        public long Id;
+        public IntPtr Name;
+        public IntPtr Material;
+        public double Distance;
+        public double GeometryDistance;
+        public double ColourDistance;
+        public IntPtr Reasons;
+        public UIntPtr ReasonCount;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeSearchOptions
+    {
+        public UIntPtr K;
+        public double ParameterWeight;
+        public double SpectrumWeight;
+        public double LayWeight;
+        public double ColourWeight;
+    }
+
     [UnmanagedFunctionPointer(CallingConvention.Cdecl)]
     internal delegate void NativeProgressCallback(IntPtr userData, double fraction, IntPtr stage);
 
@@ -524,5 +598,69 @@ namespace MicroTexture.Native
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern Status mt_calibrate_flat(byte[] whiteFolder, byte[] profile, uint degree,
             byte[] outProfile, byte inPlace, byte replace);
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_create(byte[] path, out LibraryHandle library);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_open(byte[] path, out LibraryHandle library);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_add(LibraryHandle library, byte[] folder, ref NativeLibraryEntry entry,
+            out NativeLibraryAdded added);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_count(LibraryHandle library, out UIntPtr count);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_list(LibraryHandle library, out LibraryRecordsHandle records);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_find(LibraryHandle library, byte[] name, out LibraryRecordsHandle records);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_remove(LibraryHandle library, byte[] name);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_export(LibraryHandle library, byte[] path, uint format, byte replace);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern void mt_library_free(IntPtr library);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_records_count(LibraryRecordsHandle records, out UIntPtr count);
+
+        /// <summary>The record's strings are the records handle's: read them before it is released.</summary>
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_records_get(LibraryRecordsHandle records, UIntPtr index,
+            out NativeLibraryRecord record);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_records_copy_thumbnail_png(LibraryRecordsHandle records, UIntPtr index,
+            [Out] byte[] buffer, UIntPtr bufferLen);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern void mt_library_records_free(IntPtr records);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern NativeSearchOptions mt_search_options_default();
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_search_folder(LibraryHandle library, byte[] folder,
+            ref NativeSearchOptions options, out LibraryMatchesHandle matches);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_search_texture(LibraryHandle library, TextureHandle texture,
+            ref NativeSearchOptions options, out LibraryMatchesHandle matches);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_matches_count(LibraryMatchesHandle matches, out UIntPtr count);
+
+        /// <summary>The match's strings are the matches handle's: read them before it is released.</summary>
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_library_matches_get(LibraryMatchesHandle matches, UIntPtr index,
+            out NativeLibraryMatch match);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern void mt_library_matches_free(IntPtr matches);
     }
 }

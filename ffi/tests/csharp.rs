@@ -21,6 +21,7 @@ const MIRRORS: &[(&str, &str)] = &[
     ("BlendMethod", "mt_blend_method"),
     ("DisplaceMapping", "mt_mapping"),
     ("DisplaceAxis", "mt_axis"),
+    ("LibraryFormat", "mt_library_format"),
 ];
 
 /// Each C# struct of `MicroTexture.Native` (`UnsafeNativeMethods.cs`) and the C struct it mirrors.
@@ -49,6 +50,11 @@ const STRUCT_MIRRORS: &[(&str, &str)] = &[
     ("NativeAnalysisOptions", "mt_analysis_options"),
     ("NativeAnalysisExportOptions", "mt_analysis_export_options"),
     ("NativeAnalysis", "mt_analysis"),
+    ("NativeLibraryEntry", "mt_library_entry"),
+    ("NativeLibraryAdded", "mt_library_added"),
+    ("NativeLibraryRecord", "mt_library_record"),
+    ("NativeLibraryMatch", "mt_library_match"),
+    ("NativeSearchOptions", "mt_search_options"),
 ];
 
 /// `source` without comments, and without preprocessor lines.
@@ -324,6 +330,7 @@ fn csharp_structs(csharp: &str) -> BTreeMap<String, Vec<Field>> {
                     "byte" => "uint8_t".to_owned(),
                     "uint" => "uint32_t".to_owned(),
                     "int" => "int32_t".to_owned(),
+                    "long" => "int64_t".to_owned(),
                     "ulong" => "uint64_t".to_owned(),
                     "UIntPtr" => "size_t".to_owned(),
                     "double" => "double".to_owned(),
