@@ -15,6 +15,7 @@ namespace MicroTexture.Grasshopper
         internal const string Scan = "Scan";
         internal const string Calibrate = "Calibrate";
         internal const string Remix = "Remix";
+        internal const string Library = "Library";
 
         /// <summary>The description of every input that takes a scan or a remixed texture.</summary>
         internal const string TextureInputDescription =

@@ -5,17 +5,21 @@ using MicroTexture.Native;
 
 namespace MicroTexture.Grasshopper
 {
-    /// <summary>A remixed texture on the wires (Tile, Grow, Blend, Match): the library's texture, what
-    /// made it, and its maps, written to the per-user cache on first use (Scan Material).</summary>
+    /// <summary>A remixed texture on the wires (Tile, Grow, Blend, Match), or a material library
+    /// record's (Find Similar, Library Browse): the native texture, what made it, and its maps — the
+    /// record's folder, or written to the per-user cache on first use (Scan Material).</summary>
     public sealed class RemixedTexture : IDisposable
     {
         private readonly object gate = new object();
         private string mapsFolder;
 
-        public RemixedTexture(Texture texture, string description)
+        /// <summary>mapsFolder: a folder that holds this texture's maps already (a library record's);
+        /// null writes them to the cache on first use.</summary>
+        public RemixedTexture(Texture texture, string description, string mapsFolder = null)
         {
             Texture = texture;
             Description = description;
+            this.mapsFolder = mapsFolder;
         }
 
         public Texture Texture { get; }
