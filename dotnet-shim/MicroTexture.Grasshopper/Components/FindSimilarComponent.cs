@@ -8,8 +8,8 @@ using MicroTexture.Native;
 
 namespace MicroTexture.Grasshopper.Components
 {
-    /// <summary>A scan or texture → the k records of a material library most like it (microtexture
-    /// library search --like), with distances, reasons, thumbnails and the matches' textures for the
+    /// <summary>A scan or texture → the k records of a material library most like its maps folder
+    /// (microtexture library search --like; a remix's maps are written to the cache first), with distances, reasons, thumbnails and the matches' textures for the
     /// other components (meshes, maps, remixes).</summary>
     public class FindSimilarComponent : BackgroundComponent<FindSimilarComponent.Request, FindSimilarComponent.Result>
     {
@@ -86,13 +86,16 @@ namespace MicroTexture.Grasshopper.Components
 
         protected override Result Work(Request request, Action<string> progress, CancellationToken cancel)
         {
-            progress("analysing");
-            Texture texture = request.Source.Texture;
+            // By its maps folder, as microtexture library search --like: the maps as written are
+            // what a record holds (8-bit albedo), so a scan in the library is recognised by its
+            // content hash and left out.
+            progress("reading the maps");
+            string folder = request.Source.MapsFolder;
             cancel.ThrowIfCancellationRequested();
             using (MaterialLibrary library = MaterialLibrary.Open(request.Library))
             {
-                progress("searching");
-                var result = new Result { Matches = library.SearchLike(texture, request.Options).ToList() };
+                progress("analysing and searching");
+                var result = new Result { Matches = library.SearchLike(folder, request.Options).ToList() };
                 foreach (LibraryMatch match in result.Matches)
                 {
                     cancel.ThrowIfCancellationRequested();
