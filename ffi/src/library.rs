@@ -538,19 +538,27 @@ pub unsafe extern "C" fn mt_library_records_count(
     })
 }
 
-/// Record `index` of `records`, or an error naming the index and the count.
+/// Item `index` of `items` (`what` names them), or an error naming the index and the count.
+fn item_at<'a, T>(items: &'a [T], index: usize, what: &str) -> FfiResult<&'a T> {
+    items.get(index).ok_or_else(|| {
+        Failure::invalid(format!(
+            "`index` is {index}, but there are {} {what}",
+            items.len()
+        ))
+    })
+}
+
+/// Record `index` of `records`.
 unsafe fn record_at<'a>(
     records: *const mt_library_records,
     index: usize,
 ) -> FfiResult<&'a RecordText> {
     // SAFETY: NULL or a live records handle, by the caller's contract.
-    let records = unsafe { handle::borrow(records, "records") }?;
-    records.get(index).ok_or_else(|| {
-        Failure::invalid(format!(
-            "`index` is {index}, but there are {} records",
-            records.len()
-        ))
-    })
+    item_at(
+        unsafe { handle::borrow(records, "records") }?,
+        index,
+        "records",
+    )
 }
 
 /// Writes record `index` (0-based, below the count) of `records` into `*out_record`; its strings
@@ -764,13 +772,7 @@ pub unsafe extern "C" fn mt_library_matches_get(
 ) -> mt_status {
     boundary(|| {
         let out = Out::new(out_match, "out_match")?;
-        let matches = handle::borrow(matches, "matches")?;
-        let m = matches.get(index).ok_or_else(|| {
-            Failure::invalid(format!(
-                "`index` is {index}, but there are {} matches",
-                matches.len()
-            ))
-        })?;
+        let m = item_at(handle::borrow(matches, "matches")?, index, "matches")?;
         out.write(mt_library_match {
             id: m.found.id,
             name: m.name.as_ptr(),
