@@ -8,8 +8,8 @@ using MicroTexture.Native;
 namespace MicroTexture.Grasshopper.Components
 {
     /// <summary>A material library → its records (microtexture library list), optionally only those
-    /// of a material or with a tag: names, ids, materials, tags, thumbnails and textures. Listed
-    /// again whenever the library file changes.</summary>
+    /// of a material or with a tag: names, ids, materials, tags, thumbnails and textures. A solution
+    /// after the library file changed lists it again; others reuse the last listing.</summary>
     public class LibraryBrowseComponent : BackgroundComponent<LibraryBrowseComponent.Request, LibraryBrowseComponent.Result>
     {
         public LibraryBrowseComponent()
