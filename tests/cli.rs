@@ -2266,3 +2266,120 @@ fn library_commands_add_search_export_and_refuse_wrong_inputs() {
         &["cut.mtlib", "truncated"],
     );
 }
+
+#[test]
+fn print_writes_a_closed_stl_in_the_folder_named_and_names_every_bad_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let texture = dir.path().join("twill");
+    microtexture_ok(&[
+        "reconstruct",
+        path(&twill_sample()),
+        "--out",
+        path(&texture),
+        "--outputs",
+        "maps",
+        "--quiet",
+    ]);
+    let solids = dir.path().join("solids");
+    let stl = solids.join("twill.stl");
+    microtexture_ok(&[
+        "print",
+        path(&texture),
+        "--scale",
+        "5",
+        "--base-mm",
+        "2",
+        "--out",
+        path(&stl),
+        "--report",
+        path(&solids.join("twill.json")),
+        "--quiet",
+    ]);
+    // Binary STL, read by its specification: 80-byte header, count, 50 bytes per triangle;
+    // closed: every undirected edge in exactly two triangles.
+    let bytes = std::fs::read(&stl).unwrap();
+    let count = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
+    assert_eq!(bytes.len(), 84 + 50 * count);
+    let vertex = |t: usize, v: usize| -> [u32; 3] {
+        let at = 84 + 50 * t + 12 + 12 * v;
+        std::array::from_fn(|k| {
+            u32::from_le_bytes(bytes[at + 4 * k..at + 4 * k + 4].try_into().unwrap())
+        })
+    };
+    let mut edges = std::collections::HashMap::<_, usize>::new();
+    for t in 0..count {
+        for (a, b) in [(0, 1), (1, 2), (2, 0)] {
+            let (p, q) = (vertex(t, a), vertex(t, b));
+            *edges
+                .entry(if p < q { (p, q) } else { (q, p) })
+                .or_default() += 1;
+        }
+    }
+    assert!(
+        edges.values().all(|&n| n == 2),
+        "an edge is not shared by exactly two triangles"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(solids.join("twill.json")).unwrap()).unwrap();
+    assert!(report.is_object());
+    assert_eq!(
+        std::fs::read_dir(&solids).unwrap().count(),
+        2,
+        "only the solid and its report"
+    );
+
+    let refused = dir.path().join("refused");
+    let cases: [(&[&str], &[&str]); 6] = [
+        (&["--scale", "0"], &["--scale", "0"]),
+        (&["--base-mm", "-1"], &["--base-mm", "-1 mm"]),
+        (
+            &["--relief-exaggeration", "nan"],
+            &["--relief-exaggeration"],
+        ),
+        (&["--nozzle-mm", "-0.4"], &["--nozzle-mm"]),
+        (&["--mesh-error-um", "-2"], &["--mesh-error-um"]),
+        (
+            &["--mesh-max-triangles", "1"],
+            &["--mesh-max-triangles", "at least 2"],
+        ),
+    ];
+    for (extra, expected) in cases {
+        let solid = refused.join("solid.3mf");
+        let mut args = vec!["print", path(&texture), "--out", path(&solid)];
+        args.extend(extra);
+        let message = failure_message(&args);
+        for text in expected {
+            assert!(
+                message.contains(text),
+                "{extra:?}: {text} not in: {message}"
+            );
+        }
+    }
+    let message = failure_message(&[
+        "print",
+        path(&texture),
+        "--out",
+        path(&refused.join("solid.obj")),
+    ]);
+    assert!(
+        message.contains("solid.obj") && message.contains(".3mf or .stl"),
+        "{message}"
+    );
+    let message = failure_message(&[
+        "print",
+        path(&texture),
+        "--out",
+        path(&refused.join("solid.stl")),
+        "--report",
+        path(&dir.path().join("elsewhere/report.json")),
+    ]);
+    assert!(
+        message.contains("must be in the folder of the solid"),
+        "{message}"
+    );
+    // An existing solid is kept unless --force.
+    let message = failure_message(&["print", path(&texture), "--out", path(&stl)]);
+    assert!(message.contains("twill.stl"), "{message}");
+    assert_eq!(std::fs::read(&stl).unwrap(), bytes);
+    assert!(!refused.exists(), "a refused print left {refused:?}");
+}

@@ -21,6 +21,7 @@ const LAYERS: &[&[&str]] = &[
         "staging",
         "stats",
         "rng",
+        "memory",
         "lights",
         "transform",
         "periodic",

@@ -9,7 +9,7 @@ use microtexture::displace::{
 };
 use microtexture::export::read_texture;
 
-use crate::ui::{parse_point_mm, progress_bar, CliResult};
+use crate::ui::{option_error, parse_point_mm, progress_bar, CliResult};
 
 #[derive(Args)]
 pub struct DisplaceArgs {
@@ -130,7 +130,7 @@ pub fn run(args: DisplaceArgs) -> CliResult {
         args.force,
         &mut progress,
     )
-    .map_err(option_error)?;
+    .map_err(|e| option_error(e, OPTIONS, &[]))?;
     bar.finish_and_clear();
     if !args.quiet {
         let budget = if report.stopped_at_face_budget {
@@ -156,20 +156,12 @@ pub fn run(args: DisplaceArgs) -> CliResult {
     Ok(())
 }
 
-/// The library's parameter names as this command's options.
-fn option_error(error: microtexture::Error) -> Box<dyn std::error::Error> {
-    const OPTIONS: &[&str] = &[
-        "tile_mm",
-        "radius_mm",
-        "origin_mm",
-        "max_faces",
-        "mapping",
-        "relief_exaggeration",
-    ];
-    match &error {
-        microtexture::Error::Parameter { name, message } if OPTIONS.contains(name) => {
-            format!("--{}: {message}", name.replace('_', "-")).into()
-        }
-        _ => error.into(),
-    }
-}
+/// The library's parameter names that are this command's options.
+const OPTIONS: &[&str] = &[
+    "tile_mm",
+    "radius_mm",
+    "origin_mm",
+    "max_faces",
+    "mapping",
+    "relief_exaggeration",
+];

@@ -64,6 +64,10 @@ enum Command {
     Scan(scan::ScanArgs),
 }
 
+/// Large buffers on transparent huge pages (`microtexture::memory`: fewer page faults).
+#[global_allocator]
+static ALLOCATOR: microtexture::memory::HugePageAllocator = microtexture::memory::HugePageAllocator;
+
 fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Command::Reconstruct(args) => reconstruct::run(args),

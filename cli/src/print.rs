@@ -10,7 +10,17 @@ use microtexture::mesh::AdaptiveOptions;
 use microtexture::print::{solid, write_solid, PrintOptions, SolidFormat};
 use microtexture::staging::refuse_existing;
 
-use crate::ui::{printable, progress_bar, remove_staging_on_interrupt, CliResult};
+use crate::ui::{option_error, printable, progress_bar, remove_staging_on_interrupt, CliResult};
+
+/// The library's parameter names of the print options, as this command's options.
+const OPTION_NAMES: &[(&str, &str)] = &[
+    ("print scale", "--scale"),
+    ("relief exaggeration", "--relief-exaggeration"),
+    ("base thickness", "--base-mm"),
+    ("smallest printable feature", "--nozzle-mm"),
+    ("mesh error", "--mesh-error-um"),
+    ("mesh triangle budget", "--mesh-max-triangles"),
+];
 
 #[derive(Args)]
 pub struct PrintArgs {
@@ -21,24 +31,24 @@ pub struct PrintArgs {
     #[arg(long)]
     out: PathBuf,
     /// Lateral enlargement, print mm per object mm (5 prints 5:1).
-    #[arg(long, default_value_t = PrintOptions::default().scale)]
+    #[arg(long, default_value_t = PrintOptions::default().scale, allow_negative_numbers = true)]
     scale: f64,
     /// Multiplies the relief on top of the lateral scale (1 keeps the true shape).
-    #[arg(long, default_value_t = PrintOptions::default().relief_exaggeration)]
+    #[arg(long, default_value_t = PrintOptions::default().relief_exaggeration, allow_negative_numbers = true)]
     relief_exaggeration: f64,
     /// Base thickness below the lowest point of the relief, print mm.
-    #[arg(long, default_value_t = PrintOptions::default().base_mm)]
+    #[arg(long, default_value_t = PrintOptions::default().base_mm, allow_negative_numbers = true)]
     base_mm: f64,
     /// Largest vertical deviation of the top from the heights at any pixel centre, µm at print
     /// scale (default 5: 1 µm of the object at 5:1); 0 keeps the full grid.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mesh_error_um: Option<f64>,
     /// Most triangles of the adaptive top (it stops there even above the error).
     #[arg(long)]
     mesh_max_triangles: Option<usize>,
     /// Smallest lateral feature the printer forms (nozzle diameter or XY resolution), print
     /// mm: the heights are S-filtered (ISO 16610-61 Gaussian) at that nesting index first.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     nozzle_mm: Option<f64>,
     /// Also write the report (JSON) here, in the folder of --out.
     #[arg(long)]
@@ -77,7 +87,9 @@ pub fn run(args: PrintArgs) -> CliResult {
         smallest_feature_mm: args.nozzle_mm,
     };
     // Everything the user can get wrong, before any work.
-    options.check()?;
+    options
+        .check()
+        .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
     SolidFormat::from_path(&args.out)?;
     refuse_existing(&args.out, args.force)?;
     if let Some(report) = &args.report {

@@ -12,7 +12,7 @@ use microtexture::remix::tile::seamless_tile;
 use microtexture::remix::{grow, GrowMethod, SizeMm};
 use microtexture::{NoProgress, Texture, Timings};
 
-use crate::ui::{remove_staging_on_interrupt, CliResult};
+use crate::ui::{option_error, remove_staging_on_interrupt, CliResult};
 
 #[derive(Subcommand)]
 pub enum RemixCommand {
@@ -174,29 +174,21 @@ fn parse_attractor(text: &str) -> Result<Attractor, String> {
     }
 }
 
-/// The library's parameter names as this command's options.
-fn option_error(error: microtexture::Error) -> Box<dyn std::error::Error> {
-    const OPTIONS: &[&str] = &[
-        "size_mm",
-        "patch_mm",
-        "t",
-        "mask",
-        "attractor",
-        "sq_um",
-        "ssk",
-        "sku",
-        "psd_slope",
-        "scale",
-        "stretch",
-        "rotate_deg",
-    ];
-    match &error {
-        microtexture::Error::Parameter { name, message } if OPTIONS.contains(name) => {
-            format!("--{}: {message}", name.replace('_', "-")).into()
-        }
-        _ => error.into(),
-    }
-}
+/// The library's parameter names that are this command's options.
+const OPTIONS: &[&str] = &[
+    "size_mm",
+    "patch_mm",
+    "t",
+    "mask",
+    "attractor",
+    "sq_um",
+    "ssk",
+    "sku",
+    "psd_slope",
+    "scale",
+    "stretch",
+    "rotate_deg",
+];
 
 fn source(path: &Path) -> Result<Texture, Box<dyn std::error::Error>> {
     if !path.join("report.json").is_file() {
@@ -222,7 +214,7 @@ pub fn run(command: RemixCommand) -> CliResult {
             let from = source(&input)?;
             let (tile, periods) = timings
                 .time("remix", || seamless_tile(&from, whole_periods))
-                .map_err(option_error)?;
+                .map_err(|e| option_error(e, OPTIONS, &[]))?;
             let d = from.pixel_size_mm();
             let period = |p: Option<f64>| p.map_or("none".into(), |p| format!("{:.4} mm", p * d));
             let summary = format!(
@@ -245,7 +237,7 @@ pub fn run(command: RemixCommand) -> CliResult {
                 .time("remix", || {
                     grow(&from, size_mm, method.into(), seed, patch_mm)
                 })
-                .map_err(option_error)?;
+                .map_err(|e| option_error(e, OPTIONS, &[]))?;
             (grown, output, format!("grown, seed {seed}"))
         }
         RemixCommand::Blend {
@@ -261,7 +253,9 @@ pub fn run(command: RemixCommand) -> CliResult {
             let (a, b) = (source(&a)?, source(&b)?);
             let mix = match (t, mask) {
                 (Some(t), _) => Mix::Uniform(t),
-                (None, Some(mask)) => Mix::Map(read_weight_map(&mask).map_err(option_error)?),
+                (None, Some(mask)) => {
+                    Mix::Map(read_weight_map(&mask).map_err(|e| option_error(e, OPTIONS, &[]))?)
+                }
                 (None, None) if !attractor.is_empty() => Mix::Attractors(attractor),
                 (None, None) => {
                     return Err("give the weight of B: --t, --mask or --attractor".into())
@@ -274,7 +268,7 @@ pub fn run(command: RemixCommand) -> CliResult {
             };
             let (blended, used) = timings
                 .time("remix", || blend(&a, &b, &mix, method, seed))
-                .map_err(option_error)?;
+                .map_err(|e| option_error(e, OPTIONS, &[]))?;
             (blended, output, format!("{} blend", used.as_str()))
         }
         RemixCommand::Match {
@@ -286,7 +280,7 @@ pub fn run(command: RemixCommand) -> CliResult {
             let targets = Targets::from(targets);
             let steered = timings
                 .time("remix", || steer(&from, &targets))
-                .map_err(option_error)?;
+                .map_err(|e| option_error(e, OPTIONS, &[]))?;
             let parameters = &steered.provenance().parameters;
             let summary = format!(
                 "requested {}, achieved {}",

@@ -91,3 +91,22 @@ pub fn remove_staging_on_interrupt() -> CliResult {
     .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))?;
     Ok(())
 }
+
+/// A library parameter error in the command line's terms: a parameter of `options` (named as
+/// its option with `_` as `-`, e.g. `tile_mm` → `--tile-mm`) or of `renamed` (library name,
+/// option) is reported as that option; any other error is unchanged.
+pub fn option_error(
+    error: microtexture::Error,
+    options: &[&str],
+    renamed: &[(&str, &str)],
+) -> Box<dyn std::error::Error> {
+    if let microtexture::Error::Parameter { name, message } = &error {
+        if options.contains(name) {
+            return format!("--{}: {message}", name.replace('_', "-")).into();
+        }
+        if let Some((_, option)) = renamed.iter().find(|(from, _)| from == name) {
+            return format!("{option}: {message}").into();
+        }
+    }
+    error.into()
+}

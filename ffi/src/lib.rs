@@ -45,6 +45,11 @@ mod scan;
 mod status;
 mod texture;
 
+/// Large buffers on transparent huge pages (`microtexture::memory`: fewer page faults).
+#[global_allocator]
+static ALLOCATOR: microtexture_core::memory::HugePageAllocator =
+    microtexture_core::memory::HugePageAllocator;
+
 pub use analysis::*;
 pub use calibrate::*;
 pub use capture::*;

@@ -9,7 +9,7 @@
 //! `tests/layers.rs`).
 //! - **Foundation**: [`error`], [`grid`], [`color`] (sRGB, luminance, quantisation),
 //!   [`progress`] (progress, cancellation, timings), [`staging`] (all-or-nothing output),
-//!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`lights`] (the light model),
+//!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`memory`] (the huge-page allocator), [`lights`] (the light model),
 //!   [`transform`] (DCT, 2D FFT), [`periodic`] (periodic + smooth decomposition),
 //!   [`heightfield`].
 //! - **Texture**: [`texture`] — the currency every later stage consumes — and
@@ -57,6 +57,7 @@ pub mod integrate;
 pub mod library;
 pub mod lights;
 pub mod maps;
+pub mod memory;
 pub mod mesh;
 pub mod outputs;
 pub mod periodic;

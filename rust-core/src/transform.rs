@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
-use rustfft::{Fft, FftPlanner};
+use rustfft::{Fft, FftNum, FftPlanner};
 
 /// A planned DCT-II of one length and its inverse.
 pub(crate) struct Dct {
@@ -133,25 +133,27 @@ impl Dct {
 /// non-negative column frequencies, stored column-major — `padded_width / 2 + 1` columns of
 /// `padded_height` bins, bin `(kx, ky)` at `kx · padded_height + ky` — so the column FFTs run on
 /// contiguous memory. Unnormalised forward; [`RealFft2d::inverse`] divides by the bin count.
-pub(crate) struct RealFft2d {
+/// In f64 by default; f32 where a stage's accuracy allows it (half the memory traffic, twice the
+/// SIMD lanes), e.g. the areal autocorrelation.
+pub(crate) struct RealFft2d<T: FftNum = f64> {
     width: usize,
     height: usize,
     padded_width: usize,
     padded_height: usize,
-    row_forward: Arc<dyn RealToComplex<f64>>,
-    row_inverse: Arc<dyn ComplexToReal<f64>>,
-    column_forward: Arc<dyn Fft<f64>>,
-    column_inverse: Arc<dyn Fft<f64>>,
+    row_forward: Arc<dyn RealToComplex<T>>,
+    row_inverse: Arc<dyn ComplexToReal<T>>,
+    column_forward: Arc<dyn Fft<T>>,
+    column_inverse: Arc<dyn Fft<T>>,
 }
 
-impl RealFft2d {
+impl<T: FftNum + Default> RealFft2d<T> {
     pub(crate) fn new(
         (width, height): (usize, usize),
         (padded_width, padded_height): (usize, usize),
-    ) -> RealFft2d {
+    ) -> RealFft2d<T> {
         assert!(width > 0 && height > 0 && padded_width >= width && padded_height >= height);
-        let mut real_planner = RealFftPlanner::<f64>::new();
-        let mut planner = FftPlanner::<f64>::new();
+        let mut real_planner = RealFftPlanner::<T>::new();
+        let mut planner = FftPlanner::<T>::new();
         RealFft2d {
             width,
             height,
@@ -170,7 +172,7 @@ impl RealFft2d {
     }
 
     /// The half-plane spectrum of `data` (`width × height`, row-major).
-    pub(crate) fn forward(&self, data: &[f64]) -> Vec<Complex<f64>> {
+    pub(crate) fn forward(&self, data: &[T]) -> Vec<Complex<T>> {
         let (w, h, half) = (self.width, self.height, self.spectrum_columns());
         assert_eq!(data.len(), w * h);
         let mut rows = vec![Complex::default(); h * half];
@@ -184,7 +186,7 @@ impl RealFft2d {
             |(input, scratch), (i, out)| {
                 // The real FFT uses its input as scratch: the padding is zeroed every time.
                 input[..w].copy_from_slice(&data[i * w..(i + 1) * w]);
-                input[w..].fill(0.0);
+                input[w..].fill(T::zero());
                 self.row_forward
                     .process_with_scratch(input, out, scratch)
                     .expect("planned sizes");
@@ -211,7 +213,7 @@ impl RealFft2d {
 
     /// The real `padded_width × padded_height` array (row-major) whose [`RealFft2d::forward`]
     /// is `spectrum`.
-    pub(crate) fn inverse(&self, mut spectrum: Vec<Complex<f64>>) -> Vec<f64> {
+    pub(crate) fn inverse(&self, mut spectrum: Vec<Complex<T>>) -> Vec<T> {
         let (pw, ph, half) = (
             self.padded_width,
             self.padded_height,
@@ -223,8 +225,8 @@ impl RealFft2d {
             .for_each(|c| self.column_inverse.process(c));
         let mut rows = transpose(&spectrum, half, ph);
         drop(spectrum);
-        let scale = 1.0 / (pw * ph) as f64;
-        let mut out = vec![0.0; pw * ph];
+        let scale = T::one() / T::from_usize(pw * ph).expect("a bin count");
+        let mut out = vec![T::zero(); pw * ph];
         out.par_chunks_mut(pw)
             .zip(rows.par_chunks_mut(half))
             .for_each_init(
@@ -232,14 +234,14 @@ impl RealFft2d {
                 |scratch, (out, spectrum)| {
                     // Exactly real for a real array's spectrum; clear rounding so the real
                     // inverse FFT accepts it.
-                    spectrum[0].im = 0.0;
+                    spectrum[0].im = T::zero();
                     if pw % 2 == 0 {
-                        spectrum[half - 1].im = 0.0;
+                        spectrum[half - 1].im = T::zero();
                     }
                     self.row_inverse
                         .process_with_scratch(spectrum, out, scratch)
                         .expect("planned sizes");
-                    out.iter_mut().for_each(|v| *v *= scale);
+                    out.iter_mut().for_each(|v| *v = *v * scale);
                 },
             );
         out

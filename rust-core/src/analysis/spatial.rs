@@ -4,7 +4,11 @@
 //! **ACF.** `f_ACF(tx, ty) = Σ z(x, y)·z(x + tx, y + ty) / N(tx, ty)` of the mean-removed heights,
 //! over every lag of the field, `N` the number of overlapping pixel pairs (the unbiased linear
 //! estimator, as surfalize computes it): a zero-padded FFT (to smooth lengths ≥ 2W − 1 and
-//! 2H − 1), so the field never wraps around onto itself, then division by `N`.
+//! 2H − 1), so the field never wraps around onto itself, then division by `N`. The FFTs run in
+//! f32 (the heights are mean-removed and scaled by their RMS first, so nothing under- or
+//! overflows): its relative rounding, ~1e-6 of `f_ACF(0)` and larger only at the longest lags
+//! where few pairs overlap, is far below what moves the threshold crossings — and the f32 pass is
+//! about twice as fast at 5 MP, where the padded transform is the analysis' largest.
 //!
 //! **Sal, Str** (threshold `s` = [`ACF_THRESHOLD`], ISO 25178-3): the central lobe is the
 //! 4-connected region around zero lag where `f_ACF > s·f_ACF(0)`; its edge, the pixels just
@@ -66,17 +70,27 @@ pub struct Autocorrelation {
     height: usize,
     padded_width: usize,
     padded_height: usize,
-    /// Circular correlation of the zero-padded field, `padded_height × padded_width`.
-    raw: Vec<f64>,
+    /// Circular correlation of the zero-padded field scaled by `1/scale²`, `padded_height ×
+    /// padded_width`.
+    raw: Vec<f32>,
+    /// The RMS the heights were divided by before the f32 transforms.
+    scale: f64,
 }
 
 impl Autocorrelation {
     /// The ACF of `z` (mean removed here).
     pub fn new(z: &[f64], (width, height): (usize, usize)) -> Autocorrelation {
         let mean = super::mean(z);
-        let centred: Vec<f64> = z.par_iter().map(|v| v - mean).collect();
+        let rms = (super::in_blocks(z, |b| b.iter().map(|v| (v - mean).powi(2)).sum::<f64>())
+            .iter()
+            .sum::<f64>()
+            / z.len().max(1) as f64)
+            .sqrt();
+        // A flat field (RMS 0) has a zero ACF at any scale.
+        let scale = if rms > 0.0 { rms } else { 1.0 };
+        let centred: Vec<f32> = z.par_iter().map(|v| ((v - mean) / scale) as f32).collect();
         let padded = (smooth_length(2 * width - 1), smooth_length(2 * height - 1));
-        let fft = RealFft2d::new((width, height), padded);
+        let fft = RealFft2d::<f32>::new((width, height), padded);
         let mut spectrum = fft.forward(&centred);
         drop(centred);
         spectrum
@@ -88,6 +102,7 @@ impl Autocorrelation {
             padded_width: padded.0,
             padded_height: padded.1,
             raw: fft.inverse(spectrum),
+            scale,
         }
     }
 
@@ -97,7 +112,7 @@ impl Autocorrelation {
         let row = dy.rem_euclid(self.padded_height as i64) as usize;
         let pairs =
             (self.width - dx.unsigned_abs() as usize) * (self.height - dy.unsigned_abs() as usize);
-        self.raw[row * self.padded_width + col] / pairs as f64
+        self.raw[row * self.padded_width + col] as f64 * self.scale * self.scale / pairs as f64
     }
 
     /// Bicubic between lags (Keys' cubic convolution, a = −½: exact for quadratics, so the

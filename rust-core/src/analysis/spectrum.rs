@@ -244,7 +244,9 @@ impl Spectra {
                 let weight = self.column_weight(kx);
                 for ky in 0..self.height {
                     let (fx, fy) = self.frequency(kx, ky);
-                    if let Some(bin) = bin_of(fx.hypot(fy), (fx, fy)) {
+                    // Not `hypot`: frequencies cannot overflow, and glibc's careful hypot was
+                    // 8 % of a 5 MP analysis.
+                    if let Some(bin) = bin_of((fx * fx + fy * fy).sqrt(), (fx, fy)) {
                         sums[bin] += value(kx, ky) * weight as f64;
                         samples[bin] += weight;
                     }
