@@ -1,21 +1,33 @@
 //! `microtexture eval-diligent`: every solver on benchmark objects with ground truth (DiLiGenT
 //! folders, unpacked bunny variants), with all lights and with a ring-like 8-light subset: mean
 //! angular error over the mask and solve time, the least-squares time measured in the same run
-//! as the baseline of the time ratio.
+//! as the baseline of the time ratio. With `--glossy`, also the rendered glossy materials under
+//! the near-field ring ([`microtexture::sim::glossy`]): normal error and height RMSE against the
+//! true relief.
 
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 use microtexture::reference::{evaluate, load_bunny, load_diligent, BenchmarkObject};
+use microtexture::sim::glossy::{self, Material, GLOSSES};
 use microtexture::solve::Solver;
 use serde_json::json;
+
+use crate::ui::parse_size;
 
 #[derive(Args)]
 pub struct EvalArgs {
     /// Object folders: DiLiGenT (`filenames.txt`, PNGs, `Normal_gt.mat`) or an unpacked bunny
     /// variant (`image000.npy` …, with `lights.npy`, `gt_normal.npy`, `mask.png` one level up).
-    #[arg(required = true)]
+    #[arg(required_unless_present = "glossy")]
     objects: Vec<PathBuf>,
+    /// Also render the glossy materials of issue 17 (brown leather, near-grey abrasive; two
+    /// highlights each) under the 8-LED ring and measure every solver on them.
+    #[arg(long)]
+    glossy: bool,
+    /// Image size of the glossy renders, WxH.
+    #[arg(long, default_value = "640x480", value_parser = parse_size)]
+    glossy_size: (usize, usize),
     /// Size of the ring-like light subset also evaluated (0: none).
     #[arg(long, default_value_t = 8)]
     ring_lights: usize,
@@ -38,7 +50,55 @@ fn load(dir: &Path) -> microtexture::Result<BenchmarkObject> {
     }
 }
 
+/// The glossy renders' table: normal error, height RMSE relative to the true relief.
+fn run_glossy(args: &EvalArgs) -> crate::ui::CliResult {
+    if args.markdown {
+        println!("| material / highlight | solver | mean normal error (°) | height RMSE / true RMS | solve (ms) |");
+        println!("|---|---|---|---|---|");
+    } else if !args.json {
+        println!(
+            "{:<24} {:<14} {:>10} {:>12} {:>10}",
+            "case", "solver", "error °", "height %", "solve ms"
+        );
+    }
+    for material in Material::ALL {
+        for gloss in GLOSSES {
+            for m in glossy::evaluate(material, gloss, args.glossy_size, &Solver::ALL)? {
+                let (error, ms, solver) = (m.mean_angular_error_deg, m.solve_ms, m.solver.as_str());
+                let percent = 100.0 * m.height_rmse_mm / m.true_rms_mm;
+                if args.json {
+                    println!(
+                        "{}",
+                        json!({
+                            "case": m.case, "solver": solver, "mean_angular_error_deg": error,
+                            "height_rmse_mm": m.height_rmse_mm, "true_rms_mm": m.true_rms_mm,
+                            "solve_ms": ms,
+                        })
+                    );
+                } else if args.markdown {
+                    println!(
+                        "| {} | {solver} | {error:.2} | {percent:.0} % | {ms:.1} |",
+                        m.case
+                    );
+                } else {
+                    println!(
+                        "{:<24} {solver:<14} {error:>10.2} {percent:>11.0}% {ms:>10.1}",
+                        m.case
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: EvalArgs) -> crate::ui::CliResult {
+    if args.glossy {
+        run_glossy(&args)?;
+        if args.objects.is_empty() {
+            return Ok(());
+        }
+    }
     if args.markdown {
         println!(
             "| object | lights | solver | mean error (°) | solve (ms) | time / least squares |"

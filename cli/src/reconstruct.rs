@@ -25,7 +25,9 @@ pub struct ReconstructArgs {
     /// Output folder (created if missing).
     #[arg(long)]
     out: PathBuf,
-    /// Photometric stereo: `least-squares` or `robust` (shadows and highlights rejected).
+    /// Photometric stereo: `least-squares`, `robust` (shadows and highlights rejected),
+    /// `dichromatic` (highlights removed by colour, near-grey pixels robust) or `auto`
+    /// (dichromatic where coloured, a specular-lobe fit where near-grey).
     #[arg(long, default_value = "least-squares")]
     solver: Solver,
     /// Normal integration: `poisson` (least squares, Neumann boundary), `weighted-poisson`

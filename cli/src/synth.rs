@@ -9,7 +9,7 @@ use microtexture::maps::BitDepth;
 use microtexture::sim;
 use microtexture::{Encoding, LightModel};
 
-use crate::ui::{parse_point_mm, remove_staging_on_interrupt, CliResult};
+use crate::ui::{parse_point_mm, parse_rgb, remove_staging_on_interrupt, CliResult};
 
 #[derive(Args)]
 pub struct SynthArgs {
@@ -86,6 +86,10 @@ pub struct SynthArgs {
     /// Diameter of the chrome ball, mm.
     #[arg(long, default_value_t = 3.0)]
     chrome_ball_diameter_mm: f64,
+    /// Recolour the surface to this linear RGB albedo (r,g,b in 0..1), keeping its brightness
+    /// pattern, e.g. `0.30,0.15,0.07` (brown leather) or `0.30,0.29,0.27` (near-grey).
+    #[arg(long, value_parser = parse_rgb)]
+    albedo_rgb: Option<[f64; 3]>,
     /// Seed of the surface instance and of the noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -162,6 +166,7 @@ pub fn run(args: SynthArgs) -> CliResult {
             centre_mm,
             diameter_mm: args.chrome_ball_diameter_mm,
         }),
+        albedo_rgb: args.albedo_rgb,
     };
     sim::write_capture(&spec, &args.out, args.force)?;
     if spec.chrome_ball.is_some() {

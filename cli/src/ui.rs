@@ -41,6 +41,15 @@ pub fn parse_point_mm<const N: usize>(s: &str) -> Result<[f64; N], String> {
         })
 }
 
+/// A linear RGB triple `r,g,b`, each in 0..=1.
+pub fn parse_rgb(s: &str) -> Result<[f64; 3], String> {
+    let numbers: Option<Vec<f64>> = s.split(',').map(|v| v.trim().parse().ok()).collect();
+    numbers
+        .and_then(|v| <[f64; 3]>::try_from(v).ok())
+        .filter(|rgb| rgb.iter().all(|c| (0.0..=1.0).contains(c)))
+        .ok_or_else(|| format!("`{s}`: expected 3 numbers r,g,b in 0..1 (linear RGB)"))
+}
+
 /// Prints `error` and its chain of causes on stderr, with what the user can do on the command
 /// line (the library's messages carry no command-line wording).
 pub fn print_error(error: &(dyn std::error::Error + 'static)) {

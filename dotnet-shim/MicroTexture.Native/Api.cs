@@ -15,6 +15,10 @@ namespace MicroTexture.Native
         LeastSquares = 0,
         /// <summary>Shadows and highlights rejected per pixel, then least squares.</summary>
         Robust = 1,
+        /// <summary>Highlights removed by colour (SUV space); near-grey pixels as Robust.</summary>
+        Dichromatic = 2,
+        /// <summary>Per pixel: Dichromatic where coloured, a specular-lobe fit where near-grey.</summary>
+        Auto = 3,
     }
 
     public enum Integration : uint

@@ -175,12 +175,16 @@ mod tests {
             mt_solver::from_raw(1, "options.solver"),
             Ok(mt_solver::Robust)
         ));
-        let Err(failure) = mt_solver::from_raw(3, "options.solver") else {
-            panic!("3 is no mt_solver");
+        assert!(matches!(
+            mt_solver::from_raw(3, "options.solver"),
+            Ok(mt_solver::Auto)
+        ));
+        let Err(failure) = mt_solver::from_raw(4, "options.solver") else {
+            panic!("4 is no mt_solver");
         };
         assert_eq!(
             failure.message,
-            "`options.solver` is 3: expected MT_SOLVER_LEAST_SQUARES (0) or MT_SOLVER_ROBUST (1)"
+            "`options.solver` is 4: expected MT_SOLVER_LEAST_SQUARES (0) or MT_SOLVER_ROBUST (1) or MT_SOLVER_DICHROMATIC (2) or MT_SOLVER_AUTO (3)"
         );
         let allowed = [mt_encoding::Srgb, mt_encoding::Linear];
         let Err(failure) = mt_encoding::from_raw_among(0, "desc.encoding", &allowed) else {

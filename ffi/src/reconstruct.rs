@@ -41,8 +41,14 @@ pub enum mt_solver {
     /// Shadows and highlights rejected per pixel (Cauchy-reweighted least squares), then least
     /// squares on the kept observations.
     Robust = 1,
+    /// Coloured pixels solved on the specular-free diffuse part of SUV colour space (Mallick et
+    /// al. 2005), near-grey ones as MT_SOLVER_ROBUST.
+    Dichromatic = 2,
+    /// Per pixel what the data supports: dichromatic where coloured, a Lambertian + Blinn–Phong
+    /// fit where near-grey.
+    Auto = 3,
 }
-checked_c_enum!(mt_solver, [LeastSquares, Robust]);
+checked_c_enum!(mt_solver, [LeastSquares, Robust, Dichromatic, Auto]);
 
 /// Normal integration.
 #[repr(u32)]
@@ -116,6 +122,8 @@ pub unsafe extern "C" fn mt_reconstruct(
         let solver = match mt_solver::from_raw(options.solver, "options.solver")? {
             mt_solver::LeastSquares => Solver::LeastSquares,
             mt_solver::Robust => Solver::Robust,
+            mt_solver::Dichromatic => Solver::Dichromatic,
+            mt_solver::Auto => Solver::Auto,
         };
         let integration =
             match mt_integration::from_raw(options.integration, "options.integration")? {

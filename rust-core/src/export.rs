@@ -7,7 +7,9 @@
 //! Files: `normals.tiff` (f32 unit normals), `normals.png` (16-bit, (n+1)/2, OpenGL +Y up by
 //! default), `albedo.png` (8-bit sRGB), `height.tiff` (f32 mm), `height.png` (16-bit, min→0,
 //! max→65535; the range is in the report), `residual.tiff` (f32 RMS fit residual),
-//! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]), the meshes
+//! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]),
+//! `solver_model.png` (8-bit grey: the [`crate::solve::PixelModel`] code of the model that solved
+//! each pixel; the report's `solver_models` gives each model's share), the meshes
 //! asked for ([`MeshFormats`]: `mesh.obj` + `mesh.mtl`, `mesh.ply`, `mesh.stl`), `preview.png`,
 //! `report.json` (which lists the files written, `outputs`).
 //!
@@ -44,6 +46,7 @@ use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstructi
 use crate::plots;
 use crate::preview;
 use crate::progress::{Part, Progress, Timings};
+use crate::solve::PixelModel;
 use crate::staging::{self, Staging};
 use crate::texture::statistics::{albedo_grey_statistics, height_statistics};
 use crate::texture::{Provenance, Texture};
@@ -60,6 +63,7 @@ pub const OUTPUT_FILES: &[&str] = &[
     "height.png",
     "residual.tiff",
     "confidence.tiff",
+    "solver_model.png",
     "mesh.obj",
     "mesh.mtl",
     "mesh.ply",
@@ -69,7 +73,7 @@ pub const OUTPUT_FILES: &[&str] = &[
 ];
 
 /// The files only a reconstruction's [`Diagnostics`] add.
-const DIAGNOSTIC_FILES: [&str; 2] = ["residual.tiff", "confidence.tiff"];
+const DIAGNOSTIC_FILES: [&str; 3] = ["residual.tiff", "confidence.tiff", "solver_model.png"];
 
 /// Which mesh files are written beside the maps (the maps, the preview and the report always
 /// are). The default is every format, as `microtexture reconstruct` writes; text form
@@ -497,6 +501,10 @@ fn write_staged(
             "confidence.tiff",
             Box::new(|| maps::write_tiff_f32(&staged.path("confidence.tiff"), &d.confidence)),
         ));
+        jobs.push((
+            "solver_model.png",
+            Box::new(|| maps::write_code_png(&staged.path("solver_model.png"), &d.model)),
+        ));
     }
     if options.mesh_formats.any() {
         let (material, summary) = (&material, &mut mesh_summary);
@@ -601,6 +609,27 @@ fn write_staged(
     })
 }
 
+/// Each [`PixelModel`]'s code in `solver_model.png` and its share of the pixels.
+fn solver_models_json(models: &Grid<u8>) -> Value {
+    let mut counts = [0usize; 256];
+    for &code in models.as_slice() {
+        counts[code as usize] += 1;
+    }
+    let total = models.as_slice().len().max(1) as f64;
+    Value::Array(
+        PixelModel::ALL
+            .iter()
+            .map(|m| {
+                json!({
+                    "model": m.as_str(),
+                    "code": *m as u8,
+                    "share": counts[*m as usize] as f64 / total,
+                })
+            })
+            .collect(),
+    )
+}
+
 fn report_json(
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
@@ -630,6 +659,7 @@ fn report_json(
         put("light_model", lights_summary_json(&d.lights));
         put("dark_frame", json!(d.dark_frame));
         put("solver", json!(d.options.solver.as_str()));
+        put("solver_models", solver_models_json(&d.model));
         let kept = d.kept.as_slice();
         put(
             "observations_kept",
@@ -926,6 +956,9 @@ mod tests {
             mesh_formats: MeshFormats::NONE,
             ..ExportOptions::default()
         };
-        assert_eq!(options.files(false).len(), OUTPUT_FILES.len() - 4 - 2);
+        assert_eq!(
+            options.files(false).len(),
+            OUTPUT_FILES.len() - 4 - DIAGNOSTIC_FILES.len()
+        );
     }
 }

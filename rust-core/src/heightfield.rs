@@ -155,6 +155,26 @@ impl HeightField {
     }
 }
 
+/// Mean angle in degrees between corresponding normals of `estimate` and `truth` over the
+/// pixels where `include` is true (all pixels if `None`): the measure of photometric-stereo
+/// benchmarks (DiLiGenT), `acos` of the clamped dot product. 0 when no pixel is included.
+pub fn mean_angle_deg(
+    estimate: &Grid<[f32; 3]>,
+    truth: &Grid<[f32; 3]>,
+    include: Option<&Grid<bool>>,
+) -> f64 {
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (i, (a, b)) in estimate.as_slice().iter().zip(truth.as_slice()).enumerate() {
+        if include.is_some_and(|mask| !mask.as_slice()[i]) {
+            continue;
+        }
+        let dot: f64 = (0..3).map(|c| a[c] as f64 * b[c] as f64).sum();
+        sum += dot.clamp(-1.0, 1.0).acos().to_degrees();
+        count += 1;
+    }
+    sum / count.max(1) as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -167,6 +167,13 @@ pub fn write_albedo_png(path: &Path, albedo: &Grid<[f32; 3]>) -> Result<()> {
     write_png(path, &albedo_srgb8(albedo), w, h, ExtendedColorType::Rgb8)
 }
 
+/// Writes a map of 8-bit codes (e.g. [`crate::solve::PixelModel`]) as an 8-bit grey PNG,
+/// atomically: each pixel's value is its code.
+pub fn write_code_png(path: &Path, codes: &Grid<u8>) -> Result<()> {
+    let (w, h) = (codes.width(), codes.height());
+    write_png(path, codes.as_slice(), w, h, ExtendedColorType::L8)
+}
+
 /// The PNG [`write_albedo_png`] writes, in memory (a library record's thumbnail).
 pub fn encode_albedo_png(albedo: &Grid<[f32; 3]>) -> Result<Vec<u8>> {
     let (w, h) = (albedo.width(), albedo.height());

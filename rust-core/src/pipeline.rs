@@ -40,6 +40,8 @@ pub struct Diagnostics {
     pub kept: Grid<u16>,
     /// Trust in each normal, 0..=1 ([`crate::solve::confidence`]).
     pub confidence: Grid<f32>,
+    /// Which model solved each pixel ([`crate::solve::PixelModel`] codes).
+    pub model: Grid<u8>,
     /// The capture's encoding, light model and dark frame, and its non-fatal findings.
     pub encoding: Encoding,
     /// The capture's light model.
@@ -132,6 +134,7 @@ pub fn reconstruct(
             residual: solution.residual,
             kept: solution.kept,
             confidence: solution.confidence,
+            model: solution.model,
             encoding: manifest.encoding,
             lights: manifest.lights.clone(),
             dark_frame: manifest.dark.is_some(),

@@ -18,8 +18,12 @@
 //! the corners of a 9.6 mm field for δ = 0.03 mm with the 20 mm ring), which integrates to a dome.
 //!
 //! [`Solver::Robust`] ([`robust`]) instead fits each pixel to the observations it keeps after
-//! rejecting shadows and highlights. Both report per pixel how many observations the fit kept
-//! and a confidence in 0..=1 ([`confidence`]), which the integrator uses as weights.
+//! rejecting shadows and highlights. [`Solver::Dichromatic`] ([`dichromatic`]) solves coloured
+//! pixels on the diffuse part of their colour (SUV space) and near-grey ones robustly;
+//! [`Solver::Auto`] solves the near-grey ones with a specular lobe instead ([`specular`]). Every
+//! solver reports per pixel how many observations the fit kept, which model solved it
+//! ([`PixelModel`]) and a confidence in 0..=1 ([`confidence`]), which the integrator uses as
+//! weights.
 //!
 //! Arithmetic is f32 in structure-of-arrays rows (one row of pixels per task, lights outermost)
 //! so the per-pixel work vectorises; the 3 × 3 systems are solved by the adjugate, which is exact
@@ -36,7 +40,9 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::lights::LightModel;
 
+pub mod dichromatic;
 pub mod robust;
+pub mod specular;
 
 /// Which photometric-stereo estimator solves each pixel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -46,6 +52,12 @@ pub enum Solver {
     LeastSquares,
     /// Shadows and highlights rejected per pixel, then least squares on the rest ([`robust`]).
     Robust,
+    /// Coloured pixels solved on the specular-free diffuse magnitude of SUV colour space, near-grey
+    /// ones by [`Solver::Robust`] ([`dichromatic`]).
+    Dichromatic,
+    /// Per pixel what the data supports: [`Solver::Dichromatic`] where the albedo has colour, a
+    /// Lambertian + Blinn–Phong fit where it is near-grey ([`specular`]).
+    Auto,
 }
 
 impl Solver {
@@ -54,11 +66,18 @@ impl Solver {
         match self {
             Solver::LeastSquares => "least-squares",
             Solver::Robust => "robust",
+            Solver::Dichromatic => "dichromatic",
+            Solver::Auto => "auto",
         }
     }
 
     /// Every solver, baseline first.
-    pub const ALL: [Solver; 2] = [Solver::LeastSquares, Solver::Robust];
+    pub const ALL: [Solver; 4] = [
+        Solver::LeastSquares,
+        Solver::Robust,
+        Solver::Dichromatic,
+        Solver::Auto,
+    ];
 }
 
 impl std::str::FromStr for Solver {
@@ -67,7 +86,51 @@ impl std::str::FromStr for Solver {
         Solver::ALL
             .into_iter()
             .find(|solver| solver.as_str() == s)
-            .ok_or_else(|| format!("unknown solver `{s}`: expected `least-squares` or `robust`"))
+            .ok_or_else(|| {
+                format!(
+                    "unknown solver `{s}`: expected `least-squares`, `robust`, `dichromatic` or `auto`"
+                )
+            })
+    }
+}
+
+/// The model that solved a pixel, as stored per pixel in [`Solution::model`] (the code is the
+/// value of `solver_model.png`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum PixelModel {
+    /// Lambertian least squares over every observation.
+    LeastSquares = 0,
+    /// Lambertian least squares after rejecting shadows and highlights ([`robust`]).
+    Robust = 1,
+    /// Lambertian on the diffuse magnitude of SUV colour space ([`dichromatic`]).
+    Dichromatic = 2,
+    /// Lambertian + Blinn–Phong lobe, shadows rejected ([`specular`]).
+    SpecularLobe = 3,
+}
+
+impl PixelModel {
+    /// Every model, by code.
+    pub const ALL: [PixelModel; 4] = [
+        PixelModel::LeastSquares,
+        PixelModel::Robust,
+        PixelModel::Dichromatic,
+        PixelModel::SpecularLobe,
+    ];
+
+    /// The name in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PixelModel::LeastSquares => "least-squares",
+            PixelModel::Robust => "robust",
+            PixelModel::Dichromatic => "dichromatic",
+            PixelModel::SpecularLobe => "specular-lobe",
+        }
+    }
+
+    /// The model of a stored code, if it is one.
+    pub fn from_code(code: u8) -> Option<PixelModel> {
+        PixelModel::ALL.into_iter().find(|m| *m as u8 == code)
     }
 }
 
@@ -84,6 +147,8 @@ pub struct Solution {
     pub kept: Grid<u16>,
     /// Trust in the normal, 0..=1 ([`confidence`]); 0 outside the mask.
     pub confidence: Grid<f32>,
+    /// Which model solved each pixel ([`PixelModel`] codes); the solver's own outside the mask.
+    pub model: Grid<u8>,
 }
 
 /// Relative RMS residual (residual over grey albedo) at which [`confidence`] halves.
@@ -177,6 +242,11 @@ fn solve_all(
         .map(|col| plane.position_mm(col, 0).0 as f32)
         .collect();
     let lighting = Lighting::new(model);
+    let illuminant = dichromatic::illuminant_rgb(capture);
+    let default_model = match solver {
+        Solver::LeastSquares => PixelModel::LeastSquares,
+        _ => PixelModel::Robust,
+    } as u8;
 
     let cells = width * height;
     let mut normals = vec![[0f32, 0.0, 1.0]; cells];
@@ -184,6 +254,7 @@ fn solve_all(
     let mut residual = vec![0f32; cells];
     let mut kept = vec![0u16; cells];
     let mut confidence = vec![0f32; cells];
+    let mut models = vec![default_model; cells];
     // Rows in parallel; each run of masked columns in blocks whose work space stays in the L1
     // cache.
     normals
@@ -192,10 +263,15 @@ fn solve_all(
         .zip(residual.par_chunks_mut(width))
         .zip(kept.par_chunks_mut(width))
         .zip(confidence.par_chunks_mut(width))
+        .zip(models.par_chunks_mut(width))
         .enumerate()
         .for_each_init(
-            || BlockWork::new(&lighting, BLOCK.min(width)),
-            |work, (row, ((((normal_row, albedo_row), residual_row), kept_row), confidence_row))| {
+            || BlockWork::new(&lighting, BLOCK.min(width), illuminant),
+            |work,
+             (
+                row,
+                (((((normal_row, albedo_row), residual_row), kept_row), confidence_row), model_row),
+            )| {
                 let y_mm = plane.position_mm(0, row).1 as f32;
                 for run in masked_runs(mask, row, width) {
                     for start in run.clone().step_by(BLOCK) {
@@ -207,6 +283,7 @@ fn solve_all(
                             residual: &mut residual_row[columns.clone()],
                             kept: &mut kept_row[columns.clone()],
                             confidence: &mut confidence_row[columns.clone()],
+                            model: &mut model_row[columns.clone()],
                         };
                         work.process(&lighting, solver, &columns_mm[columns], y_mm, out, kernel);
                     }
@@ -219,6 +296,7 @@ fn solve_all(
         residual: Grid::from_vec(width, height, residual).expect("sized"),
         kept: Grid::from_vec(width, height, kept).expect("sized"),
         confidence: Grid::from_vec(width, height, confidence).expect("sized"),
+        model: Grid::from_vec(width, height, models).expect("sized"),
     }
 }
 
@@ -295,6 +373,7 @@ struct BlockOutput<'a> {
     residual: &'a mut [f32],
     kept: &'a mut [u16],
     confidence: &'a mut [f32],
+    model: &'a mut [u8],
 }
 
 /// Structure-of-arrays work space for one row: index `k * width + col`.
@@ -318,10 +397,14 @@ struct BlockWork {
     /// Per-pixel sums and values of the fit: squared residual, shading energy, normal, colour,
     /// 1 where the pixel is lit (0 where `|g|` vanished), the total weight, and `|g|`.
     sums: [Vec<f32>; 11],
+    /// The model that solved each pixel of the block ([`PixelModel`] codes).
+    models: Vec<u8>,
+    /// The dichromatic solvers' colour space and saved grey-model fit ([`dichromatic`]).
+    colour: dichromatic::ColourWork,
 }
 
 impl BlockWork {
-    fn new(lighting: &Lighting, width: usize) -> Self {
+    fn new(lighting: &Lighting, width: usize, illuminant: [f32; 3]) -> Self {
         let count = lighting.count();
         let distant_vectors = match lighting {
             Lighting::Distant { vectors, .. } => Some(vectors.clone()),
@@ -340,6 +423,8 @@ impl BlockWork {
             rhs: [(); 3].map(|_| vec![0f32; width]),
             channels: [(); 3].map(|_| Vec::new()),
             sums: [(); 11].map(|_| vec![0f32; width]),
+            models: vec![0u8; width],
+            colour: dichromatic::ColourWork::new(illuminant),
         };
         work.set_width(width);
         work
@@ -424,6 +509,10 @@ impl BlockWork {
                 self.solve_least_squares(lighting);
             }
             Solver::Robust => self.solve_robust(),
+            Solver::Dichromatic | Solver::Auto => {
+                self.solve_dichromatic(solver);
+                out.model.copy_from_slice(&self.models[..self.width]);
+            }
         }
         self.fit_block(out);
     }
@@ -560,6 +649,7 @@ impl BlockWork {
             residual,
             kept,
             confidence: confidence_out,
+            model: _,
         } = out;
         let [sx, sy, sz] = &self.s;
         let (gx, gy, gz) = (&self.g[0][..w], &self.g[1][..w], &self.g[2][..w]);

@@ -237,6 +237,7 @@ pub fn fit(
             width,
             height,
             coefficients,
+            illuminant_rgb: None,
         },
         residual_percent,
     })
@@ -263,22 +264,33 @@ pub fn fit_capture(capture: &Capture, degree: usize) -> Result<FlatFieldFit> {
         }
     }
     let mut white = vec![vec![0f32; width * height]; capture.frames().len()];
+    let mut colour_sum = [0f64; 3];
     for row in 0..height {
         for (k, rgb) in capture.linear_row_rgb(row).chunks_exact(width).enumerate() {
             for (out, &pixel) in white[k][row * width..(row + 1) * width].iter_mut().zip(rgb) {
                 *out = luminance(pixel);
+                for (sum, c) in colour_sum.iter_mut().zip(pixel) {
+                    *sum += f64::from(c);
+                }
             }
         }
     }
     let model = capture.manifest().lights.clone();
-    fit(
+    let mut fitted = fit(
         &white,
         width,
         height,
         &model,
         capture.manifest().pixel_size_mm,
         degree,
-    )
+    )?;
+    // The white card's mean colour is the LEDs' as this camera sees it (the card is neutral):
+    // the illuminant of the dichromatic solvers, scaled to unit luminance.
+    let grey = f64::from(luminance(colour_sum.map(|c| c as f32)));
+    if grey > 0.0 && colour_sum.iter().all(|&c| c > 0.0) {
+        fitted.field.illuminant_rgb = Some(colour_sum.map(|c| c / grey));
+    }
+    Ok(fitted)
 }
 
 #[cfg(test)]

@@ -37,6 +37,11 @@ pub struct FlatField {
     pub height: usize,
     /// Per LED, `(degree+1)(degree+2)/2` coefficients.
     pub coefficients: Vec<Vec<f64>>,
+    /// The LEDs' colour as the camera sees it: the white card's mean linear RGB scaled to unit
+    /// luminance (optional `illuminant_rgb` in the JSON; absent in flat fields written before
+    /// it, and then the solvers take white). Used by the dichromatic solvers
+    /// ([`crate::solve::dichromatic`]).
+    pub illuminant_rgb: Option<[f64; 3]>,
 }
 
 /// Number of coefficients of a total-degree-`degree` basis.
@@ -108,13 +113,17 @@ impl FlatField {
 
     /// The coefficients as the `flat_field` object of a manifest (format [`FORMAT`]).
     pub fn to_json(&self) -> Value {
-        json!({
+        let mut value = json!({
             "format": FORMAT,
             "degree": self.degree,
             "width": self.width,
             "height": self.height,
             "coefficients": self.coefficients,
-        })
+        });
+        if let Some(rgb) = self.illuminant_rgb {
+            value["illuminant_rgb"] = json!(rgb);
+        }
+        value
     }
 
     /// Reads a `flat_field` object; the message says which part is malformed.
@@ -162,11 +171,30 @@ impl FlatField {
                 }
             })
             .collect::<Result<Vec<_>, String>>()?;
+        let illuminant_rgb = match value.get("illuminant_rgb") {
+            None => None,
+            Some(rgb) => {
+                let values: Option<Vec<f64>> = rgb
+                    .as_array()
+                    .map(|a| a.iter().map(Value::as_f64).collect())
+                    .unwrap_or(None);
+                match values.as_deref() {
+                    Some(&[r, g, b]) if [r, g, b].iter().all(|c| c.is_finite() && *c > 0.0) => {
+                        Some([r, g, b])
+                    }
+                    _ => return Err(
+                        "flat field: \"illuminant_rgb\" must be 3 positive numbers (linear RGB)"
+                            .into(),
+                    ),
+                }
+            }
+        };
         Ok(FlatField {
             degree,
             width,
             height,
             coefficients,
+            illuminant_rgb,
         })
     }
 }

@@ -28,6 +28,7 @@ use crate::capture::{Capture, Frame, Manifest, ManifestFields, Samples};
 use crate::color::Encoding;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
+use crate::heightfield::mean_angle_deg;
 use crate::lights::LightModel;
 use crate::solve::{solve, Solver};
 
@@ -391,21 +392,7 @@ impl BenchmarkObject {
 
     /// Mean angle in degrees between `estimate` and the true normals over the mask.
     pub fn mean_angular_error_deg(&self, estimate: &Grid<[f32; 3]>) -> f64 {
-        let (mut sum, mut count) = (0.0, 0usize);
-        for ((inside, a), b) in self
-            .mask
-            .as_slice()
-            .iter()
-            .zip(estimate.as_slice())
-            .zip(self.normals.as_slice())
-        {
-            if *inside {
-                let dot: f64 = (0..3).map(|c| a[c] as f64 * b[c] as f64).sum();
-                sum += dot.clamp(-1.0, 1.0).acos().to_degrees();
-                count += 1;
-            }
-        }
-        sum / count.max(1) as f64
+        mean_angle_deg(estimate, &self.normals, Some(&self.mask))
     }
 }
 

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use serde_json::json;
 
 use crate::capture::{Manifest, ManifestFields, MANIFEST_FILE};
-use crate::color::Encoding;
+use crate::color::{luminance, Encoding};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::lights::{LightModel, Ring};
@@ -79,6 +79,10 @@ pub struct CaptureSpec {
     /// Render a mirror ball resting on the surface ([`crate::sim::render_chrome_ball`]); no
     /// ground truth is written then.
     pub chrome_ball: Option<ChromeBall>,
+    /// Recolour the surface: its albedo becomes this linear RGB, modulated by the surface's own
+    /// brightness pattern (`rgb · Y(a)/mean Y(a)`, Y the Rec. 709 luminance); `None` keeps the
+    /// surface's colours.
+    pub albedo_rgb: Option<[f64; 3]>,
 }
 
 impl Default for CaptureSpec {
@@ -106,6 +110,7 @@ impl Default for CaptureSpec {
             bit_depth: BitDepth::Eight,
             dark_frame: false,
             chrome_ball: None,
+            albedo_rgb: None,
         }
     }
 }
@@ -123,6 +128,47 @@ impl CaptureSpec {
                 dark: self.dark_frame.then(|| DARK_FILE.to_string()),
                 flat_field: None,
             },
+        )
+    }
+
+    /// The ground truth: the surface sampled at the pixel centres, recoloured by
+    /// [`CaptureSpec::albedo_rgb`].
+    pub fn sample(&self) -> Result<Texture> {
+        let mut parameters = json!({
+            "surface": self.surface.as_str(),
+            "seed": self.surface_seed,
+            "feature_scale": self.feature_scale,
+        });
+        if let Some(rgb) = self.albedo_rgb {
+            parameters["albedo_rgb"] = json!(rgb);
+        }
+        let provenance = Provenance {
+            method: "synth".into(),
+            sources: Vec::new(),
+            parameters,
+        };
+        let sample = sample_analytic(
+            &AnalyticSurface::scaled(self.surface, self.surface_seed, self.feature_scale)?,
+            (self.width, self.height),
+            self.pixel_size_mm,
+            provenance,
+        )?;
+        let Some(rgb) = self.albedo_rgb else {
+            return Ok(sample);
+        };
+        let grey = |a: &[f32; 3]| f64::from(luminance(*a));
+        let albedo = sample.albedo();
+        let mean = albedo.as_slice().iter().map(grey).sum::<f64>() / albedo.as_slice().len() as f64;
+        let recoloured: Vec<[f32; 3]> = albedo
+            .as_slice()
+            .iter()
+            .map(|a| rgb.map(|c| (c * grey(a) / mean).clamp(0.0, 1.0) as f32))
+            .collect();
+        Texture::new(
+            sample.height_field().clone(),
+            sample.normals().clone(),
+            Grid::from_vec(self.width, self.height, recoloured).expect("one value per pixel"),
+            sample.provenance().clone(),
         )
     }
 
@@ -165,6 +211,14 @@ impl CaptureSpec {
                 return Err(Error::parameter(
                     "chrome ball",
                     format!("{ball:?}: expected a positive diameter and a finite centre, mm"),
+                ));
+            }
+        }
+        if let Some(rgb) = self.albedo_rgb {
+            if !rgb.iter().all(|c| c.is_finite() && (0.0..=1.0).contains(c)) {
+                return Err(Error::parameter(
+                    "albedo_rgb",
+                    format!("{rgb:?}: expected three linear values in 0..=1"),
                 ));
             }
         }
@@ -217,21 +271,7 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Te
         }
     }
 
-    let provenance = Provenance {
-        method: "synth".into(),
-        sources: Vec::new(),
-        parameters: json!({
-            "surface": spec.surface.as_str(),
-            "seed": spec.surface_seed,
-            "feature_scale": spec.feature_scale,
-        }),
-    };
-    let sample = sample_analytic(
-        &AnalyticSurface::scaled(spec.surface, spec.surface_seed, spec.feature_scale)?,
-        (spec.width, spec.height),
-        spec.pixel_size_mm,
-        provenance,
-    )?;
+    let sample = spec.sample()?;
     let frames = render_scene(
         &sample,
         spec.chrome_ball.as_ref(),

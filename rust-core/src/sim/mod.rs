@@ -11,6 +11,7 @@
 
 pub mod camera;
 mod capture_folder;
+pub mod glossy;
 pub mod imperfections;
 pub mod render;
 pub mod ring;
