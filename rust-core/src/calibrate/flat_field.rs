@@ -455,6 +455,19 @@ mod tests {
         let mut bad = field.to_json();
         bad["coefficients"][0] = json!([1.0]);
         assert!(FlatField::from_json(&bad).is_err());
+        // The white card's colour travels with the gains, and must be 3 positive numbers.
+        let tinted = FlatField {
+            illuminant_rgb: Some([1.1, 1.0, 0.8]),
+            ..field.clone()
+        };
+        let back = FlatField::from_json(&tinted.to_json()).unwrap();
+        assert_eq!(back.illuminant_rgb, Some([1.1, 1.0, 0.8]));
+        for wrong in [json!([1.0, 1.0]), json!([1.0, 0.0, 1.0]), json!("white")] {
+            let mut bad = tinted.to_json();
+            bad["illuminant_rgb"] = wrong;
+            let message = FlatField::from_json(&bad).unwrap_err();
+            assert!(message.contains("illuminant_rgb"), "{message}");
+        }
 
         assert!(fit(&white, W, H, &model, PIXEL_MM, 9).is_err());
         assert!(fit(&white[..7], W, H, &model, PIXEL_MM, 3).is_err());

@@ -16,9 +16,11 @@
 //! are kept — the lobe explains them. At least [`MIN_OBSERVATIONS`] are needed (4 unknowns and
 //! one to spare), else the robust fit stands.
 //!
-//! **When the lobe is believed.** When `k_s ≥ 0`, the system is not singular, and the lobe's
-//! largest contribution `k_s·max_k b_k` is at least [`MIN_LOBE`] of `|g|`; otherwise the robust
-//! fit stands and the pixel is reported as [`super::PixelModel::Robust`].
+//! **When the lobe is believed.** When `k_s ≥ 0`, the system is not singular, the lobe explains
+//! significantly more than Lambertian least squares on the same observations (F test,
+//! [`MIN_LOBE_F`]) and its largest contribution `k_s·max_k b_k` is at least [`MIN_LOBE`] of
+//! `|g|`; otherwise the robust fit stands and the pixel is reported as
+//! [`super::PixelModel::Robust`].
 //!
 //! **The single ring's limit.** With every LED at one elevation, a lobe that is about equal in
 //! all images (a broad lobe on a surface facing the camera) is, to first order, a larger `g_z`:
@@ -44,7 +46,13 @@ pub const CAST_SHADOW_RATIO: f32 = 0.5;
 /// Fewest observations for the 4-unknown fit.
 pub const MIN_OBSERVATIONS: usize = 5;
 /// Smallest lobe peak, relative to `|g|`, for the lobe to be kept.
-pub const MIN_LOBE: f32 = 0.02;
+pub const MIN_LOBE: f32 = 0.03;
+/// Smallest F statistic `(RSS_L − RSS_lobe)·(m − 4)/RSS_lobe` of the lobe against Lambertian
+/// least squares on the same `m` observations for the lobe to be kept: the 95 % point of F(1, 4)
+/// is 7.7 (8 lights, 4 unknowns). Chosen on the renders (README): 20 (≈ 99 %) rejects half the
+/// true lobes of the near-grey abrasive (3.06° instead of 2.5°), no test lets noise fit lobes on
+/// 17 % of a matte grey capture (0.55° instead of 0.36°).
+pub const MIN_LOBE_F: f32 = 8.0;
 
 /// One pixel's observations: irradiance vectors, luminances, and which are used.
 struct Pixel<'a> {
@@ -89,12 +97,12 @@ fn lobes(s: [f32; 3], n: [f32; 3]) -> [f32; 4] {
     out
 }
 
-/// Solves the symmetric positive-definite 4 × 4 system `a x = b` (upper triangle of `a` used)
+/// Solves the symmetric positive-definite `N × N` system `a x = b` (upper triangle of `a` used)
 /// by Cholesky; `None` when a pivot falls below `1e-7` of the trace (rank lost).
-fn cholesky_solve(a: &[[f32; 4]; 4], b: [f32; 4]) -> Option<[f32; 4]> {
-    let trace = a[0][0] + a[1][1] + a[2][2] + a[3][3];
-    let mut l = [[0f32; 4]; 4];
-    for i in 0..4 {
+fn cholesky_solve<const N: usize>(a: &[[f32; N]; N], b: [f32; N]) -> Option<[f32; N]> {
+    let trace: f32 = (0..N).map(|i| a[i][i]).sum();
+    let mut l = [[0f32; N]; N];
+    for i in 0..N {
         for j in 0..=i {
             let mut sum = a[j][i];
             for k in 0..j {
@@ -110,18 +118,18 @@ fn cholesky_solve(a: &[[f32; 4]; 4], b: [f32; 4]) -> Option<[f32; 4]> {
             }
         }
     }
-    let mut y = [0f32; 4];
-    for i in 0..4 {
+    let mut y = [0f32; N];
+    for i in 0..N {
         let mut sum = b[i];
         for k in 0..i {
             sum -= l[i][k] * y[k];
         }
         y[i] = sum / l[i][i];
     }
-    let mut x = [0f32; 4];
-    for i in (0..4).rev() {
+    let mut x = [0f32; N];
+    for i in (0..N).rev() {
         let mut sum = y[i];
-        for k in i + 1..4 {
+        for k in i + 1..N {
             sum -= l[k][i] * x[k];
         }
         x[i] = sum / l[i][i];
@@ -132,6 +140,31 @@ fn cholesky_solve(a: &[[f32; 4]; 4], b: [f32; 4]) -> Option<[f32; 4]> {
 impl Pixel<'_> {
     fn vector(&self, k: usize) -> [f32; 3] {
         [self.s[0][k], self.s[1][k], self.s[2][k]]
+    }
+
+    /// The squared residual of Lambertian least squares over the used observations (the
+    /// lobe's nested model); `None` if they do not determine `g`.
+    fn lambertian_squared_error(&self) -> Option<f32> {
+        let used = || (0..self.intensity.len()).filter(|&k| self.used[k]);
+        let (mut a, mut rhs) = ([[0f32; 3]; 3], [0f32; 3]);
+        for k in used() {
+            let s = self.vector(k);
+            for i in 0..3 {
+                for j in i..3 {
+                    a[i][j] += s[i] * s[j];
+                }
+                rhs[i] += s[i] * self.intensity[k];
+            }
+        }
+        let g = cholesky_solve(&a, rhs)?;
+        Some(
+            used()
+                .map(|k| {
+                    let s = self.vector(k);
+                    (self.intensity[k] - s[0] * g[0] - s[1] * g[1] - s[2] * g[2]).powi(2)
+                })
+                .sum(),
+        )
     }
 
     /// The lobe fit with exponent index `shininess`, from the normal `start`.
@@ -227,6 +260,12 @@ impl BlockWork {
                 .filter_map(|shininess| pixel.fit(n, shininess))
                 .min_by(|a, b| a.squared_error.total_cmp(&b.squared_error));
             let Some(lobe) = best else { continue };
+            // The F statistic of the one added parameter against the nested Lambertian fit.
+            let lambertian = pixel.lambertian_squared_error().unwrap_or(f32::INFINITY);
+            let spare = (observations - 4) as f32;
+            if (lambertian - lobe.squared_error) * spare <= MIN_LOBE_F * lobe.squared_error {
+                continue;
+            }
             let lobe_length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
             let fitted_n = lobe.g.map(|c| c / lobe_length);
             let contributions: Vec<f32> = (0..count)
