@@ -156,6 +156,12 @@ enum mt_solver
   // Shadows and highlights rejected per pixel (Cauchy-reweighted least squares), then least
   // squares on the kept observations.
   MT_SOLVER_ROBUST = 1,
+  // Coloured pixels solved on the specular-free diffuse part of SUV colour space (Mallick et
+  // al. 2005), near-grey ones as MT_SOLVER_ROBUST.
+  MT_SOLVER_DICHROMATIC = 2,
+  // Per pixel what the data supports: dichromatic where coloured, a Lambertian + Blinn–Phong
+  // fit where near-grey.
+  MT_SOLVER_AUTO = 3,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
