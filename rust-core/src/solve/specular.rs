@@ -6,10 +6,11 @@
 //! **Model.** `I_k = s_k·g + k_s·b_k(n)` with `g = ρn`, `b_k = E_k·max(0, n·ĥ_k)^α`, `E_k = |s_k|`
 //! the irradiance and `ĥ_k` the half vector of the light direction `s_k/E_k` and the
 //! orthographic view `(0, 0, 1)` — the renderer's lobe ([`crate::sim::render`]). For a fixed
-//! `n` inside `b_k` the model is linear in `(g, k_s)`, so the fit alternates: from the robust
-//! normal, solve the 4 × 4 normal equations of `(g, k_s)` over the observations outside shadow,
-//! update `n = g/|g|`, [`LOBE_ROUNDS`] times, for each exponent of [`SHININESS`] (powers of two:
-//! one squaring each from the last); the exponent with the least squared residual wins.
+//! `n` inside `b_k` the model is linear in `(g, k_s)`: the fit starts from that linear solve at
+//! the robust normal, then takes [`LOBE_ROUNDS`] Gauss–Newton steps on the full model (where
+//! `b_k` follows `n = g/|g|`), each a 4 × 4 system over the observations outside shadow; this
+//! for each exponent of [`SHININESS`] (powers of two: one squaring each from the last), and the
+//! exponent with the least squared residual wins.
 //!
 //! **Observations.** Those the robust fit predicts lit (`s_k·n > MIN_SHADING·|g|`, as in
 //! [`super::robust`]) and not in cast shadow (`I_k > CAST_SHADOW_RATIO · s_k·g`); highlights
@@ -39,7 +40,7 @@ use crate::color::luminance;
 
 /// Blinn–Phong exponents tried, each the square of the one before.
 pub const SHININESS: [u32; 4] = [16, 32, 64, 128];
-/// Alternations of the linear fit and the normal inside the lobe.
+/// Gauss–Newton steps after the linear start.
 pub const LOBE_ROUNDS: usize = 3;
 /// An observation darker than this fraction of its predicted diffuse value is in cast shadow.
 pub const CAST_SHADOW_RATIO: f32 = 0.5;
@@ -54,9 +55,12 @@ pub const MIN_LOBE: f32 = 0.03;
 /// 17 % of a matte grey capture (0.55° instead of 0.36°).
 pub const MIN_LOBE_F: f32 = 8.0;
 
-/// One pixel's observations: irradiance vectors, luminances, and which are used.
+/// One pixel's observations: irradiance vectors, their norms `E` and unit half vectors `ĥ`
+/// (which do not depend on the normal), luminances, and which are used.
 struct Pixel<'a> {
     s: [&'a [f32]; 3],
+    irradiance: &'a [f32],
+    half: [&'a [f32]; 3],
     intensity: &'a [f32],
     used: &'a [bool],
 }
@@ -70,31 +74,23 @@ struct Lobe {
     squared_error: f32,
 }
 
-/// `E·max(0, n·ĥ)` of an irradiance vector `s` for the normal `n`.
+/// `E` and the unit half vector `ĥ` of the irradiance vector `s` and the view `(0, 0, 1)`.
 #[inline(always)]
-fn half_cosine(s: [f32; 3], n: [f32; 3]) -> (f32, f32) {
+fn irradiance_and_half(s: [f32; 3]) -> (f32, [f32; 3]) {
     let e = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-    let l = s.map(|c| c / e);
-    let h = [l[0], l[1], l[2] + 1.0];
+    let h = [s[0] / e, s[1] / e, s[2] / e + 1.0];
     let h_norm = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
-    let cosine = (h[0] * n[0] + h[1] * n[1] + h[2] * n[2]) / h_norm;
-    (e, cosine.max(0.0))
+    (e, h.map(|c| c / h_norm))
 }
 
-/// `E·max(0, n·ĥ)^α` for every exponent of [`SHININESS`], by repeated squaring.
+/// `E·max(0, n·ĥ)^α` with `α = SHININESS[shininess]`, by repeated squaring.
 #[inline(always)]
-fn lobes(s: [f32; 3], n: [f32; 3]) -> [f32; 4] {
-    let (e, c) = half_cosine(s, n);
-    let mut p = c * c; // ^2
-    p *= p; // ^4
-    p *= p; // ^8
-    p *= p; // ^16
-    let mut out = [0f32; 4];
-    for value in &mut out {
-        *value = e * p;
+fn lobe_value(e: f32, half: [f32; 3], n: [f32; 3], shininess: usize) -> f32 {
+    let mut p = (half[0] * n[0] + half[1] * n[1] + half[2] * n[2]).max(0.0);
+    for _ in 0..4 + shininess {
         p *= p;
     }
-    out
+    e * p
 }
 
 /// Solves the symmetric positive-definite `N × N` system `a x = b` (upper triangle of `a` used)
@@ -142,6 +138,12 @@ impl Pixel<'_> {
         [self.s[0][k], self.s[1][k], self.s[2][k]]
     }
 
+    /// The lobe basis `b_k` of observation `k` for the normal `n`.
+    fn lobe(&self, k: usize, n: [f32; 3], shininess: usize) -> f32 {
+        let half = [self.half[0][k], self.half[1][k], self.half[2][k]];
+        lobe_value(self.irradiance[k], half, n, shininess)
+    }
+
     /// The squared residual of Lambertian least squares over the used observations (the
     /// lobe's nested model); `None` if they do not determine `g`.
     fn lambertian_squared_error(&self) -> Option<f32> {
@@ -169,49 +171,76 @@ impl Pixel<'_> {
 
     /// The lobe fit with exponent index `shininess`, from the normal `start`.
     fn fit(&self, start: [f32; 3], shininess: usize) -> Option<Lobe> {
-        let count = self.intensity.len();
-        let mut n = start;
-        let mut lobe = None;
-        for _ in 0..LOBE_ROUNDS {
+        let used = || (0..self.intensity.len()).filter(|&k| self.used[k]);
+        // Start: linear in (g, k_s) with the lobe at the starting normal.
+        let (mut a, mut rhs) = ([[0f32; 4]; 4], [0f32; 4]);
+        for k in used() {
+            let s = self.vector(k);
+            let row = [s[0], s[1], s[2], self.lobe(k, start, shininess)];
+            for i in 0..4 {
+                for j in i..4 {
+                    a[i][j] += row[i] * row[j];
+                }
+                rhs[i] += row[i] * self.intensity[k];
+            }
+        }
+        let x = cholesky_solve(&a, rhs)?;
+        let (mut g, mut strength) = ([x[0], x[1], x[2]], x[3]);
+        // Gauss–Newton on the full model: b depends on g through n = g/|g|, with
+        // ∂b/∂g = E·α·c^(α−1)·(ĥ − c·n)/|g| for c = n·ĥ > 0.
+        let mut squared_error = f32::INFINITY;
+        for round in 0..=LOBE_ROUNDS {
+            if strength < 0.0 {
+                return None;
+            }
+            let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            if length <= 0.0 {
+                return None;
+            }
+            let n = g.map(|c| c / length);
             let (mut a, mut rhs) = ([[0f32; 4]; 4], [0f32; 4]);
-            for k in (0..count).filter(|&k| self.used[k]) {
+            squared_error = 0.0;
+            for k in used() {
                 let s = self.vector(k);
-                let row = [s[0], s[1], s[2], lobes(s, n)[shininess]];
+                let half = [self.half[0][k], self.half[1][k], self.half[2][k]];
+                let c = half[0] * n[0] + half[1] * n[1] + half[2] * n[2];
+                let b = lobe_value(self.irradiance[k], half, n, shininess);
+                let residual =
+                    self.intensity[k] - (s[0] * g[0] + s[1] * g[1] + s[2] * g[2]) - strength * b;
+                squared_error += residual * residual;
+                let slope = if c > 0.0 {
+                    strength * b * SHININESS[shininess] as f32 / (c * length)
+                } else {
+                    0.0
+                };
+                let row = [
+                    s[0] + slope * (half[0] - c * n[0]),
+                    s[1] + slope * (half[1] - c * n[1]),
+                    s[2] + slope * (half[2] - c * n[2]),
+                    b,
+                ];
                 for i in 0..4 {
                     for j in i..4 {
                         a[i][j] += row[i] * row[j];
                     }
-                    rhs[i] += row[i] * self.intensity[k];
+                    rhs[i] += row[i] * residual;
                 }
             }
-            let x = cholesky_solve(&a, rhs)?;
-            let g = [x[0], x[1], x[2]];
-            let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-            if x[3] < 0.0 || length <= 0.0 {
-                return None;
+            if round == LOBE_ROUNDS {
+                break; // the residual of the final (g, k_s)
             }
-            n = g.map(|c| c / length);
-            lobe = Some(Lobe {
-                g,
-                strength: x[3],
-                shininess,
-                squared_error: 0.0,
-            });
+            let step = cholesky_solve(&a, rhs)?;
+            for c in 0..3 {
+                g[c] += step[c];
+            }
+            strength += step[3];
         }
-        let mut lobe = lobe?;
-        // The residual of the final (g, k_s) with the lobe at the final normal.
-        lobe.squared_error = (0..count)
-            .filter(|&k| self.used[k])
-            .map(|k| {
-                let s = self.vector(k);
-                let predicted = s[0] * lobe.g[0]
-                    + s[1] * lobe.g[1]
-                    + s[2] * lobe.g[2]
-                    + lobe.strength * lobes(s, n)[shininess];
-                (self.intensity[k] - predicted).powi(2)
-            })
-            .sum();
-        Some(lobe)
+        Some(Lobe {
+            g,
+            strength,
+            shininess,
+            squared_error,
+        })
     }
 }
 
@@ -225,7 +254,10 @@ impl BlockWork {
         let illuminant = self.colour.basis.s;
         let per_luminance = illuminant.map(|c| c / luminance(illuminant));
         let mut s = [(); 3].map(|_| vec![0f32; count]);
+        let mut half = [(); 3].map(|_| vec![0f32; count]);
+        let mut irradiance = vec![0f32; count];
         let mut intensity = vec![0f32; count];
+        let mut contributions = vec![0f32; count];
         let mut used = vec![false; count];
         for col in 0..w {
             self.models[col] = PixelModel::Robust as u8;
@@ -239,8 +271,11 @@ impl BlockWork {
             for k in 0..count {
                 let at = k * w + col;
                 let v = [self.s[0][at], self.s[1][at], self.s[2][at]];
-                for (component, value) in s.iter_mut().zip(v) {
-                    component[k] = value;
+                let (e, h) = irradiance_and_half(v);
+                irradiance[k] = e;
+                for c in 0..3 {
+                    s[c][k] = v[c];
+                    half[c][k] = h[c];
                 }
                 intensity[k] = self.intensity[at];
                 let predicted = v[0] * g[0] + v[1] * g[1] + v[2] * g[2];
@@ -253,6 +288,8 @@ impl BlockWork {
             }
             let pixel = Pixel {
                 s: [&s[0], &s[1], &s[2]],
+                irradiance: &irradiance,
+                half: [&half[0], &half[1], &half[2]],
                 intensity: &intensity,
                 used: &used,
             };
@@ -268,9 +305,9 @@ impl BlockWork {
             }
             let lobe_length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
             let fitted_n = lobe.g.map(|c| c / lobe_length);
-            let contributions: Vec<f32> = (0..count)
-                .map(|k| lobe.strength * lobes(pixel.vector(k), fitted_n)[lobe.shininess])
-                .collect();
+            for (k, contribution) in contributions.iter_mut().enumerate() {
+                *contribution = lobe.strength * pixel.lobe(k, fitted_n, lobe.shininess);
+            }
             let peak = contributions.iter().copied().fold(0.0, f32::max);
             if peak < MIN_LOBE * lobe_length {
                 continue;
@@ -279,7 +316,7 @@ impl BlockWork {
             for (c, g) in self.g.iter_mut().enumerate() {
                 g[col] = lobe.g[c];
             }
-            for (k, highlight) in contributions.into_iter().enumerate() {
+            for (k, &highlight) in contributions.iter().enumerate() {
                 let at = k * w + col;
                 self.weights[at] = if used[k] { 1.0 } else { 0.0 };
                 self.intensity[at] -= highlight;
@@ -295,21 +332,30 @@ impl BlockWork {
 mod tests {
     use super::*;
 
+    /// The renderer's Blinn–Phong lobe, in f64 (`E·max(0, n·ĥ)^α`).
+    fn blinn_phong(s: [f32; 3], n: [f32; 3], alpha: u32) -> f32 {
+        let s = s.map(f64::from);
+        let n = n.map(f64::from);
+        let e = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+        let h = [s[0] / e, s[1] / e, s[2] / e + 1.0];
+        let hn = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+        let cosine = (h[0] * n[0] + h[1] * n[1] + h[2] * n[2]) / hn;
+        (e * cosine.max(0.0).powi(alpha as i32)) as f32
+    }
+
     #[test]
     fn lobes_are_powers_of_the_half_vector_cosine() {
         let s = [0.3f32, -0.2, 0.9];
         let n = [0.1f32, 0.05, 0.99];
         let n = n.map(|c| c / (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt());
-        let e = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-        let l = s.map(|c| c / e);
-        let h = [l[0], l[1], l[2] + 1.0];
-        let hn = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
-        let cosine = (h[0] * n[0] + h[1] * n[1] + h[2] * n[2]) / hn;
-        for (value, alpha) in lobes(s, n).into_iter().zip(SHININESS) {
-            let expected = e * cosine.powi(alpha as i32);
+        let (e, half) = irradiance_and_half(s);
+        for (index, alpha) in SHININESS.into_iter().enumerate() {
+            let expected = blinn_phong(s, n, alpha);
+            let value = lobe_value(e, half, n, index);
+            // f32 powers: the relative rounding grows with the exponent (128 · 2⁻²⁴ ≈ 1e-5).
             assert!(
-                (value - expected).abs() < 1e-5 * expected.max(1e-3),
-                "{alpha}"
+                (value - expected).abs() <= 1e-4 * expected + 1e-9,
+                "{alpha}: {value} vs {expected}"
             );
         }
     }
@@ -329,12 +375,17 @@ mod tests {
         let n = n.map(|c| c / norm);
         let intensity: Vec<f32> = lights
             .iter()
-            .map(|s| 0.4 * (s[0] * n[0] + s[1] * n[1] + s[2] * n[2]) + 0.2 * lobes(*s, n)[2])
+            .map(|s| 0.4 * (s[0] * n[0] + s[1] * n[1] + s[2] * n[2]) + 0.2 * blinn_phong(*s, n, 64))
             .collect();
         let s = [0, 1, 2].map(|c| lights.iter().map(|s| s[c]).collect::<Vec<f32>>());
+        let halves: Vec<(f32, [f32; 3])> = lights.iter().map(|s| irradiance_and_half(*s)).collect();
+        let irradiance: Vec<f32> = halves.iter().map(|h| h.0).collect();
+        let half = [0, 1, 2].map(|c| halves.iter().map(|h| h.1[c]).collect::<Vec<f32>>());
         let used = vec![true; 8];
         let pixel = Pixel {
             s: [&s[0], &s[1], &s[2]],
+            irradiance: &irradiance,
+            half: [&half[0], &half[1], &half[2]],
             intensity: &intensity,
             used: &used,
         };
