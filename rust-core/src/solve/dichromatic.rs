@@ -234,8 +234,8 @@ impl BlockWork {
         let [sx, sy, sz] = &self.s;
         let [lit, length, ..] = &mut self.sums;
         lit[..w].fill(0.0);
-        for col in 0..w {
-            length[col] =
+        for (col, length) in length[..w].iter_mut().enumerate() {
+            *length =
                 (self.g[0][col].powi(2) + self.g[1][col].powi(2) + self.g[2][col].powi(2)).sqrt();
         }
         let accept = |at: usize, col: usize, length: f32| {

@@ -95,6 +95,7 @@ fn lobe_value(e: f32, half: [f32; 3], n: [f32; 3], shininess: usize) -> f32 {
 
 /// Solves the symmetric positive-definite `N × N` system `a x = b` (upper triangle of `a` used)
 /// by Cholesky; `None` when a pivot falls below `1e-7` of the trace (rank lost).
+#[allow(clippy::needless_range_loop)] // triangular index ranges read clearer than iterators
 fn cholesky_solve<const N: usize>(a: &[[f32; N]; N], b: [f32; N]) -> Option<[f32; N]> {
     let trace: f32 = (0..N).map(|i| a[i][i]).sum();
     let mut l = [[0f32; N]; N];
