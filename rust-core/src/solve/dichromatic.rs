@@ -32,8 +32,10 @@
 //! noise grows by about `1/χ`; at `χ = 0.1` that is 10× — with σ = 0.003 on an albedo of 0.3
 //! about 1° — and below it the rectified noise (`√(π/2)·σ` per observation, a bias toward the
 //! brighter lights) dominates, while 0.1 keeps leather, wood, coloured plastics and fabrics
-//! (χ = 0.2–0.6) on the colour path. Measured on renders (README): brown leather χ ≈ 0.45, the
-//! near-grey abrasive χ ≈ 0.03.
+//! (χ = 0.2–0.6) on the colour path. The rendered materials of `sim::glossy` (`rust-core/src/sim/glossy.rs`): brown
+//! leather `(0.30, 0.15, 0.07)` has χ = 0.48, the near-grey abrasive `(0.30, 0.29, 0.27)` 0.04
+//! (under white light, before highlights, which lower the estimate a little); the tests find
+//! every leather pixel on the colour path and no abrasive one.
 //!
 //! **Saturation.** An observation with a channel at or above [`SATURATED`] (linear) has lost
 //! its colour to clipping; its `J` is set to 0, so the robust fit rejects it like a shadow.

@@ -5,7 +5,7 @@
 //!
 //! **Model.** `I_k = s_k·g + k_s·b_k(n)` with `g = ρn`, `b_k = E_k·max(0, n·ĥ_k)^α`, `E_k = |s_k|`
 //! the irradiance and `ĥ_k` the half vector of the light direction `s_k/E_k` and the
-//! orthographic view `(0, 0, 1)` — the renderer's lobe ([`crate::sim::render`]). For a fixed
+//! orthographic view `(0, 0, 1)` — the renderer's lobe (`sim::render`). For a fixed
 //! `n` inside `b_k` the model is linear in `(g, k_s)`: the fit starts from that linear solve at
 //! the robust normal, then takes [`LOBE_ROUNDS`] Gauss–Newton steps on the full model (where
 //! `b_k` follows `n = g/|g|`), each a 4 × 4 system over the observations outside shadow; this
