@@ -479,3 +479,27 @@ fn dichromatic_and_auto_leave_a_matte_grey_capture_as_robust_and_least_squares_l
         assert!(lobes < 0.05, "{}: {lobes}", solver.as_str());
     }
 }
+
+#[test]
+#[ignore = "needs ../shared (see README: Test data)"]
+fn diligent_ball_and_cat_auto_reach_shi_et_al_2014_plus_0_3_degrees_and_the_ring_subset_no_worse() {
+    // Shi et al. 2014 (bivariate BRDF), 96 lights: 1.74° ball, 6.12° cat (DiLiGenT paper).
+    for (object, shi) in [("ball", 1.74), ("cat", 6.12)] {
+        let measurements = evaluate(&load_diligent(&diligent(object)).unwrap(), 8, 1).unwrap();
+        let auto = error_of(&measurements, 96, Solver::Auto);
+        assert!(
+            auto <= shi + 0.3,
+            "{object}: auto {auto:.3}° vs Shi et al. {shi}°"
+        );
+        // The 8-light ring subset: no worse than the robust solver (measured 2.07 vs 2.13°,
+        // 6.91 vs 7.55°).
+        let (ring_auto, ring_robust) = (
+            error_of(&measurements, 8, Solver::Auto),
+            error_of(&measurements, 8, Solver::Robust),
+        );
+        assert!(
+            ring_auto <= ring_robust,
+            "{object}, 8 lights: auto {ring_auto:.3}° vs robust {ring_robust:.3}°"
+        );
+    }
+}
