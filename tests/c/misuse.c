@@ -169,9 +169,10 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
            "`options.integration` is 7: expected MT_INTEGRATION_POISSON (0) or MT_INTEGRATION_FRANKOT_CHELLAPPA (1)");
     options = mt_reconstruct_options_default();
-    options.solver = 3;
+    options.solver = 4;
     EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
-           "`options.solver` is 3");
+           "`options.solver` is 4: expected MT_SOLVER_LEAST_SQUARES (0) or MT_SOLVER_ROBUST (1) or "
+           "MT_SOLVER_DICHROMATIC (2) or MT_SOLVER_AUTO (3)");
     options = mt_reconstruct_options_default();
     options.remove_plane = 2;
     EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
