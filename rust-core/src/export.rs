@@ -7,7 +7,9 @@
 //! Files: `normals.tiff` (f32 unit normals), `normals.png` (16-bit, (n+1)/2, OpenGL +Y up by
 //! default), `albedo.png` (8-bit sRGB), `height.tiff` (f32 mm), `height.png` (16-bit, min→0,
 //! max→65535; the range is in the report), `residual.tiff` (f32 RMS fit residual),
-//! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]), the meshes
+//! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]),
+//! `solver_model.png` (8-bit grey: the [`crate::solve::PixelModel`] code of the model that solved
+//! each pixel; the report's `solver_models` gives each model's share), the meshes
 //! asked for ([`MeshFormats`]: `mesh.obj` + `mesh.mtl`, `mesh.ply`, `mesh.stl`), `preview.png`,
 //! `report.json` (which lists the files written, `outputs`).
 //!
@@ -45,6 +47,7 @@ use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstructi
 use crate::plots;
 use crate::preview;
 use crate::progress::{Part, Progress, Timings};
+use crate::solve::PixelModel;
 use crate::staging::{self, Staging};
 use crate::texture::statistics::{albedo_grey_statistics, height_statistics};
 use crate::texture::{Provenance, Texture};
@@ -382,6 +385,10 @@ fn write_staged(
             "confidence.tiff",
             Box::new(|| maps::write_tiff_f32(&staged.path("confidence.tiff"), &d.confidence)),
         ));
+        jobs.push((
+            "solver_model.png",
+            Box::new(|| maps::write_code_png(&staged.path("solver_model.png"), &d.model)),
+        ));
     }
     if options.outputs.mesh_formats().any() {
         let (material, summary) = (&material, &mut mesh_summary);
@@ -491,6 +498,27 @@ fn write_staged(
     })
 }
 
+/// Each [`PixelModel`]'s code in `solver_model.png` and its share of the pixels.
+fn solver_models_json(models: &Grid<u8>) -> Value {
+    let mut counts = [0usize; 256];
+    for &code in models.as_slice() {
+        counts[code as usize] += 1;
+    }
+    let total = models.as_slice().len().max(1) as f64;
+    Value::Array(
+        PixelModel::ALL
+            .iter()
+            .map(|m| {
+                json!({
+                    "model": m.as_str(),
+                    "code": *m as u8,
+                    "share": counts[*m as usize] as f64 / total,
+                })
+            })
+            .collect(),
+    )
+}
+
 fn report_json(
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
@@ -521,6 +549,7 @@ fn report_json(
         put("light_model", lights_summary_json(&d.lights));
         put("dark_frame", json!(d.dark_frame));
         put("solver", json!(d.options.solver.as_str()));
+        put("solver_models", solver_models_json(&d.model));
         let kept = d.kept.as_slice();
         put(
             "observations_kept",

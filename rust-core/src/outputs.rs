@@ -7,7 +7,8 @@
 //! takes away, and a list whose first item takes away starts from `all`. Items: a file name of
 //! [`OUTPUT_FILES`] (`mesh.obj` brings its material `mesh.mtl`; `report.json` is always written
 //! and may not be named), or a group — `all` (the default: every file and the analysis), `maps`
-//! (the normal, albedo and height maps), `diagnostics` (`residual.tiff`, `confidence.tiff`),
+//! (the normal, albedo and height maps), `diagnostics` (`residual.tiff`, `confidence.tiff`,
+//! `solver_model.png`),
 //! `meshes` (`obj`, `ply`, `stl`), `obj`, `ply`, `stl`, `preview`, `analysis`.
 
 use std::fmt;
@@ -22,6 +23,7 @@ pub const OUTPUT_FILES: &[&str] = &[
     "height.png",
     "residual.tiff",
     "confidence.tiff",
+    "solver_model.png",
     "mesh.obj",
     "mesh.mtl",
     "mesh.ply",
@@ -31,7 +33,8 @@ pub const OUTPUT_FILES: &[&str] = &[
 ];
 
 /// The files only a reconstruction's diagnostics add.
-pub(crate) const DIAGNOSTIC_FILES: [&str; 2] = ["residual.tiff", "confidence.tiff"];
+pub(crate) const DIAGNOSTIC_FILES: [&str; 3] =
+    ["residual.tiff", "confidence.tiff", "solver_model.png"];
 
 /// The files of the `maps` group.
 const MAP_FILES: [&str; 5] = [
@@ -370,8 +373,8 @@ mod tests {
     #[test]
     fn diagnostics_are_left_out_of_a_texture_that_is_not_a_reconstruction() {
         let files = Outputs::ALL.files(false);
-        assert_eq!(files.len(), OUTPUT_FILES.len() - 2);
-        assert!(!files.contains(&"residual.tiff") && !files.contains(&"confidence.tiff"));
+        assert_eq!(files.len(), OUTPUT_FILES.len() - DIAGNOSTIC_FILES.len());
+        assert!(DIAGNOSTIC_FILES.iter().all(|f| !files.contains(f)));
     }
 
     #[test]

@@ -237,6 +237,7 @@ pub fn fit(
             width,
             height,
             coefficients,
+            illuminant_rgb: None,
         },
         residual_percent,
     })
@@ -263,22 +264,33 @@ pub fn fit_capture(capture: &Capture, degree: usize) -> Result<FlatFieldFit> {
         }
     }
     let mut white = vec![vec![0f32; width * height]; capture.frames().len()];
+    let mut colour_sum = [0f64; 3];
     for row in 0..height {
         for (k, rgb) in capture.linear_row_rgb(row).chunks_exact(width).enumerate() {
             for (out, &pixel) in white[k][row * width..(row + 1) * width].iter_mut().zip(rgb) {
                 *out = luminance(pixel);
+                for (sum, c) in colour_sum.iter_mut().zip(pixel) {
+                    *sum += f64::from(c);
+                }
             }
         }
     }
     let model = capture.manifest().lights.clone();
-    fit(
+    let mut fitted = fit(
         &white,
         width,
         height,
         &model,
         capture.manifest().pixel_size_mm,
         degree,
-    )
+    )?;
+    // The white card's mean colour is the LEDs' as this camera sees it (the card is neutral):
+    // the illuminant of the dichromatic solvers, scaled to unit luminance.
+    let grey = f64::from(luminance(colour_sum.map(|c| c as f32)));
+    if grey > 0.0 && colour_sum.iter().all(|&c| c > 0.0) {
+        fitted.field.illuminant_rgb = Some(colour_sum.map(|c| c / grey));
+    }
+    Ok(fitted)
 }
 
 #[cfg(test)]
@@ -443,6 +455,19 @@ mod tests {
         let mut bad = field.to_json();
         bad["coefficients"][0] = json!([1.0]);
         assert!(FlatField::from_json(&bad).is_err());
+        // The white card's colour travels with the gains, and must be 3 positive numbers.
+        let tinted = FlatField {
+            illuminant_rgb: Some([1.1, 1.0, 0.8]),
+            ..field.clone()
+        };
+        let back = FlatField::from_json(&tinted.to_json()).unwrap();
+        assert_eq!(back.illuminant_rgb, Some([1.1, 1.0, 0.8]));
+        for wrong in [json!([1.0, 1.0]), json!([1.0, 0.0, 1.0]), json!("white")] {
+            let mut bad = tinted.to_json();
+            bad["illuminant_rgb"] = wrong;
+            let message = FlatField::from_json(&bad).unwrap_err();
+            assert!(message.contains("illuminant_rgb"), "{message}");
+        }
 
         assert!(fit(&white, W, H, &model, PIXEL_MM, 9).is_err());
         assert!(fit(&white[..7], W, H, &model, PIXEL_MM, 3).is_err());

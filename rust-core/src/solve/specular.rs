@@ -1,0 +1,408 @@
+//! A specular-aware per-pixel model for near-grey materials, where colour cannot separate the
+//! highlight ([`super::dichromatic`]): Lambertian plus a Blinn–Phong lobe (Blinn 1977), fitted
+//! jointly with the normal — the parametric end of the per-pixel reflectance fits surveyed by
+//! Shi et al. (DiLiGenT, TPAMI 2019), with the shadow handling of [`super::robust`].
+//!
+//! **Model.** `I_k = s_k·g + k_s·b_k(n)` with `g = ρn`, `b_k = E_k·max(0, n·ĥ_k)^α`, `E_k = |s_k|`
+//! the irradiance and `ĥ_k` the half vector of the light direction `s_k/E_k` and the
+//! orthographic view `(0, 0, 1)` — the renderer's lobe (`sim::render`). For a fixed
+//! `n` inside `b_k` the model is linear in `(g, k_s)`: the fit starts from that linear solve at
+//! the robust normal, then takes [`LOBE_ROUNDS`] Gauss–Newton steps on the full model (where
+//! `b_k` follows `n = g/|g|`), each a 4 × 4 system over the observations outside shadow; this
+//! for each exponent of [`SHININESS`] (powers of two: one squaring each from the last), and the
+//! exponent with the least squared residual wins.
+//!
+//! **Observations.** Those the robust fit predicts lit (`s_k·n > MIN_SHADING·|g|`, as in
+//! [`super::robust`]) and not in cast shadow (`I_k > CAST_SHADOW_RATIO · s_k·g`); highlights
+//! are kept — the lobe explains them. At least [`MIN_OBSERVATIONS`] are needed (4 unknowns and
+//! one to spare), else the robust fit stands.
+//!
+//! **When the lobe is believed.** When `k_s ≥ 0`, the system is not singular, the lobe explains
+//! significantly more than Lambertian least squares on the same observations (F test,
+//! [`MIN_LOBE_F`]) and its largest contribution `k_s·max_k b_k` is at least [`MIN_LOBE`] of
+//! `|g|`; otherwise the robust fit stands and the pixel is reported as
+//! [`super::PixelModel::Robust`].
+//!
+//! **The single ring's limit.** With every LED at one elevation, a lobe that is about equal in
+//! all images (a broad lobe on a surface facing the camera) is, to first order, a larger `g_z`:
+//! the columns `s_z` and `b` of the system are nearly parallel there. That leaves `n` right where
+//! the surface faces the camera (`g_x, g_y ≈ 0`), but on slopes the two trade off and the fit
+//! can only be as good as the lobe's variation over the azimuths. LEDs at a second elevation
+//! break the tie (README).
+//!
+//! **Outputs.** For a lobe pixel the fitted lobe is subtracted from its observations (luminance,
+//! and from each colour channel in the illuminant's colour), so its residual, confidence and
+//! RGB albedo are those of the diffuse part.
+
+use super::robust::MIN_SHADING;
+use super::{BlockWork, PixelModel};
+use crate::color::luminance;
+
+/// Blinn–Phong exponents tried, each the square of the one before.
+pub const SHININESS: [u32; 4] = [16, 32, 64, 128];
+/// Gauss–Newton steps after the linear start.
+pub const LOBE_ROUNDS: usize = 3;
+/// An observation darker than this fraction of its predicted diffuse value is in cast shadow.
+pub const CAST_SHADOW_RATIO: f32 = 0.5;
+/// Fewest observations for the 4-unknown fit.
+pub const MIN_OBSERVATIONS: usize = 5;
+/// Smallest lobe peak, relative to `|g|`, for the lobe to be kept.
+pub const MIN_LOBE: f32 = 0.03;
+/// Smallest F statistic `(RSS_L − RSS_lobe)·(m − 4)/RSS_lobe` of the lobe against Lambertian
+/// least squares on the same `m` observations for the lobe to be kept: the 95 % point of F(1, 4)
+/// is 7.7 (8 lights, 4 unknowns). Chosen on the renders (README): 20 (≈ 99 %) rejects half the
+/// true lobes of the near-grey abrasive (3.06° instead of 2.5°), no test lets noise fit lobes on
+/// 17 % of a matte grey capture (0.55° instead of 0.36°).
+pub const MIN_LOBE_F: f32 = 8.0;
+
+/// One pixel's observations: irradiance vectors, their norms `E` and unit half vectors `ĥ`
+/// (which do not depend on the normal), luminances, and which are used.
+struct Pixel<'a> {
+    s: [&'a [f32]; 3],
+    irradiance: &'a [f32],
+    half: [&'a [f32]; 3],
+    intensity: &'a [f32],
+    used: &'a [bool],
+}
+
+/// A fitted lobe: `g`, `k_s`, the exponent's index and the squared residual.
+#[derive(Clone, Copy)]
+struct Lobe {
+    g: [f32; 3],
+    strength: f32,
+    shininess: usize,
+    squared_error: f32,
+}
+
+/// `E` and the unit half vector `ĥ` of the irradiance vector `s` and the view `(0, 0, 1)`.
+#[inline(always)]
+fn irradiance_and_half(s: [f32; 3]) -> (f32, [f32; 3]) {
+    let e = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+    let h = [s[0] / e, s[1] / e, s[2] / e + 1.0];
+    let h_norm = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+    (e, h.map(|c| c / h_norm))
+}
+
+/// `E·max(0, n·ĥ)^α` with `α = SHININESS[shininess]`, by repeated squaring.
+#[inline(always)]
+fn lobe_value(e: f32, half: [f32; 3], n: [f32; 3], shininess: usize) -> f32 {
+    let mut p = (half[0] * n[0] + half[1] * n[1] + half[2] * n[2]).max(0.0);
+    for _ in 0..4 + shininess {
+        p *= p;
+    }
+    e * p
+}
+
+/// Solves the symmetric positive-definite `N × N` system `a x = b` (upper triangle of `a` used)
+/// by Cholesky; `None` when a pivot falls below `1e-7` of the trace (rank lost).
+#[allow(clippy::needless_range_loop)] // triangular index ranges read clearer than iterators
+fn cholesky_solve<const N: usize>(a: &[[f32; N]; N], b: [f32; N]) -> Option<[f32; N]> {
+    let trace: f32 = (0..N).map(|i| a[i][i]).sum();
+    let mut l = [[0f32; N]; N];
+    for i in 0..N {
+        for j in 0..=i {
+            let mut sum = a[j][i];
+            for k in 0..j {
+                sum -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                if sum <= 1e-7 * trace {
+                    return None;
+                }
+                l[i][i] = sum.sqrt();
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    }
+    let mut y = [0f32; N];
+    for i in 0..N {
+        let mut sum = b[i];
+        for k in 0..i {
+            sum -= l[i][k] * y[k];
+        }
+        y[i] = sum / l[i][i];
+    }
+    let mut x = [0f32; N];
+    for i in (0..N).rev() {
+        let mut sum = y[i];
+        for k in i + 1..N {
+            sum -= l[k][i] * x[k];
+        }
+        x[i] = sum / l[i][i];
+    }
+    Some(x)
+}
+
+impl Pixel<'_> {
+    fn vector(&self, k: usize) -> [f32; 3] {
+        [self.s[0][k], self.s[1][k], self.s[2][k]]
+    }
+
+    /// The lobe basis `b_k` of observation `k` for the normal `n`.
+    fn lobe(&self, k: usize, n: [f32; 3], shininess: usize) -> f32 {
+        let half = [self.half[0][k], self.half[1][k], self.half[2][k]];
+        lobe_value(self.irradiance[k], half, n, shininess)
+    }
+
+    /// The squared residual of Lambertian least squares over the used observations (the
+    /// lobe's nested model); `None` if they do not determine `g`.
+    fn lambertian_squared_error(&self) -> Option<f32> {
+        let used = || (0..self.intensity.len()).filter(|&k| self.used[k]);
+        let (mut a, mut rhs) = ([[0f32; 3]; 3], [0f32; 3]);
+        for k in used() {
+            let s = self.vector(k);
+            for i in 0..3 {
+                for j in i..3 {
+                    a[i][j] += s[i] * s[j];
+                }
+                rhs[i] += s[i] * self.intensity[k];
+            }
+        }
+        let g = cholesky_solve(&a, rhs)?;
+        Some(
+            used()
+                .map(|k| {
+                    let s = self.vector(k);
+                    (self.intensity[k] - s[0] * g[0] - s[1] * g[1] - s[2] * g[2]).powi(2)
+                })
+                .sum(),
+        )
+    }
+
+    /// The lobe fit with exponent index `shininess`, from the normal `start`.
+    fn fit(&self, start: [f32; 3], shininess: usize) -> Option<Lobe> {
+        let used = || (0..self.intensity.len()).filter(|&k| self.used[k]);
+        // Start: linear in (g, k_s) with the lobe at the starting normal.
+        let (mut a, mut rhs) = ([[0f32; 4]; 4], [0f32; 4]);
+        for k in used() {
+            let s = self.vector(k);
+            let row = [s[0], s[1], s[2], self.lobe(k, start, shininess)];
+            for i in 0..4 {
+                for j in i..4 {
+                    a[i][j] += row[i] * row[j];
+                }
+                rhs[i] += row[i] * self.intensity[k];
+            }
+        }
+        let x = cholesky_solve(&a, rhs)?;
+        let (mut g, mut strength) = ([x[0], x[1], x[2]], x[3]);
+        // Gauss–Newton on the full model: b depends on g through n = g/|g|, with
+        // ∂b/∂g = E·α·c^(α−1)·(ĥ − c·n)/|g| for c = n·ĥ > 0.
+        let mut squared_error = f32::INFINITY;
+        for round in 0..=LOBE_ROUNDS {
+            if strength < 0.0 {
+                return None;
+            }
+            let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            if length <= 0.0 {
+                return None;
+            }
+            let n = g.map(|c| c / length);
+            let (mut a, mut rhs) = ([[0f32; 4]; 4], [0f32; 4]);
+            squared_error = 0.0;
+            for k in used() {
+                let s = self.vector(k);
+                let half = [self.half[0][k], self.half[1][k], self.half[2][k]];
+                let c = half[0] * n[0] + half[1] * n[1] + half[2] * n[2];
+                let b = lobe_value(self.irradiance[k], half, n, shininess);
+                let residual =
+                    self.intensity[k] - (s[0] * g[0] + s[1] * g[1] + s[2] * g[2]) - strength * b;
+                squared_error += residual * residual;
+                let slope = if c > 0.0 {
+                    strength * b * SHININESS[shininess] as f32 / (c * length)
+                } else {
+                    0.0
+                };
+                let row = [
+                    s[0] + slope * (half[0] - c * n[0]),
+                    s[1] + slope * (half[1] - c * n[1]),
+                    s[2] + slope * (half[2] - c * n[2]),
+                    b,
+                ];
+                for i in 0..4 {
+                    for j in i..4 {
+                        a[i][j] += row[i] * row[j];
+                    }
+                    rhs[i] += row[i] * residual;
+                }
+            }
+            if round == LOBE_ROUNDS {
+                break; // the residual of the final (g, k_s)
+            }
+            let step = cholesky_solve(&a, rhs)?;
+            for c in 0..3 {
+                g[c] += step[c];
+            }
+            strength += step[3];
+        }
+        Some(Lobe {
+            g,
+            strength,
+            shininess,
+            squared_error,
+        })
+    }
+}
+
+impl BlockWork {
+    /// The near-grey model of [`super::Solver::Auto`]: the robust fit, then per pixel the
+    /// Lambertian + Blinn–Phong fit where it is believed (see the module doc); sets `g`,
+    /// weights and models, and removes the fitted lobe from the lobe pixels' observations.
+    pub(super) fn solve_specular(&mut self) {
+        self.solve_robust();
+        let (w, count) = (self.width, self.count);
+        let illuminant = self.colour.basis.s;
+        let per_luminance = illuminant.map(|c| c / luminance(illuminant));
+        let mut s = [(); 3].map(|_| vec![0f32; count]);
+        let mut half = [(); 3].map(|_| vec![0f32; count]);
+        let mut irradiance = vec![0f32; count];
+        let mut intensity = vec![0f32; count];
+        let mut contributions = vec![0f32; count];
+        let mut used = vec![false; count];
+        for col in 0..w {
+            self.models[col] = PixelModel::Robust as u8;
+            let g = [self.g[0][col], self.g[1][col], self.g[2][col]];
+            let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            if length <= super::MIN_SCALED_NORMAL {
+                continue;
+            }
+            let n = g.map(|c| c / length);
+            let mut observations = 0;
+            for k in 0..count {
+                let at = k * w + col;
+                let v = [self.s[0][at], self.s[1][at], self.s[2][at]];
+                let (e, h) = irradiance_and_half(v);
+                irradiance[k] = e;
+                for c in 0..3 {
+                    s[c][k] = v[c];
+                    half[c][k] = h[c];
+                }
+                intensity[k] = self.intensity[at];
+                let predicted = v[0] * g[0] + v[1] * g[1] + v[2] * g[2];
+                used[k] = predicted > MIN_SHADING * length
+                    && intensity[k] > CAST_SHADOW_RATIO * predicted;
+                observations += usize::from(used[k]);
+            }
+            if observations < MIN_OBSERVATIONS {
+                continue;
+            }
+            let pixel = Pixel {
+                s: [&s[0], &s[1], &s[2]],
+                irradiance: &irradiance,
+                half: [&half[0], &half[1], &half[2]],
+                intensity: &intensity,
+                used: &used,
+            };
+            let best = (0..SHININESS.len())
+                .filter_map(|shininess| pixel.fit(n, shininess))
+                .min_by(|a, b| a.squared_error.total_cmp(&b.squared_error));
+            let Some(lobe) = best else { continue };
+            // The F statistic of the one added parameter against the nested Lambertian fit.
+            let lambertian = pixel.lambertian_squared_error().unwrap_or(f32::INFINITY);
+            let spare = (observations - 4) as f32;
+            if (lambertian - lobe.squared_error) * spare <= MIN_LOBE_F * lobe.squared_error {
+                continue;
+            }
+            let lobe_length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
+            let fitted_n = lobe.g.map(|c| c / lobe_length);
+            for (k, contribution) in contributions.iter_mut().enumerate() {
+                *contribution = lobe.strength * pixel.lobe(k, fitted_n, lobe.shininess);
+            }
+            let peak = contributions.iter().copied().fold(0.0, f32::max);
+            if peak < MIN_LOBE * lobe_length {
+                continue;
+            }
+            self.models[col] = PixelModel::SpecularLobe as u8;
+            for (c, g) in self.g.iter_mut().enumerate() {
+                g[col] = lobe.g[c];
+            }
+            for (k, &highlight) in contributions.iter().enumerate() {
+                let at = k * w + col;
+                self.weights[at] = if used[k] { 1.0 } else { 0.0 };
+                self.intensity[at] -= highlight;
+                for (channel, share) in self.channels.iter_mut().zip(per_luminance) {
+                    channel[at] -= highlight * share;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The renderer's Blinn–Phong lobe, in f64 (`E·max(0, n·ĥ)^α`).
+    fn blinn_phong(s: [f32; 3], n: [f32; 3], alpha: u32) -> f32 {
+        let s = s.map(f64::from);
+        let n = n.map(f64::from);
+        let e = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+        let h = [s[0] / e, s[1] / e, s[2] / e + 1.0];
+        let hn = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+        let cosine = (h[0] * n[0] + h[1] * n[1] + h[2] * n[2]) / hn;
+        (e * cosine.max(0.0).powi(alpha as i32)) as f32
+    }
+
+    #[test]
+    fn lobes_are_powers_of_the_half_vector_cosine() {
+        let s = [0.3f32, -0.2, 0.9];
+        let n = [0.1f32, 0.05, 0.99];
+        let n = n.map(|c| c / (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt());
+        let (e, half) = irradiance_and_half(s);
+        for (index, alpha) in SHININESS.into_iter().enumerate() {
+            let expected = blinn_phong(s, n, alpha);
+            let value = lobe_value(e, half, n, index);
+            // f32 powers: the relative rounding grows with the exponent (128 · 2⁻²⁴ ≈ 1e-5).
+            assert!(
+                (value - expected).abs() <= 1e-4 * expected + 1e-9,
+                "{alpha}: {value} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_pixel_with_an_exact_lobe_is_fitted_exactly() {
+        // Eight lights around a ring at 60° elevation, a tilted normal, albedo 0.4 and a lobe
+        // of strength 0.2 at exponent 64: the fit recovers normal and strength.
+        let lights: Vec<[f32; 3]> = (0..8)
+            .map(|k| {
+                let a = (k as f32 * 45.0 + 10.0).to_radians();
+                [0.5 * a.cos(), 0.5 * a.sin(), 0.75f32.sqrt()]
+            })
+            .collect();
+        let n = [0.25f32, -0.1, 1.0];
+        let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let n = n.map(|c| c / norm);
+        let intensity: Vec<f32> = lights
+            .iter()
+            .map(|s| 0.4 * (s[0] * n[0] + s[1] * n[1] + s[2] * n[2]) + 0.2 * blinn_phong(*s, n, 64))
+            .collect();
+        let s = [0, 1, 2].map(|c| lights.iter().map(|s| s[c]).collect::<Vec<f32>>());
+        let halves: Vec<(f32, [f32; 3])> = lights.iter().map(|s| irradiance_and_half(*s)).collect();
+        let irradiance: Vec<f32> = halves.iter().map(|h| h.0).collect();
+        let half = [0, 1, 2].map(|c| halves.iter().map(|h| h.1[c]).collect::<Vec<f32>>());
+        let used = vec![true; 8];
+        let pixel = Pixel {
+            s: [&s[0], &s[1], &s[2]],
+            irradiance: &irradiance,
+            half: [&half[0], &half[1], &half[2]],
+            intensity: &intensity,
+            used: &used,
+        };
+        let start = [0.2f32, -0.05, 0.98];
+        let lobe = (0..4)
+            .filter_map(|shininess| pixel.fit(start, shininess))
+            .min_by(|a, b| a.squared_error.total_cmp(&b.squared_error))
+            .unwrap();
+        assert_eq!(SHININESS[lobe.shininess], 64);
+        let length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
+        let angle = (0..3)
+            .map(|c| lobe.g[c] / length * n[c])
+            .sum::<f32>()
+            .min(1.0)
+            .acos();
+        assert!(angle.to_degrees() < 0.5, "{}°", angle.to_degrees());
+        assert!((lobe.strength - 0.2).abs() < 0.02, "k_s {}", lobe.strength);
+    }
+}
