@@ -35,6 +35,7 @@ const LAYERS: &[&[&str]] = &[
         "integrate",
         "analysis",
         "remix",
+        "registration",
     ],
     &["pipeline"],
     &[

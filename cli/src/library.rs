@@ -1,5 +1,5 @@
-//! `microtexture library init|add|list|show|search|remove|export`: a material library of scans
-//! in one SQLite file (`microtexture::library`).
+//! `microtexture library init|add|list|show|search|compare|trend|remove|export`: a material
+//! library of scans in one SQLite file (`microtexture::library`).
 
 use std::path::PathBuf;
 
@@ -53,7 +53,7 @@ pub enum LibraryCommand {
     Show {
         /// The library file.
         db: PathBuf,
-        /// The record's name.
+        /// The record's name or id (#N).
         name: String,
         /// Write its thumbnail to this PNG file as well.
         #[arg(long)]
@@ -81,6 +81,36 @@ pub enum LibraryCommand {
         db: PathBuf,
         /// The record's name.
         name: String,
+    },
+    /// Register two scans of one sample and map their height difference B − A, with every
+    /// parameter's change.
+    Compare {
+        /// The library file.
+        db: PathBuf,
+        /// The earlier scan: a record's name or id (#N), or a texture folder.
+        a: String,
+        /// The later scan: a record's name or id (#N), or a texture folder.
+        b: String,
+        /// Output folder: difference.tiff (mm), difference.png, compare.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an earlier comparison in --out.
+        #[arg(long)]
+        force: bool,
+    },
+    /// A sample's parameters over its dates: trend.csv and trend.png.
+    Trend {
+        /// The library file.
+        db: PathBuf,
+        /// The physical sample (as given to `library add --sample`).
+        #[arg(long)]
+        sample: String,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an earlier trend in --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Every record's parameters as CSV or JSON, for spreadsheets.
     Export {
@@ -157,6 +187,7 @@ pub fn run(command: LibraryCommand) -> CliResult {
                     .iter()
                     .map(|r| {
                         json!({
+                            "id": r.id,
                             "name": r.name,
                             "material": r.material,
                             "tags": r.tags,
@@ -174,7 +205,7 @@ pub fn run(command: LibraryCommand) -> CliResult {
                     } else {
                         format!("  [{}]", r.tags.join(", "))
                     };
-                    println!("{}\t{}{tags}", r.name, r.material);
+                    println!("{}\t{}{tags}  (#{})", r.name, r.material, r.id);
                 }
                 eprintln!("{} records", records.len());
             }
@@ -185,9 +216,9 @@ pub fn run(command: LibraryCommand) -> CliResult {
             thumbnail,
         } => {
             let library = Library::open(&db)?;
-            let record = library.record(&name)?;
+            let record = library.resolve(&name)?;
             if let Some(path) = thumbnail {
-                microtexture::staging::write_bytes(&path, &library.thumbnail_png(&name)?)?;
+                microtexture::staging::write_bytes(&path, &library.thumbnail_png(&record.name)?)?;
             }
             let mut shown = record.to_json();
             shown["notes"] = json!(record.notes);
@@ -243,6 +274,48 @@ pub fn run(command: LibraryCommand) -> CliResult {
         LibraryCommand::Remove { db, name } => {
             Library::open(&db)?.remove(&name)?;
             eprintln!("removed `{name}`");
+        }
+        LibraryCommand::Compare {
+            db,
+            a,
+            b,
+            out,
+            force,
+        } => {
+            let comparison = Library::open(&db)?.compare(&a, &b)?;
+            comparison.write(&out, force)?;
+            let d = &comparison.difference;
+            let [dx, dy] = d.registration.shift_px;
+            let [mx, my] = d.registration.shift_mm();
+            let largest = &d.statistics.largest;
+            eprintln!(
+                "`{}` → `{}`: shifted by ({dx:.3}, {dy:.3}) px = ({mx:.4}, {my:.4}) mm; over \
+                 {}×{} px the difference has RMS {:.3} µm, its largest change {:.3} µm at \
+                 ({:.3}, {:.3}) mm; wrote {}",
+                comparison.a.label,
+                comparison.b.label,
+                d.overlap.size().0,
+                d.overlap.size().1,
+                d.statistics.rms_um,
+                largest.value_um,
+                largest.centroid_mm[0],
+                largest.centroid_mm[1],
+                out.display()
+            );
+        }
+        LibraryCommand::Trend {
+            db,
+            sample,
+            out,
+            force,
+        } => {
+            let trend = Library::open(&db)?.trend(&sample)?;
+            trend.write(&out, force)?;
+            eprintln!(
+                "sample `{sample}`: {} scans; wrote {}",
+                trend.records.len(),
+                out.display()
+            );
         }
         LibraryCommand::Export {
             db,

@@ -86,6 +86,19 @@ pub struct SynthArgs {
     /// Diameter of the chrome ball, mm.
     #[arg(long, default_value_t = 3.0)]
     chrome_ball_diameter_mm: f64,
+    /// Move the sample on the stage by x,y mm (x right, y up): a later scan of the same sample
+    /// put back a little displaced.
+    #[arg(long, value_parser = parse_point_mm::<2>, default_value = "0,0", allow_hyphen_values = true)]
+    move_mm: [f64; 2],
+    /// Press a round dent into the sample centred here (x,y in mm in the unmoved sample's frame).
+    #[arg(long, value_parser = parse_point_mm::<2>, allow_hyphen_values = true)]
+    dent_at_mm: Option<[f64; 2]>,
+    /// The dent's radius, mm.
+    #[arg(long, default_value_t = 0.5)]
+    dent_radius_mm: f64,
+    /// The dent's depth at its centre, µm.
+    #[arg(long, default_value_t = 2.0)]
+    dent_depth_um: f64,
     /// Seed of the surface instance and of the noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -162,6 +175,16 @@ pub fn run(args: SynthArgs) -> CliResult {
             centre_mm,
             diameter_mm: args.chrome_ball_diameter_mm,
         }),
+        moved_mm: args.move_mm,
+        dents: args
+            .dent_at_mm
+            .map(|centre_mm| sim::Dent {
+                centre_mm,
+                radius_mm: args.dent_radius_mm,
+                depth_mm: args.dent_depth_um * 1e-3,
+            })
+            .into_iter()
+            .collect(),
     };
     sim::write_capture(&spec, &args.out, args.force)?;
     if spec.chrome_ball.is_some() {

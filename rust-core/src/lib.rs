@@ -21,7 +21,9 @@
 //!   stereo, [`solve::robust`]), [`plausibility`] (impossible observations and normals),
 //!   [`integrate`] (normal integration), [`analysis`] (ISO 25178 areal parameters, spectra, the
 //!   haptic card and the thesis' statistics of a texture), [`remix`] (seamless tiles,
-//!   synthesis, blending and metrology-steered textures, from Textures to Textures).
+//!   synthesis, blending and metrology-steered textures, from Textures to Textures),
+//!   [`registration`] (sub-pixel phase correlation of two height fields of one sample and the
+//!   map of their difference).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`mesh`] (grid and adaptive meshes; OBJ, PLY, STL, 3MF), [`maps`] (the one
 //!   PNG/TIFF encoder), [`preview`], [`plots`] (an analysis's plots and haptic card, drawn with
@@ -29,7 +31,8 @@
 //!   reconstruction's diagnostics when it has them; an analysis with its plots), [`displace`] (a
 //!   texture's relief on a design's mesh: OBJ, PLY and STL in and out).
 //! - **Catalogue**: [`library`] (a material library of scans in SQLite: records, descriptors,
-//!   similarity search with reasons — over the analysis and the texture folders of export).
+//!   similarity search with reasons, comparisons of scans of one sample over time and its
+//!   parameter trend — over the analysis, the registration and the texture folders of export).
 //! - **Devices**: [`device`] (the LED ring's protocol and driver, cameras), and [`scan`]
 //!   (devices → capture folder) above them.
 //! - Apart: [`sim`] (known surfaces, rendering, simulated devices — imported by production
@@ -66,6 +69,7 @@ pub mod print;
 pub mod progress;
 #[cfg(feature = "reference")]
 pub mod reference;
+pub mod registration;
 pub mod remix;
 pub mod rng;
 pub mod scan;

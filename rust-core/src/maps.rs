@@ -211,6 +211,48 @@ pub fn write_height_png(path: &Path, height: &Grid<f32>) -> Result<(f32, f32)> {
     Ok((min, max))
 }
 
+/// Blue of [`write_difference_png`]'s most negative value (B lower than A), sRGB.
+pub const DIFFERENCE_LOWER: [u8; 3] = [59, 76, 192];
+/// Red of [`write_difference_png`]'s most positive value (B higher than A), sRGB.
+pub const DIFFERENCE_HIGHER: [u8; 3] = [180, 4, 38];
+
+/// Writes a signed map (a height difference, mm) as an 8-bit RGB PNG, atomically: a diverging
+/// scale symmetric about zero — white at 0, [`DIFFERENCE_LOWER`] at −m, [`DIFFERENCE_HIGHER`]
+/// at +m, linear in sRGB between — with `m` the largest finite |value| (non-finite cells
+/// white). Returns `m`, so a colour can be read back as a value.
+pub fn write_difference_png(path: &Path, map: &Grid<f32>) -> Result<f32> {
+    let largest = map
+        .as_slice()
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0f32, |m, v| m.max(v.abs()));
+    let bytes: Vec<u8> = map
+        .as_slice()
+        .iter()
+        .flat_map(|&v| {
+            let t = if largest > 0.0 && v.is_finite() {
+                v / largest
+            } else {
+                0.0
+            };
+            let end = if t < 0.0 {
+                DIFFERENCE_LOWER
+            } else {
+                DIFFERENCE_HIGHER
+            };
+            end.map(|c| (255.0 + t.abs() * (c as f32 - 255.0)).round() as u8)
+        })
+        .collect();
+    write_png(
+        path,
+        &bytes,
+        map.width(),
+        map.height(),
+        ExtendedColorType::Rgb8,
+    )?;
+    Ok(largest)
+}
+
 pub(crate) fn finite_range(values: &[f32]) -> Option<(f32, f32)> {
     values
         .iter()

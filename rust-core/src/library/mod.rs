@@ -15,21 +15,25 @@
 //! it (the folder was moved or renamed), in which case the record is **relinked** to the new
 //! folder ([`Added::relinked`]). So `library add` on a moved folder finds it again.
 
+pub mod compare;
 pub mod descriptor;
 pub mod record;
 pub mod schema;
 pub mod search;
 pub mod table;
+pub mod trend;
 
 use std::path::{Path, PathBuf};
 
 use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
 
 use crate::error::{Error, Result};
+pub use compare::{Comparison, ParameterChange, Side};
 use descriptor::Descriptor;
 pub use record::{Entry, Record, Scan, ScanInfo};
 use schema::sqlite_error;
 pub use search::{DistanceWeights, IndexEntry, Match, SearchIndex};
+pub use trend::Trend;
 
 /// An open library (one connection; open one per thread or process).
 #[derive(Debug)]
@@ -272,14 +276,39 @@ impl Library {
 
     /// Every record in full, by name.
     pub fn records(&self) -> Result<Vec<Record>> {
+        self.query_records("ORDER BY name", [])
+    }
+
+    /// The records of the physical sample `sample`, by date (then name).
+    pub fn records_of_sample(&self, sample: &str) -> Result<Vec<Record>> {
+        self.query_records("WHERE sample = ?1 ORDER BY date, name", [sample])
+    }
+
+    /// The samples named in the library, sorted.
+    pub fn samples(&self) -> Result<Vec<String>> {
         let mut statement = self
             .connection
-            .prepare(&format!(
-                "SELECT {RECORD_COLUMNS} FROM records ORDER BY name"
-            ))
+            .prepare("SELECT DISTINCT sample FROM records WHERE sample IS NOT NULL ORDER BY sample")
+            .map_err(self.sqlite())?;
+        let samples = statement
+            .query_map([], |r| r.get(0))
+            .map_err(self.sqlite())?
+            .collect::<rusqlite::Result<Vec<String>>>()
+            .map_err(self.sqlite())?;
+        Ok(samples)
+    }
+
+    fn query_records(
+        &self,
+        clause: &str,
+        parameters: impl rusqlite::Params,
+    ) -> Result<Vec<Record>> {
+        let mut statement = self
+            .connection
+            .prepare(&format!("SELECT {RECORD_COLUMNS} FROM records {clause}"))
             .map_err(self.sqlite())?;
         let rows = statement
-            .query_map([], |r| self.record_of(r))
+            .query_map(parameters, |r| self.record_of(r))
             .map_err(self.sqlite())?
             .collect::<rusqlite::Result<Vec<Record>>>()
             .map_err(self.sqlite())?;
@@ -325,7 +354,37 @@ impl Library {
 
     /// The record named `name`.
     pub fn record(&self, name: &str) -> Result<Record> {
-        let id = self.id_of(name)?;
+        self.record_by_id(self.id_of(name)?)
+    }
+
+    /// The record `reference` names: the record of that name, else the record of that id
+    /// (`12` or `#12`, as [`Summary::id`]), else an error naming it.
+    pub fn resolve(&self, reference: &str) -> Result<Record> {
+        if let Ok(record) = self.record(reference) {
+            return Ok(record);
+        }
+        let id = reference
+            .strip_prefix('#')
+            .unwrap_or(reference)
+            .parse::<i64>();
+        let exists = |id: i64| -> Result<bool> {
+            self.connection
+                .query_row(
+                    "SELECT EXISTS(SELECT 1 FROM records WHERE id = ?1)",
+                    [id],
+                    |r| r.get(0),
+                )
+                .map_err(self.sqlite())
+        };
+        match id {
+            Ok(id) if exists(id)? => self.record_by_id(id),
+            _ => Err(self.error(format!(
+                "no record named `{reference}` and no record with that id (see `library list`)"
+            ))),
+        }
+    }
+
+    fn record_by_id(&self, id: i64) -> Result<Record> {
         let mut record = self
             .connection
             .query_row(

@@ -207,6 +207,20 @@ pub fn check_date(date: &str) -> Result<()> {
     }
 }
 
+/// The day number of a date `YYYY-MM-DD` ([`check_date`]): days since 1970-01-01 in the
+/// proleptic Gregorian calendar (H. Hinnant's `days_from_civil`).
+pub fn day_number(date: &str) -> Result<i64> {
+    check_date(date)?;
+    let part = |range: std::ops::Range<usize>| date[range].parse::<i64>().expect("checked digits");
+    let (y, m, d) = (part(0..4), part(5..7), part(8..10));
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let year_of_era = y - era * 400;
+    let day_of_year = (153 * (m + if m > 2 { -3 } else { 9 }) + 2) / 5 + d - 1;
+    let day_of_era = year_of_era * 365 + year_of_era / 4 - year_of_era / 100 + day_of_year;
+    Ok(era * 146_097 + day_of_era - 719_468)
+}
+
 /// Checks what the user says about a scan, and names it: `name`, or the folder's name.
 pub(crate) fn checked_name(entry: &Entry, folder: &Path) -> Result<String> {
     let name = match &entry.name {
@@ -300,6 +314,23 @@ impl Record {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn day_numbers_count_days_across_months_leap_years_and_centuries() {
+        assert_eq!(day_number("1970-01-01").unwrap(), 0);
+        assert_eq!(day_number("1969-12-31").unwrap(), -1);
+        assert_eq!(
+            day_number("2000-03-01").unwrap() - day_number("2000-02-28").unwrap(),
+            2
+        );
+        assert_eq!(
+            day_number("1900-03-01").unwrap() - day_number("1900-02-28").unwrap(),
+            1
+        );
+        // 2026-03-01 is 56 years and 14 leap days after 1970 plus January and February.
+        assert_eq!(day_number("2026-03-01").unwrap(), 56 * 365 + 14 + 31 + 28);
+        assert!(day_number("2026-02-30").is_err());
+    }
 
     #[test]
     fn dates_are_real_days() {

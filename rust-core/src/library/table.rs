@@ -14,7 +14,8 @@ use crate::error::Result;
 use crate::staging;
 
 /// The spectrum summary's columns.
-const SPECTRUM_COLUMNS: [&str; 3] = ["dominant_period_mm", "lay_direction_deg", "psd_slope"];
+pub(crate) const SPECTRUM_COLUMNS: [&str; 3] =
+    ["dominant_period_mm", "lay_direction_deg", "psd_slope"];
 
 /// The records as CSV text.
 pub fn csv(records: &[Record]) -> String {

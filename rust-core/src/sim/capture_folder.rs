@@ -19,7 +19,7 @@ use crate::lights::{LightModel, Ring};
 use crate::maps::{self, BitDepth};
 use crate::rng::{hash, Rng};
 use crate::sim::render::{render_dark, render_scene, ChromeBall, RenderOptions};
-use crate::sim::surfaces::{sample_analytic, AnalyticSurface, Surface};
+use crate::sim::surfaces::{sample_analytic, AnalyticSurface, Dent, Surface};
 use crate::staging::{self, Staging};
 use crate::texture::{Provenance, Texture};
 
@@ -79,6 +79,11 @@ pub struct CaptureSpec {
     /// Render a mirror ball resting on the surface ([`crate::sim::render_chrome_ball`]); no
     /// ground truth is written then.
     pub chrome_ball: Option<ChromeBall>,
+    /// The sample moved on the stage by this, mm (x right, y up;
+    /// [`crate::sim::AnalyticSurface::moved`]): a later scan of the same sample.
+    pub moved_mm: [f64; 2],
+    /// Dents pressed into the sample ([`crate::sim::AnalyticSurface::with_dent`]).
+    pub dents: Vec<Dent>,
 }
 
 impl Default for CaptureSpec {
@@ -106,6 +111,8 @@ impl Default for CaptureSpec {
             bit_depth: BitDepth::Eight,
             dark_frame: false,
             chrome_ball: None,
+            moved_mm: [0.0, 0.0],
+            dents: Vec::new(),
         }
     }
 }
@@ -217,17 +224,36 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Te
         }
     }
 
+    let mut parameters = json!({
+        "surface": spec.surface.as_str(),
+        "seed": spec.surface_seed,
+        "feature_scale": spec.feature_scale,
+    });
+    if spec.moved_mm != [0.0, 0.0] {
+        parameters["moved_mm"] = json!(spec.moved_mm);
+    }
+    if !spec.dents.is_empty() {
+        parameters["dents"] = spec
+            .dents
+            .iter()
+            .map(|d| {
+                json!({"centre_mm": d.centre_mm, "radius_mm": d.radius_mm, "depth_mm": d.depth_mm})
+            })
+            .collect();
+    }
     let provenance = Provenance {
         method: "synth".into(),
         sources: Vec::new(),
-        parameters: json!({
-            "surface": spec.surface.as_str(),
-            "seed": spec.surface_seed,
-            "feature_scale": spec.feature_scale,
-        }),
+        parameters,
     };
+    let mut analytic =
+        AnalyticSurface::scaled(spec.surface, spec.surface_seed, spec.feature_scale)?
+            .moved(spec.moved_mm);
+    for dent in &spec.dents {
+        analytic = analytic.with_dent(*dent)?;
+    }
     let sample = sample_analytic(
-        &AnalyticSurface::scaled(spec.surface, spec.surface_seed, spec.feature_scale)?,
+        &analytic,
         (spec.width, spec.height),
         spec.pixel_size_mm,
         provenance,

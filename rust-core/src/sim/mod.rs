@@ -26,7 +26,7 @@ pub use render::{
     render, render_chrome_ball, render_dark, ChromeBall, RenderOptions, Specular,
     DISTANT_LIGHT_RADIUS_DEG, LED_RADIUS_MM,
 };
-pub use surfaces::{sample_analytic, sample_surface, AnalyticSurface, Surface};
+pub use surfaces::{sample_analytic, sample_surface, AnalyticSurface, Dent, Surface};
 
 #[cfg(test)]
 mod tests {
@@ -68,6 +68,42 @@ mod tests {
             }
             assert!(worst < 1e-6, "{surface}: gradient off by {worst:e}");
         }
+    }
+
+    #[test]
+    fn a_moved_dented_surface_has_exact_gradients_and_is_the_original_moved() {
+        let step = 1e-5;
+        let dent = Dent {
+            centre_mm: [0.4, -0.3],
+            radius_mm: 0.6,
+            depth_mm: 0.002,
+        };
+        let plain = AnalyticSurface::new(Surface::Sandpaper, 3);
+        let changed = plain.clone().moved([0.05, -0.027]).with_dent(dent).unwrap();
+        for (x, y) in field_points(2000, 5) {
+            let (_, [hx, hy]) = changed.height_gradient(x, y);
+            let fx = (changed.height(x + step, y) - changed.height(x - step, y)) / (2.0 * step);
+            let fy = (changed.height(x, y + step) - changed.height(x, y - step)) / (2.0 * step);
+            assert!(
+                (fx - hx).abs() < 1e-6 && (fy - hy).abs() < 1e-6,
+                "({x}, {y})"
+            );
+            // Away from the dent, the moved surface at p is the original at p − offset.
+            let (u, v) = (x - 0.05, y + 0.027);
+            if (u - 0.4).hypot(v + 0.3) > 0.6 {
+                assert_eq!(changed.height(x, y), plain.height(u, v));
+                assert_eq!(changed.albedo(x, y), plain.albedo(u, v));
+            }
+        }
+        // At the centre of the dent: the full depth below the original.
+        let centre = (0.45, -0.327);
+        let below = plain.height(0.4, -0.3) - changed.height(centre.0, centre.1);
+        assert!((below - 0.002).abs() < 1e-12, "{below}");
+        let bad = Dent {
+            radius_mm: 0.0,
+            ..dent
+        };
+        assert!(plain.with_dent(bad).is_err());
     }
 
     #[test]

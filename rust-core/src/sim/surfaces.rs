@@ -98,6 +98,57 @@ pub struct AnalyticSurface {
     model: Model,
     /// `s` of [`AnalyticSurface::scaled`] (1: as drawn).
     feature_scale: f64,
+    /// Where the sample was moved on the stage ([`AnalyticSurface::moved`]), mm.
+    moved_mm: [f64; 2],
+    /// Dents pressed into it ([`AnalyticSurface::with_dent`]).
+    dents: Vec<Dent>,
+}
+
+/// A round dent pressed into a surface: `−depth·(1 − q)²` with `q = r²/R²` for `r < R` (C¹ at
+/// its rim, so the normals stay continuous), in the sample's own coordinates (it moves with
+/// the sample). Its volume is `depth·πR²/3`; its depth is half the full depth at
+/// `r = R·√(1 − 1/√2)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dent {
+    /// Centre, mm (x right, y up, in the unmoved sample's frame).
+    pub centre_mm: [f64; 2],
+    /// Radius R, mm.
+    pub radius_mm: f64,
+    /// Depth at the centre, mm (positive: into the surface).
+    pub depth_mm: f64,
+}
+
+impl Dent {
+    /// The dent's height (≤ 0 for a positive depth) at `(x_mm, y_mm)` and its gradient.
+    pub fn height_gradient(&self, x_mm: f64, y_mm: f64) -> (f64, [f64; 2]) {
+        let (dx, dy) = (x_mm - self.centre_mm[0], y_mm - self.centre_mm[1]);
+        let r2 = self.radius_mm * self.radius_mm;
+        let q = (dx * dx + dy * dy) / r2;
+        if q >= 1.0 {
+            return (0.0, [0.0, 0.0]);
+        }
+        // d/dx of −d(1 − q)² = 2d(1 − q)·∂q/∂x, ∂q/∂x = 2dx/R².
+        let slope = 4.0 * self.depth_mm * (1.0 - q) / r2;
+        (
+            -self.depth_mm * (1.0 - q) * (1.0 - q),
+            [slope * dx, slope * dy],
+        )
+    }
+
+    fn check(&self) -> Result<()> {
+        let fine = self.centre_mm.iter().all(|c| c.is_finite())
+            && self.radius_mm.is_finite()
+            && self.radius_mm > 0.0
+            && self.depth_mm.is_finite();
+        if fine {
+            Ok(())
+        } else {
+            Err(Error::parameter(
+                "dent",
+                format!("{self:?}: expected a finite centre and depth and a radius > 0, mm"),
+            ))
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -127,7 +178,24 @@ impl AnalyticSurface {
             surface,
             model,
             feature_scale: 1.0,
+            moved_mm: [0.0, 0.0],
+            dents: Vec::new(),
         }
+    }
+
+    /// The same sample moved on the stage by `offset_mm` (x right, y up): `h'(p) = h(p −
+    /// offset)`, albedo and dents alike — a later scan of one sample put back a little
+    /// displaced.
+    pub fn moved(mut self, offset_mm: [f64; 2]) -> AnalyticSurface {
+        self.moved_mm = [0, 1].map(|i| self.moved_mm[i] + offset_mm[i]);
+        self
+    }
+
+    /// The sample with `dent` pressed into it (adds to the height; the albedo is unchanged).
+    pub fn with_dent(mut self, dent: Dent) -> Result<AnalyticSurface> {
+        dent.check()?;
+        self.dents.push(dent);
+        Ok(self)
     }
 
     /// The instance of `surface` for `seed` with every length scaled by `feature_scale` (> 0):
@@ -167,6 +235,13 @@ impl AnalyticSurface {
 
     /// Height in mm at `(x_mm, y_mm)` and its exact gradient `[∂h/∂x, ∂h/∂y]`.
     pub fn height_gradient(&self, x_mm: f64, y_mm: f64) -> (f64, [f64; 2]) {
+        let (x_mm, y_mm) = (x_mm - self.moved_mm[0], y_mm - self.moved_mm[1]);
+        let (mut dented, mut slope) = (0.0, [0.0, 0.0]);
+        for dent in &self.dents {
+            let (h, [gx, gy]) = dent.height_gradient(x_mm, y_mm);
+            dented += h;
+            slope = [slope[0] + gx, slope[1] + gy];
+        }
         // h_s(x) = s·h(x/s) has the gradient of h at x/s.
         let s = self.feature_scale;
         let (x_mm, y_mm) = (x_mm / s, y_mm / s);
@@ -182,7 +257,10 @@ impl AnalyticSurface {
             Model::Fdm(f) => f.height_gradient(x_mm, y_mm),
             Model::WhiteCard { .. } => (0.0, [0.0, 0.0]),
         };
-        (s * h, gradient)
+        (
+            s * h + dented,
+            [gradient[0] + slope[0], gradient[1] + slope[1]],
+        )
     }
 
     /// Height in mm at `(x_mm, y_mm)`.
@@ -199,7 +277,10 @@ impl AnalyticSurface {
 
     /// Linear RGB albedo in [0, 1] at `(x_mm, y_mm)`.
     pub fn albedo(&self, x_mm: f64, y_mm: f64) -> [f64; 3] {
-        let (x_mm, y_mm) = (x_mm / self.feature_scale, y_mm / self.feature_scale);
+        let (x_mm, y_mm) = (
+            (x_mm - self.moved_mm[0]) / self.feature_scale,
+            (y_mm - self.moved_mm[1]) / self.feature_scale,
+        );
         match &self.model {
             Model::Weave(w) => w.evaluate(x_mm, y_mm, true).2,
             Model::Sandpaper(s) => s.evaluate(x_mm, y_mm).2,

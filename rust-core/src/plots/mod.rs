@@ -15,7 +15,8 @@
 //!   to the maximum of the positive values), zero frequency at the centre, fx right and fy up;
 //!   each display pixel shows the largest value of the spectrum samples it covers, so a narrow
 //!   peak survives the reduction of a large field;
-//! - [`HAPTIC_CARD_FILE`]: the haptic card, its parameters beside the vibration spectrum.
+//! - [`HAPTIC_CARD_FILE`]: the haptic card, its parameters beside the vibration spectrum;
+//! - [`TREND_FILE`] ([`trend`]): parameters over a sample's scan dates, a panel each.
 //!
 //! Text is drawn by `ab_glyph` from a subset of Roboto Regular embedded in the library
 //! (`rust-core/fonts/`, Apache-2.0): no system font, freetype or fontconfig is used. Colours are
@@ -36,6 +37,9 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::maps;
 use crate::texture::statistics::TextureStatistics;
+
+mod trend;
+pub use trend::{trend, Series, TREND_COLUMNS, TREND_FILE, TREND_PANEL_SIZE};
 
 /// The height and albedo histograms.
 pub const HISTOGRAMS_FILE: &str = "histograms.png";
@@ -93,7 +97,7 @@ fn colour([r, g, b]: [u8; 3]) -> RGBColor {
 
 /// The embedded font: Roboto Regular (Google, Apache-2.0), subset to Latin-1, Greek,
 /// super- and subscripts and a few signs (`rust-core/fonts/README.md`).
-const FONT: &[u8] = include_bytes!("../fonts/Roboto-Regular-subset.ttf");
+const FONT: &[u8] = include_bytes!("../../fonts/Roboto-Regular-subset.ttf");
 const FAMILY: &str = "sans-serif";
 
 fn register_font() {
