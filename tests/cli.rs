@@ -2225,3 +2225,176 @@ fn library_commands_add_search_export_and_refuse_wrong_inputs() {
         &["cut.mtlib", "truncated"],
     );
 }
+
+/// `microtexture library compare` and `library trend`: a scan of a sample moved on the stage
+/// compared with the first by record name and by folder, every output written; the trend of
+/// the sample's two dates; an unknown record, scans of different pixel sizes and an unknown
+/// sample refused naming them, with nothing written.
+#[test]
+fn library_compare_and_trend_write_their_outputs_and_refuse_wrong_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = |name: &str, extra: &[&str]| {
+        let capture = dir.path().join(format!("{name}-capture"));
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "synth",
+            "--out",
+            path(&capture),
+            "--surface",
+            "sandpaper",
+            "--width",
+            "200",
+            "--height",
+            "150",
+        ];
+        args.extend(extra);
+        microtexture_ok(&args);
+        microtexture_ok(&[
+            "reconstruct",
+            path(&capture),
+            "--out",
+            path(&out),
+            "--quiet",
+            "--meshes",
+            "none",
+        ]);
+        out
+    };
+    let before = scan("before", &[]);
+    let after = scan(
+        "after",
+        &["--move-mm", "-0.06,0.021", "--dent-at-mm", "0.4,0.2"],
+    );
+    let coarse = scan("coarse", &["--pixel-size-mm", "0.02"]);
+    let db = dir.path().join("ageing.mtlib");
+    microtexture_ok(&["library", "init", path(&db)]);
+    for (folder, date) in [(&before, "2026-03-01"), (&after, "2026-04-12")] {
+        microtexture_ok(&[
+            "library",
+            "add",
+            path(&db),
+            path(folder),
+            "--material",
+            "bioplastic",
+            "--sample",
+            "B7",
+            "--date",
+            date,
+        ]);
+    }
+    let out = dir.path().join("compared");
+    microtexture_ok(&[
+        "library",
+        "compare",
+        path(&db),
+        "before",
+        path(&after),
+        "--out",
+        path(&out),
+    ]);
+    for file in ["difference.tiff", "difference.png", "compare.json"] {
+        assert!(out.join(file).is_file(), "{file}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(json["format"], "microtexture-compare/1");
+    assert_eq!(json["a"]["record"], "before");
+    assert!(json["b"]["record"].is_null(), "B was given as a folder");
+    let shift = json["shift_mm"].as_array().unwrap();
+    assert!(
+        (shift[0].as_f64().unwrap() + 0.06).abs() < 0.001,
+        "{shift:?}"
+    );
+    assert!(
+        (shift[1].as_f64().unwrap() - 0.021).abs() < 0.001,
+        "{shift:?}"
+    );
+    assert!(json["parameters"]["Sa_um"]["relative_change"].is_number());
+    let trend = dir.path().join("trend");
+    microtexture_ok(&[
+        "library",
+        "trend",
+        path(&db),
+        "--sample",
+        "B7",
+        "--out",
+        path(&trend),
+    ]);
+    let csv = std::fs::read_to_string(trend.join("trend.csv")).unwrap();
+    let dates: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(4).unwrap())
+        .collect();
+    assert_eq!(dates, ["2026-03-01", "2026-04-12"], "{csv}");
+    let plot = image::open(trend.join("trend.png")).unwrap();
+    assert!(plot.width() > 1000 && plot.height() > 500);
+
+    let refused = |args: &[&str], expected: &[&str], unwritten: &Path| {
+        let result = microtexture(args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(1), "{args:?}: {stderr}");
+        for e in expected {
+            assert!(stderr.contains(e), "{args:?}: {stderr} lacks {e}");
+        }
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(
+            !unwritten.exists(),
+            "{args:?} wrote {}",
+            unwritten.display()
+        );
+    };
+    let bad = dir.path().join("bad");
+    refused(
+        &[
+            "library",
+            "compare",
+            path(&db),
+            "before",
+            "week 9",
+            "--out",
+            path(&bad),
+        ],
+        &["ageing.mtlib", "`week 9`"],
+        &bad,
+    );
+    refused(
+        &[
+            "library",
+            "compare",
+            path(&db),
+            "before",
+            path(&coarse),
+            "--out",
+            path(&bad),
+        ],
+        &["pixel sizes", "0.015 mm", "0.02 mm"],
+        &bad,
+    );
+    refused(
+        &[
+            "library",
+            "trend",
+            path(&db),
+            "--sample",
+            "B8",
+            "--out",
+            path(&bad),
+        ],
+        &["`B8`", "B7"],
+        &bad,
+    );
+    refused(
+        &[
+            "library",
+            "compare",
+            path(&db),
+            "before",
+            "after",
+            "--out",
+            path(&out),
+        ],
+        &["already exists"],
+        &dir.path().join("never"),
+    );
+}
