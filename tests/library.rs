@@ -10,8 +10,6 @@ use std::process::Command;
 
 use microtexture::analysis::{analyze, AnalysisOptions};
 use microtexture::export::{write_texture, ExportOptions, MeshFormats};
-use microtexture::grid::Grid;
-use microtexture::heightfield::HeightField;
 use microtexture::library::{DistanceWeights, Entry, Library, Scan, SearchIndex};
 use microtexture::pipeline::{reconstruct, ReconstructOptions};
 use microtexture::sim::{sample_surface, write_capture, CaptureSpec, Surface};
@@ -24,15 +22,28 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 /// A scan of `surface` at `scale`: rendered under the shipped ring (8-bit sRGB, noise) at
 /// 320 × 240 and reconstructed.
 fn scan(surface: Surface, scale: f64, seed: u64, scratch: &Path) -> Texture {
+    scan_turned(surface, scale, seed, 0.0, scratch)
+}
+
+/// [`scan`] of the sample turned on the stage by `turned_deg` (the geometry rendered turned,
+/// normals and lighting with it).
+fn scan_turned(
+    surface: Surface,
+    scale: f64,
+    seed: u64,
+    turned_deg: f64,
+    scratch: &Path,
+) -> Texture {
     let spec = CaptureSpec {
         surface,
         surface_seed: seed,
         feature_scale: scale,
         width: 320,
         height: 240,
+        turned_deg,
         ..CaptureSpec::default()
     };
-    let folder = scratch.join(format!("{}-{scale}-{seed}", surface.as_str()));
+    let folder = scratch.join(format!("{}-{scale}-{seed}-{turned_deg}", surface.as_str()));
     write_capture(&spec, &folder, false).unwrap();
     let capture = Capture::open(&folder).unwrap();
     reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)
@@ -58,37 +69,6 @@ fn scanned_families(scratch: &Path) -> Vec<((Surface, usize), Scan)> {
         }
     }
     scans
-}
-
-/// The texture turned by 90° counter-clockwise (x right, y up): pixel `(c', r')` of the
-/// H × W result is `(W − 1 − r', c')` of the original, and normals turn with it.
-fn rotated_90(texture: &Texture) -> Texture {
-    let (w, h) = texture.size();
-    let turn = |c: usize, r: usize| (w - 1 - r, c);
-    let height = &texture.height_field().heights_mm;
-    let heights = Grid::from_fn(h, w, |c, r| {
-        let (c0, r0) = turn(c, r);
-        *height.get(c0, r0)
-    });
-    let normals = Grid::from_fn(h, w, |c, r| {
-        let (c0, r0) = turn(c, r);
-        let [x, y, z] = *texture.normals().get(c0, r0);
-        [-y, x, z]
-    });
-    let albedo = Grid::from_fn(h, w, |c, r| {
-        let (c0, r0) = turn(c, r);
-        *texture.albedo().get(c0, r0)
-    });
-    Texture::new(
-        HeightField {
-            heights_mm: heights,
-            pixel_size_mm: texture.pixel_size_mm(),
-        },
-        normals,
-        albedo,
-        texture.provenance().clone(),
-    )
-    .unwrap()
 }
 
 fn index_of(scans: &[((Surface, usize), Scan)]) -> SearchIndex {
@@ -168,25 +148,32 @@ fn a_rotated_scan_or_one_in_another_colour_matches_by_geometry() {
             })
             .unwrap() as i64
             + 1;
-        let turned = rotated_90(&original);
-        let (w, h) = original.size();
-        assert_eq!(turned.size(), (h, w));
-        assert_eq!(
-            turned.height_field().heights_mm.get(0, 0),
-            original.height_field().heights_mm.get(w - 1, 0),
-            "the top right corner turns to the top left"
+        // The sample itself turned a quarter on the stage and scanned again: its geometry
+        // rendered turned, under the same ring (not the pixels of the scan permuted).
+        let turned = scan_turned(
+            surface,
+            scale,
+            SEEDS[0],
+            90.0,
+            &scratch.path().join("turned"),
         );
         let turned = scan_record(&turned, PathBuf::new());
         let found = index.search(&turned.descriptor, 2, &weights, None);
+        let (truth, best) = (scans[id as usize - 1].0, scans[found[0].id as usize - 1].0);
         println!(
-            "{} ×{scale} turned by 90°: {} at {:.3} (next {:.3}): {}",
+            "{} ×{scale} turned by 90°: {} at {:.3} (next {:.3}; its own record {}): {}",
             surface.as_str(),
             found[0].name,
             found[0].distance,
             found[1].distance,
+            if found[0].id == id {
+                "first"
+            } else {
+                "not first"
+            },
             found[0].reasons.join(", ")
         );
-        if found[0].id != id {
+        if best != truth {
             failures.push(format!("{} turned: {:?}", surface.as_str(), found[0]));
         }
         // The same geometry under another albedo: the channels swapped and darkened.
@@ -333,6 +320,35 @@ fn a_truncated_library_file_is_an_error_naming_it() {
             "{message}"
         );
     }
+}
+
+#[test]
+fn a_damaged_page_inside_an_intact_file_is_found_by_the_check_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("damaged.mtlib");
+    let mut library = Library::create(&path).unwrap();
+    let texture = sample_surface(Surface::Sandpaper, 96, 72, 0.015, 4).unwrap();
+    let mut scan = scan_record(&texture, dir.path().join("sand"));
+    for i in 0..20 {
+        scan.info.content_hash = format!("hash {i}");
+        let entry = Entry {
+            name: Some(format!("grain {i}")),
+            ..entry("sandpaper")
+        };
+        library.insert(&scan, &entry).unwrap();
+    }
+    library.verify().unwrap();
+    drop(library);
+    // Garbage over one page in the middle: the file keeps its length and header.
+    let mut bytes = std::fs::read(&path).unwrap();
+    let middle = bytes.len() / 2 / 4096 * 4096;
+    bytes[middle..middle + 4096].fill(0xA5);
+    std::fs::write(&path, &bytes).unwrap();
+    let message = match Library::open(&path) {
+        Ok(library) => library.verify().unwrap_err().to_string(),
+        Err(error) => error.to_string(),
+    };
+    assert!(message.contains("damaged.mtlib"), "{message}");
 }
 
 #[test]

@@ -172,5 +172,44 @@ fn run(repeat: usize, scratch: &std::path::Path) -> CliResult {
          + descriptor + thumbnail {read_ms:.0} ms, SQLite insert {insert_ms:.1} ms",
         repeat.max(1)
     );
+    open_large(repeat, &folder, scratch)
+}
+
+/// Opening a library of [`RECORDS`] records of a 640×480 scan's size (its analysis and
+/// thumbnail, each under another name and hash), against the full integrity check.
+fn open_large(repeat: usize, folder: &std::path::Path, scratch: &std::path::Path) -> CliResult {
+    let path = scratch.join("large.mtlib");
+    let mut library = Library::create(&path)?;
+    let mut scan = Scan::read(folder)?;
+    let start = Instant::now();
+    for i in 0..RECORDS {
+        scan.info.content_hash = format!("bench-{i}");
+        let entry = Entry {
+            name: Some(format!("record {i}")),
+            material: "twill".into(),
+            ..Entry::default()
+        };
+        library.insert(&scan, &entry)?;
+    }
+    let fill_s = start.elapsed().as_secs_f64();
+    drop(library);
+    let mib = std::fs::metadata(&path)?.len() as f64 / (1 << 20) as f64;
+    let mut open_ms = f64::INFINITY;
+    for _ in 0..repeat.max(1) {
+        let start = Instant::now();
+        let library = Library::open(&path)?;
+        open_ms = open_ms.min(start.elapsed().as_secs_f64() * 1e3);
+        drop(library);
+    }
+    let library = Library::open(&path)?;
+    let start = Instant::now();
+    library.verify()?;
+    let verify_ms = start.elapsed().as_secs_f64() * 1e3;
+    println!(
+        "library open, {RECORDS} records ({mib:.0} MiB, filled in {fill_s:.0} s), best of {}: \
+         {open_ms:.2} ms (header, application id, schema, a probe of the last pages); the full \
+         `library check` (quick_check) {verify_ms:.0} ms",
+        repeat.max(1)
+    );
     Ok(())
 }

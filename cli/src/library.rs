@@ -1,4 +1,4 @@
-//! `microtexture library init|add|list|show|search|compare|trend|remove|export`: a material
+//! `microtexture library init|add|list|show|search|compare|trend|check|remove|export`: a material
 //! library of scans in one SQLite file (`microtexture::library`).
 
 use std::path::PathBuf;
@@ -74,6 +74,11 @@ pub enum LibraryCommand {
         /// JSON (each match's name, material, distance and reasons) instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Read and check every page of the library file (opening checks only its structure).
+    Check {
+        /// The library file.
+        db: PathBuf,
     },
     /// Remove a record.
     Remove {
@@ -270,6 +275,15 @@ pub fn run(command: LibraryCommand) -> CliResult {
                     );
                 }
             }
+        }
+        LibraryCommand::Check { db } => {
+            let library = Library::open(&db)?;
+            library.verify()?;
+            eprintln!(
+                "{}: {} records, every page intact",
+                db.display(),
+                library.len()?
+            );
         }
         LibraryCommand::Remove { db, name } => {
             Library::open(&db)?.remove(&name)?;

@@ -86,6 +86,9 @@ pub struct SynthArgs {
     /// Diameter of the chrome ball, mm.
     #[arg(long, default_value_t = 3.0)]
     chrome_ball_diameter_mm: f64,
+    /// Turn the sample on the stage by this many degrees counter-clockwise (before --move-mm).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    turn_deg: f64,
     /// Move the sample on the stage by x,y mm (x right, y up): a later scan of the same sample
     /// put back a little displaced.
     #[arg(long, value_parser = parse_point_mm::<2>, default_value = "0,0", allow_hyphen_values = true)]
@@ -175,6 +178,7 @@ pub fn run(args: SynthArgs) -> CliResult {
             centre_mm,
             diameter_mm: args.chrome_ball_diameter_mm,
         }),
+        turned_deg: args.turn_deg,
         moved_mm: args.move_mm,
         dents: args
             .dent_at_mm

@@ -90,6 +90,12 @@ impl Library {
         })
     }
 
+    /// Reads and checks every page of the file (`PRAGMA quick_check`; [`schema`] module doc):
+    /// what [`Library::open`] leaves out to stay fast on large libraries.
+    pub fn verify(&self) -> Result<()> {
+        schema::verify(&self.connection, &self.path)
+    }
+
     /// The library file.
     pub fn path(&self) -> &Path {
         &self.path

@@ -9,7 +9,12 @@
 //! not a library); that it is not shorter than the page count its header states (a truncated
 //! copy; checked when no write-ahead log is beside it, since a log may hold pages the main file
 //! does not have yet); that its `application_id` is ours (another program's SQLite database);
-//! that its schema is not newer than this build reads; and `PRAGMA quick_check` (damaged pages).
+//! that its schema is not newer than this build reads; and that its tables are there and the
+//! last record, its name and content-hash indexes can be read ([`probe`]: a few pages, so
+//! opening costs the same at 100 000 records as at 10). A page damaged inside an intact file is
+//! found when it is read — an error naming the file, never a panic — or by [`verify`]
+//! (`PRAGMA quick_check`, which reads every page: seconds at 100 000 records, hence not on
+//! every open).
 
 use std::fs;
 use std::io::Read;
@@ -165,15 +170,6 @@ pub fn open(path: &Path) -> Result<Connection> {
         ));
     }
     configure(&connection, path)?;
-    let check: String = connection
-        .query_row("PRAGMA quick_check", [], |row| row.get(0))
-        .map_err(damaged)?;
-    if check != "ok" {
-        return Err(format_error(
-            path,
-            format!("damaged: SQLite's integrity check reports `{check}`"),
-        ));
-    }
     let version: i32 = connection
         .pragma_query_value(None, "user_version", |row| row.get(0))
         .map_err(damaged)?;
@@ -186,7 +182,58 @@ pub fn open(path: &Path) -> Result<Connection> {
             ),
         ));
     }
-    migrate(connection, path, version)
+    let connection = migrate(connection, path, version)?;
+    probe(&connection, path)?;
+    Ok(connection)
+}
+
+/// The cheap structural check of an open library: its tables exist and the pages of the last
+/// record and of the ends of its two unique indexes (name, content hash) read back — a
+/// descent of each b-tree, a few pages.
+pub(crate) fn probe(connection: &Connection, path: &Path) -> Result<()> {
+    let damaged = |e: rusqlite::Error| {
+        format_error(
+            path,
+            format!("not a readable microtexture library ({e}); is it truncated or damaged?"),
+        )
+    };
+    let tables: i64 = connection
+        .query_row(
+            "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name IN ('records', 'tags')",
+            [],
+            |row| row.get(0),
+        )
+        .map_err(damaged)?;
+    if tables != 2 {
+        return Err(format_error(
+            path,
+            "its `records` and `tags` tables are missing: not a complete microtexture library",
+        ));
+    }
+    connection
+        .query_row(
+            "SELECT (SELECT length(thumbnail_png) FROM records ORDER BY id DESC LIMIT 1), \
+             (SELECT max(name) FROM records), (SELECT max(content_hash) FROM records), \
+             (SELECT max(record_id) FROM tags)",
+            [],
+            |_| Ok(()),
+        )
+        .map_err(damaged)
+}
+
+/// `PRAGMA quick_check` of the whole file: every page read and checked (module doc).
+pub(crate) fn verify(connection: &Connection, path: &Path) -> Result<()> {
+    let check: String = connection
+        .query_row("PRAGMA quick_check", [], |row| row.get(0))
+        .map_err(|e| sqlite_error(path, e))?;
+    if check == "ok" {
+        Ok(())
+    } else {
+        Err(format_error(
+            path,
+            format!("damaged: SQLite's integrity check reports `{check}`"),
+        ))
+    }
 }
 
 /// The checks made before SQLite reads the file.

@@ -79,6 +79,9 @@ pub struct CaptureSpec {
     /// Render a mirror ball resting on the surface ([`crate::sim::render_chrome_ball`]); no
     /// ground truth is written then.
     pub chrome_ball: Option<ChromeBall>,
+    /// The sample turned on the stage by this, degrees counter-clockwise
+    /// ([`crate::sim::AnalyticSurface::turned`]), before it is moved.
+    pub turned_deg: f64,
     /// The sample moved on the stage by this, mm (x right, y up;
     /// [`crate::sim::AnalyticSurface::moved`]): a later scan of the same sample.
     pub moved_mm: [f64; 2],
@@ -111,6 +114,7 @@ impl Default for CaptureSpec {
             bit_depth: BitDepth::Eight,
             dark_frame: false,
             chrome_ball: None,
+            turned_deg: 0.0,
             moved_mm: [0.0, 0.0],
             dents: Vec::new(),
         }
@@ -229,6 +233,9 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Te
         "seed": spec.surface_seed,
         "feature_scale": spec.feature_scale,
     });
+    if spec.turned_deg != 0.0 {
+        parameters["turned_deg"] = json!(spec.turned_deg);
+    }
     if spec.moved_mm != [0.0, 0.0] {
         parameters["moved_mm"] = json!(spec.moved_mm);
     }
@@ -248,6 +255,7 @@ pub fn write_capture(spec: &CaptureSpec, dir: &Path, replace: bool) -> Result<Te
     };
     let mut analytic =
         AnalyticSurface::scaled(spec.surface, spec.surface_seed, spec.feature_scale)?
+            .turned(spec.turned_deg)
             .moved(spec.moved_mm);
     for dent in &spec.dents {
         analytic = analytic.with_dent(*dent)?;

@@ -107,6 +107,28 @@ mod tests {
     }
 
     #[test]
+    fn a_turned_surface_is_the_original_under_the_inverse_turn_with_exact_gradients() {
+        let step = 1e-5;
+        let plain = AnalyticSurface::new(Surface::Jacquard, 4);
+        let turned = plain.clone().moved([0.1, 0.0]).turned(90.0);
+        for (x, y) in field_points(1000, 6) {
+            // Moved by +0.1 mm along x, then turned a quarter: the point at (x, y) was at
+            // R⁻¹(x, y) = (y, −x) before the turn, and at (y − 0.1, −x) before the move.
+            let (u, v) = (y - 0.1, -x);
+            assert!((turned.height(x, y) - plain.height(u, v)).abs() < 1e-12);
+            let (a, b) = (turned.albedo(x, y), plain.albedo(u, v));
+            assert!((0..3).all(|c| (a[c] - b[c]).abs() < 1e-12), "{a:?} vs {b:?}");
+            let (_, [hx, hy]) = turned.height_gradient(x, y);
+            let fx = (turned.height(x + step, y) - turned.height(x - step, y)) / (2.0 * step);
+            let fy = (turned.height(x, y + step) - turned.height(x, y - step)) / (2.0 * step);
+            assert!(
+                (fx - hx).abs() < 1e-6 && (fy - hy).abs() < 1e-6,
+                "({x}, {y})"
+            );
+        }
+    }
+
+    #[test]
     fn scales_are_those_of_micro_texture() {
         for surface in Surface::TEXTURES {
             let sample = sample_surface(surface, 640, 480, 0.015, 5).unwrap();

@@ -100,6 +100,8 @@ pub struct AnalyticSurface {
     feature_scale: f64,
     /// Where the sample was moved on the stage ([`AnalyticSurface::moved`]), mm.
     moved_mm: [f64; 2],
+    /// `(sin, cos)` of its turn about the optical axis ([`AnalyticSurface::turned`]).
+    turn: (f64, f64),
     /// Dents pressed into it ([`AnalyticSurface::with_dent`]).
     dents: Vec<Dent>,
 }
@@ -179,13 +181,33 @@ impl AnalyticSurface {
             model,
             feature_scale: 1.0,
             moved_mm: [0.0, 0.0],
+            turn: (0.0, 1.0),
             dents: Vec::new(),
         }
     }
 
-    /// The same sample moved on the stage by `offset_mm` (x right, y up): `h'(p) = h(p −
-    /// offset)`, albedo and dents alike — a later scan of one sample put back a little
-    /// displaced.
+    /// The same sample turned by `angle_deg` counter-clockwise (x right, y up) about the
+    /// optical axis, after any earlier move or turn: `h'(p) = h(R⁻¹p)` — geometry, albedo and
+    /// dents together, the normals turning with it.
+    pub fn turned(mut self, angle_deg: f64) -> AnalyticSurface {
+        let (sin, cos) = angle_deg.to_radians().sin_cos();
+        let (s0, c0) = self.turn;
+        self.turn = (sin * c0 + cos * s0, cos * c0 - sin * s0);
+        let [x, y] = self.moved_mm;
+        self.moved_mm = [cos * x - sin * y, sin * x + cos * y];
+        self
+    }
+
+    /// The point of the unmoved, unturned sample under frame position `(x, y)`: `R⁻¹(p − m)`.
+    fn placed(&self, x_mm: f64, y_mm: f64) -> (f64, f64) {
+        let (dx, dy) = (x_mm - self.moved_mm[0], y_mm - self.moved_mm[1]);
+        let (sin, cos) = self.turn;
+        (cos * dx + sin * dy, -sin * dx + cos * dy)
+    }
+
+    /// The same sample moved on the stage by `offset_mm` (x right, y up), after any earlier
+    /// move or turn: `h'(p) = h(p − offset)`, albedo and dents alike — a later scan of one
+    /// sample put back a little displaced.
     pub fn moved(mut self, offset_mm: [f64; 2]) -> AnalyticSurface {
         self.moved_mm = [0, 1].map(|i| self.moved_mm[i] + offset_mm[i]);
         self
@@ -235,7 +257,15 @@ impl AnalyticSurface {
 
     /// Height in mm at `(x_mm, y_mm)` and its exact gradient `[∂h/∂x, ∂h/∂y]`.
     pub fn height_gradient(&self, x_mm: f64, y_mm: f64) -> (f64, [f64; 2]) {
-        let (x_mm, y_mm) = (x_mm - self.moved_mm[0], y_mm - self.moved_mm[1]);
+        let (h, [gx, gy]) = self.height_gradient_placed(x_mm, y_mm);
+        // ∇(h∘R⁻¹) = R·∇h.
+        let (sin, cos) = self.turn;
+        (h, [cos * gx - sin * gy, sin * gx + cos * gy])
+    }
+
+    /// Height and gradient in the sample's own (unturned) axes at frame position `(x, y)`.
+    fn height_gradient_placed(&self, x_mm: f64, y_mm: f64) -> (f64, [f64; 2]) {
+        let (x_mm, y_mm) = self.placed(x_mm, y_mm);
         let (mut dented, mut slope) = (0.0, [0.0, 0.0]);
         for dent in &self.dents {
             let (h, [gx, gy]) = dent.height_gradient(x_mm, y_mm);
@@ -277,10 +307,8 @@ impl AnalyticSurface {
 
     /// Linear RGB albedo in [0, 1] at `(x_mm, y_mm)`.
     pub fn albedo(&self, x_mm: f64, y_mm: f64) -> [f64; 3] {
-        let (x_mm, y_mm) = (
-            (x_mm - self.moved_mm[0]) / self.feature_scale,
-            (y_mm - self.moved_mm[1]) / self.feature_scale,
-        );
+        let (x_mm, y_mm) = self.placed(x_mm, y_mm);
+        let (x_mm, y_mm) = (x_mm / self.feature_scale, y_mm / self.feature_scale);
         match &self.model {
             Model::Weave(w) => w.evaluate(x_mm, y_mm, true).2,
             Model::Sandpaper(s) => s.evaluate(x_mm, y_mm).2,
