@@ -41,7 +41,7 @@ fn scan_with(
         pixel_size_mm: PIXEL_MM,
         render: RenderOptions {
             seed: noise,
-            ..base.render.clone()
+            ..base.render
         },
         moved_mm,
         dents,

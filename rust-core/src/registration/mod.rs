@@ -253,7 +253,7 @@ fn windowed((values, (w, h), [[x0, x1], [y0, y1]]): Windowed<'_>) -> Vec<f64> {
 /// The Gaussian weight of frequency bin `(kx, ky)` of a `pw × ph` transform, 0 on the Nyquist
 /// row and column.
 fn weight(kx: usize, ky: usize, (pw, ph): (usize, usize)) -> f64 {
-    if (pw % 2 == 0 && kx == pw / 2) || (ph % 2 == 0 && ky == ph / 2) {
+    if (pw.is_multiple_of(2) && kx == pw / 2) || (ph.is_multiple_of(2) && ky == ph / 2) {
         return 0.0;
     }
     let fx = kx as f64 / pw as f64;
@@ -303,7 +303,7 @@ impl<'a> Upsampler<'a> {
     /// above `pw/2` are the conjugates of those below).
     fn column_weight(&self, kx: usize) -> f64 {
         let pw = self.padded.0;
-        if kx == 0 || (pw % 2 == 0 && kx == pw / 2) {
+        if kx == 0 || (pw.is_multiple_of(2) && kx == pw / 2) {
             1.0
         } else {
             2.0

@@ -117,7 +117,10 @@ mod tests {
             let (u, v) = (y - 0.1, -x);
             assert!((turned.height(x, y) - plain.height(u, v)).abs() < 1e-12);
             let (a, b) = (turned.albedo(x, y), plain.albedo(u, v));
-            assert!((0..3).all(|c| (a[c] - b[c]).abs() < 1e-12), "{a:?} vs {b:?}");
+            assert!(
+                (0..3).all(|c| (a[c] - b[c]).abs() < 1e-12),
+                "{a:?} vs {b:?}"
+            );
             let (_, [hx, hy]) = turned.height_gradient(x, y);
             let fx = (turned.height(x + step, y) - turned.height(x - step, y)) / (2.0 * step);
             let fy = (turned.height(x, y + step) - turned.height(x, y - step)) / (2.0 * step);
