@@ -2049,6 +2049,26 @@ fn remix_commands_write_texture_folders_that_read_back_and_name_bad_options() {
     }
 }
 
+/// A reconstruction folder `dir/name` (without meshes) of a capture `synth` renders with
+/// `options` into `dir/name-capture`.
+fn synth_scan(dir: &Path, name: &str, options: &[&str]) -> PathBuf {
+    let capture = dir.join(format!("{name}-capture"));
+    let out = dir.join(name);
+    let mut args = vec!["synth", "--out", path(&capture)];
+    args.extend(options);
+    microtexture_ok(&args);
+    microtexture_ok(&[
+        "reconstruct",
+        path(&capture),
+        "--out",
+        path(&out),
+        "--quiet",
+        "--meshes",
+        "none",
+    ]);
+    out
+}
+
 /// `microtexture library`: scans added, a search whose JSON names each match's material,
 /// distance and reasons, a CSV export with one row per record, and wrong inputs refused naming
 /// the file or option.
@@ -2056,31 +2076,20 @@ fn remix_commands_write_texture_folders_that_read_back_and_name_bad_options() {
 fn library_commands_add_search_export_and_refuse_wrong_inputs() {
     let dir = tempfile::tempdir().unwrap();
     let scan = |surface: &str, seed: &str| {
-        let capture = dir.path().join(format!("{surface}-{seed}-capture"));
-        let out = dir.path().join(format!("{surface}-{seed}"));
-        microtexture_ok(&[
-            "synth",
-            "--out",
-            path(&capture),
-            "--surface",
-            surface,
-            "--seed",
-            seed,
-            "--width",
-            "240",
-            "--height",
-            "180",
-        ]);
-        microtexture_ok(&[
-            "reconstruct",
-            path(&capture),
-            "--out",
-            path(&out),
-            "--quiet",
-            "--meshes",
-            "none",
-        ]);
-        out
+        synth_scan(
+            dir.path(),
+            &format!("{surface}-{seed}"),
+            &[
+                "--surface",
+                surface,
+                "--seed",
+                seed,
+                "--width",
+                "240",
+                "--height",
+                "180",
+            ],
+        )
     };
     let (twill, sand, other_sand) = (
         scan("twill", "1"),
@@ -2234,12 +2243,7 @@ fn library_commands_add_search_export_and_refuse_wrong_inputs() {
 fn library_compare_and_trend_write_their_outputs_and_refuse_wrong_inputs() {
     let dir = tempfile::tempdir().unwrap();
     let scan = |name: &str, extra: &[&str]| {
-        let capture = dir.path().join(format!("{name}-capture"));
-        let out = dir.path().join(name);
-        let mut args = vec![
-            "synth",
-            "--out",
-            path(&capture),
+        let mut options = vec![
             "--surface",
             "sandpaper",
             "--width",
@@ -2247,18 +2251,8 @@ fn library_compare_and_trend_write_their_outputs_and_refuse_wrong_inputs() {
             "--height",
             "150",
         ];
-        args.extend(extra);
-        microtexture_ok(&args);
-        microtexture_ok(&[
-            "reconstruct",
-            path(&capture),
-            "--out",
-            path(&out),
-            "--quiet",
-            "--meshes",
-            "none",
-        ]);
-        out
+        options.extend(extra);
+        synth_scan(dir.path(), name, &options)
     };
     let before = scan("before", &[]);
     let after = scan(

@@ -287,26 +287,27 @@ fn the_same_scan_is_refused_naming_its_record_and_a_moved_folder_is_relinked() {
     assert!(missing.contains("no record named `no such`"), "{missing}");
 }
 
+/// A new library at `path` of 20 records of one small sandpaper scan (under 20 hashes).
+fn library_of_20(path: &Path) -> Library {
+    let mut library = Library::create(path).unwrap();
+    let texture = sample_surface(Surface::Sandpaper, 96, 72, 0.015, 4).unwrap();
+    let mut scan = scan_record(&texture, PathBuf::from("/scans/sand"));
+    for i in 0..20 {
+        scan.info.content_hash = format!("hash {i}");
+        let entry = Entry {
+            name: Some(format!("grain {i}")),
+            ..entry("sandpaper")
+        };
+        library.insert(&scan, &entry).unwrap();
+    }
+    library
+}
+
 #[test]
 fn a_truncated_library_file_is_an_error_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("cut.mtlib");
-    let mut library = Library::create(&path).unwrap();
-    let texture = sample_surface(Surface::Sandpaper, 96, 72, 0.015, 4).unwrap();
-    let mut scan = scan_record(&texture, dir.path().join("sand"));
-    for i in 0..20 {
-        scan.info.content_hash = format!("hash {i}");
-        library
-            .insert(
-                &scan,
-                &Entry {
-                    name: Some(format!("grain {i}")),
-                    ..entry("sandpaper")
-                },
-            )
-            .unwrap();
-    }
-    drop(library);
+    drop(library_of_20(&path));
     let length = std::fs::metadata(&path).unwrap().len();
     for cut in [length / 2, 60] {
         let file = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
@@ -326,17 +327,7 @@ fn a_truncated_library_file_is_an_error_naming_it() {
 fn a_damaged_page_inside_an_intact_file_is_found_by_the_check_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("damaged.mtlib");
-    let mut library = Library::create(&path).unwrap();
-    let texture = sample_surface(Surface::Sandpaper, 96, 72, 0.015, 4).unwrap();
-    let mut scan = scan_record(&texture, dir.path().join("sand"));
-    for i in 0..20 {
-        scan.info.content_hash = format!("hash {i}");
-        let entry = Entry {
-            name: Some(format!("grain {i}")),
-            ..entry("sandpaper")
-        };
-        library.insert(&scan, &entry).unwrap();
-    }
+    let library = library_of_20(&path);
     library.verify().unwrap();
     drop(library);
     // Garbage over one page in the middle: the file keeps its length and header.

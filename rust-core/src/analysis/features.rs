@@ -24,7 +24,7 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 /// The 8-neighbourhood as (column, row) offsets.
-const NEIGHBOURS: [(i64, i64); 8] = [
+pub(crate) const NEIGHBOURS: [(i64, i64); 8] = [
     (-1, -1),
     (0, -1),
     (1, -1),

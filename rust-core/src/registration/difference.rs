@@ -32,6 +32,7 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 use super::{register, Registration, MIN_SIDE_PX};
+use crate::analysis::features::NEIGHBOURS;
 use crate::analysis::filter::{gaussian_low_pass, gaussian_sigma};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
@@ -376,16 +377,7 @@ fn largest_change(
         weight += magnitude;
         cx += magnitude * c as f64;
         cy += magnitude * r as f64;
-        for (dc, dr) in [
-            (-1, -1),
-            (0, -1),
-            (1, -1),
-            (-1, 0),
-            (1, 0),
-            (-1, 1),
-            (0, 1),
-            (1, 1),
-        ] {
+        for (dc, dr) in NEIGHBOURS {
             let (nc, nr) = (c + dc, r + dr);
             if nc < 0 || nr < 0 || nc >= w as i64 || nr >= h as i64 {
                 continue;
