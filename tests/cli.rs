@@ -2090,6 +2090,26 @@ fn remix_commands_write_texture_folders_that_read_back_and_name_bad_options() {
     }
 }
 
+/// A reconstruction folder `dir/name` (without meshes) of a capture `synth` renders with
+/// `options` into `dir/name-capture`.
+fn synth_scan(dir: &Path, name: &str, options: &[&str]) -> PathBuf {
+    let capture = dir.join(format!("{name}-capture"));
+    let out = dir.join(name);
+    let mut args = vec!["synth", "--out", path(&capture)];
+    args.extend(options);
+    microtexture_ok(&args);
+    microtexture_ok(&[
+        "reconstruct",
+        path(&capture),
+        "--out",
+        path(&out),
+        "--quiet",
+        "--meshes",
+        "none",
+    ]);
+    out
+}
+
 /// `microtexture library`: scans added, a search whose JSON names each match's material,
 /// distance and reasons, a CSV export with one row per record, and wrong inputs refused naming
 /// the file or option.
@@ -2097,31 +2117,20 @@ fn remix_commands_write_texture_folders_that_read_back_and_name_bad_options() {
 fn library_commands_add_search_export_and_refuse_wrong_inputs() {
     let dir = tempfile::tempdir().unwrap();
     let scan = |surface: &str, seed: &str| {
-        let capture = dir.path().join(format!("{surface}-{seed}-capture"));
-        let out = dir.path().join(format!("{surface}-{seed}"));
-        microtexture_ok(&[
-            "synth",
-            "--out",
-            path(&capture),
-            "--surface",
-            surface,
-            "--seed",
-            seed,
-            "--width",
-            "240",
-            "--height",
-            "180",
-        ]);
-        microtexture_ok(&[
-            "reconstruct",
-            path(&capture),
-            "--out",
-            path(&out),
-            "--quiet",
-            "--meshes",
-            "none",
-        ]);
-        out
+        synth_scan(
+            dir.path(),
+            &format!("{surface}-{seed}"),
+            &[
+                "--surface",
+                surface,
+                "--seed",
+                seed,
+                "--width",
+                "240",
+                "--height",
+                "180",
+            ],
+        )
     };
     let (twill, sand, other_sand) = (
         scan("twill", "1"),
@@ -2382,4 +2391,164 @@ fn print_writes_a_closed_stl_in_the_folder_named_and_names_every_bad_option() {
     assert!(message.contains("twill.stl"), "{message}");
     assert_eq!(std::fs::read(&stl).unwrap(), bytes);
     assert!(!refused.exists(), "a refused print left {refused:?}");
+}
+
+/// `microtexture library compare` and `library trend`: a scan of a sample moved on the stage
+/// compared with the first by record name and by folder, every output written; the trend of
+/// the sample's two dates; an unknown record, scans of different pixel sizes and an unknown
+/// sample refused naming them, with nothing written.
+#[test]
+fn library_compare_and_trend_write_their_outputs_and_refuse_wrong_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = |name: &str, extra: &[&str]| {
+        let mut options = vec![
+            "--surface",
+            "sandpaper",
+            "--width",
+            "200",
+            "--height",
+            "150",
+        ];
+        options.extend(extra);
+        synth_scan(dir.path(), name, &options)
+    };
+    let before = scan("before", &[]);
+    let after = scan(
+        "after",
+        &["--move-mm", "-0.06,0.021", "--dent-at-mm", "0.4,0.2"],
+    );
+    let coarse = scan("coarse", &["--pixel-size-mm", "0.02"]);
+    let db = dir.path().join("ageing.mtlib");
+    microtexture_ok(&["library", "init", path(&db)]);
+    for (folder, date) in [(&before, "2026-03-01"), (&after, "2026-04-12")] {
+        microtexture_ok(&[
+            "library",
+            "add",
+            path(&db),
+            path(folder),
+            "--material",
+            "bioplastic",
+            "--sample",
+            "B7",
+            "--date",
+            date,
+        ]);
+    }
+    let out = dir.path().join("compared");
+    microtexture_ok(&[
+        "library",
+        "compare",
+        path(&db),
+        "before",
+        path(&after),
+        "--out",
+        path(&out),
+    ]);
+    for file in ["difference.tiff", "difference.png", "compare.json"] {
+        assert!(out.join(file).is_file(), "{file}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(json["format"], "microtexture-compare/1");
+    assert_eq!(json["a"]["record"], "before");
+    assert!(json["b"]["record"].is_null(), "B was given as a folder");
+    let shift = json["shift_mm"].as_array().unwrap();
+    assert!(
+        (shift[0].as_f64().unwrap() + 0.06).abs() < 0.001,
+        "{shift:?}"
+    );
+    assert!(
+        (shift[1].as_f64().unwrap() - 0.021).abs() < 0.001,
+        "{shift:?}"
+    );
+    assert!(json["parameters"]["Sa_um"]["relative_change"].is_number());
+    let checked = microtexture_ok(&["library", "check", path(&db)]);
+    assert!(String::from_utf8_lossy(&checked.stderr).contains("2 records, every page intact"));
+    let trend = dir.path().join("trend");
+    microtexture_ok(&[
+        "library",
+        "trend",
+        path(&db),
+        "--sample",
+        "B7",
+        "--out",
+        path(&trend),
+    ]);
+    let csv = std::fs::read_to_string(trend.join("trend.csv")).unwrap();
+    let dates: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(4).unwrap())
+        .collect();
+    assert_eq!(dates, ["2026-03-01", "2026-04-12"], "{csv}");
+    let plot = image::open(trend.join("trend.png")).unwrap();
+    assert!(plot.width() > 1000 && plot.height() > 500);
+
+    let refused = |args: &[&str], expected: &[&str], unwritten: &Path| {
+        let result = microtexture(args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(1), "{args:?}: {stderr}");
+        for e in expected {
+            assert!(stderr.contains(e), "{args:?}: {stderr} lacks {e}");
+        }
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(
+            !unwritten.exists(),
+            "{args:?} wrote {}",
+            unwritten.display()
+        );
+    };
+    let bad = dir.path().join("bad");
+    refused(
+        &[
+            "library",
+            "compare",
+            path(&db),
+            "before",
+            "week 9",
+            "--out",
+            path(&bad),
+        ],
+        &["ageing.mtlib", "`week 9`"],
+        &bad,
+    );
+    refused(
+        &[
+            "library",
+            "compare",
+            path(&db),
+            "before",
+            path(&coarse),
+            "--out",
+            path(&bad),
+        ],
+        &["pixel sizes", "0.015 mm", "0.02 mm"],
+        &bad,
+    );
+    refused(
+        &[
+            "library",
+            "trend",
+            path(&db),
+            "--sample",
+            "B8",
+            "--out",
+            path(&bad),
+        ],
+        &["`B8`", "B7"],
+        &bad,
+    );
+    refused(
+        &[
+            "library",
+            "compare",
+            path(&db),
+            "before",
+            "after",
+            "--out",
+            path(&out),
+        ],
+        &["already exists"],
+        &dir.path().join("never"),
+    );
 }

@@ -1317,7 +1317,7 @@ fn c_printable_solids_are_the_rust_apis_and_their_files_are_what_the_cli_writes(
 /// A rendered scan of `surface` (320 × 240 under the shipped ring, reconstructed) written into
 /// `folder` as `reconstruct` writes one, without meshes.
 fn rendered_texture_folder(surface: microtexture_core::sim::Surface, seed: u64, folder: &Path) {
-    use microtexture_core::export::{write_reconstruction, ExportOptions, MeshFormats};
+    use microtexture_core::export::{write_reconstruction, ExportOptions, MeshFormats, Outputs};
     use microtexture_core::progress::Timings;
     use microtexture_core::sim::{write_capture, CaptureSpec};
     let capture_folder = folder.with_extension("capture");
@@ -1331,7 +1331,7 @@ fn rendered_texture_folder(surface: microtexture_core::sim::Surface, seed: u64, 
     write_capture(&spec, &capture_folder, false).unwrap();
     let capture = Capture::open(&capture_folder).unwrap();
     let export = ExportOptions {
-        mesh_formats: MeshFormats::NONE,
+        outputs: Outputs::ALL.with_meshes_only(MeshFormats::NONE),
         ..ExportOptions::default()
     };
     write_reconstruction(

@@ -36,6 +36,7 @@ const LAYERS: &[&[&str]] = &[
         "integrate",
         "analysis",
         "remix",
+        "registration",
     ],
     &["pipeline"],
     &[

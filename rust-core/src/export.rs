@@ -464,14 +464,17 @@ fn write_staged(
         .stages
         .push(("write", start.elapsed().as_secs_f64() * 1e3));
     stage(FILES_SHARE, "analysis")?;
+    let written = Written {
+        files: &files,
+        mesh: mesh_summary.as_ref(),
+        height_range_mm: height_range,
+    };
     let mut report = report_json(
         texture,
         diagnostics,
-        mesh_summary.as_ref(),
-        height_range,
+        &written,
         &timings,
         options,
-        &files,
         analysis_slot.as_ref().and_then(|a| a.as_ref().ok()),
     );
     // Run beside the files, so inside `write`'s time rather than after it.
@@ -519,16 +522,29 @@ fn solver_models_json(models: &Grid<u8>) -> Value {
     )
 }
 
+/// What a run wrote, as its report states it.
+struct Written<'a> {
+    /// The files, in the order of [`OUTPUT_FILES`].
+    files: &'a [&'static str],
+    /// The mesh, when one was built.
+    mesh: Option<&'a MeshSummary>,
+    /// The height range `height.png` spans, mm.
+    height_range_mm: (f32, f32),
+}
+
 fn report_json(
     texture: &Texture,
     diagnostics: Option<&Diagnostics>,
-    mesh: Option<&MeshSummary>,
-    (min_mm, max_mm): (f32, f32),
+    written: &Written<'_>,
     timings: &Timings,
     options: &ExportOptions,
-    files: &[&str],
     analysis: Option<&Analysis>,
 ) -> Value {
+    let Written {
+        files,
+        mesh,
+        height_range_mm: (min_mm, max_mm),
+    } = *written;
     let (width, height) = texture.size();
     let mut report = Map::new();
     let mut put = |key: &str, value: Value| {

@@ -19,7 +19,7 @@ use crate::lights::{LightModel, Ring};
 use crate::maps::{self, BitDepth};
 use crate::rng::{hash, Rng};
 use crate::sim::render::{render_dark, render_scene, ChromeBall, RenderOptions};
-use crate::sim::surfaces::{sample_analytic, AnalyticSurface, Surface};
+use crate::sim::surfaces::{sample_analytic, AnalyticSurface, Dent, Surface};
 use crate::staging::{self, Staging};
 use crate::texture::{Provenance, Texture};
 
@@ -83,6 +83,14 @@ pub struct CaptureSpec {
     /// brightness pattern (`rgb · Y(a)/mean Y(a)`, Y the Rec. 709 luminance); `None` keeps the
     /// surface's colours.
     pub albedo_rgb: Option<[f64; 3]>,
+    /// The sample turned on the stage by this, degrees counter-clockwise
+    /// ([`crate::sim::AnalyticSurface::turned`]), before it is moved.
+    pub turned_deg: f64,
+    /// The sample moved on the stage by this, mm (x right, y up;
+    /// [`crate::sim::AnalyticSurface::moved`]): a later scan of the same sample.
+    pub moved_mm: [f64; 2],
+    /// Dents pressed into the sample ([`crate::sim::AnalyticSurface::with_dent`]).
+    pub dents: Vec<Dent>,
 }
 
 impl Default for CaptureSpec {
@@ -111,6 +119,9 @@ impl Default for CaptureSpec {
             dark_frame: false,
             chrome_ball: None,
             albedo_rgb: None,
+            turned_deg: 0.0,
+            moved_mm: [0.0, 0.0],
+            dents: Vec::new(),
         }
     }
 }
@@ -142,13 +153,35 @@ impl CaptureSpec {
         if let Some(rgb) = self.albedo_rgb {
             parameters["albedo_rgb"] = json!(rgb);
         }
+        if self.turned_deg != 0.0 {
+            parameters["turned_deg"] = json!(self.turned_deg);
+        }
+        if self.moved_mm != [0.0, 0.0] {
+            parameters["moved_mm"] = json!(self.moved_mm);
+        }
+        if !self.dents.is_empty() {
+            parameters["dents"] = self
+                .dents
+                .iter()
+                .map(|d| {
+                    json!({"centre_mm": d.centre_mm, "radius_mm": d.radius_mm, "depth_mm": d.depth_mm})
+                })
+                .collect();
+        }
         let provenance = Provenance {
             method: "synth".into(),
             sources: Vec::new(),
             parameters,
         };
+        let mut analytic =
+            AnalyticSurface::scaled(self.surface, self.surface_seed, self.feature_scale)?
+                .turned(self.turned_deg)
+                .moved(self.moved_mm);
+        for dent in &self.dents {
+            analytic = analytic.with_dent(*dent)?;
+        }
         let sample = sample_analytic(
-            &AnalyticSurface::scaled(self.surface, self.surface_seed, self.feature_scale)?,
+            &analytic,
             (self.width, self.height),
             self.pixel_size_mm,
             provenance,

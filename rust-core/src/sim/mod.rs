@@ -27,7 +27,7 @@ pub use render::{
     render, render_chrome_ball, render_dark, ChromeBall, RenderOptions, Specular,
     DISTANT_LIGHT_RADIUS_DEG, LED_RADIUS_MM,
 };
-pub use surfaces::{sample_analytic, sample_surface, AnalyticSurface, Surface};
+pub use surfaces::{sample_analytic, sample_surface, AnalyticSurface, Dent, Surface};
 
 #[cfg(test)]
 mod tests {
@@ -68,6 +68,67 @@ mod tests {
                 worst = worst.max((fx - hx).abs()).max((fy - hy).abs());
             }
             assert!(worst < 1e-6, "{surface}: gradient off by {worst:e}");
+        }
+    }
+
+    #[test]
+    fn a_moved_dented_surface_has_exact_gradients_and_is_the_original_moved() {
+        let step = 1e-5;
+        let dent = Dent {
+            centre_mm: [0.4, -0.3],
+            radius_mm: 0.6,
+            depth_mm: 0.002,
+        };
+        let plain = AnalyticSurface::new(Surface::Sandpaper, 3);
+        let changed = plain.clone().moved([0.05, -0.027]).with_dent(dent).unwrap();
+        for (x, y) in field_points(2000, 5) {
+            let (_, [hx, hy]) = changed.height_gradient(x, y);
+            let fx = (changed.height(x + step, y) - changed.height(x - step, y)) / (2.0 * step);
+            let fy = (changed.height(x, y + step) - changed.height(x, y - step)) / (2.0 * step);
+            assert!(
+                (fx - hx).abs() < 1e-6 && (fy - hy).abs() < 1e-6,
+                "({x}, {y})"
+            );
+            // Away from the dent, the moved surface at p is the original at p − offset.
+            let (u, v) = (x - 0.05, y + 0.027);
+            if (u - 0.4).hypot(v + 0.3) > 0.6 {
+                assert_eq!(changed.height(x, y), plain.height(u, v));
+                assert_eq!(changed.albedo(x, y), plain.albedo(u, v));
+            }
+        }
+        // At the centre of the dent: the full depth below the original.
+        let centre = (0.45, -0.327);
+        let below = plain.height(0.4, -0.3) - changed.height(centre.0, centre.1);
+        assert!((below - 0.002).abs() < 1e-12, "{below}");
+        let bad = Dent {
+            radius_mm: 0.0,
+            ..dent
+        };
+        assert!(plain.with_dent(bad).is_err());
+    }
+
+    #[test]
+    fn a_turned_surface_is_the_original_under_the_inverse_turn_with_exact_gradients() {
+        let step = 1e-5;
+        let plain = AnalyticSurface::new(Surface::Jacquard, 4);
+        let turned = plain.clone().moved([0.1, 0.0]).turned(90.0);
+        for (x, y) in field_points(1000, 6) {
+            // Moved by +0.1 mm along x, then turned a quarter: the point at (x, y) was at
+            // R⁻¹(x, y) = (y, −x) before the turn, and at (y − 0.1, −x) before the move.
+            let (u, v) = (y - 0.1, -x);
+            assert!((turned.height(x, y) - plain.height(u, v)).abs() < 1e-12);
+            let (a, b) = (turned.albedo(x, y), plain.albedo(u, v));
+            assert!(
+                (0..3).all(|c| (a[c] - b[c]).abs() < 1e-12),
+                "{a:?} vs {b:?}"
+            );
+            let (_, [hx, hy]) = turned.height_gradient(x, y);
+            let fx = (turned.height(x + step, y) - turned.height(x - step, y)) / (2.0 * step);
+            let fy = (turned.height(x, y + step) - turned.height(x, y - step)) / (2.0 * step);
+            assert!(
+                (fx - hx).abs() < 1e-6 && (fy - hy).abs() < 1e-6,
+                "({x}, {y})"
+            );
         }
     }
 
