@@ -36,14 +36,25 @@
 //! the spectrum of the slope along the row index (`−q`) and `ω` in radians per pixel. It assumes
 //! the field tiles; on non-periodic fields it wraps edge discontinuities into the result, so it
 //! suits periodic textures and is kept as an option.
+//!
+//! [`Integration::Bilateral`] is the discontinuity-preserving integrator of Cao, Ikehata, Cao,
+//! Aizawa & Kaneko ("Bilateral Normal Integration", ECCV 2022), in [`bilateral`]: the same
+//! edge least squares with per-pixel one-sided weights re-estimated from the heights, so a step
+//! that the normals cannot describe is cut instead of smeared into its surroundings. Its weighted
+//! systems are the ones [`Integration::WeightedPoisson`] solves (the shared [`EdgeSystem`] and
+//! its preconditioned conjugate gradients), and it combines the solve's confidences with its own
+//! weights.
 
 use rayon::prelude::*;
 use realfft::num_complex::Complex;
 
 use crate::grid::Grid;
+use crate::integrate::bilateral::bilateral;
 use crate::transform::{
     for_each_row, signed_frequency_index, transpose, transpose_into, Dct, RealFft2d,
 };
+
+pub mod bilateral;
 
 /// Smallest `nz` used when converting normals to slopes (slopes up to about 87°).
 pub const MIN_NORMAL_Z: f32 = 0.05;
@@ -59,6 +70,9 @@ pub enum Integration {
     WeightedPoisson,
     /// Periodic Fourier projection (Frankot & Chellappa 1988).
     FrankotChellappa,
+    /// Discontinuity-preserving least squares (Cao et al., bilateral normal integration, ECCV
+    /// 2022), weighted by the solver's confidence too.
+    Bilateral,
 }
 
 /// Smallest edge weight of [`Integration::WeightedPoisson`].
@@ -77,6 +91,7 @@ impl Integration {
             Integration::Poisson => "poisson",
             Integration::WeightedPoisson => "weighted-poisson",
             Integration::FrankotChellappa => "frankot-chellappa",
+            Integration::Bilateral => "bilateral",
         }
     }
 }
@@ -88,9 +103,10 @@ impl std::str::FromStr for Integration {
             "poisson" => Ok(Integration::Poisson),
             "weighted-poisson" => Ok(Integration::WeightedPoisson),
             "frankot-chellappa" => Ok(Integration::FrankotChellappa),
+            "bilateral" => Ok(Integration::Bilateral),
             other => Err(format!(
-                "unknown integration method `{other}`: expected `poisson`, `weighted-poisson` \
-                 or `frankot-chellappa`"
+                "unknown integration method `{other}`: expected `poisson`, `weighted-poisson`, \
+                 `frankot-chellappa` or `bilateral`"
             )),
         }
     }
@@ -115,7 +131,8 @@ pub fn integrate(normals: &Grid<[f32; 3]>, pixel_size_mm: f64, method: Integrati
 }
 
 /// [`integrate`] with per-pixel confidences in 0..=1 (the weights of
-/// [`Integration::WeightedPoisson`]; the other methods ignore them).
+/// [`Integration::WeightedPoisson`] and [`Integration::Bilateral`]; the other methods ignore
+/// them).
 pub fn integrate_with_confidence(
     normals: &Grid<[f32; 3]>,
     pixel_size_mm: f64,
@@ -140,6 +157,10 @@ pub fn integrate_with_confidence(
         (Integration::FrankotChellappa, _) => {
             let (p, q) = slopes(normals);
             frankot_chellappa(&p, &q, pixel_size_mm)
+        }
+        (Integration::Bilateral, confidence) => {
+            let (p, q) = slopes(normals);
+            bilateral(&p, &q, pixel_size_mm, confidence)
         }
     };
     heights.map(|&z| z as f32)
@@ -277,45 +298,94 @@ pub fn weighted_poisson(
     );
     let c = |col: usize, row: usize| *confidence.get(col, row) as f64;
     let edge = |a: f64, b: f64| a.min(b).clamp(MIN_EDGE_WEIGHT, 1.0);
-    // Edge (row, col)–(row, col+1) at index row·w + col (last column unused), and edge
-    // (row, col)–(row+1, col) at row·w + col (last row unused), with their target differences.
     let half = pixel_size_mm / 2.0;
-    let mut across = vec![(0.0, 0.0); w * h];
-    let mut down = vec![(0.0, 0.0); w * h];
-    for row in 0..h {
-        for col in 0..w {
-            if col + 1 < w {
-                across[row * w + col] = (
-                    edge(c(col, row), c(col + 1, row)),
-                    half * (p.get(col, row) + p.get(col + 1, row)),
-                );
-            }
-            if row + 1 < h {
-                down[row * w + col] = (
-                    edge(c(col, row), c(col, row + 1)),
-                    -half * (q.get(col, row) + q.get(col, row + 1)),
-                );
-            }
-        }
+    let system = EdgeSystem::from_fn(w, h, |col, row| {
+        let across = (col + 1 < w).then(|| {
+            (
+                edge(c(col, row), c(col + 1, row)),
+                half * (p.get(col, row) + p.get(col + 1, row)),
+            )
+        });
+        let down = (row + 1 < h).then(|| {
+            (
+                edge(c(col, row), c(col, row + 1)),
+                -half * (q.get(col, row) + q.get(col, row + 1)),
+            )
+        });
+        (across, down)
+    });
+    let (mut x, _) = system.solve(vec![0.0; w * h], CG_TOLERANCE);
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    x.iter_mut().for_each(|v| *v -= mean);
+    Grid::from_vec(w, h, x).expect("sized")
+}
+
+/// The weighted least squares `Σ_edges w_ab (z_b − z_a − g_ab)²` on the 4-neighbour pixel graph
+/// (module doc): each edge's weight `w > 0` and target difference `g` (mm). Shared by
+/// [`weighted_poisson`] and [`bilateral`](mod@bilateral), which differ only in how they choose
+/// them.
+pub(crate) struct EdgeSystem {
+    w: usize,
+    h: usize,
+    /// Edge (row, col)–(row, col+1) at index row·w + col (last column unused).
+    across: Vec<(f64, f64)>,
+    /// Edge (row, col)–(row+1, col) at index row·w + col (last row unused).
+    down: Vec<(f64, f64)>,
+}
+
+impl EdgeSystem {
+    /// The system whose edges to the right of and below pixel `(col, row)` are
+    /// `edges(col, row) = (across, down)` as `(weight, target)`, `None` at the border.
+    pub(crate) fn from_fn(
+        w: usize,
+        h: usize,
+        edges: impl Fn(usize, usize) -> (Option<(f64, f64)>, Option<(f64, f64)>) + Sync,
+    ) -> Self {
+        let mut across = vec![(0.0, 0.0); w * h];
+        let mut down = vec![(0.0, 0.0); w * h];
+        across
+            .par_chunks_mut(w)
+            .zip(down.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(row, (across, down))| {
+                for col in 0..w {
+                    let (a, d) = edges(col, row);
+                    across[col] = a.unwrap_or_default();
+                    down[col] = d.unwrap_or_default();
+                }
+            });
+        EdgeSystem { w, h, across, down }
     }
-    // b_a = −Σ w g_{a→b}; A x = Σ w (x_a − x_b) over the neighbours.
-    let mut rhs = vec![0.0; w * h];
-    for row in 0..h {
-        for col in 0..w {
-            let a = row * w + col;
-            if col + 1 < w {
-                let (weight, target) = across[a];
-                rhs[a] -= weight * target;
-                rhs[a + 1] += weight * target;
+
+    /// The right-hand side of the normal equations, `b_a = −Σ w_ab g_{a→b}` (sums to zero).
+    fn rhs(&self) -> Vec<f64> {
+        let (w, h) = (self.w, self.h);
+        let mut rhs = vec![0.0; w * h];
+        rhs.par_chunks_mut(w).enumerate().for_each(|(row, out)| {
+            for (col, value) in out.iter_mut().enumerate() {
+                let a = row * w + col;
+                let mut sum = 0.0;
+                if col + 1 < w {
+                    sum -= self.across[a].0 * self.across[a].1;
+                }
+                if col > 0 {
+                    sum += self.across[a - 1].0 * self.across[a - 1].1;
+                }
+                if row + 1 < h {
+                    sum -= self.down[a].0 * self.down[a].1;
+                }
+                if row > 0 {
+                    sum += self.down[a - w].0 * self.down[a - w].1;
+                }
+                *value = sum;
             }
-            if row + 1 < h {
-                let (weight, target) = down[a];
-                rhs[a] -= weight * target;
-                rhs[a + w] += weight * target;
-            }
-        }
+        });
+        rhs
     }
-    let apply = |x: &[f64], out: &mut [f64]| {
+
+    /// `out = L_w x = Σ_b w_ab (x_a − x_b)` over the neighbours.
+    fn apply(&self, x: &[f64], out: &mut [f64]) {
+        let (w, h) = (self.w, self.h);
         out.par_chunks_mut(w)
             .enumerate()
             .for_each(|(row, out_row)| {
@@ -323,47 +393,92 @@ pub fn weighted_poisson(
                     let a = row * w + col;
                     let mut sum = 0.0;
                     if col + 1 < w {
-                        sum += across[a].0 * (x[a] - x[a + 1]);
+                        sum += self.across[a].0 * (x[a] - x[a + 1]);
                     }
                     if col > 0 {
-                        sum += across[a - 1].0 * (x[a] - x[a - 1]);
+                        sum += self.across[a - 1].0 * (x[a] - x[a - 1]);
                     }
                     if row + 1 < h {
-                        sum += down[a].0 * (x[a] - x[a + w]);
+                        sum += self.down[a].0 * (x[a] - x[a + w]);
                     }
                     if row > 0 {
-                        sum += down[a - w].0 * (x[a] - x[a - w]);
+                        sum += self.down[a - w].0 * (x[a] - x[a - w]);
                     }
                     *value = sum;
                 }
             });
-    };
-    let precondition = |r: &[f64]| -> Vec<f64> {
-        let mut b = r.to_vec();
-        let row_dct = Dct::planned(w);
-        for_each_row(
-            &mut b,
-            w,
-            || row_dct.scratch(),
-            |row, s| row_dct.forward(row, s),
-        );
-        solve_after_row_transforms(b, w, h).into_vec()
-    };
-    let dot = |a: &[f64], b: &[f64]| -> f64 { a.par_iter().zip(b).map(|(x, y)| x * y).sum() };
+    }
 
-    let tolerance = CG_TOLERANCE * dot(&rhs, &rhs).sqrt();
-    let mut x = vec![0.0; w * h];
-    let mut residual = rhs;
+    /// Minimises the energy from the heights `start` by conjugate gradients preconditioned with
+    /// the unweighted DCT solve `L⁺` (module doc), to `‖r‖ ≤ tolerance·‖b‖` or
+    /// [`MAX_CG_ITERATIONS`]; the heights and the iterations taken.
+    pub(crate) fn solve(&self, start: Vec<f64>, tolerance: f64) -> (Vec<f64>, usize) {
+        let (w, h) = (self.w, self.h);
+        let row_dct = Dct::planned(w);
+        let precondition = |r: &[f64]| -> Vec<f64> {
+            let mut b = r.to_vec();
+            for_each_row(
+                &mut b,
+                w,
+                || row_dct.scratch(),
+                |row, s| row_dct.forward(row, s),
+            );
+            solve_after_row_transforms(b, w, h).into_vec()
+        };
+        conjugate_gradients(
+            |x, out| self.apply(x, out),
+            precondition,
+            &self.rhs(),
+            start,
+            tolerance,
+            MAX_CG_ITERATIONS,
+        )
+    }
+}
+
+/// `Σ a_i b_i`, summed in fixed blocks in a fixed order, so the result does not depend on the
+/// thread count (rayon's own `sum` splits by work stealing).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    const BLOCK: usize = 4096;
+    let blocks: Vec<f64> = a
+        .par_chunks(BLOCK)
+        .zip(b.par_chunks(BLOCK))
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x * y).sum())
+        .collect();
+    blocks.iter().sum()
+}
+
+/// Preconditioned conjugate gradients (Hestenes & Stiefel 1952; Saad, "Iterative Methods for
+/// Sparse Linear Systems", 2nd ed., alg. 9.1) for `A x = b` with `A` symmetric positive
+/// (semi-)definite given by `apply(x, out)` and a symmetric positive preconditioner `M⁻¹` by
+/// `precondition(r)`, from `start`. Stops when `‖r‖ ≤ tolerance·‖b‖`, after `max_iterations`, or
+/// on a breakdown (`rᵀM⁻¹r` or `dᵀAd` zero: the residual is already in the null space); returns
+/// the solution and the iterations taken.
+pub(crate) fn conjugate_gradients(
+    apply: impl Fn(&[f64], &mut [f64]),
+    precondition: impl Fn(&[f64]) -> Vec<f64>,
+    rhs: &[f64],
+    start: Vec<f64>,
+    tolerance: f64,
+    max_iterations: usize,
+) -> (Vec<f64>, usize) {
+    let n = rhs.len();
+    let mut x = start;
+    let mut product = vec![0.0; n];
+    apply(&x, &mut product);
+    let mut residual: Vec<f64> = rhs.iter().zip(&product).map(|(b, ax)| b - ax).collect();
+    let bound = tolerance * dot(rhs, rhs).sqrt();
     let mut z = precondition(&residual);
     let mut direction = z.clone();
     let mut rz = dot(&residual, &z);
-    let mut product = vec![0.0; w * h];
-    for _ in 0..MAX_CG_ITERATIONS {
-        if dot(&residual, &residual).sqrt() <= tolerance {
+    let mut iterations = 0;
+    while iterations < max_iterations && dot(&residual, &residual).sqrt() > bound {
+        apply(&direction, &mut product);
+        let curvature = dot(&direction, &product);
+        if rz == 0.0 || curvature == 0.0 {
             break;
         }
-        apply(&direction, &mut product);
-        let step = rz / dot(&direction, &product);
+        let step = rz / curvature;
         x.par_iter_mut()
             .zip(residual.par_iter_mut())
             .zip(direction.par_iter().zip(&product))
@@ -379,10 +494,9 @@ pub fn weighted_poisson(
             .par_iter_mut()
             .zip(&z)
             .for_each(|(d, z)| *d = z + beta * *d);
+        iterations += 1;
     }
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
-    x.iter_mut().for_each(|v| *v -= mean);
-    Grid::from_vec(w, h, x).expect("sized")
+    (x, iterations)
 }
 
 /// Frankot–Chellappa integration (see the module doc); heights in mm, mean zero.
@@ -542,6 +656,55 @@ mod tests {
         assert!(rms_difference_after_mean(&poisson(&tilt_p, &tilt_q, pixel), &tilt) < 1e-12);
         let fc_tilt = frankot_chellappa(&tilt_p, &tilt_q, pixel);
         assert!(rms_difference_after_mean(&fc_tilt, &tilt) > 0.1 * 0.1 * lx / 4.0);
+    }
+
+    #[test]
+    fn conjugate_gradients_match_a_direct_solve_of_a_random_spd_system() {
+        // A = Bᵀ B + I with B random 12 × 12: symmetric positive definite, not diagonal.
+        let n = 12;
+        let mut rng = crate::rng::Rng::new(17);
+        let b: Vec<f64> = (0..n * n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let a: Vec<f64> = (0..n * n)
+            .map(|ij| {
+                let (i, j) = (ij / n, ij % n);
+                (0..n).map(|k| b[k * n + i] * b[k * n + j]).sum::<f64>() + f64::from(i == j)
+            })
+            .collect();
+        let rhs: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        // Gaussian elimination with partial pivoting, the independent answer.
+        let mut m: Vec<Vec<f64>> = (0..n)
+            .map(|i| a[i * n..(i + 1) * n].iter().copied().chain([rhs[i]]).collect())
+            .collect();
+        for col in 0..n {
+            let pivot = (col..n)
+                .max_by(|&x, &y| m[x][col].abs().total_cmp(&m[y][col].abs()))
+                .unwrap();
+            m.swap(col, pivot);
+            for row in col + 1..n {
+                let f = m[row][col] / m[col][col];
+                for k in col..=n {
+                    m[row][k] -= f * m[col][k];
+                }
+            }
+        }
+        let mut direct = vec![0.0; n];
+        for row in (0..n).rev() {
+            let s: f64 = (row + 1..n).map(|k| m[row][k] * direct[k]).sum();
+            direct[row] = (m[row][n] - s) / m[row][row];
+        }
+        let apply = |x: &[f64], out: &mut [f64]| {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = (0..n).map(|j| a[i * n + j] * x[j]).sum();
+            }
+        };
+        // Jacobi preconditioner, from a non-zero start.
+        let jacobi = |r: &[f64]| -> Vec<f64> { (0..n).map(|i| r[i] / a[i * n + i]).collect() };
+        let (x, iterations) =
+            conjugate_gradients(apply, jacobi, &rhs, vec![0.3; n], 1e-12, 100);
+        let error = x.iter().zip(&direct).map(|(x, d)| (x - d).abs()).fold(0.0, f64::max);
+        assert!(error < 1e-9, "error {error} after {iterations} iterations");
+        // In exact arithmetic CG ends within n steps; allow rounding a few more.
+        assert!(iterations <= n + 3, "{iterations} iterations");
     }
 
     #[test]
