@@ -190,6 +190,9 @@ enum mt_integration
   // gradients preconditioned by the DCT solution), so unreliable pixels do not pull the
   // height.
   MT_INTEGRATION_WEIGHTED_POISSON = 2,
+  // Bilateral normal integration (Cao et al., ECCV 2022): steps the normals cannot describe
+  // are cut instead of smeared; weighted by the solve's confidence too.
+  MT_INTEGRATION_BILATERAL = 3,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L

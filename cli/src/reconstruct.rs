@@ -29,7 +29,8 @@ pub struct ReconstructArgs {
     #[arg(long, default_value = "least-squares")]
     solver: Solver,
     /// Normal integration: `poisson` (least squares, Neumann boundary), `weighted-poisson`
-    /// (weighted by the solve's confidence) or `frankot-chellappa` (periodic Fourier).
+    /// (weighted by the solve's confidence), `frankot-chellappa` (periodic Fourier) or
+    /// `bilateral` (steps cut instead of smeared; weighted by confidence too).
     #[arg(long, default_value = "poisson")]
     integration: Integration,
     /// Remove the least-squares plane from the height (default: only the mean).

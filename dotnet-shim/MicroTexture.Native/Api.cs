@@ -25,6 +25,8 @@ namespace MicroTexture.Native
         FrankotChellappa = 1,
         /// <summary>Poisson weighted by the solve's per-pixel confidence.</summary>
         WeightedPoisson = 2,
+        /// <summary>Bilateral normal integration (Cao et al. 2022): steps are cut, not smeared.</summary>
+        Bilateral = 3,
     }
 
     public enum CaptureEncoding : uint

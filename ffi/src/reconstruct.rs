@@ -56,8 +56,14 @@ pub enum mt_integration {
     /// gradients preconditioned by the DCT solution), so unreliable pixels do not pull the
     /// height.
     WeightedPoisson = 2,
+    /// Bilateral normal integration (Cao et al., ECCV 2022): steps the normals cannot describe
+    /// are cut instead of smeared; weighted by the solve's confidence too.
+    Bilateral = 3,
 }
-checked_c_enum!(mt_integration, [Poisson, FrankotChellappa, WeightedPoisson]);
+checked_c_enum!(
+    mt_integration,
+    [Poisson, FrankotChellappa, WeightedPoisson, Bilateral]
+);
 
 /// Choices of a reconstruction; start from `mt_reconstruct_options_default()`.
 #[repr(C)]
@@ -122,6 +128,7 @@ pub unsafe extern "C" fn mt_reconstruct(
                 mt_integration::Poisson => Integration::Poisson,
                 mt_integration::FrankotChellappa => Integration::FrankotChellappa,
                 mt_integration::WeightedPoisson => Integration::WeightedPoisson,
+                mt_integration::Bilateral => Integration::Bilateral,
             };
         let encoding = mt_encoding::from_raw(options.encoding, "options.encoding")?.to_encoding();
         let remove_plane = handle::flag(options.remove_plane, "options.remove_plane")?;

@@ -27,7 +27,7 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddTextParameter("Output", "O", "Folder for the maps and meshes (default: a per-user cache folder named by the inputs' hash)", GH_ParamAccess.item);
             pManager[2].Optional = true;
             pManager.AddTextParameter("Solver", "S", "least-squares or robust (rejects shadows and highlights)", GH_ParamAccess.item, Tab.Hyphenated(Solver.LeastSquares));
-            pManager.AddTextParameter("Integration", "I", "poisson, frankot-chellappa (textures that tile) or weighted-poisson (by confidence)", GH_ParamAccess.item, Tab.Hyphenated(Integration.Poisson));
+            pManager.AddTextParameter("Integration", "I", "poisson, frankot-chellappa (textures that tile), weighted-poisson (by confidence) or bilateral (keeps steps)", GH_ParamAccess.item, Tab.Hyphenated(Integration.Poisson));
             pManager.AddBooleanParameter("Remove plane", "Pl", "Subtract the least-squares plane from the height (otherwise only the mean)", GH_ParamAccess.item, false);
             pManager.AddTextParameter("Encoding", "E", "from-capture, srgb or linear: how the images relate to radiance", GH_ParamAccess.item, Tab.Hyphenated(CaptureEncoding.FromCapture));
             pManager.AddTextParameter("Normal map", "N", "open-gl (green up: Rhino, Blender) or direct-x (green down: Unreal, 3ds Max)", GH_ParamAccess.item, Tab.Hyphenated(NormalConvention.OpenGl));
