@@ -58,6 +58,9 @@ struct Row {
     size: String,
     solve_ms: f64,
     integrate_ms: f64,
+    /// `--integration bilateral` on the same normals, one run (it iterates, so it is not on the
+    /// plain path's budget).
+    bilateral_ms: f64,
     numpy: Option<Baseline>,
     cli_ms: f64,
     cli_peak_mib: f64,
@@ -152,6 +155,7 @@ fn run_sizes(args: &BenchArgs, script: Option<&Path>, work: &Path) -> CliResult 
                 "{}",
                 json!({
                     "size": row.size, "solve_ms": row.solve_ms, "integrate_ms": row.integrate_ms,
+                    "bilateral_integrate_ms": row.bilateral_ms,
                     "numpy_ms": row.numpy.as_ref().map(|b| b.ms),
                     "ratio": row.numpy.as_ref().map(|b| b.ms / rust_ms),
                     "numpy_height_disagreement": row.numpy.as_ref().map(|b| b.height_disagreement),
@@ -190,6 +194,10 @@ fn run_sizes(args: &BenchArgs, script: Option<&Path>, work: &Path) -> CliResult 
             .map(|(stage, ms)| format!("{stage} {ms:.0}"))
             .collect();
         println!("{:>10}   CLI stages ms: {}", "", stages.join(", "));
+        println!(
+            "{:>10}   bilateral integration (--integration bilateral, one run): {:.0} ms",
+            "", row.bilateral_ms
+        );
         if let Some(b) = &row.numpy {
             println!(
                 "{:>10}   whole process: numpy (height + normals only) {:.0} ms, CLI (every default output) {:.0} ms: {:.1}×",
@@ -238,6 +246,9 @@ fn measure(
         integrate(&normals, pixel, Integration::Poisson);
     });
     let heights = integrate(&normals, pixel, Integration::Poisson);
+    let bilateral_ms = best_of(1, || {
+        integrate(&normals, pixel, Integration::Bilateral);
+    });
     let numpy = script.and_then(|script| {
         numpy_baseline(
             &capture,
@@ -256,6 +267,7 @@ fn measure(
         size: size.to_string(),
         solve_ms,
         integrate_ms,
+        bilateral_ms,
         numpy,
         cli_ms,
         cli_peak_mib,
