@@ -325,3 +325,85 @@ fn mat_reader_agrees_with_scipy_on_diligent_ground_truth() {
         "the samples include the object: {theirs:?}"
     );
 }
+
+/// The issue's glossy ring capture (8 LEDs, 8-bit sRGB, noise σ 0.003, cast shadows, highlights
+/// of `strength` at `shininess`) of `surface`, solved robustly and integrated by Poisson,
+/// confidence-weighted Poisson and bilateral integration: each one's height RMSE after plane
+/// removal against the render's relief, and the relief's RMS (mm).
+fn glossy_heights(surface: Surface, strength: f32, shininess: f32) -> ([f64; 3], f64) {
+    let spec = CaptureSpec {
+        surface,
+        surface_seed: 3,
+        width: 320,
+        height: 240,
+        lights: ring(),
+        render: RenderOptions {
+            cast_shadows: true,
+            specular: Some(Specular {
+                strength,
+                shininess,
+            }),
+            noise_sigma: 0.003,
+            ..CaptureSpec::default().render
+        },
+        encoding: Encoding::Srgb,
+        bit_depth: BitDepth::Eight,
+        ..CaptureSpec::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let capture_dir = dir.path().join("capture");
+    sim::write_capture(&spec, &capture_dir, false).unwrap();
+    let capture = Capture::open(&capture_dir).unwrap();
+    let true_height = HeightField {
+        heights_mm: read_tiff_grid(&capture_dir.join("ground_truth/height.tiff")).unwrap(),
+        pixel_size_mm: spec.pixel_size_mm,
+    };
+    let mut relief = 0.0;
+    let errors = [
+        Integration::Poisson,
+        Integration::WeightedPoisson,
+        Integration::Bilateral,
+    ]
+    .map(|integration| {
+        let options = ReconstructOptions {
+            solver: Solver::Robust,
+            integration,
+            ..Default::default()
+        };
+        let result = reconstruct(&capture, &options, &mut NoProgress).unwrap();
+        let (rmse, truth_rms) =
+            height_error_after_plane(result.texture.height_field(), &true_height);
+        relief = truth_rms;
+        rmse
+    });
+    eprintln!(
+        "{surface:?} specular {strength} shininess {shininess}: height RMSE after plane (mm) \
+         poisson {:.5}, weighted {:.5}, bilateral {:.5}; relief RMS {relief:.5}",
+        errors[0], errors[1], errors[2]
+    );
+    (errors, relief)
+}
+
+#[test]
+fn glossy_ring_captures_bow_alike_under_poisson_weighted_and_bilateral_integration() {
+    // Measured (320×240, robust solve): height RMSE after plane 4–12× the relief RMS under every
+    // integrator, within 15 % of each other — the bowing comes from a smooth bias of the
+    // normals, which no integrator can tell from relief; neither the weights nor BiNI's cuts
+    // remove it. If one integrator ever does better, this fails and the README must change.
+    for surface in [Surface::Sandpaper, Surface::Jacquard] {
+        for (strength, shininess) in [(0.3, 60.0), (0.4, 40.0)] {
+            let ([poisson, weighted, bilateral], relief) =
+                glossy_heights(surface, strength, shininess);
+            assert!(
+                poisson > 3.0 * relief,
+                "poisson {poisson} vs relief {relief}"
+            );
+            for (name, error) in [("weighted", weighted), ("bilateral", bilateral)] {
+                assert!(
+                    (error - poisson).abs() < 0.15 * poisson,
+                    "{surface:?}: {name} {error} vs poisson {poisson}"
+                );
+            }
+        }
+    }
+}

@@ -673,7 +673,13 @@ mod tests {
         let rhs: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
         // Gaussian elimination with partial pivoting, the independent answer.
         let mut m: Vec<Vec<f64>> = (0..n)
-            .map(|i| a[i * n..(i + 1) * n].iter().copied().chain([rhs[i]]).collect())
+            .map(|i| {
+                a[i * n..(i + 1) * n]
+                    .iter()
+                    .copied()
+                    .chain([rhs[i]])
+                    .collect()
+            })
             .collect();
         for col in 0..n {
             let pivot = (col..n)
@@ -699,9 +705,12 @@ mod tests {
         };
         // Jacobi preconditioner, from a non-zero start.
         let jacobi = |r: &[f64]| -> Vec<f64> { (0..n).map(|i| r[i] / a[i * n + i]).collect() };
-        let (x, iterations) =
-            conjugate_gradients(apply, jacobi, &rhs, vec![0.3; n], 1e-12, 100);
-        let error = x.iter().zip(&direct).map(|(x, d)| (x - d).abs()).fold(0.0, f64::max);
+        let (x, iterations) = conjugate_gradients(apply, jacobi, &rhs, vec![0.3; n], 1e-12, 100);
+        let error = x
+            .iter()
+            .zip(&direct)
+            .map(|(x, d)| (x - d).abs())
+            .fold(0.0, f64::max);
         assert!(error < 1e-9, "error {error} after {iterations} iterations");
         // In exact arithmetic CG ends within n steps; allow rounding a few more.
         assert!(iterations <= n + 3, "{iterations} iterations");

@@ -281,7 +281,12 @@ mod tests {
 
     fn rms_after_mean(a: &Grid<f64>, b: &Grid<f64>) -> f64 {
         let n = a.as_slice().len() as f64;
-        let d: Vec<f64> = a.as_slice().iter().zip(b.as_slice()).map(|(a, b)| a - b).collect();
+        let d: Vec<f64> = a
+            .as_slice()
+            .iter()
+            .zip(b.as_slice())
+            .map(|(a, b)| a - b)
+            .collect();
         let mean = d.iter().sum::<f64>() / n;
         (d.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / n).sqrt()
     }
@@ -329,7 +334,11 @@ mod tests {
                 26 | 27 => -(z(27) - z(26)) / (2.0 * pixel),
                 52 | 53 => (z(52) - z(53)) / (2.0 * pixel),
                 _ => *q.get(col, row),
-            } + if matches!(row, 26 | 27 | 52 | 53) { *q.get(col, row) } else { 0.0 };
+            } + if matches!(row, 26 | 27 | 52 | 53) {
+                *q.get(col, row)
+            } else {
+                0.0
+            };
             let p = *p.get(col, row);
             let norm = (p * p + q * q + 1.0).sqrt();
             [(-p / norm) as f32, (-q / norm) as f32, (1.0 / norm) as f32]
@@ -372,6 +381,9 @@ mod tests {
         let bini = bilateral(&p, &q, 0.01, None);
         let relief = rms_after_mean(&truth, &Grid::filled(97, 71, 0.0));
         let difference = rms_after_mean(&bini, &smooth);
-        assert!(difference < 1e-4 * relief, "{difference} vs relief {relief}");
+        assert!(
+            difference < 1e-4 * relief,
+            "{difference} vs relief {relief}"
+        );
     }
 }
