@@ -686,10 +686,12 @@ mod tests {
                 .max_by(|&x, &y| m[x][col].abs().total_cmp(&m[y][col].abs()))
                 .unwrap();
             m.swap(col, pivot);
-            for row in col + 1..n {
-                let f = m[row][col] / m[col][col];
-                for k in col..=n {
-                    m[row][k] -= f * m[col][k];
+            let (above, below) = m.split_at_mut(col + 1);
+            let pivot_row = &above[col];
+            for row in below.iter_mut() {
+                let f = row[col] / pivot_row[col];
+                for (value, pivot) in row[col..].iter_mut().zip(&pivot_row[col..]) {
+                    *value -= f * pivot;
                 }
             }
         }
