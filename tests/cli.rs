@@ -1617,7 +1617,7 @@ fn a_simulated_scan_with_each_shipped_profile_reconstructs_the_twill_within_half
     // The ground truth of the simulated camera's surface (the twill, seed 0).
     let truth = dir.path().join("truth");
     microtexture_ok(&["synth", "--out", path(&truth)]);
-    for profile in ["ring", "calibrated"] {
+    for profile in ["ring", "calibrated", "two-rings"] {
         let profile_path = workspace().join(format!("samples/profiles/{profile}.json"));
         let (capture, out) = (
             dir.path().join(profile),

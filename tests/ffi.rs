@@ -760,7 +760,7 @@ fn calibration_captures(dir: &Path) -> (Vec<PathBuf>, PathBuf, PathBuf) {
         width: 320,
         height: 240,
         pixel_size_mm: 0.03,
-        lights: sim::jittered_ring(&ring, 0.3, 7),
+        lights: sim::jittered_rings(&[ring], 0.3, 7),
         render: RenderOptions {
             noise_sigma: 0.002,
             seed: 7,

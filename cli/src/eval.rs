@@ -1,12 +1,14 @@
 //! `microtexture eval-diligent`: every solver on benchmark objects with ground truth (DiLiGenT
 //! folders, unpacked bunny variants), with all lights and with a ring-like 8-light subset: mean
 //! angular error over the mask and solve time, the least-squares time measured in the same run
-//! as the baseline of the time ratio.
+//! as the baseline of the time ratio. With `--rings`, also rendered glossy materials under the
+//! one-ring and the two-ring device ([`microtexture::sim::elevations`]).
 
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 use microtexture::reference::{evaluate, load_bunny, load_diligent, BenchmarkObject};
+use microtexture::sim::elevations::{self, Device, Material, GLOSSES};
 use microtexture::solve::Solver;
 use serde_json::json;
 
@@ -14,8 +16,15 @@ use serde_json::json;
 pub struct EvalArgs {
     /// Object folders: DiLiGenT (`filenames.txt`, PNGs, `Normal_gt.mat`) or an unpacked bunny
     /// variant (`image000.npy` …, with `lights.npy`, `gt_normal.npy`, `mask.png` one level up).
-    #[arg(required = true)]
+    #[arg(required_unless_present = "rings")]
     objects: Vec<PathBuf>,
+    /// Also render glossy materials (coloured, near-grey; two highlights each) under one ring
+    /// of 8 LEDs and under two rings of 16, and measure each solver on both.
+    #[arg(long)]
+    rings: bool,
+    /// Image size of the `--rings` renders, WxH.
+    #[arg(long, default_value = "640x480", value_parser = crate::ui::parse_size)]
+    rings_size: (usize, usize),
     /// Size of the ring-like light subset also evaluated (0: none).
     #[arg(long, default_value_t = 8)]
     ring_lights: usize,
@@ -38,7 +47,72 @@ fn load(dir: &Path) -> microtexture::Result<BenchmarkObject> {
     }
 }
 
+/// `--rings`: per case and solver, normal error and height RMSE / true RMS with one ring and
+/// with two.
+fn run_rings(args: &EvalArgs) -> crate::ui::CliResult {
+    if args.markdown {
+        println!("| material / highlight | solver | 8 LEDs, one ring: normals (°), height RMSE / true RMS | 16 LEDs, one ring | 16 LEDs, two rings |");
+        println!("|---|---|---|---|---|");
+    } else if !args.json {
+        println!(
+            "{:<22} {:<14} {:>16} {:>16} {:>16}",
+            "case", "solver", "8 on 1 ring", "16 on 1 ring", "16 on 2 rings"
+        );
+    }
+    for material in Material::ALL {
+        for gloss in GLOSSES {
+            let mut devices = Vec::new();
+            for device in Device::ALL {
+                devices.push(elevations::measure(
+                    material,
+                    gloss,
+                    device,
+                    args.rings_size,
+                    &Solver::ALL,
+                )?);
+            }
+            for (s, solver) in Solver::ALL.iter().enumerate() {
+                let row: Vec<&elevations::Measurement> = devices.iter().map(|d| &d[s]).collect();
+                let cell = |m: &elevations::Measurement| {
+                    let percent = 100.0 * m.height_rmse_mm / m.true_rms_mm;
+                    format!("{:.2}°, {percent:.0} %", m.mean_angular_error_deg)
+                };
+                let (case, solver) = (&row[0].case, solver.as_str());
+                if args.json {
+                    for m in row {
+                        println!(
+                            "{}",
+                            json!({
+                                "case": m.case, "device": format!("{:?}", m.device),
+                                "lights": m.lights, "solver": solver,
+                                "mean_angular_error_deg": m.mean_angular_error_deg,
+                                "height_rmse_mm": m.height_rmse_mm, "true_rms_mm": m.true_rms_mm,
+                            })
+                        );
+                    }
+                } else if args.markdown {
+                    let cells: Vec<String> = row.into_iter().map(cell).collect();
+                    println!("| {case} | {solver} | {} |", cells.join(" | "));
+                } else {
+                    let cells: Vec<String> = row
+                        .into_iter()
+                        .map(|m| format!("{:>16}", cell(m)))
+                        .collect();
+                    println!("{case:<22} {solver:<14} {}", cells.join(" "));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: EvalArgs) -> crate::ui::CliResult {
+    if args.rings {
+        run_rings(&args)?;
+        if args.objects.is_empty() {
+            return Ok(());
+        }
+    }
     if args.markdown {
         println!(
             "| object | lights | solver | mean error (°) | solve (ms) | time / least squares |"

@@ -38,6 +38,14 @@ pub struct SynthArgs {
     /// Ring height above the sample plane, mm.
     #[arg(long, default_value_t = 20.0)]
     ring_height_mm: f64,
+    /// Add a second ring of `--count` LEDs at this radius, mm (with --ring2-height-mm; e.g. 12
+    /// and 10: a lower, wider ring), its LEDs half a step round from the first ring's; the
+    /// capture states `rings`, LEDs numbered ring after ring.
+    #[arg(long, requires = "ring2_height_mm")]
+    ring2_radius_mm: Option<f64>,
+    /// Height of the second ring above the sample plane, mm (with --ring2-radius-mm).
+    #[arg(long, requires = "ring2_radius_mm")]
+    ring2_height_mm: Option<f64>,
     /// Elevation of distant lights above the sample plane, degrees (above 0, below 90: at 90
     /// all lights coincide).
     #[arg(long, default_value_t = 60.0, value_parser = parse_elevation_deg)]
@@ -109,11 +117,24 @@ pub fn run(args: SynthArgs) -> CliResult {
         height_mm: args.ring_height_mm,
         first_azimuth_deg: 0.0,
     };
+    let mut rings = vec![ring];
+    if let (Some(radius_mm), Some(height_mm)) = (args.ring2_radius_mm, args.ring2_height_mm) {
+        rings.push(Ring {
+            radius_mm,
+            height_mm,
+            first_azimuth_deg: 180.0 / args.count as f64,
+            ..ring
+        });
+    }
     let lights = match args.lights.as_str() {
         "ring" if args.ring_jitter_mm > 0.0 => {
-            sim::jittered_ring(&ring, args.ring_jitter_mm, args.seed)
+            sim::jittered_rings(&rings, args.ring_jitter_mm, args.seed)
         }
+        "ring" if rings.len() > 1 => LightModel::Rings(rings),
         "ring" => LightModel::Ring(ring),
+        "distant" if rings.len() > 1 => {
+            return Err("--ring2-radius-mm: a second ring needs `--lights ring`".into())
+        }
         "distant" => LightModel::Distant {
             directions: sim::ring_like_distant_directions(args.count, args.elevation_deg),
         },

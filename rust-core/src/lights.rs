@@ -1,4 +1,5 @@
-//! Light models: distant lights (one direction each) and near-field point LEDs on a ring.
+//! Light models: distant lights (one direction each) and near-field point LEDs on one ring, on
+//! several rings at different elevations, or at calibrated positions.
 //!
 //! Frame (the project's convention, README): x = image columns (right), y = image up, z = toward the camera; light
 //! directions point from the surface to the light. The sample plane is z = 0 and the optical axis
@@ -25,6 +26,10 @@ pub enum LightModel {
     },
     /// The parametric near-field LED ring; its LEDs have nominal intensity.
     Ring(Ring),
+    /// Several parametric rings (e.g. one high and one low, so the LEDs stand at two
+    /// elevations); LEDs numbered ring after ring, each ring's from its `first_azimuth_deg`;
+    /// nominal intensity.
+    Rings(Vec<Ring>),
     /// Calibrated point LEDs (near field): positions in mm relative to the optical axis at the
     /// sample plane, and each LED's relative intensity (1 = nominal), which scales its
     /// irradiance.
@@ -104,6 +109,7 @@ impl LightModel {
         match self {
             LightModel::Distant { directions } => directions.len(),
             LightModel::Ring(ring) => ring.count,
+            LightModel::Rings(rings) => rings.iter().map(|ring| ring.count).sum(),
             LightModel::Points { positions_mm, .. } => positions_mm.len(),
         }
     }
@@ -116,6 +122,10 @@ impl LightModel {
             LightModel::Ring(ring) => Some(PointLeds {
                 positions_mm: ring.positions_mm(),
                 intensities: vec![1.0; ring.count],
+            }),
+            LightModel::Rings(rings) => Some(PointLeds {
+                positions_mm: rings.iter().flat_map(Ring::positions_mm).collect(),
+                intensities: vec![1.0; self.len()],
             }),
             LightModel::Points {
                 positions_mm,
@@ -143,6 +153,10 @@ impl LightModel {
         match self {
             LightModel::Distant { directions } => directions[k],
             LightModel::Ring(ring) => point_irradiance(&ring.position_mm(k), x_mm, y_mm),
+            LightModel::Rings(rings) => {
+                let (ring, i) = ring_and_index(rings, k);
+                point_irradiance(&rings[ring].position_mm(i), x_mm, y_mm)
+            }
             LightModel::Points {
                 positions_mm,
                 intensities,
@@ -183,6 +197,19 @@ impl LightModel {
         }
         Ok(condition)
     }
+}
+
+/// Which ring of `rings` light `k` belongs to, and its index on that ring (LEDs are numbered
+/// ring after ring). `k` must be below the total count.
+pub fn ring_and_index(rings: &[Ring], k: usize) -> (usize, usize) {
+    let mut first = 0;
+    for (r, ring) in rings.iter().enumerate() {
+        if k < first + ring.count {
+            return (r, k - first);
+        }
+        first += ring.count;
+    }
+    panic!("light {k} of {first} on the rings")
 }
 
 /// Irradiance vector of an isotropic point LED at `position` seen from `(x, y, 0)` on the

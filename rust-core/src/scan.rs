@@ -347,7 +347,9 @@ fn simulated(
 }
 
 /// A scanner without hardware that is exactly the device `profile` describes: a
-/// [`SimulatedRing`] of one LED per light of the profile, and a [`SimulatedCamera`] that sees
+/// [`SimulatedRing`] with the shipped firmware's [`crate::device::ring::FIRMWARE_LED_COUNT`] LEDs (or one per light
+/// of the profile if it names more: a build with a larger `LED_COUNT`), of which the profile's
+/// lights are the first, and a [`SimulatedCamera`] that sees
 /// `sample` under those LEDs with the profile's flat field as their gains (brightness, lobe,
 /// vignetting), and with stray light (`camera.ambient`) only if the profile has a dark frame to
 /// remove it. Returns the ring (keep it alive while scanning), the host's end of its line (for
@@ -367,7 +369,10 @@ pub fn simulated_scanner(
     if profile.dark.is_none() {
         camera.ambient = 0.0;
     }
-    let (ring, port) = SimulatedRing::start(lights.len(), ring_fault)?;
+    let (ring, port) = SimulatedRing::start(
+        lights.len().max(crate::device::ring::FIRMWARE_LED_COUNT),
+        ring_fault,
+    )?;
     let camera = SimulatedCamera::new(
         sample,
         lights,
@@ -533,7 +538,7 @@ mod tests {
     use crate::lights::Ring;
     use crate::pipeline::{reconstruct, ReconstructOptions};
     use crate::progress::NoProgress;
-    use crate::sim::{jittered_ring, Surface};
+    use crate::sim::{jittered_rings, Surface};
 
     /// A device as built (LEDs off the drawn ring), its profile, and the twill it looks at.
     fn device(width: usize, height: usize, pixel_size_mm: f64) -> (Manifest, Texture) {
@@ -546,7 +551,7 @@ mod tests {
         let fields = ManifestFields {
             pixel_size_mm,
             encoding: Encoding::Srgb,
-            lights: jittered_ring(&ring, 0.3, 3),
+            lights: jittered_rings(&[ring], 0.3, 3),
             images: (0..8).map(sim::led_image_name).collect(),
             dark: Some(sim::DARK_FILE.into()),
             flat_field: None,

@@ -500,28 +500,38 @@ mod tests {
         }
     }
 
-    #[test]
-    fn ring_positions_triangulate_within_0_3_mm() {
-        use crate::lights::Ring;
-        let ring = Ring {
-            count: 8,
-            radius_mm: 10.25,
-            height_mm: 20.0,
-            first_azimuth_deg: 0.0,
-        };
-        // A ring as built: every LED up to ~0.5 mm from where it was drawn.
-        let built = crate::sim::jittered_ring(&ring, 0.3, 2);
+    const BALL_PLACES: [[f64; 2]; 4] = [[-2.6, 1.5], [2.6, -1.5], [2.6, 1.5], [-2.6, -1.5]];
+
+    /// `rings` as built (every LED moved by σ 0.3 mm per axis), calibrated from a 3 mm chrome
+    /// ball at [`BALL_PLACES`] — its silhouette from the images, or with `masked` from a mask
+    /// of its disc as a user draws one —: the balls' calibrations, the ring calibration, and
+    /// the worst LED's distance from its true position, mm.
+    fn triangulated(
+        rings: &[crate::lights::Ring],
+        masked: bool,
+    ) -> (Vec<(String, LightCalibration)>, RingCalibration, f64) {
+        let built = crate::sim::jittered_rings(rings, 0.3, 2);
         let LightModel::Points { positions_mm, .. } = &built else {
             unreachable!()
         };
-        let model = built.clone();
-        let places = [[-2.6, 1.5], [2.6, -1.5], [2.6, 1.5], [-2.6, -1.5]];
-        let balls: Vec<(String, LightCalibration)> = places
+        let balls: Vec<(String, LightCalibration)> = BALL_PLACES
             .iter()
             .map(|&centre| {
-                let images = rendered_ball(&model, centre, 3.0);
+                let images = rendered_ball(&built, centre, 3.0);
                 let name = format!("ball at {centre:?}");
-                (name, calibrate_lights(&images, 640, 480, None).unwrap())
+                let disc: Vec<u8> = (0..640 * 480)
+                    .map(|i| {
+                        let x = ((i % 640) as f64 + 0.5 - 320.0) * 0.015 - centre[0];
+                        let y = (240.0 - (i / 640) as f64 - 0.5) * 0.015 - centre[1];
+                        if x.hypot(y) < 1.5 {
+                            255
+                        } else {
+                            0
+                        }
+                    })
+                    .collect();
+                let mask = masked.then_some(&disc[..]);
+                (name, calibrate_lights(&images, 640, 480, mask).unwrap())
             })
             .collect();
         let calibration = calibrate_ring(&balls, 640, 480, 0.015, 3.0).unwrap();
@@ -539,6 +549,29 @@ mod tests {
             );
             worst = worst.max(error);
         }
+        (balls, calibration, worst)
+    }
+
+    #[test]
+    fn the_leds_of_two_rings_at_two_elevations_triangulate_within_0_3_mm_given_the_balls_mask() {
+        use crate::sim::elevations::{HIGH_RING, LOW_RING};
+        // The low ring lights the sample around the ball as brightly as the ball: the
+        // silhouette is not found from the images, and a mask is needed.
+        let built = crate::sim::jittered_rings(&[HIGH_RING, LOW_RING], 0.3, 2);
+        let images = rendered_ball(&built, BALL_PLACES[0], 3.0);
+        let e = calibrate_lights(&images, 640, 480, None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no ball found"), "{e}");
+        let (_, calibration, worst) = triangulated(&[HIGH_RING, LOW_RING], true);
+        assert_eq!(calibration.positions_mm.len(), 16);
+        assert!(worst <= 0.3, "worst LED {worst:.3} mm off");
+    }
+
+    #[test]
+    fn ring_positions_triangulate_within_0_3_mm() {
+        let (balls, calibration, worst) = triangulated(&[crate::sim::elevations::HIGH_RING], false);
+        let places = BALL_PLACES;
         assert!(worst <= 0.3, "worst LED {worst:.3} mm off");
         for (centre, place) in calibration.ball_centres_mm.iter().zip(places) {
             assert!(

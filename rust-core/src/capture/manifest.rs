@@ -5,7 +5,8 @@
 //! Fields: `format`, `pixel_size_mm` (> 0), `encoding` (`"srgb"` or `"linear"`), exactly one of
 //! `lights` (distant: `[{"image", "direction": [x, y, z]}]`, unit within [`UNIT_TOLERANCE`],
 //! renormalised, z > 0), `ring` (`{"count", "radius_mm", "height_mm", "first_azimuth_deg",
-//! "images"}`, see [`Ring`]) or `point_lights` (calibrated LEDs:
+//! "images"}`, see [`Ring`]), `rings` (an array of such rings, e.g. one high and one low: LEDs
+//! at two elevations, numbered ring after ring) or `point_lights` (calibrated LEDs:
 //! `[{"image", "position_mm": [x, y, z], "intensity"}]`, z > 0, intensity > 0, default 1), an
 //! optional `dark` image and an optional `flat_field` ([`FlatField`]).
 //!
@@ -62,9 +63,13 @@ pub struct ManifestFields {
 impl ManifestFields {
     /// The manifest field that names image `k` (e.g. `ring.images[3]`), for messages.
     pub fn image_field(&self, k: usize) -> String {
-        match self.lights {
+        match &self.lights {
             LightModel::Distant { .. } => format!("lights[{k}].image"),
             LightModel::Ring(_) => format!("ring.images[{k}]"),
+            LightModel::Rings(rings) => {
+                let (ring, i) = crate::lights::ring_and_index(rings, k);
+                format!("rings[{ring}].images[{i}]")
+            }
             LightModel::Points { .. } => format!("point_lights[{k}].image"),
         }
     }
@@ -115,7 +120,23 @@ impl Manifest {
                         check.unit_direction(&format!("lights[{k}].direction"), direction)?;
                 }
             }
-            LightModel::Ring(ring) => check.ring(ring, &fields.images)?,
+            LightModel::Ring(ring) => check.ring("ring", ring, &fields.images)?,
+            LightModel::Rings(rings) => {
+                if rings.is_empty() {
+                    return Err(check.error(
+                        "rings",
+                        "an array of one or more rings",
+                        Some(&json!([])),
+                    ));
+                }
+                let mut first = 0;
+                for (r, ring) in rings.iter().enumerate() {
+                    let end = (first + ring.count).min(fields.images.len());
+                    let images = &fields.images[first.min(end)..end];
+                    check.ring(&format!("rings[{r}]"), ring, images)?;
+                    first += ring.count;
+                }
+            }
             LightModel::Points {
                 positions_mm,
                 intensities,
@@ -375,16 +396,16 @@ pub fn lights_json(lights: &LightModel, images: &[String]) -> (&'static str, Val
                 .map(|(image, d)| json!({"image": image, "direction": [d.x, d.y, d.z]}))
                 .collect(),
         ),
-        LightModel::Ring(ring) => (
-            "ring",
-            json!({
-                "count": ring.count,
-                "radius_mm": ring.radius_mm,
-                "height_mm": ring.height_mm,
-                "first_azimuth_deg": ring.first_azimuth_deg,
-                "images": images,
-            }),
-        ),
+        LightModel::Ring(ring) => ("ring", ring_json(ring, images)),
+        LightModel::Rings(rings) => {
+            let mut first = 0;
+            let rings = rings.iter().map(|ring| {
+                let own = &images[first..first + ring.count];
+                first += ring.count;
+                ring_json(ring, own)
+            });
+            ("rings", rings.collect())
+        }
         LightModel::Points {
             positions_mm,
             intensities,
@@ -402,6 +423,17 @@ pub fn lights_json(lights: &LightModel, images: &[String]) -> (&'static str, Val
     }
 }
 
+/// One ring's object in `ring` or `rings`, naming `images` as its LEDs' images.
+fn ring_json(ring: &Ring, images: &[String]) -> Value {
+    json!({
+        "count": ring.count,
+        "radius_mm": ring.radius_mm,
+        "height_mm": ring.height_mm,
+        "first_azimuth_deg": ring.first_azimuth_deg,
+        "images": images,
+    })
+}
+
 /// A summary of the light model for reports: its type and count, the ring's parameters or the
 /// LED positions (no image names).
 pub fn lights_summary_json(lights: &LightModel) -> Value {
@@ -412,6 +444,13 @@ pub fn lights_summary_json(lights: &LightModel) -> Value {
         LightModel::Ring(ring) => json!({
             "type": "ring", "count": ring.count, "radius_mm": ring.radius_mm,
             "height_mm": ring.height_mm, "first_azimuth_deg": ring.first_azimuth_deg,
+        }),
+        LightModel::Rings(rings) => json!({
+            "type": "rings", "count": lights.len(),
+            "rings": rings.iter().map(|ring| json!({
+                "count": ring.count, "radius_mm": ring.radius_mm,
+                "height_mm": ring.height_mm, "first_azimuth_deg": ring.first_azimuth_deg,
+            })).collect::<Vec<_>>(),
         }),
         LightModel::Points {
             positions_mm,
@@ -467,32 +506,34 @@ impl Check<'_> {
         Ok(direction / norm)
     }
 
-    fn ring(&self, ring: &Ring, images: &[String]) -> Result<()> {
+    /// One ring, named `field` (`ring` or `rings[1]`), and its LEDs' `images`.
+    fn ring(&self, field: &str, ring: &Ring, images: &[String]) -> Result<()> {
         if ring.count == 0 {
             return Err(self.error(
-                "ring.count",
+                &format!("{field}.count"),
                 "a positive whole number of LEDs",
                 Some(&json!(0)),
             ));
         }
-        for (field, value) in [
-            ("ring.radius_mm", ring.radius_mm),
-            ("ring.height_mm", ring.height_mm),
-        ] {
+        for (name, value) in [("radius_mm", ring.radius_mm), ("height_mm", ring.height_mm)] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(self.error(field, "a positive number in mm", Some(&json!(value))));
+                return Err(self.error(
+                    &format!("{field}.{name}"),
+                    "a positive number in mm",
+                    Some(&json!(value)),
+                ));
             }
         }
         if !ring.first_azimuth_deg.is_finite() {
             return Err(self.error(
-                "ring.first_azimuth_deg",
+                &format!("{field}.first_azimuth_deg"),
                 "an angle in degrees",
                 Some(&json!(ring.first_azimuth_deg)),
             ));
         }
         if images.len() != ring.count {
             return Err(self.error(
-                "ring.images",
+                &format!("{field}.images"),
                 &format!("an array of {} image file names (one per LED)", ring.count),
                 Some(&json!(images)),
             ));
@@ -585,6 +626,7 @@ impl FieldReader<'_> {
                 "encoding",
                 "lights",
                 "ring",
+                "rings",
                 "point_lights",
                 "dark",
                 "flat_field",
@@ -608,21 +650,23 @@ impl FieldReader<'_> {
             .ok_or_else(|| {
                 self.error("encoding", "\"srgb\" or \"linear\"", object.get("encoding"))
             })?;
-        let models: Vec<&str> = ["lights", "ring", "point_lights"]
+        let models: Vec<&str> = ["lights", "ring", "rings", "point_lights"]
             .into_iter()
             .filter(|key| object.contains_key(*key))
             .collect();
         let (lights, images) = match models[..] {
             ["lights"] => self.distant_lights(&object["lights"])?,
-            ["ring"] => self.ring(&object["ring"])?,
-            ["point_lights"] => self.point_lights(&object["point_lights"])?,
-            [] => {
-                return Err(self.error(
-                    "lights",
-                    "a light model: `lights` (distant), `ring` or `point_lights` (near-field)",
-                    None,
-                ))
+            ["ring"] => {
+                let (ring, images) = self.ring(&object["ring"], "ring")?;
+                (LightModel::Ring(ring), images)
             }
+            ["rings"] => self.rings(&object["rings"])?,
+            ["point_lights"] => self.point_lights(&object["point_lights"])?,
+            [] => return Err(self.error(
+                "lights",
+                "a light model: `lights` (distant), `ring`, `rings` or `point_lights` (near-field)",
+                None,
+            )),
             _ => {
                 return Err(Error::Manifest {
                     path: self.check.origin.to_owned(),
@@ -711,10 +755,11 @@ impl FieldReader<'_> {
         Ok((lights, images))
     }
 
-    fn ring(&mut self, value: &Value) -> Result<(LightModel, Vec<String>)> {
+    /// One ring object, named `field` (`ring` or `rings[1]`) in messages.
+    fn ring(&mut self, value: &Value, field: &str) -> Result<(Ring, Vec<String>)> {
         let ring = self.object(
             value,
-            "ring",
+            field,
             &[
                 "count",
                 "radius_mm",
@@ -729,20 +774,20 @@ impl FieldReader<'_> {
             .filter(|&c| c > 0)
             .ok_or_else(|| {
                 self.error(
-                    "ring.count",
+                    &format!("{field}.count"),
                     "a positive whole number of LEDs",
                     ring.get("count"),
                 )
             })? as usize;
         let mm = "a positive number in mm";
-        let radius_mm = self.number(ring, "radius_mm", "ring.radius_mm", mm)?;
-        let height_mm = self.number(ring, "height_mm", "ring.height_mm", mm)?;
+        let radius_mm = self.number(ring, "radius_mm", &format!("{field}.radius_mm"), mm)?;
+        let height_mm = self.number(ring, "height_mm", &format!("{field}.height_mm"), mm)?;
         let first_azimuth_deg = match ring.get("first_azimuth_deg") {
             None => 0.0,
             Some(_) => self.number(
                 ring,
                 "first_azimuth_deg",
-                "ring.first_azimuth_deg",
+                &format!("{field}.first_azimuth_deg"),
                 "an angle in degrees",
             )?,
         };
@@ -750,11 +795,11 @@ impl FieldReader<'_> {
         let expected = format!("an array of {count} image file names (one per LED)");
         let list = found
             .and_then(Value::as_array)
-            .ok_or_else(|| self.error("ring.images", &expected, found))?;
+            .ok_or_else(|| self.error(&format!("{field}.images"), &expected, found))?;
         let images = list
             .iter()
             .enumerate()
-            .map(|(i, v)| self.image(Some(v), &format!("ring.images[{i}]")))
+            .map(|(i, v)| self.image(Some(v), &format!("{field}.images[{i}]")))
             .collect::<Result<Vec<_>>>()?;
         let ring = Ring {
             count,
@@ -762,7 +807,20 @@ impl FieldReader<'_> {
             height_mm,
             first_azimuth_deg,
         };
-        Ok((LightModel::Ring(ring), images))
+        Ok((ring, images))
+    }
+
+    /// `rings`: an array of ring objects, LEDs (and images) numbered ring after ring.
+    fn rings(&mut self, value: &Value) -> Result<(LightModel, Vec<String>)> {
+        let shape = "{\"count\", \"radius_mm\", \"height_mm\", \"first_azimuth_deg\", \"images\"}";
+        let entries = self.entries(value, "rings", shape)?;
+        let (mut rings, mut images) = (Vec::new(), Vec::new());
+        for (r, entry) in entries.iter().enumerate() {
+            let (ring, own) = self.ring(entry, &format!("rings[{r}]"))?;
+            rings.push(ring);
+            images.extend(own);
+        }
+        Ok((LightModel::Rings(rings), images))
     }
 }
 
@@ -813,6 +871,7 @@ mod tests {
             key in prop_oneof![
                 Just("format"), Just("pixel_size_mm"), Just("encoding"), Just("ring"),
                 Just("dark"), Just("lights"), Just("point_lights"), Just("flat_field"),
+                Just("rings"),
             ],
             inner in prop_oneof![
                 Just(None), Just(Some("count")), Just(Some("radius_mm")),
@@ -835,5 +894,82 @@ mod tests {
                 Err(e) => prop_assert!(matches!(e, Error::Manifest { .. }), "{e}"),
             }
         }
+    }
+
+    const TWO_RINGS: &str = r#"{"format": "microtexture-profile/1", "pixel_size_mm": 0.015,
+        "encoding": "srgb", "rings": [
+          {"count": 3, "radius_mm": 10.25, "height_mm": 20, "images": ["a.png", "b.png", "c.png"]},
+          {"count": 2, "radius_mm": 12, "height_mm": 10, "first_azimuth_deg": 22.5,
+           "images": ["d.png", "e.png"]}]}"#;
+
+    #[test]
+    fn a_profile_with_two_rings_reads_its_leds_ring_after_ring_and_writes_back_the_same() {
+        let path = Path::new("profile.json");
+        let (profile, warnings) = Manifest::parse_profile(TWO_RINGS, path).unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert_eq!(profile.lights.len(), 5);
+        assert_eq!(
+            profile.images,
+            ["a.png", "b.png", "c.png", "d.png", "e.png"]
+        );
+        let leds = profile.lights.point_leds().unwrap().positions_mm;
+        // LED 3 is the low ring's first, at 22.5° counter-clockwise from +x, 10 mm up.
+        let (sin, cos) = 22.5f64.to_radians().sin_cos();
+        assert!((leds[3] - Vector3::new(12.0 * cos, 12.0 * sin, 10.0)).norm() < 1e-12);
+        assert!(
+            (leds[1] - Vector3::new(-10.25 / 2.0, 10.25 * 3f64.sqrt() / 2.0, 20.0)).norm() < 1e-9
+        );
+        assert_eq!(profile.image_field(4), "rings[1].images[1]");
+        let (again, _) = Manifest::parse_profile(&profile.to_profile_json(), path).unwrap();
+        assert_eq!(again, profile);
+    }
+
+    #[test]
+    fn a_wrong_field_of_the_second_ring_is_named_with_its_index() {
+        let path = Path::new("profile.json");
+        let cases = [
+            (
+                r#""height_mm": 10"#,
+                r#""height_mm": -1"#,
+                "`rings[1].height_mm`",
+            ),
+            (
+                r#""radius_mm": 12"#,
+                r#""radius_mm": "wide""#,
+                "`rings[1].radius_mm`",
+            ),
+            (r#""count": 2"#, r#""count": 3"#, "`rings[1].images`"),
+            (r#""count": 2"#, r#""count": 0"#, "`rings[1].count`"),
+            (r#""e.png""#, r#""../e.png""#, "`rings[1].images[1]`"),
+            (
+                r#""first_azimuth_deg": 22.5"#,
+                r#""first_azimuth_deg": null"#,
+                "`rings[1].first_azimuth_deg`",
+            ),
+        ];
+        for (from, to, field) in cases {
+            let text = TWO_RINGS.replace(from, to);
+            assert_ne!(text, TWO_RINGS);
+            let e = Manifest::parse_profile(&text, path)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("profile.json") && e.contains(field),
+                "{to}: {e}"
+            );
+        }
+        let e = Manifest::parse_profile(
+            &TWO_RINGS.replace("\"rings\": [", "\"rings\": [] , \"x\": ["),
+            path,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("`rings`") && e.contains("one or more rings"),
+            "{e}"
+        );
+        let both = VALID.replace("\"dark\"", "\"rings\": [], \"dark\"");
+        let e = Manifest::parse(&both, path).unwrap_err().to_string();
+        assert!(e.contains("`ring` and `rings`"), "{e}");
     }
 }

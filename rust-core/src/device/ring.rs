@@ -29,6 +29,10 @@ pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_millis(3000);
 pub const WATCHDOG: Duration = Duration::from_millis(5000);
 /// The first word of the handshake reply.
 pub(crate) const GREETING: &str = "MICROTEXTURE-RING";
+/// How many LEDs the shipped firmware drives (`LED_COUNT` of
+/// `samples/firmware/microtexture_ring`): two chained rings of 8, LEDs 0–7 the high ring and
+/// 8–15 the low one. A profile of the one-ring device names LEDs 0–7 only.
+pub const FIRMWARE_LED_COUNT: usize = 16;
 
 /// An LED colour, 0–255 per channel.
 pub type Rgb = [u8; 3];
@@ -376,6 +380,55 @@ mod tests {
             !sim.any_on(),
             "dropping the driver must switch the LEDs off"
         );
+    }
+
+    /// The sketch's source, for what it and the simulated firmware must agree on.
+    fn sketch() -> String {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../samples/firmware/microtexture_ring/microtexture_ring.ino"
+        );
+        std::fs::read_to_string(path).unwrap()
+    }
+
+    #[test]
+    fn the_shipped_firmware_drives_sixteen_leds_and_the_simulated_one_answers_like_it() {
+        let sketch = sketch();
+        let count: usize = sketch
+            .lines()
+            .find_map(|l| l.strip_prefix("static const uint8_t LED_COUNT = "))
+            .and_then(|rest| rest.trim_end_matches(';').parse().ok())
+            .expect("LED_COUNT in the sketch");
+        assert_eq!(count, FIRMWARE_LED_COUNT);
+        // The replies the driver parses are spelled alike in the sketch and the simulation.
+        for fragment in [
+            "\"MICROTEXTURE-RING \"",
+            "\" LEDS \"",
+            "\" FIRMWARE \"",
+            "\"ERR RANGE LED index \"",
+            "\" but the ring has \"",
+            "\"OK LED \"",
+        ] {
+            assert!(sketch.contains(fragment), "the sketch lacks {fragment}");
+        }
+        let (sim, port) = SimulatedRing::start(count, RingFault::None).unwrap();
+        let mut ring = LedRing::over(port, "sim").unwrap();
+        assert_eq!(ring.led_count(), 16);
+        // The last LED of the low ring lights alone; one past it is refused by the driver, and
+        // by the firmware when sent anyway.
+        ring.only(15, [255, 255, 255]).unwrap();
+        let lit: Vec<usize> = (0..16)
+            .filter(|&k| sim.leds.lock().unwrap()[k] != [0; 3])
+            .collect();
+        assert_eq!(lit, vec![15]);
+        let e = ring.set(16, [1, 1, 1]).unwrap_err().to_string();
+        assert!(e.contains("16 LEDs"), "{e}");
+        let firmware = RingFirmware::new(Arc::new(Mutex::new(vec![[0; 3]; count])), "t");
+        assert_eq!(
+            firmware.handle("LED 16 1 1 1"),
+            "ERR RANGE LED index 16 but the ring has 16"
+        );
+        assert_eq!(firmware.handle("LED 15 1 2 3"), "OK LED 15");
     }
 
     #[test]

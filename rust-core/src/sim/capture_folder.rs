@@ -23,17 +23,18 @@ use crate::sim::surfaces::{sample_analytic, AnalyticSurface, Surface};
 use crate::staging::{self, Staging};
 use crate::texture::{Provenance, Texture};
 
-/// The LEDs of `ring`, each moved by a Gaussian offset of `sigma_mm` per axis (seeded): a ring
-/// as built, not as drawn, stated as `point_lights`.
-pub fn jittered_ring(ring: &Ring, sigma_mm: f64, seed: u64) -> LightModel {
+/// The LEDs of `rings` (numbered ring after ring), each moved by a Gaussian offset of
+/// `sigma_mm` per axis (seeded): rings as built, not as drawn, stated as `point_lights`.
+pub fn jittered_rings(rings: &[Ring], sigma_mm: f64, seed: u64) -> LightModel {
     let mut rng = Rng::new(hash(&[seed, 0x6A69_7474]));
+    let positions_mm: Vec<_> = rings
+        .iter()
+        .flat_map(Ring::positions_mm)
+        .map(|p| p.map(|c| c + sigma_mm * rng.normal()))
+        .collect();
     LightModel::Points {
-        positions_mm: ring
-            .positions_mm()
-            .iter()
-            .map(|p| p.map(|c| c + sigma_mm * rng.normal()))
-            .collect(),
-        intensities: vec![1.0; ring.count],
+        intensities: vec![1.0; positions_mm.len()],
+        positions_mm,
     }
 }
 

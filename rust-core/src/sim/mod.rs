@@ -11,6 +11,7 @@
 
 pub mod camera;
 mod capture_folder;
+pub mod elevations;
 pub mod imperfections;
 pub mod render;
 pub mod ring;
@@ -18,7 +19,7 @@ pub mod surfaces;
 
 pub use crate::rng::Rng;
 pub use capture_folder::{
-    jittered_ring, led_image_name, ring_like_distant_directions, write_capture, CaptureSpec,
+    jittered_rings, led_image_name, ring_like_distant_directions, write_capture, CaptureSpec,
     DARK_FILE, GROUND_TRUTH_DIR,
 };
 pub use imperfections::LedResponse;

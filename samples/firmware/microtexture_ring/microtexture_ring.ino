@@ -1,5 +1,7 @@
-// microtexture LED ring firmware: 8 WS2812 (NeoPixel) LEDs on one data pin, driven one at a time
-// by the host over a line-based serial protocol (see ../README.md). Protocol version 1.
+// microtexture LED ring firmware: 16 WS2812 (NeoPixel) LEDs on one data pin — two 8-LED rings
+// chained (the high ring's DOUT into the low ring's DIN: LEDs 0-7 high, 8-15 low) — driven one at
+// a time by the host over a line-based serial protocol (see ../README.md). Protocol version 1.
+// A one-ring scanner runs it unchanged (its profile names LEDs 0-7 only) or with LED_COUNT 8.
 //
 // Safety first: every LED is off after reset, on every (re)connection (opening the port resets
 // most Arduinos through DTR), and when no command has arrived for WATCHDOG_MS.
@@ -7,7 +9,7 @@
 #include <Adafruit_NeoPixel.h>
 
 static const uint8_t DATA_PIN = 6;
-static const uint8_t LED_COUNT = 8;
+static const uint8_t LED_COUNT = 16;
 static const unsigned long BAUD = 115200;
 static const unsigned long WATCHDOG_MS = 5000;
 static const uint8_t MAX_LINE = 64;
