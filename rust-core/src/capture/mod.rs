@@ -13,6 +13,7 @@ pub mod flat_field;
 pub mod frame;
 pub mod linearize;
 pub mod manifest;
+mod strict_json;
 
 use std::fs;
 use std::ops::Range;
