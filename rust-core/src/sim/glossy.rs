@@ -167,6 +167,8 @@ pub fn render_capture(spec: &CaptureSpec) -> Result<(Capture, Texture)> {
 pub struct GlossyMeasurement {
     /// `material/strength@shininess`.
     pub case: String,
+    /// The number of LEDs rendered.
+    pub lights: usize,
     /// The solver measured.
     pub solver: Solver,
     /// Mean normal error, degrees (see the module doc).
@@ -186,8 +188,32 @@ pub fn evaluate(
     size: (usize, usize),
     solvers: &[Solver],
 ) -> Result<Vec<GlossyMeasurement>> {
-    let (capture, truth) = render_capture(&spec(material, gloss, size))?;
-    let (width, height) = size;
+    evaluate_spec(
+        &spec(material, gloss, size),
+        &case(material, gloss),
+        solvers,
+    )
+}
+
+/// The name of a case in reports: `material/strength@shininess`.
+pub fn case(material: Material, gloss: Gloss) -> String {
+    format!(
+        "{}/{}@{}",
+        material.as_str(),
+        gloss.strength_of_albedo,
+        gloss.shininess
+    )
+}
+
+/// Renders `spec` (e.g. [`spec`] under other lights) and reconstructs it with each of `solvers`,
+/// the measurements named `case`.
+pub fn evaluate_spec(
+    spec: &CaptureSpec,
+    case: &str,
+    solvers: &[Solver],
+) -> Result<Vec<GlossyMeasurement>> {
+    let (capture, truth) = render_capture(spec)?;
+    let (width, height) = (spec.width, spec.height);
     let interior = |i: usize| {
         let (col, row) = (i % width, i / width);
         (BORDER_PX..width.saturating_sub(BORDER_PX)).contains(&col)
@@ -213,12 +239,8 @@ pub fn evaluate(
                 .map(|(a, b)| (*a as f64 - *b as f64).powi(2))
                 .sum();
             Ok(GlossyMeasurement {
-                case: format!(
-                    "{}/{}@{}",
-                    material.as_str(),
-                    gloss.strength_of_albedo,
-                    gloss.shininess
-                ),
+                case: case.to_string(),
+                lights: capture.manifest().lights.len(),
                 solver,
                 mean_angular_error_deg: mean_angle_deg(
                     result.texture.normals(),
