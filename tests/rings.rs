@@ -68,3 +68,32 @@ fn a_second_ring_cuts_the_normal_and_height_error_on_a_near_grey_glossy_material
 fn a_second_ring_cuts_the_normal_and_height_error_on_a_coloured_glossy_material() {
     assert_two_rings_win(Material::Leather, GLOSSES[1]);
 }
+
+#[test]
+fn with_two_rings_the_auto_solver_meets_issue_17s_glossy_targets_on_both_materials_and_highlights()
+{
+    // The issue's targets: coloured glossy ≤ 1.5°, near-grey glossy ≤ 3°, height RMSE after
+    // plane removal ≤ 30 % of the true RMS relief (measured at 640×480: 0.77°, 0.25–0.29°,
+    // ≤ 4 %).
+    for (material, limit_deg) in [(Material::Leather, 1.5), (Material::Abrasive, 3.0)] {
+        for gloss in GLOSSES {
+            let m = measure(
+                material,
+                gloss,
+                Device::TwoRings,
+                (320, 240),
+                &[Solver::Auto],
+            )
+            .unwrap()
+            .remove(0);
+            let height = m.height_rmse_mm / m.true_rms_mm;
+            assert!(
+                m.mean_angular_error_deg <= limit_deg && height <= 0.3,
+                "{}: {:.2}° (limit {limit_deg}°), height {:.0} %",
+                m.case,
+                m.mean_angular_error_deg,
+                100.0 * height
+            );
+        }
+    }
+}
