@@ -43,10 +43,14 @@ impl Encoding {
         }
     }
 
-    /// Linear intensity → 8-bit sample (clamped, rounded).
+    /// Linear intensity → 8-bit sample (clamped, rounded; NaN → 0): exactly
+    /// `round(255 · encode(linear))`, for sRGB from a table instead of a `powf` per sample.
     #[inline]
     pub fn encode_u8(self, linear: f32) -> u8 {
-        (self.encode(linear) * 255.0).round() as u8
+        match self {
+            Encoding::Linear => (self.encode(linear) * 255.0).round() as u8,
+            Encoding::Srgb => srgb_u8_table().encode(linear),
+        }
     }
 
     /// Linear intensity → 16-bit sample (clamped, rounded).
@@ -85,6 +89,74 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     }
 }
 
+/// `round(255 · linear_to_srgb(v))`, the definition [`Encoding::encode_u8`] reproduces.
+fn srgb_u8_by_formula(v: f32) -> u8 {
+    (linear_to_srgb(v) * 255.0).round() as u8
+}
+
+/// Buckets of the coarse table: each spans at most two output levels (the steepest part of the
+/// curve, the linear segment, rises 12.92 · 255 / 4096 ≈ 0.8 levels per bucket).
+const SRGB_U8_BUCKETS: usize = 4096;
+
+/// 8-bit sRGB quantisation by table. `thresholds[i]` (1 ≤ i ≤ 255) is the smallest `f32` whose
+/// [`srgb_u8_by_formula`] is at least `i`, found by bisection over the bit patterns of [0, 1]
+/// (the formula is monotone there); a value's level is the `i` with
+/// `thresholds[i] ≤ v < thresholds[i + 1]`, searched from its bucket's level, so the result is
+/// the formula's exactly.
+struct SrgbU8Table {
+    thresholds: [f32; 257],
+    bucket_levels: Vec<u8>,
+}
+
+fn srgb_u8_table() -> &'static SrgbU8Table {
+    static TABLE: std::sync::OnceLock<SrgbU8Table> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut thresholds = [0f32; 257];
+        thresholds[0] = f32::NEG_INFINITY;
+        thresholds[256] = f32::INFINITY;
+        for (level, threshold) in thresholds.iter_mut().enumerate().take(256).skip(1) {
+            // Invariant: formula(lo) < level ≤ formula(hi), over positive f32 bit patterns.
+            let (mut lo, mut hi) = (0f32.to_bits(), 1f32.to_bits());
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if usize::from(srgb_u8_by_formula(f32::from_bits(mid))) >= level {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            *threshold = f32::from_bits(hi);
+        }
+        let bucket_levels = (0..=SRGB_U8_BUCKETS)
+            .map(|b| srgb_u8_by_formula(b as f32 / SRGB_U8_BUCKETS as f32))
+            .collect();
+        SrgbU8Table {
+            thresholds,
+            bucket_levels,
+        }
+    })
+}
+
+impl SrgbU8Table {
+    #[inline]
+    fn encode(&self, v: f32) -> u8 {
+        if !(v > 0.0) {
+            return 0;
+        }
+        if v >= 1.0 {
+            return 255;
+        }
+        let mut level = usize::from(self.bucket_levels[(v * SRGB_U8_BUCKETS as f32) as usize]);
+        while v >= self.thresholds[level + 1] {
+            level += 1;
+        }
+        while v < self.thresholds[level] {
+            level -= 1;
+        }
+        level as u8
+    }
+}
+
 /// Rec. 709 luminance of linear RGB.
 #[inline]
 pub fn luminance(rgb: [f32; 3]) -> f32 {
@@ -94,6 +166,41 @@ pub fn luminance(rgb: [f32; 3]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_driven_8_bit_srgb_encoding_equals_the_formula_for_every_tested_value() {
+        // Every 97th f32 of [0, 1] and every f32 within 64 ulps of each level's threshold,
+        // plus values outside [0, 1] and NaN.
+        let one = 1f32.to_bits();
+        let near_thresholds = srgb_u8_table().thresholds[1..256]
+            .iter()
+            .flat_map(|t| t.to_bits().saturating_sub(64)..(t.to_bits() + 64).min(one + 1));
+        for bits in (0..=one).step_by(97).chain(near_thresholds) {
+            let v = f32::from_bits(bits);
+            assert_eq!(Encoding::Srgb.encode_u8(v), srgb_u8_by_formula(v), "{v:e}");
+        }
+        for v in [
+            -1.0,
+            -0.0,
+            1.0,
+            1.5,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ] {
+            assert_eq!(Encoding::Srgb.encode_u8(v), srgb_u8_by_formula(v), "{v}");
+        }
+        // IEC 61966-2-1 at a few levels, from the standard's formula in f64.
+        for level in [1u8, 10, 100, 200, 254] {
+            let stored = f64::from(level) / 255.0;
+            let linear = if stored <= 0.04045 {
+                stored / 12.92
+            } else {
+                ((stored + 0.055) / 1.055).powf(2.4)
+            };
+            assert_eq!(Encoding::Srgb.encode_u8(linear as f32), level);
+        }
+    }
 
     #[test]
     fn srgb_round_trips_and_meets_the_standard_at_its_breakpoint() {

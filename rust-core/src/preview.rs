@@ -5,6 +5,7 @@ use std::path::Path;
 
 use image::imageops::{self, FilterType as ResizeFilter};
 use image::{ExtendedColorType, ImageBuffer, Luma, Rgb, RgbImage};
+use rayon::prelude::*;
 
 use crate::color::Encoding;
 use crate::error::Result;
@@ -12,8 +13,9 @@ use crate::grid::Grid;
 use crate::heightfield::HeightField;
 use crate::maps::{finite_normal, write_png};
 
-/// Widest preview panel: three side by side with the gaps stay near 1920 px.
-const PANEL_MAX_WIDTH: u32 = 634;
+/// Widest preview panel: three side by side with the gaps stay near 1920 px, and the common
+/// 640-px camera frame is shown 1:1, without resampling.
+const PANEL_MAX_WIDTH: u32 = 640;
 const PANEL_MAX_HEIGHT: u32 = 960;
 /// Smaller inputs are enlarged (nearest neighbour, whole factors) up to about this width.
 const PANEL_MIN_WIDTH: u32 = 320;
@@ -59,12 +61,13 @@ pub fn render_preview(
     let (cw, ch) = (pw * enlarge, ph * enlarge);
     let mut canvas = RgbImage::from_pixel(3 * cw + 2 * PANEL_GAP, ch, PREVIEW_BACKGROUND);
     for (k, panel) in [relief, albedo_panel, normal_panel].iter().enumerate() {
-        let panel = if enlarge > 1 {
-            imageops::resize(panel, cw, ch, ResizeFilter::Nearest)
+        let x = (k as u32 * (cw + PANEL_GAP)) as i64;
+        if enlarge > 1 {
+            let enlarged = imageops::resize(panel, cw, ch, ResizeFilter::Nearest);
+            imageops::replace(&mut canvas, &enlarged, x, 0);
         } else {
-            panel.clone()
-        };
-        imageops::replace(&mut canvas, &panel, (k as u32 * (cw + PANEL_GAP)) as i64, 0);
+            imageops::replace(&mut canvas, panel, x, 0);
+        }
     }
     canvas
 }
@@ -112,37 +115,43 @@ fn resized_heights(height: &HeightField, pw: u32, ph: u32) -> ImageBuffer<Luma<f
     }
 }
 
-/// Hillshade of `heights` (grid spacing `pixel_mm`), see [`render_preview`].
+/// Hillshade of `heights` (grid spacing `pixel_mm`), see [`render_preview`]; rows in parallel.
 fn shaded_relief(heights: &ImageBuffer<Luma<f32>, Vec<f32>>, pixel_mm: f64) -> RgbImage {
-    let (w, h) = heights.dimensions();
-    let z = |c: u32, r: u32| heights.get_pixel(c, r)[0] as f64;
+    let (w, h) = (heights.width() as usize, heights.height() as usize);
+    let z = heights.as_raw();
     // Central differences (one-sided at the border); y is up, against the row index.
-    let mut gradients = Vec::with_capacity((w * h) as usize);
-    for r in 0..h {
-        let (up, down) = (r.saturating_sub(1), (r + 1).min(h - 1));
-        for c in 0..w {
-            let (left, right) = (c.saturating_sub(1), (c + 1).min(w - 1));
-            let gx = if right > left {
-                (z(right, r) - z(left, r)) / ((right - left) as f64 * pixel_mm)
-            } else {
-                0.0
-            };
-            let gy = if down > up {
-                (z(c, up) - z(c, down)) / ((down - up) as f64 * pixel_mm)
-            } else {
-                0.0
-            };
-            gradients.push((gx, gy));
+    let difference = |a: f32, b: f32, steps: usize| {
+        if steps > 0 {
+            (f64::from(a) - f64::from(b)) / (steps as f64 * pixel_mm)
+        } else {
+            0.0
         }
-    }
-    let mut magnitudes: Vec<f64> = gradients.iter().map(|&(gx, gy)| gx.hypot(gy)).collect();
+    };
+    let mut gradients = vec![(0f64, 0f64); w * h];
+    gradients
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(r, out)| {
+            let (up, down) = (r.saturating_sub(1), (r + 1).min(h - 1));
+            for (c, gradient) in out.iter_mut().enumerate() {
+                let (left, right) = (c.saturating_sub(1), (c + 1).min(w - 1));
+                *gradient = (
+                    difference(z[r * w + right], z[r * w + left], right - left),
+                    difference(z[up * w + c], z[down * w + c], down - up),
+                );
+            }
+        });
+    let mut magnitudes: Vec<f64> = gradients
+        .par_iter()
+        .map(|&(gx, gy)| (gx * gx + gy * gy).sqrt())
+        .collect();
     let p90 = percentile(&mut magnitudes, 0.9);
     let gain = if p90 > 0.0 && p90.is_finite() {
         1.0 / p90
     } else {
         1.0
     };
-    let mut levels: Vec<f64> = heights.as_raw().iter().map(|&v| v as f64).collect();
+    let mut levels: Vec<f64> = z.iter().map(|&v| v as f64).collect();
     let (low, high) = (percentile(&mut levels, 0.02), percentile(&mut levels, 0.98));
     let light = {
         let (azimuth, elevation) = (135f64.to_radians(), 45f64.to_radians());
@@ -152,22 +161,27 @@ fn shaded_relief(heights: &ImageBuffer<Luma<f32>, Vec<f32>>, pixel_mm: f64) -> R
             elevation.sin(),
         ]
     };
-    let mut image = RgbImage::new(w, h);
-    for (i, pixel) in image.pixels_mut().enumerate() {
-        let (gx, gy) = gradients[i];
-        let (nx, ny) = (-gain * gx, -gain * gy);
-        let shade = ((nx * light[0] + ny * light[1] + light[2]) / (nx * nx + ny * ny + 1.0).sqrt())
+    let mut image = RgbImage::new(w as u32, h as u32);
+    image
+        .par_chunks_mut(3)
+        .zip(gradients.par_iter().zip(z.par_iter()))
+        .for_each(|(pixel, (&(gx, gy), &level))| {
+            let (nx, ny) = (-gain * gx, -gain * gy);
+            let shade = ((nx * light[0] + ny * light[1] + light[2])
+                / (nx * nx + ny * ny + 1.0).sqrt())
             .max(0.0);
-        let t = if high > low {
-            ((heights.as_raw()[i] as f64 - low) / (high - low)).clamp(0.0, 1.0)
-        } else {
-            0.5
-        };
-        let tint = height_tint(t);
-        // Flat ground (shade ≈ 0.71) sits at about 80 % brightness; shadows keep some tint.
-        let brightness = 0.12 + 0.98 * shade;
-        *pixel = Rgb(tint.map(|c| (c * brightness * 255.0).round().clamp(0.0, 255.0) as u8));
-    }
+            let t = if high > low {
+                ((level as f64 - low) / (high - low)).clamp(0.0, 1.0)
+            } else {
+                0.5
+            };
+            let tint = height_tint(t);
+            // Flat ground (shade ≈ 0.71) sits at about 80 % brightness; shadows keep some tint.
+            let brightness = 0.12 + 0.98 * shade;
+            for (out, c) in pixel.iter_mut().zip(tint) {
+                *out = (c * brightness * 255.0).round().clamp(0.0, 255.0) as u8;
+            }
+        });
     image
 }
 
@@ -189,24 +203,24 @@ fn rgb_panel(
     map: &Grid<[f32; 3]>,
     pw: u32,
     ph: u32,
-    encode: impl Fn([f32; 3]) -> [u8; 3],
+    encode: impl Fn([f32; 3]) -> [u8; 3] + Sync,
 ) -> RgbImage {
     let (w, h) = (map.width() as u32, map.height() as u32);
-    let flat: Vec<f32> = map
-        .as_slice()
-        .iter()
-        .flat_map(|c| c.map(|v| if v.is_finite() { v } else { 0.0 }))
-        .collect();
+    let finite = |c: [f32; 3]| c.map(|v| if v.is_finite() { v } else { 0.0 });
+    let mut panel = RgbImage::new(pw, ph);
+    if (w, h) == (pw, ph) {
+        panel
+            .par_chunks_mut(3)
+            .zip(map.as_slice().par_iter())
+            .for_each(|(out, &c)| out.copy_from_slice(&encode(finite(c))));
+        return panel;
+    }
+    let flat: Vec<f32> = map.as_slice().iter().flat_map(|&c| finite(c)).collect();
     let source = match ImageBuffer::<Rgb<f32>, _>::from_raw(w, h, flat) {
         Some(image) if w > 0 && h > 0 => image,
         _ => return RgbImage::from_pixel(pw, ph, PREVIEW_BACKGROUND),
     };
-    let scaled = if (w, h) == (pw, ph) {
-        source
-    } else {
-        imageops::resize(&source, pw, ph, ResizeFilter::Triangle)
-    };
-    let mut panel = RgbImage::new(pw, ph);
+    let scaled = imageops::resize(&source, pw, ph, ResizeFilter::Triangle);
     for (out, p) in panel.pixels_mut().zip(scaled.pixels()) {
         *out = Rgb(encode(p.0));
     }

@@ -249,12 +249,14 @@ fn solve_all(
     } as u8;
 
     let cells = width * height;
-    let mut normals = vec![[0f32, 0.0, 1.0]; cells];
+    // Zeroed allocations are fresh zero pages, first touched by the row workers in parallel
+    // (not filled here, serially); the workers write the non-zero defaults of their rows.
+    let mut normals = vec![[0f32; 3]; cells];
     let mut albedo = vec![[0f32; 3]; cells];
     let mut residual = vec![0f32; cells];
     let mut kept = vec![0u16; cells];
     let mut confidence = vec![0f32; cells];
-    let mut models = vec![default_model; cells];
+    let mut models = vec![0u8; cells];
     // Rows in parallel; each run of masked columns in blocks whose work space stays in the L1
     // cache.
     normals
@@ -272,6 +274,8 @@ fn solve_all(
                 row,
                 (((((normal_row, albedo_row), residual_row), kept_row), confidence_row), model_row),
             )| {
+                normal_row.fill([0.0, 0.0, 1.0]);
+                model_row.fill(default_model);
                 let y_mm = plane.position_mm(0, row).1 as f32;
                 for run in masked_runs(mask, row, width) {
                     for start in run.clone().step_by(BLOCK) {
