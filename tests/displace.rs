@@ -3,15 +3,17 @@
 //! vertex moves along its angle-weighted normal by the height an independent periodic bicubic
 //! (Keys' kernel written from its piecewise definition) gives at the vertex's mapped position,
 //! times the exaggeration, within 1e-6 mm; no seam opens (one vertex per position, every edge in
-//! two triangles); the written files read back by tobj and, with Python, trimesh.
+//! two triangles); the written files read back by tobj and, with Python, trimesh. The
+//! render-time displacement (Rhino's `MeshDisplacementInfo`) evaluated with Rhino's documented
+//! mapping formulas, written here, gives every vertex the geometric displacement's offset.
 
 use std::collections::{BTreeSet, HashMap};
 use std::f64::consts::TAU;
 
 use microtexture::displace::weld::weld;
 use microtexture::displace::{
-    displace, read_target, vertex_normals, write_displaced, DisplaceOptions, Displacement, Mapping,
-    TargetMesh, TileSize,
+    displace, read_target, render_displacement, vertex_normals, write_displaced, DisplaceOptions,
+    Displacement, Mapping, RenderMapping, TargetMesh, TileSize,
 };
 use microtexture::heightfield::{Edges, HeightField};
 use microtexture::remix::tile::seamless_tile;
@@ -619,4 +621,235 @@ print("cylinder", repr(float(c.volume)), len(c.faces))
             "{name}: {volume} vs {cylinder_volume}"
         );
     }
+}
+
+/// A closed UV sphere of `radius` around `centre`, `rings` bands from pole to pole and
+/// `segments` around; outward.
+fn sphere(centre: [f64; 3], radius: f64, rings: usize, segments: usize) -> TargetMesh {
+    let mut mesh = TargetMesh::default();
+    mesh.positions
+        .push([centre[0], centre[1], centre[2] - radius]);
+    for j in 1..rings {
+        let phi = std::f64::consts::PI * (j as f64 / rings as f64 - 0.5);
+        for k in 0..segments {
+            let a = TAU * k as f64 / segments as f64;
+            mesh.positions.push([
+                centre[0] + radius * phi.cos() * a.cos(),
+                centre[1] + radius * phi.cos() * a.sin(),
+                centre[2] + radius * phi.sin(),
+            ]);
+        }
+    }
+    mesh.positions
+        .push([centre[0], centre[1], centre[2] + radius]);
+    let at = |j: usize, k: usize| (1 + (j - 1) * segments + k % segments) as u32;
+    let top = (mesh.positions.len() - 1) as u32;
+    for k in 0..segments {
+        mesh.triangles.push([0, at(1, k + 1), at(1, k)]);
+        mesh.triangles
+            .push([top, at(rings - 1, k), at(rings - 1, k + 1)]);
+        for j in 1..rings - 1 {
+            let (a, b, c, d) = (at(j, k), at(j, k + 1), at(j + 1, k + 1), at(j + 1, k));
+            mesh.triangles.extend([[a, b, c], [a, c, d]]);
+        }
+    }
+    mesh
+}
+
+fn dot3(u: [f64; 3], v: [f64; 3]) -> f64 {
+    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+}
+
+/// The tile coordinates `(u', v')` Rhino gives point `p` (mm) of a face with outward `normal`,
+/// from RhinoCommon's documentation of `TextureMapping.Create{Plane,Box,Cylinder,Sphere}Mapping`
+/// and `UvwTransform`: plane — each interval of the plane's axes maps to [0, 1]; box — the side
+/// facing the normal maps its extents to [0, 1], front (+x) u along +y, right (+y) along −x,
+/// back (−x) along −y, left (−y) along +x, v along +z (the four sides only: top and bottom are
+/// not drawn in the documentation); cylinder — the angle from the plane's x axis (0, 2π) to u,
+/// the height interval to v; sphere — longitude (0, 2π) to u, latitude (−π/2, π/2) to v.
+fn rhino_uv(m: &RenderMapping, p: [f64; 3], normal: [f64; 3]) -> [f64; 2] {
+    let z_axis = [
+        m.x_axis[1] * m.y_axis[2] - m.x_axis[2] * m.y_axis[1],
+        m.x_axis[2] * m.y_axis[0] - m.x_axis[0] * m.y_axis[2],
+        m.x_axis[0] * m.y_axis[1] - m.x_axis[1] * m.y_axis[0],
+    ];
+    let q = [0, 1, 2].map(|k| p[k] - m.origin_mm[k]);
+    let (x, y, z) = (dot3(q, m.x_axis), dot3(q, m.y_axis), dot3(q, z_axis));
+    let unit = |value: f64, [lo, hi]: [f64; 2]| (value - lo) / (hi - lo);
+    let [dx, dy, dz] = m.intervals_mm;
+    let angle = y.atan2(x).rem_euclid(TAU) / TAU;
+    let (u, v) = match m.mapping {
+        Mapping::Planar => (unit(x, dx), unit(y, dy)),
+        Mapping::Box => {
+            let n = [m.x_axis, m.y_axis].map(|a| dot3(normal, a));
+            assert!(n[0].abs().max(n[1].abs()) > 0.9, "a side face: {normal:?}");
+            let u = if n[0].abs() > n[1].abs() {
+                if n[0] > 0.0 {
+                    unit(y, dy)
+                } else {
+                    1.0 - unit(y, dy)
+                }
+            } else if n[1] > 0.0 {
+                1.0 - unit(x, dx)
+            } else {
+                unit(x, dx)
+            };
+            (u, unit(z, dz))
+        }
+        Mapping::Cylindrical => (angle, unit(z, dz)),
+        Mapping::Spherical => {
+            let latitude = z.atan2(x.hypot(y));
+            (angle, (latitude + TAU / 4.0) / (TAU / 2.0))
+        }
+        Mapping::Uv => unreachable!("the mesh's own coordinates"),
+    };
+    [m.repeat[0] * u + m.offset[0], m.repeat[1] * v + m.offset[1]]
+}
+
+/// Every vertex of `d` (whose outward normal `normal_of` gives, `None` to skip it) gets, from
+/// the render-time mapping evaluated as Rhino documents it, the height the geometric
+/// displacement moved it by.
+fn assert_render_matches(
+    d: &Displacement,
+    texture: &Texture,
+    options: &DisplaceOptions,
+    target: &TargetMesh,
+    normal_of: impl Fn([f64; 3]) -> Option<[f64; 3]>,
+) -> usize {
+    let render = render_displacement(target, texture, options).unwrap();
+    assert_eq!(render.tile_mm, d.report.tile_mm);
+    let truth = Truth::new(texture, render.tile_mm);
+    let [w, h] = render.tile_mm;
+    let mut checked = 0;
+    for (p, offset) in d.base_positions.iter().zip(&d.offsets_mm) {
+        let Some(normal) = normal_of(*p) else {
+            continue;
+        };
+        let [u, v] = rhino_uv(&render.mapping, *p, normal);
+        let expected = truth.height_mm((u - 0.5) * w, (v - 0.5) * h) * options.relief_exaggeration;
+        assert!(
+            (offset - expected).abs() < 1e-9,
+            "{:?} at {p:?}: geometry {offset} mm, render-time mapping {expected} mm",
+            options.mapping
+        );
+        checked += 1;
+    }
+    checked
+}
+
+#[test]
+fn the_render_time_mapping_gives_every_vertex_the_height_the_geometry_moved_it_by() {
+    let texture = texture();
+    // Cylinder (sides and caps, projected radially), off-centre, whole tiles around.
+    let (centre, radius) = ([3.0, -2.0, 5.0], 4.0);
+    let target = cylinder(centre, radius, 6.0, 24, 3, false);
+    let options = options(Mapping::Cylindrical, 1.3, 20_000);
+    let d = displace(&target, &texture, &options, &mut NoProgress).unwrap();
+    let all = |_| Some([0.0; 3]);
+    assert_eq!(
+        assert_render_matches(&d, &texture, &options, &target, all),
+        d.base_positions.len()
+    );
+    // Sphere around y, not through the origin: the pole and latitudes on another axis.
+    let target = sphere([1.0, 2.0, -1.5], 3.0, 12, 20);
+    let options = DisplaceOptions {
+        axis: microtexture::displace::Axis::Y,
+        ..options_for(Mapping::Spherical, 1.1)
+    };
+    let d = displace(&target, &texture, &options, &mut NoProgress).unwrap();
+    assert_eq!(
+        assert_render_matches(&d, &texture, &options, &target, all),
+        d.base_positions.len()
+    );
+    // Planar along x over a tilted quad strip.
+    let mut target = box_mesh([0.5, -1.0, 2.0], [2.0, 3.0, 1.5], 3);
+    target.triangles.truncate(18);
+    let options = DisplaceOptions {
+        axis: microtexture::displace::Axis::X,
+        ..options_for(Mapping::Planar, 0.9)
+    };
+    let d = displace(&target, &texture, &options, &mut NoProgress).unwrap();
+    assert_eq!(
+        assert_render_matches(&d, &texture, &options, &target, all),
+        d.base_positions.len()
+    );
+    // Box: the vertices inside the four side faces (one projection each), a square tile.
+    let (centre, size) = ([0.3, -0.2, 0.7], [2.0, 2.6, 1.8]);
+    let target = box_mesh(centre, size, 4);
+    let options = DisplaceOptions {
+        tile: TileSize {
+            width_mm: 1.2,
+            height_mm: Some(1.2),
+        },
+        ..options_for(Mapping::Box, 1.2)
+    };
+    let d = displace(&target, &texture, &options, &mut NoProgress).unwrap();
+    let side = |p: [f64; 3]| {
+        let q = [0, 1, 2].map(|k| (p[k] - centre[k]) / (0.5 * size[k]));
+        let on: Vec<usize> = (0..3)
+            .filter(|&k| (q[k].abs() - 1.0).abs() < 1e-9)
+            .collect();
+        match on[..] {
+            [k] if k < 2 && q.iter().all(|c| c.abs() <= 1.0 + 1e-9) => {
+                let mut n = [0.0; 3];
+                n[k] = q[k].signum();
+                Some(n)
+            }
+            _ => None,
+        }
+    };
+    assert!(assert_render_matches(&d, &texture, &options, &target, side) > 100);
+    assert!(
+        render_displacement(&target, &texture, &options)
+            .unwrap()
+            .mapping
+            .exact
+    );
+    let squeezed = options_for(Mapping::Box, 1.2);
+    assert!(
+        !render_displacement(&target, &texture, &squeezed)
+            .unwrap()
+            .mapping
+            .exact
+    );
+}
+
+fn options_for(mapping: Mapping, width_mm: f64) -> DisplaceOptions {
+    options(mapping, width_mm, 20_000)
+}
+
+#[test]
+fn the_displacement_image_read_back_between_black_and_white_is_the_tile_height_times_the_exaggeration(
+) {
+    let texture = texture();
+    let target = cylinder([0.0; 3], 2.0, 3.0, 16, 2, false);
+    let options = options(Mapping::Cylindrical, 1.0, 1000);
+    let render = render_displacement(&target, &texture, &options).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("height.png");
+    let tile = &render.tile.height_field().heights_mm;
+    microtexture::maps::write_height_png(&path, tile).unwrap();
+    let image = image::open(&path).unwrap().into_luma16();
+    assert_eq!(image.dimensions(), (37, 23));
+    let (tile_heights, _) = seamless_tile(&texture, false).unwrap();
+    let span = render.white_mm - render.black_mm;
+    assert!(span > 0.0);
+    // Half a grey level, plus the f32 rounding of the heights the writer subtracts.
+    let largest = render.black_mm.abs().max(render.white_mm.abs());
+    let tolerance = span / 131070.0 + 2.0 * f32::EPSILON as f64 * largest;
+    let mut lowest = f64::INFINITY;
+    for (pixel, z) in image
+        .pixels()
+        .zip(tile_heights.height_field().heights_mm.as_slice())
+    {
+        let grey = pixel.0[0] as f64 / 65535.0;
+        let moved = render.black_mm + grey * span;
+        let expected = *z as f64 * options.relief_exaggeration;
+        assert!(
+            (moved - expected).abs() <= tolerance,
+            "{moved} vs {expected} mm"
+        );
+        lowest = lowest.min(expected);
+    }
+    assert!((render.black_mm - lowest).abs() < 1e-12);
 }

@@ -56,7 +56,7 @@ pub enum Axis {
 
 impl Axis {
     /// `(a, e₁, e₂)` as coordinate indices (module doc).
-    fn frame(self) -> [usize; 3] {
+    pub(super) fn frame(self) -> [usize; 3] {
         match self {
             Axis::X => [0, 1, 2],
             Axis::Y => [1, 2, 0],

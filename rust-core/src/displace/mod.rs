@@ -33,6 +33,7 @@
 pub mod files;
 pub mod mapping;
 pub mod refine;
+pub mod render;
 pub mod sample;
 pub mod weld;
 
@@ -48,6 +49,7 @@ use crate::texture::Texture;
 
 pub use files::{displace_file, read_target, write_displaced, MeshFile};
 pub use mapping::{Axis, Mapping};
+pub use render::{render_displacement, RenderDisplacement, RenderMapping};
 
 /// The default face budget: 1 M triangles, well below the ~2 M at which slicers are reported to
 /// fail.
@@ -348,27 +350,7 @@ pub fn displace(
     options: &DisplaceOptions,
     progress: &mut dyn Progress,
 ) -> Result<Displacement> {
-    options.check()?;
-    target.check()?;
-    if target.triangles.len() > options.max_faces {
-        return Err(Error::parameter(
-            "max_faces",
-            format!(
-                "{}, but the design already has {} triangles",
-                options.max_faces,
-                target.triangles.len()
-            ),
-        ));
-    }
-    if target.triangles.is_empty() {
-        return Err(Error::parameter("target mesh", "has no triangles"));
-    }
-    if options.mapping == Mapping::Uv && target.uvs.is_none() {
-        return Err(Error::parameter(
-            "mapping",
-            "uv needs texture coordinates, and the design has none",
-        ));
-    }
+    check_request(target, options)?;
     let cancelled = |progress: &mut dyn Progress, fraction: f64, stage: &str| {
         if progress.report(fraction, stage) {
             Ok(())
@@ -436,6 +418,33 @@ pub fn displace(
         report,
         unit_mm,
     })
+}
+
+/// The options in range, and a target [`displace`] and [`render::render_displacement`] can
+/// work on: valid indices and coordinates, triangles within the budget, UVs for uv mapping.
+fn check_request(target: &TargetMesh, options: &DisplaceOptions) -> Result<()> {
+    options.check()?;
+    target.check()?;
+    if target.triangles.len() > options.max_faces {
+        return Err(Error::parameter(
+            "max_faces",
+            format!(
+                "{}, but the design already has {} triangles",
+                options.max_faces,
+                target.triangles.len()
+            ),
+        ));
+    }
+    if target.triangles.is_empty() {
+        return Err(Error::parameter("target mesh", "has no triangles"));
+    }
+    if options.mapping == Mapping::Uv && target.uvs.is_none() {
+        return Err(Error::parameter(
+            "mapping",
+            "uv needs texture coordinates, and the design has none",
+        ));
+    }
+    Ok(())
 }
 
 /// Unit vertex normals weighted by each face's angle at the vertex (Thürmer & Wüthrich 1998);
