@@ -669,6 +669,21 @@ typedef struct {
   size_t memory_bytes;
 } mt_capture_info;
 
+// A design to displace: flat arrays as a CAD mesh holds them.
+typedef struct {
+  // `vertex_count` × 3 coordinates [x, y, z] in the design's units.
+  const double *positions;
+  // Vertices.
+  size_t vertex_count;
+  // `triangle_count` × 3 vertex indices, counter-clockwise seen from outside.
+  const uint32_t *triangles;
+  // Triangles.
+  size_t triangle_count;
+  // `vertex_count` × 2 texture coordinates [u, v] (v up), or NULL; needed by
+  // `MT_MAPPING_UV`.
+  const double *uvs;
+} mt_design;
+
 // Choices of `mt_displace`; start from `mt_displace_options_default()`.
 typedef struct {
   // An `mt_mapping`.
@@ -700,20 +715,46 @@ typedef struct {
   double unit_mm;
 } mt_displace_options;
 
-// A design to displace: flat arrays as a CAD mesh holds them.
+// A Rhino texture mapping and the black and white offsets with which a renderer displacing by
+// the tile's `height.png` (16-bit, the tile's lowest height black, highest white) puts
+// `mt_displace`'s relief on the design at render time: `TextureMapping.CreatePlaneMapping`,
+// `CreateBoxMapping` (capped), `CreateCylinderMapping` (uncapped), `CreateSphereMapping` or the
+// mesh's own coordinates, then the `UvwTransform` `u' = repeat[0]·u + offset[0]`, `v' =
+// repeat[1]·v + offset[1]` in tiles. Lengths in mm in the design's frame.
 typedef struct {
-  // `vertex_count` × 3 coordinates [x, y, z] in the design's units.
-  const double *positions;
-  // Vertices.
-  size_t vertex_count;
-  // `triangle_count` × 3 vertex indices, counter-clockwise seen from outside.
-  const uint32_t *triangles;
-  // Triangles.
-  size_t triangle_count;
-  // `vertex_count` × 2 texture coordinates [u, v] (v up), or NULL; needed by
-  // `MT_MAPPING_UV`.
-  const double *uvs;
-} mt_design;
+  // The `mt_mapping` made.
+  uint32_t mapping;
+  // The mapping plane's origin [x, y, z], mm (the cylinder's base circle's centre).
+  double origin_mm[3];
+  // The plane's unit x axis (the angle's zero of cylinder and sphere).
+  double x_axis[3];
+  // The plane's unit y axis; x × y is the cylinder's axis and the sphere's pole.
+  double y_axis[3];
+  // Planar and box: the interval of the plane's x mapped to [0, 1], mm.
+  double x_interval_mm[2];
+  // Planar and box: the interval of the plane's y mapped to [0, 1], mm.
+  double y_interval_mm[2];
+  // Box: the interval of the plane's z mapped to [0, 1]; cylindrical: the height interval
+  // [0, height], mm.
+  double z_interval_mm[2];
+  // The cylinder's or sphere's radius, mm (0 for the other mappings).
+  double radius_mm;
+  // The UVW transform's scale of u and v.
+  double repeat[2];
+  // The UVW transform's offset of u and v, in tiles.
+  double offset[2];
+  // 1 when every point gets `mt_displace`'s coordinates; 0 for a box with a tile that is
+  // not square (squeezed on its top and bottom).
+  uint8_t exact;
+  // The tile on the design as applied, along the texture's x, mm.
+  double tile_width_mm;
+  // The same along the texture's y, mm.
+  double tile_height_mm;
+  // The offset along the normal of black: the tile's lowest height × exaggeration, mm.
+  double black_mm;
+  // The offset along the normal of white: the tile's highest height × exaggeration, mm.
+  double white_mm;
+} mt_render_mapping;
 
 // Called before each stage with the fraction done (0..1) and the stage's name (valid during
 // the call only); `user_data` is passed through.
@@ -1242,6 +1283,17 @@ mt_status mt_capture_get_info(const mt_capture *capture, mt_capture_info *out_in
 
 // Releases a capture (NULL is ignored). Reconstructions made from it stay valid.
 void mt_capture_free(mt_capture *capture);
+
+// The render-time form of `mt_displace` with the same `design` and `options` (whose
+// `max_faces` is the renderer's face limit, the design within it): `*out_tile` receives a new
+// handle of the seamless tile whose `height.png` (`mt_texture_write`) is the displacement
+// image, `*out_mapping` how to map it and its black and white offsets. Both are written only
+// on success.
+mt_status mt_displace_render(const mt_texture *texture,
+                             const mt_design *design,
+                             const mt_displace_options *options,
+                             mt_texture **out_tile,
+                             mt_render_mapping *out_mapping);
 
 // The defaults of `microtexture displace`: planar along z from the bounding box's centre, a
 // 10 mm tile of the texture's aspect, true relief, the default face budget, a design in mm.

@@ -1142,7 +1142,9 @@ fn read_u32s(path: &Path) -> Vec<u32> {
 
 #[test]
 fn c_displacement_is_the_rust_apis_keeps_a_box_closed_and_names_every_misuse() {
-    use microtexture_core::displace::{displace, DisplaceOptions, Mapping, TargetMesh, TileSize};
+    use microtexture_core::displace::{
+        displace, render_displacement, DisplaceOptions, Mapping, TargetMesh, TileSize,
+    };
     use microtexture_core::export::read_texture;
     use std::collections::HashMap;
 
@@ -1234,6 +1236,30 @@ fn c_displacement_is_the_rust_apis_keeps_a_box_closed_and_names_every_misuse() {
                 report[report.len() - 1],
                 u8::from(r.stopped_at_face_budget).to_string()
             );
+            // The render-time form of the same request.
+            let render = render_displacement(&design, &texture, &options).unwrap();
+            let line = fields(&output, "box_render");
+            let m = &render.mapping;
+            assert_eq!(number(&line, "mapping"), 1.0, "MT_MAPPING_BOX");
+            for (key, value) in [
+                ("origin_x_mm", m.origin_mm[0]),
+                ("origin_y_mm", m.origin_mm[1]),
+                ("origin_z_mm", m.origin_mm[2]),
+                ("z_interval_mm", m.intervals_mm[2][0]),
+                ("repeat", m.repeat[0]),
+                ("black_mm", render.black_mm),
+                ("white_mm", render.white_mm),
+                ("tile_width_mm", render.tile_mm[0]),
+                ("exact", f64::from(u8::from(m.exact))),
+            ] {
+                assert_eq!(number(&line, key), value, "box_render {key}");
+            }
+            // The box's centre, and 10 × the tile's height range.
+            assert_eq!(m.origin_mm, [13.0, 3.0, 4.0]);
+            let (tile, _) = microtexture_core::remix::tile::seamless_tile(&texture, false).unwrap();
+            let heights = tile.height_field().heights_mm.as_slice();
+            let lowest = heights.iter().fold(f32::INFINITY, |m, &z| m.min(z));
+            assert_eq!(render.black_mm, 10.0 * lowest as f64);
         }
     }
 }

@@ -5,7 +5,8 @@
 use std::ffi::c_void;
 
 use microtexture_core::displace::{
-    displace, Axis, DisplaceOptions, Mapping, TargetMesh, TileSize, DEFAULT_MAX_FACES,
+    displace, render_displacement, Axis, DisplaceOptions, Mapping, TargetMesh, TileSize,
+    DEFAULT_MAX_FACES,
 };
 
 use crate::c_enum::{checked_c_enum, CEnum};
@@ -116,6 +117,117 @@ pub struct mt_displace_report {
     pub offset_max_mm: f64,
 }
 
+/// A Rhino texture mapping and the black and white offsets with which a renderer displacing by
+/// the tile's `height.png` (16-bit, the tile's lowest height black, highest white) puts
+/// `mt_displace`'s relief on the design at render time: `TextureMapping.CreatePlaneMapping`,
+/// `CreateBoxMapping` (capped), `CreateCylinderMapping` (uncapped), `CreateSphereMapping` or the
+/// mesh's own coordinates, then the `UvwTransform` `u' = repeat[0]·u + offset[0]`, `v' =
+/// repeat[1]·v + offset[1]` in tiles. Lengths in mm in the design's frame.
+#[repr(C)]
+pub struct mt_render_mapping {
+    /// The `mt_mapping` made.
+    pub mapping: u32,
+    /// The mapping plane's origin [x, y, z], mm (the cylinder's base circle's centre).
+    pub origin_mm: [f64; 3],
+    /// The plane's unit x axis (the angle's zero of cylinder and sphere).
+    pub x_axis: [f64; 3],
+    /// The plane's unit y axis; x × y is the cylinder's axis and the sphere's pole.
+    pub y_axis: [f64; 3],
+    /// Planar and box: the interval of the plane's x mapped to [0, 1], mm.
+    pub x_interval_mm: [f64; 2],
+    /// Planar and box: the interval of the plane's y mapped to [0, 1], mm.
+    pub y_interval_mm: [f64; 2],
+    /// Box: the interval of the plane's z mapped to [0, 1]; cylindrical: the height interval
+    /// [0, height], mm.
+    pub z_interval_mm: [f64; 2],
+    /// The cylinder's or sphere's radius, mm (0 for the other mappings).
+    pub radius_mm: f64,
+    /// The UVW transform's scale of u and v.
+    pub repeat: [f64; 2],
+    /// The UVW transform's offset of u and v, in tiles.
+    pub offset: [f64; 2],
+    /// 1 when every point gets `mt_displace`'s coordinates; 0 for a box with a tile that is
+    /// not square (squeezed on its top and bottom).
+    pub exact: u8,
+    /// The tile on the design as applied, along the texture's x, mm.
+    pub tile_width_mm: f64,
+    /// The same along the texture's y, mm.
+    pub tile_height_mm: f64,
+    /// The offset along the normal of black: the tile's lowest height × exaggeration, mm.
+    pub black_mm: f64,
+    /// The offset along the normal of white: the tile's highest height × exaggeration, mm.
+    pub white_mm: f64,
+}
+
+/// The render-time form of `mt_displace` with the same `design` and `options` (whose
+/// `max_faces` is the renderer's face limit, the design within it): `*out_tile` receives a new
+/// handle of the seamless tile whose `height.png` (`mt_texture_write`) is the displacement
+/// image, `*out_mapping` how to map it and its black and white offsets. Both are written only
+/// on success.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mt_displace_render(
+    texture: *const mt_texture,
+    design: *const mt_design,
+    options: *const mt_displace_options,
+    out_tile: *mut *mut mt_texture,
+    out_mapping: *mut mt_render_mapping,
+) -> mt_status {
+    boundary(|| {
+        let out = Out::new(out_tile, "out_tile")?;
+        let out_mapping = Out::new(out_mapping, "out_mapping")?;
+        let texture = handle::borrow(texture, "texture")?;
+        let target = target(handle::input(design, "design")?)?;
+        let options = to_displace_options(handle::input(options, "options")?)?;
+        let render = render_displacement(&target, texture, &options).map_err(options_fields)?;
+        let m = &render.mapping;
+        out_mapping.write(mt_render_mapping {
+            mapping: c_mapping(m.mapping) as u32,
+            origin_mm: m.origin_mm,
+            x_axis: m.x_axis,
+            y_axis: m.y_axis,
+            x_interval_mm: m.intervals_mm[0],
+            y_interval_mm: m.intervals_mm[1],
+            z_interval_mm: m.intervals_mm[2],
+            radius_mm: m.radius_mm,
+            repeat: m.repeat,
+            offset: m.offset,
+            exact: u8::from(m.exact),
+            tile_width_mm: render.tile_mm[0],
+            tile_height_mm: render.tile_mm[1],
+            black_mm: render.black_mm,
+            white_mm: render.white_mm,
+        });
+        out.write(handle::into_raw(render.tile));
+        Ok(())
+    })
+}
+
+/// The C names of the library's fields in `options` errors.
+fn options_fields(e: microtexture_core::Error) -> Failure {
+    fields(
+        e,
+        "options",
+        &[
+            (
+                "tile_mm",
+                "`options.tile_width_mm` or `options.tile_height_mm`",
+            ),
+            ("origin_mm", "`options.origin_x_mm`, `_y_mm`, `_z_mm`"),
+            ("target mesh", "`design`"),
+        ],
+    )
+}
+
+fn c_mapping(mapping: Mapping) -> mt_mapping {
+    match mapping {
+        Mapping::Planar => mt_mapping::Planar,
+        Mapping::Box => mt_mapping::Box,
+        Mapping::Cylindrical => mt_mapping::Cylindrical,
+        Mapping::Spherical => mt_mapping::Spherical,
+        Mapping::Uv => mt_mapping::Uv,
+    }
+}
+
 /// The defaults of `microtexture displace`: planar along z from the bounding box's centre, a
 /// 10 mm tile of the texture's aspect, true relief, the default face budget, a design in mm.
 #[unsafe(no_mangle)]
@@ -161,20 +273,8 @@ pub unsafe extern "C" fn mt_displace(
         let target = target(handle::input(design, "design")?)?;
         let options = to_displace_options(handle::input(options, "options")?)?;
         let mut report = caller_progress(progress, user_data, cancel)?;
-        let displaced = displace(&target, texture, &options, &mut report).map_err(|e| {
-            fields(
-                e,
-                "options",
-                &[
-                    (
-                        "tile_mm",
-                        "`options.tile_width_mm` or `options.tile_height_mm`",
-                    ),
-                    ("origin_mm", "`options.origin_x_mm`, `_y_mm`, `_z_mm`"),
-                    ("target mesh", "`design`"),
-                ],
-            )
-        })?;
+        let displaced =
+            displace(&target, texture, &options, &mut report).map_err(options_fields)?;
         let mesh = displaced.mesh()?;
         let r = &displaced.report;
         // SAFETY: NULL or a valid `mt_displace_report` by the caller's contract.

@@ -45,6 +45,7 @@ const STRUCT_MIRRORS: &[(&str, &str)] = &[
     ("NativeDesign", "mt_design"),
     ("NativeDisplaceOptions", "mt_displace_options"),
     ("NativeDisplaceReport", "mt_displace_report"),
+    ("NativeRenderMapping", "mt_render_mapping"),
     ("NativeMeshInfo", "mt_mesh_info"),
     ("NativeTextureStatistics", "mt_texture_statistics"),
     ("NativeAnalysisOptions", "mt_analysis_options"),

@@ -1,7 +1,8 @@
 /* Displaces a closed box (20 × 10 × 6 mm, off-centre) through the C API with box mapping, and an
  * open UV-mapped quad with uv mapping, by a texture folder's height; writes each result's
  * vertices and triangles as raw data for the harness (which compares them with the Rust API's and
- * checks the box is still closed), prints the counts and reports, and checks every misuse.
+ * checks the box is still closed), prints the counts and reports, and checks every misuse. The box's
+ * render-time displacement (mt_displace_render) is printed for the harness to compare too.
  *
  * usage: displace TEXTURE_DIR OUT_DIR */
 #include "expect.h"
@@ -71,6 +72,17 @@ static void misuse(const mt_texture *texture, const mt_design *box) {
     broken.triangle_count = 1;
     EXPECT(mt_displace(texture, &broken, &options, NULL, NULL, NULL, &never, NULL), MT_STATUS_PARAMETER,
            "`design`: triangle 0 has vertex indices [0, 1, 8], but there are 8 vertices");
+    mt_texture *no_tile = NULL;
+    mt_render_mapping mapping;
+    EXPECT(mt_displace_render(texture, box, &options, NULL, &mapping), MT_STATUS_NULL_ARGUMENT,
+           "`out_tile` is NULL");
+    EXPECT(mt_displace_render(texture, box, &options, &no_tile, NULL), MT_STATUS_NULL_ARGUMENT,
+           "`out_mapping` is NULL");
+    options.mapping = MT_MAPPING_UV;
+    EXPECT(mt_displace_render(texture, box, &options, &no_tile, &mapping), MT_STATUS_PARAMETER,
+           "`options.mapping`: uv needs texture coordinates");
+    EXPECT_TRUE(no_tile == NULL);
+    options = mt_displace_options_default();
     int32_t cancel = 1;
     EXPECT(mt_displace(texture, box, &options, NULL, NULL, &cancel, &never, NULL), MT_STATUS_CANCELLED, "");
     EXPECT_TRUE(never == NULL);
@@ -100,6 +112,16 @@ int main(int argc, char **argv) {
            report.welded_vertices, report.passes, report.longest_edge_mm, report.offset_min_mm,
            report.offset_max_mm, report.tile_width_mm, report.tile_height_mm,
            (unsigned)report.stopped_at_face_budget);
+
+    mt_texture *tile = NULL;
+    mt_render_mapping mapping;
+    CHECK(mt_displace_render(texture, &box, &options, &tile, &mapping));
+    mt_texture_free(tile);
+    printf("box_render mapping %u origin_x_mm %.17g origin_y_mm %.17g origin_z_mm %.17g z_interval_mm %.17g %.17g "
+           "repeat %.17g %.17g black_mm %.17g white_mm %.17g tile_width_mm %.17g exact %u\n",
+           mapping.mapping, mapping.origin_mm[0], mapping.origin_mm[1], mapping.origin_mm[2],
+           mapping.z_interval_mm[0], mapping.z_interval_mm[1], mapping.repeat[0], mapping.repeat[1],
+           mapping.black_mm, mapping.white_mm, mapping.tile_width_mm, (unsigned)mapping.exact);
 
     mt_design quad = {quad_positions, 4, quad_triangles, 2, quad_uvs};
     options = mt_displace_options_default();

@@ -62,8 +62,8 @@ pub struct RenderMapping {
     pub x_axis: [f64; 3],
     /// The plane's y axis (unit); the normal `x × y` is the cylinder's axis and sphere's pole.
     pub y_axis: [f64; 3],
-    /// Planar and box: the intervals of the plane's x, y and z mapped to `[0, 1]`, mm;
-    /// cylindrical: `z` is the height interval `[0, H]`.
+    /// Planar and box: the intervals of the plane's x, y and z mapped to `[0, 1]`, mm (planar:
+    /// z, unused, over one tile width); cylindrical: `z` is the height interval `[0, H]`.
     pub intervals_mm: [[f64; 2]; 3],
     /// The cylinder's or sphere's radius, mm (0 for the other mappings).
     pub radius_mm: f64,
@@ -110,7 +110,13 @@ pub fn render_displacement(
     let o = projection.origin_mm;
     let radius_mm = projection.radius_mm.unwrap_or(0.0);
     let around = |radius: f64| std::f64::consts::TAU * radius / w;
-    let centred = [[-w / 2.0, w / 2.0], [-h / 2.0, h / 2.0], [0.0, 0.0]];
+    // Planar: w, unused by displacement, over a tile width along the normal (an empty interval
+    // is no mapping).
+    let centred = [
+        [-w / 2.0, w / 2.0],
+        [-h / 2.0, h / 2.0],
+        [-w / 2.0, w / 2.0],
+    ];
     let identity = ([1.0, 1.0], [0.0, 0.0]);
     let (origin_mm, x_axis, y_axis, intervals_mm, (repeat, offset)) = match options.mapping {
         Mapping::Planar => (o, e1, e2, centred, identity),
