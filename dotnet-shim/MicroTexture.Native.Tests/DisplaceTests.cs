@@ -1,6 +1,8 @@
 // Displacement through the wrapper against the CLI's: `microtexture displace samples/designs/box.stl
 // --mapping box` (run by test-mono.sh) and Texture.Displace on the same STL's triangles, read here,
-// give the same triangles bit for bit; the result is closed; misuse is named.
+// give the same triangles bit for bit; the result is closed; misuse is named. The render-time form
+// of the same request maps the box's own centre and extents and moves black and white by the
+// tile's height range × the exaggeration.
 using System;
 using System.Collections.Generic;
 using System.IO;
@@ -51,6 +53,54 @@ namespace MicroTexture.Native.Tests
             ReliefExaggeration = 10,
             MaxFaces = 50000,
         };
+
+        [Test]
+        public void TheRenderTimeBoxMappingIsCentredOnTheBoxAndMovesBlackAndWhiteByTheTilesRange()
+        {
+            Design box = Box();
+            var lo = new[] { double.MaxValue, double.MaxValue, double.MaxValue };
+            var hi = new[] { double.MinValue, double.MinValue, double.MinValue };
+            for (int i = 0; i < box.Positions.Length; ++i)
+            {
+                lo[i % 3] = Math.Min(lo[i % 3], box.Positions[i]);
+                hi[i % 3] = Math.Max(hi[i % 3], box.Positions[i]);
+            }
+            using (var texture = Texture.Open(TestData.CliOutput))
+            using (RenderDisplacement render = texture.DisplaceAtRenderTime(box, BoxOptions()))
+            {
+                Assert.AreEqual(DisplaceMapping.Box, render.Mapping);
+                for (int k = 0; k < 3; ++k)
+                {
+                    Assert.AreEqual(0.5 * (lo[k] + hi[k]), render.OriginMm[k], 1e-6, "the box's centre, axis " + k);
+                }
+                CollectionAssert.AreEqual(new[] { 1.0, 0.0, 0.0 }, render.XAxis);
+                CollectionAssert.AreEqual(new[] { 0.0, 1.0, 0.0 }, render.YAxis);
+                // One 5 mm tile per interval, its height by the texture's aspect ratio.
+                double height = 5.0 * texture.Height / texture.Width;
+                CollectionAssert.AreEqual(new[] { -2.5, 2.5 }, render.XIntervalMm);
+                CollectionAssert.AreEqual(new[] { -2.5, 2.5 }, render.YIntervalMm);
+                Assert.AreEqual(-0.5 * height, render.ZIntervalMm[0], 1e-12);
+                Assert.AreEqual(0.5 * height, render.ZIntervalMm[1], 1e-12);
+                Assert.AreEqual(texture.Width != texture.Height, !render.Exact, "a tile that is not square is squeezed on top");
+                CollectionAssert.AreEqual(new[] { 1.0, 1.0 }, render.Repeat);
+                CollectionAssert.AreEqual(new[] { 0.0, 0.0 }, render.Offset);
+                Assert.AreEqual(texture.Width, render.Tile.Width);
+                float[] tile = render.Tile.CopyHeightMm();
+                float min = float.MaxValue, max = float.MinValue;
+                foreach (float z in tile)
+                {
+                    min = Math.Min(min, z);
+                    max = Math.Max(max, z);
+                }
+                Assert.AreEqual(10.0 * min, render.BlackMm, 1e-12);
+                Assert.AreEqual(10.0 * max, render.WhiteMm, 1e-12);
+                Assert.AreEqual(min, render.Tile.HeightMinMm, 0.0, "height.png's black is the tile's lowest height");
+                var uv = BoxOptions();
+                uv.Mapping = DisplaceMapping.Uv;
+                var error = Assert.Throws<MicroTextureException>(() => texture.DisplaceAtRenderTime(box, uv).Dispose());
+                StringAssert.Contains("uv needs texture coordinates", error.Message);
+            }
+        }
 
         [Test]
         public void ABoxIsDisplacedAsTheCliDisplacesItAndStaysClosed()

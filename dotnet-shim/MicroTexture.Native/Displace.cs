@@ -107,50 +107,76 @@ namespace MicroTexture.Native
         public MeshData Displace(Design design, DisplaceOptions options, out DisplaceReport report,
             Action<double, string> progress = null, CancellationToken cancel = default(CancellationToken))
         {
+            var native = (options ?? new DisplaceOptions()).ToNative();
+            NativeDisplaceReport r = default(NativeDisplaceReport);
+            MeshData result = Pinned(design, nativeDesign =>
+            {
+                using (var run = new NativeRun(progress, cancel))
+                {
+                    Status status = UnsafeNativeMethods.mt_displace(Handle, ref nativeDesign, ref native, run.Callback,
+                        IntPtr.Zero, run.CancelFlag, out MeshHandle mesh, out r);
+                    run.Finish(status, mesh);
+                    using (mesh)
+                    {
+                        return MeshData.Copy(mesh);
+                    }
+                }
+            });
+            report = new DisplaceReport
+            {
+                Passes = (int)r.Passes,
+                TexturePixelMm = r.TexturePixelMm,
+                LongestEdgeMm = r.LongestEdgeMm,
+                StoppedAtFaceBudget = r.StoppedAtFaceBudget == 1,
+                TileWidthMm = r.TileWidthMm,
+                TileHeightMm = r.TileHeightMm,
+                OffsetMinMm = r.OffsetMinMm,
+                OffsetMaxMm = r.OffsetMaxMm,
+            };
+            return result;
+        }
+
+        /// <summary>What a renderer needs to put Displace's relief on the design at render time
+        /// (mt_displace_render): the seamless tile, whose height.png (Write) is the displacement
+        /// image, and how to map it. options.MaxFaces is the renderer's face limit.</summary>
+        public RenderDisplacement DisplaceAtRenderTime(Design design, DisplaceOptions options)
+        {
+            var native = (options ?? new DisplaceOptions()).ToNative();
+            NativeRenderMapping m = default(NativeRenderMapping);
+            TextureHandle tile = Pinned(design, nativeDesign =>
+            {
+                MicroTextureException.Check(UnsafeNativeMethods.mt_displace_render(Handle, ref nativeDesign, ref native,
+                    out TextureHandle handle, out m));
+                return handle;
+            });
+            return new RenderDisplacement(new Texture(tile), m);
+        }
+
+        /// <summary>use called with design's arrays pinned as an mt_design.</summary>
+        private static T Pinned<T>(Design design, Func<NativeDesign, T> use)
+        {
             if (design == null || design.Positions == null || design.Triangles == null)
             {
                 throw new ArgumentNullException(nameof(design), "a design needs Positions and Triangles");
             }
-            var native = (options ?? new DisplaceOptions()).ToNative();
+            if (design.Positions.Length % 3 != 0 || design.Triangles.Length % 3 != 0
+                || (design.Uvs != null && design.Uvs.Length != design.Positions.Length / 3 * 2))
+            {
+                throw new ArgumentException("design: 3 coordinates per vertex, 3 indices per triangle and 2 UVs per vertex expected");
+            }
             GCHandle positions = GCHandle.Alloc(design.Positions, GCHandleType.Pinned);
             GCHandle triangles = GCHandle.Alloc(design.Triangles, GCHandleType.Pinned);
             GCHandle uvs = GCHandle.Alloc(design.Uvs ?? new double[0], GCHandleType.Pinned);
             try
             {
-                var nativeDesign = new NativeDesign
+                return use(new NativeDesign
                 {
                     Positions = positions.AddrOfPinnedObject(),
                     VertexCount = (UIntPtr)(design.Positions.Length / 3),
                     Triangles = triangles.AddrOfPinnedObject(),
                     TriangleCount = (UIntPtr)(design.Triangles.Length / 3),
                     Uvs = design.Uvs == null ? IntPtr.Zero : uvs.AddrOfPinnedObject(),
-                };
-                if (design.Positions.Length % 3 != 0 || design.Triangles.Length % 3 != 0
-                    || (design.Uvs != null && design.Uvs.Length != design.Positions.Length / 3 * 2))
-                {
-                    throw new ArgumentException("design: 3 coordinates per vertex, 3 indices per triangle and 2 UVs per vertex expected");
-                }
-                using (var run = new NativeRun(progress, cancel))
-                {
-                    Status status = UnsafeNativeMethods.mt_displace(Handle, ref nativeDesign, ref native, run.Callback,
-                        IntPtr.Zero, run.CancelFlag, out MeshHandle mesh, out NativeDisplaceReport r);
-                    run.Finish(status, mesh);
-                    using (mesh)
-                    {
-                        report = new DisplaceReport
-                        {
-                            Passes = (int)r.Passes,
-                            TexturePixelMm = r.TexturePixelMm,
-                            LongestEdgeMm = r.LongestEdgeMm,
-                            StoppedAtFaceBudget = r.StoppedAtFaceBudget == 1,
-                            TileWidthMm = r.TileWidthMm,
-                            TileHeightMm = r.TileHeightMm,
-                            OffsetMinMm = r.OffsetMinMm,
-                            OffsetMaxMm = r.OffsetMaxMm,
-                        };
-                        return MeshData.Copy(mesh);
-                    }
-                }
+                });
             }
             finally
             {
@@ -159,5 +185,62 @@ namespace MicroTexture.Native
                 uvs.Free();
             }
         }
+    }
+
+    /// <summary>A Rhino texture mapping and displacement amounts that reproduce Texture.Displace at
+    /// render time (mt_render_mapping): TextureMapping.CreatePlaneMapping(plane(Origin, XAxis,
+    /// YAxis), XInterval, YInterval, ZInterval), CreateBoxMapping(…, capped: true),
+    /// CreateCylinderMapping(cylinder of Radius on that plane, ZInterval's height, capped: false),
+    /// CreateSphereMapping(sphere of Radius on that plane) or the mesh's own coordinates; then the
+    /// UVW transform u' = Repeat[0]·u + Offset[0], v' = Repeat[1]·v + Offset[1]; height.png's black
+    /// moves BlackMm, white WhiteMm along the normal. Lengths in mm in the design's frame.</summary>
+    public sealed class RenderDisplacement : IDisposable
+    {
+        internal unsafe RenderDisplacement(Texture tile, NativeRenderMapping m)
+        {
+            Tile = tile;
+            Mapping = (DisplaceMapping)m.Mapping;
+            Func<IntPtr, int, double[]> copy = (values, count) =>
+            {
+                var array = new double[count];
+                Marshal.Copy(values, array, 0, count);
+                return array;
+            };
+            OriginMm = copy((IntPtr)m.OriginMm, 3);
+            XAxis = copy((IntPtr)m.XAxis, 3);
+            YAxis = copy((IntPtr)m.YAxis, 3);
+            XIntervalMm = copy((IntPtr)m.XIntervalMm, 2);
+            YIntervalMm = copy((IntPtr)m.YIntervalMm, 2);
+            ZIntervalMm = copy((IntPtr)m.ZIntervalMm, 2);
+            RadiusMm = m.RadiusMm;
+            Repeat = copy((IntPtr)m.Repeat, 2);
+            Offset = copy((IntPtr)m.Offset, 2);
+            Exact = m.Exact == 1;
+            TileWidthMm = m.TileWidthMm;
+            TileHeightMm = m.TileHeightMm;
+            BlackMm = m.BlackMm;
+            WhiteMm = m.WhiteMm;
+        }
+
+        /// <summary>The seamless tile: its height.png is the displacement image.</summary>
+        public Texture Tile { get; }
+        public DisplaceMapping Mapping { get; }
+        public double[] OriginMm { get; }
+        public double[] XAxis { get; }
+        public double[] YAxis { get; }
+        public double[] XIntervalMm { get; }
+        public double[] YIntervalMm { get; }
+        public double[] ZIntervalMm { get; }
+        public double RadiusMm { get; }
+        public double[] Repeat { get; }
+        public double[] Offset { get; }
+        /// <summary>False for a box with a tile that is not square: squeezed on its top and bottom.</summary>
+        public bool Exact { get; }
+        public double TileWidthMm { get; }
+        public double TileHeightMm { get; }
+        public double BlackMm { get; }
+        public double WhiteMm { get; }
+
+        public void Dispose() => Tile.Dispose();
     }
 }

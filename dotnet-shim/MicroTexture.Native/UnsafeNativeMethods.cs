@@ -246,6 +246,26 @@ namespace MicroTexture.Native
     }
 
     [StructLayout(LayoutKind.Sequential)]
+    internal unsafe struct NativeRenderMapping
+    {
+        public uint Mapping;
+        public fixed double OriginMm[3];
+        public fixed double XAxis[3];
+        public fixed double YAxis[3];
+        public fixed double XIntervalMm[2];
+        public fixed double YIntervalMm[2];
+        public fixed double ZIntervalMm[2];
+        public double RadiusMm;
+        public fixed double Repeat[2];
+        public fixed double Offset[2];
+        public byte Exact;
+        public double TileWidthMm;
+        public double TileHeightMm;
+        public double BlackMm;
+        public double WhiteMm;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
     internal unsafe struct NativeTextureStatistics
     {
         public double Mean;
@@ -538,6 +558,10 @@ namespace MicroTexture.Native
         internal static extern Status mt_displace(TextureHandle texture, ref NativeDesign design,
             ref NativeDisplaceOptions options, NativeProgressCallback progress, IntPtr userData, IntPtr cancel,
             out MeshHandle mesh, out NativeDisplaceReport report);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_displace_render(TextureHandle texture, ref NativeDesign design,
+            ref NativeDisplaceOptions options, out TextureHandle tile, out NativeRenderMapping mapping);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern NativePrintOptions mt_print_options_default();

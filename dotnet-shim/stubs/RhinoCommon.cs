@@ -72,26 +72,81 @@ namespace Rhino.Geometry
 
     /// <summary>RhinoCommon: struct Plane with static WorldXY and a ToString override;
     /// rhino-stubs-typed: ClosestParameter(self, testPoint: Point3d) -> tuple[bool, float, float]
-    /// (C#: bool with out s, out t).</summary>
+    /// (C#: bool with out s, out t). RhinoCommon: public Plane(Point3d origin, Vector3d
+    /// xDirection, Vector3d yDirection), since 5.0.</summary>
     public struct Plane
     {
+        public Plane(Point3d origin, Vector3d xDirection, Vector3d yDirection) { throw null; }
         public static Plane WorldXY { get { throw null; } }
         public bool ClosestParameter(Point3d testPoint, out double s, out double t) { throw null; }
         public override string ToString() { throw null; }
     }
 
-    /// <summary>rhino-stubs-typed: struct Point3d with properties X, Y, Z (float).</summary>
+    /// <summary>rhino-stubs-typed: struct Point3d with properties X, Y, Z (float); RhinoCommon:
+    /// public Point3d(double x, double y, double z), since 5.0.</summary>
     public struct Point3d
     {
+        public Point3d(double x, double y, double z) { throw null; }
         public double X { get { throw null; } set { } }
         public double Y { get { throw null; } set { } }
         public double Z { get { throw null; } set { } }
     }
 
-    /// <summary>RhinoCommon: struct Transform, static PlaneToPlane(Plane plane0, Plane plane1).</summary>
+    /// <summary>RhinoCommon: struct Transform, static PlaneToPlane(Plane plane0, Plane plane1);
+    /// static Transform Identity { get; }; double M00 … M33 { get; set; } (row, column), since 5.0.</summary>
     public struct Transform
     {
         public static Transform PlaneToPlane(Plane plane0, Plane plane1) { throw null; }
+        public static Transform Identity { get { throw null; } }
+        public double M00 { get { throw null; } set { } }
+        public double M03 { get { throw null; } set { } }
+        public double M11 { get { throw null; } set { } }
+        public double M13 { get { throw null; } set { } }
+    }
+
+    /// <summary>RhinoCommon: public Vector3d(double x, double y, double z), since 5.0.</summary>
+    public struct Vector3d
+    {
+        public Vector3d(double x, double y, double z) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: public Interval(double t0, double t1), since 5.0.</summary>
+    public struct Interval
+    {
+        public Interval(double t0, double t1) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: public Circle(Plane plane, double radius), since 5.0.</summary>
+    public struct Circle
+    {
+        public Circle(Plane plane, double radius) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: public Cylinder(Circle baseCircle, double height), since 5.0.</summary>
+    public struct Cylinder
+    {
+        public Cylinder(Circle baseCircle, double height) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: public Sphere(Plane equatorialPlane, double radius), since 5.0.</summary>
+    public struct Sphere
+    {
+        public Sphere(Plane equatorialPlane, double radius) { throw null; }
+    }
+
+    /// <summary>RhinoCommon (developer.rhino3d.com/api/rhinocommon/rhino.geometry.meshdisplacementinfo),
+    /// since 6.0: public MeshDisplacementInfo(RenderTexture texture, TextureMapping mapping);
+    /// public double Black { get; set; } "value considered lowest point in the displacement",
+    /// White likewise; public double BlackMove { get; set; } "the amount of displacement for the
+    /// black color in the texture", WhiteMove likewise; public int FaceLimit { get; set; }.</summary>
+    public class MeshDisplacementInfo
+    {
+        public MeshDisplacementInfo(Render.RenderTexture texture, Render.TextureMapping mapping) { }
+        public double Black { get { throw null; } set { } }
+        public double White { get { throw null; } set { } }
+        public double BlackMove { get { throw null; } set { } }
+        public double WhiteMove { get { throw null; } set { } }
+        public int FaceLimit { get { throw null; } set { } }
     }
 
     /// <summary>rhino-stubs-typed: class Mesh(GeometryBase) with __init__(self), properties
@@ -105,6 +160,9 @@ namespace Rhino.Geometry
         public Collections.MeshVertexColorList VertexColors { get { throw null; } }
         public Collections.MeshVertexNormalList Normals { get { throw null; } }
         public bool Compact() { throw null; }
+        /// <summary>RhinoCommon: public Mesh WithDisplacement(MeshDisplacementInfo displacement),
+        /// since 6.0; throws InvalidOperationException when displacement fails.</summary>
+        public Mesh WithDisplacement(MeshDisplacementInfo displacement) { throw null; }
     }
 }
 
@@ -190,6 +248,39 @@ namespace Rhino.Render
     public abstract class RenderMaterial
     {
         public static RenderMaterial FromMaterial(DocObjects.Material material, RhinoDoc doc) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: public static RenderTexture NewBitmapTexture(SimulatedTexture
+    /// texture, RhinoDoc doc), since 6.4: "constructs a new basic texture from a SimulatedTexture".</summary>
+    public abstract class RenderTexture
+    {
+        public static RenderTexture NewBitmapTexture(SimulatedTexture texture, RhinoDoc doc) { throw null; }
+    }
+
+    /// <summary>RhinoCommon: public SimulatedTexture(RhinoDoc doc), since 7.6; public string
+    /// Filename { get; set; }, since 5.1.</summary>
+    public class SimulatedTexture
+    {
+        public SimulatedTexture(RhinoDoc doc) { }
+        public string Filename { get { throw null; } set { } }
+    }
+
+    /// <summary>RhinoCommon, since 5.0: static CreatePlaneMapping(Plane plane, Interval dx,
+    /// Interval dy, Interval dz), CreateBoxMapping(Plane plane, Interval dx, Interval dy, Interval
+    /// dz, bool capped), CreateCylinderMapping(Cylinder cylinder, bool capped),
+    /// CreateSphereMapping(Sphere sphere), CreateSurfaceParameterMapping(); Transform
+    /// UvwTransform { get; set; } (since 5.10) "applied to mapping coordinate (u,v,w) to convert
+    /// it into a texture coordinate".</summary>
+    public class TextureMapping
+    {
+        public static TextureMapping CreatePlaneMapping(Geometry.Plane plane, Geometry.Interval dx, Geometry.Interval dy,
+            Geometry.Interval dz) { throw null; }
+        public static TextureMapping CreateBoxMapping(Geometry.Plane plane, Geometry.Interval dx, Geometry.Interval dy,
+            Geometry.Interval dz, bool capped) { throw null; }
+        public static TextureMapping CreateCylinderMapping(Geometry.Cylinder cylinder, bool capped) { throw null; }
+        public static TextureMapping CreateSphereMapping(Geometry.Sphere sphere) { throw null; }
+        public static TextureMapping CreateSurfaceParameterMapping() { throw null; }
+        public Geometry.Transform UvwTransform { get { throw null; } set { } }
     }
 }
 

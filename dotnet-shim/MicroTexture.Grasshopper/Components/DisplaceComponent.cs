@@ -1,20 +1,23 @@
 using System;
 using System.Globalization;
+using System.IO;
 using System.Threading;
 using Grasshopper.Kernel;
 using Grasshopper.Kernel.Types;
 using MicroTexture.Native;
+using Rhino;
 using Rhino.Geometry;
 
 namespace MicroTexture.Grasshopper.Components
 {
     /// <summary>A design's mesh (or a Brep, meshed by Grasshopper) + a scan or texture → the design
-    /// with the texture's relief as geometry, in model units (microtexture displace).</summary>
+    /// with the texture's relief as geometry, in model units (microtexture displace); or, with Render
+    /// time, Rhino's own displacement of the design by the texture's seamless tile.</summary>
     public class DisplaceComponent : BackgroundComponent<DisplaceComponent.Request, DisplaceComponent.Result>
     {
         public DisplaceComponent()
             : base("Displace", "Disp",
-                "Puts a texture's relief on a design: the mesh (a Brep is meshed by Grasshopper) refined until its edges are one texture pixel or the face budget, each vertex moved along its normal by the seamlessly tiled height, seams closed; as microtexture displace.",
+                "Puts a texture's relief on a design: the mesh (a Brep is meshed by Grasshopper) refined until its edges are one texture pixel or the face budget, each vertex moved along its normal by the seamlessly tiled height, seams closed; as microtexture displace. With Render time: Rhino's MeshDisplacementInfo of the same relief instead of the geometry.",
                 Tab.Remix)
         {
         }
@@ -34,12 +37,14 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddIntegerParameter("Max faces", "F", "Most triangles of the result", GH_ParamAccess.item, 1 << 20);
             pManager.AddBooleanParameter("Whole periods", "W", "Tile whole repeats of a weave or knit", GH_ParamAccess.item, false);
             pManager.AddBooleanParameter("Cancel", "X", "Cancels the running displacement while true: connect a button", GH_ParamAccess.item, false);
+            pManager.AddBooleanParameter("Render time", "RT", "Emit Rhino's MeshDisplacementInfo (the seamless tile's height.png, mapped as the geometry would be) instead of the geometry; Mesh is then Rhino's displaced preview", GH_ParamAccess.item, false);
         }
 
         protected override void RegisterOutputParams(GH_OutputParamManager pManager)
         {
             pManager.AddMeshParameter("Mesh", "M", "The displaced design in model units", GH_ParamAccess.item);
             pManager.AddTextParameter("Report", "R", "Triangles, refinement and the offsets' range (mm)", GH_ParamAccess.item);
+            pManager.AddGenericParameter("Displacement", "Dp", "With Render time: Rhino's MeshDisplacementInfo in model units (needs a Rhino document)", GH_ParamAccess.item);
         }
 
         protected override int CancelInput => 9;
@@ -50,12 +55,21 @@ namespace MicroTexture.Grasshopper.Components
             public Design Design;
             public DisplaceOptions Options;
             public string Key;
+            /// <summary>Render time: the design as given, for Rhino's displaced preview.</summary>
+            public Mesh RenderTarget;
         }
 
         public sealed class Result
         {
             public Mesh Mesh;
             public string Report;
+            /// <summary>Render time: the mapping and displacement image, made into Rhino's on first Show.</summary>
+            public RenderDisplacement Render;
+            public string Image;
+            public Mesh RenderTarget;
+            public double ModelUnitsPerMm;
+            public int FaceLimit;
+            public MeshDisplacementInfo Displacement;
         }
 
         protected override Request Read(IGH_DataAccess DA)
@@ -65,7 +79,7 @@ namespace MicroTexture.Grasshopper.Components
             string mapping = null, axis = null;
             double tileMm = 10.0, tileHeightMm = 0.0, relief = 1.0;
             int maxFaces = 1 << 20;
-            bool wholePeriods = false;
+            bool wholePeriods = false, renderTime = false;
             TextureSource source = DA.GetData(0, ref goo) ? TextureSource.Of(goo, "Texture") : null;
             if (source == null || !DA.GetData(1, ref design) || design == null)
             {
@@ -78,6 +92,7 @@ namespace MicroTexture.Grasshopper.Components
             DA.GetData(6, ref relief);
             DA.GetData(7, ref maxFaces);
             DA.GetData(8, ref wholePeriods);
+            DA.GetData(10, ref renderTime);
             if (maxFaces < 1)
             {
                 throw new ArgumentException("Max faces: " + maxFaces + "; expected at least 1");
@@ -112,10 +127,11 @@ namespace MicroTexture.Grasshopper.Components
                 Source = source,
                 Design = new Design { Positions = positions, Triangles = design.Faces.ToIntArray(true), Uvs = uvs },
                 Options = options,
+                RenderTarget = renderTime ? design : null,
             };
             Func<double, string> number = v => v.ToString("R", CultureInfo.InvariantCulture);
             request.Key = string.Join(" ", source.Id, design.GetHashCode(), positions.Length, options.Mapping, options.Axis,
-                number(tileMm), number(tileHeightMm), number(relief), maxFaces, wholePeriods, number(options.UnitMm));
+                number(tileMm), number(tileHeightMm), number(relief), maxFaces, wholePeriods, number(options.UnitMm), renderTime);
             return request;
         }
 
@@ -124,10 +140,31 @@ namespace MicroTexture.Grasshopper.Components
         protected override Result Work(Request request, Action<string> progress, CancellationToken cancel)
         {
             Texture texture = request.Source.Texture;
+            Func<double, string> mm = v => v.ToString("G4", CultureInfo.InvariantCulture);
+            if (request.RenderTarget != null)
+            {
+                RenderDisplacement render = texture.DisplaceAtRenderTime(request.Design, request.Options);
+                string folder = Path.Combine(ReconstructRequest.DefaultCacheRoot, "displace-" + Guid.NewGuid().ToString("N"));
+                using (render)
+                {
+                    render.Tile.Write(folder, replace: true, meshes: MeshFormats.None);
+                }
+                return new Result
+                {
+                    Render = render,
+                    Image = Path.Combine(folder, "height.png"),
+                    RenderTarget = request.RenderTarget,
+                    ModelUnitsPerMm = 1.0 / request.Options.UnitMm,
+                    FaceLimit = (int)request.Options.MaxFaces,
+                    Report = "render time: " + Tab.Hyphenated(render.Mapping) + " mapping of height.png, black "
+                        + mm(render.BlackMm) + " mm, white " + mm(render.WhiteMm) + " mm; tile " + mm(render.TileWidthMm)
+                        + " × " + mm(render.TileHeightMm) + " mm"
+                        + (render.Exact ? "" : "; the tile is not square: squeezed on the box's top and bottom"),
+                };
+            }
             MeshData displaced = texture.Displace(request.Design, request.Options, out DisplaceReport report,
                 (fraction, stage) => progress(stage + " " + (100 * fraction).ToString("F0", CultureInfo.InvariantCulture) + " %"), cancel);
             cancel.ThrowIfCancellationRequested();
-            Func<double, string> mm = v => v.ToString("G4", CultureInfo.InvariantCulture);
             return new Result
             {
                 // Vertices come back in the design's (model) units.
@@ -142,8 +179,30 @@ namespace MicroTexture.Grasshopper.Components
 
         protected override void Show(IGH_DataAccess DA, Result result)
         {
+            if (result.Render != null && result.Displacement == null)
+            {
+                RhinoDoc doc = RhinoDoc.ActiveDoc;
+                if (doc == null)
+                {
+                    AddRuntimeMessage(GH_RuntimeMessageLevel.Warning, "Render time needs a Rhino document for the displacement texture");
+                }
+                else
+                {
+                    result.Displacement = RenderDisplacementConversion.ToRhino(result.Render, result.Image,
+                        result.ModelUnitsPerMm, result.FaceLimit, doc);
+                    try
+                    {
+                        result.Mesh = result.RenderTarget.WithDisplacement(result.Displacement);
+                    }
+                    catch (InvalidOperationException error)
+                    {
+                        AddRuntimeMessage(GH_RuntimeMessageLevel.Warning, "Rhino's displaced preview failed: " + error.Message);
+                    }
+                }
+            }
             DA.SetData(0, result.Mesh);
             DA.SetData(1, result.Report);
+            DA.SetData(2, result.Displacement);
         }
     }
 }
