@@ -740,39 +740,39 @@ fn assert_render_matches(
 #[test]
 fn the_render_time_mapping_gives_every_vertex_the_height_the_geometry_moved_it_by() {
     let texture = texture();
-    // Cylinder (sides and caps, projected radially), off-centre, whole tiles around.
-    let (centre, radius) = ([3.0, -2.0, 5.0], 4.0);
-    let target = cylinder(centre, radius, 6.0, 24, 3, false);
-    let options = options(Mapping::Cylindrical, 1.3, 20_000);
-    let d = displace(&target, &texture, &options, &mut NoProgress).unwrap();
-    let all = |_| Some([0.0; 3]);
-    assert_eq!(
-        assert_render_matches(&d, &texture, &options, &target, all),
-        d.base_positions.len()
-    );
-    // Sphere around y, not through the origin: the pole and latitudes on another axis.
-    let target = sphere([1.0, 2.0, -1.5], 3.0, 12, 20);
-    let options = DisplaceOptions {
-        axis: microtexture::displace::Axis::Y,
-        ..options_for(Mapping::Spherical, 1.1)
-    };
-    let d = displace(&target, &texture, &options, &mut NoProgress).unwrap();
-    assert_eq!(
-        assert_render_matches(&d, &texture, &options, &target, all),
-        d.base_positions.len()
-    );
-    // Planar along x over a tilted quad strip.
-    let mut target = box_mesh([0.5, -1.0, 2.0], [2.0, 3.0, 1.5], 3);
-    target.triangles.truncate(18);
-    let options = DisplaceOptions {
-        axis: microtexture::displace::Axis::X,
-        ..options_for(Mapping::Planar, 0.9)
-    };
-    let d = displace(&target, &texture, &options, &mut NoProgress).unwrap();
-    assert_eq!(
-        assert_render_matches(&d, &texture, &options, &target, all),
-        d.base_positions.len()
-    );
+    // A cylinder (sides and caps, projected radially), off-centre, whole tiles around; a sphere
+    // about y off the origin (the pole and latitudes on another axis); planar along x over the
+    // −x face of a box (its first 18 triangles).
+    let mut face = box_mesh([0.5, -1.0, 2.0], [2.0, 3.0, 1.5], 3);
+    face.triangles.truncate(18);
+    let designs = [
+        (
+            cylinder([3.0, -2.0, 5.0], 4.0, 6.0, 24, 3, false),
+            options(Mapping::Cylindrical, 1.3, 20_000),
+        ),
+        (
+            sphere([1.0, 2.0, -1.5], 3.0, 12, 20),
+            DisplaceOptions {
+                axis: microtexture::displace::Axis::Y,
+                ..options_for(Mapping::Spherical, 1.1)
+            },
+        ),
+        (
+            face,
+            DisplaceOptions {
+                axis: microtexture::displace::Axis::X,
+                ..options_for(Mapping::Planar, 0.9)
+            },
+        ),
+    ];
+    for (target, options) in designs {
+        let d = displace(&target, &texture, &options, &mut NoProgress).unwrap();
+        let all = |_| Some([0.0; 3]);
+        assert_eq!(
+            assert_render_matches(&d, &texture, &options, &target, all),
+            d.base_positions.len()
+        );
+    }
     // Box: the vertices inside the four side faces (one projection each), a square tile.
     let (centre, size) = ([0.3, -0.2, 0.7], [2.0, 2.6, 1.8]);
     let target = box_mesh(centre, size, 4);

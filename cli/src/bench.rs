@@ -51,6 +51,11 @@ pub struct BenchArgs {
     /// scan.
     #[arg(long)]
     library: bool,
+    /// Time displacement instead: the shipped twill's texture onto a generated cylinder and box
+    /// (refined to the texture's pixel or the face budget), per stage, against a naive
+    /// numpy/trimesh displacement (bench/numpy_displace.py) in the same run.
+    #[arg(long)]
+    displace: bool,
 }
 
 /// One row of results.
@@ -88,6 +93,17 @@ pub fn run(args: BenchArgs) -> CliResult {
     if args.library {
         return crate::bench_library::library_bench(args.repeat);
     }
+    if args.displace {
+        let script = args
+            .python_script
+            .clone()
+            .or_else(|| working_tree_script(DISPLACE_SCRIPT))
+            .unwrap_or_else(|| PathBuf::from(DISPLACE_SCRIPT));
+        let twill = working_tree_script(TWILL).ok_or_else(|| {
+            format!("no {TWILL} in the current folder or above it: run from the source tree")
+        })?;
+        return crate::bench_displace::displace_bench(&twill, &script, args.no_python);
+    }
     if args.remix {
         let script = match (&args.python_script, args.no_python) {
             (Some(script), _) => script.clone(),
@@ -119,16 +135,20 @@ pub fn run(args: BenchArgs) -> CliResult {
 
 /// The numpy reference, relative to the source tree's root.
 const REFERENCE_SCRIPT: &str = "bench/numpy_reference.py";
+/// The numpy/trimesh baseline of `bench --displace`.
+const DISPLACE_SCRIPT: &str = "bench/numpy_displace.py";
+/// The shipped capture `bench --displace` reconstructs.
+const TWILL: &str = "samples/twill";
 /// The numpy baseline of `bench --remix`.
 const RANDOM_PHASE_SCRIPT: &str = "bench/numpy_random_phase.py";
 
-/// `script` of the working tree: in the current folder or the nearest one above it that has it
+/// `path` of the working tree: in the current folder or the nearest one above it that has it
 /// (the binary may be installed, or built into a target folder elsewhere).
-fn working_tree_script(script: &str) -> Option<PathBuf> {
+fn working_tree_script(path: &str) -> Option<PathBuf> {
     let here = std::env::current_dir().ok()?;
     here.ancestors()
-        .map(|dir| dir.join(script))
-        .find(|script| script.is_file())
+        .map(|dir| dir.join(path))
+        .find(|path| path.exists())
 }
 
 /// `script`: the numpy reference to run, `None` to skip it.

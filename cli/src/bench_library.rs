@@ -40,21 +40,30 @@ fn scanned(
         ..CaptureSpec::default()
     };
     write_capture(&spec, &capture_dir, false)?;
-    let capture = Capture::open(&capture_dir)?;
-    let reconstruction = reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)?;
     let out = dir.join(label);
+    reconstructed(&capture_dir, &out)?;
+    Ok(out)
+}
+
+/// Reconstructs `capture_dir` with the default options into `out`, every output but meshes.
+pub(crate) fn reconstructed(
+    capture_dir: &std::path::Path,
+    out: &std::path::Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let capture = Capture::open(capture_dir)?;
+    let reconstruction = reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)?;
     let export = ExportOptions {
         outputs: Outputs::ALL.with_meshes_only(MeshFormats::NONE),
         ..ExportOptions::default()
     };
     write_reconstruction(
-        &out,
+        out,
         &reconstruction,
         &Timings::default(),
         &export,
         &mut NoProgress,
     )?;
-    Ok(out)
+    Ok(())
 }
 
 fn jittered(base: &Descriptor, rng: &mut Rng) -> Descriptor {

@@ -4,6 +4,7 @@
 
 mod analyze;
 mod bench;
+mod bench_displace;
 mod bench_library;
 mod bench_remix;
 mod calibrate;
