@@ -24,6 +24,10 @@
 //!    the camera in the scan) move outward. Heights are the scan's, in mm, not scaled with the
 //!    tile: the tile size sets the lateral scale, the exaggeration the vertical one.
 //!
+//! [`render`] gives the same relief for a renderer to apply at render time (Rhino's
+//! `MeshDisplacementInfo`): the seamless tile as the displacement image, its black and white
+//! offsets and the texture mapping, without making the geometry.
+//!
 //! The design's coordinates are mm unless [`DisplaceOptions::unit_mm`] says how many mm one of
 //! its units is (25.4 for inches): everything is computed in mm and the result is given back in
 //! the design's units. Memory is bounded by the face budget ([`DisplaceOptions::max_faces`]),
