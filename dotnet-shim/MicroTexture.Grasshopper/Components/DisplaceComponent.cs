@@ -145,6 +145,7 @@ namespace MicroTexture.Grasshopper.Components
             {
                 RenderDisplacement render = texture.DisplaceAtRenderTime(request.Design, request.Options);
                 string folder = Path.Combine(ReconstructRequest.DefaultCacheRoot, "displace-" + Guid.NewGuid().ToString("N"));
+                // Only the tile's height.png is needed; the mapping's values stay readable.
                 using (render)
                 {
                     render.Tile.Write(folder, replace: true, meshes: MeshFormats.None);
