@@ -50,9 +50,9 @@ use realfft::num_complex::Complex;
 
 use crate::grid::Grid;
 use crate::integrate::bilateral::bilateral;
-use crate::transform::{
-    for_each_row, signed_frequency_index, transpose, transpose_into, Dct, RealFft2d,
-};
+use std::sync::Arc;
+
+use crate::transform::{for_each_row, signed_frequency_index, transpose_into, Dct, RealFft2d};
 
 pub mod bilateral;
 
@@ -220,31 +220,68 @@ fn poisson_of_rows(
 
 /// `L⁺ b` (mean zero) of a right-hand side whose rows are already DCT-transformed.
 fn solve_after_row_transforms(mut b: Vec<f64>, w: usize, h: usize) -> Grid<f64> {
-    let (row_dct, col_dct) = (Dct::planned(w), Dct::planned(h));
-    // Columns become rows: index (l, k) = column frequency l, row frequency k.
-    let mut spectrum = transpose(&b, h, w);
-    let row_eigen: Vec<f64> = (0..h).map(|k| laplacian_eigenvalue(k, h)).collect();
-    spectrum.par_chunks_mut(h).enumerate().for_each_init(
-        || col_dct.scratch(),
-        |scratch, (l, column)| {
-            col_dct.forward(column, scratch);
-            let column_eigen = laplacian_eigenvalue(l, w);
-            for (value, row_eigen) in column.iter_mut().zip(&row_eigen) {
-                let eigen = row_eigen + column_eigen;
-                *value = if eigen > 0.0 { *value / eigen } else { 0.0 };
-            }
-            col_dct.inverse(column, scratch);
-        },
-    );
-    transpose_into(&spectrum, w, h, &mut b);
-    drop(spectrum);
-    for_each_row(
-        &mut b,
-        w,
-        || row_dct.scratch(),
-        |row, s| row_dct.inverse(row, s),
-    );
+    PoissonSolver::new(w, h).solve_after_row_transforms(&mut b);
     Grid::from_vec(w, h, b).expect("sized")
+}
+
+/// The unweighted Neumann solve `L⁺` of a `w × h` grid, planned once — its DCTs, the
+/// Laplacian's eigenvalues and a transposition buffer — so that conjugate gradients, which run
+/// it as the preconditioner of every iteration, allocate nothing per iteration.
+pub(crate) struct PoissonSolver {
+    w: usize,
+    h: usize,
+    row_dct: Arc<Dct>,
+    col_dct: Arc<Dct>,
+    row_eigen: Vec<f64>,
+    /// Columns as rows: index (l, k) = column frequency l, row frequency k.
+    spectrum: Vec<f64>,
+}
+
+impl PoissonSolver {
+    pub(crate) fn new(w: usize, h: usize) -> Self {
+        PoissonSolver {
+            w,
+            h,
+            row_dct: Dct::planned(w),
+            col_dct: Dct::planned(h),
+            row_eigen: (0..h).map(|k| laplacian_eigenvalue(k, h)).collect(),
+            spectrum: vec![0.0; w * h],
+        }
+    }
+
+    /// `L⁺ r` (mean zero) into `out`.
+    pub(crate) fn solve_into(&mut self, r: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(r);
+        let row_dct = &self.row_dct;
+        for_each_row(
+            out,
+            self.w,
+            || row_dct.scratch(),
+            |row, s| row_dct.forward(row, s),
+        );
+        self.solve_after_row_transforms(out);
+    }
+
+    /// `L⁺ b` in place, of `b` whose rows are already DCT-transformed.
+    fn solve_after_row_transforms(&mut self, b: &mut [f64]) {
+        let (w, h) = (self.w, self.h);
+        let (row_dct, col_dct, row_eigen) = (&self.row_dct, &self.col_dct, &self.row_eigen);
+        transpose_into(b, h, w, &mut self.spectrum);
+        self.spectrum.par_chunks_mut(h).enumerate().for_each_init(
+            || col_dct.scratch(),
+            |scratch, (l, column)| {
+                col_dct.forward(column, scratch);
+                let column_eigen = laplacian_eigenvalue(l, w);
+                for (value, row_eigen) in column.iter_mut().zip(row_eigen) {
+                    let eigen = row_eigen + column_eigen;
+                    *value = if eigen > 0.0 { *value / eigen } else { 0.0 };
+                }
+                col_dct.inverse(column, scratch);
+            },
+        );
+        transpose_into(&self.spectrum, w, h, b);
+        for_each_row(b, w, || row_dct.scratch(), |row, s| row_dct.inverse(row, s));
+    }
 }
 
 /// Eigenvalue `2 − 2cos(πk/n)` of the Neumann path-graph Laplacian of length n.
@@ -413,21 +450,10 @@ impl EdgeSystem {
     /// the unweighted DCT solve `L⁺` (module doc), to `‖r‖ ≤ tolerance·‖b‖` or
     /// [`MAX_CG_ITERATIONS`]; the heights and the iterations taken.
     pub(crate) fn solve(&self, start: Vec<f64>, tolerance: f64) -> (Vec<f64>, usize) {
-        let (w, h) = (self.w, self.h);
-        let row_dct = Dct::planned(w);
-        let precondition = |r: &[f64]| -> Vec<f64> {
-            let mut b = r.to_vec();
-            for_each_row(
-                &mut b,
-                w,
-                || row_dct.scratch(),
-                |row, s| row_dct.forward(row, s),
-            );
-            solve_after_row_transforms(b, w, h).into_vec()
-        };
+        let mut poisson = PoissonSolver::new(self.w, self.h);
         conjugate_gradients(
             |x, out| self.apply(x, out),
-            precondition,
+            |r, out| poisson.solve_into(r, out),
             &self.rhs(),
             start,
             tolerance,
@@ -451,12 +477,12 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Preconditioned conjugate gradients (Hestenes & Stiefel 1952; Saad, "Iterative Methods for
 /// Sparse Linear Systems", 2nd ed., alg. 9.1) for `A x = b` with `A` symmetric positive
 /// (semi-)definite given by `apply(x, out)` and a symmetric positive preconditioner `M⁻¹` by
-/// `precondition(r)`, from `start`. Stops when `‖r‖ ≤ tolerance·‖b‖`, after `max_iterations`, or
+/// `precondition(r, out)`, from `start`. Stops when `‖r‖ ≤ tolerance·‖b‖`, after `max_iterations`, or
 /// on a breakdown (`rᵀM⁻¹r` or `dᵀAd` zero: the residual is already in the null space); returns
 /// the solution and the iterations taken.
 pub(crate) fn conjugate_gradients(
     apply: impl Fn(&[f64], &mut [f64]),
-    precondition: impl Fn(&[f64]) -> Vec<f64>,
+    mut precondition: impl FnMut(&[f64], &mut [f64]),
     rhs: &[f64],
     start: Vec<f64>,
     tolerance: f64,
@@ -468,7 +494,8 @@ pub(crate) fn conjugate_gradients(
     apply(&x, &mut product);
     let mut residual: Vec<f64> = rhs.iter().zip(&product).map(|(b, ax)| b - ax).collect();
     let bound = tolerance * dot(rhs, rhs).sqrt();
-    let mut z = precondition(&residual);
+    let mut z = vec![0.0; n];
+    precondition(&residual, &mut z);
     let mut direction = z.clone();
     let mut rz = dot(&residual, &z);
     let mut iterations = 0;
@@ -486,7 +513,7 @@ pub(crate) fn conjugate_gradients(
                 *x += step * d;
                 *r -= step * ad;
             });
-        z = precondition(&residual);
+        precondition(&residual, &mut z);
         let rz_next = dot(&residual, &z);
         let beta = rz_next / rz;
         rz = rz_next;
@@ -706,7 +733,11 @@ mod tests {
             }
         };
         // Jacobi preconditioner, from a non-zero start.
-        let jacobi = |r: &[f64]| -> Vec<f64> { (0..n).map(|i| r[i] / a[i * n + i]).collect() };
+        let jacobi = |r: &[f64], out: &mut [f64]| {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = r[i] / a[i * n + i];
+            }
+        };
         let (x, iterations) = conjugate_gradients(apply, jacobi, &rhs, vec![0.3; n], 1e-12, 100);
         let error = x
             .iter()
