@@ -8,8 +8,9 @@ use std::time::Instant;
 use clap::Args;
 use microtexture::color::luminance;
 use microtexture::integrate::{integrate, Integration};
+use microtexture::progress::process_cpu_ms;
 use microtexture::sim::{self, CaptureSpec};
-use microtexture::solve::least_squares;
+use microtexture::solve::{least_squares, solve, Solver};
 use microtexture::Capture;
 use serde_json::{json, Value};
 
@@ -46,6 +47,11 @@ pub struct BenchArgs {
     /// tiles with the peak memory.
     #[arg(long)]
     remix: bool,
+    /// Time every photometric-stereo solver instead on this benchmark object over its mask (a
+    /// DiLiGenT folder: 96 lights, 612×512; or an unpacked bunny variant): wall and CPU time,
+    /// best of --repeat, and the mean normal error.
+    #[arg(long, value_name = "DIR")]
+    solvers: Option<PathBuf>,
     /// Time the material library instead: k-nearest-neighbour search among 100 000 records
     /// against a naive per-record JSON-decoding search in the same run, and adding a 640×480
     /// scan.
@@ -87,6 +93,9 @@ pub fn run(args: BenchArgs) -> CliResult {
     }
     if args.library {
         return crate::bench_library::library_bench(args.repeat);
+    }
+    if let Some(dir) = &args.solvers {
+        return solvers_bench(dir, &args);
     }
     if args.remix {
         let script = match (&args.python_script, args.no_python) {
@@ -273,6 +282,59 @@ fn measure(
         cli_peak_mib,
         cli_stages,
     })
+}
+
+/// `--solvers DIR`: every solver on the benchmark object in `dir`.
+fn solvers_bench(dir: &Path, args: &BenchArgs) -> CliResult {
+    let object = crate::eval::load(dir)?;
+    let lights = object.capture.frames().len();
+    let (width, height) = (object.capture.width(), object.capture.height());
+    let pixels = object.mask.as_slice().iter().filter(|&&m| m).count();
+    if !args.json {
+        println!(
+            "{} ({lights} lights, {width}×{height}, {pixels} mask pixels), best of {}, {} threads",
+            object.name,
+            args.repeat.max(1),
+            rayon::current_num_threads()
+        );
+        println!(
+            "{:<14} {:>10} {:>10} {:>10}",
+            "solver", "wall ms", "CPU ms", "error °"
+        );
+    }
+    for solver in Solver::ALL {
+        let (mut wall_ms, mut cpu_ms) = (f64::INFINITY, f64::INFINITY);
+        let mut normals = None;
+        for _ in 0..args.repeat.max(1) {
+            let (start, cpu_start) = (Instant::now(), process_cpu_ms());
+            let solution = solve(&object.capture, solver, Some(&object.mask))?;
+            wall_ms = wall_ms.min(start.elapsed().as_secs_f64() * 1e3);
+            if let (Some(end), Some(begin)) = (process_cpu_ms(), cpu_start) {
+                cpu_ms = cpu_ms.min(end - begin);
+            }
+            normals = Some(solution.normals);
+        }
+        let error = object.mean_angular_error_deg(&normals.expect("solved at least once"));
+        let cpu = cpu_ms.is_finite().then_some(cpu_ms);
+        if args.json {
+            println!(
+                "{}",
+                json!({
+                    "object": object.name, "lights": lights, "mask_pixels": pixels,
+                    "solver": solver.as_str(), "wall_ms": wall_ms, "cpu_ms": cpu,
+                    "mean_angular_error_deg": error,
+                    "threads": rayon::current_num_threads(),
+                })
+            );
+        } else {
+            let cpu = cpu.map_or("-".into(), |ms| format!("{ms:.0}"));
+            println!(
+                "{:<14} {wall_ms:>10.0} {cpu:>10} {error:>10.2}",
+                solver.as_str()
+            );
+        }
+    }
+    Ok(())
 }
 
 fn best_of(repeat: usize, mut f: impl FnMut()) -> f64 {

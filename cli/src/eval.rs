@@ -51,7 +51,8 @@ pub struct EvalArgs {
     markdown: bool,
 }
 
-fn load(dir: &Path) -> microtexture::Result<BenchmarkObject> {
+/// The benchmark object in `dir`: an unpacked bunny variant or a DiLiGenT folder.
+pub(crate) fn load(dir: &Path) -> microtexture::Result<BenchmarkObject> {
     if dir.join("image000.npy").is_file() {
         load_bunny(dir, dir.parent().unwrap_or(dir))
     } else {

@@ -78,6 +78,28 @@ impl Timings {
     }
 }
 
+/// CPU time the process has used so far, all threads, user + system, ms (`getrusage`);
+/// `None` where unavailable. Benchmarks quote it beside wall time on shared machines.
+pub fn process_cpu_ms() -> Option<f64> {
+    #[cfg(target_os = "linux")]
+    {
+        let mut usage = std::mem::MaybeUninit::<libc::rusage>::zeroed();
+        // SAFETY: getrusage writes a whole `rusage` into the pointer it is given.
+        let usage = unsafe {
+            if libc::getrusage(libc::RUSAGE_SELF, usage.as_mut_ptr()) != 0 {
+                return None;
+            }
+            usage.assume_init()
+        };
+        let ms = |t: libc::timeval| t.tv_sec as f64 * 1e3 + t.tv_usec as f64 * 1e-3;
+        Some(ms(usage.ru_utime) + ms(usage.ru_stime))
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
+    }
+}
+
 /// The process's peak resident set (Linux `VmHWM`), MiB; `None` where unavailable.
 pub fn peak_resident_memory_mib() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;

@@ -386,6 +386,10 @@ struct BlockWork {
     weights: Vec<f32>,
     /// One pixel's intensities, for order statistics.
     sorted: Vec<f32>,
+    /// Every observation's standardised squared residual and 1/0 acceptance in a robust
+    /// reweighting round ([`robust`]).
+    ratios: Vec<f32>,
+    accepts: Vec<f32>,
     /// Irradiance vector components of every light at every pixel of the row.
     s: [Vec<f32>; 3],
     g: [Vec<f32>; 3],
@@ -401,6 +405,8 @@ struct BlockWork {
     models: Vec<u8>,
     /// The dichromatic solvers' colour space and saved grey-model fit ([`dichromatic`]).
     colour: dichromatic::ColourWork,
+    /// The lobe fits' work space ([`specular`]).
+    lobe: specular::LobeWork,
 }
 
 impl BlockWork {
@@ -417,6 +423,8 @@ impl BlockWork {
             intensity: Vec::new(),
             weights: Vec::new(),
             sorted: Vec::new(),
+            ratios: Vec::new(),
+            accepts: Vec::new(),
             s: [(); 3].map(|_| Vec::new()),
             g: [(); 3].map(|_| vec![0f32; width]),
             gram: [(); 6].map(|_| vec![0f32; width]),
@@ -425,6 +433,7 @@ impl BlockWork {
             sums: [(); 11].map(|_| vec![0f32; width]),
             models: vec![0u8; width],
             colour: dichromatic::ColourWork::new(illuminant),
+            lobe: specular::LobeWork::default(),
         };
         work.set_width(width);
         work
@@ -440,6 +449,8 @@ impl BlockWork {
         let cells = self.count * width;
         self.intensity.resize(cells, 0.0);
         self.weights.resize(cells, 0.0);
+        self.ratios.resize(cells, 0.0);
+        self.accepts.resize(cells, 0.0);
         for v in self.s.iter_mut().chain(&mut self.channels) {
             v.resize(cells, 0.0);
         }

@@ -150,6 +150,7 @@ impl ColourWork {
 impl BlockWork {
     /// [`Solver::Dichromatic`] or [`Solver::Auto`] on the prepared block: `g`, weights and the
     /// model of every pixel (see the module doc).
+    #[inline(always)]
     pub(super) fn solve_dichromatic(&mut self, solver: Solver) {
         let (w, count) = (self.width, self.count);
         let mut colour = self.colour_work();

@@ -115,42 +115,45 @@ impl BlockWork {
             sigma[col] = rms.max(MIN_RELATIVE_SCALE * length[col]);
         }
         // Observation k's standardised squared residual, and whether it is accepted: lit, and
-        // on the last round also within the inlier cut.
+        // on the last round also within the inlier cut. One pass over the lights computes both
+        // (and counts the accepted per pixel), a second sets the weights from them.
         let cut_squared = if select_inliers {
             INLIER_CUT * INLIER_CUT
         } else {
             f32::INFINITY
         };
-        let judge = |k: usize, col: usize| {
-            let at = k * w + col;
-            let predicted = sx[at] * gx[col] + sy[at] * gy[col] + sz[at] * gz[col];
-            let error = (self.intensity[at] - predicted) / sigma[col];
-            let ratio = error * error;
-            let accept = predicted > MIN_SHADING * length[col] && ratio <= cut_squared;
-            (ratio, accept)
-        };
+        let (ratios, accepts) = (&mut self.ratios, &mut self.accepts);
         for k in 0..self.count {
-            for (col, accepted) in accepted.iter_mut().enumerate() {
-                *accepted += if judge(k, col).1 { 1.0 } else { 0.0 };
+            let range = k * w..(k + 1) * w;
+            let (sx, sy, sz) = (&sx[range.clone()], &sy[range.clone()], &sz[range.clone()]);
+            let intensity = &self.intensity[range.clone()];
+            let (ratio, accept) = (&mut ratios[range.clone()], &mut accepts[range]);
+            for col in 0..w {
+                let predicted = sx[col] * gx[col] + sy[col] * gy[col] + sz[col] * gz[col];
+                let error = (intensity[col] - predicted) / sigma[col];
+                ratio[col] = error * error;
+                let accepted_here =
+                    predicted > MIN_SHADING * length[col] && ratio[col] <= cut_squared;
+                accept[col] = if accepted_here { 1.0 } else { 0.0 };
+                accepted[col] += accept[col];
             }
         }
-        let mut weights = std::mem::take(&mut self.weights);
         for k in 0..self.count {
+            let range = k * w..(k + 1) * w;
+            let (ratio, accept) = (&ratios[range.clone()], &accepts[range.clone()]);
+            let weight = &mut self.weights[range];
             for col in 0..w {
-                let (ratio, accept) = judge(k, col);
-                let weight = &mut weights[k * w + col];
                 let member = if accepted[col] >= 3.0 {
-                    accept
+                    accept[col] > 0.0
                 } else {
-                    *weight > 0.0
+                    weight[col] > 0.0
                 };
-                *weight = match (member, select_inliers) {
+                weight[col] = match (member, select_inliers) {
                     (false, _) => 0.0,
                     (true, true) => 1.0,
-                    (true, false) => 1.0 / (1.0 + ratio),
+                    (true, false) => 1.0 / (1.0 + ratio[col]),
                 };
             }
         }
-        self.weights = weights;
     }
 }

@@ -55,14 +55,102 @@ pub const MIN_LOBE: f32 = 0.03;
 /// 17 % of a matte grey capture (0.55° instead of 0.36°).
 pub const MIN_LOBE_F: f32 = 8.0;
 
-/// One pixel's observations: irradiance vectors, their norms `E` and unit half vectors `ĥ`
-/// (which do not depend on the normal), luminances, and which are used.
+/// Observations a lobe fit sums per step: sums run in this many interleaved lanes (the work
+/// space is padded with zero observations, which add nothing), so they vectorise.
+const LANES: usize = 8;
+
+/// A Gauss–Newton step changes `g` by at most this fraction of `|g|`, and `k_s` by at most this
+/// fraction of `|g|`, when the fit has converged: the fit stops there (the normal moves by less
+/// than `1e-4` rad ≈ 0.006° per further step).
+pub const LOBE_TOLERANCE: f32 = 1e-4;
+
+/// [`LANES`] observations of a pixel: irradiance vectors, their norms `E` and unit half vectors
+/// `ĥ` (which do not depend on the normal), and luminances; unused lanes are zero.
+#[derive(Clone, Copy, Default)]
+struct Chunk {
+    s: [[f32; LANES]; 3],
+    half: [[f32; LANES]; 3],
+    irradiance: [f32; LANES],
+    intensity: [f32; LANES],
+}
+
+impl Chunk {
+    #[inline(always)]
+    fn vector(&self, lane: usize) -> [f32; 3] {
+        [self.s[0][lane], self.s[1][lane], self.s[2][lane]]
+    }
+
+    #[inline(always)]
+    fn half(&self, lane: usize) -> [f32; 3] {
+        [self.half[0][lane], self.half[1][lane], self.half[2][lane]]
+    }
+
+    /// The cosines `c = n·ĥ` and lobe values `b = E·max(0, c)^α` of the lanes; each squaring
+    /// runs over all lanes, so that they vectorise.
+    #[inline(always)]
+    fn lobes(&self, n: [f32; 3], shininess: usize) -> ([f32; LANES], [f32; LANES]) {
+        let (mut c, mut p) = ([0f32; LANES], [0f32; LANES]);
+        for lane in 0..LANES {
+            let half = self.half(lane);
+            c[lane] = half[0] * n[0] + half[1] * n[1] + half[2] * n[2];
+            p[lane] = c[lane].max(0.0);
+        }
+        for _ in 0..4 + shininess {
+            for p in &mut p {
+                *p *= *p;
+            }
+        }
+        for lane in 0..LANES {
+            p[lane] *= self.irradiance[lane];
+        }
+        (c, p)
+    }
+}
+
+/// One pixel's used observations, in chunks of [`LANES`].
 struct Pixel<'a> {
-    s: [&'a [f32]; 3],
-    irradiance: &'a [f32],
-    half: [&'a [f32]; 3],
-    intensity: &'a [f32],
-    used: &'a [bool],
+    chunks: &'a [Chunk],
+}
+
+/// Per-thread work space of the lobe fits: one pixel's observations.
+#[derive(Default)]
+pub(super) struct LobeWork {
+    chunks: Vec<Chunk>,
+    observations: usize,
+    /// Whether each of the pixel's observations (all lights) is used.
+    used: Vec<bool>,
+}
+
+impl LobeWork {
+    /// Empties the work space, keeping its storage.
+    fn clear(&mut self) {
+        self.chunks.clear();
+        self.observations = 0;
+    }
+
+    /// Adds the observation of irradiance vector `v` and luminance `i`.
+    #[inline(always)]
+    fn push(&mut self, v: [f32; 3], i: f32) {
+        let lane = self.observations % LANES;
+        if lane == 0 {
+            self.chunks.push(Chunk::default());
+        }
+        let chunk = self.chunks.last_mut().expect("pushed above");
+        let (e, h) = irradiance_and_half(v);
+        for c in 0..3 {
+            chunk.s[c][lane] = v[c];
+            chunk.half[c][lane] = h[c];
+        }
+        chunk.irradiance[lane] = e;
+        chunk.intensity[lane] = i;
+        self.observations += 1;
+    }
+
+    fn pixel(&self) -> Pixel<'_> {
+        Pixel {
+            chunks: &self.chunks,
+        }
+    }
 }
 
 /// A fitted lobe: `g`, `k_s`, the exponent's index and the squared residual.
@@ -134,63 +222,97 @@ fn cholesky_solve<const N: usize>(a: &[[f32; N]; N], b: [f32; N]) -> Option<[f32
     Some(x)
 }
 
-impl Pixel<'_> {
-    fn vector(&self, k: usize) -> [f32; 3] {
-        [self.s[0][k], self.s[1][k], self.s[2][k]]
+/// Lane-wise sums of the normal equations of an `N`-unknown linear least-squares problem:
+/// `Σ rowᵀ row` (upper triangle), `Σ row·y` and `Σ y²`.
+struct NormalSums<const N: usize> {
+    a: [[[f32; LANES]; N]; N],
+    rhs: [[f32; LANES]; N],
+    squares: [f32; LANES],
+}
+
+impl<const N: usize> NormalSums<N> {
+    fn new() -> Self {
+        NormalSums {
+            a: [[[0.0; LANES]; N]; N],
+            rhs: [[0.0; LANES]; N],
+            squares: [0.0; LANES],
+        }
     }
 
-    /// The lobe basis `b_k` of observation `k` for the normal `n`.
-    fn lobe(&self, k: usize, n: [f32; 3], shininess: usize) -> f32 {
-        let half = [self.half[0][k], self.half[1][k], self.half[2][k]];
-        lobe_value(self.irradiance[k], half, n, shininess)
-    }
-
-    /// The squared residual of Lambertian least squares over the used observations (the
-    /// lobe's nested model); `None` if they do not determine `g`.
-    fn lambertian_squared_error(&self) -> Option<f32> {
-        let used = || (0..self.intensity.len()).filter(|&k| self.used[k]);
-        let (mut a, mut rhs) = ([[0f32; 3]; 3], [0f32; 3]);
-        for k in used() {
-            let s = self.vector(k);
-            for i in 0..3 {
-                for j in i..3 {
-                    a[i][j] += s[i] * s[j];
+    /// Adds [`LANES`] observations: rows `rows[i][lane]`, values `y[lane]`.
+    #[inline(always)]
+    fn add(&mut self, rows: &[[f32; LANES]; N], y: &[f32; LANES]) {
+        for i in 0..N {
+            for j in i..N {
+                for lane in 0..LANES {
+                    self.a[i][j][lane] += rows[i][lane] * rows[j][lane];
                 }
-                rhs[i] += s[i] * self.intensity[k];
+            }
+            for lane in 0..LANES {
+                self.rhs[i][lane] += rows[i][lane] * y[lane];
             }
         }
+        for lane in 0..LANES {
+            self.squares[lane] += y[lane] * y[lane];
+        }
+    }
+
+    /// The lanes' totals: `(Σ rowᵀ row, Σ row·y, Σ y²)`.
+    #[inline(always)]
+    fn total(&self) -> ([[f32; N]; N], [f32; N], f32) {
+        let sum = |lanes: &[f32; LANES]| lanes.iter().sum::<f32>();
+        let mut a = [[0f32; N]; N];
+        for i in 0..N {
+            for j in i..N {
+                a[i][j] = sum(&self.a[i][j]);
+            }
+        }
+        (a, self.rhs.each_ref().map(sum), sum(&self.squares))
+    }
+}
+
+impl Pixel<'_> {
+    /// The squared residual of Lambertian least squares over the observations (the lobe's
+    /// nested model); `None` if they do not determine `g`.
+    #[inline(always)]
+    fn lambertian_squared_error(&self) -> Option<f32> {
+        let mut sums = NormalSums::<3>::new();
+        for chunk in self.chunks {
+            sums.add(&chunk.s, &chunk.intensity);
+        }
+        let (a, rhs, _) = sums.total();
         let g = cholesky_solve(&a, rhs)?;
-        Some(
-            used()
-                .map(|k| {
-                    let s = self.vector(k);
-                    (self.intensity[k] - s[0] * g[0] - s[1] * g[1] - s[2] * g[2]).powi(2)
-                })
-                .sum(),
-        )
+        let mut errors = [0f32; LANES];
+        for chunk in self.chunks {
+            for (lane, error) in errors.iter_mut().enumerate() {
+                let s = chunk.vector(lane);
+                let r = chunk.intensity[lane] - s[0] * g[0] - s[1] * g[1] - s[2] * g[2];
+                *error += r * r;
+            }
+        }
+        Some(errors.iter().sum())
     }
 
     /// The lobe fit with exponent index `shininess`, from the normal `start`.
+    #[inline(always)]
     fn fit(&self, start: [f32; 3], shininess: usize) -> Option<Lobe> {
-        let used = || (0..self.intensity.len()).filter(|&k| self.used[k]);
         // Start: linear in (g, k_s) with the lobe at the starting normal.
-        let (mut a, mut rhs) = ([[0f32; 4]; 4], [0f32; 4]);
-        for k in used() {
-            let s = self.vector(k);
-            let row = [s[0], s[1], s[2], self.lobe(k, start, shininess)];
-            for i in 0..4 {
-                for j in i..4 {
-                    a[i][j] += row[i] * row[j];
-                }
-                rhs[i] += row[i] * self.intensity[k];
-            }
+        let mut sums = NormalSums::<4>::new();
+        for chunk in self.chunks {
+            let (_, b) = chunk.lobes(start, shininess);
+            let [sx, sy, sz] = chunk.s;
+            sums.add(&[sx, sy, sz, b], &chunk.intensity);
         }
+        let (a, rhs, _) = sums.total();
         let x = cholesky_solve(&a, rhs)?;
         let (mut g, mut strength) = ([x[0], x[1], x[2]], x[3]);
         // Gauss–Newton on the full model: b depends on g through n = g/|g|, with
-        // ∂b/∂g = E·α·c^(α−1)·(ĥ − c·n)/|g| for c = n·ĥ > 0.
-        let mut squared_error = f32::INFINITY;
-        for round in 0..=LOBE_ROUNDS {
+        // ∂b/∂g = E·α·c^(α−1)·(ĥ − c·n)/|g| for c = n·ĥ > 0; stops when a step no longer
+        // moves the fit (LOBE_TOLERANCE).
+        let alpha = SHININESS[shininess] as f32;
+        let mut squared_error;
+        let mut round = 0;
+        loop {
             if strength < 0.0 {
                 return None;
             }
@@ -199,42 +321,41 @@ impl Pixel<'_> {
                 return None;
             }
             let n = g.map(|c| c / length);
-            let (mut a, mut rhs) = ([[0f32; 4]; 4], [0f32; 4]);
-            squared_error = 0.0;
-            for k in used() {
-                let s = self.vector(k);
-                let half = [self.half[0][k], self.half[1][k], self.half[2][k]];
-                let c = half[0] * n[0] + half[1] * n[1] + half[2] * n[2];
-                let b = lobe_value(self.irradiance[k], half, n, shininess);
-                let residual =
-                    self.intensity[k] - (s[0] * g[0] + s[1] * g[1] + s[2] * g[2]) - strength * b;
-                squared_error += residual * residual;
-                let slope = if c > 0.0 {
-                    strength * b * SHININESS[shininess] as f32 / (c * length)
-                } else {
-                    0.0
-                };
-                let row = [
-                    s[0] + slope * (half[0] - c * n[0]),
-                    s[1] + slope * (half[1] - c * n[1]),
-                    s[2] + slope * (half[2] - c * n[2]),
-                    b,
-                ];
-                for i in 0..4 {
-                    for j in i..4 {
-                        a[i][j] += row[i] * row[j];
+            let mut sums = NormalSums::<4>::new();
+            // ∂b/∂g's factor E·α·c^(α−1)·k_s/|g| = k_s·b·α/(c·|g|).
+            let gain = strength * alpha / length;
+            for chunk in self.chunks {
+                let (c, b) = chunk.lobes(n, shininess);
+                let (mut rows, mut residual) = ([[0f32; LANES]; 4], [0f32; LANES]);
+                for lane in 0..LANES {
+                    let (s, half, c, b) = (chunk.vector(lane), chunk.half(lane), c[lane], b[lane]);
+                    residual[lane] = chunk.intensity[lane]
+                        - (s[0] * g[0] + s[1] * g[1] + s[2] * g[2])
+                        - strength * b;
+                    let slope = if c > 0.0 { gain * b / c } else { 0.0 };
+                    for axis in 0..3 {
+                        rows[axis][lane] = s[axis] + slope * (half[axis] - c * n[axis]);
                     }
-                    rhs[i] += row[i] * residual;
+                    rows[3][lane] = b;
                 }
+                sums.add(&rows, &residual);
             }
+            let (a, rhs, squares) = sums.total();
+            squared_error = squares;
             if round == LOBE_ROUNDS {
                 break; // the residual of the final (g, k_s)
             }
             let step = cholesky_solve(&a, rhs)?;
+            let moved = step[0] * step[0] + step[1] * step[1] + step[2] * step[2];
+            let tolerance = LOBE_TOLERANCE * length;
+            if moved <= tolerance * tolerance && step[3].abs() <= tolerance {
+                break; // converged: the residual is that of the current (g, k_s)
+            }
             for c in 0..3 {
                 g[c] += step[c];
             }
             strength += step[3];
+            round += 1;
         }
         Some(Lobe {
             g,
@@ -249,17 +370,13 @@ impl BlockWork {
     /// The near-grey model of [`super::Solver::Auto`]: the robust fit, then per pixel the
     /// Lambertian + Blinn–Phong fit where it is believed (see the module doc); sets `g`,
     /// weights and models, and removes the fitted lobe from the lobe pixels' observations.
+    #[inline(always)]
     pub(super) fn solve_specular(&mut self) {
         self.solve_robust();
         let (w, count) = (self.width, self.count);
         let illuminant = self.colour.basis.s;
         let per_luminance = illuminant.map(|c| c / luminance(illuminant));
-        let mut s = [(); 3].map(|_| vec![0f32; count]);
-        let mut half = [(); 3].map(|_| vec![0f32; count]);
-        let mut irradiance = vec![0f32; count];
-        let mut intensity = vec![0f32; count];
-        let mut contributions = vec![0f32; count];
-        let mut used = vec![false; count];
+        let mut work = std::mem::take(&mut self.lobe);
         for col in 0..w {
             self.models[col] = PixelModel::Robust as u8;
             let g = [self.g[0][col], self.g[1][col], self.g[2][col]];
@@ -268,35 +385,32 @@ impl BlockWork {
                 continue;
             }
             let n = g.map(|c| c / length);
-            let mut observations = 0;
+            work.clear();
+            work.used.resize(count, false);
             for k in 0..count {
                 let at = k * w + col;
                 let v = [self.s[0][at], self.s[1][at], self.s[2][at]];
-                let (e, h) = irradiance_and_half(v);
-                irradiance[k] = e;
-                for c in 0..3 {
-                    s[c][k] = v[c];
-                    half[c][k] = h[c];
-                }
-                intensity[k] = self.intensity[at];
                 let predicted = v[0] * g[0] + v[1] * g[1] + v[2] * g[2];
-                used[k] = predicted > MIN_SHADING * length
-                    && intensity[k] > CAST_SHADOW_RATIO * predicted;
-                observations += usize::from(used[k]);
+                let used = predicted > MIN_SHADING * length
+                    && self.intensity[at] > CAST_SHADOW_RATIO * predicted;
+                work.used[k] = used;
+                if used {
+                    work.push(v, self.intensity[at]);
+                }
             }
+            let observations = work.observations;
             if observations < MIN_OBSERVATIONS {
                 continue;
             }
-            let pixel = Pixel {
-                s: [&s[0], &s[1], &s[2]],
-                irradiance: &irradiance,
-                half: [&half[0], &half[1], &half[2]],
-                intensity: &intensity,
-                used: &used,
-            };
-            let best = (0..SHININESS.len())
-                .filter_map(|shininess| pixel.fit(n, shininess))
-                .min_by(|a, b| a.squared_error.total_cmp(&b.squared_error));
+            let pixel = work.pixel();
+            let mut best: Option<Lobe> = None;
+            for shininess in 0..SHININESS.len() {
+                if let Some(fit) = pixel.fit(n, shininess) {
+                    if best.is_none_or(|b| fit.squared_error < b.squared_error) {
+                        best = Some(fit);
+                    }
+                }
+            }
             let Some(lobe) = best else { continue };
             // The F statistic of the one added parameter against the nested Lambertian fit.
             let lambertian = pixel.lambertian_squared_error().unwrap_or(f32::INFINITY);
@@ -306,26 +420,29 @@ impl BlockWork {
             }
             let lobe_length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
             let fitted_n = lobe.g.map(|c| c / lobe_length);
-            for (k, contribution) in contributions.iter_mut().enumerate() {
-                *contribution = lobe.strength * pixel.lobe(k, fitted_n, lobe.shininess);
-            }
-            let peak = contributions.iter().copied().fold(0.0, f32::max);
+            let highlight = |k: usize| {
+                let at = k * w + col;
+                let (e, half) = irradiance_and_half([self.s[0][at], self.s[1][at], self.s[2][at]]);
+                lobe.strength * lobe_value(e, half, fitted_n, lobe.shininess)
+            };
+            let peak = (0..count).map(highlight).fold(0.0, f32::max);
             if peak < MIN_LOBE * lobe_length {
                 continue;
             }
             self.models[col] = PixelModel::SpecularLobe as u8;
+            for k in 0..count {
+                let (at, value) = (k * w + col, highlight(k));
+                self.weights[at] = if work.used[k] { 1.0 } else { 0.0 };
+                self.intensity[at] -= value;
+                for (channel, share) in self.channels.iter_mut().zip(per_luminance) {
+                    channel[at] -= value * share;
+                }
+            }
             for (c, g) in self.g.iter_mut().enumerate() {
                 g[col] = lobe.g[c];
             }
-            for (k, &highlight) in contributions.iter().enumerate() {
-                let at = k * w + col;
-                self.weights[at] = if used[k] { 1.0 } else { 0.0 };
-                self.intensity[at] -= highlight;
-                for (channel, share) in self.channels.iter_mut().zip(per_luminance) {
-                    channel[at] -= highlight * share;
-                }
-            }
         }
+        self.lobe = work;
     }
 }
 
@@ -378,18 +495,11 @@ mod tests {
             .iter()
             .map(|s| 0.4 * (s[0] * n[0] + s[1] * n[1] + s[2] * n[2]) + 0.2 * blinn_phong(*s, n, 64))
             .collect();
-        let s = [0, 1, 2].map(|c| lights.iter().map(|s| s[c]).collect::<Vec<f32>>());
-        let halves: Vec<(f32, [f32; 3])> = lights.iter().map(|s| irradiance_and_half(*s)).collect();
-        let irradiance: Vec<f32> = halves.iter().map(|h| h.0).collect();
-        let half = [0, 1, 2].map(|c| halves.iter().map(|h| h.1[c]).collect::<Vec<f32>>());
-        let used = vec![true; 8];
-        let pixel = Pixel {
-            s: [&s[0], &s[1], &s[2]],
-            irradiance: &irradiance,
-            half: [&half[0], &half[1], &half[2]],
-            intensity: &intensity,
-            used: &used,
-        };
+        let mut work = LobeWork::default();
+        for (s, i) in lights.iter().zip(&intensity) {
+            work.push(*s, *i);
+        }
+        let pixel = work.pixel();
         let start = [0.2f32, -0.05, 0.98];
         let lobe = (0..4)
             .filter_map(|shininess| pixel.fit(start, shininess))
