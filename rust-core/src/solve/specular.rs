@@ -34,6 +34,10 @@
 //! and from each colour channel in the illuminant's colour), so its residual, confidence and
 //! RGB albedo are those of the diffuse part.
 
+// Lane- and axis-indexed loops over structure-of-arrays chunks read clearer than iterators, and
+// are the form that vectorises.
+#![allow(clippy::needless_range_loop)]
+
 use super::robust::MIN_SHADING;
 use super::{BlockWork, PixelModel};
 use crate::color::luminance;
@@ -183,7 +187,6 @@ fn lobe_value(e: f32, half: [f32; 3], n: [f32; 3], shininess: usize) -> f32 {
 
 /// Solves the symmetric positive-definite `N × N` system `a x = b` (upper triangle of `a` used)
 /// by Cholesky; `None` when a pivot falls below `1e-7` of the trace (rank lost).
-#[allow(clippy::needless_range_loop)] // triangular index ranges read clearer than iterators
 fn cholesky_solve<const N: usize>(a: &[[f32; N]; N], b: [f32; N]) -> Option<[f32; N]> {
     let trace: f32 = (0..N).map(|i| a[i][i]).sum();
     let mut l = [[0f32; N]; N];
