@@ -140,7 +140,8 @@ fn srgb_u8_table() -> &'static SrgbU8Table {
 impl SrgbU8Table {
     #[inline]
     fn encode(&self, v: f32) -> u8 {
-        if !(v > 0.0) {
+        // Also NaN, as the formula gives it.
+        if v.is_nan() || v <= 0.0 {
             return 0;
         }
         if v >= 1.0 {
