@@ -960,8 +960,17 @@ typedef struct {
   uint32_t integration;
   // An `mt_encoding`: `MT_ENCODING_FROM_CAPTURE` keeps the capture's, others override it.
   uint32_t encoding;
-  // 1: subtract the least-squares plane from the height; 0: only the mean.
+  // 1: subtract the least-squares plane from the height (the same as `form` =
+  // `MT_FORM_PLANE`; then `form` must be `MT_FORM_NONE` or `MT_FORM_PLANE`); 0: as `form` says.
   uint8_t remove_plane;
+  // An `mt_form`: the F-operator applied to the height before it is stored, as the analysis
+  // applies it (`MT_FORM_NONE`: only the mean).
+  uint32_t form;
+  // The polynomial's degree for `MT_FORM_POLYNOMIAL` (1..10); ignored otherwise.
+  uint32_t form_degree;
+  // L-filter nesting index λc, mm: wavelengths longer than this are removed from the height
+  // after the form (ISO 16610-61 Gaussian, 50 % transmission at λc); 0 for none.
+  double l_filter_mm;
 } mt_reconstruct_options;
 
 // What a reconstruction holds beyond its texture (`mt_reconstruction_texture`).
@@ -1447,7 +1456,8 @@ mt_status mt_solid_write(const mt_solid *solid,
 // Releases a solid (NULL is ignored); its mesh goes with it.
 void mt_solid_free(mt_solid *solid);
 
-// The defaults: least squares, Poisson integration, the capture's encoding, mean removed.
+// The defaults: least squares, Poisson integration, the capture's encoding, mean removed, no
+// form or L-filter.
 mt_reconstruct_options mt_reconstruct_options_default(void);
 
 // Reconstructs `capture`. `progress` (may be NULL) is called before each stage; `cancel` (may

@@ -2552,3 +2552,132 @@ fn library_compare_and_trend_write_their_outputs_and_refuse_wrong_inputs() {
         &dir.path().join("never"),
     );
 }
+
+/// `reconstruct` of the shipped sample into `out` writing height.tiff alone, with `extra`
+/// options; its report.json.
+fn reconstruct_height(out: &Path, extra: &[&str]) -> serde_json::Value {
+    let sample = twill_sample();
+    let mut args = vec![
+        "reconstruct",
+        path(&sample),
+        "--out",
+        path(out),
+        "--outputs",
+        "height.tiff",
+        "--quiet",
+    ];
+    args.extend(extra);
+    microtexture_ok(&args);
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn reconstruct_form_and_l_filter_are_reported_and_bad_values_name_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = reconstruct_height(
+        &dir.path().join("out"),
+        &["--form", "poly:2", "--l-filter-mm", "2"],
+    );
+    let filters = &report["height_filters"];
+    assert_eq!(filters["F"]["operator"], "poly:2", "{filters}");
+    assert_eq!(filters["L"]["nesting_index_mm"], 2.0, "{filters}");
+    assert_eq!(
+        filters["L"]["transmission_at_nesting_index"], 0.5,
+        "{filters}"
+    );
+    assert!(filters["S"].is_null(), "{filters}");
+    assert_eq!(report["plane_removed"], true);
+    assert_eq!(report["provenance"]["parameters"]["form"], "poly:2");
+    // The default stores the height as integrated, with no form or filter.
+    let report = reconstruct_height(&dir.path().join("default"), &[]);
+    assert_eq!(report["height_filters"]["F"]["operator"], "none");
+    assert!(report["height_filters"]["L"].is_null());
+    assert_eq!(report["plane_removed"], false);
+
+    let sample = twill_sample();
+    let fails = |extra: &[&str], expected: &[&str]| {
+        let bad = dir.path().join("bad");
+        let mut args = vec!["reconstruct", path(&sample), "--out", path(&bad), "--quiet"];
+        args.extend(extra);
+        let result = microtexture(&args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        // 2: refused by the command line's parser; 1: by the library.
+        assert!(
+            matches!(result.status.code(), Some(1 | 2)),
+            "{extra:?}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{extra:?}: {stderr}");
+        for text in expected {
+            assert!(stderr.contains(text), "{extra:?}: {stderr}");
+        }
+        assert!(!bad.exists(), "{extra:?} left {}", bad.display());
+    };
+    fails(&["--form", "cubic"], &["--form", "cubic", "poly:N"]);
+    fails(&["--form", "poly:11"], &["--form", "poly:11"]);
+    fails(&["--l-filter-mm", "0.02"], &["--l-filter-mm", "two pixels"]);
+    fails(&["--l-filter-mm", "-1"], &["--l-filter-mm", "> 0"]);
+    fails(
+        &["--remove-plane", "--form", "poly:2"],
+        &["--remove-plane", "--form"],
+    );
+}
+
+#[test]
+#[ignore = "needs python3 with numpy and scipy (see README: Test data)"]
+fn reconstruct_levels_the_height_as_numpy_and_scipy_do() {
+    // Independent oracle: numpy's least-squares plane and scipy.ndimage.gaussian_filter with the
+    // ISO 16610-61 σ = λc/π·√(ln 2/2), reflect edges, truncated at 4σ — applied to the height of a
+    // default run — against the height `--form plane --l-filter-mm 1` stored.
+    let python =
+        python_with_scipy().expect("python3 with numpy and scipy (pip install numpy scipy)");
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        reconstruct_height(&out, extra);
+        microtexture::maps::read_tiff_grid(&out.join("height.tiff")).unwrap()
+    };
+    let raw: microtexture::Grid<f32> = run("raw", &[]);
+    let levelled: microtexture::Grid<f32> =
+        run("levelled", &["--form", "plane", "--l-filter-mm", "1"]);
+    let (w, h) = (raw.width(), raw.height());
+    let input = dir.path().join("raw.f64");
+    let output = dir.path().join("levelled.f64");
+    let bytes: Vec<u8> = raw
+        .as_slice()
+        .iter()
+        .flat_map(|&v| (v as f64).to_le_bytes())
+        .collect();
+    std::fs::write(&input, bytes).unwrap();
+    let script = "import sys, numpy as np, scipy.ndimage as nd\n\
+                  w, h, px, lc = int(sys.argv[3]), int(sys.argv[4]), 0.015, 1.0\n\
+                  z = np.fromfile(sys.argv[1], '<f8').reshape(h, w)\n\
+                  r, c = np.mgrid[0:h, 0:w]\n\
+                  a = np.stack([np.ones(z.size), c.ravel() * px, -r.ravel() * px], 1)\n\
+                  z = z - (a @ np.linalg.lstsq(a, z.ravel(), rcond=None)[0]).reshape(h, w)\n\
+                  s = lc / np.pi * np.sqrt(np.log(2) / 2) / px\n\
+                  (z - nd.gaussian_filter(z, s, mode='reflect', truncate=4.0)).astype('<f8').tofile(sys.argv[2])\n";
+    let result = Command::new(python)
+        .args(["-c", script])
+        .args([path(&input), path(&output), &w.to_string(), &h.to_string()])
+        .output()
+        .unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let theirs: Vec<f64> = std::fs::read(&output)
+        .unwrap()
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    let worst = levelled
+        .as_slice()
+        .iter()
+        .zip(&theirs)
+        .fold(0.0f64, |m, (a, b)| m.max((*a as f64 - b).abs()));
+    let range = theirs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    eprintln!("largest difference to numpy/scipy: {worst:.2e} mm of heights up to {range:.2e} mm");
+    assert!(range > 1e-3, "the filtered sample has relief: {range} mm");
+    assert!(worst < 1e-6, "{worst} mm");
+}

@@ -276,6 +276,12 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         ..ReconstructOptions::default()
     };
     let robust = reconstruct(&capture, &robust_options, &mut NoProgress).expect("robust");
+    let levelled_options = ReconstructOptions {
+        form: microtexture_core::analysis::filter::Form::Polynomial(2),
+        l_filter_mm: Some(2.0),
+        ..ReconstructOptions::default()
+    };
+    let levelled = reconstruct(&capture, &levelled_options, &mut NoProgress).expect("levelled");
 
     // Folder, profile and memory capture all give exactly the Rust API's maps, and the
     // encoding override exactly the Rust API's with that encoding.
@@ -285,6 +291,7 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         ("memory", &expected),
         ("linear", &linear),
         ("robust", &robust),
+        ("levelled", &levelled),
     ] {
         let read = |map: &str| read_floats(&out.join(format!("{tag}_{map}.f32")));
         assert_identical(

@@ -57,7 +57,6 @@ fn render(spec: &CaptureSpec) -> (tempfile::TempDir, Capture, Truth) {
 fn solve(capture: &Capture, integration: Integration) -> Reconstruction {
     let options = ReconstructOptions {
         integration,
-        remove_plane: false,
         ..Default::default()
     };
     reconstruct(capture, &options, &mut NoProgress).unwrap()
@@ -230,14 +229,37 @@ fn point_light_capture(
     gains: &[f64],
     stated: &[f64],
 ) -> (Capture, Truth) {
-    use microtexture::capture::{Frame, Samples};
     let (w, h, pixel) = (320, 240, 0.03);
     let sample = sim::sample_surface(Surface::Twill, w, h, pixel, 5).unwrap();
     let model = LightModel::Points {
         positions_mm: positions_mm.iter().map(|p| (*p).into()).collect(),
         intensities: gains.to_vec(),
     };
-    let frames = sim::render(&sample, &model, &RenderOptions::default())
+    let stated = LightModel::Points {
+        positions_mm: positions_mm.iter().map(|p| (*p).into()).collect(),
+        intensities: stated.to_vec(),
+    };
+    let truth = Truth {
+        normals: sample.normals().clone(),
+        height: sample.height_field().clone(),
+        albedo: sample.albedo().clone(),
+    };
+    (in_memory_capture(&sample, &model, stated), truth)
+}
+
+/// `sample` rendered noise-free under `rendered` into linear f32 frames, described to the solver
+/// by `stated`.
+fn in_memory_capture(
+    sample: &microtexture::Texture,
+    rendered: &LightModel,
+    stated: LightModel,
+) -> Capture {
+    use microtexture::capture::{Frame, Samples};
+    let (w, h) = (
+        sample.height_field().width(),
+        sample.height_field().height(),
+    );
+    let frames: Vec<Frame> = sim::render(sample, rendered, &RenderOptions::default())
         .iter()
         .map(|image| Frame {
             width: w,
@@ -247,25 +269,15 @@ fn point_light_capture(
         })
         .collect();
     let fields = ManifestFields {
-        pixel_size_mm: pixel,
+        pixel_size_mm: sample.pixel_size_mm(),
         encoding: Encoding::Linear,
-        lights: LightModel::Points {
-            positions_mm: positions_mm.iter().map(|p| (*p).into()).collect(),
-            intensities: stated.to_vec(),
-        },
-        images: (0..positions_mm.len())
-            .map(|k| format!("led_{k}.png"))
-            .collect(),
+        lights: stated,
+        images: (0..frames.len()).map(|k| format!("led_{k}.png")).collect(),
         dark: None,
         flat_field: None,
     };
     let manifest = Manifest::new(Path::new("capture.json"), fields).unwrap();
-    let truth = Truth {
-        normals: sample.normals().clone(),
-        height: sample.height_field().clone(),
-        albedo: sample.albedo().clone(),
-    };
-    (Capture::new(manifest, frames, None).unwrap(), truth)
+    Capture::new(manifest, frames, None).unwrap()
 }
 
 #[test]
@@ -329,4 +341,191 @@ fn point_lights_at_the_ring_positions_solve_exactly_like_the_ring() {
         a.texture.height_field().heights_mm,
         b.texture.height_field().heights_mm
     );
+}
+
+/// `sample` with `added(x_mm, y_mm) = (height_mm, [∂h/∂x, ∂h/∂y])` added to its height and its
+/// normals tilted to match (x right, y up from the top-left pixel centre).
+fn with_added_relief(
+    sample: &microtexture::Texture,
+    added: impl Fn(f64, f64) -> (f64, [f64; 2]),
+) -> microtexture::Texture {
+    let pixel = sample.pixel_size_mm();
+    let at = |col: usize, row: usize| added(col as f64 * pixel, -(row as f64) * pixel);
+    let height = sample.height_field();
+    let heights = microtexture::Grid::from_fn(height.width(), height.height(), |c, r| {
+        (*height.heights_mm.get(c, r) as f64 + at(c, r).0) as f32
+    });
+    let normals = microtexture::Grid::from_fn(height.width(), height.height(), |c, r| {
+        let n = sample.normals().get(c, r).map(|v| v as f64);
+        let [gx, gy] = at(c, r).1;
+        let m = [-(-n[0] / n[2] + gx), -(-n[1] / n[2] + gy), 1.0];
+        let length = (m[0] * m[0] + m[1] * m[1] + 1.0).sqrt();
+        m.map(|v| (v / length) as f32)
+    });
+    microtexture::Texture::new(
+        HeightField {
+            heights_mm: heights,
+            pixel_size_mm: pixel,
+        },
+        normals,
+        sample.albedo().clone(),
+        microtexture::Provenance::new("test"),
+    )
+    .unwrap()
+}
+
+/// RMS difference of two height fields over the pixels at least `margin` from every border, mm.
+fn rms_difference_mm(a: &HeightField, b: &[f64], margin: usize) -> f64 {
+    let (w, h) = (a.width(), a.height());
+    let (mut sum, mut count) = (0.0, 0usize);
+    for row in margin..h - margin {
+        for col in margin..w - margin {
+            sum += (*a.heights_mm.get(col, row) as f64 - b[row * w + col]).powi(2);
+            count += 1;
+        }
+    }
+    (sum / count as f64).sqrt()
+}
+
+fn distant_reconstruction(
+    sample: &microtexture::Texture,
+    options: ReconstructOptions,
+) -> HeightField {
+    let lights = LightModel::Distant {
+        directions: sim::ring_like_distant_directions(8, 50.0),
+    };
+    let capture = in_memory_capture(sample, &lights, lights.clone());
+    reconstruct(&capture, &options, &mut NoProgress)
+        .unwrap()
+        .texture
+        .height_field()
+        .clone()
+}
+
+#[test]
+fn form_removal_takes_a_tilt_and_a_bow_out_of_the_stored_height_and_leaves_the_sandpaper() {
+    use microtexture::analysis::filter::{remove_form, Form};
+    let sample = sim::sample_surface(Surface::Sandpaper, 480, 360, 0.015, 3).unwrap();
+    let truth = sample.height_field();
+    let relief_rms_mm = truth.rms_mm();
+    // A 3° tilt (0.37 mm across the field, ~25× the relief) and a bow of 0.1 mm, both off-axis.
+    let tilt = |x: f64, y: f64| (0.05 * x - 0.02 * y, [0.05, -0.02]);
+    let (cx, cy) = (3.0, -2.0);
+    let bow = move |x: f64, y: f64| {
+        let (u, v) = (x - cx, y - cy);
+        let (h, [gx, gy]) = tilt(x, y);
+        (
+            h + 0.008 * u * u + 0.003 * u * v + 0.005 * v * v,
+            [gx + 0.016 * u + 0.003 * v, gy + 0.003 * u + 0.01 * v],
+        )
+    };
+    let cases = [
+        ("tilt", with_added_relief(&sample, tilt), Form::Plane),
+        (
+            "tilt and bow",
+            with_added_relief(&sample, bow),
+            Form::Polynomial(2),
+        ),
+    ];
+    for (name, scanned, form) in cases {
+        // The truth is the sandpaper alone after the same F-operator: the added relief is a
+        // polynomial of its degree, so any form removal of the scan must land there.
+        let expected = remove_form(truth, form).unwrap();
+        let levelled = distant_reconstruction(
+            &scanned,
+            ReconstructOptions {
+                form,
+                ..Default::default()
+            },
+        );
+        let raw = distant_reconstruction(&scanned, ReconstructOptions::default());
+        let error = rms_difference_mm(&levelled, &expected, 0);
+        let unlevelled = rms_difference_mm(&raw, &expected, 0);
+        eprintln!(
+            "{name}, form {}: height rmse {error:.2e} mm of {relief_rms_mm:.2e} mm relief \
+             ({:.1} %); without the form {unlevelled:.2e} mm",
+            form.name(),
+            100.0 * error / relief_rms_mm
+        );
+        assert!(error < 0.05 * relief_rms_mm, "{name}: {error} mm");
+        assert!(unlevelled > 5.0 * relief_rms_mm, "{name}: {unlevelled} mm");
+    }
+}
+
+#[test]
+fn the_l_filter_passes_half_of_a_wave_at_its_nesting_index_as_iso_16610_61_says() {
+    // Three waves of 10 µm added to a sandpaper, at λc/3, λc and 3λc in three directions; the
+    // stored height minus that of the sandpaper alone (both L-filtered) holds each wave times
+    // the filter's transmission 1 − 2^−(λc/λ)² (ISO 16610-61: 50 % at λc).
+    let (lambda_c, amplitude) = (1.5, 0.01);
+    let waves = [
+        (lambda_c / 3.0, 20f64),
+        (lambda_c, 75.0),
+        (3.0 * lambda_c, 140.0),
+    ];
+    let wave_vectors: Vec<[f64; 2]> = waves
+        .iter()
+        .map(|&(lambda, angle_deg)| {
+            let k = std::f64::consts::TAU / lambda;
+            let a = angle_deg.to_radians();
+            [k * a.cos(), k * a.sin()]
+        })
+        .collect();
+    let phase = |k: &[f64; 2], x: f64, y: f64| k[0] * x + k[1] * y + 0.4;
+    let sample = sim::sample_surface(Surface::Sandpaper, 640, 480, 0.015, 8).unwrap();
+    let waved = with_added_relief(&sample, |x, y| {
+        wave_vectors.iter().fold((0.0, [0.0, 0.0]), |(h, g), k| {
+            let p = phase(k, x, y);
+            (
+                h + amplitude * p.sin(),
+                [
+                    g[0] + amplitude * k[0] * p.cos(),
+                    g[1] + amplitude * k[1] * p.cos(),
+                ],
+            )
+        })
+    });
+    let options = ReconstructOptions {
+        l_filter_mm: Some(lambda_c),
+        ..Default::default()
+    };
+    let with = distant_reconstruction(&waved, options);
+    let without = distant_reconstruction(&sample, options);
+    // Least-squares sine and cosine amplitudes of each wave in the interior, λc from the
+    // borders, where the filter's kernel (4σ = 0.75 λc) does not reach the reflected edge.
+    let pixel = 0.015;
+    let margin = (lambda_c / pixel).ceil() as usize;
+    let (w, h) = (640, 480);
+    let basis = |col: usize, row: usize| -> Vec<f64> {
+        let (x, y) = (col as f64 * pixel, -(row as f64) * pixel);
+        wave_vectors
+            .iter()
+            .flat_map(|k| [phase(k, x, y).sin(), phase(k, x, y).cos()])
+            .collect()
+    };
+    let n = 2 * waves.len();
+    let mut normal = microtexture::nalgebra::DMatrix::<f64>::zeros(n, n);
+    let mut rhs = microtexture::nalgebra::DVector::<f64>::zeros(n);
+    for row in margin..h - margin {
+        for col in margin..w - margin {
+            let b = basis(col, row);
+            let d = (*with.heights_mm.get(col, row) - *without.heights_mm.get(col, row)) as f64;
+            for i in 0..n {
+                rhs[i] += b[i] * d;
+                for j in 0..n {
+                    normal[(i, j)] += b[i] * b[j];
+                }
+            }
+        }
+    }
+    let fit = normal.cholesky().unwrap().solve(&rhs);
+    for (i, &(lambda, _)) in waves.iter().enumerate() {
+        let transmission = fit[2 * i].hypot(fit[2 * i + 1]) / amplitude;
+        let iso = 1.0 - 0.5f64.powf((lambda_c / lambda).powi(2));
+        eprintln!("λ = {lambda:.2} mm: transmission {transmission:.4}, ISO 16610-61 {iso:.4}");
+        assert!(
+            (transmission - iso).abs() < 0.01,
+            "λ = {lambda} mm: {transmission} vs {iso}"
+        );
+    }
 }

@@ -352,7 +352,8 @@ fn glossy_errors(
             let options = ReconstructOptions {
                 solver,
                 integration: Integration::WeightedPoisson,
-                remove_plane: true,
+                form: microtexture::analysis::filter::Form::Plane,
+                ..Default::default()
             };
             let result = reconstruct(&capture, &options, &mut NoProgress).unwrap();
             let (rmse, rms) = height_error_after_plane(result.texture.height_field(), &true_height);

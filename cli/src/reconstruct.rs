@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::builder::TypedValueParser;
 use clap::Args;
+use microtexture::analysis::filter::Form;
 use microtexture::capture::{ReadLimits, DEFAULT_DECODE_BUDGET_BYTES};
 use microtexture::export::{claim_outputs, reconstruct_into, ExportOptions, MeshFormats, Outputs};
 use microtexture::integrate::Integration;
@@ -13,7 +14,7 @@ use microtexture::mesh::{AdaptiveOptions, MeshOptions};
 use microtexture::solve::Solver;
 use microtexture::{Capture, Encoding, ReconstructOptions, Timings};
 
-use crate::ui::{printable, progress_bar, remove_staging_on_interrupt, CliResult};
+use crate::ui::{option_error, printable, progress_bar, remove_staging_on_interrupt, CliResult};
 
 #[derive(Args)]
 pub struct ReconstructArgs {
@@ -35,9 +36,18 @@ pub struct ReconstructArgs {
     /// `bilateral` (steps cut instead of smeared; weighted by confidence too).
     #[arg(long, default_value = "poisson")]
     integration: Integration,
-    /// Remove the least-squares plane from the height (default: only the mean).
-    #[arg(long)]
+    /// Remove the least-squares plane from the height (default: only the mean); the same as
+    /// `--form plane`.
+    #[arg(long, conflicts_with = "form")]
     remove_plane: bool,
+    /// F-operator applied to the height, as `analyze --form`: `none` (only the mean), `plane` or
+    /// `poly:N` (N = 1..10).
+    #[arg(long, default_value = "none")]
+    form: Form,
+    /// L-filter nesting index λc in mm: remove wavelengths longer than this from the height after
+    /// the form (ISO 16610-61 Gaussian, 50 % at λc; default: none).
+    #[arg(long, allow_negative_numbers = true)]
+    l_filter_mm: Option<f64>,
     /// Normal-map PNG convention: `opengl` (+Y up) or `directx` (Y flipped).
     #[arg(long, default_value = "opengl")]
     normal_convention: NormalConvention,
@@ -133,7 +143,12 @@ pub fn run(args: ReconstructArgs) -> CliResult {
     let options = ReconstructOptions {
         solver: args.solver,
         integration: args.integration,
-        remove_plane: args.remove_plane,
+        form: if args.remove_plane {
+            Form::Plane
+        } else {
+            args.form
+        },
+        l_filter_mm: args.l_filter_mm,
     };
     // Decoding fills the first 10 %, the reconstruction and every output file the rest.
     let mut progress = |fraction: f64, stage: &str| {
@@ -142,7 +157,8 @@ pub fn run(args: ReconstructArgs) -> CliResult {
         true
     };
     let (reconstruction, report) =
-        reconstruct_into(claim, &capture, &options, &export, &decode, &mut progress)?;
+        reconstruct_into(claim, &capture, &options, &export, &decode, &mut progress)
+            .map_err(|e| option_error(e, &["form", "l_filter_mm"], &[]))?;
     bar.finish_and_clear();
     for warning in reconstruction.diagnostics.plausibility.warnings() {
         eprintln!("warning: {}", printable(&warning));

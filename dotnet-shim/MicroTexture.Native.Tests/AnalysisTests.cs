@@ -79,6 +79,31 @@ namespace MicroTexture.Native.Tests
         }
 
         [Test]
+        public void AReconstructionLevelledByFormAndLFilterHoldsTheHeightTheAnalysisFiltersTheSameWay()
+        {
+            using (var capture = Capture.Open(TestData.Sample))
+            using (var plain = capture.Reconstruct())
+            using (var levelled = capture.Reconstruct(new ReconstructOptions { Form = SurfaceForm.Plane, LFilterMm = 1.0 }))
+            {
+                // The same F-operator and L-filter: once on the stored height, once in the analysis.
+                AnalysisParameters stored = levelled.Texture.Analyze(new AnalysisOptions { Form = SurfaceForm.None });
+                AnalysisParameters analysed = plain.Texture.Analyze(new AnalysisOptions { LFilterMm = 1.0 });
+                AnalysisParameters unfiltered = plain.Texture.Analyze();
+                Assert.AreEqual(analysed["Sq_um"], stored["Sq_um"], 1e-4 * analysed["Sq_um"]);
+                Assert.AreEqual(analysed["Sa_um"], stored["Sa_um"], 1e-4 * analysed["Sa_um"]);
+                Assert.Less(stored["Sq_um"], 0.99 * unfiltered["Sq_um"]);
+                var error = Assert.Throws<MicroTextureException>(() =>
+                    capture.Reconstruct(new ReconstructOptions { LFilterMm = 0.01 }));
+                Assert.AreEqual(Status.Parameter, error.Status);
+                StringAssert.Contains("l_filter_mm", error.Message);
+                error = Assert.Throws<MicroTextureException>(() =>
+                    capture.Reconstruct(new ReconstructOptions { RemovePlane = true, Form = SurfaceForm.Polynomial, FormDegree = 2 }));
+                Assert.AreEqual(Status.InvalidArgument, error.Status);
+                StringAssert.Contains("remove_plane", error.Message);
+            }
+        }
+
+        [Test]
         public void WriteAnalysisWritesTheJsonThePlotsAndTheHapticCard()
         {
             string folder = TestData.ScratchPath();

@@ -57,15 +57,32 @@ namespace MicroTexture.Native
         public Solver Solver { get; set; } = Solver.LeastSquares;
         public Integration Integration { get; set; } = Integration.Poisson;
         public CaptureEncoding Encoding { get; set; } = CaptureEncoding.FromCapture;
+        /// <summary>Subtract the least-squares plane from the height: the same as Form =
+        /// SurfaceForm.Plane (then Form must be None or Plane).</summary>
         public bool RemovePlane { get; set; }
+        /// <summary>The F-operator applied to the height before it is stored, as the analysis applies
+        /// it (default None: only the mean).</summary>
+        public SurfaceForm Form { get; set; } = SurfaceForm.None;
+        /// <summary>The polynomial's degree for SurfaceForm.Polynomial (1–10; the library checks).</summary>
+        public int FormDegree { get; set; } = 1;
+        /// <summary>L-filter nesting index λc, mm: wavelengths longer than this are removed from the
+        /// height after the form (ISO 16610-61 Gaussian, 50 % at λc); 0 for none.</summary>
+        public double LFilterMm { get; set; }
 
         internal NativeReconstructOptions ToNative()
         {
+            if (FormDegree < 0)
+            {
+                throw new ArgumentOutOfRangeException(nameof(FormDegree), FormDegree, "must not be negative");
+            }
             var native = UnsafeNativeMethods.mt_reconstruct_options_default();
             native.Solver = (uint)Solver;
             native.Integration = (uint)Integration;
             native.Encoding = (uint)Encoding;
             native.RemovePlane = UnsafeNativeMethods.Flag(RemovePlane);
+            native.Form = (uint)Form;
+            native.FormDegree = (uint)FormDegree;
+            native.LFilterMm = LFilterMm;
             return native;
         }
     }

@@ -52,7 +52,10 @@ namespace MicroTexture.Native
             var text = new StringBuilder();
             text.Append("microtexture ").Append(Capture.LibraryVersion).Append('\n');
             text.Append(Options.Solver).Append(' ').Append(Options.Integration).Append(' ').Append(Options.Encoding)
-                .Append(" remove-plane=").Append(Options.RemovePlane).Append('\n');
+                .Append(" remove-plane=").Append(Options.RemovePlane)
+                .Append(" form=").Append(Options.Form).Append(':').Append(Options.FormDegree)
+                .Append(" l-filter-mm=").Append(Options.LFilterMm.ToString("R", CultureInfo.InvariantCulture))
+                .Append('\n');
             text.Append(NormalConvention).Append(" mesh step=").Append(Mesh.Step)
                 .Append(" relief=").Append(Mesh.ReliefExaggeration.ToString("R", CultureInfo.InvariantCulture))
                 .Append(" base-mm=").Append(Mesh.BaseThicknessMm.ToString("R", CultureInfo.InvariantCulture))

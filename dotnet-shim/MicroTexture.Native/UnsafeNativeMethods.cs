@@ -39,6 +39,9 @@ namespace MicroTexture.Native
         public uint Integration;
         public uint Encoding;
         public byte RemovePlane;
+        public uint Form;
+        public uint FormDegree;
+        public double LFilterMm;
     }
 
     [StructLayout(LayoutKind.Sequential)]

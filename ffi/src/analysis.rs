@@ -148,18 +148,26 @@ pub extern "C" fn mt_analysis_export_options_default() -> mt_analysis_export_opt
     }
 }
 
-fn to_analysis_options(options: &mt_analysis_options) -> FfiResult<AnalysisOptions> {
-    let form = match mt_form::from_raw(options.form, "options.form")? {
+/// The form of an `mt_form` field `form` (its name in `field`) and its `form_degree`.
+pub(crate) fn to_form(form: u32, form_degree: u32, field: &'static str) -> FfiResult<Form> {
+    Ok(match mt_form::from_raw(form, field)? {
         mt_form::None => Form::None,
         mt_form::Plane => Form::Plane,
-        mt_form::Polynomial => Form::Polynomial(options.form_degree as usize),
-    };
-    // 0 is none; any other value (negative, NaN) is the library's to refuse, naming the field.
-    let filter = |mm: f64| (mm != 0.0).then_some(mm);
+        mt_form::Polynomial => Form::Polynomial(form_degree as usize),
+    })
+}
+
+/// A nesting-index field: 0 is none; any other value (negative, NaN) is the library's to
+/// refuse, naming the field.
+pub(crate) fn to_nesting_index(mm: f64) -> Option<f64> {
+    (mm != 0.0).then_some(mm)
+}
+
+fn to_analysis_options(options: &mt_analysis_options) -> FfiResult<AnalysisOptions> {
     Ok(AnalysisOptions {
-        form,
-        s_filter_mm: filter(options.s_filter_mm),
-        l_filter_mm: filter(options.l_filter_mm),
+        form: to_form(options.form, options.form_degree, "options.form")?,
+        s_filter_mm: to_nesting_index(options.s_filter_mm),
+        l_filter_mm: to_nesting_index(options.l_filter_mm),
         iso_nesting: handle::flag(options.iso_nesting, "options.iso_nesting")?,
     })
 }

@@ -10,6 +10,9 @@ use microtexture_core::integrate::Integration;
 use microtexture_core::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
 use microtexture_core::solve::Solver;
 
+use microtexture_core::analysis::filter::Form;
+
+use crate::analysis::{mt_form, to_form, to_nesting_index};
 use crate::c_enum::{checked_c_enum, CEnum};
 use crate::capture::{mt_capture, mt_encoding};
 use crate::handle::{self, Handle, Out};
@@ -80,8 +83,17 @@ pub struct mt_reconstruct_options {
     pub integration: u32,
     /// An `mt_encoding`: `MT_ENCODING_FROM_CAPTURE` keeps the capture's, others override it.
     pub encoding: u32,
-    /// 1: subtract the least-squares plane from the height; 0: only the mean.
+    /// 1: subtract the least-squares plane from the height (the same as `form` =
+    /// `MT_FORM_PLANE`; then `form` must be `MT_FORM_NONE` or `MT_FORM_PLANE`); 0: as `form` says.
     pub remove_plane: u8,
+    /// An `mt_form`: the F-operator applied to the height before it is stored, as the analysis
+    /// applies it (`MT_FORM_NONE`: only the mean).
+    pub form: u32,
+    /// The polynomial's degree for `MT_FORM_POLYNOMIAL` (1..10); ignored otherwise.
+    pub form_degree: u32,
+    /// L-filter nesting index λc, mm: wavelengths longer than this are removed from the height
+    /// after the form (ISO 16610-61 Gaussian, 50 % transmission at λc); 0 for none.
+    pub l_filter_mm: f64,
 }
 
 /// Called before each stage with the fraction done (0..1) and the stage's name (valid during
@@ -97,7 +109,8 @@ pub struct mt_reconstruction_info {
     pub memory_bytes: usize,
 }
 
-/// The defaults: least squares, Poisson integration, the capture's encoding, mean removed.
+/// The defaults: least squares, Poisson integration, the capture's encoding, mean removed, no
+/// form or L-filter.
 #[unsafe(no_mangle)]
 pub extern "C" fn mt_reconstruct_options_default() -> mt_reconstruct_options {
     mt_reconstruct_options {
@@ -105,6 +118,9 @@ pub extern "C" fn mt_reconstruct_options_default() -> mt_reconstruct_options {
         integration: mt_integration::Poisson as u32,
         encoding: crate::capture::mt_encoding::FromCapture as u32,
         remove_plane: 0,
+        form: mt_form::None as u32,
+        form_degree: 1,
+        l_filter_mm: 0.0,
     }
 }
 
@@ -139,7 +155,18 @@ pub unsafe extern "C" fn mt_reconstruct(
                 mt_integration::Bilateral => Integration::Bilateral,
             };
         let encoding = mt_encoding::from_raw(options.encoding, "options.encoding")?.to_encoding();
-        let remove_plane = handle::flag(options.remove_plane, "options.remove_plane")?;
+        let form =
+            match (
+                handle::flag(options.remove_plane, "options.remove_plane")?,
+                to_form(options.form, options.form_degree, "options.form")?,
+            ) {
+                (true, Form::None | Form::Plane) => Form::Plane,
+                (true, _) => return Err(Failure::invalid(
+                    "`options.remove_plane` is 1 and `options.form` is MT_FORM_POLYNOMIAL: give \
+                     the form in one of them (remove_plane 1 is MT_FORM_PLANE)",
+                )),
+                (false, form) => form,
+            };
         let mut report = caller_progress(progress, user_data, cancel)?;
         let capture = match encoding {
             Some(encoding) if encoding != capture.manifest().encoding => {
@@ -152,7 +179,8 @@ pub unsafe extern "C" fn mt_reconstruct(
         let options = ReconstructOptions {
             solver,
             integration,
-            remove_plane,
+            form,
+            l_filter_mm: to_nesting_index(options.l_filter_mm),
         };
         let reconstruction = reconstruct(&capture, &options, &mut report)?;
         out.write(handle::into_raw(Reconstructed { reconstruction }));

@@ -582,7 +582,9 @@ fn report_json(
         );
         put("plausibility", d.plausibility.to_json());
         put("integration", json!(d.options.integration.as_str()));
-        put("plane_removed", json!(d.options.remove_plane));
+        // True when at least the plane was removed (as before `height_filters` existed).
+        put("plane_removed", json!(d.options.form.degree() >= 1));
+        put("height_filters", d.options.height_filters().to_json());
     }
     put("height_min_mm", json!(min_mm));
     put("height_max_mm", json!(max_mm));

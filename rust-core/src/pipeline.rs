@@ -1,12 +1,23 @@
 //! The reconstruction chain — photometric stereo ([`crate::solve`]), integration
-//! ([`crate::integrate`]), optional plane removal ([`crate::heightfield`]) — with per-stage
+//! ([`crate::integrate`]), optional form and L-filter removal from the height — with per-stage
 //! timings, progress reporting and cancellation between stages. Its result is a
 //! [`Texture`] plus the [`Diagnostics`] only a reconstruction has.
+//!
+//! **Form and L-filter** ([`ReconstructOptions::form`], [`ReconstructOptions::l_filter_mm`]):
+//! the F-operator and the ISO 16610-61 Gaussian L-filter of the analysis — the same functions,
+//! [`filter::remove_form`] then [`filter::apply_gaussian_filters`], in the analysis' order —
+//! applied to the integrated height before it is stored, so that a bow or tilt the
+//! integration left (glossy materials, a sample not flat on the stage) is not in
+//! `height.tiff` and the meshes. The default removes neither (the height keeps the
+//! integration's zero mean), as before these options; the analysis' own default F-operator is
+//! the plane, which it applies to whatever height it is given. The normals and the albedo are
+//! left as solved: only the height is levelled.
 
 use std::path::Path;
 
 use serde_json::json;
 
+use crate::analysis::filter::{self, AppliedFilters, Form};
 use crate::capture::Capture;
 use crate::color::Encoding;
 use crate::error::{Error, Result};
@@ -20,14 +31,51 @@ use crate::solve::{solve, Solver};
 use crate::texture::{Provenance, Texture};
 
 /// Choices of a reconstruction.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReconstructOptions {
     /// Photometric-stereo estimator (default: least squares).
     pub solver: Solver,
     /// Integrator; [`Integration::WeightedPoisson`] weights by the solve's confidence.
     pub integration: Integration,
-    /// Subtract the least-squares plane from the height (otherwise only the mean).
-    pub remove_plane: bool,
+    /// The F-operator applied to the height (default [`Form::None`]: only the integration's
+    /// zero mean; module doc).
+    pub form: Form,
+    /// L-filter nesting index λc, mm: wavelengths longer than this are removed from the height
+    /// after the form (ISO 16610-61 Gaussian, 50 % transmission at λc; default none).
+    pub l_filter_mm: Option<f64>,
+}
+
+impl Default for ReconstructOptions {
+    fn default() -> ReconstructOptions {
+        ReconstructOptions {
+            solver: Solver::default(),
+            integration: Integration::default(),
+            form: Form::None,
+            l_filter_mm: None,
+        }
+    }
+}
+
+impl ReconstructOptions {
+    /// The form and L-filter applied to the height, as the analysis records its own
+    /// (`report.json` `height_filters`).
+    pub fn height_filters(&self) -> AppliedFilters {
+        AppliedFilters {
+            form: self.form,
+            s_filter_mm: None,
+            l_filter_mm: self.l_filter_mm,
+            iso_nesting: false,
+        }
+    }
+
+    /// Refuses a polynomial degree or nesting index the analysis would refuse, naming the field.
+    fn check(&self, pixel_size_mm: f64) -> Result<()> {
+        filter::check_form(self.form)?;
+        if let Some(lambda) = self.l_filter_mm {
+            filter::check_nesting_index("l_filter_mm", lambda, pixel_size_mm)?;
+        }
+        Ok(())
+    }
 }
 
 /// What a reconstruction knows beyond its texture: per-pixel fit quality and the capture it
@@ -85,6 +133,7 @@ pub fn reconstruct(
             Err(Error::Cancelled)
         }
     };
+    options.check(capture.manifest().pixel_size_mm)?;
     // Solve outputs, slopes, the integrator's buffers and the texture: about 160 bytes a pixel.
     crate::error::reserve_working_memory(
         "the reconstruction",
@@ -111,8 +160,8 @@ pub fn reconstruct(
         heights_mm,
         pixel_size_mm,
     };
-    if options.remove_plane {
-        timings.time("remove_plane", || height.remove_plane());
+    if options.form != Form::None || options.l_filter_mm.is_some() {
+        timings.time("form", || level(&mut height, options))?;
     }
     stage(1.0, "done")?;
     let provenance = Provenance {
@@ -125,7 +174,8 @@ pub fn reconstruct(
         parameters: json!({
             "solver": options.solver.as_str(),
             "integration": options.integration.as_str(),
-            "plane_removed": options.remove_plane,
+            "form": options.form.name(),
+            "l_filter_mm": options.l_filter_mm,
         }),
     };
     Ok(Reconstruction {
@@ -149,4 +199,16 @@ pub fn reconstruct(
         },
         timings,
     })
+}
+
+/// Removes `options.form`, then the wavelengths beyond `options.l_filter_mm`, from `height`
+/// (module doc).
+fn level(height: &mut HeightField, options: &ReconstructOptions) -> Result<()> {
+    let size = (height.width(), height.height());
+    let z = filter::remove_form(height, options.form)?;
+    let z =
+        filter::apply_gaussian_filters(z, size, height.pixel_size_mm, None, options.l_filter_mm);
+    height.heights_mm = Grid::from_vec(size.0, size.1, z.into_iter().map(|v| v as f32).collect())
+        .expect("one height per pixel");
+    Ok(())
 }

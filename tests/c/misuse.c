@@ -178,6 +178,22 @@ static void bad_options_and_buffers(const char *capture_dir, const char *scratch
     EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
            "`options.remove_plane` is 2: expected 0 (no) or 1 (yes)");
     options = mt_reconstruct_options_default();
+    options.form = 5;
+    EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
+           "`options.form` is 5");
+    options.form = MT_FORM_POLYNOMIAL;
+    options.remove_plane = 1;
+    EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
+           "`options.remove_plane` is 1 and `options.form` is MT_FORM_POLYNOMIAL");
+    options.remove_plane = 0;
+    options.form_degree = 11;
+    EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_PARAMETER,
+           "degree 11");
+    options = mt_reconstruct_options_default();
+    options.l_filter_mm = 0.01;
+    EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_PARAMETER,
+           "l_filter_mm");
+    options = mt_reconstruct_options_default();
     options.encoding = 9;
     EXPECT(mt_reconstruct(capture, &options, NULL, NULL, NULL, &reconstruction), MT_STATUS_INVALID_ARGUMENT,
            "`options.encoding` is 9");

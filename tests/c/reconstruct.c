@@ -205,6 +205,15 @@ int main(int argc, char **argv) {
     CHECK(mt_reconstruct(profiled, &robust, NULL, NULL, NULL, &robustly));
     write_maps(mt_reconstruction_texture(robustly), out_dir, "robust");
     mt_reconstruction_free(robustly);
+    /* The height levelled as the analysis levels it: a quadratic form, then a 2 mm L-filter. */
+    mt_reconstruct_options levelled = mt_reconstruct_options_default();
+    levelled.form = MT_FORM_POLYNOMIAL;
+    levelled.form_degree = 2;
+    levelled.l_filter_mm = 2.0;
+    mt_reconstruction *level = NULL;
+    CHECK(mt_reconstruct(profiled, &levelled, NULL, NULL, NULL, &level));
+    write_maps(mt_reconstruction_texture(level), out_dir, "levelled");
+    mt_reconstruction_free(level);
     mt_capture_free(profiled);
 
     mt_capture *memory = capture_from_memory(raw_dir);

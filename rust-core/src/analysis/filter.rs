@@ -177,6 +177,20 @@ pub fn iso_nesting_indexes(
     (s, l)
 }
 
+/// Checks a form built by the caller (not parsed): a polynomial's degree in
+/// 1..=[`MAX_FORM_DEGREE`].
+pub(crate) fn check_form(form: Form) -> Result<()> {
+    match form {
+        Form::Polynomial(degree) if !(1..=MAX_FORM_DEGREE).contains(&degree) => {
+            Err(Error::parameter(
+                "form",
+                format!("a polynomial of degree {degree}: expected 1..={MAX_FORM_DEGREE}"),
+            ))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Checks a nesting index given by the caller: finite, positive, and at least 2 pixels (shorter
 /// wavelengths are not resolved).
 pub(crate) fn check_nesting_index(

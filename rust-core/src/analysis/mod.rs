@@ -231,17 +231,7 @@ fn resolve_filters(
     pixel_size_mm: f64,
     size: (usize, usize),
 ) -> Result<AppliedFilters> {
-    if let Form::Polynomial(degree) = options.form {
-        if !(1..=filter::MAX_FORM_DEGREE).contains(&degree) {
-            return Err(Error::parameter(
-                "form",
-                format!(
-                    "a polynomial of degree {degree}: expected 1..={}",
-                    filter::MAX_FORM_DEGREE
-                ),
-            ));
-        }
-    }
+    filter::check_form(options.form)?;
     let (s_filter_mm, l_filter_mm) = if options.iso_nesting {
         if options.s_filter_mm.is_some() || options.l_filter_mm.is_some() {
             return Err(Error::parameter(

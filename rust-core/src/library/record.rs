@@ -36,6 +36,7 @@ const CAPTURE_KEYS: &[&str] = &[
     "solver",
     "integration",
     "plane_removed",
+    "height_filters",
     "normal_convention",
     "provenance",
 ];

@@ -21,6 +21,7 @@
 
 use std::path::Path;
 
+use crate::analysis::filter::Form;
 use crate::capture::{Capture, Frame, Samples};
 use crate::color::{luminance, Encoding};
 use crate::error::Result;
@@ -229,7 +230,8 @@ pub fn evaluate_spec(
             let options = ReconstructOptions {
                 solver,
                 integration: Integration::WeightedPoisson,
-                remove_plane: true,
+                form: Form::Plane,
+                l_filter_mm: None,
             };
             let result = reconstruct(&capture, &options, &mut NoProgress)?;
             let heights = result.texture.height_field().heights_mm.as_slice();
