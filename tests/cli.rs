@@ -2681,3 +2681,138 @@ fn reconstruct_levels_the_height_as_numpy_and_scipy_do() {
     assert!(range > 1e-3, "the filtered sample has relief: {range} mm");
     assert!(worst < 1e-6, "{worst} mm");
 }
+
+#[test]
+fn calibrate_ring_on_a_two_ring_device_takes_each_folders_own_mask_of_the_ball() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (w, h, pixel) = (640usize, 480usize, 0.015);
+    // Rendered chrome balls under 16 uneven LEDs (±20 % gains, a cosine lobe, 20 % vignetting):
+    // the drawn ring and a lower, wider one, half a step round, whose light on the twill around
+    // the ball hides the ball's silhouette.
+    let places = [[-2.6, 1.5], [2.6, -1.5], [2.6, 1.5], [-2.6, -1.5]];
+    let balls: Vec<PathBuf> = (0..places.len())
+        .map(|i| d.join(format!("ball_{i}")))
+        .collect();
+    for (ball, [x, y]) in balls.iter().zip(places) {
+        microtexture_ok(&[
+            "synth",
+            "--out",
+            path(ball),
+            &format!("--chrome-ball-at-mm={x},{y}"),
+            "--ring2-radius-mm",
+            "12",
+            "--ring2-height-mm",
+            "10",
+            "--led-gain-spread",
+            "0.2",
+            "--led-lobe-exponent",
+            "1",
+            "--vignetting",
+            "0.2",
+            "--seed",
+            "7",
+        ]);
+    }
+    let calibrate = |name: &str| {
+        let profile = d.join(format!("{name}.json"));
+        let mut args = vec!["calibrate", "ring"];
+        args.extend(balls.iter().map(|b| path(b)));
+        args.extend([
+            "--ball-diameter-mm",
+            "3",
+            "--pixel-size-mm",
+            "0.015",
+            "--profile",
+        ]);
+        args.push(path(&profile));
+        let details = d.join(format!("{name}-calibration.json"));
+        args.extend(["--out", path(&details)]);
+        (microtexture(&args), profile)
+    };
+    // Without masks the first folder's silhouette is not found, and the message names the
+    // folder's images and what finds the ball instead.
+    let (result, profile) = calibrate("unmasked");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("no ball found")
+            && stderr.contains(path(&balls[0]))
+            && stderr.contains("\"mask\""),
+        "{stderr}"
+    );
+    assert!(!profile.exists());
+
+    // Each folder's mask: the ball's disc as a user paints it, 0/255.
+    for (ball, [cx, cy]) in balls.iter().zip(places) {
+        let disc = image::GrayImage::from_fn(w as u32, h as u32, |col, row| {
+            let x = (col as f64 + 0.5 - w as f64 / 2.0) * pixel - cx;
+            let y = (h as f64 / 2.0 - row as f64 - 0.5) * pixel - cy;
+            image::Luma([if x.hypot(y) < 1.5 { 255 } else { 0 }])
+        });
+        disc.save(ball.join("mask.png")).unwrap();
+    }
+    let (result, profile) = calibrate("masked");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("silhouette from") && stderr.contains("mask.png"),
+        "{stderr}"
+    );
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let calibrated = read(&profile);
+    let lights = calibrated["point_lights"].as_array().unwrap();
+    assert_eq!(lights.len(), 16);
+    // The LEDs as drawn: 8 at 10.25 mm radius, 20 mm high from azimuth 0; 8 at 12 mm, 10 mm
+    // high from 22.5° (counter-clockwise from +x).
+    let truth = (0..16).map(|k| {
+        let (radius, height, first) = if k < 8 {
+            (10.25, 20.0, 0.0)
+        } else {
+            (12.0, 10.0, 22.5)
+        };
+        let azimuth = (first + 45.0 * (k % 8) as f64).to_radians();
+        [radius * azimuth.cos(), radius * azimuth.sin(), height]
+    });
+    let worst = lights
+        .iter()
+        .zip(truth)
+        .map(|(light, t)| {
+            let p = light["position_mm"].as_array().unwrap();
+            (0..3)
+                .map(|i| (p[i].as_f64().unwrap() - t[i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    eprintln!("two rings, 8-bit sRGB chrome balls with masks: worst LED {worst:.3} mm off");
+    assert!(worst <= 0.3, "{worst:.3} mm");
+    let details = read(&d.join("masked-calibration.json"));
+    assert_eq!(
+        details["balls"][1]["silhouette"],
+        path(&balls[1].join("mask.png"))
+    );
+
+    // A second mask in a folder, or a mask of another size, is refused naming the files.
+    std::fs::copy(balls[2].join("mask.png"), balls[2].join("old-mask.png")).unwrap();
+    let (result, _) = calibrate("two-masks");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(path(&balls[2])) && stderr.contains("mask.png, old-mask.png"),
+        "{stderr}"
+    );
+    std::fs::remove_file(balls[2].join("old-mask.png")).unwrap();
+    image::GrayImage::new(320, 240)
+        .save(balls[3].join("mask.png"))
+        .unwrap();
+    let (result, _) = calibrate("small-mask");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(path(&balls[3].join("mask.png"))) && stderr.contains("320×240"),
+        "{stderr}"
+    );
+}

@@ -64,7 +64,9 @@ pub struct LightsArgs {
 #[derive(Args)]
 pub struct RingArgs {
     /// Two or more folders of chrome-ball images, the ball at a different place in each, the
-    /// same image names (one per LED) in every folder.
+    /// same image names (one per LED) in every folder. A folder may hold the ball's silhouette
+    /// mask (0/255, white on the ball): an image whose name contains "mask", needed where the
+    /// sample around the ball is lit as brightly as the ball (a second, low ring).
     #[arg(required = true, num_args = 2..)]
     sphere_dirs: Vec<PathBuf>,
     /// Diameter of the chrome ball, mm.
@@ -190,6 +192,16 @@ fn run_ring(args: RingArgs) -> CliResult {
         args.device.force,
     )?;
     let ring = &written.ring;
+    for (dir, mask) in dirs.iter().zip(&written.masks) {
+        match mask {
+            Some(mask) => eprintln!(
+                "{}: the ball's silhouette from {}",
+                dir.display(),
+                mask.display()
+            ),
+            None => eprintln!("{}: the ball's silhouette from the images", dir.display()),
+        }
+    }
     for (k, image) in written.images.iter().enumerate() {
         let [x, y, z] = ring.positions_mm[k];
         eprintln!(

@@ -14,7 +14,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::calibrate::folder::{calibrate_lights_in_folder, calibrate_ring_in_folders};
+use crate::calibrate::folder::{
+    calibrate_lights_in_folder, calibrate_ring_in_folders, RingFolders,
+};
 use crate::calibrate::ring::RingCalibration;
 use crate::calibrate::{profile_with_flat_field, DeviceDescription, LightCalibration};
 use crate::capture::Manifest;
@@ -87,6 +89,8 @@ pub struct RingWritten {
     pub images: Vec<String>,
     /// The light calibration of each chrome-ball folder.
     pub balls: Vec<LightCalibration>,
+    /// Each chrome-ball folder's silhouette mask, where it has one.
+    pub masks: Vec<Option<PathBuf>>,
     /// The LED positions.
     pub ring: RingCalibration,
     /// The `calibration.json` written.
@@ -116,16 +120,21 @@ pub fn calibrate_ring_into(
     refuse_existing(profile.path, replace)?;
     refuse_existing(&calibration_file, replace)?;
     let pixel_size_mm = check_pixel_size_mm(profile.device.pixel_size_mm)?;
-    let (images, balls, ring) =
-        calibrate_ring_in_folders(sphere_dirs, pixel_size_mm, ball_diameter_mm)?;
+    let RingFolders {
+        images,
+        masks,
+        balls,
+        ring,
+    } = calibrate_ring_in_folders(sphere_dirs, pixel_size_mm, ball_diameter_mm)?;
     let manifest = profile
         .device
         .profile(profile.path, ring.light_model(), images.clone())?;
-    write_json(&calibration_file, &ring.to_json(&images, &balls))?;
+    write_json(&calibration_file, &ring.to_json(&images, &balls, &masks))?;
     write_profile(profile.path, &manifest)?;
     Ok(RingWritten {
         images,
         balls,
+        masks,
         ring,
         calibration_file,
     })

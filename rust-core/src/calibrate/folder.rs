@@ -1,8 +1,9 @@
 //! Calibration inputs read from folders: chrome-ball images (one per light, natural file-name
 //! order, masks and dark frames skipped), decoded and scaled by [`crate::capture::frame`] and
-//! [`crate::capture::linearize`] like any capture's.
+//! [`crate::capture::linearize`] like any capture's. For a ring calibration each folder may
+//! carry the ball's silhouette mask ([`folder_mask`]).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::calibrate::ring::{calibrate_ring, RingCalibration};
 use crate::calibrate::{calibrate_lights, LightCalibration};
@@ -29,10 +30,9 @@ pub fn calibrate_lights_in_folder(
     calibrate_named_images(dir, &names, mask).map(|calibration| (names, calibration))
 }
 
-/// The image files of a folder that are not masks or dark frames, in natural order.
-fn image_files(dir: &Path, mask: Option<&Path>) -> Result<Vec<String>> {
+/// The PNG, TIFF and JPEG files of a folder, in natural order.
+fn folder_images(dir: &Path) -> Result<Vec<String>> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
-    let mask_name = mask.and_then(|m| m.file_name()).map(|n| n.to_os_string());
     let mut names = Vec::new();
     for entry in entries {
         let entry = entry.map_err(|e| Error::io(dir, e))?;
@@ -44,16 +44,53 @@ fn image_files(dir: &Path, mask: Option<&Path>) -> Result<Vec<String>> {
             extension.as_deref(),
             Some("png" | "tif" | "tiff" | "jpg" | "jpeg")
         );
-        let lower = name.to_lowercase();
-        let not_a_light = lower.contains("mask")
-            || lower.contains("dark")
-            || Some(entry.file_name()) == mask_name;
-        if is_image && !not_a_light && entry.path().is_file() {
+        if is_image && entry.path().is_file() {
             names.push(name);
         }
     }
     names.sort_by_key(|n| natural_key(n));
     Ok(names)
+}
+
+/// Whether an image's name marks it as a silhouette mask, not a light.
+fn is_mask_name(name: &str) -> bool {
+    name.to_lowercase().contains("mask")
+}
+
+/// The image files of a folder that are not masks or dark frames, in natural order.
+fn image_files(dir: &Path, mask: Option<&Path>) -> Result<Vec<String>> {
+    let mask_name = mask.and_then(|m| m.file_name()).map(|n| n.to_os_string());
+    Ok(folder_images(dir)?
+        .into_iter()
+        .filter(|name| {
+            !is_mask_name(name)
+                && !name.to_lowercase().contains("dark")
+                && Some(std::ffi::OsStr::new(name)) != mask_name.as_deref()
+        })
+        .collect())
+}
+
+/// The silhouette mask a chrome-ball folder carries: its one image file whose name contains
+/// `mask` (any case; 0/255, the images' size, white on the ball), or `None` when it has none.
+/// A folder with several is refused, naming them. The ring calibration reads each folder's own
+/// mask, since the ball lies elsewhere in each.
+pub fn folder_mask(dir: &Path) -> Result<Option<PathBuf>> {
+    let masks: Vec<String> = folder_images(dir)?
+        .into_iter()
+        .filter(|name| is_mask_name(name))
+        .collect();
+    match masks.as_slice() {
+        [] => Ok(None),
+        [mask] => Ok(Some(dir.join(mask))),
+        several => Err(Error::Image {
+            path: dir.to_owned(),
+            message: format!(
+                "holds {} silhouette masks ({}): keep one image whose name contains \"mask\"",
+                several.len(),
+                several.join(", ")
+            ),
+        }),
+    }
 }
 
 /// [`calibrate_lights`] on the images `names` of `dir` (and the mask).
@@ -105,7 +142,23 @@ fn calibrate_named_images(
             )
         }
     };
-    calibrate_lights(&images, width, height, mask_values.as_deref())
+    // The calibration names images as given; name them in their folder, and say what finds a
+    // ball its images cannot show.
+    calibrate_lights(&images, width, height, mask_values.as_deref()).map_err(|e| match e {
+        Error::Image { path, message } if path.is_relative() => Error::Image {
+            path: dir.join(path),
+            message: if mask.is_none() && message.contains("no ball found") {
+                format!(
+                    "{message}; a silhouette mask of the ball finds it instead (an image of \
+                     the images' size, white on the ball: `--mask` for one folder, or in each \
+                     folder of a ring calibration a file whose name contains \"mask\")"
+                )
+            } else {
+                message
+            },
+        },
+        other => other,
+    })
 }
 
 /// Orders names with embedded numbers numerically: `a2` < `a10`.
@@ -130,19 +183,36 @@ fn natural_key(name: &str) -> Vec<(u64, String)> {
     key
 }
 
-/// [`calibrate_ring`] from chrome-ball capture folders (each read by
-/// [`calibrate_lights_in_folder`], without masks); every folder must hold the same image names.
-/// Returns the image names, the per-folder light calibrations and the ring calibration.
+/// What [`calibrate_ring_in_folders`] found.
+#[derive(Debug, Clone)]
+pub struct RingFolders {
+    /// The LED images, one per LED, as named in every folder.
+    pub images: Vec<String>,
+    /// Each folder's silhouette mask ([`folder_mask`]), where it has one.
+    pub masks: Vec<Option<PathBuf>>,
+    /// The light calibration of each folder.
+    pub balls: Vec<LightCalibration>,
+    /// The LED positions.
+    pub ring: RingCalibration,
+}
+
+/// [`calibrate_ring`] from chrome-ball capture folders, each read by
+/// [`calibrate_lights_in_folder`] with its own silhouette mask ([`folder_mask`]) where it has
+/// one — needed when the sample around the ball is lit as brightly as the ball, as by a second,
+/// low ring; every folder must hold the same image names.
 pub fn calibrate_ring_in_folders(
     dirs: &[&Path],
     pixel_size_mm: f64,
     ball_diameter_mm: f64,
-) -> Result<(Vec<String>, Vec<LightCalibration>, RingCalibration)> {
+) -> Result<RingFolders> {
     let mut balls = Vec::with_capacity(dirs.len());
+    let mut masks = Vec::with_capacity(dirs.len());
     let mut names: Option<Vec<String>> = None;
     let mut size = None;
     for dir in dirs {
-        let (images, calibration) = calibrate_lights_in_folder(dir, None)?;
+        let mask = folder_mask(dir)?;
+        let (images, calibration) = calibrate_lights_in_folder(dir, mask.as_deref())?;
+        masks.push(mask);
         match &names {
             None => names = Some(images.clone()),
             Some(first) if *first != images => {
@@ -178,8 +248,12 @@ pub fn calibrate_ring_in_folders(
         Error::parameter("chrome-ball captures", "none given: at least 2 are needed")
     })?;
     let ring = calibrate_ring(&balls, width, height, pixel_size_mm, ball_diameter_mm)?;
-    let lights = balls.into_iter().map(|(_, c)| c).collect();
-    Ok((names.unwrap_or_default(), lights, ring))
+    Ok(RingFolders {
+        images: names.unwrap_or_default(),
+        masks,
+        balls: balls.into_iter().map(|(_, c)| c).collect(),
+        ring,
+    })
 }
 
 /// Reads an image as grey: Rec. 709 luminance of its samples scaled to [0, 1], taken as

@@ -47,7 +47,9 @@ pub use files::{
     calibrate_flat_into, calibrate_lights_into, calibrate_ring_into, FlatWritten, LightsWritten,
     ProfileDestination, ProfileOutput, RingWritten, CALIBRATION_FILE,
 };
-pub use folder::{calibrate_lights_in_folder, calibrate_ring_in_folders, read_grey};
+pub use folder::{
+    calibrate_lights_in_folder, calibrate_ring_in_folders, folder_mask, read_grey, RingFolders,
+};
 use highlight::highlight;
 pub use highlight::{find_highlight, light_from_highlight};
 pub use ring::{calibrate_ring, RingCalibration};

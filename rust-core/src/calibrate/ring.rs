@@ -180,7 +180,12 @@ impl RingCalibration {
 
     /// `calibration.json` of a ring calibration: `point_lights` ready for `capture.json`, and
     /// per LED and per ball what they rest on.
-    pub fn to_json(&self, images: &[String], balls: &[LightCalibration]) -> serde_json::Value {
+    pub fn to_json(
+        &self,
+        images: &[String],
+        balls: &[LightCalibration],
+        masks: &[Option<std::path::PathBuf>],
+    ) -> serde_json::Value {
         let (_, point_lights) = lights_json(&self.light_model(), images);
         let per_led: Vec<serde_json::Value> = images
             .iter()
@@ -193,9 +198,14 @@ impl RingCalibration {
         let per_ball: Vec<serde_json::Value> = balls
             .iter()
             .zip(&self.ball_centres_mm)
-            .map(|(ball, centre)| {
+            .zip(masks)
+            .map(|((ball, centre), mask)| {
                 serde_json::json!({
                     "centre_mm": centre,
+                    "silhouette": mask.as_ref().map_or_else(
+                        || "from the images".to_string(),
+                        |m| m.display().to_string()
+                    ),
                     "circle": {"centre_px": ball.circle.centre_px, "radius_px": ball.circle.radius_px},
                     "highlights_px": ball.highlights_px,
                 })
