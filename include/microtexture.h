@@ -134,7 +134,7 @@ typedef uint32_t mt_pixel_type;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-// Which light model an `mt_lights` describes (`lights`, `ring` or `point_lights` of
+// Which light model an `mt_lights` describes (`lights`, `ring`, `point_lights` or `rings` of
 // `capture.json`).
 enum mt_light_model
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -147,6 +147,8 @@ enum mt_light_model
   MT_LIGHT_MODEL_RING = 1,
   // Calibrated point LEDs: `positions_mm` and `intensities`.
   MT_LIGHT_MODEL_POINT_LIGHTS = 2,
+  // LEDs on one or more parametric rings (e.g. two at two elevations): `rings`, `ring_count`.
+  MT_LIGHT_MODEL_RINGS = 3,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -635,6 +637,11 @@ typedef struct {
   const double *intensities;
   // `MT_LIGHT_MODEL_RING`: the ring; `ring.count` must equal `image_count`.
   mt_ring ring;
+  // `MT_LIGHT_MODEL_RINGS`: `ring_count` rings; images are numbered ring after ring, each
+  // ring's from its `first_azimuth_deg`, and the counts must add up to `image_count`.
+  const mt_ring *rings;
+  // `MT_LIGHT_MODEL_RINGS`: the number of `rings`.
+  size_t ring_count;
 } mt_lights;
 
 // A capture held in caller memory: the fields of `capture.json` with images instead of file

@@ -218,6 +218,22 @@ fn assert_identical(c: &[f32], rust: &[f32], what: &str) {
     );
 }
 
+/// Asserts that the height and normals a C test wrote (`read(map)`) are `expected`'s, bit for
+/// bit.
+fn assert_height_and_normals(
+    read: impl Fn(&str) -> Vec<f32>,
+    expected: &Reconstruction,
+    tag: &str,
+) {
+    assert_identical(
+        &read("height"),
+        expected.texture.height_field().heights_mm.as_slice(),
+        tag,
+    );
+    let normals = expected.texture.normals().as_slice().as_flattened();
+    assert_identical(&read("normals"), normals, tag);
+}
+
 /// Writes the sample's decoded images as raw bytes for the memory-capture path.
 fn write_raw_images(capture: &Capture, ring: &Ring, dir: &Path) {
     let frame = &capture.frames()[0];
@@ -294,13 +310,7 @@ fn c_reconstruction_of_the_sample_is_the_rust_apis() {
         ("levelled", &levelled),
     ] {
         let read = |map: &str| read_floats(&out.join(format!("{tag}_{map}.f32")));
-        assert_identical(
-            &read("height"),
-            expected.texture.height_field().heights_mm.as_slice(),
-            tag,
-        );
-        let normals = expected.texture.normals().as_slice().as_flattened();
-        assert_identical(&read("normals"), normals, tag);
+        assert_height_and_normals(read, expected, tag);
         let albedo = expected.texture.albedo().as_slice().as_flattened();
         assert_identical(&read("albedo"), albedo, tag);
         let size = fields(&output, tag);
@@ -617,6 +627,63 @@ fn c_misuse_gets_the_right_status_and_message() {
     let summary = fields(&output, "misuse:");
     assert_eq!(summary[2], "0", "{output}");
     assert!(summary[0].parse::<usize>().unwrap() >= 60, "{output}");
+}
+
+#[test]
+fn c_two_ring_device_from_memory_reconstructs_as_its_folder_and_profile() {
+    use microtexture_core::lights::LightModel;
+    use microtexture_core::sim::elevations::{HIGH_RING, LOW_RING};
+    use microtexture_core::sim::{self, CaptureSpec};
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("rings", scratch.path());
+    // 16 LEDs on the two rings of the two-ring scanner, 8-bit sRGB, small enough for memcheck.
+    let capture_dir = scratch.path().join("capture");
+    let rings = [HIGH_RING, LOW_RING];
+    let spec = CaptureSpec {
+        width: 160,
+        height: 120,
+        lights: LightModel::Rings(rings.to_vec()),
+        ..CaptureSpec::default()
+    };
+    sim::write_capture(&spec, &capture_dir, false).unwrap();
+    let capture = Capture::open(&capture_dir).unwrap();
+    let profile = scratch.path().join("profile.json");
+    std::fs::write(&profile, capture.manifest().to_profile_json()).unwrap();
+    let raw = scratch.path().join("raw");
+    std::fs::create_dir(&raw).unwrap();
+    let frame = &capture.frames()[0];
+    let mut desc = format!(
+        "{} {} {} {} {}\n",
+        frame.width,
+        frame.height,
+        frame.channels,
+        spec.pixel_size_mm,
+        rings.len()
+    );
+    for ring in &rings {
+        desc += &format!(
+            "{} {} {} {}\n",
+            ring.count, ring.radius_mm, ring.height_mm, ring.first_azimuth_deg
+        );
+    }
+    std::fs::write(raw.join("desc.txt"), desc).unwrap();
+    for (k, frame) in capture.frames().iter().enumerate() {
+        let Samples::U8(samples) = &frame.samples else {
+            panic!("the rendered capture is 8-bit")
+        };
+        std::fs::write(raw.join(format!("led_{k}.raw")), samples).unwrap();
+    }
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&capture_dir, &profile, &raw, &out]);
+    let expected = rust_reconstruction(&capture);
+    for tag in ["folder", "profile", "memory"] {
+        let read = |map: &str| read_floats(&out.join(format!("{tag}_{map}.raw")));
+        assert_height_and_normals(read, &expected, tag);
+    }
+    // "rings: N checks, 0 failures"
+    let summary = fields(&output, "rings:");
+    assert_eq!(summary[2], "0", "{output}");
 }
 
 /// The `width × height` unit normals a C test wrote to `path` as raw f32 triples.

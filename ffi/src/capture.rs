@@ -63,7 +63,7 @@ impl mt_encoding {
     }
 }
 
-/// Which light model an `mt_lights` describes (`lights`, `ring` or `point_lights` of
+/// Which light model an `mt_lights` describes (`lights`, `ring`, `point_lights` or `rings` of
 /// `capture.json`).
 #[repr(u32)]
 #[derive(Clone, Copy)]
@@ -74,8 +74,10 @@ pub enum mt_light_model {
     Ring = 1,
     /// Calibrated point LEDs: `positions_mm` and `intensities`.
     PointLights = 2,
+    /// LEDs on one or more parametric rings (e.g. two at two elevations): `rings`, `ring_count`.
+    Rings = 3,
 }
-checked_c_enum!(mt_light_model, [Distant, Ring, PointLights]);
+checked_c_enum!(mt_light_model, [Distant, Ring, PointLights, Rings]);
 
 /// One image in caller memory: `height` rows of `width` pixels of `channels` interleaved
 /// samples, top row first, each row starting `stride_bytes` after the previous one. Copied by
@@ -128,6 +130,11 @@ pub struct mt_lights {
     pub intensities: *const f64,
     /// `MT_LIGHT_MODEL_RING`: the ring; `ring.count` must equal `image_count`.
     pub ring: mt_ring,
+    /// `MT_LIGHT_MODEL_RINGS`: `ring_count` rings; images are numbered ring after ring, each
+    /// ring's from its `first_azimuth_deg`, and the counts must add up to `image_count`.
+    pub rings: *const mt_ring,
+    /// `MT_LIGHT_MODEL_RINGS`: the number of `rings`.
+    pub ring_count: usize,
 }
 
 /// A capture held in caller memory: the fields of `capture.json` with images instead of file
@@ -333,15 +340,15 @@ fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
         },
         // A ring count that differs from image_count is the validator's to report, as from a
         // file (MT_STATUS_MANIFEST, naming `ring.images`).
-        mt_light_model::Ring => {
-            let ring = &lights.ring;
-            LightModel::Ring(Ring {
-                count: ring.count,
-                radius_mm: ring.radius_mm,
-                height_mm: ring.height_mm,
-                first_azimuth_deg: ring.first_azimuth_deg,
-            })
-        }
+        mt_light_model::Ring => LightModel::Ring(to_ring(&lights.ring)),
+        // Too few rings or counts that do not add up are the validator's to report, as from a
+        // file (naming `rings`).
+        mt_light_model::Rings => LightModel::Rings(
+            unsafe { array(lights.rings, lights.ring_count, "desc.lights.rings") }?
+                .iter()
+                .map(to_ring)
+                .collect(),
+        ),
         mt_light_model::PointLights => LightModel::Points {
             positions_mm: vectors(lights.positions_mm, "desc.lights.positions_mm")?,
             intensities: if lights.intensities.is_null() {
@@ -360,6 +367,15 @@ fn manifest(desc: &mt_capture_desc) -> FfiResult<Manifest> {
         flat_field: None,
     };
     Ok(Manifest::new(Path::new("capture description"), fields)?)
+}
+
+fn to_ring(ring: &mt_ring) -> Ring {
+    Ring {
+        count: ring.count,
+        radius_mm: ring.radius_mm,
+        height_mm: ring.height_mm,
+        first_azimuth_deg: ring.first_azimuth_deg,
+    }
 }
 
 /// Copies one caller image into a frame, row by row (honouring the stride).

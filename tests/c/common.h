@@ -4,6 +4,7 @@
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "microtexture.h"
 
@@ -45,6 +46,39 @@ static inline void write_raw(const char *out_dir, const char *tag, const char *w
         fprintf(stderr, "cannot write %s\n", path);
         exit(2);
     }
+}
+
+/* Reads RAW_DIR/led_K.raw for K < count (8-bit samples, width × channels a row, rows packed)
+ * into images whose rows are padded, to test the stride; free with free_raw_images. */
+static inline mt_image *read_raw_images(const char *raw_dir, size_t width, size_t height, size_t channels,
+                                        size_t count) {
+    const size_t padding = 13, row_bytes = width * channels, stride = row_bytes + padding;
+    mt_image *images = checked_malloc(count * sizeof *images);
+    char path[4096];
+    for (size_t k = 0; k < count; ++k) {
+        unsigned char *pixels = checked_malloc(stride * height);
+        memset(pixels, 0xAB, stride * height);
+        snprintf(path, sizeof path, "%s/led_%zu.raw", raw_dir, k);
+        FILE *file = fopen(path, "rb");
+        for (size_t row = 0; row < height; ++row) {
+            if (file == NULL || fread(pixels + row * stride, 1, row_bytes, file) != row_bytes) {
+                fprintf(stderr, "cannot read %s\n", path);
+                exit(2);
+            }
+        }
+        fclose(file);
+        images[k] = (mt_image){.pixels = pixels, .width = width, .height = height,
+                               .stride_bytes = stride, .pixel_type = MT_PIXEL_TYPE_U8,
+                               .channels = channels};
+    }
+    return images;
+}
+
+static inline void free_raw_images(mt_image *images, size_t count) {
+    for (size_t k = 0; k < count; ++k) {
+        free((void *)images[k].pixels);
+    }
+    free(images);
 }
 
 /* Writes the vertices (TAG_vertices.raw) and triangles (TAG_triangles.raw) of `mesh`; returns

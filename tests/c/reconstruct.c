@@ -62,34 +62,14 @@ static mt_capture *capture_from_memory(const char *raw_dir) {
     }
     fclose(file);
     ring.count = count;
-    const size_t padding = 13, row_bytes = width * channels, stride = row_bytes + padding;
-    mt_image *images = checked_malloc(count * sizeof *images);
-    for (size_t k = 0; k < count; ++k) {
-        unsigned char *pixels = checked_malloc(stride * height);
-        memset(pixels, 0xAB, stride * height);
-        snprintf(path, sizeof path, "%s/led_%zu.raw", raw_dir, k);
-        file = fopen(path, "rb");
-        for (size_t row = 0; row < height; ++row) {
-            if (file == NULL || fread(pixels + row * stride, 1, row_bytes, file) != row_bytes) {
-                fprintf(stderr, "cannot read %s\n", path);
-                exit(2);
-            }
-        }
-        fclose(file);
-        images[k] = (mt_image){.pixels = pixels, .width = width, .height = height,
-                               .stride_bytes = stride, .pixel_type = MT_PIXEL_TYPE_U8,
-                               .channels = channels};
-    }
+    mt_image *images = read_raw_images(raw_dir, width, height, channels, count);
     mt_capture_desc desc = {.images = images, .image_count = count, .dark = NULL,
                             .pixel_size_mm = pixel_size_mm, .encoding = MT_ENCODING_SRGB,
                             .lights = {.model = MT_LIGHT_MODEL_RING, .ring = ring}};
     mt_capture *capture = NULL;
     CHECK(mt_capture_from_memory(&desc, &capture));
     /* The capture holds copies: the caller's memory can go at once. */
-    for (size_t k = 0; k < count; ++k) {
-        free((void *)images[k].pixels);
-    }
-    free(images);
+    free_raw_images(images, count);
     return capture;
 }
 
