@@ -134,7 +134,7 @@ typedef uint32_t mt_pixel_type;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-// Which light model an `mt_lights` describes (`lights`, `ring` or `point_lights` of
+// Which light model an `mt_lights` describes (`lights`, `ring`, `point_lights` or `rings` of
 // `capture.json`).
 enum mt_light_model
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -147,6 +147,8 @@ enum mt_light_model
   MT_LIGHT_MODEL_RING = 1,
   // Calibrated point LEDs: `positions_mm` and `intensities`.
   MT_LIGHT_MODEL_POINT_LIGHTS = 2,
+  // LEDs on one or more parametric rings (e.g. two at two elevations): `rings`, `ring_count`.
+  MT_LIGHT_MODEL_RINGS = 3,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -635,6 +637,11 @@ typedef struct {
   const double *intensities;
   // `MT_LIGHT_MODEL_RING`: the ring; `ring.count` must equal `image_count`.
   mt_ring ring;
+  // `MT_LIGHT_MODEL_RINGS`: `ring_count` rings; images are numbered ring after ring, each
+  // ring's from its `first_azimuth_deg`, and the counts must add up to `image_count`.
+  const mt_ring *rings;
+  // `MT_LIGHT_MODEL_RINGS`: the number of `rings`.
+  size_t ring_count;
 } mt_lights;
 
 // A capture held in caller memory: the fields of `capture.json` with images instead of file
@@ -1001,8 +1008,17 @@ typedef struct {
   uint32_t integration;
   // An `mt_encoding`: `MT_ENCODING_FROM_CAPTURE` keeps the capture's, others override it.
   uint32_t encoding;
-  // 1: subtract the least-squares plane from the height; 0: only the mean.
+  // 1: subtract the least-squares plane from the height (the same as `form` =
+  // `MT_FORM_PLANE`; then `form` must be `MT_FORM_NONE` or `MT_FORM_PLANE`); 0: as `form` says.
   uint8_t remove_plane;
+  // An `mt_form`: the F-operator applied to the height before it is stored, as the analysis
+  // applies it (`MT_FORM_NONE`: only the mean).
+  uint32_t form;
+  // The polynomial's degree for `MT_FORM_POLYNOMIAL` (1..10); ignored otherwise.
+  uint32_t form_degree;
+  // L-filter nesting index λc, mm: wavelengths longer than this are removed from the height
+  // after the form (ISO 16610-61 Gaussian, 50 % transmission at λc); 0 for none.
+  double l_filter_mm;
 } mt_reconstruct_options;
 
 // What a reconstruction holds beyond its texture (`mt_reconstruction_texture`).
@@ -1499,7 +1515,8 @@ mt_status mt_solid_write(const mt_solid *solid,
 // Releases a solid (NULL is ignored); its mesh goes with it.
 void mt_solid_free(mt_solid *solid);
 
-// The defaults: least squares, Poisson integration, the capture's encoding, mean removed.
+// The defaults: least squares, Poisson integration, the capture's encoding, mean removed, no
+// form or L-filter.
 mt_reconstruct_options mt_reconstruct_options_default(void);
 
 // Reconstructs `capture`. `progress` (may be NULL) is called before each stage; `cancel` (may

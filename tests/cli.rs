@@ -2552,3 +2552,267 @@ fn library_compare_and_trend_write_their_outputs_and_refuse_wrong_inputs() {
         &dir.path().join("never"),
     );
 }
+
+/// `reconstruct` of the shipped sample into `out` writing height.tiff alone, with `extra`
+/// options; its report.json.
+fn reconstruct_height(out: &Path, extra: &[&str]) -> serde_json::Value {
+    let sample = twill_sample();
+    let mut args = vec![
+        "reconstruct",
+        path(&sample),
+        "--out",
+        path(out),
+        "--outputs",
+        "height.tiff",
+        "--quiet",
+    ];
+    args.extend(extra);
+    microtexture_ok(&args);
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn reconstruct_form_and_l_filter_are_reported_and_bad_values_name_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = reconstruct_height(
+        &dir.path().join("out"),
+        &["--form", "poly:2", "--l-filter-mm", "2"],
+    );
+    let filters = &report["height_filters"];
+    assert_eq!(filters["F"]["operator"], "poly:2", "{filters}");
+    assert_eq!(filters["L"]["nesting_index_mm"], 2.0, "{filters}");
+    assert_eq!(
+        filters["L"]["transmission_at_nesting_index"], 0.5,
+        "{filters}"
+    );
+    assert!(filters["S"].is_null(), "{filters}");
+    assert_eq!(report["plane_removed"], true);
+    assert_eq!(report["provenance"]["parameters"]["form"], "poly:2");
+    // The default stores the height as integrated, with no form or filter.
+    let report = reconstruct_height(&dir.path().join("default"), &[]);
+    assert_eq!(report["height_filters"]["F"]["operator"], "none");
+    assert!(report["height_filters"]["L"].is_null());
+    assert_eq!(report["plane_removed"], false);
+
+    let sample = twill_sample();
+    let fails = |extra: &[&str], expected: &[&str]| {
+        let bad = dir.path().join("bad");
+        let mut args = vec!["reconstruct", path(&sample), "--out", path(&bad), "--quiet"];
+        args.extend(extra);
+        let result = microtexture(&args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        // 2: refused by the command line's parser; 1: by the library.
+        assert!(
+            matches!(result.status.code(), Some(1 | 2)),
+            "{extra:?}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{extra:?}: {stderr}");
+        for text in expected {
+            assert!(stderr.contains(text), "{extra:?}: {stderr}");
+        }
+        assert!(!bad.exists(), "{extra:?} left {}", bad.display());
+    };
+    fails(&["--form", "cubic"], &["--form", "cubic", "poly:N"]);
+    fails(&["--form", "poly:11"], &["--form", "poly:11"]);
+    fails(&["--l-filter-mm", "0.02"], &["--l-filter-mm", "two pixels"]);
+    fails(&["--l-filter-mm", "-1"], &["--l-filter-mm", "> 0"]);
+    fails(
+        &["--remove-plane", "--form", "poly:2"],
+        &["--remove-plane", "--form"],
+    );
+}
+
+#[test]
+#[ignore = "needs python3 with numpy and scipy (see README: Test data)"]
+fn reconstruct_levels_the_height_as_numpy_and_scipy_do() {
+    // Independent oracle: numpy's least-squares plane and scipy.ndimage.gaussian_filter with the
+    // ISO 16610-61 σ = λc/π·√(ln 2/2), reflect edges, truncated at 4σ — applied to the height of a
+    // default run — against the height `--form plane --l-filter-mm 1` stored.
+    let python =
+        python_with_scipy().expect("python3 with numpy and scipy (pip install numpy scipy)");
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        reconstruct_height(&out, extra);
+        microtexture::maps::read_tiff_grid(&out.join("height.tiff")).unwrap()
+    };
+    let raw: microtexture::Grid<f32> = run("raw", &[]);
+    let levelled: microtexture::Grid<f32> =
+        run("levelled", &["--form", "plane", "--l-filter-mm", "1"]);
+    let (w, h) = (raw.width(), raw.height());
+    let input = dir.path().join("raw.f64");
+    let output = dir.path().join("levelled.f64");
+    let bytes: Vec<u8> = raw
+        .as_slice()
+        .iter()
+        .flat_map(|&v| (v as f64).to_le_bytes())
+        .collect();
+    std::fs::write(&input, bytes).unwrap();
+    let script = "import sys, numpy as np, scipy.ndimage as nd\n\
+                  w, h, px, lc = int(sys.argv[3]), int(sys.argv[4]), 0.015, 1.0\n\
+                  z = np.fromfile(sys.argv[1], '<f8').reshape(h, w)\n\
+                  r, c = np.mgrid[0:h, 0:w]\n\
+                  a = np.stack([np.ones(z.size), c.ravel() * px, -r.ravel() * px], 1)\n\
+                  z = z - (a @ np.linalg.lstsq(a, z.ravel(), rcond=None)[0]).reshape(h, w)\n\
+                  s = lc / np.pi * np.sqrt(np.log(2) / 2) / px\n\
+                  (z - nd.gaussian_filter(z, s, mode='reflect', truncate=4.0)).astype('<f8').tofile(sys.argv[2])\n";
+    let result = Command::new(python)
+        .args(["-c", script])
+        .args([path(&input), path(&output), &w.to_string(), &h.to_string()])
+        .output()
+        .unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let theirs: Vec<f64> = std::fs::read(&output)
+        .unwrap()
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    let worst = levelled
+        .as_slice()
+        .iter()
+        .zip(&theirs)
+        .fold(0.0f64, |m, (a, b)| m.max((*a as f64 - b).abs()));
+    let range = theirs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    eprintln!("largest difference to numpy/scipy: {worst:.2e} mm of heights up to {range:.2e} mm");
+    assert!(range > 1e-3, "the filtered sample has relief: {range} mm");
+    assert!(worst < 1e-6, "{worst} mm");
+}
+
+#[test]
+fn calibrate_ring_on_a_two_ring_device_takes_each_folders_own_mask_of_the_ball() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (w, h, pixel) = (640usize, 480usize, 0.015);
+    // Rendered chrome balls under 16 uneven LEDs (±20 % gains, a cosine lobe, 20 % vignetting):
+    // the drawn ring and a lower, wider one, half a step round, whose light on the twill around
+    // the ball hides the ball's silhouette.
+    let places = [[-2.6, 1.5], [2.6, -1.5], [2.6, 1.5], [-2.6, -1.5]];
+    let balls: Vec<PathBuf> = (0..places.len())
+        .map(|i| d.join(format!("ball_{i}")))
+        .collect();
+    for (ball, [x, y]) in balls.iter().zip(places) {
+        microtexture_ok(&[
+            "synth",
+            "--out",
+            path(ball),
+            &format!("--chrome-ball-at-mm={x},{y}"),
+            "--ring2-radius-mm",
+            "12",
+            "--ring2-height-mm",
+            "10",
+            "--led-gain-spread",
+            "0.2",
+            "--led-lobe-exponent",
+            "1",
+            "--vignetting",
+            "0.2",
+            "--seed",
+            "7",
+        ]);
+    }
+    let calibrate = |name: &str| {
+        let profile = d.join(format!("{name}.json"));
+        let mut args = vec!["calibrate", "ring"];
+        args.extend(balls.iter().map(|b| path(b)));
+        args.extend([
+            "--ball-diameter-mm",
+            "3",
+            "--pixel-size-mm",
+            "0.015",
+            "--profile",
+        ]);
+        args.push(path(&profile));
+        let details = d.join(format!("{name}-calibration.json"));
+        args.extend(["--out", path(&details)]);
+        (microtexture(&args), profile)
+    };
+    // Without masks the first folder's silhouette is not found, and the message names the
+    // folder's images and what finds the ball instead.
+    let (result, profile) = calibrate("unmasked");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("no ball found")
+            && stderr.contains(path(&balls[0]))
+            && stderr.contains("\"mask\""),
+        "{stderr}"
+    );
+    assert!(!profile.exists());
+
+    // Each folder's mask: the ball's disc as a user paints it, 0/255.
+    for (ball, [cx, cy]) in balls.iter().zip(places) {
+        let disc = image::GrayImage::from_fn(w as u32, h as u32, |col, row| {
+            let x = (col as f64 + 0.5 - w as f64 / 2.0) * pixel - cx;
+            let y = (h as f64 / 2.0 - row as f64 - 0.5) * pixel - cy;
+            image::Luma([if x.hypot(y) < 1.5 { 255 } else { 0 }])
+        });
+        disc.save(ball.join("mask.png")).unwrap();
+    }
+    let (result, profile) = calibrate("masked");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("silhouette from") && stderr.contains("mask.png"),
+        "{stderr}"
+    );
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let calibrated = read(&profile);
+    let lights = calibrated["point_lights"].as_array().unwrap();
+    assert_eq!(lights.len(), 16);
+    // The LEDs as drawn: 8 at 10.25 mm radius, 20 mm high from azimuth 0; 8 at 12 mm, 10 mm
+    // high from 22.5° (counter-clockwise from +x).
+    let truth = (0..16).map(|k| {
+        let (radius, height, first) = if k < 8 {
+            (10.25, 20.0, 0.0)
+        } else {
+            (12.0, 10.0, 22.5)
+        };
+        let azimuth = (first + 45.0 * (k % 8) as f64).to_radians();
+        [radius * azimuth.cos(), radius * azimuth.sin(), height]
+    });
+    let worst = lights
+        .iter()
+        .zip(truth)
+        .map(|(light, t)| {
+            let p = light["position_mm"].as_array().unwrap();
+            (0..3)
+                .map(|i| (p[i].as_f64().unwrap() - t[i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    eprintln!("two rings, 8-bit sRGB chrome balls with masks: worst LED {worst:.3} mm off");
+    assert!(worst <= 0.3, "{worst:.3} mm");
+    let details = read(&d.join("masked-calibration.json"));
+    assert_eq!(
+        details["balls"][1]["silhouette"],
+        path(&balls[1].join("mask.png"))
+    );
+
+    // A second mask in a folder, or a mask of another size, is refused naming the files.
+    std::fs::copy(balls[2].join("mask.png"), balls[2].join("old-mask.png")).unwrap();
+    let (result, _) = calibrate("two-masks");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(path(&balls[2])) && stderr.contains("mask.png, old-mask.png"),
+        "{stderr}"
+    );
+    std::fs::remove_file(balls[2].join("old-mask.png")).unwrap();
+    image::GrayImage::new(320, 240)
+        .save(balls[3].join("mask.png"))
+        .unwrap();
+    let (result, _) = calibrate("small-mask");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(path(&balls[3].join("mask.png"))) && stderr.contains("320×240"),
+        "{stderr}"
+    );
+}
