@@ -75,6 +75,7 @@ pub mod reference;
 pub mod registration;
 pub mod remix;
 pub mod rng;
+pub(crate) mod rounding;
 pub mod scan;
 pub mod sim;
 pub mod solve;

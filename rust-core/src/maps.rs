@@ -202,7 +202,7 @@ pub fn write_height_png(path: &Path, height: &Grid<f32>) -> Result<(f32, f32)> {
     let mut bytes = Vec::with_capacity(height.as_slice().len() * 2);
     for &z in height.as_slice() {
         let level = if span > 0.0 && z.is_finite() {
-            ((z - min) as f64 / span * 65535.0).round() as u16
+            crate::rounding::round((z - min) as f64 / span * 65535.0) as u16
         } else {
             0
         };
@@ -279,7 +279,7 @@ pub(crate) fn finite_normal(n: [f32; 3]) -> [f32; 3] {
 }
 
 fn unit_to_u16(c: f32) -> u16 {
-    (((c as f64 + 1.0) * 0.5 * 65535.0).round()).clamp(0.0, 65535.0) as u16
+    crate::rounding::round((c as f64 + 1.0) * 0.5 * 65535.0).clamp(0.0, 65535.0) as u16
 }
 
 /// Sample depth of a written image PNG.

@@ -49,6 +49,7 @@ use serde_json::{json, Value};
 
 use crate::grid::Grid;
 use crate::periodic::smooth_component_spectrum;
+use crate::rounding::round;
 use crate::transform::{signed_frequency_index, RealFft2d};
 
 /// Log-spaced bins per decade of the radial PSD.
@@ -300,9 +301,7 @@ impl Spectra {
         let bins = ((cos.abs() + sin.abs()) * 0.5 / self.pixel_size_mm / step).ceil() as usize + 2;
         let (variance, _) = self.binned(
             bins,
-            |_, (fx, fy)| {
-                Some((((fx * cos + fy * sin).abs() / step).round() as usize).min(bins - 1))
-            },
+            |_, (fx, fy)| Some((round((fx * cos + fy * sin).abs() / step) as usize).min(bins - 1)),
             |kx, ky| self.psd(kx, ky),
         );
         let df2 = self.frequency_step_squared();
@@ -336,10 +335,11 @@ impl Spectra {
             |f, (fx, fy)| {
                 (f > 0.0 && f <= disc).then(|| {
                     let angle = fy.atan2(fx).to_degrees().rem_euclid(180.0);
-                    (angle / ANGLE_STEP_DEG).round() as usize % bins
+                    round(angle / ANGLE_STEP_DEG) as usize % bins
                 })
             },
-            |kx, ky| self.periodic[kx * self.height + ky].norm(),
+            // |c| by norm_sqr().sqrt(), not glibc's careful hypot (no overflow at these magnitudes).
+            |kx, ky| self.periodic[kx * self.height + ky].norm_sqr().sqrt(),
         );
         AngularSpectrum {
             angle_deg: (0..bins).map(|b| b as f64 * ANGLE_STEP_DEG).collect(),

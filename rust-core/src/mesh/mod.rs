@@ -728,7 +728,7 @@ impl Fixed {
     }
 
     fn push(&self, line: &mut Line, v: f32) {
-        let scaled = (v as f64 * self.unit as f64).round();
+        let scaled = crate::rounding::round(v as f64 * self.unit as f64);
         if !scaled.is_finite() || scaled.abs() >= 1e15 {
             // Non-finite or beyond the fixed range (only in hand-built meshes).
             line.text(format!("{v:e}").as_bytes());

@@ -76,12 +76,13 @@ pub fn texture_statistics(values: &[f32], range: HistogramRange) -> TextureStati
     let mut histogram = vec![0u64; BINS];
     let width = hi - lo;
     for v in finite() {
+        // v ≥ lo, so the truncating cast is the floor (no libm `floor` call per value).
         let bin = if width > 0.0 {
-            ((v - lo) / width * BINS as f64).floor()
+            ((v - lo) / width * BINS as f64) as usize
         } else {
-            0.0
+            0
         };
-        histogram[bin.clamp(0.0, (BINS - 1) as f64) as usize] += 1;
+        histogram[bin.min(BINS - 1)] += 1;
     }
     let (uniformity, entropy_bits) =
         histogram
