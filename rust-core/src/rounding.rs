@@ -19,7 +19,7 @@ const INTEGRAL_FROM: f64 = 4_503_599_627_370_496.0; // 2^52
 /// `x.round()` (halfway cases away from zero), bit for bit, without a libm call.
 #[inline]
 pub(crate) fn round(x: f64) -> f64 {
-    if !(x.abs() < INTEGRAL_FROM) {
+    if x.is_nan() || x.abs() >= INTEGRAL_FROM {
         return x;
     }
     let truncated = (x as i64) as f64;
