@@ -3,7 +3,7 @@
 //! The workspace builds for the baseline x86-64 target, which has no SSE4.1 `roundsd`, so
 //! `f64::round` (and `floor`, `trunc`) compile to calls into compiler-builtins' libm; in the
 //! write stage's per-pixel loops (16-bit PNG levels, OBJ fixed-point coordinates) and the
-//! spectrum's per-bin binning those calls were ≈ 1.5 % of a `reconstruct` run's instructions.
+//! spectrum's per-bin binning those calls were ≈ 0.9 % of a `reconstruct` run's instructions.
 //! [`round`] computes the same value with SSE2 only: the truncating conversion to `i64`
 //! (`cvttsd2si`) and one exact subtraction.
 //!
