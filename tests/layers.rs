@@ -22,6 +22,7 @@ const LAYERS: &[&[&str]] = &[
         "stats",
         "rng",
         "memory",
+        "rounding",
         "lights",
         "transform",
         "periodic",

@@ -9,7 +9,7 @@
 //! `tests/layers.rs`).
 //! - **Foundation**: [`error`], [`grid`], [`color`] (sRGB, luminance, quantisation),
 //!   [`progress`] (progress, cancellation, timings), [`staging`] (all-or-nothing output),
-//!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`memory`] (the huge-page allocator), [`lights`] (the light model),
+//!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`memory`] (the huge-page allocator), `rounding` (libm-free exact rounding), [`lights`] (the light model),
 //!   [`transform`] (DCT, 2D FFT), [`periodic`] (periodic + smooth decomposition),
 //!   [`heightfield`].
 //! - **Texture**: [`texture`] — the currency every later stage consumes — and
