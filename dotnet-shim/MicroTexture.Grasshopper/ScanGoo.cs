@@ -83,6 +83,9 @@ namespace MicroTexture.Grasshopper
             writer.SetInt32("integration", (int)request.Options.Integration);
             writer.SetInt32("encoding", (int)request.Options.Encoding);
             writer.SetBoolean("remove_plane", request.Options.RemovePlane);
+            writer.SetInt32("form", (int)request.Options.Form);
+            writer.SetInt32("form_degree", request.Options.FormDegree);
+            writer.SetDouble("l_filter_mm", request.Options.LFilterMm);
             writer.SetInt32("normal_convention", (int)request.NormalConvention);
             writer.SetInt32("mesh_step", request.Mesh.Step);
             writer.SetDouble("relief_exaggeration", request.Mesh.ReliefExaggeration);
@@ -110,6 +113,10 @@ namespace MicroTexture.Grasshopper
                     Integration = (Integration)reader.GetInt32("integration"),
                     Encoding = (CaptureEncoding)reader.GetInt32("encoding"),
                     RemovePlane = reader.GetBoolean("remove_plane"),
+                    // Saved before the form was an option: none, the default.
+                    Form = reader.ItemExists("form") ? (SurfaceForm)reader.GetInt32("form") : SurfaceForm.None,
+                    FormDegree = reader.ItemExists("form_degree") ? reader.GetInt32("form_degree") : 1,
+                    LFilterMm = reader.ItemExists("l_filter_mm") ? reader.GetDouble("l_filter_mm") : 0.0,
                 },
                 NormalConvention = (NormalConvention)reader.GetInt32("normal_convention"),
                 Mesh = new MeshOptions

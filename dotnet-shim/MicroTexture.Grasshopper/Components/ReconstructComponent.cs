@@ -35,6 +35,9 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddTextParameter("Meshes", "M", "Mesh files to write beside the maps: none, or obj, ply, stl separated by commas (Height Mesh makes Rhino meshes without them)", GH_ParamAccess.item, "none");
             pManager.AddBooleanParameter("Replace", "R", "Replace outputs in Output that other inputs made", GH_ParamAccess.item, false);
             pManager.AddBooleanParameter("Cancel", "X", "Cancels the running reconstructions while true: connect a button", GH_ParamAccess.item, false);
+            // After Cancel, so definitions saved before these inputs existed still load.
+            pManager.AddTextParameter("Form", "F", "F-operator removed from the stored height, as the analysis removes it: none (only the mean), plane or poly:N (N = 1..10, e.g. poly:2 for the remaining bow of glossy scans)", GH_ParamAccess.item, "none");
+            pManager.AddNumberParameter("L-filter", "Lc", "L-filter nesting index λc, mm: wavelengths longer than this are removed from the stored height after the form (ISO 16610-61 Gaussian); 0 for none", GH_ParamAccess.item, 0.0);
         }
 
         protected override void RegisterOutputParams(GH_OutputParamManager pManager)
@@ -49,8 +52,9 @@ namespace MicroTexture.Grasshopper.Components
         protected override ReconstructRequest Read(IGH_DataAccess DA)
         {
             string capture = null, profile = null, output = null, solver = null, integration = null, encoding = null,
-                normals = null, meshes = null;
+                normals = null, meshes = null, form = "none";
             bool removePlane = false, replace = false;
+            double lFilterMm = 0.0;
             int meshStep = 1;
             if (!DA.GetData(0, ref capture))
             {
@@ -66,6 +70,9 @@ namespace MicroTexture.Grasshopper.Components
             DA.GetData(8, ref meshStep);
             DA.GetData(9, ref meshes);
             DA.GetData(10, ref replace);
+            DA.GetData(12, ref form);
+            DA.GetData(13, ref lFilterMm);
+            AnalysisOptions heightForm = TextureStatsComponent.ParseForm(form);
             if (meshStep < 1)
             {
                 throw new ArgumentException("Mesh step: " + meshStep + "; expected 1 or more");
@@ -80,6 +87,9 @@ namespace MicroTexture.Grasshopper.Components
                     Solver = Tab.Option<Solver>(solver, "Solver"),
                     Integration = Tab.Option<Integration>(integration, "Integration"),
                     RemovePlane = removePlane,
+                    Form = heightForm.Form,
+                    FormDegree = heightForm.FormDegree,
+                    LFilterMm = lFilterMm,
                     Encoding = Tab.Option<CaptureEncoding>(encoding, "Encoding"),
                 },
                 NormalConvention = Tab.Option<NormalConvention>(normals, "Normal map"),
