@@ -1,122 +1,271 @@
-//! The allocator of the command line and the C library: the system allocator, with every large
-//! block (≥ [`HUGE_PAGE_THRESHOLD_BYTES`]) advised to the kernel as eligible for transparent huge
-//! pages (`madvise(MADV_HUGEPAGE)`, Linux; a no-op elsewhere).
+//! The allocator of the command line and the C library: the system allocator for small blocks;
+//! every large block (≥ [`HUGE_PAGE_THRESHOLD_BYTES`]) mapped directly, 2 MiB-aligned, and
+//! advised to the kernel as eligible for transparent huge pages (`madvise(MADV_HUGEPAGE)`,
+//! Linux; elsewhere the system allocator for every block).
 //!
-//! Why: the full-size stages (the 2D FFTs of the spectrum and the autocorrelation, the
-//! integrator, the maps) each allocate and first-touch buffers of 40–160 MB at 5 MP; with 4 KiB
-//! pages every first touch is a page fault that the kernel zeroes page by page. Measured on the
-//! 5 MP analysis here: 314 k page faults and ≈20 % of its CPU time in the kernel; with huge pages
-//! 19 k faults and 20 % less CPU (`perf stat`). On kernels whose transparent huge pages are
-//! `always` or `never` the advice changes nothing; under `madvise` (Debian's default) it is what
-//! enables them for these blocks only, so small allocations keep 4 KiB pages and memory.
+//! Why: the full-size stages (the solve's maps, the 2D FFTs of the spectrum and the
+//! autocorrelation, the integrator) each allocate and first-touch buffers of 1–160 MB; with
+//! 4 KiB pages every first touch is a page fault, and in a virtual machine each costs ≈ 2–3 µs
+//! besides the zeroing. Measured on the 5 MP analysis here: 314 k page faults and ≈20 % of its
+//! CPU time in the kernel; with huge pages 19 k faults and 20 % less CPU (`perf stat`). Mapping
+//! large blocks directly, instead of through glibc, also keeps their cost the same in every
+//! process: glibc raises its mmap threshold after large frees and then serves such blocks from
+//! its heap, where `calloc` zeroes them serially on the calling thread — the 640×480 solve took
+//! 9–10 ms instead of 5.5–6 ms after a rendering had freed large buffers in the same process.
 //!
-//! The advice covers the 2 MiB-aligned part of the block and is given before the block is
-//! touched (fresh large blocks come from `mmap`, untouched), so first touches map huge pages.
+//! A mapped block's length is its size rounded up to 2 MiB; freeing unmaps it, growing remaps
+//! it (`mremap`, contents kept). Fresh mappings are zero, so zeroed allocation costs nothing
+//! until first touch, which then happens on whichever thread writes the block.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
-/// Blocks at least this large are advised (4 huge pages: smaller blocks gain little and would
-/// round up more of their tail).
-pub const HUGE_PAGE_THRESHOLD_BYTES: usize = 8 << 20;
+/// Blocks at least this large are mapped directly on huge pages.
+pub const HUGE_PAGE_THRESHOLD_BYTES: usize = 1 << 20;
 
 /// The size of a transparent huge page on x86-64 and most aarch64 kernels.
 const HUGE_PAGE_BYTES: usize = 2 << 20;
 
-/// [`System`] with large blocks advised for transparent huge pages (module doc). Install it with
+/// [`System`] with large blocks mapped on transparent huge pages (module doc). Install it with
 /// `#[global_allocator] static ALLOCATOR: HugePageAllocator = HugePageAllocator;`.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct HugePageAllocator;
 
-// SAFETY: every method forwards to `System` unchanged; the advice only changes how the kernel
-// backs memory the block already owns, never its contents or extent.
+/// Whether a block of `size` bytes aligned to `align` is mapped directly (alignments above a
+/// huge page, never asked for in practice, stay with the system allocator).
+fn is_mapped(size: usize, align: usize) -> bool {
+    cfg!(target_os = "linux") && size >= HUGE_PAGE_THRESHOLD_BYTES && align <= HUGE_PAGE_BYTES
+}
+
+/// The mapped length of a block of `size` bytes.
+fn mapped_len(size: usize) -> usize {
+    size.div_ceil(HUGE_PAGE_BYTES) * HUGE_PAGE_BYTES
+}
+
+// SAFETY: small blocks are the system allocator's. Large blocks are fresh anonymous mappings of
+// at least their size, aligned to 2 MiB (≥ any alignment routed here), private to the block
+// until unmapped by `dealloc` or moved by `realloc`, which keeps their contents.
 unsafe impl GlobalAlloc for HugePageAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if is_mapped(layout.size(), layout.align()) {
+            return map(layout.size());
+        }
         // SAFETY: forwarded with the caller's guarantees.
-        advised(unsafe { System.alloc(layout) }, layout.size())
+        unsafe { System.alloc(layout) }
     }
 
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        if is_mapped(layout.size(), layout.align()) {
+            // Fresh anonymous mappings read as zero.
+            return map(layout.size());
+        }
         // SAFETY: as `alloc`.
-        advised(unsafe { System.alloc_zeroed(layout) }, layout.size())
+        unsafe { System.alloc_zeroed(layout) }
     }
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        if is_mapped(layout.size(), layout.align()) {
+            // SAFETY: `ptr` is a block `map` returned for this size (the caller's layout).
+            return unsafe { unmap(ptr, layout.size()) };
+        }
         // SAFETY: as `alloc`.
         unsafe { System.dealloc(ptr, layout) }
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        // SAFETY: as `alloc`.
-        advised(unsafe { System.realloc(ptr, layout, new_size) }, new_size)
-    }
-}
-
-/// `block` after advising its aligned huge-page span when it is large enough.
-fn advised(block: *mut u8, size: usize) -> *mut u8 {
-    if !block.is_null() && size >= HUGE_PAGE_THRESHOLD_BYTES {
-        if let Some((start, len)) = huge_page_span(block as usize, size) {
-            advise_huge_pages(start, len);
+        let align = layout.align();
+        match (is_mapped(layout.size(), align), is_mapped(new_size, align)) {
+            // SAFETY: as `alloc`.
+            (false, false) => unsafe { System.realloc(ptr, layout, new_size) },
+            // SAFETY: `ptr` is a mapped block of `layout.size()` bytes.
+            (true, true) => unsafe { remap(ptr, layout.size(), new_size, align) },
+            (old_mapped, _) => {
+                // Across the threshold: a new block of the other kind, the common prefix copied.
+                // SAFETY: `new_size` is non-zero (the caller's guarantee) with the same align.
+                let new_layout = unsafe { Layout::from_size_align_unchecked(new_size, align) };
+                // SAFETY: as `alloc`.
+                let block = unsafe { self.alloc(new_layout) };
+                if !block.is_null() {
+                    // SAFETY: both blocks hold at least the copied length; they are distinct.
+                    unsafe {
+                        std::ptr::copy_nonoverlapping(ptr, block, layout.size().min(new_size));
+                        if old_mapped {
+                            unmap(ptr, layout.size());
+                        } else {
+                            System.dealloc(ptr, layout);
+                        }
+                    }
+                }
+                block
+            }
         }
     }
-    block
 }
 
-/// The 2 MiB-aligned `(start, length)` inside `[address, address + size)`, if any.
-fn huge_page_span(address: usize, size: usize) -> Option<(usize, usize)> {
-    let start = address.checked_add(HUGE_PAGE_BYTES - 1)? & !(HUGE_PAGE_BYTES - 1);
-    let end = address.checked_add(size)? & !(HUGE_PAGE_BYTES - 1);
-    (end > start).then(|| (start, end - start))
-}
-
+/// A fresh, zero, 2 MiB-aligned anonymous mapping of `mapped_len(size)` bytes advised for huge
+/// pages, or null.
 #[cfg(target_os = "linux")]
-fn advise_huge_pages(start: usize, len: usize) {
-    // SAFETY: the span lies inside a block this allocator just handed out; MADV_HUGEPAGE
-    // neither frees nor changes memory. A refusal (a kernel without THP) is harmless.
+fn map(size: usize) -> *mut u8 {
+    let len = mapped_len(size);
+    // Over-map by one huge page, then trim to the aligned span.
+    let Some(span) = len.checked_add(HUGE_PAGE_BYTES) else {
+        return std::ptr::null_mut();
+    };
+    // SAFETY: an anonymous private mapping chosen by the kernel; the trims unmap only the parts
+    // of it outside the aligned span, which nothing references.
     unsafe {
-        libc::madvise(start as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
+        let raw = libc::mmap(
+            std::ptr::null_mut(),
+            span,
+            libc::PROT_READ | libc::PROT_WRITE,
+            libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+            -1,
+            0,
+        );
+        if raw == libc::MAP_FAILED {
+            return std::ptr::null_mut();
+        }
+        let start = raw as usize;
+        let aligned = start.next_multiple_of(HUGE_PAGE_BYTES);
+        if aligned > start {
+            libc::munmap(raw, aligned - start);
+        }
+        let tail = start + span - (aligned + len);
+        if tail > 0 {
+            libc::munmap((aligned + len) as *mut libc::c_void, tail);
+        }
+        // A refusal (a kernel without THP) is harmless: the block keeps 4 KiB pages.
+        libc::madvise(aligned as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
+        aligned as *mut u8
+    }
+}
+
+/// Unmaps a block `map` or `remap` returned for `size` bytes.
+#[cfg(target_os = "linux")]
+unsafe fn unmap(ptr: *mut u8, size: usize) {
+    // SAFETY: the caller's block spans `mapped_len(size)` bytes from `ptr`.
+    unsafe {
+        libc::munmap(ptr as *mut libc::c_void, mapped_len(size));
+    }
+}
+
+/// The mapped block `ptr` of `size` bytes resized to `new_size`, contents kept, or null (the
+/// old block then stays valid).
+#[cfg(target_os = "linux")]
+unsafe fn remap(ptr: *mut u8, size: usize, new_size: usize, align: usize) -> *mut u8 {
+    let (old_len, new_len) = (mapped_len(size), mapped_len(new_size));
+    if old_len == new_len {
+        return ptr;
+    }
+    if align > 4096 {
+        // A moved mapping is only page-aligned: copy into a fresh aligned block instead.
+        let block = map(new_size);
+        if !block.is_null() {
+            // SAFETY: both blocks hold the copied length; the old one is then unmapped.
+            unsafe {
+                std::ptr::copy_nonoverlapping(ptr, block, size.min(new_size));
+                unmap(ptr, size);
+            }
+        }
+        return block;
+    }
+    // SAFETY: `ptr` spans `old_len` mapped bytes; MREMAP_MAYMOVE keeps the contents.
+    unsafe {
+        let moved = libc::mremap(
+            ptr as *mut libc::c_void,
+            old_len,
+            new_len,
+            libc::MREMAP_MAYMOVE,
+        );
+        if moved == libc::MAP_FAILED {
+            return std::ptr::null_mut();
+        }
+        libc::madvise(moved, new_len, libc::MADV_HUGEPAGE);
+        moved as *mut u8
     }
 }
 
 #[cfg(not(target_os = "linux"))]
-fn advise_huge_pages(_start: usize, _len: usize) {}
+fn map(_size: usize) -> *mut u8 {
+    unreachable!("blocks are mapped on Linux only (is_mapped)")
+}
+
+#[cfg(not(target_os = "linux"))]
+unsafe fn unmap(_ptr: *mut u8, _size: usize) {
+    unreachable!("blocks are mapped on Linux only (is_mapped)")
+}
+
+#[cfg(not(target_os = "linux"))]
+unsafe fn remap(_ptr: *mut u8, _size: usize, _new_size: usize, _align: usize) -> *mut u8 {
+    unreachable!("blocks are mapped on Linux only (is_mapped)")
+}
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_span_is_the_aligned_inside_of_the_block() {
-        let mib = 1 << 20;
-        // Starts 1 MiB past a boundary: the span begins at the next boundary, ends at the last.
-        assert_eq!(
-            huge_page_span(10 * mib + mib, 9 * mib),
-            Some((12 * mib, 8 * mib))
-        );
-        assert_eq!(huge_page_span(4 * mib, 4 * mib), Some((4 * mib, 4 * mib)));
-        // No whole huge page inside.
-        assert_eq!(huge_page_span(mib, 2 * mib), None);
-        assert_eq!(huge_page_span(usize::MAX - mib, 8 * mib), None);
+    /// Writes a pattern every 4093 bytes of `block[..size]`.
+    unsafe fn fill(block: *mut u8, size: usize) {
+        for i in (0..size).step_by(4093) {
+            // SAFETY: within the block.
+            unsafe { *block.add(i) = (i % 251) as u8 };
+        }
+    }
+
+    /// Whether `block[..size]` holds [`fill`]'s pattern.
+    unsafe fn filled(block: *const u8, size: usize) -> bool {
+        // SAFETY: within the block.
+        (0..size)
+            .step_by(4093)
+            .all(|i| unsafe { *block.add(i) } == (i % 251) as u8)
     }
 
     #[test]
-    fn blocks_through_the_allocator_keep_their_contents_across_growth() {
+    fn blocks_keep_their_contents_across_growth_shrinking_and_the_threshold() {
         let allocator = HugePageAllocator;
-        let size = HUGE_PAGE_THRESHOLD_BYTES + 12345;
-        let layout = Layout::from_size_align(size, 64).unwrap();
-        // SAFETY: a non-zero layout; the block is written within its size and freed once.
+        // Small → large → larger (remapped) → small again, and a huge-page-aligned large block.
+        let sizes = [
+            HUGE_PAGE_THRESHOLD_BYTES / 3,
+            HUGE_PAGE_THRESHOLD_BYTES + 12345,
+            5 * HUGE_PAGE_BYTES + 7,
+            HUGE_PAGE_THRESHOLD_BYTES / 5,
+        ];
+        for align in [8, 64, 8192] {
+            let layout = Layout::from_size_align(sizes[0], align).unwrap();
+            // SAFETY: non-zero layouts; each block is used within its size and freed once.
+            unsafe {
+                let mut block = allocator.alloc_zeroed(layout);
+                assert!(!block.is_null());
+                assert!((0..sizes[0]).step_by(4093).all(|i| *block.add(i) == 0));
+                fill(block, sizes[0]);
+                for pair in sizes.windows(2) {
+                    let old = Layout::from_size_align(pair[0], align).unwrap();
+                    block = allocator.realloc(block, old, pair[1]);
+                    assert!(!block.is_null());
+                    assert_eq!(block as usize % align, 0, "align {align}");
+                    assert!(filled(block, pair[0].min(pair[1])), "{pair:?}");
+                    fill(block, pair[1]);
+                }
+                allocator.dealloc(block, Layout::from_size_align(sizes[3], align).unwrap());
+            }
+        }
+    }
+
+    #[test]
+    fn large_blocks_are_huge_page_aligned_and_zero() {
+        let allocator = HugePageAllocator;
+        let layout = Layout::from_size_align(3 * HUGE_PAGE_THRESHOLD_BYTES + 1, 16).unwrap();
+        // SAFETY: a non-zero layout; the block is read within its size and freed once.
         unsafe {
             let block = allocator.alloc_zeroed(layout);
             assert!(!block.is_null());
-            assert!((0..size).step_by(4093).all(|i| *block.add(i) == 0));
-            for i in (0..size).step_by(4093) {
-                *block.add(i) = (i % 251) as u8;
+            if cfg!(target_os = "linux") {
+                assert_eq!(block as usize % HUGE_PAGE_BYTES, 0);
             }
-            let grown = allocator.realloc(block, layout, 2 * size);
-            assert!(!grown.is_null());
-            assert!((0..size)
-                .step_by(4093)
-                .all(|i| *grown.add(i) == (i % 251) as u8));
-            allocator.dealloc(grown, Layout::from_size_align(2 * size, 64).unwrap());
+            assert!((0..layout.size()).step_by(4093).all(|i| *block.add(i) == 0));
+            allocator.dealloc(block, layout);
         }
+        assert_eq!(mapped_len(1), HUGE_PAGE_BYTES);
+        assert_eq!(mapped_len(HUGE_PAGE_BYTES), HUGE_PAGE_BYTES);
+        assert_eq!(mapped_len(HUGE_PAGE_BYTES + 1), 2 * HUGE_PAGE_BYTES);
     }
 }
