@@ -94,16 +94,13 @@ pub fn write_preview_png(
 fn resized_heights(height: &HeightField, pw: u32, ph: u32) -> ImageBuffer<Luma<f32>, Vec<f32>> {
     let (w, h) = (height.width() as u32, height.height() as u32);
     let data = height.heights_mm.as_slice();
-    let finite: Vec<f64> = data
+    let (sum, count) = data
         .iter()
         .filter(|z| z.is_finite())
-        .map(|&z| z as f64)
-        .collect();
-    let mean = if finite.is_empty() {
-        0.0
-    } else {
-        finite.iter().sum::<f64>() / finite.len() as f64
-    };
+        .fold((0.0, 0usize), |(sum, count), &z| {
+            (sum + z as f64, count + 1)
+        });
+    let mean = if count == 0 { 0.0 } else { sum / count as f64 };
     let cleaned: Vec<f32> = data
         .iter()
         .map(|&z| if z.is_finite() { z } else { mean as f32 })
