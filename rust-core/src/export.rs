@@ -47,6 +47,7 @@ use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstructi
 use crate::plots;
 use crate::preview;
 use crate::progress::{Part, Progress, Timings};
+use crate::rounding::round;
 use crate::solve::PixelModel;
 use crate::staging::{self, Staging};
 use crate::texture::statistics::{albedo_grey_statistics, height_statistics};
@@ -808,22 +809,70 @@ pub fn read_texture(dir: &Path) -> Result<Texture> {
 
 /// Mean, median, 95th percentile and maximum of the fit residual.
 fn residual_json(diagnostics: &Diagnostics) -> Value {
-    let mut residuals: Vec<f32> = diagnostics.residual.as_slice().to_vec();
-    residuals.sort_unstable_by(f32::total_cmp);
-    let quantile = |q: f64| residuals[((residuals.len() - 1) as f64 * q).round() as usize];
+    let residuals = diagnostics.residual.as_slice();
     let mean = residuals.iter().map(|&r| r as f64).sum::<f64>() / residuals.len() as f64;
+    let [median, p95, max] = order_statistics(residuals, [0.5, 0.95, 1.0]);
     json!({
         "unit": "linear intensity (RMS over lights)",
         "mean": mean,
-        "median": quantile(0.5),
-        "p95": quantile(0.95),
-        "max": quantile(1.0),
+        "median": median,
+        "p95": p95,
+        "max": max,
     })
+}
+
+/// The values at ranks `round((n − 1) · q)` of `values` in `f32::total_cmp` order, for rising
+/// `quantiles` in `0..=1`: the entries a full sort would put there, found by successive
+/// selections (linear time; the report is written after every other output, on the critical path).
+fn order_statistics<const N: usize>(values: &[f32], quantiles: [f64; N]) -> [f32; N] {
+    let mut buffer = values.to_vec();
+    let last = (buffer.len() - 1) as f64;
+    let mut out = [0.0; N];
+    // Each selection leaves the higher ranks to its right, where the next one looks.
+    let mut selected: Option<(usize, f32)> = None;
+    for (slot, q) in out.iter_mut().zip(quantiles) {
+        let rank = round(last * q) as usize;
+        *slot = match selected {
+            Some((previous, value)) if previous == rank => value,
+            _ => {
+                let start = selected.map_or(0, |(previous, _)| previous + 1);
+                let (_, &mut value, _) =
+                    buffer[start..].select_nth_unstable_by(rank - start, f32::total_cmp);
+                selected = Some((rank, value));
+                value
+            }
+        };
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn order_statistics_are_the_entries_a_full_sort_puts_at_their_ranks() {
+        // Ties, a NaN-free but unordered field and quantiles sharing a rank (n = 3: 0.5 and 0.6).
+        for values in [
+            (0..1001)
+                .map(|i| ((i * 7919) % 1009) as f32 * 0.25)
+                .collect::<Vec<_>>(),
+            vec![3.0, 1.0, 2.0],
+            vec![5.0; 17],
+            vec![-0.0, 0.0, 1.5, -2.0, 1.5],
+        ] {
+            let quantiles = [0.0, 0.5, 0.6, 0.95, 1.0];
+            let mut sorted = values.clone();
+            sorted.sort_by(f32::total_cmp);
+            let expected = quantiles
+                .map(|q| sorted[((sorted.len() - 1) as f64 * q).round() as usize].to_bits());
+            assert_eq!(
+                order_statistics(&values, quantiles).map(f32::to_bits),
+                expected,
+                "{values:?}"
+            );
+        }
+    }
 
     /// Runs three jobs with `run_jobs`, returning the counts `finished` heard, in order.
     fn three_jobs() -> Vec<usize> {
