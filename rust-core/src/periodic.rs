@@ -54,23 +54,36 @@ pub(crate) fn smooth_component_spectrum(u: &[f64], w: usize, h: usize) -> Vec<Co
             b_half[h - ky].conj()
         }
     };
+    // Per-row and per-column factors, computed once (the trigonometry dominated the loop).
     let tau = std::f64::consts::TAU;
+    let one = Complex::new(1.0, 0.0);
+    let row_factors: Vec<(Complex<f64>, Complex<f64>, f64)> = (0..h)
+        .map(|ky| {
+            let angle = tau * ky as f64 / h as f64;
+            (
+                one - Complex::from_polar(1.0, angle),
+                b_hat(ky),
+                2.0 * angle.cos(),
+            )
+        })
+        .collect();
     let mut s = vec![Complex::default(); (w / 2 + 1) * h];
     s.par_chunks_mut(h).enumerate().for_each(|(kx, column)| {
-        let ex = Complex::from_polar(1.0, tau * kx as f64 / w as f64);
-        for (ky, out) in column.iter_mut().enumerate() {
+        let angle = tau * kx as f64 / w as f64;
+        let (one_minus_ex, a, cos_x) = (
+            one - Complex::from_polar(1.0, angle),
+            a_hat[kx],
+            2.0 * angle.cos(),
+        );
+        for (ky, (out, &(one_minus_ey, b, cos_y))) in
+            column.iter_mut().zip(&row_factors).enumerate()
+        {
             if kx == 0 && ky == 0 {
                 continue;
             }
-            let ey = Complex::from_polar(1.0, tau * ky as f64 / h as f64);
             // v̂ = a(kx)·(1 − e^{2πi ky/H}) + b(ky)·(1 − e^{2πi kx/W}): a row at H−1 carries the
             // phase e^{−2πi ky (H−1)/H} = e^{2πi ky/H}.
-            let v = a_hat[kx] * (Complex::new(1.0, 0.0) - ey)
-                + b_hat(ky) * (Complex::new(1.0, 0.0) - ex);
-            let denominator = 2.0 * (tau * kx as f64 / w as f64).cos()
-                + 2.0 * (tau * ky as f64 / h as f64).cos()
-                - 4.0;
-            *out = v / denominator;
+            *out = (a * one_minus_ey + b * one_minus_ex) / (cos_x + cos_y - 4.0);
         }
     });
     s
