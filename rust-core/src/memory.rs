@@ -13,9 +13,13 @@
 //! its heap, where `calloc` zeroes them serially on the calling thread — the 640×480 solve took
 //! 9–10 ms instead of 5.5–6 ms after a rendering had freed large buffers in the same process.
 //!
-//! A mapped block's length is its size rounded up to 2 MiB; freeing unmaps it, growing remaps
-//! it (`mremap`, contents kept). Fresh mappings are zero, so zeroed allocation costs nothing
-//! until first touch, which then happens on whichever thread writes the block.
+//! A mapped block's length is its size rounded up to 2 MiB; growing remaps it (`mremap`,
+//! contents kept). Fresh mappings are zero, so zeroed allocation costs nothing until first
+//! touch, which then happens on whichever thread writes the block. Freed blocks are kept mapped,
+//! up to [`FREED_LIMIT_BYTES`] in all, for the next unzeroed allocation of about their length:
+//! the kernel zeroes every fresh huge page on first touch, which was 11 % of the CPU time of the
+//! 640×480 sample's run (`perf`), where one stage's buffers are freed just before the next
+//! stage asks for the same sizes. Zeroed allocations always get fresh pages.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
@@ -24,6 +28,59 @@ pub const HUGE_PAGE_THRESHOLD_BYTES: usize = 1 << 20;
 
 /// The size of a transparent huge page on x86-64 and most aarch64 kernels.
 const HUGE_PAGE_BYTES: usize = 2 << 20;
+
+/// The most bytes of freed blocks kept mapped for reuse; a block that does not fit is unmapped.
+pub const FREED_LIMIT_BYTES: usize = 64 << 20;
+
+/// The most freed blocks kept.
+const FREED_SLOTS: usize = 16;
+
+/// Freed mapped blocks kept for reuse: (address, mapped length), length 0 for an empty slot.
+#[cfg(target_os = "linux")]
+static FREED: std::sync::Mutex<FreedBlocks> = std::sync::Mutex::new(FreedBlocks {
+    blocks: [(0, 0); FREED_SLOTS],
+    bytes: 0,
+});
+
+#[cfg(target_os = "linux")]
+struct FreedBlocks {
+    blocks: [(usize, usize); FREED_SLOTS],
+    bytes: usize,
+}
+
+#[cfg(target_os = "linux")]
+impl FreedBlocks {
+    /// Takes the shortest kept block of `len..=2 · len` bytes: (address, its length).
+    fn take(&mut self, len: usize) -> Option<(usize, usize)> {
+        let slot = (0..FREED_SLOTS)
+            .filter(|&i| (len..=2 * len).contains(&self.blocks[i].1))
+            .min_by_key(|&i| self.blocks[i].1)?;
+        let block = std::mem::take(&mut self.blocks[slot]);
+        self.bytes -= block.1;
+        Some(block)
+    }
+
+    /// Keeps a freed block if it fits the limit and a slot; false when the caller must unmap it.
+    fn keep(&mut self, address: usize, len: usize) -> bool {
+        let Some(slot) = self.blocks.iter_mut().find(|block| block.1 == 0) else {
+            return false;
+        };
+        if self.bytes + len > FREED_LIMIT_BYTES {
+            return false;
+        }
+        *slot = (address, len);
+        self.bytes += len;
+        true
+    }
+}
+
+/// The kept blocks, whatever a panicking holder left (the allocator itself never panics).
+#[cfg(target_os = "linux")]
+fn freed_blocks() -> std::sync::MutexGuard<'static, FreedBlocks> {
+    FREED
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
 
 /// [`System`] with large blocks mapped on transparent huge pages (module doc). Install it with
 /// `#[global_allocator] static ALLOCATOR: HugePageAllocator = HugePageAllocator;`.
@@ -47,7 +104,7 @@ fn mapped_len(size: usize) -> usize {
 unsafe impl GlobalAlloc for HugePageAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if is_mapped(layout.size(), layout.align()) {
-            return map(layout.size());
+            return reuse_or_map(layout.size());
         }
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.alloc(layout) }
@@ -64,8 +121,8 @@ unsafe impl GlobalAlloc for HugePageAllocator {
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         if is_mapped(layout.size(), layout.align()) {
-            // SAFETY: `ptr` is a block `map` returned for this size (the caller's layout).
-            return unsafe { unmap(ptr, layout.size()) };
+            // SAFETY: `ptr` is a mapped block of this size (the caller's layout).
+            return unsafe { free(ptr, layout.size()) };
         }
         // SAFETY: as `alloc`.
         unsafe { System.dealloc(ptr, layout) }
@@ -89,7 +146,7 @@ unsafe impl GlobalAlloc for HugePageAllocator {
                     unsafe {
                         std::ptr::copy_nonoverlapping(ptr, block, layout.size().min(new_size));
                         if old_mapped {
-                            unmap(ptr, layout.size());
+                            free(ptr, layout.size());
                         } else {
                             System.dealloc(ptr, layout);
                         }
@@ -140,6 +197,31 @@ fn map(size: usize) -> *mut u8 {
 }
 
 /// Unmaps a block `map` or `remap` returned for `size` bytes.
+/// A kept freed block of about `size`'s length, trimmed to it, or else a fresh mapping.
+#[cfg(target_os = "linux")]
+fn reuse_or_map(size: usize) -> *mut u8 {
+    let len = mapped_len(size);
+    let Some((address, kept)) = freed_blocks().take(len) else {
+        return map(size);
+    };
+    if kept > len {
+        // SAFETY: the tail past `len` belongs to the taken block, which nothing else references.
+        unsafe {
+            libc::munmap((address + len) as *mut libc::c_void, kept - len);
+        }
+    }
+    address as *mut u8
+}
+
+/// Keeps a freed block for reuse or unmaps it.
+#[cfg(target_os = "linux")]
+unsafe fn free(ptr: *mut u8, size: usize) {
+    if !freed_blocks().keep(ptr as usize, mapped_len(size)) {
+        // SAFETY: the caller's block, which it no longer uses.
+        unsafe { unmap(ptr, size) }
+    }
+}
+
 #[cfg(target_os = "linux")]
 unsafe fn unmap(ptr: *mut u8, size: usize) {
     // SAFETY: the caller's block spans `mapped_len(size)` bytes from `ptr`.
@@ -163,7 +245,7 @@ unsafe fn remap(ptr: *mut u8, size: usize, new_size: usize, align: usize) -> *mu
             // SAFETY: both blocks hold the copied length; the old one is then unmapped.
             unsafe {
                 std::ptr::copy_nonoverlapping(ptr, block, size.min(new_size));
-                unmap(ptr, size);
+                free(ptr, size);
             }
         }
         return block;
@@ -190,7 +272,12 @@ fn map(_size: usize) -> *mut u8 {
 }
 
 #[cfg(not(target_os = "linux"))]
-unsafe fn unmap(_ptr: *mut u8, _size: usize) {
+fn reuse_or_map(_size: usize) -> *mut u8 {
+    unreachable!("blocks are mapped on Linux only (is_mapped)")
+}
+
+#[cfg(not(target_os = "linux"))]
+unsafe fn free(_ptr: *mut u8, _size: usize) {
     unreachable!("blocks are mapped on Linux only (is_mapped)")
 }
 
@@ -246,6 +333,64 @@ mod tests {
                     fill(block, pair[1]);
                 }
                 allocator.dealloc(block, Layout::from_size_align(sizes[3], align).unwrap());
+            }
+        }
+    }
+
+    #[test]
+    fn freed_blocks_are_reused_without_overlapping_live_ones_and_never_as_zeroed_blocks() {
+        let allocator = HugePageAllocator;
+        // Sizes in several 2 MiB classes; each live block holds its own byte.
+        let sizes = [
+            HUGE_PAGE_THRESHOLD_BYTES,
+            HUGE_PAGE_BYTES + 1,
+            3 * HUGE_PAGE_BYTES - 5,
+            HUGE_PAGE_BYTES,
+            5 * HUGE_PAGE_BYTES,
+        ];
+        let layout = |size| Layout::from_size_align(size, 64).unwrap();
+        let holds = |block: *mut u8, size: usize, byte: u8| {
+            // SAFETY: within a live block.
+            (0..size)
+                .step_by(4093)
+                .all(|i| unsafe { *block.add(i) } == byte)
+        };
+        // SAFETY: non-zero layouts; each block is used within its size and freed once.
+        unsafe {
+            let mut live: Vec<(*mut u8, usize, u8)> = Vec::new();
+            for round in 0..6u8 {
+                for (i, &size) in sizes.iter().enumerate() {
+                    let block = if (round as usize + i).is_multiple_of(3) {
+                        let block = allocator.alloc_zeroed(layout(size));
+                        assert!(holds(block, size, 0), "a zeroed block of {size} bytes");
+                        block
+                    } else {
+                        allocator.alloc(layout(size))
+                    };
+                    assert!(!block.is_null());
+                    if cfg!(target_os = "linux") {
+                        assert_eq!(block as usize % HUGE_PAGE_BYTES, 0);
+                    }
+                    let byte = round * 16 + i as u8 + 1;
+                    std::ptr::write_bytes(block, byte, size);
+                    live.push((block, size, byte));
+                }
+                // Free every other block (dirty), then check the rest kept their bytes.
+                let mut index = 0usize;
+                live.retain(|&(block, size, _)| {
+                    index += 1;
+                    let freed = index.is_multiple_of(2);
+                    if freed {
+                        allocator.dealloc(block, layout(size));
+                    }
+                    !freed
+                });
+                for &(block, size, byte) in &live {
+                    assert!(holds(block, size, byte), "a live block of {size} bytes");
+                }
+            }
+            for (block, size, _) in live {
+                allocator.dealloc(block, layout(size));
             }
         }
     }
