@@ -23,6 +23,7 @@ const LAYERS: &[&[&str]] = &[
         "rng",
         "memory",
         "rounding",
+        "radix",
         "lights",
         "transform",
         "periodic",

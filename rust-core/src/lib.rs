@@ -9,7 +9,7 @@
 //! `tests/layers.rs`).
 //! - **Foundation**: [`error`], [`grid`], [`color`] (sRGB, luminance, quantisation),
 //!   [`progress`] (progress, cancellation, timings), [`staging`] (all-or-nothing output),
-//!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`memory`] (the huge-page allocator), `rounding` (libm-free exact rounding), [`lights`] (the light model),
+//!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`memory`] (the huge-page allocator), `rounding` (libm-free exact rounding), `radix` (linear-time f64 sorting), [`lights`] (the light model),
 //!   [`transform`] (DCT, 2D FFT), [`periodic`] (periodic + smooth decomposition),
 //!   [`heightfield`].
 //! - **Texture**: [`texture`] — the currency every later stage consumes — and
@@ -70,6 +70,7 @@ pub mod plots;
 pub mod preview;
 pub mod print;
 pub mod progress;
+pub(crate) mod radix;
 #[cfg(feature = "reference")]
 pub mod reference;
 pub mod registration;

@@ -19,10 +19,10 @@
 //!   `Vvv = Vv(q)`, `Vvc = Vv(p) − Vv(q)`. A volume per area in µm³/µm² is a height in µm, and
 //!   1 ml/m² = 10⁻⁶ m³/m² = 1 µm, so the values in µm are the values in ml/m².
 
-use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use super::height::UM_PER_MM;
+use crate::radix;
 
 /// Samples of the material ratio curve (surfalize's default).
 pub const CURVE_SAMPLES: usize = 10_000;
@@ -70,8 +70,7 @@ pub struct MaterialRatioCurve {
 impl MaterialRatioCurve {
     /// The curve of heights `z` (mm).
     pub fn new(z: &[f64]) -> MaterialRatioCurve {
-        let mut sorted: Vec<f64> = z.iter().map(|v| v * UM_PER_MM).collect();
-        sorted.par_sort_unstable_by(f64::total_cmp);
+        let sorted = radix::sorted_by_total_order(z.iter().map(|v| v * UM_PER_MM));
         let last = (sorted.len() - 1) as f64;
         let material_ratio_percent: Vec<f64> = (0..CURVE_SAMPLES)
             .map(|k| 100.0 * k as f64 / (CURVE_SAMPLES - 1) as f64)
