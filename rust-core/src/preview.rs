@@ -12,6 +12,7 @@ use crate::error::Result;
 use crate::grid::Grid;
 use crate::heightfield::HeightField;
 use crate::maps::{finite_normal, write_png};
+use crate::rounding::round;
 
 /// Widest preview panel: three side by side with the gaps stay near 1920 px, and the common
 /// 640-px camera frame is shown 1:1, without resampling.
@@ -55,18 +56,25 @@ pub fn render_preview(
     );
     let albedo_panel = rgb_panel(albedo, pw, ph, |c| c.map(|v| Encoding::Srgb.encode_u8(v)));
     let normal_panel = rgb_panel(normals, pw, ph, |n| {
-        finite_normal(n).map(|c| ((c.clamp(-1.0, 1.0) + 1.0) * 0.5 * 255.0).round() as u8)
+        finite_normal(n).map(|c| round(f64::from((c.clamp(-1.0, 1.0) + 1.0) * 0.5 * 255.0)) as u8)
     });
 
     let (cw, ch) = (pw * enlarge, ph * enlarge);
     let mut canvas = RgbImage::from_pixel(3 * cw + 2 * PANEL_GAP, ch, PREVIEW_BACKGROUND);
-    for (k, panel) in [relief, albedo_panel, normal_panel].iter().enumerate() {
-        let x = (k as u32 * (cw + PANEL_GAP)) as i64;
-        if enlarge > 1 {
-            let enlarged = imageops::resize(panel, cw, ch, ResizeFilter::Nearest);
-            imageops::replace(&mut canvas, &enlarged, x, 0);
+    let canvas_row = canvas.width() as usize * 3;
+    for (k, panel) in [relief, albedo_panel, normal_panel].into_iter().enumerate() {
+        let panel = if enlarge > 1 {
+            imageops::resize(&panel, cw, ch, ResizeFilter::Nearest)
         } else {
-            imageops::replace(&mut canvas, panel, x, 0);
+            panel
+        };
+        // Row by row: the generic `imageops::replace` went pixel by pixel (1.5 % of a run).
+        let (x, row) = (k * (cw + PANEL_GAP) as usize * 3, cw as usize * 3);
+        for (to, from) in canvas
+            .chunks_exact_mut(canvas_row)
+            .zip(panel.chunks_exact(row))
+        {
+            to[x..x + row].copy_from_slice(from);
         }
     }
     canvas
@@ -176,7 +184,7 @@ fn shaded_relief(heights: &ImageBuffer<Luma<f32>, Vec<f32>>, pixel_mm: f64) -> R
             // Flat ground (shade ≈ 0.71) sits at about 80 % brightness; shadows keep some tint.
             let brightness = 0.12 + 0.98 * shade;
             for (out, c) in pixel.iter_mut().zip(tint) {
-                *out = (c * brightness * 255.0).round().clamp(0.0, 255.0) as u8;
+                *out = round(c * brightness * 255.0).clamp(0.0, 255.0) as u8;
             }
         });
     image
@@ -229,7 +237,7 @@ fn percentile(values: &mut [f64], q: f64) -> f64 {
     if values.is_empty() {
         return 0.0;
     }
-    let k = ((values.len() - 1) as f64 * q).round() as usize;
+    let k = round((values.len() - 1) as f64 * q) as usize;
     *values.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
