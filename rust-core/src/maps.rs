@@ -364,7 +364,7 @@ fn encode_png(
         u32::try_from(height).map_err(|_| "too tall for PNG".to_string())?,
     );
     let mut bytes = Vec::new();
-    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Adaptive)
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Paeth)
         .write_image(data, w, h, color)
         .map_err(|e| format!("PNG: {e}"))?;
     Ok(bytes)
