@@ -169,18 +169,35 @@ fn hill_basins(z: &[f64], (width, height): (usize, usize)) -> (Vec<u32>, Vec<u32
             .filter(move |&(nc, nr)| nc >= 0 && nr >= 0 && nc < w && nr < h)
             .map(move |(nc, nr)| (nr * w + nc) as usize)
     };
-    let mut parent: Vec<u32> = (0..z.len())
-        .into_par_iter()
-        .map(|p| {
-            let mut best = p;
-            for n in neighbours(p) {
-                if z[n] > z[best] {
-                    best = n;
+    // Interior pixels visit their neighbours at fixed offsets, in the same order, without the
+    // bounds checks of the border's (they were most of the features' time).
+    let offsets = NEIGHBOURS.map(|(dc, dr)| dr as isize * width as isize + dc as isize);
+    let mut parent = vec![0u32; z.len()];
+    parent
+        .par_chunks_mut(width)
+        .enumerate()
+        .for_each(|(r, row)| {
+            let interior_row = r > 0 && r + 1 < height;
+            for (c, up) in row.iter_mut().enumerate() {
+                let p = r * width + c;
+                let mut best = p;
+                if interior_row && c > 0 && c + 1 < width {
+                    for offset in offsets {
+                        let n = p.wrapping_add_signed(offset);
+                        if z[n] > z[best] {
+                            best = n;
+                        }
+                    }
+                } else {
+                    for n in neighbours(p) {
+                        if z[n] > z[best] {
+                            best = n;
+                        }
+                    }
                 }
+                *up = best as u32;
             }
-            best as u32
-        })
-        .collect();
+        });
     // Join neighbouring peaks: union each with the peaks before it in scan order.
     let is_peak: Vec<bool> = parent
         .par_iter()
