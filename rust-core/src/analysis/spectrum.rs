@@ -238,13 +238,15 @@ impl Spectra {
         bin_of: impl Fn(f64, (f64, f64)) -> Option<usize> + Sync,
         value: impl Fn(usize, usize) -> f64 + Sync,
     ) -> (Vec<f64>, Vec<usize>) {
+        // The row frequencies, once (the divisions were a good part of the binning's time).
+        let row_frequency: Vec<f64> = (0..self.height).map(|ky| self.frequency(0, ky).1).collect();
         let columns: Vec<(Vec<f64>, Vec<usize>)> = (0..self.columns())
             .into_par_iter()
             .map(|kx| {
                 let (mut sums, mut samples) = (vec![0.0; bins], vec![0usize; bins]);
                 let weight = self.column_weight(kx);
-                for ky in 0..self.height {
-                    let (fx, fy) = self.frequency(kx, ky);
+                let fx = self.frequency(kx, 0).0;
+                for (ky, &fy) in row_frequency.iter().enumerate() {
                     // Not `hypot`: frequencies cannot overflow, and glibc's careful hypot was
                     // 8 % of a 5 MP analysis.
                     if let Some(bin) = bin_of((fx * fx + fy * fy).sqrt(), (fx, fy)) {
