@@ -147,7 +147,10 @@ impl SrgbU8Table {
         if v >= 1.0 {
             return 255;
         }
-        let mut level = usize::from(self.bucket_levels[(v * SRGB_U8_BUCKETS as f32) as usize]);
+        // 0 < v < 1 here: the product truncates alike through i32, whose conversion is one
+        // instruction where `as usize` takes a branchy sequence (it was half this function).
+        let bucket = (v * SRGB_U8_BUCKETS as f32) as i32 as usize;
+        let mut level = usize::from(self.bucket_levels[bucket]);
         while v >= self.thresholds[level + 1] {
             level += 1;
         }
