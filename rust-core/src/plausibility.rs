@@ -16,6 +16,8 @@
 //! pixels face away or have no possible majority of observations is refused: its result would
 //! be noise reported as a surface.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 
 use crate::capture::{Capture, Samples};
@@ -57,29 +59,44 @@ pub fn check(
         .par_chunks_mut(width)
         .enumerate()
         .map_init(
-            || [(); 3].map(|_| vec![0f32; lights * width]),
-            |[red, green, blue], (row, confidence_row)| {
+            || {
+                let channels = [(); 3].map(|_| vec![0f32; lights * width]);
+                (channels, vec![0usize; width], vec![0usize; width])
+            },
+            |([red, green, blue], saturated, negative), (row, confidence_row)| {
                 capture.linear_rows(row, 0..width, [red, green, blue]);
-                let (red, green, blue) = (&*red, &*green, &*blue);
+                saturated.fill(0);
+                negative.fill(0);
+                // Light by light over the row: each image's samples are contiguous, and the
+                // sample type is matched once per image instead of once per pixel.
+                for (k, frame) in capture.frames().iter().enumerate() {
+                    let pixels = k * width..(k + 1) * width;
+                    let rgb = red[pixels.clone()]
+                        .iter()
+                        .zip(&green[pixels.clone()])
+                        .zip(&blue[pixels]);
+                    let counts = saturated.iter_mut().zip(negative.iter_mut());
+                    let start = row * width * frame.channels;
+                    for_each_saturation(
+                        &frame.samples,
+                        start..start + width * frame.channels,
+                        frame.channels,
+                        counts.zip(rgb),
+                        |((saturated, negative), ((&r, &g), &b)), is_saturated| {
+                            if is_saturated {
+                                *saturated += 1;
+                            } else if luminance([r, g, b]) < -NEGATIVE_LIMIT {
+                                *negative += 1;
+                            }
+                        },
+                    );
+                }
                 let mut found = Plausibility {
                     pixels: width,
                     ..Plausibility::default()
                 };
                 for (col, confidence) in confidence_row.iter_mut().enumerate() {
-                    let (mut saturated, mut negative) = (0, 0);
-                    for (k, frame) in capture.frames().iter().enumerate() {
-                        if is_saturated(
-                            &frame.samples,
-                            (row * width + col) * frame.channels,
-                            frame.channels,
-                        ) {
-                            saturated += 1;
-                        } else if luminance([red, green, blue].map(|c| c[k * width + col]))
-                            < -NEGATIVE_LIMIT
-                        {
-                            negative += 1;
-                        }
-                    }
+                    let (saturated, negative) = (saturated[col], negative[col]);
                     let n_z = normals.get(col, row)[2];
                     let facing_away = n_z.is_nan() || n_z <= 0.0;
                     let possible = lights - saturated - negative;
@@ -107,15 +124,34 @@ pub fn check(
         })
 }
 
-// `contains` on bytes calls `memchr`, whose setup dwarfs three compares (measured above).
-#[allow(clippy::manual_contains)]
-fn is_saturated(samples: &Samples, start: usize, channels: usize) -> bool {
-    let range = start..start + channels;
+/// Calls `visit` with each item of `items` and whether the matching pixel of `samples[range]`
+/// (`channels` samples each) is saturated in any channel.
+#[allow(clippy::manual_contains)] // see the U8 arm
+fn for_each_saturation<T>(
+    samples: &Samples,
+    range: Range<usize>,
+    channels: usize,
+    items: impl Iterator<Item = T>,
+    mut visit: impl FnMut(T, bool),
+) {
     match samples {
-        // Not `contains`: 200 instructions per pixel of 8 images (3 % of a run) went to `memchr`.
-        Samples::U8(s) => s[range].iter().any(|&v| v == u8::MAX),
-        Samples::U16(s) => s[range].iter().any(|&v| v == u16::MAX),
-        Samples::F32(s) => s[range].iter().any(|&v| v >= 1.0),
+        // Compares, not `contains`: for bytes it calls `memchr`, whose setup dwarfs three
+        // compares (200 instructions per pixel of 8 images, 3 % of a run).
+        Samples::U8(s) => {
+            for (item, pixel) in items.zip(s[range].chunks_exact(channels)) {
+                visit(item, pixel.iter().any(|&v| v == u8::MAX));
+            }
+        }
+        Samples::U16(s) => {
+            for (item, pixel) in items.zip(s[range].chunks_exact(channels)) {
+                visit(item, pixel.iter().any(|&v| v == u16::MAX));
+            }
+        }
+        Samples::F32(s) => {
+            for (item, pixel) in items.zip(s[range].chunks_exact(channels)) {
+                visit(item, pixel.iter().any(|&v| v >= 1.0));
+            }
+        }
     }
 }
 
@@ -178,5 +214,140 @@ impl Plausibility {
             "facing_away_percent": self.percent(self.facing_away_pixels),
             "implausible_percent": self.percent(self.implausible_pixels),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capture::frame::Frame;
+    use crate::capture::manifest::{Manifest, ManifestFields};
+    use crate::color::Encoding;
+    use crate::lights::LightModel;
+    use nalgebra::Vector3;
+
+    /// A capture of `lights` RGB 8-bit images and a dark frame, with saturated channels and
+    /// samples darker than the dark frame scattered over it, and normals some of which face away.
+    fn awkward_capture(width: usize, height: usize, lights: usize) -> (Capture, Grid<[f32; 3]>) {
+        // Scattered values, single channels at full scale in some images, and a dark frame that is
+        // brighter than most images at some pixels.
+        let sample = |k: usize, i: usize| {
+            let (pixel, channel) = (i / 3, i % 3);
+            let (c, r) = (pixel % width, pixel / width);
+            // One channel at full scale saturates the pixel.
+            if (c + 2 * r + k).is_multiple_of(13) && channel == (c + k) % 3 {
+                255
+            } else {
+                (((pixel * 37 + k * 101 + channel * 17) * 2654435761usize) >> 9) % 250
+            }
+        };
+        let frames = (0..lights)
+            .map(|k| Frame {
+                width,
+                height,
+                channels: 3,
+                samples: Samples::U8(
+                    (0..width * height * 3)
+                        .map(|i| sample(k, i) as u8)
+                        .collect(),
+                ),
+            })
+            .collect();
+        let dark_sample = |i: usize| {
+            let (c, r) = ((i / 3) % width, i / 3 / width);
+            if (3 * c + r) % 7 == 0 {
+                200
+            } else {
+                30
+            }
+        };
+        let dark = Frame {
+            width,
+            height,
+            channels: 3,
+            samples: Samples::U8(
+                (0..width * height * 3)
+                    .map(|i| dark_sample(i) as u8)
+                    .collect(),
+            ),
+        };
+        let fields = ManifestFields {
+            pixel_size_mm: 0.015,
+            encoding: Encoding::Srgb,
+            lights: LightModel::Distant {
+                directions: (0..lights)
+                    .map(|k| {
+                        let a = k as f64 * std::f64::consts::TAU / lights as f64;
+                        Vector3::new(a.cos() * 0.6, a.sin() * 0.6, 0.8)
+                    })
+                    .collect(),
+            },
+            images: (0..lights).map(|k| format!("led_{k}.png")).collect(),
+            dark: Some("dark.png".into()),
+            flat_field: None,
+        };
+        let manifest = Manifest::new(std::path::Path::new("test"), fields).unwrap();
+        let normals = Grid::from_fn(width, height, |c, r| match (c * 7 + r * 3) % 11 {
+            0 => [0.0, 0.6, -0.8],
+            1 => [f32::NAN; 3],
+            2 => [0.0, 1.0, 0.0],
+            _ => [0.0, 0.6, 0.8],
+        });
+        (Capture::new(manifest, frames, Some(dark)).unwrap(), normals)
+    }
+
+    #[test]
+    fn counts_and_confidence_equal_a_per_pixel_evaluation_of_the_rules() {
+        let (width, height, lights) = (67, 9, 8);
+        let (capture, normals) = awkward_capture(width, height, lights);
+        let mut confidence = Grid::from_fn(width, height, |c, r| 0.5 + 0.01 * (c + r) as f32);
+        let before = confidence.clone();
+        let found = check(&capture, &normals, &mut confidence);
+
+        // The module doc's rules, pixel by pixel, from the stored samples and the linear rows.
+        let mut expected = Plausibility {
+            pixels: width * height,
+            ..Plausibility::default()
+        };
+        for row in 0..height {
+            let linear = capture.linear_row_rgb(row);
+            for col in 0..width {
+                let (mut saturated, mut negative) = (0, 0);
+                for (k, frame) in capture.frames().iter().enumerate() {
+                    let Samples::U8(samples) = &frame.samples else {
+                        unreachable!()
+                    };
+                    let at = (row * width + col) * 3;
+                    if samples[at..at + 3].contains(&255) {
+                        saturated += 1;
+                    } else if luminance(linear[k * width + col]) < -NEGATIVE_LIMIT {
+                        negative += 1;
+                    }
+                }
+                let n_z = normals.get(col, row)[2];
+                let facing_away = n_z.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater);
+                let possible = lights - saturated - negative;
+                expected.saturated_pixels += usize::from(saturated > 0);
+                expected.negative_pixels += usize::from(negative > 0);
+                expected.facing_away_pixels += usize::from(facing_away);
+                expected.implausible_pixels += usize::from(facing_away || 2 * possible < lights);
+                let share = if facing_away {
+                    0.0
+                } else {
+                    possible as f32 / lights as f32
+                };
+                assert_eq!(
+                    confidence.get(col, row).to_bits(),
+                    (before.get(col, row) * share).to_bits(),
+                    "({col}, {row})"
+                );
+            }
+        }
+        assert_eq!(found, expected);
+        // The capture exercises every rule.
+        assert!(found.saturated_pixels > 0 && found.negative_pixels > 0);
+        assert!(
+            found.facing_away_pixels > 0 && found.implausible_pixels > found.facing_away_pixels
+        );
     }
 }
