@@ -82,8 +82,8 @@ struct Row {
 /// The numpy run: its time and how far its height field is from ours.
 struct Baseline {
     ms: f64,
-    /// Wall time of one whole `numpy_reference.py` process: start-up, loading the luminances,
-    /// solve, integrate and writing height and normals.
+    /// Wall time of a whole `numpy_reference.py` process, best of up to 3 like the CLI's:
+    /// start-up, loading the luminances, solve, integrate and writing height and normals.
     process_ms: f64,
     /// max |z_rust − z_numpy| / (max z − min z).
     height_disagreement: f64,
@@ -242,8 +242,10 @@ fn run_sizes(args: &BenchArgs, script: Option<&Path>, work: &Path) -> CliResult 
             "solve+int: photometric stereo + Poisson/DCT integration of 8 ring images, best of {r}, \
              {t} threads. numpy: bench/numpy_reference.py on the same linear luminances, best of {r}; \
              numpy Δz: max height difference from ours / height range. CLI: `microtexture \
-             reconstruct` wall time incl. decoding and writing every output, and its peak memory.",
+             reconstruct` wall time incl. decoding and writing every output, and its peak memory; \
+             whole process: both programs' wall time, best of {w}.",
             r = args.repeat,
+            w = args.repeat.clamp(1, 3),
             t = rayon::current_num_threads()
         );
     }
@@ -418,16 +420,24 @@ fn numpy_baseline(
         .arg("--repeat")
         .arg(repeat.to_string())
         .output();
-    // One more process, timed whole, as a user would run the numpy pipeline.
-    let start = Instant::now();
-    let single = Command::new("python3")
-        .arg(script)
-        .arg(dir)
-        .arg("--out")
-        .arg(&out_dir)
-        .args(["--repeat", "1"])
-        .output();
-    let process_ms = start.elapsed().as_secs_f64() * 1e3;
+    // Whole processes, as a user would run the numpy pipeline: the best of as many runs as the
+    // CLI's (`cli_run`), so both sides of the ratio are measured alike.
+    let mut process_ms = f64::INFINITY;
+    let mut single = Err(std::io::Error::other("not run"));
+    for _ in 0..repeat.clamp(1, 3) {
+        let start = Instant::now();
+        single = Command::new("python3")
+            .arg(script)
+            .arg(dir)
+            .arg("--out")
+            .arg(&out_dir)
+            .args(["--repeat", "1"])
+            .output();
+        process_ms = process_ms.min(start.elapsed().as_secs_f64() * 1e3);
+        if !single.as_ref().is_ok_and(|out| out.status.success()) {
+            break;
+        }
+    }
     let output = output
         .and_then(|out| single.map(|single| if single.status.success() { out } else { single }));
     match output {
