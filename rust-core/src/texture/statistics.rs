@@ -159,6 +159,53 @@ mod tests {
     }
 
     #[test]
+    fn statistics_follow_their_definitions_on_a_skewed_field_with_gaps() {
+        // Non-symmetric values with NaN and ±∞ among them (left out), both histogram ranges
+        // (values outside the fixed one land in the end bins).
+        let values: Vec<f32> = (0..5000)
+            .map(|i| match i % 97 {
+                0 => f32::NAN,
+                1 => f32::INFINITY,
+                2 => f32::NEG_INFINITY,
+                _ => ((i as f32 * 0.37).sin() + 1.2).powi(3) * 0.1 - 0.05,
+            })
+            .collect();
+        let finite: Vec<f64> = values
+            .iter()
+            .filter(|v| v.is_finite())
+            .map(|&v| v as f64)
+            .collect();
+        let n = finite.len() as f64;
+        let mean = finite.iter().sum::<f64>() / n;
+        let moment = |k: i32| finite.iter().map(|v| (v - mean).powi(k)).sum::<f64>() / n;
+        let (lo, hi) = finite
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        for (range, (lo, hi)) in [
+            (HistogramRange::Data, (lo, hi)),
+            (HistogramRange::Fixed(0.0, 0.5), (0.0, 0.5)),
+        ] {
+            let s = texture_statistics(&values, range);
+            assert!((s.mean - mean).abs() < 1e-12);
+            assert!((s.variance - moment(2)).abs() < 1e-12);
+            assert!((s.skewness - moment(3) / moment(2).powf(1.5)).abs() < 1e-9);
+            assert_eq!(s.histogram_range, (lo, hi));
+            let mut histogram = vec![0u64; BINS];
+            for v in &finite {
+                let bin = ((v - lo) / (hi - lo) * BINS as f64)
+                    .floor()
+                    .clamp(0.0, 255.0);
+                histogram[bin as usize] += 1;
+            }
+            assert_eq!(s.histogram, histogram);
+            let p = histogram.iter().filter(|&&c| c > 0).map(|&c| c as f64 / n);
+            let entropy = -p.clone().map(|p| p * p.log2()).sum::<f64>();
+            assert!((s.entropy_bits - entropy).abs() < 1e-12);
+            assert!((s.uniformity - p.map(|p| p * p).sum::<f64>()).abs() < 1e-12);
+        }
+    }
+
+    #[test]
     fn skewness_sign_follows_the_tail() {
         // Mostly low values with a few high ones: a right tail, positive skewness.
         let mut values = vec![0.0f32; 90];
