@@ -17,8 +17,8 @@
 //! contents kept). Fresh mappings are zero, so zeroed allocation costs nothing until first
 //! touch, which then happens on whichever thread writes the block. Freed blocks are kept mapped,
 //! up to [`FREED_LIMIT_BYTES`] in all, for the next unzeroed allocation of about their length:
-//! the kernel zeroes every fresh huge page on first touch, which was 11 % of the CPU time of the
-//! 640×480 sample's run (`perf`), where one stage's buffers are freed just before the next
+//! the kernel zeroes every fresh huge page on first touch, which was 6–11 % of the CPU time of
+//! the 640×480 sample's run (`perf`), where one stage's buffers are freed just before the next
 //! stage asks for the same sizes. Zeroed allocations always get fresh pages.
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -196,7 +196,6 @@ fn map(size: usize) -> *mut u8 {
     }
 }
 
-/// Unmaps a block `map` or `remap` returned for `size` bytes.
 /// A kept freed block of about `size`'s length, trimmed to it, or else a fresh mapping.
 #[cfg(target_os = "linux")]
 fn reuse_or_map(size: usize) -> *mut u8 {
@@ -222,6 +221,7 @@ unsafe fn free(ptr: *mut u8, size: usize) {
     }
 }
 
+/// Unmaps a block `map` or `remap` returned for `size` bytes.
 #[cfg(target_os = "linux")]
 unsafe fn unmap(ptr: *mut u8, size: usize) {
     // SAFETY: the caller's block spans `mapped_len(size)` bytes from `ptr`.
