@@ -172,8 +172,9 @@ enum mt_solver
   // Coloured pixels solved on the specular-free diffuse part of SUV colour space (Mallick et
   // al. 2005), near-grey ones as MT_SOLVER_ROBUST.
   MT_SOLVER_DICHROMATIC = 2,
-  // Per pixel what the data supports: dichromatic where coloured, a Lambertian + Blinn–Phong
-  // fit where near-grey.
+  // Per pixel what the data supports: dichromatic where coloured (joined by a Blinn–Phong
+  // lobe fit of the illuminant's colour where one is found), a Lambertian + Blinn–Phong fit
+  // where near-grey.
   MT_SOLVER_AUTO = 3,
 };
 #ifndef __cplusplus

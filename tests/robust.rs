@@ -330,12 +330,12 @@ fn mat_reader_agrees_with_scipy_on_diligent_ground_truth() {
 /// σ 0.003, cast shadows) written as a capture folder at 320 × 240 and reconstructed like a
 /// user's with each of `solvers` (confidence-weighted Poisson, plane removed): per solver the
 /// mean normal error (°), the height RMSE over the true RMS relief, and the shares of pixels
-/// solved by the dichromatic and by the specular-lobe model.
+/// solved by the dichromatic, the specular-lobe and the dichromatic-lobe model.
 fn glossy_errors(
     material: glossy::Material,
     gloss: glossy::Gloss,
     solvers: &[Solver],
-) -> Vec<(f64, f64, [f64; 2])> {
+) -> Vec<(f64, f64, [f64; 3])> {
     let spec = glossy::spec(material, gloss, (320, 240));
     let dir = tempfile::tempdir().unwrap();
     sim::write_capture(&spec, dir.path(), false).unwrap();
@@ -346,7 +346,7 @@ fn glossy_errors(
         heights_mm: read_tiff_grid(&gt.join("height.tiff")).unwrap(),
         pixel_size_mm: spec.pixel_size_mm,
     };
-    let errors: Vec<(f64, f64, [f64; 2])> = solvers
+    let errors: Vec<(f64, f64, [f64; 3])> = solvers
         .iter()
         .map(|&solver| {
             let options = ReconstructOptions {
@@ -367,6 +367,7 @@ fn glossy_errors(
                 [
                     share(PixelModel::Dichromatic),
                     share(PixelModel::SpecularLobe),
+                    share(PixelModel::DichromaticLobe),
                 ],
             )
         })
@@ -379,19 +380,19 @@ fn glossy_errors(
 }
 
 #[test]
-fn glossy_brown_leather_under_the_ring_dichromatic_reaches_1_6_degrees_and_heights_within_30_percent(
-) {
+fn glossy_brown_leather_under_the_ring_auto_reaches_1_5_degrees_and_heights_within_30_percent() {
     for gloss in glossy::GLOSSES {
         let errors = glossy_errors(
             glossy::Material::Leather,
             gloss,
-            &[Solver::Robust, Solver::Dichromatic],
+            &[Solver::Robust, Solver::Dichromatic, Solver::Auto],
         );
-        let [(robust, robust_height, _), (dichromatic, height, [coloured, _])] = errors[..] else {
+        let [(robust, robust_height, _), (dichromatic, height, [coloured, ..]), (auto, auto_height, [colour_only, _, lobes])] =
+            errors[..]
+        else {
             unreachable!()
         };
-        // Issue 17 asks for 1.5°; measured 1.51–1.55° (the sensor noise on the diffuse part
-        // alone costs about 1.2°).
+        // The fit on the diffuse magnitude alone: 1.51–1.55°, its sensor noise's limit.
         assert!(dichromatic <= 1.6, "dichromatic {dichromatic:.3}°");
         assert!(
             dichromatic < 0.4 * robust,
@@ -403,6 +404,17 @@ fn glossy_brown_leather_under_the_ring_dichromatic_reaches_1_6_degrees_and_heigh
         );
         // Brown is coloured everywhere: every pixel on the colour path.
         assert!(coloured > 0.99, "dichromatic share {coloured}");
+        // Issue 17's 1.5° by auto's joint fit of the illuminant axis with a lobe (measured
+        // 1.14–1.21°), on most pixels; the rest keep the fit on J.
+        assert!(
+            auto <= 1.5 && auto < 0.85 * dichromatic,
+            "auto {auto:.3}° vs dichromatic {dichromatic:.3}°"
+        );
+        assert!(auto_height <= 0.3, "auto height {auto_height:.3}");
+        assert!(
+            lobes > 0.5 && lobes + colour_only > 0.99,
+            "dichromatic-lobe share {lobes}, dichromatic {colour_only}"
+        );
     }
 }
 
@@ -411,7 +423,8 @@ fn glossy_near_grey_abrasive_falls_back_from_colour_and_the_specular_lobe_beats_
     let [first, second] = glossy::GLOSSES;
     let solvers = [Solver::Robust, Solver::Dichromatic, Solver::Auto];
     let errors = glossy_errors(glossy::Material::Abrasive, first, &solvers);
-    let [(robust, _, _), (dichromatic, _, [coloured, _]), (auto, _, [_, lobe])] = errors[..] else {
+    let [(robust, _, _), (dichromatic, _, [coloured, ..]), (auto, _, [_, lobe, _])] = errors[..]
+    else {
         unreachable!()
     };
     // Near-grey: colour cannot separate the highlight, so the dichromatic solver is the robust
@@ -479,6 +492,43 @@ fn dichromatic_and_auto_leave_a_matte_grey_capture_as_robust_and_least_squares_l
         assert!(error < 0.8, "{}: {error:.3}°", solver.as_str());
         assert!(lobes < 0.05, "{}: {lobes}", solver.as_str());
     }
+}
+
+#[test]
+fn auto_believes_few_lobes_on_a_matte_coloured_capture_and_is_no_worse_than_dichromatic() {
+    // The sample twill in brown, no highlight: auto's joint fit of the illuminant axis must
+    // not find lobes in the noise, and where it does the normal must not suffer.
+    let spec = CaptureSpec {
+        width: 160,
+        height: 120,
+        albedo_rgb: Some([0.30, 0.15, 0.07]),
+        ..CaptureSpec::default()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    sim::write_capture(&spec, dir.path(), false).unwrap();
+    let capture = Capture::open(dir.path()).unwrap();
+    let truth = read_tiff_rgb_grid(&dir.path().join("ground_truth/normals.tiff")).unwrap();
+    let [dichromatic, auto] = [Solver::Dichromatic, Solver::Auto].map(|solver| {
+        let options = ReconstructOptions {
+            solver,
+            ..Default::default()
+        };
+        let result = reconstruct(&capture, &options, &mut NoProgress).unwrap();
+        let models = result.diagnostics.model.as_slice();
+        let lobes = models
+            .iter()
+            .filter(|&&m| m == PixelModel::DichromaticLobe as u8)
+            .count() as f64
+            / models.len() as f64;
+        let error = mean_angular_error_deg(result.texture.normals(), &truth, 2);
+        eprintln!("{}: {error:.3}°, lobe share {lobes:.3}", solver.as_str());
+        (error, lobes)
+    });
+    assert!(auto.1 < 0.03, "dichromatic-lobe share {}", auto.1);
+    assert!(
+        auto.0 <= dichromatic.0 + 0.01,
+        "auto {auto:?} vs {dichromatic:?}"
+    );
 }
 
 #[test]

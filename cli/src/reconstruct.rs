@@ -28,7 +28,8 @@ pub struct ReconstructArgs {
     out: PathBuf,
     /// Photometric stereo: `least-squares`, `robust` (shadows and highlights rejected),
     /// `dichromatic` (highlights removed by colour, near-grey pixels robust) or `auto`
-    /// (dichromatic where coloured, a specular-lobe fit where near-grey).
+    /// (dichromatic where coloured, joined by a specular-lobe fit of the illuminant's colour
+    /// where one is found; a specular-lobe fit where near-grey).
     #[arg(long, default_value = "least-squares")]
     solver: Solver,
     /// Normal integration: `poisson` (least squares, Neumann boundary), `weighted-poisson`

@@ -17,7 +17,7 @@ namespace MicroTexture.Native
         Robust = 1,
         /// <summary>Highlights removed by colour (SUV space); near-grey pixels as Robust.</summary>
         Dichromatic = 2,
-        /// <summary>Per pixel: Dichromatic where coloured, a specular-lobe fit where near-grey.</summary>
+        /// <summary>Per pixel: Dichromatic where coloured (with a specular-lobe fit of the illuminant's colour where one is found), a specular-lobe fit where near-grey.</summary>
         Auto = 3,
     }
 

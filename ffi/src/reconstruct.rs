@@ -47,8 +47,9 @@ pub enum mt_solver {
     /// Coloured pixels solved on the specular-free diffuse part of SUV colour space (Mallick et
     /// al. 2005), near-grey ones as MT_SOLVER_ROBUST.
     Dichromatic = 2,
-    /// Per pixel what the data supports: dichromatic where coloured, a Lambertian + Blinn–Phong
-    /// fit where near-grey.
+    /// Per pixel what the data supports: dichromatic where coloured (joined by a Blinn–Phong
+    /// lobe fit of the illuminant's colour where one is found), a Lambertian + Blinn–Phong fit
+    /// where near-grey.
     Auto = 3,
 }
 checked_c_enum!(mt_solver, [LeastSquares, Robust, Dichromatic, Auto]);

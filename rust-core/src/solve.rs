@@ -20,8 +20,9 @@
 //! [`Solver::Robust`] ([`robust`]) instead fits each pixel to the observations it keeps after
 //! rejecting shadows and highlights. [`Solver::Dichromatic`] ([`dichromatic`]) solves coloured
 //! pixels on the diffuse part of their colour (SUV space) and near-grey ones robustly;
-//! [`Solver::Auto`] solves the near-grey ones with a specular lobe instead ([`specular`]). Every
-//! solver reports per pixel how many observations the fit kept, which model solved it
+//! [`Solver::Auto`] solves the near-grey ones with a specular lobe instead, and adds the
+//! illuminant's colour axis with a lobe to coloured pixels where one is found ([`specular`]).
+//! Every solver reports per pixel how many observations the fit kept, which model solved it
 //! ([`PixelModel`]) and a confidence in 0..=1 ([`confidence`]), which the integrator uses as
 //! weights.
 //!
@@ -55,7 +56,8 @@ pub enum Solver {
     /// Coloured pixels solved on the specular-free diffuse magnitude of SUV colour space, near-grey
     /// ones by [`Solver::Robust`] ([`dichromatic`]).
     Dichromatic,
-    /// Per pixel what the data supports: [`Solver::Dichromatic`] where the albedo has colour, a
+    /// Per pixel what the data supports: [`Solver::Dichromatic`] where the albedo has colour,
+    /// joined by a Blinn–Phong lobe on the illuminant's colour axis where one is found, and a
     /// Lambertian + Blinn–Phong fit where it is near-grey ([`specular`]).
     Auto,
 }
@@ -107,15 +109,19 @@ pub enum PixelModel {
     Dichromatic = 2,
     /// Lambertian + Blinn–Phong lobe, shadows rejected ([`specular`]).
     SpecularLobe = 3,
+    /// Lambertian on the diffuse magnitude of SUV colour space and Lambertian + Blinn–Phong lobe
+    /// on its illuminant axis, jointly ([`specular`]).
+    DichromaticLobe = 4,
 }
 
 impl PixelModel {
     /// Every model, by code.
-    pub const ALL: [PixelModel; 4] = [
+    pub const ALL: [PixelModel; 5] = [
         PixelModel::LeastSquares,
         PixelModel::Robust,
         PixelModel::Dichromatic,
         PixelModel::SpecularLobe,
+        PixelModel::DichromaticLobe,
     ];
 
     /// The name in reports.
@@ -125,6 +131,7 @@ impl PixelModel {
             PixelModel::Robust => "robust",
             PixelModel::Dichromatic => "dichromatic",
             PixelModel::SpecularLobe => "specular-lobe",
+            PixelModel::DichromaticLobe => "dichromatic-lobe",
         }
     }
 

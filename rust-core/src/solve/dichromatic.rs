@@ -40,6 +40,10 @@
 //! **Saturation.** An observation with a channel at or above [`SATURATED`] (linear) has lost
 //! its colour to clipping; its `J` is set to 0, so the robust fit rejects it like a shadow.
 //!
+//! **What `J` leaves out.** `J` is only the part of the colour perpendicular to the
+//! illuminant's, so its noise is that of a darker material; [`Solver::Auto`] also fits the
+//! illuminant axis `S`, with a specular lobe, where one is found ([`super::specular`]).
+//!
 //! **Outputs.** For dichromatic pixels the residual (and so the confidence) is that of the fit
 //! to `J`, relative to `|ρ_UV|`; the RGB albedo is the least-squares scale of the fitted shading
 //! over the kept observations, as for the other solvers, so it still contains the highlight's
@@ -129,6 +133,8 @@ pub(super) struct ColourWork {
     /// Per pixel: `χ`, and the sums it is made of.
     chroma: Vec<f32>,
     magnitude_sum: Vec<f32>,
+    /// Per pixel: `χ ≥ MIN_CHROMA`.
+    is_coloured: Vec<bool>,
     /// The grey model's `g` and weights, kept while `J` is solved.
     grey_g: [Vec<f32>; 3],
     grey_weights: Vec<f32>,
@@ -141,6 +147,7 @@ impl ColourWork {
             diffuse: Vec::new(),
             chroma: Vec::new(),
             magnitude_sum: Vec::new(),
+            is_coloured: Vec::new(),
             grey_g: [(); 3].map(|_| Vec::new()),
             grey_weights: Vec::new(),
         }
@@ -209,9 +216,20 @@ impl BlockWork {
             std::mem::swap(&mut self.intensity, &mut colour.diffuse);
             self.solve_robust();
             self.refit_without_shadows();
+            colour.is_coloured.clear();
+            colour
+                .is_coloured
+                .extend(colour.chroma.iter().map(|&chroma| chroma >= MIN_CHROMA));
             for col in 0..w {
-                if colour.chroma[col] >= MIN_CHROMA {
+                if colour.is_coloured[col] {
                     self.models[col] = PixelModel::Dichromatic as u8;
+                }
+            }
+            if solver == Solver::Auto {
+                self.fit_coloured_lobes(colour.basis.s, &colour.is_coloured);
+            }
+            for col in 0..w {
+                if colour.is_coloured[col] {
                     continue;
                 }
                 // Near-grey: back to the grey model's fit and its luminances.

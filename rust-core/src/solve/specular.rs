@@ -30,9 +30,28 @@
 //! can only be as good as the lobe's variation over the azimuths. LEDs at a second elevation
 //! break the tie (README).
 //!
+//! **Coloured pixels** ([`super::Solver::Auto`]). Where the albedo has colour,
+//! [`super::dichromatic`] fits `n` to the specular-free diffuse magnitude `J` alone and leaves
+//! out the illuminant axis `S` of SUV space, which holds `β²` times `J`'s diffuse signal energy
+//! (`β = (ŝ·ρ)/|ρ_UV|`, 1.8 for brown leather) and the whole highlight. `S` cannot simply be added
+//! where it looks highlight-free: under the ring the lobe reaches every image (a facet facing
+//! the camera sees each LED's highlight at `(n·ĥ)^α ≈ 0.18` for `α = 60`), below any
+//! per-observation test yet enough to bias `n` (measured: 1.54° → 2.1° on the brown leather).
+//! So `auto` fits both jointly — `J_k = s_k·g` and `S_k = β·s_k·g + k_s·b_k(n)`, unknowns `g`,
+//! `β`, `k_s`, over the same observations (the rotation leaves the per-channel noise alike, so
+//! the residuals weigh alike) — by Gauss–Newton from the fit on `J`, for each exponent of
+//! [`SHININESS`]. The lobe is believed as for a grey pixel: `k_s ≥ 0`, `β > 0`, the F test
+//! against the same joint model without the lobe (`2m − 5` degrees of freedom for `m`
+//! observations) and a peak of at least [`MIN_LOBE`] of `β·|g|`. Otherwise the fit on `J` stands:
+//! an undetected lobe would cost more in `S` than `J`'s noise does. On the renders of
+//! `sim::glossy` the brown leather goes from 1.54° to 1.07° (0.3 @ 60) and from 1.55° to 1.16°
+//! (0.4 @ 40), where least squares on the same capture rendered without highlights gives 1.07°;
+//! on a matte brown capture 1 % of the pixels believe a lobe and the error stays 1.54°.
+//!
 //! **Outputs.** For a lobe pixel the fitted lobe is subtracted from its observations (luminance,
 //! and from each colour channel in the illuminant's colour), so its residual, confidence and
-//! RGB albedo are those of the diffuse part.
+//! RGB albedo are those of the diffuse part; a coloured lobe pixel's residual and confidence are
+//! those of its fit to `J`, as for [`super::dichromatic`].
 
 // Lane- and axis-indexed loops over structure-of-arrays chunks read clearer than iterators, and
 // are the form that vectorises.
@@ -69,13 +88,15 @@ const LANES: usize = 8;
 pub const LOBE_TOLERANCE: f32 = 1e-4;
 
 /// [`LANES`] observations of a pixel: irradiance vectors, their norms `E` and unit half vectors
-/// `ĥ` (which do not depend on the normal), and luminances; unused lanes are zero.
+/// `ĥ` (which do not depend on the normal), and luminances — for a coloured pixel the `S`
+/// components, with the diffuse magnitudes `J` beside them; unused lanes are zero.
 #[derive(Clone, Copy, Default)]
 struct Chunk {
     s: [[f32; LANES]; 3],
     half: [[f32; LANES]; 3],
     irradiance: [f32; LANES],
     intensity: [f32; LANES],
+    diffuse: [f32; LANES],
 }
 
 impl Chunk {
@@ -132,9 +153,10 @@ impl LobeWork {
         self.observations = 0;
     }
 
-    /// Adds the observation of irradiance vector `v` and luminance `i`.
+    /// Adds the observation of irradiance vector `v` and luminance (or `S`) `i`, with diffuse
+    /// magnitude `j` (0 for a grey pixel).
     #[inline(always)]
-    fn push(&mut self, v: [f32; 3], i: f32) {
+    fn push(&mut self, v: [f32; 3], i: f32, j: f32) {
         let lane = self.observations % LANES;
         if lane == 0 {
             self.chunks.push(Chunk::default());
@@ -147,6 +169,7 @@ impl LobeWork {
         }
         chunk.irradiance[lane] = e;
         chunk.intensity[lane] = i;
+        chunk.diffuse[lane] = j;
         self.observations += 1;
     }
 
@@ -161,6 +184,17 @@ impl LobeWork {
 #[derive(Clone, Copy)]
 struct Lobe {
     g: [f32; 3],
+    strength: f32,
+    shininess: usize,
+    squared_error: f32,
+}
+
+/// A fitted coloured lobe: `g` (in `J`'s units), the colour ratio `β = S/J` of the diffuse
+/// part, `k_s` (in `S`'s units), the exponent's index and the squared residual over `J` and `S`.
+#[derive(Clone, Copy)]
+struct ColouredLobe {
+    g: [f32; 3],
+    ratio: f32,
     strength: f32,
     shininess: usize,
     squared_error: f32,
@@ -369,7 +403,189 @@ impl Pixel<'_> {
     }
 }
 
+impl Pixel<'_> {
+    /// The dichromatic fit of a coloured pixel (see the module doc): `J_k = s_k·g` and
+    /// `S_k = β·s_k·g + k_s·b_k(n)` by Gauss–Newton from `start` (the fit on `J`), with the lobe
+    /// of exponent index `shininess` for `N = 5` unknowns, without it for `N = 4` (the nested
+    /// model of the F test).
+    #[inline(always)]
+    fn coloured_fit<const N: usize>(
+        &self,
+        start: [f32; 3],
+        shininess: usize,
+    ) -> Option<ColouredLobe> {
+        let with_lobe = N == 5;
+        let mut g = start;
+        let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        let n = g.map(|c| c / length);
+        // Start: β (and k_s) linear in S at the starting normal.
+        let mut sums = NormalSums::<2>::new();
+        for chunk in self.chunks {
+            let (_, b) = chunk.lobes(n, shininess);
+            let mut shading = [0f32; LANES];
+            for (lane, shading) in shading.iter_mut().enumerate() {
+                let v = chunk.vector(lane);
+                *shading = v[0] * g[0] + v[1] * g[1] + v[2] * g[2];
+            }
+            let lobe = if with_lobe { b } else { [0.0; LANES] };
+            sums.add(&[shading, lobe], &chunk.intensity);
+        }
+        let (mut a, rhs, _) = sums.total();
+        if !with_lobe {
+            a[1][1] = 1.0; // the empty lobe column: k_s = 0 and β alone
+        }
+        let [mut ratio, mut strength] = cholesky_solve(&a, rhs)?;
+        let alpha = SHININESS[shininess] as f32;
+        let mut squared_error;
+        let mut round = 0;
+        loop {
+            if (with_lobe && strength < 0.0) || ratio <= 0.0 {
+                return None;
+            }
+            let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            if length <= 0.0 {
+                return None;
+            }
+            let n = g.map(|c| c / length);
+            let mut sums = NormalSums::<N>::new();
+            let gain = strength * alpha / length;
+            for chunk in self.chunks {
+                let (c, b) = if with_lobe {
+                    chunk.lobes(n, shininess)
+                } else {
+                    ([0.0; LANES], [0.0; LANES])
+                };
+                let mut diffuse_rows = [[0f32; LANES]; N];
+                let (mut rows, mut diffuse_residual, mut residual) =
+                    ([[0f32; LANES]; N], [0f32; LANES], [0f32; LANES]);
+                for lane in 0..LANES {
+                    let (s, half, c, b) = (chunk.vector(lane), chunk.half(lane), c[lane], b[lane]);
+                    let shading = s[0] * g[0] + s[1] * g[1] + s[2] * g[2];
+                    diffuse_residual[lane] = chunk.diffuse[lane] - shading;
+                    residual[lane] = chunk.intensity[lane] - ratio * shading - strength * b;
+                    let slope = if c > 0.0 { gain * b / c } else { 0.0 };
+                    for axis in 0..3 {
+                        diffuse_rows[axis][lane] = s[axis];
+                        rows[axis][lane] = ratio * s[axis] + slope * (half[axis] - c * n[axis]);
+                    }
+                    rows[3][lane] = shading;
+                    if with_lobe {
+                        rows[4][lane] = b;
+                    }
+                }
+                sums.add(&diffuse_rows, &diffuse_residual);
+                sums.add(&rows, &residual);
+            }
+            let (a, rhs, squares) = sums.total();
+            squared_error = squares;
+            if round == LOBE_ROUNDS {
+                break;
+            }
+            let step = cholesky_solve(&a, rhs)?;
+            let moved = step[0] * step[0] + step[1] * step[1] + step[2] * step[2];
+            let tolerance = LOBE_TOLERANCE * length;
+            let lobe_moved = if with_lobe { step[4].abs() } else { 0.0 };
+            if moved <= tolerance * tolerance
+                && (step[3] * length).abs() <= tolerance
+                && lobe_moved <= tolerance
+            {
+                break;
+            }
+            for c in 0..3 {
+                g[c] += step[c];
+            }
+            ratio += step[3];
+            if with_lobe {
+                strength += step[4];
+            }
+            round += 1;
+        }
+        Some(ColouredLobe {
+            g,
+            ratio,
+            strength: if with_lobe { strength } else { 0.0 },
+            shininess,
+            squared_error,
+        })
+    }
+}
+
 impl BlockWork {
+    /// The coloured pixels' lobe fits of [`super::Solver::Auto`], after the fit on `J`
+    /// ([`super::dichromatic`]) set `g` and the 0/1 weights: for each pixel flagged in
+    /// `coloured` whose lobe is believed (see the module doc), the joint fit's `g` replaces the
+    /// fit on `J`, its lobe is removed from the colour channels, and its model is
+    /// [`PixelModel::DichromaticLobe`]. `illuminant` is the unit colour `ŝ`.
+    #[inline(always)]
+    pub(super) fn fit_coloured_lobes(&mut self, illuminant: [f32; 3], coloured: &[bool]) {
+        let (w, count) = (self.width, self.count);
+        let mut work = std::mem::take(&mut self.lobe);
+        for col in 0..w {
+            if !coloured[col] {
+                continue;
+            }
+            let g = [self.g[0][col], self.g[1][col], self.g[2][col]];
+            let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            if length <= super::MIN_SCALED_NORMAL {
+                continue;
+            }
+            work.clear();
+            for k in 0..count {
+                let at = k * w + col;
+                if self.weights[at] > 0.0 {
+                    let v = [self.s[0][at], self.s[1][at], self.s[2][at]];
+                    let rgb = [0, 1, 2].map(|c| self.channels[c][at]);
+                    let along =
+                        illuminant[0] * rgb[0] + illuminant[1] * rgb[1] + illuminant[2] * rgb[2];
+                    work.push(v, along, self.intensity[at]);
+                }
+            }
+            let observations = work.observations;
+            if observations < MIN_OBSERVATIONS {
+                continue;
+            }
+            let pixel = work.pixel();
+            let mut best: Option<ColouredLobe> = None;
+            for shininess in 0..SHININESS.len() {
+                if let Some(fit) = pixel.coloured_fit::<5>(g, shininess) {
+                    if best.is_none_or(|b| fit.squared_error < b.squared_error) {
+                        best = Some(fit);
+                    }
+                }
+            }
+            let Some(lobe) = best else { continue };
+            let matte = pixel
+                .coloured_fit::<4>(g, 0)
+                .map_or(f32::INFINITY, |fit| fit.squared_error);
+            let spare = (2 * observations - 5) as f32;
+            if (matte - lobe.squared_error) * spare <= MIN_LOBE_F * lobe.squared_error {
+                continue;
+            }
+            let lobe_length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
+            let fitted_n = lobe.g.map(|c| c / lobe_length);
+            let highlight = |k: usize| {
+                let at = k * w + col;
+                let (e, half) = irradiance_and_half([self.s[0][at], self.s[1][at], self.s[2][at]]);
+                lobe.strength * lobe_value(e, half, fitted_n, lobe.shininess)
+            };
+            let peak = (0..count).map(highlight).fold(0.0, f32::max);
+            if peak < MIN_LOBE * lobe.ratio * lobe_length {
+                continue;
+            }
+            self.models[col] = PixelModel::DichromaticLobe as u8;
+            for k in 0..count {
+                let (at, value) = (k * w + col, highlight(k));
+                for (channel, share) in self.channels.iter_mut().zip(illuminant) {
+                    channel[at] -= value * share;
+                }
+            }
+            for (c, g) in self.g.iter_mut().enumerate() {
+                g[col] = lobe.g[c];
+            }
+        }
+        self.lobe = work;
+    }
+
     /// The near-grey model of [`super::Solver::Auto`]: the robust fit, then per pixel the
     /// Lambertian + Blinn–Phong fit where it is believed (see the module doc); sets `g`,
     /// weights and models, and removes the fitted lobe from the lobe pixels' observations.
@@ -398,7 +614,7 @@ impl BlockWork {
                     && self.intensity[at] > CAST_SHADOW_RATIO * predicted;
                 work.used[k] = used;
                 if used {
-                    work.push(v, self.intensity[at]);
+                    work.push(v, self.intensity[at], 0.0);
                 }
             }
             let observations = work.observations;
@@ -481,26 +697,42 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_pixel_with_an_exact_lobe_is_fitted_exactly() {
-        // Eight lights around a ring at 60° elevation, a tilted normal, albedo 0.4 and a lobe
-        // of strength 0.2 at exponent 64: the fit recovers normal and strength.
-        let lights: Vec<[f32; 3]> = (0..8)
+    /// Eight lights around a ring at 60° elevation.
+    fn ring_lights() -> Vec<[f32; 3]> {
+        (0..8)
             .map(|k| {
                 let a = (k as f32 * 45.0 + 10.0).to_radians();
                 [0.5 * a.cos(), 0.5 * a.sin(), 0.75f32.sqrt()]
             })
-            .collect();
-        let n = [0.25f32, -0.1, 1.0];
-        let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        let n = n.map(|c| c / norm);
+            .collect()
+    }
+
+    fn unit(v: [f32; 3]) -> [f32; 3] {
+        let norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        v.map(|c| c / norm)
+    }
+
+    fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f32 {
+        let (a, b) = (unit(a), unit(b));
+        (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+            .min(1.0)
+            .acos()
+            .to_degrees()
+    }
+
+    #[test]
+    fn a_pixel_with_an_exact_lobe_is_fitted_exactly() {
+        // A tilted normal, albedo 0.4 and a lobe of strength 0.2 at exponent 64: the fit
+        // recovers normal and strength.
+        let lights = ring_lights();
+        let n = unit([0.25f32, -0.1, 1.0]);
         let intensity: Vec<f32> = lights
             .iter()
             .map(|s| 0.4 * (s[0] * n[0] + s[1] * n[1] + s[2] * n[2]) + 0.2 * blinn_phong(*s, n, 64))
             .collect();
         let mut work = LobeWork::default();
         for (s, i) in lights.iter().zip(&intensity) {
-            work.push(*s, *i);
+            work.push(*s, *i, 0.0);
         }
         let pixel = work.pixel();
         let start = [0.2f32, -0.05, 0.98];
@@ -509,13 +741,50 @@ mod tests {
             .min_by(|a, b| a.squared_error.total_cmp(&b.squared_error))
             .unwrap();
         assert_eq!(SHININESS[lobe.shininess], 64);
-        let length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
-        let angle = (0..3)
-            .map(|c| lobe.g[c] / length * n[c])
-            .sum::<f32>()
-            .min(1.0)
-            .acos();
-        assert!(angle.to_degrees() < 0.5, "{}°", angle.to_degrees());
+        let angle = angle_deg(lobe.g, n);
+        assert!(angle < 0.5, "{angle}°");
         assert!((lobe.strength - 0.2).abs() < 0.02, "k_s {}", lobe.strength);
+    }
+
+    #[test]
+    fn a_coloured_pixel_with_an_exact_lobe_is_fitted_exactly_and_a_matte_one_by_the_nested_model() {
+        // J = a·s·n and S = β·a·s·n + k_s·b(n): a tilted normal, |ρ_UV| = 0.15, β = 1.8 and a
+        // lobe of 0.05 at exponent 32, fitted from a start 3° off.
+        let lights = ring_lights();
+        let n = unit([-0.2f32, 0.3, 1.0]);
+        let (a, beta, k_s) = (0.15f32, 1.8f32, 0.05f32);
+        let start = unit([-0.17f32, 0.26, 1.0]).map(|c| c * a * 1.02);
+        assert!(angle_deg(start, n) > 2.5);
+        let fit_all = |lobe: f32| {
+            let mut work = LobeWork::default();
+            for s in &lights {
+                let j = a * (s[0] * n[0] + s[1] * n[1] + s[2] * n[2]);
+                work.push(*s, beta * j + lobe * blinn_phong(*s, n, 32), j);
+            }
+            let pixel = work.pixel();
+            let lobes: Vec<_> = (0..SHININESS.len())
+                .filter_map(|shininess| pixel.coloured_fit::<5>(start, shininess))
+                .collect();
+            (lobes, pixel.coloured_fit::<4>(start, 0))
+        };
+        let (lobes, matte) = fit_all(k_s);
+        let best = lobes
+            .iter()
+            .min_by(|x, y| x.squared_error.total_cmp(&y.squared_error))
+            .unwrap();
+        assert_eq!(SHININESS[best.shininess], 32);
+        assert!(angle_deg(best.g, n) < 0.01, "{}°", angle_deg(best.g, n));
+        let length = best.g.iter().map(|c| c * c).sum::<f32>().sqrt();
+        assert!((length - a).abs() < 1e-4 * a, "|g| {length}");
+        assert!((best.ratio - beta).abs() < 1e-3, "β {}", best.ratio);
+        assert!((best.strength - k_s).abs() < 1e-3, "k_s {}", best.strength);
+        // Without its lobe the joint model cannot explain the highlight.
+        assert!(matte.unwrap().squared_error > 1e4 * best.squared_error.max(1e-12));
+        // A matte coloured pixel: the nested model is exact, β recovered.
+        let (_, matte) = fit_all(0.0);
+        let matte = matte.unwrap();
+        assert!(angle_deg(matte.g, n) < 0.01, "{}°", angle_deg(matte.g, n));
+        assert!((matte.ratio - beta).abs() < 1e-3, "β {}", matte.ratio);
+        assert!(matte.squared_error < 1e-10, "{}", matte.squared_error);
     }
 }
