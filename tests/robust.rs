@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use microtexture::color::Encoding;
+use microtexture::color::{luminance, Encoding};
 use microtexture::heightfield::HeightField;
 use microtexture::integrate::Integration;
 use microtexture::lights::{LightModel, Ring};
@@ -14,6 +14,7 @@ use microtexture::pipeline::{reconstruct, ReconstructOptions};
 use microtexture::progress::NoProgress;
 use microtexture::reference::{evaluate, load_bunny, load_diligent, Measurement};
 use microtexture::sim::{self, glossy, CaptureSpec, RenderOptions, Specular, Surface};
+use microtexture::solve::shared_lobe::SharedLobe;
 use microtexture::solve::{PixelModel, Solver};
 use microtexture::Capture;
 use microtexture_e2e::{height_error_after_plane, mean_angular_error_deg, shared_data};
@@ -330,12 +331,13 @@ fn mat_reader_agrees_with_scipy_on_diligent_ground_truth() {
 /// σ 0.003, cast shadows) written as a capture folder at 320 × 240 and reconstructed like a
 /// user's with each of `solvers` (confidence-weighted Poisson, plane removed): per solver the
 /// mean normal error (°), the height RMSE over the true RMS relief, and the shares of pixels
-/// solved by the dichromatic, the specular-lobe and the dichromatic-lobe model.
+/// solved by the dichromatic, the specular-lobe and the dichromatic-lobe model, and the lobe
+/// the near-grey pixels shared.
 fn glossy_errors(
     material: glossy::Material,
     gloss: glossy::Gloss,
     solvers: &[Solver],
-) -> Vec<(f64, f64, [f64; 3])> {
+) -> Vec<(f64, f64, [f64; 3], Option<SharedLobe>)> {
     let spec = glossy::spec(material, gloss, (320, 240));
     let dir = tempfile::tempdir().unwrap();
     sim::write_capture(&spec, dir.path(), false).unwrap();
@@ -346,7 +348,7 @@ fn glossy_errors(
         heights_mm: read_tiff_grid(&gt.join("height.tiff")).unwrap(),
         pixel_size_mm: spec.pixel_size_mm,
     };
-    let errors: Vec<(f64, f64, [f64; 3])> = solvers
+    let errors: Vec<(f64, f64, [f64; 3], Option<SharedLobe>)> = solvers
         .iter()
         .map(|&solver| {
             let options = ReconstructOptions {
@@ -369,6 +371,7 @@ fn glossy_errors(
                     share(PixelModel::SpecularLobe),
                     share(PixelModel::DichromaticLobe),
                 ],
+                result.diagnostics.shared_lobe,
             )
         })
         .collect();
@@ -387,7 +390,7 @@ fn glossy_brown_leather_under_the_ring_auto_reaches_1_5_degrees_and_heights_with
             gloss,
             &[Solver::Robust, Solver::Dichromatic, Solver::Auto],
         );
-        let [(robust, robust_height, _), (dichromatic, height, [coloured, ..]), (auto, auto_height, [colour_only, _, lobes])] =
+        let [(robust, robust_height, ..), (dichromatic, height, [coloured, ..], _), (auto, auto_height, [colour_only, _, lobes], _)] =
             errors[..]
         else {
             unreachable!()
@@ -419,41 +422,44 @@ fn glossy_brown_leather_under_the_ring_auto_reaches_1_5_degrees_and_heights_with
 }
 
 #[test]
-fn glossy_near_grey_abrasive_falls_back_from_colour_and_the_specular_lobe_beats_robust() {
-    let [first, second] = glossy::GLOSSES;
-    let solvers = [Solver::Robust, Solver::Dichromatic, Solver::Auto];
-    let errors = glossy_errors(glossy::Material::Abrasive, first, &solvers);
-    let [(robust, _, _), (dichromatic, _, [coloured, ..]), (auto, _, [_, lobe, _])] = errors[..]
-    else {
-        unreachable!()
-    };
-    // Near-grey: colour cannot separate the highlight, so the dichromatic solver is the robust
-    // one on (almost) every pixel, and auto fits a lobe on most.
-    assert!(coloured < 0.01, "dichromatic share {coloured}");
-    assert!(
-        (dichromatic - robust).abs() < 0.05,
-        "{dichromatic} vs {robust}"
-    );
-    assert!(lobe > 0.4, "specular-lobe share {lobe}");
-    // Issue 17's 3° is reached at 0.3 of the albedo, shininess 60.
-    assert!(
-        auto <= 3.0 && auto < 0.7 * robust,
-        "auto {auto:.3}° vs robust {robust:.3}°"
-    );
-    // At 0.4, shininess 40 (a broader lobe, more alike in every image) it is not: measured
-    // 5.3° against robust's 6.9°.
-    let errors = glossy_errors(
-        glossy::Material::Abrasive,
-        second,
-        &[Solver::Robust, Solver::Auto],
-    );
-    let [(robust, _, _), (auto, _, _)] = errors[..] else {
-        unreachable!()
-    };
-    assert!(
-        auto < 0.85 * robust,
-        "auto {auto:.3}° vs robust {robust:.3}°"
-    );
+fn glossy_near_grey_abrasive_falls_back_from_colour_and_the_shared_lobe_reaches_3_degrees() {
+    for gloss in glossy::GLOSSES {
+        let solvers = [Solver::Robust, Solver::Dichromatic, Solver::Auto];
+        let errors = glossy_errors(glossy::Material::Abrasive, gloss, &solvers);
+        let [(robust, robust_height, ..), (dichromatic, _, [coloured, ..], _), (auto, auto_height, [_, lobe, _], shared)] =
+            errors[..]
+        else {
+            unreachable!()
+        };
+        // Near-grey: colour cannot separate the highlight, so the dichromatic solver is the
+        // robust one on (almost) every pixel.
+        assert!(coloured < 0.01, "dichromatic share {coloured}");
+        assert!(
+            (dichromatic - robust).abs() < 0.05,
+            "{dichromatic} vs {robust}"
+        );
+        // Auto's lobe shared by the capture's pixels on most of them, and issue 17's 3° and
+        // heights within 30 % at both highlights: measured 0.49° / 5 % and 0.52° / 7 % here,
+        // where the per-pixel lobe alone gave 2.6° / 100 % and 4.9° / 164 % (at 640 × 480 the
+        // heights bow more: 25 % and 37 %).
+        assert!(lobe > 0.8, "specular-lobe share {lobe}");
+        // The shared lobe near the rendered one: k_s = strength × the mean grey albedo.
+        let shared = shared.expect("a shared lobe");
+        let rendered = gloss.strength_of_albedo * luminance([0.30, 0.29, 0.27]);
+        assert!(
+            (shared.strength / rendered - 1.0).abs() < 0.1
+                && (shared.shininess / gloss.shininess).ln().abs() < 0.1,
+            "{gloss:?}: {shared:?}, rendered k_s {rendered}"
+        );
+        assert!(
+            auto <= 1.0 && auto < 0.2 * robust,
+            "{gloss:?}: auto {auto:.3}° vs robust {robust:.3}°"
+        );
+        assert!(
+            auto_height <= 0.3 && auto_height < 0.3 * robust_height,
+            "{gloss:?}: auto height {auto_height:.3} vs robust {robust_height:.3}"
+        );
+    }
 }
 
 #[test]

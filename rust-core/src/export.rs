@@ -567,6 +567,13 @@ fn report_json(
         put("dark_frame", json!(d.dark_frame));
         put("solver", json!(d.options.solver.as_str()));
         put("solver_models", solver_models_json(&d.model));
+        put(
+            "shared_lobe",
+            json!(d.shared_lobe.map(|lobe| json!({
+                "strength": lobe.strength,
+                "shininess": lobe.shininess,
+            }))),
+        );
         let kept = d.kept.as_slice();
         put(
             "observations_kept",

@@ -90,6 +90,8 @@ pub struct Diagnostics {
     pub confidence: Grid<f32>,
     /// Which model solved each pixel ([`crate::solve::PixelModel`] codes).
     pub model: Grid<u8>,
+    /// The Blinn–Phong lobe `--solver auto` found shared by the near-grey pixels, if any.
+    pub shared_lobe: Option<crate::solve::shared_lobe::SharedLobe>,
     /// The capture's encoding, light model and dark frame, and its non-fatal findings.
     pub encoding: Encoding,
     /// The capture's light model.
@@ -185,6 +187,7 @@ pub fn reconstruct(
             kept: solution.kept,
             confidence: solution.confidence,
             model: solution.model,
+            shared_lobe: solution.shared_lobe,
             encoding: manifest.encoding,
             lights: manifest.lights.clone(),
             dark_frame: manifest.dark.is_some(),

@@ -43,6 +43,7 @@ use crate::lights::LightModel;
 
 pub mod dichromatic;
 pub mod robust;
+pub mod shared_lobe;
 pub mod specular;
 
 /// Which photometric-stereo estimator solves each pixel.
@@ -156,6 +157,8 @@ pub struct Solution {
     pub confidence: Grid<f32>,
     /// Which model solved each pixel ([`PixelModel`] codes); the solver's own outside the mask.
     pub model: Grid<u8>,
+    /// The Blinn–Phong lobe [`Solver::Auto`] found shared by the near-grey pixels, if any.
+    pub shared_lobe: Option<shared_lobe::SharedLobe>,
 }
 
 /// Relative RMS residual (residual over grey albedo) at which [`confidence`] halves.
@@ -242,6 +245,39 @@ fn solve_all(
     mask: Option<&Grid<bool>>,
     kernel: Kernel,
 ) -> Solution {
+    // Auto with near-field LEDs at one elevation first samples every SAMPLE_STEP-th row and column for the
+    // near-grey pixels' shared lobe ([`shared_lobe`]).
+    let shared = if solver == Solver::Auto && shared_lobe::applies_to(&capture.manifest().lights) {
+        let step = specular::SAMPLE_STEP;
+        let rows = Grid::from_fn(capture.width(), capture.height(), |col, row| {
+            row % step == 0 && mask.is_none_or(|mask| *mask.get(col, row))
+        });
+        let (_, samples) = solve_rows(capture, solver, Some(&rows), kernel, LobePass::Sample);
+        shared_lobe::estimate(&samples)
+    } else {
+        None
+    };
+    let (mut solution, _) = solve_rows(capture, solver, mask, kernel, LobePass::Fit(shared));
+    solution.shared_lobe = shared;
+    solution
+}
+
+/// What the near-grey pixels' lobe fits of [`Solver::Auto`] do in a pass over the rows.
+#[derive(Clone, Copy)]
+enum LobePass {
+    /// Collect the sampled pixels' observations instead of fitting.
+    Sample,
+    /// Fit, with the shared lobe if there is one.
+    Fit(Option<shared_lobe::SharedLobe>),
+}
+
+fn solve_rows(
+    capture: &Capture,
+    solver: Solver,
+    mask: Option<&Grid<bool>>,
+    kernel: Kernel,
+    pass: LobePass,
+) -> (Solution, Vec<shared_lobe::LobeSample>) {
     let (width, height) = (capture.width(), capture.height());
     let model = &capture.manifest().lights;
     let plane = capture.plane();
@@ -264,6 +300,7 @@ fn solve_all(
     let mut kept = vec![0u16; cells];
     let mut confidence = vec![0f32; cells];
     let mut models = vec![0u8; cells];
+    let samples = std::sync::Mutex::new(Vec::new());
     // Rows in parallel; each run of masked columns in blocks whose work space stays in the L1
     // cache.
     normals
@@ -275,7 +312,14 @@ fn solve_all(
         .zip(models.par_chunks_mut(width))
         .enumerate()
         .for_each_init(
-            || BlockWork::new(&lighting, BLOCK.min(width), illuminant),
+            || {
+                let mut work = BlockWork::new(&lighting, BLOCK.min(width), illuminant);
+                match pass {
+                    LobePass::Sample => work.lobe.sampling = true,
+                    LobePass::Fit(shared) => work.lobe.shared = shared,
+                }
+                work
+            },
             |work,
              (
                 row,
@@ -299,16 +343,27 @@ fn solve_all(
                         work.process(&lighting, solver, &columns_mm[columns], y_mm, out, kernel);
                     }
                 }
+                if !work.lobe.samples.is_empty() {
+                    let mut all = samples
+                        .lock()
+                        .unwrap_or_else(|poisoned| poisoned.into_inner());
+                    all.append(&mut work.lobe.samples);
+                }
             },
         );
-    Solution {
+    let solution = Solution {
         normals: Grid::from_vec(width, height, normals).expect("sized"),
         albedo: Grid::from_vec(width, height, albedo).expect("sized"),
         residual: Grid::from_vec(width, height, residual).expect("sized"),
         kept: Grid::from_vec(width, height, kept).expect("sized"),
         confidence: Grid::from_vec(width, height, confidence).expect("sized"),
         model: Grid::from_vec(width, height, models).expect("sized"),
-    }
+        shared_lobe: None,
+    };
+    let samples = samples
+        .into_inner()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    (solution, samples)
 }
 
 /// The light model prepared for per-row evaluation.

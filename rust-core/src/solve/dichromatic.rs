@@ -225,7 +225,7 @@ impl BlockWork {
                     self.models[col] = PixelModel::Dichromatic as u8;
                 }
             }
-            if solver == Solver::Auto {
+            if solver == Solver::Auto && !self.lobe.sampling {
                 self.fit_coloured_lobes(colour.basis.s, &colour.is_coloured);
             }
             for col in 0..w {

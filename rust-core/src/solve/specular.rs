@@ -28,7 +28,10 @@
 //! the columns `s_z` and `b` of the system are nearly parallel there. That leaves `n` right where
 //! the surface faces the camera (`g_x, g_y ≈ 0`), but on slopes the two trade off and the fit
 //! can only be as good as the lobe's variation over the azimuths. LEDs at a second elevation
-//! break the tie (README).
+//! break the tie (README); on one ring of near-field LEDs, a lobe shared by the capture's pixels
+//! does ([`super::shared_lobe`]): a pixel takes it unless its own lobe or Lambertian least
+//! squares fits significantly better (the F test below, with the shared lobe as the nested
+//! model, and the same margin against Lambertian).
 //!
 //! **Coloured pixels** ([`super::Solver::Auto`]). Where the albedo has colour,
 //! [`super::dichromatic`] fits `n` to the specular-free diffuse magnitude `J` alone and leaves
@@ -58,6 +61,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::robust::MIN_SHADING;
+use super::shared_lobe::{self, LobeSample, SharedLobe};
 use super::{BlockWork, PixelModel};
 use crate::color::luminance;
 
@@ -80,7 +84,7 @@ pub const MIN_LOBE_F: f32 = 8.0;
 
 /// Observations a lobe fit sums per step: sums run in this many interleaved lanes (the work
 /// space is padded with zero observations, which add nothing), so they vectorise.
-const LANES: usize = 8;
+pub(super) const LANES: usize = 8;
 
 /// A Gauss–Newton step changes `g` by at most this fraction of `|g|`, and `k_s` by at most this
 /// fraction of `|g|`, when the fit has converged: the fit stops there (the normal moves by less
@@ -91,22 +95,22 @@ pub const LOBE_TOLERANCE: f32 = 1e-4;
 /// `ĥ` (which do not depend on the normal), and luminances — for a coloured pixel the `S`
 /// components, with the diffuse magnitudes `J` beside them; unused lanes are zero.
 #[derive(Clone, Copy, Default)]
-struct Chunk {
+pub(super) struct Chunk {
     s: [[f32; LANES]; 3],
     half: [[f32; LANES]; 3],
-    irradiance: [f32; LANES],
-    intensity: [f32; LANES],
+    pub(super) irradiance: [f32; LANES],
+    pub(super) intensity: [f32; LANES],
     diffuse: [f32; LANES],
 }
 
 impl Chunk {
     #[inline(always)]
-    fn vector(&self, lane: usize) -> [f32; 3] {
+    pub(super) fn vector(&self, lane: usize) -> [f32; 3] {
         [self.s[0][lane], self.s[1][lane], self.s[2][lane]]
     }
 
     #[inline(always)]
-    fn half(&self, lane: usize) -> [f32; 3] {
+    pub(super) fn half(&self, lane: usize) -> [f32; 3] {
         [self.half[0][lane], self.half[1][lane], self.half[2][lane]]
     }
 
@@ -144,7 +148,18 @@ pub(super) struct LobeWork {
     observations: usize,
     /// Whether each of the pixel's observations (all lights) is used.
     used: Vec<bool>,
+    /// The fitted highlight of the pixel under each light.
+    highlights: Vec<f32>,
+    /// The lobe shared by the capture's near-grey pixels, once estimated ([`shared_lobe`]).
+    pub(super) shared: Option<SharedLobe>,
+    /// While sampling for that estimate: every [`SAMPLE_STEP`]th column's observations,
+    /// instead of fitting.
+    pub(super) sampling: bool,
+    pub(super) samples: Vec<LobeSample>,
 }
+
+/// Columns (and rows) between the pixels sampled for the shared lobe.
+pub(super) const SAMPLE_STEP: usize = 8;
 
 impl LobeWork {
     /// Empties the work space, keeping its storage.
@@ -180,6 +195,16 @@ impl LobeWork {
     }
 }
 
+/// The chunks of observations `(irradiance vector, luminance)`, as a pixel's fit sees them.
+#[cfg(test)]
+pub(super) fn chunks_of(observations: &[([f32; 3], f32)]) -> Vec<Chunk> {
+    let mut work = LobeWork::default();
+    for (s, i) in observations {
+        work.push(*s, *i, 0.0);
+    }
+    work.chunks
+}
+
 /// A fitted lobe: `g`, `k_s`, the exponent's index and the squared residual.
 #[derive(Clone, Copy)]
 struct Lobe {
@@ -202,7 +227,7 @@ struct ColouredLobe {
 
 /// `E` and the unit half vector `ĥ` of the irradiance vector `s` and the view `(0, 0, 1)`.
 #[inline(always)]
-fn irradiance_and_half(s: [f32; 3]) -> (f32, [f32; 3]) {
+pub(super) fn irradiance_and_half(s: [f32; 3]) -> (f32, [f32; 3]) {
     let e = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
     let h = [s[0] / e, s[1] / e, s[2] / e + 1.0];
     let h_norm = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
@@ -219,9 +244,18 @@ fn lobe_value(e: f32, half: [f32; 3], n: [f32; 3], shininess: usize) -> f32 {
     e * p
 }
 
+/// `k_s·E·max(0, n·ĥ)^α` for irradiance vector `s`, the normal of `g`, strength `strength` and
+/// `α = SHININESS[shininess]`.
+#[inline(always)]
+fn fitted_highlight(s: [f32; 3], g: [f32; 3], strength: f32, shininess: usize) -> f32 {
+    let length = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    let (e, half) = irradiance_and_half(s);
+    strength * lobe_value(e, half, g.map(|c| c / length), shininess)
+}
+
 /// Solves the symmetric positive-definite `N × N` system `a x = b` (upper triangle of `a` used)
 /// by Cholesky; `None` when a pivot falls below `1e-7` of the trace (rank lost).
-fn cholesky_solve<const N: usize>(a: &[[f32; N]; N], b: [f32; N]) -> Option<[f32; N]> {
+pub(super) fn cholesky_solve<const N: usize>(a: &[[f32; N]; N], b: [f32; N]) -> Option<[f32; N]> {
     let trace: f32 = (0..N).map(|i| a[i][i]).sum();
     let mut l = [[0f32; N]; N];
     for i in 0..N {
@@ -562,28 +596,62 @@ impl BlockWork {
                 continue;
             }
             let lobe_length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
-            let fitted_n = lobe.g.map(|c| c / lobe_length);
-            let highlight = |k: usize| {
-                let at = k * w + col;
-                let (e, half) = irradiance_and_half([self.s[0][at], self.s[1][at], self.s[2][at]]);
-                lobe.strength * lobe_value(e, half, fitted_n, lobe.shininess)
-            };
-            let peak = (0..count).map(highlight).fold(0.0, f32::max);
+            let peak = self.highlights_of(col, &mut work.highlights, |s| {
+                fitted_highlight(s, lobe.g, lobe.strength, lobe.shininess)
+            });
             if peak < MIN_LOBE * lobe.ratio * lobe_length {
                 continue;
             }
             self.models[col] = PixelModel::DichromaticLobe as u8;
-            for k in 0..count {
-                let (at, value) = (k * w + col, highlight(k));
-                for (channel, share) in self.channels.iter_mut().zip(illuminant) {
-                    channel[at] -= value * share;
-                }
-            }
-            for (c, g) in self.g.iter_mut().enumerate() {
-                g[col] = lobe.g[c];
-            }
+            self.take_lobe_fit(col, lobe.g, &work.highlights, illuminant, None);
         }
         self.lobe = work;
+    }
+
+    /// Pixel `col`'s highlight `value(s_k)` under every light, into `highlights`; returns the
+    /// largest.
+    #[inline(always)]
+    fn highlights_of(
+        &self,
+        col: usize,
+        highlights: &mut Vec<f32>,
+        value: impl Fn([f32; 3]) -> f32,
+    ) -> f32 {
+        let w = self.width;
+        highlights.clear();
+        highlights.extend((0..self.count).map(|k| {
+            let at = k * w + col;
+            value([self.s[0][at], self.s[1][at], self.s[2][at]])
+        }));
+        highlights.iter().copied().fold(0.0, f32::max)
+    }
+
+    /// Takes `g` as pixel `col`'s fit and removes its `highlights` from its colour channels in
+    /// the proportions `shares`; for a luminance fit (`used` given) also from its luminances,
+    /// with its weights set to the observations the fit used.
+    #[inline(always)]
+    fn take_lobe_fit(
+        &mut self,
+        col: usize,
+        g: [f32; 3],
+        highlights: &[f32],
+        shares: [f32; 3],
+        used: Option<&[bool]>,
+    ) {
+        let w = self.width;
+        for (k, value) in highlights.iter().enumerate() {
+            let at = k * w + col;
+            if let Some(used) = used {
+                self.weights[at] = if used[k] { 1.0 } else { 0.0 };
+                self.intensity[at] -= value;
+            }
+            for (channel, share) in self.channels.iter_mut().zip(shares) {
+                channel[at] -= value * share;
+            }
+        }
+        for (c, component) in self.g.iter_mut().enumerate() {
+            component[col] = g[c];
+        }
     }
 
     /// The near-grey model of [`super::Solver::Auto`]: the robust fit, then per pixel the
@@ -621,6 +689,13 @@ impl BlockWork {
             if observations < MIN_OBSERVATIONS {
                 continue;
             }
+            if work.sampling {
+                if col % SAMPLE_STEP == 0 {
+                    let chunks = work.chunks.clone();
+                    work.samples.push(LobeSample { chunks, g });
+                }
+                continue;
+            }
             let pixel = work.pixel();
             let mut best: Option<Lobe> = None;
             for shininess in 0..SHININESS.len() {
@@ -630,43 +705,52 @@ impl BlockWork {
                     }
                 }
             }
-            let Some(lobe) = best else { continue };
-            // The F statistic of the one added parameter against the nested Lambertian fit.
             let lambertian = pixel.lambertian_squared_error().unwrap_or(f32::INFINITY);
             let spare = (observations - 4) as f32;
+            if let Some(shared) = work.shared {
+                // The shared lobe unless the pixel's own lobe, or Lambertian least squares (as
+                // many unknowns), fits significantly better: the F test of the own lobe's free
+                // strength, and the same margin against Lambertian. Where the highlight is
+                // weak the two fit alike, and only the shared lobe is unbiased.
+                let fit = shared_lobe::fit_fixed_from_starts(&work.chunks, g, shared);
+                let believed = fit.filter(|(_, error)| {
+                    let not_worse = |other: f32| (error - other) * spare <= MIN_LOBE_F * other;
+                    not_worse(lambertian) && best.is_none_or(|own| not_worse(own.squared_error))
+                });
+                if let Some((fitted, _)) = believed {
+                    let length = fitted.iter().map(|c| c * c).sum::<f32>().sqrt();
+                    let n = fitted.map(|c| c / length);
+                    self.highlights_of(col, &mut work.highlights, |s| {
+                        shared_lobe::highlight(s, n, shared)
+                    });
+                    self.models[col] = PixelModel::SpecularLobe as u8;
+                    let used = Some(&work.used[..]);
+                    self.take_lobe_fit(col, fitted, &work.highlights, per_luminance, used);
+                    continue;
+                }
+            }
+            let Some(lobe) = best else { continue };
+            // The F statistic of the one added parameter against the nested Lambertian fit.
             if (lambertian - lobe.squared_error) * spare <= MIN_LOBE_F * lobe.squared_error {
                 continue;
             }
             let lobe_length = lobe.g.iter().map(|c| c * c).sum::<f32>().sqrt();
-            let fitted_n = lobe.g.map(|c| c / lobe_length);
-            let highlight = |k: usize| {
-                let at = k * w + col;
-                let (e, half) = irradiance_and_half([self.s[0][at], self.s[1][at], self.s[2][at]]);
-                lobe.strength * lobe_value(e, half, fitted_n, lobe.shininess)
-            };
-            let peak = (0..count).map(highlight).fold(0.0, f32::max);
+            let peak = self.highlights_of(col, &mut work.highlights, |s| {
+                fitted_highlight(s, lobe.g, lobe.strength, lobe.shininess)
+            });
             if peak < MIN_LOBE * lobe_length {
                 continue;
             }
             self.models[col] = PixelModel::SpecularLobe as u8;
-            for k in 0..count {
-                let (at, value) = (k * w + col, highlight(k));
-                self.weights[at] = if work.used[k] { 1.0 } else { 0.0 };
-                self.intensity[at] -= value;
-                for (channel, share) in self.channels.iter_mut().zip(per_luminance) {
-                    channel[at] -= value * share;
-                }
-            }
-            for (c, g) in self.g.iter_mut().enumerate() {
-                g[col] = lobe.g[c];
-            }
+            let used = Some(&work.used[..]);
+            self.take_lobe_fit(col, lobe.g, &work.highlights, per_luminance, used);
         }
         self.lobe = work;
     }
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// The renderer's Blinn–Phong lobe, in f64 (`E·max(0, n·ĥ)^α`).
@@ -698,7 +782,7 @@ mod tests {
     }
 
     /// Eight lights around a ring at 60° elevation.
-    fn ring_lights() -> Vec<[f32; 3]> {
+    pub(in crate::solve) fn ring_lights() -> Vec<[f32; 3]> {
         (0..8)
             .map(|k| {
                 let a = (k as f32 * 45.0 + 10.0).to_radians();
@@ -707,12 +791,12 @@ mod tests {
             .collect()
     }
 
-    fn unit(v: [f32; 3]) -> [f32; 3] {
+    pub(in crate::solve) fn unit(v: [f32; 3]) -> [f32; 3] {
         let norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         v.map(|c| c / norm)
     }
 
-    fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f32 {
+    pub(in crate::solve) fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f32 {
         let (a, b) = (unit(a), unit(b));
         (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
             .min(1.0)
