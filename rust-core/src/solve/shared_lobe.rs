@@ -15,7 +15,10 @@
 //! ([`LobeSample`]) and for each exponent of [`EXPONENTS`], alternate [`ROUNDS`] times: the
 //! strength by linear least squares with every pixel's `g` eliminated (each pixel's lobe column
 //! projected off the span of its irradiance vectors), then each pixel's `g` by Gauss–Newton
-//! with that lobe ([`fit_fixed`]). The exponent with the least total squared residual wins,
+//! with that lobe ([`fit_fixed`]), keeping the round with the least total squared residual (the
+//! alternation is not monotone: taking the last round instead made the result depend on the
+//! number of rounds, 0.62° with 4 and 1.50° with 8 on the abrasive at 0.4 @ 40; keeping the
+//! best gives 0.65° and 0.64°). The exponent with the least total squared residual wins,
 //! refined to the vertex of the parabola through it and its neighbours in `log α` when that
 //! fits better still (the grid's √2 steps alone left 32 for a rendered 40, and 1.9° instead of
 //! 0.6°). The lobe is kept when it explains the sample significantly (F statistic of its two parameters
@@ -29,15 +32,14 @@
 //! squares has a significantly smaller squared residual (the F margin of
 //! [`super::specular::MIN_LOBE_F`]), which is what a patch of another material shows; where the
 //! highlight is weak the models fit alike, and only the shared lobe is unbiased there (requiring
-//! it to beat Lambertian outright left the abrasive at 0.86° and 32 % instead of 0.55° and 25 %).
+//! it to beat Lambertian outright left the abrasive at 0.95° and 73 % instead of 0.55° and 25 %,
+//! before the best-round rule).
 //! Several starts matter: from the robust normal alone, a broad lobe leaves a tenth of the pixels
 //! in a wrong local minimum (the true lobe fixed: 4.35° instead of 0.36°).
 //!
 //! Measured on the renders of `sim::glossy` (640 × 480, one ring): the near-grey abrasive from
-//! 2.93° / 290 % (normals / heights after plane removal, per-pixel lobe) to 0.55° / 25 % at
-//! 0.3 @ 60, and from 5.58° / 507 % to 0.62° / 37 % at 0.4 @ 40; the estimated lobes
-//! `(k_s, α)` = (0.085, 60.4) and (0.114, 38.7) against the rendered (0.087, 60) and
-//! (0.116, 40) at 320 × 240.
+//! 2.93° / 290 % (normals / heights after plane removal, per-pixel lobe) to 0.54° / 13 % at
+//! 0.3 @ 60, and from 5.58° / 507 % to 0.65° / 35 % at 0.4 @ 40.
 
 // Lane-indexed loops over structure-of-arrays chunks, as in `specular`.
 #![allow(clippy::needless_range_loop)]
@@ -277,10 +279,10 @@ pub(super) fn estimate(samples: &[LobeSample]) -> Option<SharedLobe> {
             strength: 0.0,
             shininess,
         };
-        let mut total = f64::INFINITY;
+        let mut kept = (lobe, f64::INFINITY);
         for round in 0..ROUNDS {
             lobe.strength = strength_for(samples, &normals, shininess);
-            total = samples
+            let total: f64 = samples
                 .par_iter()
                 .zip(normals.par_iter_mut())
                 .map(|(sample, g)| {
@@ -298,8 +300,11 @@ pub(super) fn estimate(samples: &[LobeSample]) -> Option<SharedLobe> {
                     }
                 })
                 .sum();
+            if total < kept.1 {
+                kept = (lobe, total);
+            }
         }
-        (lobe, total)
+        kept
     };
     let fits: Vec<(SharedLobe, f64)> = EXPONENTS.iter().map(|&a| fit_exponent(a)).collect();
     let at = (0..fits.len()).min_by(|&i, &j| fits[i].1.total_cmp(&fits[j].1))?;
