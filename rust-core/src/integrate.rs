@@ -15,7 +15,10 @@
 //! edge enters twice with opposite signs), which is the Neumann compatibility condition, so the
 //! solution exists and no bowing is introduced. `L` is diagonalised by the 2D DCT-II with
 //! eigenvalues `(2 − 2cos(πk/H)) + (2 − 2cos(πl/W))`; the zero mode (the free constant) is set
-//! to zero, so the height has mean zero.
+//! to zero, so the height has mean zero. From normals ([`integrate`]) it runs in f32, the
+//! precision of the normals and of the heights it returns (half the memory traffic, twice the
+//! SIMD lanes of f64; within 2·10⁻⁶ of the height range of the f64 solve, tested); from slopes
+//! ([`poisson`]) and as the preconditioner below, in f64.
 //!
 //! [`Integration::WeightedPoisson`] minimises `Σ_edges w_ab (z_b − z_a − g_ab)²` instead, with
 //! the edge weight `w_ab = max(min(c_a, c_b), MIN_EDGE_WEIGHT)` from the per-pixel confidences
@@ -52,7 +55,9 @@ use crate::grid::Grid;
 use crate::integrate::bilateral::bilateral;
 use std::sync::Arc;
 
-use crate::transform::{for_each_row, signed_frequency_index, transpose_into, Dct, RealFft2d};
+use crate::transform::{
+    for_each_row, signed_frequency_index, transpose_into, Dct, Real, RealFft2d,
+};
 
 pub mod bilateral;
 
@@ -144,16 +149,19 @@ pub fn integrate_with_confidence(
             let (p, q) = slopes(normals);
             weighted_poisson(&p, &q, pixel_size_mm, confidence)
         }
-        (Integration::Poisson | Integration::WeightedPoisson, _) => poisson_of_rows(
-            normals.width(),
-            normals.height(),
-            pixel_size_mm,
-            |row, p, q| {
-                for ((n, p), q) in normals.row(row).iter().zip(p.iter_mut()).zip(q.iter_mut()) {
-                    (*p, *q) = slope(n);
-                }
-            },
-        ),
+        (Integration::Poisson | Integration::WeightedPoisson, _) => {
+            return poisson_of_rows(
+                normals.width(),
+                normals.height(),
+                pixel_size_mm as f32,
+                |row, p, q| {
+                    for ((n, p), q) in normals.row(row).iter().zip(p.iter_mut()).zip(q.iter_mut()) {
+                        let nz = n[2].max(MIN_NORMAL_Z);
+                        (*p, *q) = (-n[0] / nz, -n[1] / nz);
+                    }
+                },
+            )
+        }
         (Integration::FrankotChellappa, _) => {
             let (p, q) = slopes(normals);
             frankot_chellappa(&p, &q, pixel_size_mm)
@@ -174,29 +182,30 @@ pub fn poisson(p: &Grid<f64>, q: &Grid<f64>, pixel_size_mm: f64) -> Grid<f64> {
     })
 }
 
-/// [`poisson`] with the slopes of each row supplied by `slopes_of_row(row, p, q)`, so they
-/// need not be stored. Three passes over memory: divergence + row DCT, column DCT + division by
-/// the eigenvalues + inverse column DCT, inverse row DCT — each on data in cache.
-fn poisson_of_rows(
+/// [`poisson`] in `T` with the slopes of each row supplied by `slopes_of_row(row, p, q)`, so
+/// they need not be stored. Three passes over memory: divergence + row DCT, column DCT +
+/// division by the eigenvalues + inverse column DCT, inverse row DCT — each on data in cache.
+fn poisson_of_rows<T: Real>(
     w: usize,
     h: usize,
-    pixel_size_mm: f64,
-    slopes_of_row: impl Fn(usize, &mut [f64], &mut [f64]) + Sync,
-) -> Grid<f64> {
-    let row_dct = Dct::planned(w);
+    pixel_size_mm: T,
+    slopes_of_row: impl Fn(usize, &mut [T], &mut [T]) + Sync,
+) -> Grid<T> {
+    let row_dct = Dct::<T>::planned(w);
 
     // Bands of rows per task, so each row's slopes are computed once (plus one row of overlap
     // on each side of a band) rather than three times.
     const BAND: usize = 16;
-    let mut b = vec![0.0; w * h];
+    let mut b = Vec::with_capacity(w * h);
+    b.resize(w * h, T::zero());
     b.par_chunks_mut(w * BAND)
         .enumerate()
         .for_each(|(band, out)| {
             let first = band * BAND;
             let rows = out.len() / w;
             let (top, bottom) = (first.saturating_sub(1), (first + rows + 1).min(h));
-            let mut p = vec![0.0; (bottom - top) * w];
-            let mut q = vec![0.0; (bottom - top) * w];
+            let mut p = vec![T::zero(); (bottom - top) * w];
+            let mut q = vec![T::zero(); (bottom - top) * w];
             for ((row, p_row), q_row) in (top..bottom)
                 .zip(p.chunks_exact_mut(w))
                 .zip(q.chunks_exact_mut(w))
@@ -219,7 +228,7 @@ fn poisson_of_rows(
 }
 
 /// `L⁺ b` (mean zero) of a right-hand side whose rows are already DCT-transformed.
-fn solve_after_row_transforms(mut b: Vec<f64>, w: usize, h: usize) -> Grid<f64> {
+fn solve_after_row_transforms<T: Real>(mut b: Vec<T>, w: usize, h: usize) -> Grid<T> {
     PoissonSolver::new(w, h).solve_after_row_transforms(&mut b);
     Grid::from_vec(w, h, b).expect("sized")
 }
@@ -227,17 +236,17 @@ fn solve_after_row_transforms(mut b: Vec<f64>, w: usize, h: usize) -> Grid<f64> 
 /// The unweighted Neumann solve `L⁺` of a `w × h` grid, planned once — its DCTs, the
 /// Laplacian's eigenvalues and a transposition buffer — so that conjugate gradients, which run
 /// it as the preconditioner of every iteration, allocate nothing per iteration.
-pub(crate) struct PoissonSolver {
+pub(crate) struct PoissonSolver<T: Real = f64> {
     w: usize,
     h: usize,
-    row_dct: Arc<Dct>,
-    col_dct: Arc<Dct>,
-    row_eigen: Vec<f64>,
+    row_dct: Arc<Dct<T>>,
+    col_dct: Arc<Dct<T>>,
+    row_eigen: Vec<T>,
     /// Columns as rows: index (l, k) = column frequency l, row frequency k.
-    spectrum: Vec<f64>,
+    spectrum: Vec<T>,
 }
 
-impl PoissonSolver {
+impl<T: Real> PoissonSolver<T> {
     pub(crate) fn new(w: usize, h: usize) -> Self {
         PoissonSolver {
             w,
@@ -245,12 +254,16 @@ impl PoissonSolver {
             row_dct: Dct::planned(w),
             col_dct: Dct::planned(h),
             row_eigen: (0..h).map(|k| laplacian_eigenvalue(k, h)).collect(),
-            spectrum: vec![0.0; w * h],
+            spectrum: {
+                let mut v = Vec::with_capacity(w * h);
+                v.resize(w * h, T::zero());
+                v
+            },
         }
     }
 
     /// `L⁺ r` (mean zero) into `out`.
-    pub(crate) fn solve_into(&mut self, r: &[f64], out: &mut [f64]) {
+    pub(crate) fn solve_into(&mut self, r: &[T], out: &mut [T]) {
         out.copy_from_slice(r);
         let row_dct = &self.row_dct;
         for_each_row(
@@ -263,7 +276,7 @@ impl PoissonSolver {
     }
 
     /// `L⁺ b` in place, of `b` whose rows are already DCT-transformed.
-    fn solve_after_row_transforms(&mut self, b: &mut [f64]) {
+    fn solve_after_row_transforms(&mut self, b: &mut [T]) {
         let (w, h) = (self.w, self.h);
         let (row_dct, col_dct, row_eigen) = (&self.row_dct, &self.col_dct, &self.row_eigen);
         transpose_into(b, h, w, &mut self.spectrum);
@@ -271,10 +284,14 @@ impl PoissonSolver {
             || col_dct.scratch(),
             |scratch, (l, column)| {
                 col_dct.forward(column, scratch);
-                let column_eigen = laplacian_eigenvalue(l, w);
-                for (value, row_eigen) in column.iter_mut().zip(row_eigen) {
-                    let eigen = row_eigen + column_eigen;
-                    *value = if eigen > 0.0 { *value / eigen } else { 0.0 };
+                let column_eigen: T = laplacian_eigenvalue(l, w);
+                // Every eigenvalue but the zero mode's is positive; no branch in the loop, so it
+                // vectorises.
+                for (value, &row_eigen) in column.iter_mut().zip(row_eigen) {
+                    *value = *value / (row_eigen + column_eigen);
+                }
+                if l == 0 {
+                    column[0] = T::zero();
                 }
                 col_dct.inverse(column, scratch);
             },
@@ -284,36 +301,38 @@ impl PoissonSolver {
     }
 }
 
-/// Eigenvalue `2 − 2cos(πk/n)` of the Neumann path-graph Laplacian of length n.
-fn laplacian_eigenvalue(k: usize, n: usize) -> f64 {
-    2.0 - 2.0 * (std::f64::consts::PI * k as f64 / n as f64).cos()
+/// Eigenvalue `2 − 2cos(πk/n)` of the Neumann path-graph Laplacian of length n (computed in
+/// f64, then rounded to `T`).
+fn laplacian_eigenvalue<T: Real>(k: usize, n: usize) -> T {
+    let eigen = 2.0 - 2.0 * (std::f64::consts::PI * k as f64 / n as f64).cos();
+    T::from_f64(eigen).expect("finite")
 }
 
 /// One row of the right-hand side `b_a = −Σ g_{a→nb}` (module doc), from the slopes of the row
 /// and of its neighbours above and below (absent at the image border: no edge there).
-fn divergence_row(
-    pixel_size_mm: f64,
-    (p, q): (&[f64], &[f64]),
-    above: Option<(&[f64], &[f64])>,
-    below: Option<(&[f64], &[f64])>,
-    out: &mut [f64],
+fn divergence_row<T: Real>(
+    pixel_size_mm: T,
+    (p, q): (&[T], &[T]),
+    above: Option<(&[T], &[T])>,
+    below: Option<(&[T], &[T])>,
+    out: &mut [T],
 ) {
     let w = out.len();
-    let half = pixel_size_mm / 2.0;
+    let half = pixel_size_mm / T::from_f64(2.0).expect("two");
     for j in 0..w {
-        let mut sum = 0.0;
+        let mut sum = T::zero();
         if j + 1 < w {
-            sum -= half * (p[j] + p[j + 1]);
+            sum = sum - half * (p[j] + p[j + 1]);
         }
         if j > 0 {
-            sum += half * (p[j - 1] + p[j]);
+            sum = sum + half * (p[j - 1] + p[j]);
         }
         // Down one row the height changes by −Δ·q̄ (y is up).
         if let Some((_, q_below)) = below {
-            sum += half * (q[j] + q_below[j]);
+            sum = sum + half * (q[j] + q_below[j]);
         }
         if let Some((_, q_above)) = above {
-            sum -= half * (q_above[j] + q[j]);
+            sum = sum - half * (q_above[j] + q[j]);
         }
         out[j] = sum;
     }
@@ -614,6 +633,33 @@ mod tests {
         let truth_rms = rms_difference_after_mean(&truth, &Grid::filled(w, h, 0.0));
         let error = rms_difference_after_mean(&result, &truth);
         assert!(error < 1e-3 * truth_rms, "error {error} vs rms {truth_rms}");
+    }
+
+    #[test]
+    fn the_f32_integration_of_normals_matches_the_f64_solve_to_single_precision() {
+        // A non-periodic, non-symmetric relief at the capture size, with slopes up to ~0.5.
+        let (w, h, pixel) = (640, 480, 0.015);
+        let z =
+            |x: f64, y: f64| 0.05 * (1.3 * x + 0.4).sin() * (0.9 * y - 0.2).cos() + 0.01 * x * y;
+        let heights = sample(w, h, pixel, z);
+        let normals = Grid::from_fn(w, h, |col, row| {
+            let at = |c: usize, r: usize| *heights.get(c.min(w - 1), r.min(h - 1));
+            let p = (at(col + 1, row) - at(col.saturating_sub(1), row)) / (2.0 * pixel);
+            let q = (at(col, row.saturating_sub(1)) - at(col, row + 1)) / (2.0 * pixel);
+            let norm = (p * p + q * q + 1.0).sqrt();
+            [(-p / norm) as f32, (-q / norm) as f32, (1.0 / norm) as f32]
+        });
+        let single = integrate(&normals, pixel, Integration::Poisson);
+        let (p, q) = slopes(&normals);
+        let double = poisson(&p, &q, pixel);
+        let range = double.as_slice().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = single
+            .as_slice()
+            .iter()
+            .zip(double.as_slice())
+            .fold(0.0f64, |m, (a, b)| m.max((*a as f64 - b).abs()));
+        assert!(range > 0.01, "relief {range} mm");
+        assert!(worst < 2e-6 * range, "{worst} mm of {range} mm");
     }
 
     #[test]

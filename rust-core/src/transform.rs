@@ -8,6 +8,7 @@
 //! `V_k = e^{iπk/(2N)} (X_k − i X_{N−k})`. The cost is that of the FFT, so lengths whose factors
 //! are small (2, 3, 5, 7) are fast; a large prime factor falls back to Bluestein's algorithm.
 
+use std::any::{Any, TypeId};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -16,58 +17,67 @@ use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftNum, FftPlanner};
 
+/// The sample types the transforms run in: f64 by default, f32 where a stage's accuracy allows
+/// it (half the memory traffic, twice the SIMD lanes).
+pub(crate) trait Real: FftNum + PartialOrd + Default {}
+impl Real for f32 {}
+impl Real for f64 {}
+
 /// A planned DCT-II of one length and its inverse.
-pub(crate) struct Dct {
+pub(crate) struct Dct<T: Real = f64> {
     len: usize,
-    forward: Arc<dyn RealToComplex<f64>>,
-    backward: Arc<dyn ComplexToReal<f64>>,
+    forward: Arc<dyn RealToComplex<T>>,
+    backward: Arc<dyn ComplexToReal<T>>,
     /// `e^{−iπk/(2N)}`, k = 0..=N/2.
-    twiddles: Vec<Complex<f64>>,
+    twiddles: Vec<Complex<T>>,
 }
 
-/// Every planned [`Dct`] of the process, by length, with the planner that made them.
-type PlanCache = Mutex<(RealFftPlanner<f64>, HashMap<usize, Arc<Dct>>)>;
+/// Every planned [`Dct`] of the process, by sample type and length.
+type PlanCache = Mutex<HashMap<(TypeId, usize), Arc<dyn Any + Send + Sync>>>;
 
 /// Caller-owned work space of a [`Dct`], so transforms never allocate.
-pub(crate) struct DctScratch {
-    reordered: Vec<f64>,
-    spectrum: Vec<Complex<f64>>,
-    fft: Vec<Complex<f64>>,
+pub(crate) struct DctScratch<T> {
+    reordered: Vec<T>,
+    spectrum: Vec<Complex<T>>,
+    fft: Vec<Complex<T>>,
 }
 
-impl Dct {
+impl<T: Real> Dct<T> {
     /// The DCT of length `len`, planned once per process and shared: planning an FFT costs
     /// about as much as running it on a small image, and scans repeat the same sizes.
-    pub(crate) fn planned(len: usize) -> Arc<Dct> {
+    pub(crate) fn planned(len: usize) -> Arc<Dct<T>> {
         static PLANS: OnceLock<PlanCache> = OnceLock::new();
         let mut plans = PLANS
-            .get_or_init(|| Mutex::new((RealFftPlanner::new(), HashMap::new())))
+            .get_or_init(|| Mutex::new(HashMap::new()))
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner());
-        let (planner, cache) = &mut *plans;
-        cache
-            .entry(len)
-            .or_insert_with(|| Arc::new(Dct::new(len, planner)))
+        plans
+            .entry((TypeId::of::<T>(), len))
+            .or_insert_with(|| Arc::new(Dct::<T>::new(len, &mut RealFftPlanner::new())))
             .clone()
+            .downcast()
+            .expect("the cache is keyed by the sample type")
     }
 
-    pub(crate) fn new(len: usize, planner: &mut RealFftPlanner<f64>) -> Self {
+    pub(crate) fn new(len: usize, planner: &mut RealFftPlanner<T>) -> Self {
         assert!(len > 0, "DCT length must be positive");
+        let real = |v: f64| T::from_f64(v).expect("a finite value");
         Dct {
             len,
             forward: planner.plan_fft_forward(len),
             backward: planner.plan_fft_inverse(len),
             twiddles: (0..=len / 2)
                 .map(|k| {
-                    Complex::from_polar(1.0, -std::f64::consts::PI * k as f64 / (2 * len) as f64)
+                    let angle = -std::f64::consts::PI * k as f64 / (2 * len) as f64;
+                    Complex::new(real(angle.cos()), real(angle.sin()))
                 })
                 .collect(),
         }
     }
 
-    pub(crate) fn scratch(&self) -> DctScratch {
+    pub(crate) fn scratch(&self) -> DctScratch<T> {
         DctScratch {
-            reordered: vec![0.0; self.len],
+            reordered: vec![T::zero(); self.len],
             spectrum: self.forward.make_output_vec(),
             fft: vec![
                 Complex::default();
@@ -79,51 +89,75 @@ impl Dct {
     }
 
     /// In-place DCT-II of `data` (length N).
-    pub(crate) fn forward(&self, data: &mut [f64], scratch: &mut DctScratch) {
+    pub(crate) fn forward(&self, data: &mut [T], scratch: &mut DctScratch<T>) {
         let n = self.len;
-        let v = &mut scratch.reordered;
-        for i in 0..n.div_ceil(2) {
-            v[i] = data[2 * i];
+        let half = n / 2;
+        let (evens, odds) = scratch.reordered.split_at_mut(n.div_ceil(2));
+        for (v, &x) in evens.iter_mut().zip(data.iter().step_by(2)) {
+            *v = x;
         }
-        for i in 0..n / 2 {
-            v[n - 1 - i] = data[2 * i + 1];
+        for (v, &x) in odds.iter_mut().rev().zip(data.iter().skip(1).step_by(2)) {
+            *v = x;
         }
         self.forward
-            .process_with_scratch(v, &mut scratch.spectrum, &mut scratch.fft)
+            .process_with_scratch(
+                &mut scratch.reordered,
+                &mut scratch.spectrum,
+                &mut scratch.fft,
+            )
             .expect("buffer sizes from the plan");
-        for k in 0..=n / 2 {
-            let w = self.twiddles[k] * scratch.spectrum[k];
-            data[k] = w.re;
-            // Hermitian symmetry V_{N−k} = conj(V_k) gives the upper half from the same bin.
-            if k > 0 && k < n - k {
-                data[n - k] = -w.im;
-            }
+        let rotated = |(t, v): (&Complex<T>, &Complex<T>)| *t * *v;
+        let (lower, upper) = data.split_at_mut(half + 1);
+        let bins = self.twiddles.iter().zip(&scratch.spectrum);
+        for (x, w) in lower.iter_mut().zip(bins.clone().map(rotated)) {
+            *x = w.re;
+        }
+        // Hermitian symmetry V_{N−k} = conj(V_k): X_{N−k} = −Im(e^{−iπk/(2N)} V_k), k ≥ 1.
+        for (x, w) in upper.iter_mut().rev().zip(bins.skip(1).map(rotated)) {
+            *x = -w.im;
         }
     }
 
     /// In-place inverse of [`Dct::forward`].
-    pub(crate) fn inverse(&self, data: &mut [f64], scratch: &mut DctScratch) {
+    pub(crate) fn inverse(&self, data: &mut [T], scratch: &mut DctScratch<T>) {
         let n = self.len;
-        let spectrum = &mut scratch.spectrum;
-        for k in 0..=n / 2 {
-            let upper = if k == 0 { 0.0 } else { data[n - k] };
-            spectrum[k] = self.twiddles[k].conj() * Complex::new(data[k], -upper);
+        let half = n / 2;
+        let spectrum = &mut scratch.spectrum[..=half];
+        let (lower, upper) = data.split_at(half + 1);
+        // V_k = e^{iπk/(2N)} (X_k − i X_{N−k}), with X_N taken as 0.
+        let uppers = std::iter::once(T::zero()).chain(upper.iter().rev().copied());
+        for (((v, t), &x), y) in spectrum
+            .iter_mut()
+            .zip(&self.twiddles)
+            .zip(lower)
+            .zip(uppers)
+        {
+            *v = t.conj() * Complex::new(x, -y);
+        }
+        if n.is_multiple_of(2) {
+            // X_{N/2} pairs with itself: V_{N/2} = e^{iπ/4} (X − i X), which is real.
+            let (x, t) = (lower[half], self.twiddles[half].conj());
+            spectrum[half] = t * Complex::new(x, -x);
         }
         // Exactly real by construction; clear rounding so the real inverse FFT accepts it.
-        spectrum[0].im = 0.0;
+        spectrum[0].im = T::zero();
         if n.is_multiple_of(2) {
-            spectrum[n / 2].im = 0.0;
+            spectrum[half].im = T::zero();
         }
-        let v = &mut scratch.reordered;
         self.backward
-            .process_with_scratch(spectrum, v, &mut scratch.fft)
+            .process_with_scratch(
+                &mut scratch.spectrum,
+                &mut scratch.reordered,
+                &mut scratch.fft,
+            )
             .expect("buffer sizes from the plan");
-        let scale = 1.0 / n as f64;
-        for i in 0..n.div_ceil(2) {
-            data[2 * i] = v[i] * scale;
+        let scale = T::one() / T::from_usize(n).expect("a length");
+        let (evens, odds) = scratch.reordered.split_at(n.div_ceil(2));
+        for (x, &v) in data.iter_mut().step_by(2).zip(evens) {
+            *x = v * scale;
         }
-        for i in 0..n / 2 {
-            data[2 * i + 1] = v[n - 1 - i] * scale;
+        for (x, &v) in data.iter_mut().skip(1).step_by(2).zip(odds.iter().rev()) {
+            *x = v * scale;
         }
     }
 }
@@ -273,11 +307,11 @@ pub(crate) fn smooth_length(n: usize) -> usize {
 }
 
 /// Applies `transform` to every row of a row-major `rows × len` array, in parallel.
-pub(crate) fn for_each_row<S: Send>(
-    data: &mut [f64],
+pub(crate) fn for_each_row<T: Send, S: Send>(
+    data: &mut [T],
     len: usize,
     make_scratch: impl Fn() -> S + Sync + Send,
-    transform: impl Fn(&mut [f64], &mut S) + Sync + Send,
+    transform: impl Fn(&mut [T], &mut S) + Sync + Send,
 ) {
     data.par_chunks_mut(len)
         .for_each_init(&make_scratch, |scratch, row| transform(row, scratch));
