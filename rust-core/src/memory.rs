@@ -286,6 +286,49 @@ unsafe fn remap(_ptr: *mut u8, _size: usize, _new_size: usize, _align: usize) ->
     unreachable!("blocks are mapped on Linux only (is_mapped)")
 }
 
+/// A buffer of `len` elements that parallel workers initialise chunk by chunk, never filled
+/// first. `vec![0; len]` asks for fresh zeroed pages, which the kernel clears on first touch
+/// (a tenth of the 640×480 solve's CPU time, `perf`) even where [`HugePageAllocator`] holds a
+/// freed block of that length that the workers overwrite anyway; `vec![v; len]` fills serially.
+pub(crate) struct Unfilled<T> {
+    slots: Vec<std::mem::MaybeUninit<T>>,
+}
+
+impl<T: Copy> Unfilled<T> {
+    pub(crate) fn new(len: usize) -> Self {
+        let mut slots = Vec::with_capacity(len);
+        // SAFETY: MaybeUninit needs no initialisation.
+        unsafe { slots.set_len(len) };
+        Unfilled { slots }
+    }
+
+    /// The slots, for the workers to pass through [`initialise`].
+    pub(crate) fn slots(&mut self) -> &mut [std::mem::MaybeUninit<T>] {
+        &mut self.slots
+    }
+
+    /// The elements.
+    ///
+    /// # Safety
+    /// Every slot has been written, e.g. through [`initialise`].
+    pub(crate) unsafe fn assume_init(self) -> Vec<T> {
+        let mut slots = std::mem::ManuallyDrop::new(self.slots);
+        let (ptr, len, capacity) = (slots.as_mut_ptr(), slots.len(), slots.capacity());
+        // SAFETY: MaybeUninit<T> has T's layout, the allocation is the vector's own, and the
+        // caller guarantees every element is initialised.
+        unsafe { Vec::from_raw_parts(ptr.cast::<T>(), len, capacity) }
+    }
+}
+
+/// `slots` with every element set to `value`, as initialised elements.
+pub(crate) fn initialise<T: Copy>(slots: &mut [std::mem::MaybeUninit<T>], value: T) -> &mut [T] {
+    for slot in slots.iter_mut() {
+        slot.write(value);
+    }
+    // SAFETY: every element was just written, and MaybeUninit<T> has T's layout.
+    unsafe { &mut *(slots as *mut [std::mem::MaybeUninit<T>] as *mut [T]) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

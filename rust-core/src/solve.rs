@@ -40,6 +40,7 @@ use crate::color::luminance;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::lights::LightModel;
+use crate::memory::{initialise, Unfilled};
 
 pub mod dichromatic;
 pub mod robust;
@@ -292,24 +293,25 @@ fn solve_rows(
     } as u8;
 
     let cells = width * height;
-    // Zeroed allocations are fresh zero pages, first touched by the row workers in parallel
-    // (not filled here, serially); the workers write the non-zero defaults of their rows.
-    let mut normals = vec![[0f32; 3]; cells];
-    let mut albedo = vec![[0f32; 3]; cells];
-    let mut residual = vec![0f32; cells];
-    let mut kept = vec![0u16; cells];
-    let mut confidence = vec![0f32; cells];
-    let mut models = vec![0u8; cells];
+    // The row workers write every element, first the defaults of pixels outside the mask
+    // (not filled here, serially).
+    let mut normals = Unfilled::new(cells);
+    let mut albedo = Unfilled::new(cells);
+    let mut residual = Unfilled::new(cells);
+    let mut kept = Unfilled::new(cells);
+    let mut confidence = Unfilled::new(cells);
+    let mut models = Unfilled::new(cells);
     let samples = std::sync::Mutex::new(Vec::new());
     // Rows in parallel; each run of masked columns in blocks whose work space stays in the L1
     // cache.
     normals
+        .slots()
         .par_chunks_mut(width)
-        .zip(albedo.par_chunks_mut(width))
-        .zip(residual.par_chunks_mut(width))
-        .zip(kept.par_chunks_mut(width))
-        .zip(confidence.par_chunks_mut(width))
-        .zip(models.par_chunks_mut(width))
+        .zip(albedo.slots().par_chunks_mut(width))
+        .zip(residual.slots().par_chunks_mut(width))
+        .zip(kept.slots().par_chunks_mut(width))
+        .zip(confidence.slots().par_chunks_mut(width))
+        .zip(models.slots().par_chunks_mut(width))
         .enumerate()
         .for_each_init(
             || {
@@ -325,8 +327,12 @@ fn solve_rows(
                 row,
                 (((((normal_row, albedo_row), residual_row), kept_row), confidence_row), model_row),
             )| {
-                normal_row.fill([0.0, 0.0, 1.0]);
-                model_row.fill(default_model);
+                let normal_row = initialise(normal_row, [0.0, 0.0, 1.0]);
+                let albedo_row = initialise(albedo_row, [0.0; 3]);
+                let residual_row = initialise(residual_row, 0.0);
+                let kept_row = initialise(kept_row, 0);
+                let confidence_row = initialise(confidence_row, 0.0);
+                let model_row = initialise(model_row, default_model);
                 let y_mm = plane.position_mm(0, row).1 as f32;
                 for run in masked_runs(mask, row, width) {
                     for start in run.clone().step_by(BLOCK) {
@@ -351,6 +357,17 @@ fn solve_rows(
                 }
             },
         );
+    // SAFETY: the row workers initialised every row of every buffer.
+    let (normals, albedo, residual, kept, confidence, models) = unsafe {
+        (
+            normals.assume_init(),
+            albedo.assume_init(),
+            residual.assume_init(),
+            kept.assume_init(),
+            confidence.assume_init(),
+            models.assume_init(),
+        )
+    };
     let solution = Solution {
         normals: Grid::from_vec(width, height, normals).expect("sized"),
         albedo: Grid::from_vec(width, height, albedo).expect("sized"),
@@ -877,6 +894,45 @@ mod tests {
         {
             for c in 0..3 {
                 assert!((a[c] - t[c]).abs() < 0.01 * t[c] + 1e-4, "{a:?} vs {t:?}");
+            }
+        }
+    }
+    #[test]
+    fn a_mask_leaves_the_documented_defaults_outside_and_the_same_fit_inside() {
+        // An off-centre, ragged region: runs that start and end mid-block, rows without any.
+        let (capture, _) = ring_capture(150, 20);
+        let mask = Grid::from_fn(150, 20, |col, row| {
+            row % 7 != 3 && col > row + 5 && col < 131
+        });
+        for solver in [Solver::LeastSquares, Solver::Robust] {
+            let whole = solve(&capture, solver, None).unwrap();
+            let masked = solve(&capture, solver, Some(&mask)).unwrap();
+            let default_model = if solver == Solver::LeastSquares {
+                PixelModel::LeastSquares
+            } else {
+                PixelModel::Robust
+            } as u8;
+            for (i, &inside) in mask.as_slice().iter().enumerate() {
+                let at = |solution: &Solution| {
+                    (
+                        solution.normals.as_slice()[i],
+                        solution.albedo.as_slice()[i],
+                        solution.residual.as_slice()[i],
+                        solution.kept.as_slice()[i],
+                        solution.confidence.as_slice()[i],
+                        solution.model.as_slice()[i],
+                    )
+                };
+                let expected = if inside {
+                    at(&whole)
+                } else {
+                    ([0.0, 0.0, 1.0], [0.0; 3], 0.0, 0, 0.0, default_model)
+                };
+                assert_eq!(
+                    at(&masked),
+                    expected,
+                    "{solver:?}, pixel {i}, inside {inside}"
+                );
             }
         }
     }
