@@ -440,8 +440,8 @@ fn glossy_near_grey_abrasive_falls_back_from_colour_and_the_shared_lobe_reaches_
         );
         // Auto's lobe shared by the capture's pixels on most of them, and issue 17's 3° and
         // heights within 30 % at both highlights: measured 0.47° / 2 % and 0.52° / 5 % here,
-        // where the per-pixel lobe alone gave 2.6° / 100 % and 4.9° / 164 % (at 640 × 480 the
-        // heights bow more: 13 % and 35 %).
+        // where the per-pixel lobe alone gave 2.6° / 100 % and 4.9° / 164 % (640 × 480: the
+        // next test).
         assert!(lobe > 0.8, "specular-lobe share {lobe}");
         // The shared lobe near the rendered one (k_s = strength × the mean grey albedo); α is
         // the looser, along the residual's ridge in (k_s, α) (measured 57 and 35 for 60 and 40).
@@ -459,6 +459,34 @@ fn glossy_near_grey_abrasive_falls_back_from_colour_and_the_shared_lobe_reaches_
         assert!(
             auto_height <= 0.3 && auto_height < 0.3 * robust_height,
             "{gloss:?}: auto height {auto_height:.3} vs robust {robust_height:.3}"
+        );
+    }
+}
+
+#[test]
+fn glossy_near_grey_abrasive_heights_stay_within_30_percent_of_the_relief_at_640_by_480() {
+    // On the full field a radial bias of the slopes bows the heights more than at 320 × 240
+    // (it grows toward the edges): with pixels leaving the shared lobe for their own at the
+    // 95 % F level, 13 % and 35 %; measured 3 % and 6 % now, at 0.39° and 0.43°.
+    for gloss in glossy::GLOSSES {
+        let measured = glossy::evaluate(
+            glossy::Material::Abrasive,
+            gloss,
+            (640, 480),
+            &[Solver::Auto],
+        )
+        .unwrap();
+        let auto = &measured[0];
+        let height = auto.height_rmse_mm / auto.true_rms_mm;
+        eprintln!(
+            "{gloss:?}: {:.3}°, height RMSE / RMS {height:.3}",
+            auto.mean_angular_error_deg
+        );
+        assert!(height <= 0.15, "{gloss:?}: height {height:.3}");
+        assert!(
+            auto.mean_angular_error_deg <= 0.6,
+            "{gloss:?}: {:.3}°",
+            auto.mean_angular_error_deg
         );
     }
 }

@@ -28,18 +28,18 @@
 //! **Per pixel** ([`fit_fixed_from_starts`]: the robust normal and [`STARTS`], each screened by
 //! [`SCREEN_STEPS`] Gauss–Newton steps, the best taken to [`STEPS`]). With the lobe fixed the
 //! model has the three unknowns of `g` only, like Lambertian least squares on the same
-//! observations. The pixel takes the shared lobe unless its own lobe fit or Lambertian least
-//! squares has a significantly smaller squared residual (the F margin of
-//! [`super::specular::MIN_LOBE_F`]), which is what a patch of another material shows; where the
-//! highlight is weak the models fit alike, and only the shared lobe is unbiased there (requiring
-//! it to beat Lambertian outright left the abrasive at 0.95° and 73 % instead of 0.55° and 25 %,
-//! before the best-round rule).
+//! observations. The pixel takes the shared lobe unless Lambertian least squares has a
+//! significantly smaller squared residual (the F margin of [`super::specular::MIN_LOBE_F`]) or
+//! its own lobe fit a far smaller one ([`MIN_OWN_LOBE_F`]), which is what a patch of another
+//! material shows; where the highlight is weak the models fit alike, and only the shared lobe is
+//! unbiased there (requiring it to beat Lambertian outright left the abrasive at 0.95° and 73 %
+//! instead of 0.55° and 25 %, before the best-round rule).
 //! Several starts matter: from the robust normal alone, a broad lobe leaves a tenth of the pixels
 //! in a wrong local minimum (the true lobe fixed: 4.35° instead of 0.36°).
 //!
 //! Measured on the renders of `sim::glossy` (640 × 480, one ring): the near-grey abrasive from
-//! 2.93° / 290 % (normals / heights after plane removal, per-pixel lobe) to 0.54° / 13 % at
-//! 0.3 @ 60, and from 5.58° / 507 % to 0.65° / 35 % at 0.4 @ 40.
+//! 2.93° / 290 % (normals / heights after plane removal, per-pixel lobe) to 0.39° / 3 % at
+//! 0.3 @ 60, and from 5.58° / 507 % to 0.43° / 6 % at 0.4 @ 40.
 
 // Lane-indexed loops over structure-of-arrays chunks, as in `specular`.
 #![allow(clippy::needless_range_loop)]
@@ -65,6 +65,15 @@ pub(super) struct LobeSample {
     pub(super) chunks: Vec<Chunk>,
     pub(super) g: [f32; 3],
 }
+
+/// Smallest F statistic `(RSS_shared − RSS_own)·(m − 4)/RSS_own` of a pixel's own lobe (free
+/// strength, [`super::specular::SHININESS`]) against the shared one for the pixel to leave the
+/// shared lobe: the 99.9 % point of F(1, 4) (8 lights, 4 unknowns), where the Lambertian margin
+/// is [`super::specular::MIN_LOBE_F`]'s 95 %. At 95 %, noise alone moved 6–8 % of the abrasive's
+/// pixels onto their own lobe, which one ring confounds with `g_z`: their normals, tilted away
+/// from the centre of the field, bowed the heights to 35 % and 13 % of the relief (0.4 @ 40 and
+/// 0.3 @ 60, 640 × 480) instead of 6 % and 3 %.
+pub const MIN_OWN_LOBE_F: f32 = 74.0;
 
 /// Exponents tried, √2 apart.
 pub const EXPONENTS: [f32; 11] = [

@@ -61,7 +61,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::robust::MIN_SHADING;
-use super::shared_lobe::{self, LobeSample, SharedLobe};
+use super::shared_lobe::{self, LobeSample, SharedLobe, MIN_OWN_LOBE_F};
 use super::{BlockWork, PixelModel};
 use crate::color::luminance;
 
@@ -708,14 +708,16 @@ impl BlockWork {
             let lambertian = pixel.lambertian_squared_error().unwrap_or(f32::INFINITY);
             let spare = (observations - 4) as f32;
             if let Some(shared) = work.shared {
-                // The shared lobe unless the pixel's own lobe, or Lambertian least squares (as
-                // many unknowns), fits significantly better: the F test of the own lobe's free
-                // strength, and the same margin against Lambertian. Where the highlight is
-                // weak the two fit alike, and only the shared lobe is unbiased.
+                // The shared lobe unless Lambertian least squares (as many unknowns) fits
+                // better by the margin of MIN_LOBE_F, or the pixel's own lobe by the stricter
+                // F test of MIN_OWN_LOBE_F. Where the highlight is weak the models fit alike,
+                // and only the shared lobe is unbiased.
                 let fit = shared_lobe::fit_fixed_from_starts(&work.chunks, g, shared);
                 let believed = fit.filter(|(_, error)| {
-                    let not_worse = |other: f32| (error - other) * spare <= MIN_LOBE_F * other;
-                    not_worse(lambertian) && best.is_none_or(|own| not_worse(own.squared_error))
+                    let not_worse =
+                        |other: f32, margin: f32| (error - other) * spare <= margin * other;
+                    not_worse(lambertian, MIN_LOBE_F)
+                        && best.is_none_or(|own| not_worse(own.squared_error, MIN_OWN_LOBE_F))
                 });
                 if let Some((fitted, _)) = believed {
                     let length = fitted.iter().map(|c| c * c).sum::<f32>().sqrt();
