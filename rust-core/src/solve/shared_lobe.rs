@@ -48,7 +48,9 @@ use rayon::prelude::*;
 
 use crate::lights::LightModel;
 
-use super::specular::{cholesky_solve, irradiance_and_half, Chunk, LANES, MIN_LOBE};
+use super::specular::{
+    cholesky_solve, irradiance_and_half, lambertian_squared_error, Chunk, LANES, MIN_LOBE,
+};
 
 /// A lobe `k_s·E·max(0, n·ĥ)^α` shared by the near-grey pixels.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -274,13 +276,7 @@ pub(super) fn estimate(samples: &[LobeSample]) -> Option<SharedLobe> {
         .sum();
     let lambertian: f64 = samples
         .iter()
-        .filter_map(|s| {
-            let lobe = SharedLobe {
-                strength: 0.0,
-                shininess: 1.0,
-            };
-            fit_fixed(&s.chunks, s.g, lobe, STEPS).map(|(_, e)| e as f64)
-        })
+        .filter_map(|s| lambertian_squared_error(&s.chunks).map(f64::from))
         .sum();
     let fit_exponent = |shininess: f32| {
         let mut normals: Vec<[f32; 3]> = samples.iter().map(|s| s.g).collect();

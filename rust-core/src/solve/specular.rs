@@ -29,9 +29,9 @@
 //! the surface faces the camera (`g_x, g_y ≈ 0`), but on slopes the two trade off and the fit
 //! can only be as good as the lobe's variation over the azimuths. LEDs at a second elevation
 //! break the tie (README); on one ring of near-field LEDs, a lobe shared by the capture's pixels
-//! does ([`super::shared_lobe`]): a pixel takes it unless its own lobe or Lambertian least
-//! squares fits significantly better (the F test below, with the shared lobe as the nested
-//! model, and the same margin against Lambertian).
+//! does ([`super::shared_lobe`]): a pixel takes it unless Lambertian least squares fits better
+//! by the margin of the F test below, or its own lobe by the far stricter
+//! [`super::shared_lobe::MIN_OWN_LOBE_F`].
 //!
 //! **Coloured pixels** ([`super::Solver::Auto`]). Where the albedo has colour,
 //! [`super::dichromatic`] fits `n` to the specular-free diffuse magnitude `J` alone and leaves
@@ -342,28 +342,28 @@ impl<const N: usize> NormalSums<N> {
     }
 }
 
-impl Pixel<'_> {
-    /// The squared residual of Lambertian least squares over the observations (the lobe's
-    /// nested model); `None` if they do not determine `g`.
-    #[inline(always)]
-    fn lambertian_squared_error(&self) -> Option<f32> {
-        let mut sums = NormalSums::<3>::new();
-        for chunk in self.chunks {
-            sums.add(&chunk.s, &chunk.intensity);
-        }
-        let (a, rhs, _) = sums.total();
-        let g = cholesky_solve(&a, rhs)?;
-        let mut errors = [0f32; LANES];
-        for chunk in self.chunks {
-            for (lane, error) in errors.iter_mut().enumerate() {
-                let s = chunk.vector(lane);
-                let r = chunk.intensity[lane] - s[0] * g[0] - s[1] * g[1] - s[2] * g[2];
-                *error += r * r;
-            }
-        }
-        Some(errors.iter().sum())
+/// The squared residual of Lambertian least squares over the observations `chunks` (the lobe
+/// fits' nested model); `None` if they do not determine `g`.
+#[inline(always)]
+pub(super) fn lambertian_squared_error(chunks: &[Chunk]) -> Option<f32> {
+    let mut sums = NormalSums::<3>::new();
+    for chunk in chunks {
+        sums.add(&chunk.s, &chunk.intensity);
     }
+    let (a, rhs, _) = sums.total();
+    let g = cholesky_solve(&a, rhs)?;
+    let mut errors = [0f32; LANES];
+    for chunk in chunks {
+        for (lane, error) in errors.iter_mut().enumerate() {
+            let s = chunk.vector(lane);
+            let r = chunk.intensity[lane] - s[0] * g[0] - s[1] * g[1] - s[2] * g[2];
+            *error += r * r;
+        }
+    }
+    Some(errors.iter().sum())
+}
 
+impl Pixel<'_> {
     /// The lobe fit with exponent index `shininess`, from the normal `start`.
     #[inline(always)]
     fn fit(&self, start: [f32; 3], shininess: usize) -> Option<Lobe> {
@@ -705,7 +705,7 @@ impl BlockWork {
                     }
                 }
             }
-            let lambertian = pixel.lambertian_squared_error().unwrap_or(f32::INFINITY);
+            let lambertian = lambertian_squared_error(&work.chunks).unwrap_or(f32::INFINITY);
             let spare = (observations - 4) as f32;
             if let Some(shared) = work.shared {
                 // The shared lobe unless Lambertian least squares (as many unknowns) fits
