@@ -105,11 +105,12 @@ fn bunny_errors(name: &str) -> (f64, f64) {
 
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
-fn bunny_with_cast_shadows_robust_reaches_3_5_degrees() {
+fn bunny_with_cast_shadows_robust_reaches_issue_17s_3_degrees() {
     let (ls, robust) = bunny_errors("bunny_lambert");
-    // The RobustPhotometricStereo repository's own least squares gives 4.16° here.
+    // The RobustPhotometricStereo repository's own least squares gives 4.16° here; robust
+    // measured 2.84–2.86°.
     assert!((ls - 4.16).abs() < 0.3, "least squares {ls:.3}°");
-    assert!(robust <= 3.5 && robust < ls, "robust {robust:.3}°");
+    assert!(robust <= 3.0 && robust < ls, "robust {robust:.3}°");
 }
 
 #[test]
