@@ -150,14 +150,12 @@ impl SrgbU8Table {
         // 0 < v < 1 here: the product truncates alike through i32, whose conversion is one
         // instruction where `as usize` takes a branchy sequence (it was half this function).
         let bucket = (v * SRGB_U8_BUCKETS as f32) as i32 as usize;
-        let mut level = usize::from(self.bucket_levels[bucket]);
-        while v >= self.thresholds[level + 1] {
-            level += 1;
-        }
-        while v < self.thresholds[level] {
-            level -= 1;
-        }
-        level as u8
+        let level = usize::from(self.bucket_levels[bucket]);
+        // A bucket spans at most two levels and the product's rounding moves `v` by at most
+        // one bucket edge, so the level is at most one step away: two comparisons, no loop
+        // (whose branches, taken at random on image data, cost more than the table saves).
+        (level + usize::from(v >= self.thresholds[level + 1])
+            - usize::from(v < self.thresholds[level])) as u8
     }
 }
 

@@ -54,9 +54,12 @@ pub fn render_preview(
         &resized_heights(height, pw, ph),
         height.pixel_size_mm * w as f64 / pw as f64,
     );
-    let albedo_panel = rgb_panel(albedo, pw, ph, |c| c.map(|v| Encoding::Srgb.encode_u8(v)));
+    let srgb = |v| Encoding::Srgb.encode_u8(v);
+    let albedo_panel = rgb_panel(albedo, pw, ph, |[r, g, b]| [srgb(r), srgb(g), srgb(b)]);
     let normal_panel = rgb_panel(normals, pw, ph, |n| {
-        finite_normal(n).map(|c| round(f64::from((c.clamp(-1.0, 1.0) + 1.0) * 0.5 * 255.0)) as u8)
+        let [x, y, z] = finite_normal(n);
+        let level = |c: f32| unit_to_u8((c + 1.0) * 0.5);
+        [level(x), level(y), level(z)]
     });
 
     let (cw, ch) = (pw * enlarge, ph * enlarge);
@@ -120,46 +123,53 @@ fn resized_heights(height: &HeightField, pw: u32, ph: u32) -> ImageBuffer<Luma<f
     }
 }
 
-/// Hillshade of `heights` (grid spacing `pixel_mm`), see [`render_preview`]; rows in parallel.
+/// Hillshade of `heights` (grid spacing `pixel_mm`), see [`render_preview`]; rows in parallel,
+/// in f32 (a display of 8-bit levels).
 fn shaded_relief(heights: &ImageBuffer<Luma<f32>, Vec<f32>>, pixel_mm: f64) -> RgbImage {
     let (w, h) = (heights.width() as usize, heights.height() as usize);
     let z = heights.as_raw();
+    let pixel_mm = pixel_mm as f32;
     // Central differences (one-sided at the border); y is up, against the row index.
-    let difference = |a: f32, b: f32, steps: usize| {
-        if steps > 0 {
-            (f64::from(a) - f64::from(b)) / (steps as f64 * pixel_mm)
-        } else {
-            0.0
-        }
-    };
-    let mut gradients = vec![(0f64, 0f64); w * h];
+    let mut gradients = vec![[0f32; 2]; w * h];
     gradients
         .par_chunks_mut(w.max(1))
         .enumerate()
         .for_each(|(r, out)| {
             let (up, down) = (r.saturating_sub(1), (r + 1).min(h - 1));
+            let (row, above, below) = (&z[r * w..][..w], &z[up * w..][..w], &z[down * w..][..w]);
+            let dy = (down - up) as f32 * pixel_mm;
             for (c, gradient) in out.iter_mut().enumerate() {
                 let (left, right) = (c.saturating_sub(1), (c + 1).min(w - 1));
-                *gradient = (
-                    difference(z[r * w + right], z[r * w + left], right - left),
-                    difference(z[up * w + c], z[down * w + c], down - up),
-                );
+                let dx = (right - left) as f32 * pixel_mm;
+                *gradient = [
+                    if dx > 0.0 {
+                        (row[right] - row[left]) / dx
+                    } else {
+                        0.0
+                    },
+                    if dy > 0.0 {
+                        (above[c] - below[c]) / dy
+                    } else {
+                        0.0
+                    },
+                ];
             }
         });
-    let mut magnitudes: Vec<f64> = gradients
+    // The 90th percentile of |∇z|, as the root of that of |∇z|².
+    let mut squared: Vec<f32> = gradients
         .par_iter()
-        .map(|&(gx, gy)| (gx * gx + gy * gy).sqrt())
+        .map(|&[gx, gy]| gx * gx + gy * gy)
         .collect();
-    let p90 = percentile(&mut magnitudes, 0.9);
+    let p90 = percentile(&mut squared, 0.9).sqrt();
     let gain = if p90 > 0.0 && p90.is_finite() {
         1.0 / p90
     } else {
         1.0
     };
-    let mut levels: Vec<f64> = z.iter().map(|&v| v as f64).collect();
+    let mut levels = z.clone();
     let (low, high) = (percentile(&mut levels, 0.02), percentile(&mut levels, 0.98));
     let light = {
-        let (azimuth, elevation) = (135f64.to_radians(), 45f64.to_radians());
+        let (azimuth, elevation) = (135f32.to_radians(), 45f32.to_radians());
         [
             azimuth.cos() * elevation.cos(),
             azimuth.sin() * elevation.cos(),
@@ -168,39 +178,56 @@ fn shaded_relief(heights: &ImageBuffer<Luma<f32>, Vec<f32>>, pixel_mm: f64) -> R
     };
     let mut image = RgbImage::new(w as u32, h as u32);
     image
-        .par_chunks_mut(3)
-        .zip(gradients.par_iter().zip(z.par_iter()))
-        .for_each(|(pixel, (&(gx, gy), &level))| {
-            let (nx, ny) = (-gain * gx, -gain * gy);
-            let shade = ((nx * light[0] + ny * light[1] + light[2])
-                / (nx * nx + ny * ny + 1.0).sqrt())
-            .max(0.0);
-            let t = if high > low {
-                ((level as f64 - low) / (high - low)).clamp(0.0, 1.0)
-            } else {
-                0.5
-            };
-            let tint = height_tint(t);
-            // Flat ground (shade ≈ 0.71) sits at about 80 % brightness; shadows keep some tint.
-            let brightness = 0.12 + 0.98 * shade;
-            for (out, c) in pixel.iter_mut().zip(tint) {
-                *out = round(c * brightness * 255.0).clamp(0.0, 255.0) as u8;
+        .par_chunks_mut(3 * w.max(1))
+        .zip(gradients.par_chunks(w.max(1)).zip(z.par_chunks(w.max(1))))
+        .for_each(|(pixels, (gradients, levels))| {
+            for ((pixel, &[gx, gy]), &level) in
+                pixels.chunks_exact_mut(3).zip(gradients).zip(levels)
+            {
+                let (nx, ny) = (-gain * gx, -gain * gy);
+                let shade = ((nx * light[0] + ny * light[1] + light[2])
+                    / (nx * nx + ny * ny + 1.0).sqrt())
+                .max(0.0);
+                let t = if high > low {
+                    ((level - low) / (high - low)).clamp(0.0, 1.0)
+                } else {
+                    0.5
+                };
+                // Flat ground (shade ≈ 0.71) sits at about 80 % brightness; shadows keep some
+                // tint.
+                let brightness = 0.12 + 0.98 * shade;
+                let tint = height_tint(t);
+                for (out, c) in pixel.iter_mut().zip(tint) {
+                    *out = unit_to_u8(c * brightness);
+                }
             }
         });
     image
 }
 
+/// `v` (clamped to [0, 1]; NaN → 0) as the nearest 8-bit level.
+#[inline]
+fn unit_to_u8(v: f32) -> u8 {
+    // `as` saturates and maps NaN to 0; + 0.5 then truncation rounds the non-negative value.
+    (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
 /// A muted blue → grey → amber ramp (display values, 0..1) for the height tint.
-fn height_tint(t: f64) -> [f64; 3] {
-    const LOW: [f64; 3] = [0.62, 0.78, 1.0];
-    const MID: [f64; 3] = [0.92, 0.92, 0.90];
-    const HIGH: [f64; 3] = [1.0, 0.80, 0.52];
+#[inline]
+fn height_tint(t: f32) -> [f32; 3] {
+    const LOW: [f32; 3] = [0.62, 0.78, 1.0];
+    const MID: [f32; 3] = [0.92, 0.92, 0.90];
+    const HIGH: [f32; 3] = [1.0, 0.80, 0.52];
     let (a, b, s) = if t < 0.5 {
         (LOW, MID, t * 2.0)
     } else {
         (MID, HIGH, t * 2.0 - 1.0)
     };
-    [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * s)
+    [
+        a[0] + (b[0] - a[0]) * s,
+        a[1] + (b[1] - a[1]) * s,
+        a[2] + (b[2] - a[2]) * s,
+    ]
 }
 
 /// `map` at `pw × ph`, averaged in linear f32 before `encode` turns a cell into 8-bit RGB.
@@ -214,10 +241,15 @@ fn rgb_panel(
     let finite = |c: [f32; 3]| c.map(|v| if v.is_finite() { v } else { 0.0 });
     let mut panel = RgbImage::new(pw, ph);
     if (w, h) == (pw, ph) {
+        let row = (w as usize).max(1);
         panel
-            .par_chunks_mut(3)
-            .zip(map.as_slice().par_iter())
-            .for_each(|(out, &c)| out.copy_from_slice(&encode(finite(c))));
+            .par_chunks_mut(3 * row)
+            .zip(map.as_slice().par_chunks(row))
+            .for_each(|(out, cells)| {
+                for (out, &c) in out.chunks_exact_mut(3).zip(cells) {
+                    out.copy_from_slice(&encode(finite(c)));
+                }
+            });
         return panel;
     }
     let flat: Vec<f32> = map.as_slice().iter().flat_map(|&c| finite(c)).collect();
@@ -233,12 +265,12 @@ fn rgb_panel(
 }
 
 /// The `q`-quantile of `values` (reorders them); 0 when empty.
-fn percentile(values: &mut [f64], q: f64) -> f64 {
+fn percentile(values: &mut [f32], q: f64) -> f32 {
     if values.is_empty() {
         return 0.0;
     }
     let k = round((values.len() - 1) as f64 * q) as usize;
-    *values.select_nth_unstable_by(k, f64::total_cmp).1
+    *values.select_nth_unstable_by(k, f32::total_cmp).1
 }
 
 #[cfg(test)]
