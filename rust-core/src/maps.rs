@@ -15,6 +15,7 @@ use crate::capture::{Frame, Samples};
 use crate::color::Encoding;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
+use crate::rounding::round_to_u16;
 use crate::staging;
 
 /// Writes a 1-channel f32 TIFF (e.g. height in mm), atomically.
@@ -145,12 +146,12 @@ pub fn write_normal_png(
         NormalConvention::OpenGl => 1.0,
         NormalConvention::DirectX => -1.0,
     };
-    let mut bytes = Vec::with_capacity(normals.as_slice().len() * 6);
-    for &n in normals.as_slice() {
+    let mut bytes = vec![0u8; normals.as_slice().len() * 6];
+    for (out, &n) in bytes.chunks_exact_mut(6).zip(normals.as_slice()) {
         let [x, y, z] = finite_normal(n);
-        for c in [x, flip * y, z] {
-            bytes.extend_from_slice(&unit_to_u16(c).to_ne_bytes());
-        }
+        out[0..2].copy_from_slice(&unit_to_u16(x).to_ne_bytes());
+        out[2..4].copy_from_slice(&unit_to_u16(flip * y).to_ne_bytes());
+        out[4..6].copy_from_slice(&unit_to_u16(z).to_ne_bytes());
     }
     write_png(
         path,
@@ -199,14 +200,14 @@ fn albedo_srgb8(albedo: &Grid<[f32; 3]>) -> Vec<u8> {
 pub fn write_height_png(path: &Path, height: &Grid<f32>) -> Result<(f32, f32)> {
     let (min, max) = finite_range(height.as_slice()).unwrap_or((0.0, 0.0));
     let span = (max - min) as f64;
-    let mut bytes = Vec::with_capacity(height.as_slice().len() * 2);
-    for &z in height.as_slice() {
+    let mut bytes = vec![0u8; height.as_slice().len() * 2];
+    for (out, &z) in bytes.chunks_exact_mut(2).zip(height.as_slice()) {
         let level = if span > 0.0 && z.is_finite() {
-            crate::rounding::round((z - min) as f64 / span * 65535.0) as u16
+            round_to_u16((z - min) as f64 / span * 65535.0)
         } else {
             0
         };
-        bytes.extend_from_slice(&level.to_ne_bytes());
+        out.copy_from_slice(&level.to_ne_bytes());
     }
     write_png(
         path,
@@ -278,8 +279,9 @@ pub(crate) fn finite_normal(n: [f32; 3]) -> [f32; 3] {
     }
 }
 
+#[inline]
 fn unit_to_u16(c: f32) -> u16 {
-    crate::rounding::round((c as f64 + 1.0) * 0.5 * 65535.0).clamp(0.0, 65535.0) as u16
+    round_to_u16((c as f64 + 1.0) * 0.5 * 65535.0)
 }
 
 /// Sample depth of a written image PNG.

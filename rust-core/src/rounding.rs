@@ -31,9 +31,21 @@ pub(crate) fn round(x: f64) -> f64 {
     }
 }
 
+/// `x.round()` clamped to `0..=65535` as a 16-bit level (NaN → 0), without a branch on the
+/// value: the per-sample conversion of 16-bit maps, where `round`'s data-dependent branches
+/// mispredict. The saturating truncation to `u32` is exact below 2³², and so is the fraction
+/// left, so comparing it with ½ rounds halves away from zero as `round` does for `x ≥ 0`;
+/// negative values and NaN truncate to 0 with a fraction that is not ≥ ½.
+#[inline]
+pub(crate) fn round_to_u16(x: f64) -> u16 {
+    let whole = x as u32;
+    let up = u32::from(x - f64::from(whole) >= 0.5);
+    whole.saturating_add(up).min(u32::from(u16::MAX)) as u16
+}
+
 #[cfg(test)]
 mod tests {
-    use super::round;
+    use super::{round, round_to_u16};
 
     fn assert_same(x: f64) {
         assert_eq!(
@@ -45,9 +57,9 @@ mod tests {
         );
     }
 
-    #[test]
-    fn rounding_equals_f64_round_bit_for_bit_on_halves_neighbours_extremes_and_specials() {
-        let specials = [
+    /// Halves and their neighbours, extremes, specials and values over every magnitude.
+    fn test_values() -> Vec<f64> {
+        let mut values = vec![
             0.0,
             -0.0,
             f64::NAN,
@@ -59,19 +71,22 @@ mod tests {
             f64::EPSILON,
             0.49999999999999994,
             -0.49999999999999994,
+            65_535.499_999_999_99,
+            65_535.5,
+            4_294_967_295.5,
+            4_294_967_296.0,
             4_503_599_627_370_495.5,
             -4_503_599_627_370_495.5,
             4_503_599_627_370_496.0,
             9_007_199_254_740_993.0,
             1e300,
         ];
-        specials.into_iter().for_each(assert_same);
         // Every half-integer up to ±70000 and its neighbours 1, 2 and 3 ulps away.
         for k in -140_000i64..=140_000 {
             let half = k as f64 * 0.5;
             let mut up = half;
             let mut down = half;
-            assert_same(half);
+            values.push(half);
             for _ in 0..3 {
                 up = f64::from_bits(if up >= 0.0 {
                     up.to_bits() + 1
@@ -83,8 +98,7 @@ mod tests {
                 } else {
                     down.to_bits() + 1
                 });
-                assert_same(up);
-                assert_same(down);
+                values.extend([up, down]);
             }
         }
         // Values spread over every magnitude from 2^-60 to 2^70 (a fixed LCG, both signs).
@@ -96,7 +110,25 @@ mod tests {
             let mantissa = (state >> 11) as f64 / (1u64 << 53) as f64;
             let exponent = ((state >> 3) % 130) as i32 - 60;
             let sign = if state & 1 == 0 { 1.0 } else { -1.0 };
-            assert_same(sign * mantissa * 2f64.powi(exponent));
+            values.push(sign * mantissa * 2f64.powi(exponent));
+        }
+        values
+    }
+
+    #[test]
+    fn rounding_equals_f64_round_bit_for_bit_on_halves_neighbours_extremes_and_specials() {
+        test_values().into_iter().for_each(assert_same);
+    }
+
+    #[test]
+    fn the_16_bit_level_is_f64_round_clamped_to_the_range() {
+        for x in test_values() {
+            let expected = if x.is_nan() {
+                0
+            } else {
+                x.round().clamp(0.0, 65535.0) as u16
+            };
+            assert_eq!(round_to_u16(x), expected, "{x:e}");
         }
     }
 }
