@@ -1,8 +1,12 @@
 //! Sorting f64 values in `f64::total_cmp` order by least-significant-digit radix sort (Knuth,
-//! TAOCP vol. 3, §5.2.5), for the analysis' full-field sorts: 11-bit digits, so 6 counting
-//! passes over 64-bit keys, every pass skipped whose digit is the same for all values (the
-//! sign and exponent bits of a height field mostly are). Linear time: on the 640×480 sample the
-//! material-ratio curve's comparison sort was 5 % of a `reconstruct` run's instructions.
+//! TAOCP vol. 3, §5.2.5), for the analysis' full-field sorts: 11-bit digits of the high 32 bits
+//! of 64-bit keys, so 3 counting passes (every pass skipped whose digit is the same for all
+//! values), then each run of keys with equal high halves sorted by the whole key. A height
+//! field's values share a high half only within about 10⁻⁶ of their magnitude, so the runs are
+//! short and the second step nearly free; the three passes are half the six that covering the
+//! whole key took, each moving every key through memory once (a 5 MP field's keys are 40 MB).
+//! On the 640×480 sample the material-ratio curve's comparison sort was 5 % of a `reconstruct`
+//! run's instructions.
 //!
 //! Order: each value's bits become an unsigned key that orders as `total_cmp` does — negative
 //! values have every bit flipped, the others only the sign bit (the transformation
@@ -12,8 +16,10 @@
 /// Bits per digit, and the digit values.
 const DIGIT_BITS: u32 = 11;
 const DIGITS: usize = 1 << DIGIT_BITS;
-/// Passes that cover a 64-bit key.
-const PASSES: usize = 64_usize.div_ceil(DIGIT_BITS as usize);
+/// The radix passes sort by the key's high half, from this bit up.
+const HIGH_HALF: u32 = 32;
+/// Passes that cover the high half.
+const PASSES: usize = (64 - HIGH_HALF as usize).div_ceil(DIGIT_BITS as usize);
 
 /// The unsigned key of `v` that orders as `f64::total_cmp` orders the values.
 fn key(v: f64) -> u64 {
@@ -55,12 +61,18 @@ pub(crate) fn sorted_by_total_order(values: impl ExactSizeIterator<Item = f64>) 
         }
         std::mem::swap(&mut keys, &mut spare);
     }
+    // Ordered by the high half, so only keys that share it can still be out of order.
+    for run in keys.chunk_by_mut(|a, b| a >> HIGH_HALF == b >> HIGH_HALF) {
+        if run.len() > 1 {
+            run.sort_unstable();
+        }
+    }
     keys.into_iter().map(value).collect()
 }
 
-/// Digit `pass` of key `k` (pass 0 the least significant).
+/// Digit `pass` of key `k`'s high half (pass 0 the least significant).
 fn digit(k: u64, pass: usize) -> usize {
-    ((k >> (pass as u32 * DIGIT_BITS)) as usize) & (DIGITS - 1)
+    ((k >> (HIGH_HALF + pass as u32 * DIGIT_BITS)) as usize) & (DIGITS - 1)
 }
 
 #[cfg(test)]
@@ -114,6 +126,18 @@ mod tests {
                 .collect(),
         );
         assert_sorts_like_total_cmp((0..999).map(|i| ((i * 37) % 11) as f64 - 5.0).collect());
+        // A texture on a large offset: every value shares the keys' high half (one run).
+        assert_sorts_like_total_cmp(
+            (0..5000)
+                .map(|_| 1000.0 + rng.uniform(-1e-9, 1e-9))
+                .collect(),
+        );
+        // Values a few ulps apart: long runs beside short ones.
+        assert_sorts_like_total_cmp(
+            (0..5000)
+                .map(|i| f64::from_bits(1.0f64.to_bits() + (i * 7919) % 3001) - (i % 3) as f64)
+                .collect(),
+        );
         assert_sorts_like_total_cmp(vec![
             f64::NAN,
             0.0,
