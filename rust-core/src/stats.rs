@@ -1,5 +1,21 @@
 //! Robust statistics shared by the calibration fits: the median and the 3-sigma band of the
-//! median absolute deviation (MAD; 1.4826·MAD estimates σ for Gaussian residuals, Hampel 1974).
+//! median absolute deviation (MAD; 1.4826·MAD estimates σ for Gaussian residuals, Hampel 1974);
+//! and [`in_blocks`], the parallel map over fixed blocks whose in-order folds make the analysis'
+//! and the texture statistics' sums the same on any number of threads.
+
+/// Elements per block of [`in_blocks`].
+const BLOCK: usize = 1 << 14;
+
+/// `f` of each fixed block of `data`, in order, computed in parallel: sums folded from these
+/// in order are the same on any number of threads (rayon's own reductions split adaptively,
+/// so their floating-point sums are not).
+pub(crate) fn in_blocks<T: Sync, A: Send>(
+    data: &[T],
+    f: impl Fn(&[T]) -> A + Sync + Send,
+) -> Vec<A> {
+    use rayon::prelude::*;
+    data.par_chunks(BLOCK).map(f).collect()
+}
 
 /// Median of `values` (sorts them); NaN for an empty slice.
 pub(crate) fn median(values: &mut [f64]) -> f64 {

@@ -33,7 +33,7 @@ pub struct HeightParameters {
 pub fn height_parameters(z: &[f64]) -> HeightParameters {
     let n = z.len().max(1) as f64;
     let mean = super::mean(z);
-    let (abs, m2, m3, m4, lo, hi) = super::in_blocks(z, |block| {
+    let (abs, m2, m3, m4, lo, hi) = crate::stats::in_blocks(z, |block| {
         block.iter().fold(
             (0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY),
             |(a, m2, m3, m4, lo, hi), &v| {

@@ -43,23 +43,12 @@ pub const ANALYSIS_FORMAT: &str = "microtexture-analysis/1";
 /// Smallest field analysed, pixels per side (the ACF, the secant and the curvature need a few).
 pub const MIN_SIDE_PX: usize = 8;
 
-/// Elements per block of [`in_blocks`].
-const BLOCK: usize = 1 << 14;
-
-/// `f` of each fixed block of `data`, in order, computed in parallel: sums folded from these
-/// in order are the same on any number of threads (rayon's own reductions split adaptively,
-/// so their floating-point sums are not).
-pub(crate) fn in_blocks<T: Sync, A: Send>(
-    data: &[T],
-    f: impl Fn(&[T]) -> A + Sync + Send,
-) -> Vec<A> {
-    use rayon::prelude::*;
-    data.par_chunks(BLOCK).map(f).collect()
-}
-
 /// The mean of `z`, the same on any number of threads.
 pub(crate) fn mean(z: &[f64]) -> f64 {
-    in_blocks(z, |b| b.iter().sum::<f64>()).iter().sum::<f64>() / z.len().max(1) as f64
+    crate::stats::in_blocks(z, |b| b.iter().sum::<f64>())
+        .iter()
+        .sum::<f64>()
+        / z.len().max(1) as f64
 }
 
 /// What to remove before analysis.

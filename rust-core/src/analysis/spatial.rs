@@ -86,11 +86,12 @@ impl Autocorrelation {
     /// The ACF of `z` (mean removed here).
     pub fn new(z: &[f64], (width, height): (usize, usize)) -> Autocorrelation {
         let mean = super::mean(z);
-        let rms = (super::in_blocks(z, |b| b.iter().map(|v| (v - mean).powi(2)).sum::<f64>())
-            .iter()
-            .sum::<f64>()
-            / z.len().max(1) as f64)
-            .sqrt();
+        let rms =
+            (crate::stats::in_blocks(z, |b| b.iter().map(|v| (v - mean).powi(2)).sum::<f64>())
+                .iter()
+                .sum::<f64>()
+                / z.len().max(1) as f64)
+                .sqrt();
         // A flat field (RMS 0) has a zero ACF at any scale.
         let scale = if rms > 0.0 { rms } else { 1.0 };
         let centred: Vec<f32> = z.par_iter().map(|v| ((v - mean) / scale) as f32).collect();

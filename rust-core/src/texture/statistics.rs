@@ -8,9 +8,11 @@
 //! bins over a stated range: the data's own min..max for height, the fixed 0..1 for albedo, so
 //! albedo entropy compares across scans like an 8-bit image's.
 
+use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::color::luminance;
+use crate::stats::in_blocks;
 
 /// Number of histogram bins.
 pub const BINS: usize = 256;
@@ -45,15 +47,57 @@ pub enum HistogramRange {
     Fixed(f64, f64),
 }
 
-/// Statistics of `values` (non-finite values are skipped).
+/// Statistics of `values` (non-finite values are skipped): two passes over fixed blocks in
+/// parallel (count, sum and range; then the central moments and the histogram), folded in
+/// block order, so the same on any number of threads.
 pub fn texture_statistics(values: &[f32], range: HistogramRange) -> TextureStatistics {
-    let finite = || values.iter().map(|&v| v as f64).filter(|v| v.is_finite());
-    let count = finite().count().max(1) as f64;
-    let mean = finite().sum::<f64>() / count;
-    let (m2, m3) = finite().fold((0.0, 0.0), |(m2, m3), v| {
-        let d = v - mean;
-        (m2 + d * d, m3 + d * d * d)
+    let firsts = in_blocks(values, |block| {
+        finite(block).fold(
+            (0usize, 0.0, f64::INFINITY, f64::NEG_INFINITY),
+            |(n, sum, lo, hi), v| (n + 1, sum + v, lo.min(v), hi.max(v)),
+        )
     });
+    let (n, sum, data_lo, data_hi) = firsts.iter().fold(
+        (0usize, 0.0, f64::INFINITY, f64::NEG_INFINITY),
+        |(n, sum, lo, hi), &(bn, bsum, blo, bhi)| (n + bn, sum + bsum, lo.min(blo), hi.max(bhi)),
+    );
+    let count = n.max(1) as f64;
+    let mean = sum / count;
+    let (lo, hi) = match range {
+        HistogramRange::Fixed(lo, hi) => (lo, hi),
+        HistogramRange::Data => (data_lo, data_hi),
+    };
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 0.0)
+    };
+    let width = hi - lo;
+    let seconds = in_blocks(values, |block| {
+        let mut histogram = vec![0u64; BINS];
+        let (mut m2, mut m3) = (0.0, 0.0);
+        for v in finite(block) {
+            let d = v - mean;
+            m2 += d * d;
+            m3 += d * d * d;
+            // v ≥ lo, so the truncating cast is the floor (no libm `floor` call per value);
+            // values outside a fixed range are counted in the end bins.
+            let bin = if width > 0.0 {
+                ((v - lo) / width * BINS as f64) as usize
+            } else {
+                0
+            };
+            histogram[bin.min(BINS - 1)] += 1;
+        }
+        (m2, m3, histogram)
+    });
+    let mut histogram = vec![0u64; BINS];
+    let (mut m2, mut m3) = (0.0, 0.0);
+    for (bm2, bm3, block) in seconds {
+        m2 += bm2;
+        m3 += bm3;
+        histogram.iter_mut().zip(block).for_each(|(h, b)| *h += b);
+    }
     let variance = m2 / count;
     let std_dev = variance.sqrt();
     let skewness = if std_dev > 0.0 {
@@ -61,29 +105,6 @@ pub fn texture_statistics(values: &[f32], range: HistogramRange) -> TextureStati
     } else {
         0.0
     };
-
-    let (lo, hi) = match range {
-        HistogramRange::Fixed(lo, hi) => (lo, hi),
-        HistogramRange::Data => finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        }),
-    };
-    let (lo, hi) = if lo.is_finite() && hi.is_finite() {
-        (lo, hi)
-    } else {
-        (0.0, 0.0)
-    };
-    let mut histogram = vec![0u64; BINS];
-    let width = hi - lo;
-    for v in finite() {
-        // v ≥ lo, so the truncating cast is the floor (no libm `floor` call per value).
-        let bin = if width > 0.0 {
-            ((v - lo) / width * BINS as f64) as usize
-        } else {
-            0
-        };
-        histogram[bin.min(BINS - 1)] += 1;
-    }
     let (uniformity, entropy_bits) =
         histogram
             .iter()
@@ -104,6 +125,11 @@ pub fn texture_statistics(values: &[f32], range: HistogramRange) -> TextureStati
     }
 }
 
+/// The finite values of `block`, widened.
+fn finite(block: &[f32]) -> impl Iterator<Item = f64> + '_ {
+    block.iter().map(|&v| v as f64).filter(|v| v.is_finite())
+}
+
 /// Statistics of a height map in mm, the histogram over the data's own range (as in
 /// `report.json`).
 pub fn height_statistics(heights_mm: &[f32]) -> TextureStatistics {
@@ -113,7 +139,7 @@ pub fn height_statistics(heights_mm: &[f32]) -> TextureStatistics {
 /// Statistics of the Rec. 709 grey of a linear RGB albedo, the histogram over the fixed 0..1
 /// (as in `report.json`), so entropies compare across scans.
 pub fn albedo_grey_statistics(albedo: &[[f32; 3]]) -> TextureStatistics {
-    let grey: Vec<f32> = albedo.iter().map(|&a| luminance(a)).collect();
+    let grey: Vec<f32> = albedo.par_iter().map(|&a| luminance(a)).collect();
     texture_statistics(&grey, HistogramRange::Fixed(0.0, 1.0))
 }
 
