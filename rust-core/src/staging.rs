@@ -25,18 +25,43 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
+use std::thread::JoinHandle;
 
 use crate::error::{Error, Result};
 
-/// Writes `path` through `write`, atomically (temporary file in the same folder, then rename).
+/// Writes `path` through `write`, atomically (temporary file in the same folder, flushed to
+/// disk, then renamed). Inside an uncommitted [`Staging`] folder the flush to disk runs on a
+/// thread of its own, which the commit waits for before its journal: the caller (a worker of
+/// the write stage's pool) goes on computing instead of waiting for the disk.
 pub fn write_file(path: &Path, write: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<()> {
+    write_atomically(path, write, Flush::InBackgroundWhenStaged)
+}
+
+/// When [`write_atomically`] flushes a file to disk.
+enum Flush {
+    /// Before the rename, on the writing thread.
+    Now,
+    /// On a thread of its own inside an uncommitted staging folder, else now.
+    InBackgroundWhenStaged,
+}
+
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    flush: Flush,
+) -> Result<()> {
     let temporary = temporary_sibling(path);
     let result = (|| {
         let mut out = BufWriter::with_capacity(1 << 20, File::create(&temporary)?);
         write(&mut out)?;
-        out.into_inner()
-            .map_err(io::IntoInnerError::into_error)?
-            .sync_all()?;
+        let file = out.into_inner().map_err(io::IntoInnerError::into_error)?;
+        let unsynced = match flush {
+            Flush::Now => Some(file),
+            Flush::InBackgroundWhenStaged => sync_in_background(path, file),
+        };
+        if let Some(file) = unsynced {
+            file.sync_all()?;
+        }
         fs::rename(&temporary, path)
     })();
     result.map_err(|e| {
@@ -113,6 +138,41 @@ struct Claimed {
     folder: PathBuf,
     destination: PathBuf,
     created_destination: bool,
+    /// Files written into the folder whose flush to disk runs on its own thread.
+    syncing: Vec<(PathBuf, JoinHandle<io::Result<()>>)>,
+}
+
+/// Hands `file`, just written to `path`, to a thread that flushes it to disk, when `path` is
+/// inside an uncommitted staging folder (whose commit waits for it); gives it back otherwise.
+fn sync_in_background(path: &Path, file: File) -> Option<File> {
+    let mut active = active();
+    let Some(claimed) = active.iter_mut().find(|c| path.starts_with(&c.folder)) else {
+        return Some(file);
+    };
+    claimed
+        .syncing
+        .push((path.to_owned(), std::thread::spawn(move || file.sync_all())));
+    None
+}
+
+/// Waits for the flushes [`sync_in_background`] started in `folder`; the first failure names
+/// its file.
+fn finish_syncing(folder: &Path) -> Result<()> {
+    let syncing = active()
+        .iter_mut()
+        .find(|c| c.folder == folder)
+        .map(|c| std::mem::take(&mut c.syncing))
+        .unwrap_or_default();
+    let mut outcome = Ok(());
+    for (path, handle) in syncing {
+        let synced = handle
+            .join()
+            .unwrap_or_else(|_| Err(io::Error::other("the thread flushing it to disk panicked")));
+        if let (Ok(()), Err(e)) = (&outcome, synced) {
+            outcome = Err(Error::io(&path, e));
+        }
+    }
+    outcome
 }
 
 impl Claimed {
@@ -198,6 +258,7 @@ impl Staging {
             folder: folder.clone(),
             destination: destination.to_owned(),
             created_destination,
+            syncing: Vec::new(),
         });
         staging.folder = folder;
         Ok(staging)
@@ -246,6 +307,8 @@ impl Staging {
     /// Moves every staged entry into the destination, crash-consistently (see the module doc):
     /// journal, then per entry the old one aside and the new one in, then the journal removed.
     pub fn commit(mut self) -> Result<()> {
+        // Every staged file is on disk before the journal says the set is complete.
+        finish_syncing(&self.folder)?;
         let mut names = Vec::new();
         for entry in fs::read_dir(&self.folder).map_err(|e| Error::io(&self.folder, e))? {
             let name = entry.map_err(|e| Error::io(&self.folder, e))?.file_name();
@@ -271,7 +334,12 @@ impl Staging {
             .join("\n");
         let names: Vec<String> = journal.lines().skip(1).map(str::to_owned).collect();
         let mut active = active();
-        write_bytes(&self.destination.join(JOURNAL_FILE), journal.as_bytes())?;
+        // Flushed here: the staging registry is locked, and the journal must be on disk first.
+        write_atomically(
+            &self.destination.join(JOURNAL_FILE),
+            |out| out.write_all(journal.as_bytes()),
+            Flush::Now,
+        )?;
         complete_commit(&self.destination, &self.folder, &names)?;
         active.retain(|c| c.folder != self.folder);
         self.committed = true;
@@ -478,6 +546,31 @@ mod tests {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .filter(|n| n.starts_with('.'))
             .collect()
+    }
+
+    #[test]
+    fn staged_files_are_flushed_on_threads_of_their_own_that_the_commit_waits_for() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let staging = Staging::new(&out, &["a.txt", "truth/"], false).unwrap();
+        let pending = |folder: &Path| {
+            active()
+                .iter()
+                .find(|c| c.folder == folder)
+                .map(|c| c.syncing.len())
+        };
+        write_bytes(&staging.path("a.txt"), b"one").unwrap();
+        fs::create_dir(staging.path("truth/")).unwrap();
+        write_bytes(&staging.path("truth/").join("b.txt"), b"two").unwrap();
+        // Outside the staging folder the writer flushes the file itself.
+        write_bytes(&dir.path().join("elsewhere.txt"), b"three").unwrap();
+        let folder = staging.folder.clone();
+        assert_eq!(pending(&folder), Some(2));
+        staging.commit().unwrap();
+        assert_eq!(pending(&folder), None);
+        assert_eq!(read(&out.join("a.txt")), "one");
+        assert_eq!(read(&out.join("truth/b.txt")), "two");
+        assert_eq!(read(&dir.path().join("elsewhere.txt")), "three");
     }
 
     #[test]
