@@ -182,11 +182,14 @@ fn hill_basins(z: &[f64], (width, height): (usize, usize)) -> (Vec<u32>, Vec<u32
                 let p = r * width + c;
                 let mut best = p;
                 if interior_row && c > 0 && c + 1 < width {
+                    // Selects rather than branches: which neighbour is highest is data, and
+                    // mispredicted branches were most of this loop's time.
+                    let mut top = z[p];
                     for offset in offsets {
                         let n = p.wrapping_add_signed(offset);
-                        if z[n] > z[best] {
-                            best = n;
-                        }
+                        let (v, higher) = (z[n], z[n] > top);
+                        best = if higher { n } else { best };
+                        top = if higher { v } else { top };
                     }
                 } else {
                     for n in neighbours(p) {
