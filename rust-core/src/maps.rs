@@ -20,7 +20,7 @@ use crate::staging;
 
 /// Writes a 1-channel f32 TIFF (e.g. height in mm), atomically.
 pub fn write_tiff_f32(path: &Path, map: &Grid<f32>) -> Result<()> {
-    let mut bytes = Cursor::new(Vec::new());
+    let mut bytes = tiff_buffer(map.as_slice().len());
     TiffEncoder::new(&mut bytes)
         .and_then(|mut e| {
             e.write_image::<colortype::Gray32Float>(
@@ -35,14 +35,20 @@ pub fn write_tiff_f32(path: &Path, map: &Grid<f32>) -> Result<()> {
 
 /// Writes a 3-channel f32 TIFF (e.g. unit normals, linear albedo), atomically.
 pub fn write_tiff_rgb_f32(path: &Path, map: &Grid<[f32; 3]>) -> Result<()> {
-    let flat: Vec<f32> = map.as_slice().iter().flatten().copied().collect();
-    let mut bytes = Cursor::new(Vec::new());
+    let samples = map.as_slice().as_flattened();
+    let mut bytes = tiff_buffer(samples.len());
     TiffEncoder::new(&mut bytes)
         .and_then(|mut e| {
-            e.write_image::<colortype::RGB32Float>(map.width() as u32, map.height() as u32, &flat)
+            e.write_image::<colortype::RGB32Float>(map.width() as u32, map.height() as u32, samples)
         })
         .map_err(|e| tiff_error(path, e))?;
     staging::write_bytes(path, bytes.get_ref())
+}
+
+/// An in-memory TIFF with room for `samples` f32 values and the tags, so encoding never
+/// reallocates (and copies) a 5 MP map's 60 MB on the way.
+fn tiff_buffer(samples: usize) -> Cursor<Vec<u8>> {
+    Cursor::new(Vec::with_capacity(samples * 4 + 4096))
 }
 
 /// Reads a float TIFF: `(width, height, channels, samples)`.
@@ -365,7 +371,9 @@ fn encode_png(
         u32::try_from(width).map_err(|_| "too wide for PNG".to_string())?,
         u32::try_from(height).map_err(|_| "too tall for PNG".to_string())?,
     );
-    let mut bytes = Vec::new();
+    // Room for the samples stored as they are (what fast deflate of noisy 16-bit data nearly
+    // gives), so a large map's PNG is not copied by reallocation as it grows.
+    let mut bytes = Vec::with_capacity(data.len() + data.len() / 64 + 4096);
     PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Paeth)
         .write_image(data, w, h, color)
         .map_err(|e| format!("PNG: {e}"))?;
