@@ -415,17 +415,31 @@ fn write_staged(
                     triangles: mesh.triangles.len(),
                     deviation_um: error_um,
                 });
+                // The formats in parallel: this job is often the last one running.
                 let formats = options.outputs.mesh_formats();
-                if formats.obj {
-                    mesh.write_obj(&staged.path("mesh.obj"), Some(material))?;
-                }
-                if formats.ply {
-                    mesh.write_ply(&staged.path("mesh.ply"))?;
-                }
-                if formats.stl {
-                    mesh.write_stl(&staged.path("mesh.stl"))?;
-                }
-                Ok(())
+                let mesh = &mesh;
+                let ((obj, ply), stl) = rayon::join(
+                    || {
+                        rayon::join(
+                            || {
+                                formats.obj.then(|| {
+                                    mesh.write_obj(&staged.path("mesh.obj"), Some(material))
+                                })
+                            },
+                            || {
+                                formats
+                                    .ply
+                                    .then(|| mesh.write_ply(&staged.path("mesh.ply")))
+                            },
+                        )
+                    },
+                    || {
+                        formats
+                            .stl
+                            .then(|| mesh.write_stl(&staged.path("mesh.stl")))
+                    },
+                );
+                obj.into_iter().chain(ply).chain(stl).collect()
             }),
         ));
     }
@@ -433,6 +447,13 @@ fn write_staged(
         "analysis" => options.outputs.analysis(),
         "meshes" => true,
         file => files.contains(&file),
+    });
+    // The longest jobs first, so that none of them starts last and runs alone at the end.
+    jobs.sort_by_key(|(name, _)| match *name {
+        "analysis" => 0,
+        "meshes" => 1,
+        "preview.png" => 2,
+        _ => 3,
     });
     // Progress steps once per file on disk: the analysis writes none (its numbers go into
     // report.json, written last), the meshes job one per format (mesh.mtl goes with mesh.obj).
