@@ -112,15 +112,77 @@ fn resized_heights(height: &HeightField, pw: u32, ph: u32) -> ImageBuffer<Luma<f
             (sum + z as f64, count + 1)
         });
     let mean = if count == 0 { 0.0 } else { sum / count as f64 };
-    let cleaned: Vec<f32> = data
-        .iter()
-        .map(|&z| if z.is_finite() { z } else { mean as f32 })
-        .collect();
-    match ImageBuffer::<Luma<f32>, _>::from_raw(w, h, cleaned) {
-        Some(image) if (w, h) == (pw, ph) => image,
-        Some(image) if w > 0 && h > 0 => imageops::resize(&image, pw, ph, ResizeFilter::Triangle),
-        _ => ImageBuffer::from_pixel(pw, ph, Luma([0.0])),
-    }
+    let clean = |z: f32| if z.is_finite() { z } else { mean as f32 };
+    let resized = if w == 0 || h == 0 {
+        vec![0.0; (pw * ph) as usize]
+    } else if (w, h) == (pw, ph) {
+        data.iter().map(|&z| clean(z)).collect()
+    } else {
+        let sides = ((w as usize, h as usize), (pw as usize, ph as usize));
+        box_shrink(data.as_chunks::<1>().0, sides, |[z]| [clean(z)])
+            .into_iter()
+            .map(|[z]| z)
+            .collect()
+    };
+    ImageBuffer::from_raw(pw, ph, resized).expect("pw × ph heights")
+}
+
+/// `source` (`w × h` cells, row-major) shrunk to `pw × ph` (each side at most its source's) by
+/// area averaging: each output cell is the mean of the source area it covers, cells cut by its
+/// edges weighted by their overlap, so no sample is skipped or counted twice; `read` maps a
+/// source cell on the way (e.g. non-finite to 0). Rows in parallel, then output rows.
+fn box_shrink<const N: usize>(
+    source: &[[f32; N]],
+    ((w, h), (pw, ph)): ((usize, usize), (usize, usize)),
+    read: impl Fn([f32; N]) -> [f32; N] + Sync,
+) -> Vec<[f32; N]> {
+    let accumulate = |sum: &mut [f32; N], weight: f32, cell: [f32; N]| {
+        for (s, c) in sum.iter_mut().zip(cell) {
+            *s += weight * c;
+        }
+    };
+    let (columns, rows) = (coverage(w, pw), coverage(h, ph));
+    let mut narrow = vec![[0f32; N]; h * pw];
+    narrow
+        .par_chunks_mut(pw)
+        .zip(source.par_chunks(w))
+        .for_each(|(out, row)| {
+            for (sum, (first, weights)) in out.iter_mut().zip(&columns) {
+                for (&weight, &cell) in weights.iter().zip(&row[*first..]) {
+                    accumulate(sum, weight, read(cell));
+                }
+            }
+        });
+    let mut shrunk = vec![[0f32; N]; pw * ph];
+    shrunk
+        .par_chunks_mut(pw)
+        .zip(rows.par_iter())
+        .for_each(|(out, (first, weights))| {
+            for (k, &weight) in weights.iter().enumerate() {
+                let row = &narrow[(first + k) * pw..][..pw];
+                for (sum, &cell) in out.iter_mut().zip(row) {
+                    accumulate(sum, weight, cell);
+                }
+            }
+        });
+    shrunk
+}
+
+/// For each of `m` output cells spanning `n ≥ m` source cells: the first source cell it covers
+/// and every covered cell's share of its area (the shares sum to 1).
+fn coverage(n: usize, m: usize) -> Vec<(usize, Vec<f32>)> {
+    let scale = n as f64 / m as f64;
+    (0..m)
+        .map(|j| {
+            let (start, end) = (j as f64 * scale, (j + 1) as f64 * scale);
+            let first = start.floor() as usize;
+            let last = (end.ceil() as usize).min(n);
+            let shares = (first..last)
+                .map(|i| ((end.min(i as f64 + 1.0) - start.max(i as f64)) / scale) as f32)
+                .collect();
+            (first, shares)
+        })
+        .collect()
 }
 
 /// Hillshade of `heights` (grid spacing `pixel_mm`), see [`render_preview`]; rows in parallel,
@@ -252,14 +314,13 @@ fn rgb_panel(
             });
         return panel;
     }
-    let flat: Vec<f32> = map.as_slice().iter().flat_map(|&c| finite(c)).collect();
-    let source = match ImageBuffer::<Rgb<f32>, _>::from_raw(w, h, flat) {
-        Some(image) if w > 0 && h > 0 => image,
-        _ => return RgbImage::from_pixel(pw, ph, PREVIEW_BACKGROUND),
-    };
-    let scaled = imageops::resize(&source, pw, ph, ResizeFilter::Triangle);
-    for (out, p) in panel.pixels_mut().zip(scaled.pixels()) {
-        *out = Rgb(encode(p.0));
+    if w == 0 || h == 0 {
+        return RgbImage::from_pixel(pw, ph, PREVIEW_BACKGROUND);
+    }
+    let sides = ((w as usize, h as usize), (pw as usize, ph as usize));
+    let shrunk = box_shrink(map.as_slice(), sides, finite);
+    for (out, &c) in panel.pixels_mut().zip(&shrunk) {
+        *out = Rgb(encode(c));
     }
     panel
 }
