@@ -440,6 +440,21 @@ fn an_output_selection_writes_exactly_its_files_and_leaves_the_analysis_out_when
         stored.as_slice().iter().map(|&v| v as f64).sum::<f64>() / stored.as_slice().len() as f64;
     let reported = report["statistics"]["height"]["mean"].as_f64().unwrap();
     assert!((reported - mean).abs() < 1e-9, "{reported} vs {mean}");
+    // Nor does the height range, which height.png is not here to state.
+    let lowest = stored
+        .as_slice()
+        .iter()
+        .copied()
+        .fold(f32::INFINITY, f32::min);
+    let highest = stored
+        .as_slice()
+        .iter()
+        .copied()
+        .fold(f32::NEG_INFINITY, f32::max);
+    assert!(lowest < highest);
+    assert_eq!(report["height_min_mm"].as_f64(), Some(lowest as f64));
+    assert_eq!(report["height_max_mm"].as_f64(), Some(highest as f64));
+    assert!(report["height_png"].is_null(), "{}", report["height_png"]);
 
     // Everything but the meshes, into the same folder: the STL of the run before goes.
     let report = write("-meshes");

@@ -322,8 +322,9 @@ fn write_staged(
         albedo_texture: "albedo.png".into(),
         normal_texture: Some("normals.png".into()),
     };
-    let mut height_range = (0f32, 0f32);
-    let range = &mut height_range;
+    // The finite heights' range, as height.png maps it to 0 and 65535 (also when it is not
+    // among the outputs: the report states the range either way).
+    let height_range = maps::finite_range(height.heights_mm.as_slice()).unwrap_or((0.0, 0.0));
     // The mesh's size and, when adaptive, the largest deviation it has left (µm); the time of
     // building it and of the analysis, which run beside the files.
     let mut mesh_summary: Option<MeshSummary> = None;
@@ -365,8 +366,8 @@ fn write_staged(
         ),
         (
             "height.png",
-            Box::new(move || {
-                *range = maps::write_height_png(&staged.path("height.png"), &height.heights_mm)?;
+            Box::new(|| {
+                maps::write_height_png(&staged.path("height.png"), &height.heights_mm)?;
                 Ok(())
             }),
         ),
@@ -550,7 +551,7 @@ struct Written<'a> {
     files: &'a [&'static str],
     /// The mesh, when one was built.
     mesh: Option<&'a MeshSummary>,
-    /// The height range `height.png` spans, mm.
+    /// The finite heights' range (what `height.png` spans), mm.
     height_range_mm: (f32, f32),
 }
 
@@ -619,7 +620,9 @@ fn report_json(
     put("height_max_mm", json!(max_mm));
     put(
         "height_png",
-        json!({"black_mm": min_mm, "white_mm": max_mm, "bits": 16}),
+        json!(files
+            .contains(&"height.png")
+            .then(|| json!({"black_mm": min_mm, "white_mm": max_mm, "bits": 16}))),
     );
     put(
         "normal_convention",
