@@ -16,11 +16,12 @@
 //! Meshes are adaptive by default ([`ExportOptions::adaptive`], 1 µm at every pixel centre; the
 //! tolerance and the deviation left are in the report's `mesh`), the full grid on request.
 //!
-//! Progress: the files, the mesh (built, then its files written, in one job) and the default
-//! analysis run in parallel, and [`Progress`] hears `"write"` once before them and again as
-//! each job is complete (from the calling thread), then `"analysis"` (already computed) and
-//! `"done"`; a cancel is honoured when the jobs in flight are complete, before anything is
-//! moved into place. `timings_ms.within_write` gives the mesh's and the analysis' own times.
+//! Progress: the files, the mesh (built, then its formats written in parallel, in one job) and
+//! the default analysis run in parallel, the longest of them started first, and [`Progress`]
+//! hears `"write"` once before them and again as each job is complete (from the calling
+//! thread), then `"analysis"` (already computed) and `"done"`; a cancel is honoured when the
+//! jobs in flight are complete, before anything is moved into place. `timings_ms.within_write`
+//! gives the mesh's and the analysis' own times.
 //!
 //! An [`Analysis`] is written the same way by [`write_analysis`]: `analysis.json`, its plots
 //! ([`crate::plots`]) and the haptic card (`haptic.json`, `haptic.png`).

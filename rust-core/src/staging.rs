@@ -9,6 +9,9 @@
 //!   destination; dropped without commit (an error, a cancellation, or a signal through
 //!   [`abandon_active`]) it is removed. Staging folders left by killed runs are removed by the
 //!   next run that claims the folder.
+//! - **On disk before the journal.** Every staged file is flushed to disk (`fsync`) on a thread
+//!   of its own as soon as it is written, so the workers that write outputs never wait for the
+//!   disk; the commit waits for those flushes before it writes its journal.
 //! - **Crash-consistent commit.** Before moving anything, the commit writes a journal
 //!   (`.microtexture-journal`: the staging folder and the names it holds). It then moves each old
 //!   output aside and the new one in, and removes the journal last. A run killed at any instant
