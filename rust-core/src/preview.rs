@@ -270,7 +270,8 @@ fn shaded_relief(heights: &ImageBuffer<Luma<f32>, Vec<f32>>, pixel_mm: f64) -> R
 /// `v` (clamped to [0, 1]; NaN → 0) as the nearest 8-bit level.
 #[inline]
 fn unit_to_u8(v: f32) -> u8 {
-    // `as` saturates and maps NaN to 0; + 0.5 then truncation rounds the non-negative value.
+    // `as` saturates and maps NaN to 0; + 0.5 then truncation rounds the non-negative value to
+    // nearest (one level high only for a product within an f32 ulp below a half: a display).
     (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
 

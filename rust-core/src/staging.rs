@@ -147,15 +147,27 @@ struct Claimed {
 
 /// Hands `file`, just written to `path`, to a thread that flushes it to disk, when `path` is
 /// inside an uncommitted staging folder (whose commit waits for it); gives it back otherwise.
+/// A thread the system refuses also gives the file back (flushed by the caller then).
 fn sync_in_background(path: &Path, file: File) -> Option<File> {
     let mut active = active();
-    let Some(claimed) = active.iter_mut().find(|c| path.starts_with(&c.folder)) else {
+    // The innermost folder holding `path`, should one staging destination lie in another.
+    let Some(claimed) = active
+        .iter_mut()
+        .filter(|c| path.starts_with(&c.folder))
+        .max_by_key(|c| c.folder.components().count())
+    else {
         return Some(file);
     };
-    claimed
-        .syncing
-        .push((path.to_owned(), std::thread::spawn(move || file.sync_all())));
-    None
+    let Ok(kept) = file.try_clone() else {
+        return Some(file);
+    };
+    match std::thread::Builder::new().spawn(move || file.sync_all()) {
+        Ok(handle) => {
+            claimed.syncing.push((path.to_owned(), handle));
+            None
+        }
+        Err(_) => Some(kept),
+    }
 }
 
 /// Waits for the flushes [`sync_in_background`] started in `folder`; the first failure names
@@ -179,8 +191,18 @@ fn finish_syncing(folder: &Path) -> Result<()> {
 }
 
 impl Claimed {
-    /// Removes the staging folder, the lock file and the destination if the run created it.
-    fn remove(&self) {
+    /// Waits for the folder's flushes, whatever their outcome: a file still open on another
+    /// thread cannot be removed at once everywhere (Windows marks it delete-pending).
+    fn wait_for_flushes(&mut self) {
+        for (_, handle) in self.syncing.drain(..) {
+            let _ = handle.join();
+        }
+    }
+
+    /// Removes the staging folder, the lock file and the destination if the run created it,
+    /// once the folder's flushes are done.
+    fn remove(&mut self) {
+        self.wait_for_flushes();
         let _ = fs::remove_dir_all(&self.folder);
         let _ = fs::remove_file(self.destination.join(LOCK_FILE));
         if self.created_destination {
@@ -200,7 +222,7 @@ fn active() -> std::sync::MutexGuard<'static, Vec<Claimed>> {
 /// a SIGINT/SIGTERM handler calls before exiting, so an interrupted run leaves nothing behind.
 /// The process must exit right after.
 pub fn abandon_active() {
-    for claimed in active().drain(..) {
+    for mut claimed in active().drain(..) {
         claimed.remove();
     }
 }
@@ -521,7 +543,13 @@ fn replaceable(target: &Path, existing: &fs::Metadata, folder: bool) -> Result<(
 impl Drop for Staging {
     fn drop(&mut self) {
         if !self.committed && !self.folder.as_os_str().is_empty() {
-            active().retain(|c| c.folder != self.folder);
+            let mut active = active();
+            let claimed = active.iter().position(|c| c.folder == self.folder);
+            let claimed = claimed.map(|at| active.remove(at));
+            drop(active);
+            if let Some(mut claimed) = claimed {
+                claimed.wait_for_flushes();
+            }
             let _ = fs::remove_dir_all(&self.folder);
         }
         // Removed while still held, so no other run can hold a claim on it (see `claim`).
@@ -574,6 +602,15 @@ mod tests {
         assert_eq!(read(&out.join("a.txt")), "one");
         assert_eq!(read(&out.join("truth/b.txt")), "two");
         assert_eq!(read(&dir.path().join("elsewhere.txt")), "three");
+
+        // Dropped uncommitted, a staging folder waits for its flushes and is removed.
+        let dropped = Staging::new(&dir.path().join("dropped"), &["a.txt"], false).unwrap();
+        write_bytes(&dropped.path("a.txt"), b"four").unwrap();
+        let folder = dropped.folder.clone();
+        assert_eq!(pending(&folder), Some(1));
+        drop(dropped);
+        assert_eq!(pending(&folder), None);
+        assert!(!folder.exists() && !dir.path().join("dropped").exists());
     }
 
     #[test]

@@ -80,8 +80,8 @@ pub fn texture_statistics(values: &[f32], range: HistogramRange) -> TextureStati
             let d = v - mean;
             m2 += d * d;
             m3 += d * d * d;
-            // v ≥ lo, so the truncating cast is the floor (no libm `floor` call per value);
-            // values outside a fixed range are counted in the end bins.
+            // Above lo the truncating cast is the floor (no libm `floor` call per value); below
+            // a fixed range it saturates to bin 0, and above it `min` takes the last bin.
             let bin = if width > 0.0 {
                 ((v - lo) / width * BINS as f64) as usize
             } else {
