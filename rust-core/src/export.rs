@@ -368,8 +368,11 @@ fn write_staged(
         (
             "height.png",
             Box::new(|| {
-                maps::write_height_png(&staged.path("height.png"), &height.heights_mm)?;
-                Ok(())
+                maps::write_height_png_spanning(
+                    &staged.path("height.png"),
+                    &height.heights_mm,
+                    height_range,
+                )
             }),
         ),
         (

@@ -204,7 +204,17 @@ fn albedo_srgb8(albedo: &Grid<[f32; 3]>) -> Vec<u8> {
 /// highest → 65535 (a flat field, and non-finite cells, → 0). Returns `(min_mm, max_mm)` so the
 /// grey levels can be read back as heights.
 pub fn write_height_png(path: &Path, height: &Grid<f32>) -> Result<(f32, f32)> {
-    let (min, max) = finite_range(height.as_slice()).unwrap_or((0.0, 0.0));
+    let range = finite_range(height.as_slice()).unwrap_or((0.0, 0.0));
+    write_height_png_spanning(path, height, range)?;
+    Ok(range)
+}
+
+/// [`write_height_png`] for a caller that has the finite range `(min, max)` of `height` already.
+pub(crate) fn write_height_png_spanning(
+    path: &Path,
+    height: &Grid<f32>,
+    (min, max): (f32, f32),
+) -> Result<()> {
     let span = (max - min) as f64;
     let mut bytes = vec![0u8; height.as_slice().len() * 2];
     for (out, &z) in bytes.chunks_exact_mut(2).zip(height.as_slice()) {
@@ -221,8 +231,7 @@ pub fn write_height_png(path: &Path, height: &Grid<f32>) -> Result<(f32, f32)> {
         height.width(),
         height.height(),
         ExtendedColorType::L16,
-    )?;
-    Ok((min, max))
+    )
 }
 
 /// Blue of [`write_difference_png`]'s most negative value (B lower than A), sRGB.
