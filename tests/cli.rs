@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use microtexture_e2e::{python_with_scipy, twill_sample, workspace};
+use microtexture_e2e::{copy_twill_sample, python_with_scipy, twill_sample, workspace};
 
 fn microtexture(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_microtexture"))
@@ -32,13 +32,7 @@ fn path(p: &Path) -> &str {
 /// Copies the shipped sample into a scratch folder so a test can break it.
 fn sample_copy(dir: &Path) -> PathBuf {
     let copy = dir.join("capture");
-    std::fs::create_dir_all(&copy).unwrap();
-    for entry in std::fs::read_dir(twill_sample()).unwrap() {
-        let entry = entry.unwrap();
-        if entry.file_type().unwrap().is_file() {
-            std::fs::copy(entry.path(), copy.join(entry.file_name())).unwrap();
-        }
-    }
+    copy_twill_sample(&copy);
     copy
 }
 

@@ -17,7 +17,7 @@ use microtexture_core::lights::Ring;
 use microtexture_core::mesh::{Mesh, MeshOptions};
 use microtexture_core::pipeline::{reconstruct, ReconstructOptions, Reconstruction};
 use microtexture_core::progress::NoProgress;
-use microtexture_e2e::{twill_sample, workspace};
+use microtexture_e2e::{copy_twill_sample, twill_sample, workspace};
 
 /// Builds `libmicrotexture` with this test binary's profile and target folder, once, and
 /// returns the folder holding it (`target/<profile>`). Cargo does not build a cdylib-only
@@ -610,13 +610,7 @@ fn c_misuse_gets_the_right_status_and_message() {
     let exe = compile("misuse", scratch.path());
     // The sample with one image replaced by garbage.
     let corrupt = scratch.path().join("corrupt");
-    std::fs::create_dir(&corrupt).unwrap();
-    for entry in std::fs::read_dir(twill_sample()).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_file() {
-            std::fs::copy(&path, corrupt.join(path.file_name().unwrap())).unwrap();
-        }
-    }
+    copy_twill_sample(&corrupt);
     std::fs::write(corrupt.join("led_3.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
     let out = scratch.path().join("out");
     std::fs::create_dir(&out).unwrap();
@@ -704,11 +698,7 @@ fn read_normals(
 fn unsafe_captures(dir: &Path) {
     let copy = |name: &str| -> PathBuf {
         let folder = dir.join(name);
-        std::fs::create_dir_all(&folder).unwrap();
-        for entry in std::fs::read_dir(twill_sample()).unwrap() {
-            let path = entry.unwrap().path();
-            std::fs::copy(&path, folder.join(path.file_name().unwrap())).unwrap();
-        }
+        copy_twill_sample(&folder);
         folder
     };
     let escape = copy("escape");

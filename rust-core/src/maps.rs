@@ -184,11 +184,16 @@ pub fn write_code_png(path: &Path, codes: &Grid<u8>) -> Result<()> {
 /// The PNG [`write_albedo_png`] writes, in memory (a library record's thumbnail).
 pub fn encode_albedo_png(albedo: &Grid<[f32; 3]>) -> Result<Vec<u8>> {
     let (w, h) = (albedo.width(), albedo.height());
-    encode_png(&albedo_srgb8(albedo), w, h, ExtendedColorType::Rgb8).map_err(|message| {
-        Error::Parameter {
-            name: "albedo",
-            message,
-        }
+    encode_png(
+        &albedo_srgb8(albedo),
+        w,
+        h,
+        ExtendedColorType::Rgb8,
+        MAP_FILTER,
+    )
+    .map_err(|message| Error::Parameter {
+        name: "albedo",
+        message,
     })
 }
 
@@ -308,8 +313,8 @@ pub enum BitDepth {
     Sixteen,
 }
 
-/// Writes linear RGB intensities (a rendered or averaged image) as an RGB PNG, atomically:
-/// `encoding`'s transfer curve, clamped to [0, 1], rounded to `depth` bits.
+/// Writes linear RGB intensities (a rendered or averaged capture frame) as an RGB PNG,
+/// atomically: `encoding`'s transfer curve, clamped to [0, 1], rounded to `depth` bits.
 pub fn write_image_png(
     path: &Path,
     image: &Grid<[f32; 3]>,
@@ -329,11 +334,15 @@ pub fn write_image_png(
             ExtendedColorType::Rgb16,
         ),
     };
-    write_png(path, &bytes, image.width(), image.height(), color)
+    write_png_filtered(
+        path,
+        &bytes,
+        (image.width(), image.height()),
+        color,
+        FRAME_FILTER,
+    )
 }
 
-/// Encodes to memory (fast deflate, adaptive filters: a few ms for a 640 × 480 16-bit map) and
-/// writes atomically.
 /// Writes a captured 8- or 16-bit grey or RGB frame as a PNG of the same depth, atomically.
 pub fn write_frame_png(path: &Path, frame: &Frame) -> Result<()> {
     let (bytes, color) = match (&frame.samples, frame.channels) {
@@ -348,13 +357,29 @@ pub fn write_frame_png(path: &Path, frame: &Frame) -> Result<()> {
             })
         }
     };
-    write_png(path, &bytes, frame.width, frame.height, color)
+    write_png_filtered(
+        path,
+        &bytes,
+        (frame.width, frame.height),
+        color,
+        FRAME_FILTER,
+    )
 }
 
 fn u16_bytes(values: &[u16]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_ne_bytes()).collect()
 }
 
+/// The row filter of written maps, previews and plots: Paeth, the smallest files of the fixed
+/// filters on heights and normals.
+const MAP_FILTER: FilterType = FilterType::Paeth;
+
+/// The row filter of capture frames: Up. Frames are decoded on every reconstruct, and Up is
+/// undone in one vectorised pass: on the twill's 8-bit frames decoding takes 1.9 ms instead of
+/// Paeth's 3.5 ms at 640 × 480 (33 instead of 57 ms at 5 MP), for files 2–3 % larger.
+const FRAME_FILTER: FilterType = FilterType::Up;
+
+/// Encodes to memory (fast deflate, Paeth filter) and writes atomically.
 pub(crate) fn write_png(
     path: &Path,
     data: &[u8],
@@ -362,7 +387,17 @@ pub(crate) fn write_png(
     height: usize,
     color: ExtendedColorType,
 ) -> Result<()> {
-    let png = encode_png(data, width, height, color).map_err(|message| Error::Image {
+    write_png_filtered(path, data, (width, height), color, MAP_FILTER)
+}
+
+fn write_png_filtered(
+    path: &Path,
+    data: &[u8],
+    (width, height): (usize, usize),
+    color: ExtendedColorType,
+    filter: FilterType,
+) -> Result<()> {
+    let png = encode_png(data, width, height, color, filter).map_err(|message| Error::Image {
         path: path.to_owned(),
         message,
     })?;
@@ -375,6 +410,7 @@ fn encode_png(
     width: usize,
     height: usize,
     color: ExtendedColorType,
+    filter: FilterType,
 ) -> std::result::Result<Vec<u8>, String> {
     let (w, h) = (
         u32::try_from(width).map_err(|_| "too wide for PNG".to_string())?,
@@ -383,7 +419,7 @@ fn encode_png(
     // Room for the samples stored as they are (what fast deflate of noisy 16-bit data nearly
     // gives), so a large map's PNG is not copied by reallocation as it grows.
     let mut bytes = Vec::with_capacity(data.len() + data.len() / 64 + 4096);
-    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, FilterType::Paeth)
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, filter)
         .write_image(data, w, h, color)
         .map_err(|e| format!("PNG: {e}"))?;
     Ok(bytes)

@@ -75,6 +75,18 @@ pub fn twill_sample() -> PathBuf {
     workspace().join("samples/twill")
 }
 
+/// Copies the shipped sample's files (not the `ground_truth/` a regenerated sample also holds)
+/// into the folder `to`, created if needed, so that a test can break the copy.
+pub fn copy_twill_sample(to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(twill_sample()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_file() {
+            std::fs::copy(&path, to.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+}
+
 /// `python3` with numpy and scipy, if available (the independent oracle of some tests).
 pub fn python_with_scipy() -> Option<&'static str> {
     let ok = std::process::Command::new("python3")
