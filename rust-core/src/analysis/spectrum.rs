@@ -231,11 +231,12 @@ impl Spectra {
 
     /// Per bin of `bin_of(|f|, (fx, fy))` (`None`: left out), the weighted sum of `value` and
     /// the full-plane sample count; per column in parallel, summed in column order, so the same
-    /// on any number of threads.
-    fn binned(
+    /// on any number of threads. `column_bins(kx)` gives column kx's `bin_of`, which may keep
+    /// state along the column's rows (see [`walk_to_bin`]).
+    fn binned<B: FnMut(f64, (f64, f64)) -> Option<usize>>(
         &self,
         bins: usize,
-        bin_of: impl Fn(f64, (f64, f64)) -> Option<usize> + Sync,
+        column_bins: impl Fn(usize) -> B + Sync,
         value: impl Fn(usize, usize) -> f64 + Sync,
     ) -> (Vec<f64>, Vec<usize>) {
         // The row frequencies, once (the divisions were a good part of the binning's time).
@@ -246,6 +247,7 @@ impl Spectra {
                 let (mut sums, mut samples) = (vec![0.0; bins], vec![0usize; bins]);
                 let weight = self.column_weight(kx);
                 let fx = self.frequency(kx, 0).0;
+                let mut bin_of = column_bins(kx);
                 for (ky, &fy) in row_frequency.iter().enumerate() {
                     // Not `hypot`: frequencies cannot overflow, and glibc's careful hypot was
                     // 8 % of a 5 MP analysis.
@@ -270,14 +272,17 @@ impl Spectra {
     /// The radially averaged PSD on log-spaced bins (see the module doc).
     pub fn radial_psd(&self) -> RadialPsd {
         let (lowest, nyquist) = self.frequency_range();
-        let per_decade = RADIAL_BINS_PER_DECADE as f64;
-        let count = ((nyquist / lowest).log10() * per_decade).ceil().max(1.0) as usize;
-        let bin_of = |f: f64| ((f / lowest).log10() * per_decade).floor() as usize;
+        let binning = &RadialBinning::new(lowest, nyquist);
+        let count = binning.count;
         let (sums, samples) = self.binned(
             count,
-            |f, _| (f > 0.0 && f <= nyquist * (1.0 + 1e-12)).then(|| bin_of(f).min(count - 1)),
+            |_| {
+                let mut hint = 0;
+                move |f, _| binning.bin(f, &mut hint)
+            },
             |kx, ky| self.psd(kx, ky),
         );
+        let per_decade = RADIAL_BINS_PER_DECADE as f64;
         let mut radial = RadialPsd {
             frequency_per_mm: Vec::new(),
             psd_mm4: Vec::new(),
@@ -303,7 +308,11 @@ impl Spectra {
         let bins = ((cos.abs() + sin.abs()) * 0.5 / self.pixel_size_mm / step).ceil() as usize + 2;
         let (variance, _) = self.binned(
             bins,
-            |_, (fx, fy)| Some((round((fx * cos + fy * sin).abs() / step) as usize).min(bins - 1)),
+            |_| {
+                move |_, (fx, fy)| {
+                    Some((round((fx * cos + fy * sin).abs() / step) as usize).min(bins - 1))
+                }
+            },
             |kx, ky| self.psd(kx, ky),
         );
         let df2 = self.frequency_step_squared();
@@ -330,15 +339,13 @@ impl Spectra {
 
     /// The angular spectrum (bins normalised by their sample counts).
     pub fn angular_spectrum(&self) -> AngularSpectrum {
-        let bins = (180.0 / ANGLE_STEP_DEG).round() as usize;
-        let disc = self.frequency_range().1;
+        let binning = &AngularBinning::new(self.frequency_range().1);
+        let bins = binning.count;
         let (sums, samples) = self.binned(
             bins,
-            |f, (fx, fy)| {
-                (f > 0.0 && f <= disc).then(|| {
-                    let angle = fy.atan2(fx).to_degrees().rem_euclid(180.0);
-                    round(angle / ANGLE_STEP_DEG) as usize % bins
-                })
+            |_| {
+                let mut hint = 0;
+                move |f, (fx, fy)| binning.bin(f, (fx, fy), &mut hint)
             },
             // |c| by norm_sqr().sqrt(), not glibc's careful hypot (no overflow at these magnitudes).
             |kx, ky| self.periodic[kx * self.height + ky].norm_sqr().sqrt(),
@@ -417,7 +424,9 @@ impl Spectra {
             (slope, my - slope * mx)
         });
         let psd_slope = fit.map(|(slope, _)| slope);
-        let psd_integral_mm2 = self.binned(1, |_, _| Some(0), |kx, ky| self.psd(kx, ky)).0[0]
+        let psd_integral_mm2 = self
+            .binned(1, |_| |_, _| Some(0), |kx, ky| self.psd(kx, ky))
+            .0[0]
             * self.frequency_step_squared();
         SpectrumSummary {
             dominant_period_mm: 1.0 / fx.hypot(fy),
@@ -520,6 +529,130 @@ impl AngularSpectrum {
     }
 }
 
+/// A value this close to a bin edge, relative, is binned by the exact formula: the walk's
+/// comparisons and the formula's `log10`/`atan2` round differently only within ulps of an edge.
+const EDGE_MARGIN: f64 = 1e-9;
+
+/// The bin `b` with `edges[b] ≤ v < edges[b + 1]` (`edges` increasing), walked from `hint`:
+/// along a column of the spectrum the frequency and the direction change a little from row to
+/// row, so the walk takes a step or two where `log10` or `atan2` took tens of nanoseconds.
+/// `None` outside the edges or within [`EDGE_MARGIN`] of one, where the caller's exact formula
+/// decides.
+fn walk_to_bin(edges: &[f64], v: f64, hint: &mut usize) -> Option<usize> {
+    let last = edges.len().checked_sub(2)?;
+    if !(v >= edges[0] && v < edges[last + 1]) {
+        return None;
+    }
+    let mut b = (*hint).min(last);
+    while v < edges[b] {
+        b -= 1;
+    }
+    while v >= edges[b + 1] {
+        b += 1;
+    }
+    *hint = b;
+    let margin = EDGE_MARGIN * v.abs().max(1.0);
+    (v - edges[b] > margin && edges[b + 1] - v > margin).then_some(b)
+}
+
+/// The radial PSD's bins: `⌊log10(f/f_low)·n⌋` for `0 < f ≤ f_Nyquist`, `n` =
+/// [`RADIAL_BINS_PER_DECADE`], the last bin holding up to the Nyquist frequency.
+#[derive(Clone)]
+struct RadialBinning {
+    lowest: f64,
+    nyquist: f64,
+    count: usize,
+    /// `f_low·10^(b/n)`, b = 0..=count.
+    edges: Vec<f64>,
+}
+
+impl RadialBinning {
+    fn new(lowest: f64, nyquist: f64) -> RadialBinning {
+        let per_decade = RADIAL_BINS_PER_DECADE as f64;
+        let count = ((nyquist / lowest).log10() * per_decade).ceil().max(1.0) as usize;
+        let edges = (0..=count)
+            .map(|b| lowest * 10f64.powf(b as f64 / per_decade))
+            .collect();
+        RadialBinning {
+            lowest,
+            nyquist,
+            count,
+            edges,
+        }
+    }
+
+    /// The bin of `f` by the formula.
+    fn exact(&self, f: f64) -> Option<usize> {
+        let bin_of = |f: f64| ((f / self.lowest).log10() * RADIAL_BINS_PER_DECADE as f64).floor();
+        (f > 0.0 && f <= self.nyquist * (1.0 + 1e-12))
+            .then(|| (bin_of(f) as usize).min(self.count - 1))
+    }
+
+    /// [`RadialBinning::exact`], walked from `hint` away from the edges.
+    #[inline]
+    fn bin(&self, f: f64, hint: &mut usize) -> Option<usize> {
+        if f > self.nyquist {
+            return self.exact(f);
+        }
+        walk_to_bin(&self.edges, f, hint).or_else(|| self.exact(f))
+    }
+}
+
+/// The angular spectrum's bins: the direction `atan2(fy, fx)` folded into 0..180°, rounded to
+/// a multiple of [`ANGLE_STEP_DEG`], over `0 < |f| ≤ disc`.
+#[derive(Clone)]
+struct AngularBinning {
+    disc: f64,
+    count: usize,
+    /// `tan` of the bin edges from −90° to 90° (step/2 off the multiples of the step), between
+    /// −∞ and ∞: edge `i` bounds the directions of rounded multiple `i − count/2`.
+    tangents: Vec<f64>,
+}
+
+impl AngularBinning {
+    fn new(disc: f64) -> AngularBinning {
+        let count = (180.0 / ANGLE_STEP_DEG).round() as usize;
+        let half = (count / 2) as f64;
+        let tangents = std::iter::once(f64::NEG_INFINITY)
+            .chain((0..count).map(|i| {
+                ((i as f64 - half + 0.5) * ANGLE_STEP_DEG)
+                    .to_radians()
+                    .tan()
+            }))
+            .chain(std::iter::once(f64::INFINITY))
+            .collect();
+        AngularBinning {
+            disc,
+            count,
+            tangents,
+        }
+    }
+
+    /// The bin of `(fx, fy)` by the formula.
+    fn exact(&self, f: f64, (fx, fy): (f64, f64)) -> Option<usize> {
+        (f > 0.0 && f <= self.disc).then(|| {
+            let angle = fy.atan2(fx).to_degrees().rem_euclid(180.0);
+            round(angle / ANGLE_STEP_DEG) as usize % self.count
+        })
+    }
+
+    /// [`AngularBinning::exact`], walked along the tangents from `hint` where `fx > 0` (the
+    /// half plane's directions lie in −90°..90° there) away from the edges.
+    #[inline]
+    fn bin(&self, f: f64, (fx, fy): (f64, f64), hint: &mut usize) -> Option<usize> {
+        if !(f > 0.0 && f <= self.disc) {
+            return None;
+        }
+        if fx > 0.0 {
+            if let Some(i) = walk_to_bin(&self.tangents, fy / fx, hint) {
+                let rounded = i as i64 - (self.count / 2) as i64;
+                return Some(rounded.rem_euclid(self.count as i64) as usize);
+            }
+        }
+        self.exact(f, (fx, fy))
+    }
+}
+
 impl SpectrumSummary {
     /// As written into `analysis.json`.
     pub fn to_json(&self) -> Value {
@@ -554,5 +687,48 @@ mod tests {
             .map(|kx| spectra.periodic[kx * h].norm_sqr())
             .sum();
         assert!(periodic < 1e-3 * raw, "{periodic} vs {raw}");
+    }
+
+    #[test]
+    fn walked_bins_are_the_formulas_bins_at_every_frequency() {
+        // Non-square, odd and even sizes; every half-plane frequency of each, binned both ways.
+        for (w, h, d) in [
+            (64, 48, 0.01),
+            (37, 91, 0.015),
+            (640, 480, 0.015),
+            (5, 3, 1.0),
+        ] {
+            let spectra = Spectra::new(&vec![0.0; w * h], (w, h), d);
+            let (lowest, nyquist) = spectra.frequency_range();
+            let (radial, angular) = (
+                RadialBinning::new(lowest, nyquist),
+                AngularBinning::new(nyquist),
+            );
+            for kx in 0..spectra.columns() {
+                let (mut radial_hint, mut angular_hint) = (0, 0);
+                for ky in 0..h {
+                    let (fx, fy) = spectra.frequency(kx, ky);
+                    let f = (fx * fx + fy * fy).sqrt();
+                    assert_eq!(
+                        radial.bin(f, &mut radial_hint),
+                        radial.exact(f),
+                        "{w}×{h} ({kx}, {ky})"
+                    );
+                    assert_eq!(
+                        angular.bin(f, (fx, fy), &mut angular_hint),
+                        angular.exact(f, (fx, fy)),
+                        "{w}×{h} ({kx}, {ky})"
+                    );
+                }
+            }
+        }
+        // On an edge, and within ulps of one, the formula decides.
+        let edges = [0.0, 1.0, 2.0];
+        let mut hint = 0;
+        assert_eq!(walk_to_bin(&edges, 1.0, &mut hint), None);
+        assert_eq!(walk_to_bin(&edges, 1.0 + 1e-15, &mut hint), None);
+        assert_eq!(walk_to_bin(&edges, 1.5, &mut hint), Some(1));
+        assert_eq!(walk_to_bin(&edges, 0.5, &mut hint), Some(0));
+        assert_eq!(walk_to_bin(&edges, 2.0, &mut hint), None);
     }
 }
