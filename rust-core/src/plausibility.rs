@@ -54,6 +54,8 @@ pub fn check(
     confidence: &mut Grid<f32>,
 ) -> Plausibility {
     let (width, lights) = (capture.width(), capture.frames().len());
+    // Otherwise no observation is negative, and the linear rows need not be computed.
+    let may_be_negative = capture.can_be_negative();
     let rows: Vec<Plausibility> = confidence
         .as_mut_slice()
         .par_chunks_mut(width)
@@ -64,7 +66,9 @@ pub fn check(
                 (channels, vec![0usize; width], vec![0usize; width])
             },
             |([red, green, blue], saturated, negative), (row, confidence_row)| {
-                capture.linear_rows(row, 0..width, [red, green, blue]);
+                if may_be_negative {
+                    capture.linear_rows(row, 0..width, [red, green, blue]);
+                }
                 saturated.fill(0);
                 negative.fill(0);
                 // Light by light over the row: each image's samples are contiguous, and the
@@ -85,7 +89,7 @@ pub fn check(
                         |((saturated, negative), ((&r, &g), &b)), is_saturated| {
                             if is_saturated {
                                 *saturated += 1;
-                            } else if luminance([r, g, b]) < -NEGATIVE_LIMIT {
+                            } else if may_be_negative && luminance([r, g, b]) < -NEGATIVE_LIMIT {
                                 *negative += 1;
                             }
                         },
@@ -139,12 +143,18 @@ fn for_each_saturation<T>(
         // compares (200 instructions per pixel of 8 images, 3 % of a run).
         Samples::U8(s) => {
             for (item, pixel) in items.zip(s[range].chunks_exact(channels)) {
-                visit(item, pixel.iter().any(|&v| v == u8::MAX));
+                visit(
+                    item,
+                    pixel.iter().fold(false, |any, &v| any | (v == u8::MAX)),
+                );
             }
         }
         Samples::U16(s) => {
             for (item, pixel) in items.zip(s[range].chunks_exact(channels)) {
-                visit(item, pixel.iter().any(|&v| v == u16::MAX));
+                visit(
+                    item,
+                    pixel.iter().fold(false, |any, &v| any | (v == u16::MAX)),
+                );
             }
         }
         Samples::F32(s) => {
@@ -226,9 +236,15 @@ mod tests {
     use crate::lights::LightModel;
     use nalgebra::Vector3;
 
-    /// A capture of `lights` RGB 8-bit images and a dark frame, with saturated channels and
-    /// samples darker than the dark frame scattered over it, and normals some of which face away.
-    fn awkward_capture(width: usize, height: usize, lights: usize) -> (Capture, Grid<[f32; 3]>) {
+    /// A capture of `lights` RGB 8-bit images and (`with_dark`) a dark frame, with saturated
+    /// channels and samples darker than the dark frame scattered over it, and normals some of
+    /// which face away.
+    fn awkward_capture(
+        width: usize,
+        height: usize,
+        lights: usize,
+        with_dark: bool,
+    ) -> (Capture, Grid<[f32; 3]>) {
         // Scattered values, single channels at full scale in some images, and a dark frame that is
         // brighter than most images at some pixels.
         let sample = |k: usize, i: usize| {
@@ -283,7 +299,7 @@ mod tests {
                     .collect(),
             },
             images: (0..lights).map(|k| format!("led_{k}.png")).collect(),
-            dark: Some("dark.png".into()),
+            dark: with_dark.then(|| "dark.png".into()),
             flat_field: None,
         };
         let manifest = Manifest::new(std::path::Path::new("test"), fields).unwrap();
@@ -293,13 +309,22 @@ mod tests {
             2 => [0.0, 1.0, 0.0],
             _ => [0.0, 0.6, 0.8],
         });
-        (Capture::new(manifest, frames, Some(dark)).unwrap(), normals)
+        let dark = with_dark.then_some(dark);
+        (Capture::new(manifest, frames, dark).unwrap(), normals)
     }
 
     #[test]
     fn counts_and_confidence_equal_a_per_pixel_evaluation_of_the_rules() {
+        // With a dark frame negative observations occur; without one the linear rows are
+        // skipped, and the rules must still hold.
+        for with_dark in [true, false] {
+            check_against_the_rules(with_dark);
+        }
+    }
+
+    fn check_against_the_rules(with_dark: bool) {
         let (width, height, lights) = (67, 9, 8);
-        let (capture, normals) = awkward_capture(width, height, lights);
+        let (capture, normals) = awkward_capture(width, height, lights, with_dark);
         let mut confidence = Grid::from_fn(width, height, |c, r| 0.5 + 0.01 * (c + r) as f32);
         let before = confidence.clone();
         let found = check(&capture, &normals, &mut confidence);
@@ -344,10 +369,13 @@ mod tests {
             }
         }
         assert_eq!(found, expected);
-        // The capture exercises every rule.
-        assert!(found.saturated_pixels > 0 && found.negative_pixels > 0);
-        assert!(
-            found.facing_away_pixels > 0 && found.implausible_pixels > found.facing_away_pixels
+        // The capture exercises every rule; negatives, and with them pixels whose observations
+        // are mostly impossible, need the dark frame.
+        assert!(found.saturated_pixels > 0 && found.facing_away_pixels > 0);
+        assert_eq!(found.negative_pixels > 0, with_dark);
+        assert_eq!(
+            found.implausible_pixels > found.facing_away_pixels,
+            with_dark
         );
     }
 }

@@ -273,6 +273,18 @@ impl Capture {
         self.dark.as_ref()
     }
 
+    /// Whether a linear intensity of this capture can be negative: after dark subtraction,
+    /// through a flat field's fitted gains, or from float samples. Integer samples alone decode
+    /// through tables of non-negative values.
+    pub(crate) fn can_be_negative(&self) -> bool {
+        self.dark.is_some()
+            || self.flat_field.is_some()
+            || self
+                .frames
+                .iter()
+                .any(|frame| matches!(frame.samples, Samples::F32(_)))
+    }
+
     /// Records the folder the capture was written to.
     pub(crate) fn set_source(&mut self, dir: &Path) {
         self.source = Some(dir.to_owned());
