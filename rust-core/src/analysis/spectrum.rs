@@ -529,8 +529,9 @@ impl AngularSpectrum {
     }
 }
 
-/// A value this close to a bin edge, relative, is binned by the exact formula: the walk's
-/// comparisons and the formula's `log10`/`atan2` round differently only within ulps of an edge.
+/// A value this close to a bin edge (relative to the value, or absolute below 1) is binned by
+/// the exact formula: the walk's comparisons and the formula's `log10`/`atan2` round differently
+/// only within ulps of an edge.
 const EDGE_MARGIN: f64 = 1e-9;
 
 /// The bin `b` with `edges[b] ≤ v < edges[b + 1]` (`edges` increasing), walked from `hint`:
@@ -557,7 +558,6 @@ fn walk_to_bin(edges: &[f64], v: f64, hint: &mut usize) -> Option<usize> {
 
 /// The radial PSD's bins: `⌊log10(f/f_low)·n⌋` for `0 < f ≤ f_Nyquist`, `n` =
 /// [`RADIAL_BINS_PER_DECADE`], the last bin holding up to the Nyquist frequency.
-#[derive(Clone)]
 struct RadialBinning {
     lowest: f64,
     nyquist: f64,
@@ -600,7 +600,6 @@ impl RadialBinning {
 
 /// The angular spectrum's bins: the direction `atan2(fy, fx)` folded into 0..180°, rounded to
 /// a multiple of [`ANGLE_STEP_DEG`], over `0 < |f| ≤ disc`.
-#[derive(Clone)]
 struct AngularBinning {
     disc: f64,
     count: usize,
