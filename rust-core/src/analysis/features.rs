@@ -256,8 +256,15 @@ fn saddles(z: &[f64], basin_of: &[u32], (width, height): (usize, usize)) -> Vec<
             row
         })
         .collect();
-    edges.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
-    edges.dedup_by_key(|e| e.0);
+    // Grouped by basin pair, each pair keeping its highest edge; then by decreasing height.
+    edges.par_sort_unstable_by_key(|e| e.0);
+    edges.dedup_by(|later, kept| {
+        let same_pair = later.0 == kept.0;
+        if same_pair && later.1.total_cmp(&kept.1).is_gt() {
+            kept.1 = later.1;
+        }
+        same_pair
+    });
     edges.par_sort_unstable_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     edges
 }
