@@ -141,8 +141,9 @@ impl FromStr for NormalConvention {
     }
 }
 
-/// Writes unit normals as a 16-bit RGB PNG, atomically: channel = round((n + 1)/2 · 65535),
-/// with n.y negated for [`NormalConvention::DirectX`]. Non-finite normals are written flat.
+/// Writes unit normals as a 16-bit RGB PNG, stored uncompressed (`MEASURED_PACKING`),
+/// atomically: channel = round((n + 1)/2 · 65535), with n.y negated for
+/// [`NormalConvention::DirectX`]. Non-finite normals are written flat.
 pub fn write_normal_png(
     path: &Path,
     normals: &Grid<[f32; 3]>,
@@ -159,12 +160,12 @@ pub fn write_normal_png(
         out[2..4].copy_from_slice(&unit_to_u16(flip * y).to_ne_bytes());
         out[4..6].copy_from_slice(&unit_to_u16(z).to_ne_bytes());
     }
-    write_png(
+    write_png_packed(
         path,
         &bytes,
-        normals.width(),
-        normals.height(),
+        (normals.width(), normals.height()),
         ExtendedColorType::Rgb16,
+        MEASURED_PACKING,
     )
 }
 
@@ -189,7 +190,7 @@ pub fn encode_albedo_png(albedo: &Grid<[f32; 3]>) -> Result<Vec<u8>> {
         w,
         h,
         ExtendedColorType::Rgb8,
-        MAP_FILTER,
+        MAP_PACKING,
     )
     .map_err(|message| Error::Parameter {
         name: "albedo",
@@ -205,9 +206,9 @@ fn albedo_srgb8(albedo: &Grid<[f32; 3]>) -> Vec<u8> {
         .collect()
 }
 
-/// Writes a height map as a 16-bit grey PNG, atomically: the lowest finite height → 0, the
-/// highest → 65535 (a flat field, and non-finite cells, → 0). Returns `(min_mm, max_mm)` so the
-/// grey levels can be read back as heights.
+/// Writes a height map as a 16-bit grey PNG, stored uncompressed (`MEASURED_PACKING`),
+/// atomically: the lowest finite height → 0, the highest → 65535 (a flat field, and non-finite
+/// cells, → 0). Returns `(min_mm, max_mm)` so the grey levels can be read back as heights.
 pub fn write_height_png(path: &Path, height: &Grid<f32>) -> Result<(f32, f32)> {
     let range = finite_range(height.as_slice()).unwrap_or((0.0, 0.0));
     write_height_png_spanning(path, height, range)?;
@@ -230,12 +231,12 @@ pub(crate) fn write_height_png_spanning(
         };
         out.copy_from_slice(&level.to_ne_bytes());
     }
-    write_png(
+    write_png_packed(
         path,
         &bytes,
-        height.width(),
-        height.height(),
+        (height.width(), height.height()),
         ExtendedColorType::L16,
+        MEASURED_PACKING,
     )
 }
 
@@ -334,12 +335,12 @@ pub fn write_image_png(
             ExtendedColorType::Rgb16,
         ),
     };
-    write_png_filtered(
+    write_png_packed(
         path,
         &bytes,
         (image.width(), image.height()),
         color,
-        FRAME_FILTER,
+        FRAME_PACKING,
     )
 }
 
@@ -357,12 +358,12 @@ pub fn write_frame_png(path: &Path, frame: &Frame) -> Result<()> {
             })
         }
     };
-    write_png_filtered(
+    write_png_packed(
         path,
         &bytes,
         (frame.width, frame.height),
         color,
-        FRAME_FILTER,
+        FRAME_PACKING,
     )
 }
 
@@ -370,14 +371,29 @@ fn u16_bytes(values: &[u16]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_ne_bytes()).collect()
 }
 
-/// The row filter of written maps, previews and plots: Paeth, the smallest files of the fixed
-/// filters on heights and normals.
-const MAP_FILTER: FilterType = FilterType::Paeth;
+/// How a PNG's samples are packed into its image data.
+#[derive(Debug, Clone, Copy)]
+enum Packing {
+    /// Fast deflate of rows run through a filter.
+    Deflated(FilterType),
+    /// Stored deflate blocks of unfiltered rows: no compression, and nothing to spend on it.
+    Stored,
+}
 
-/// The row filter of capture frames: Up. Frames are decoded on every reconstruct, and Up is
-/// undone in one vectorised pass: on the twill's 8-bit frames decoding takes 1.9 ms instead of
-/// Paeth's 3.5 ms at 640 × 480 (33 instead of 57 ms at 5 MP), for files 2–3 % larger.
-const FRAME_FILTER: FilterType = FilterType::Up;
+/// 8-bit maps, previews and plots: fast deflate after Paeth, the smallest files of the fixed
+/// filters (the twill's albedo 3.5× smaller than its samples).
+const MAP_PACKING: Packing = Packing::Deflated(FilterType::Paeth);
+
+/// 16-bit measured maps (normals, heights) are stored: their low bytes are sensor noise, so
+/// fast deflate saves little — 19 % of the twill's normal map and 6 % of its height map — at
+/// 6× and 5× the time of storing them (12.4 against 1.9 ms and 2.7 against 0.5 ms at
+/// 640 × 480), more than the solve itself takes.
+const MEASURED_PACKING: Packing = Packing::Stored;
+
+/// Capture frames: Up. Frames are decoded on every reconstruct, and Up is undone in one
+/// vectorised pass: on the twill's 8-bit frames decoding takes 1.9 ms instead of Paeth's 3.5 ms
+/// at 640 × 480 (33 instead of 57 ms at 5 MP), for files 2–3 % larger.
+const FRAME_PACKING: Packing = Packing::Deflated(FilterType::Up);
 
 /// Encodes to memory (fast deflate, Paeth filter) and writes atomically.
 pub(crate) fn write_png(
@@ -387,17 +403,17 @@ pub(crate) fn write_png(
     height: usize,
     color: ExtendedColorType,
 ) -> Result<()> {
-    write_png_filtered(path, data, (width, height), color, MAP_FILTER)
+    write_png_packed(path, data, (width, height), color, MAP_PACKING)
 }
 
-fn write_png_filtered(
+fn write_png_packed(
     path: &Path,
     data: &[u8],
     (width, height): (usize, usize),
     color: ExtendedColorType,
-    filter: FilterType,
+    packing: Packing,
 ) -> Result<()> {
-    let png = encode_png(data, width, height, color, filter).map_err(|message| Error::Image {
+    let png = encode_png(data, width, height, color, packing).map_err(|message| Error::Image {
         path: path.to_owned(),
         message,
     })?;
@@ -410,7 +426,7 @@ fn encode_png(
     width: usize,
     height: usize,
     color: ExtendedColorType,
-    filter: FilterType,
+    packing: Packing,
 ) -> std::result::Result<Vec<u8>, String> {
     let (w, h) = (
         u32::try_from(width).map_err(|_| "too wide for PNG".to_string())?,
@@ -419,7 +435,11 @@ fn encode_png(
     // Room for the samples stored as they are (what fast deflate of noisy 16-bit data nearly
     // gives), so a large map's PNG is not copied by reallocation as it grows.
     let mut bytes = Vec::with_capacity(data.len() + data.len() / 64 + 4096);
-    PngEncoder::new_with_quality(&mut bytes, CompressionType::Fast, filter)
+    let (compression, filter) = match packing {
+        Packing::Deflated(filter) => (CompressionType::Fast, filter),
+        Packing::Stored => (CompressionType::Uncompressed, FilterType::NoFilter),
+    };
+    PngEncoder::new_with_quality(&mut bytes, compression, filter)
         .write_image(data, w, h, color)
         .map_err(|e| format!("PNG: {e}"))?;
     Ok(bytes)
@@ -481,6 +501,38 @@ mod tests {
             NormalConvention::OpenGl
         );
         assert!("vulkan".parse::<NormalConvention>().is_err());
+    }
+
+    #[test]
+    fn sixteen_bit_maps_are_stored_and_decode_to_the_written_levels() {
+        let dir = tempfile::tempdir().unwrap();
+        let (w, h) = (23, 13);
+        let normals = sphere_normals(w, h);
+        let heights = Grid::from_fn(w, h, |c, r| (c as f32 * 0.37).sin() + r as f32 * 0.01);
+        let (normal_path, height_path) = (dir.path().join("n.png"), dir.path().join("h.png"));
+        write_normal_png(&normal_path, &normals, NormalConvention::OpenGl).unwrap();
+        let (low, high) = write_height_png(&height_path, &heights).unwrap();
+        // Stored: the samples and one filter byte a row, plus headers and block framing.
+        for (path, row_bytes) in [(&normal_path, 6 * w), (&height_path, 2 * w)] {
+            let stored = h * (row_bytes + 1);
+            let size = std::fs::metadata(path).unwrap().len() as usize;
+            assert!(
+                (stored..stored + 128).contains(&size),
+                "{size} B for {stored} B of rows"
+            );
+        }
+        let decoded = image::open(&normal_path).unwrap().into_rgb16();
+        for (p, n) in decoded.pixels().zip(normals.as_slice()) {
+            for k in 0..3 {
+                let expected = ((n[k] as f64 + 1.0) * 0.5 * 65535.0).round() as u16;
+                assert_eq!(p[k], expected);
+            }
+        }
+        let decoded = image::open(&height_path).unwrap().into_luma16();
+        for (p, &z) in decoded.pixels().zip(heights.as_slice()) {
+            let expected = ((z - low) as f64 / (high - low) as f64 * 65535.0).round() as u16;
+            assert_eq!(p[0], expected);
+        }
     }
 
     #[test]
