@@ -36,7 +36,8 @@ fn error_of(measurements: &[Measurement], lights: usize, solver: Solver) -> f64 
 
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
-fn diligent_ball_least_squares_matches_the_published_error_and_robust_is_30_percent_better() {
+fn diligent_ball_least_squares_matches_the_published_error_and_robust_is_30_percent_better_and_near_shi_et_al(
+) {
     let dir = diligent("ball");
     let measurements = evaluate(&load_diligent(&dir).unwrap(), 8, 1).unwrap();
     eprintln!("{measurements:#?}");
@@ -52,11 +53,15 @@ fn diligent_ball_least_squares_matches_the_published_error_and_robust_is_30_perc
         robust <= 0.7 * ls,
         "robust {robust:.3}° vs least squares {ls:.3}°"
     );
+    // Shi et al. 2014 + 0.3° (issue 17); measured 1.97° with the highlight-tail rejection,
+    // 2.03° before it.
+    assert!(robust <= 1.74 + 0.3, "robust {robust:.3}°");
 }
 
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
-fn diligent_cat_least_squares_matches_the_published_error_and_robust_is_better() {
+fn diligent_cat_least_squares_matches_the_published_error_and_robust_is_within_0_3_degrees_of_shi_et_al(
+) {
     let dir = diligent("cat");
     let measurements = evaluate(&load_diligent(&dir).unwrap(), 8, 1).unwrap();
     eprintln!("{measurements:#?}");
@@ -69,6 +74,9 @@ fn diligent_cat_least_squares_matches_the_published_error_and_robust_is_better()
         "least squares {ls:.3}° vs published 8.41°"
     );
     assert!(robust < ls, "robust {robust:.3}° vs least squares {ls:.3}°");
+    // Shi et al. 2014's 6.12° + 0.3° (issue 17); measured 6.39° with the highlight-tail
+    // rejection, 6.62° before it.
+    assert!(robust <= 6.12 + 0.3, "robust {robust:.3}°");
 }
 
 /// The bunny variant `name` unpacked into a temporary folder (the tarballs stay in

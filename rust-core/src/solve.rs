@@ -447,6 +447,15 @@ impl Lighting {
             Lighting::Point { positions } => positions.len(),
         }
     }
+
+    /// Each light's direction (not normalised): the distant vector, or an LED's position seen
+    /// from the centre of the field.
+    fn directions(&self) -> Vec<[f32; 3]> {
+        match self {
+            Lighting::Distant { vectors, .. } => vectors.clone(),
+            Lighting::Point { positions } => positions.iter().map(|(p, _)| *p).collect(),
+        }
+    }
 }
 
 /// Where a block's results go.
@@ -473,6 +482,8 @@ struct BlockWork {
     /// reweighting round ([`robust`]).
     ratios: Vec<f32>,
     accepts: Vec<f32>,
+    /// Pairs of lights whose directions are close enough to share a highlight ([`robust`]).
+    highlight_neighbours: Vec<(usize, usize)>,
     /// Irradiance vector components of every light at every pixel of the row.
     s: [Vec<f32>; 3],
     g: [Vec<f32>; 3],
@@ -508,6 +519,7 @@ impl BlockWork {
             sorted: Vec::new(),
             ratios: Vec::new(),
             accepts: Vec::new(),
+            highlight_neighbours: robust::highlight_neighbours(&lighting.directions()),
             s: [(); 3].map(|_| Vec::new()),
             g: [(); 3].map(|_| vec![0f32; width]),
             gram: [(); 6].map(|_| vec![0f32; width]),
@@ -833,25 +845,47 @@ mod tests {
         let sample = sample_surface(Surface::Sandpaper, width, height, 0.015, 3).unwrap();
         let model = LightModel::Ring(ring);
         let images = render(&sample, &model, &RenderOptions::default());
-        let frames = images
-            .iter()
-            .map(|image| Frame {
-                width,
-                height,
-                channels: 3,
-                samples: Samples::F32(image.as_slice().iter().flatten().copied().collect()),
-            })
-            .collect();
+        let capture = linear_capture(
+            model,
+            (width, height),
+            images
+                .iter()
+                .map(|image| image.as_slice().iter().flatten().copied().collect())
+                .collect(),
+            3,
+        );
+        (capture, sample)
+    }
+
+    /// A linear capture at 0.015 mm/px of `frames` (row-major samples of `channels` each,
+    /// `size` pixels) under `lights`.
+    pub(super) fn linear_capture(
+        lights: LightModel,
+        (width, height): (usize, usize),
+        frames: Vec<Vec<f32>>,
+        channels: usize,
+    ) -> Capture {
         let fields = ManifestFields {
             pixel_size_mm: 0.015,
             encoding: Encoding::Linear,
-            lights: model,
-            images: (0..8).map(|k| format!("led_{k}.png")).collect(),
+            images: (0..frames.len())
+                .map(|k| format!("light_{k}.png"))
+                .collect(),
+            lights,
             dark: None,
             flat_field: None,
         };
         let manifest = Manifest::new(std::path::Path::new("test"), fields).unwrap();
-        (Capture::new(manifest, frames, None).unwrap(), sample)
+        let frames = frames
+            .into_iter()
+            .map(|samples| Frame {
+                width,
+                height,
+                channels,
+                samples: Samples::F32(samples),
+            })
+            .collect();
+        Capture::new(manifest, frames, None).unwrap()
     }
 
     #[test]
