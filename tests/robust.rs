@@ -233,6 +233,22 @@ fn distant_six_lights_of_a_glossy_twill_robust_beats_least_squares() {
     assert_robust_wins(Surface::Twill, lights);
 }
 
+/// The highlight-tail rule (`solve/robust.rs`, tuned on DiLiGenT) on data it was not tuned on:
+/// 48 distant lights at one elevation, about 5° apart, on glossy sandpaper.
+#[test]
+fn dense_distant_lights_on_glossy_sandpaper_robust_drops_the_highlights_tails() {
+    let lights = LightModel::Distant {
+        directions: sim::ring_like_distant_directions(48, 50.0),
+    };
+    let ([_, (robust_normal, robust_height)], _) = shadowed_and_glossy(Surface::Sandpaper, lights);
+    // Measured 0.630° and 1.04 µm with the rule, 0.926° and 1.59 µm without it.
+    assert!(robust_normal <= 0.75, "robust {robust_normal:.3}°");
+    assert!(
+        robust_height <= 0.0013,
+        "robust height RMSE {robust_height:.5} mm"
+    );
+}
+
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
 fn diligent_frame_is_ours_normals_point_out_of_the_contour_and_images_are_lit_from_their_light() {
