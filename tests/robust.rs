@@ -36,8 +36,7 @@ fn error_of(measurements: &[Measurement], lights: usize, solver: Solver) -> f64 
 
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
-fn diligent_ball_least_squares_matches_the_published_error_and_robust_is_30_percent_better_and_near_shi_et_al(
-) {
+fn diligent_ball_least_squares_is_as_published_and_robust_30_percent_better_near_shi_et_al() {
     let dir = diligent("ball");
     let measurements = evaluate(&load_diligent(&dir).unwrap(), 8, 1).unwrap();
     eprintln!("{measurements:#?}");
@@ -60,8 +59,7 @@ fn diligent_ball_least_squares_matches_the_published_error_and_robust_is_30_perc
 
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
-fn diligent_cat_least_squares_matches_the_published_error_and_robust_is_within_0_3_degrees_of_shi_et_al(
-) {
+fn diligent_cat_least_squares_is_as_published_and_robust_within_shi_et_al_plus_0_3_degrees() {
     let dir = diligent("cat");
     let measurements = evaluate(&load_diligent(&dir).unwrap(), 8, 1).unwrap();
     eprintln!("{measurements:#?}");

@@ -286,6 +286,8 @@ fn solve_rows(
         .map(|col| plane.position_mm(col, 0).0 as f32)
         .collect();
     let lighting = Lighting::new(model);
+    // Once per solve: every worker's work space gets a copy.
+    let highlight_neighbours = robust::highlight_neighbours(&lighting.directions());
     let illuminant = dichromatic::illuminant_rgb(capture);
     let default_model = match solver {
         Solver::LeastSquares => PixelModel::LeastSquares,
@@ -315,7 +317,12 @@ fn solve_rows(
         .enumerate()
         .for_each_init(
             || {
-                let mut work = BlockWork::new(&lighting, BLOCK.min(width), illuminant);
+                let mut work = BlockWork::new(
+                    &lighting,
+                    &highlight_neighbours,
+                    BLOCK.min(width),
+                    illuminant,
+                );
                 match pass {
                     LobePass::Sample => work.lobe.sampling = true,
                     LobePass::Fit(shared) => work.lobe.shared = shared,
@@ -504,7 +511,12 @@ struct BlockWork {
 }
 
 impl BlockWork {
-    fn new(lighting: &Lighting, width: usize, illuminant: [f32; 3]) -> Self {
+    fn new(
+        lighting: &Lighting,
+        highlight_neighbours: &[(usize, usize)],
+        width: usize,
+        illuminant: [f32; 3],
+    ) -> Self {
         let count = lighting.count();
         let distant_vectors = match lighting {
             Lighting::Distant { vectors, .. } => Some(vectors.clone()),
@@ -519,7 +531,7 @@ impl BlockWork {
             sorted: Vec::new(),
             ratios: Vec::new(),
             accepts: Vec::new(),
-            highlight_neighbours: robust::highlight_neighbours(&lighting.directions()),
+            highlight_neighbours: highlight_neighbours.to_vec(),
             s: [(); 3].map(|_| Vec::new()),
             g: [(); 3].map(|_| vec![0f32; width]),
             gram: [(); 6].map(|_| vec![0f32; width]),
