@@ -36,7 +36,7 @@ fn error_of(measurements: &[Measurement], lights: usize, solver: Solver) -> f64 
 
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
-fn diligent_ball_least_squares_is_as_published_and_robust_30_percent_better_near_shi_et_al() {
+fn diligent_ball_least_squares_is_as_published_and_robust_beats_shi_et_al() {
     let dir = diligent("ball");
     let measurements = evaluate(&load_diligent(&dir).unwrap(), 8, 1).unwrap();
     eprintln!("{measurements:#?}");
@@ -52,14 +52,14 @@ fn diligent_ball_least_squares_is_as_published_and_robust_30_percent_better_near
         robust <= 0.7 * ls,
         "robust {robust:.3}° vs least squares {ls:.3}°"
     );
-    // Shi et al. 2014 + 0.3° (issue 17); measured 1.97° with the highlight-tail rejection,
-    // 2.03° before it.
-    assert!(robust <= 1.74 + 0.3, "robust {robust:.3}°");
+    // Shi et al. 2014's 1.74° (issue 17 asks for + 0.3°); measured 0.93° with the shading
+    // offset, 1.97° before it (2.03° before the highlight-tail rejection).
+    assert!(robust <= 1.74, "robust {robust:.3}°");
 }
 
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
-fn diligent_cat_least_squares_is_as_published_and_robust_within_shi_et_al_plus_0_3_degrees() {
+fn diligent_cat_least_squares_is_as_published_and_robust_beats_shi_et_al() {
     let dir = diligent("cat");
     let measurements = evaluate(&load_diligent(&dir).unwrap(), 8, 1).unwrap();
     eprintln!("{measurements:#?}");
@@ -72,9 +72,9 @@ fn diligent_cat_least_squares_is_as_published_and_robust_within_shi_et_al_plus_0
         "least squares {ls:.3}° vs published 8.41°"
     );
     assert!(robust < ls, "robust {robust:.3}° vs least squares {ls:.3}°");
-    // Shi et al. 2014's 6.12° + 0.3° (issue 17); measured 6.39° with the highlight-tail
-    // rejection, 6.62° before it.
-    assert!(robust <= 6.12 + 0.3, "robust {robust:.3}°");
+    // Shi et al. 2014's 6.12° (issue 17 asks for + 0.3°); measured 5.96° with the shading
+    // offset, 6.39° before it (6.62° before the highlight-tail rejection).
+    assert!(robust <= 6.12, "robust {robust:.3}°");
 }
 
 /// The bunny variant `name` unpacked into a temporary folder (the tarballs stay in
@@ -114,18 +114,19 @@ fn bunny_errors(name: &str) -> (f64, f64) {
 fn bunny_with_cast_shadows_robust_reaches_issue_17s_3_degrees() {
     let (ls, robust) = bunny_errors("bunny_lambert");
     // The RobustPhotometricStereo repository's own least squares gives 4.16° here; robust
-    // measured 2.84–2.86°.
+    // measured 0.18° with the shading offset, 2.86° before it.
     assert!((ls - 4.16).abs() < 0.3, "least squares {ls:.3}°");
-    assert!(robust <= 3.0 && robust < ls, "robust {robust:.3}°");
+    assert!(robust <= 1.0, "robust {robust:.3}°");
 }
 
 #[test]
 #[ignore = "needs ../shared (see README: Test data)"]
-fn bunny_with_highlights_robust_reaches_4_degrees() {
+fn bunny_with_highlights_robust_reaches_issue_17s_3_degrees() {
     let (ls, robust) = bunny_errors("bunny_specular");
-    // Least squares: 18.47° with that repository's solver.
+    // Least squares: 18.47° with that repository's solver. Robust measured 0.26° with the
+    // shading offset, 3.73° before it.
     assert!((ls - 18.47).abs() < 0.5, "least squares {ls:.3}°");
-    assert!(robust <= 4.0, "robust {robust:.3}°");
+    assert!(robust <= 1.0, "robust {robust:.3}°");
 }
 
 /// Renders `surface` under `lights` with cast shadows and highlights (16-bit linear, sensor

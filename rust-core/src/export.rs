@@ -600,6 +600,13 @@ fn report_json(
                 "shininess": lobe.shininess,
             }))),
         );
+        put(
+            "shading_offset",
+            json!(d.shading_offset.map(|offset| json!({
+                "fraction_of_albedo": offset.offset,
+                "pixels": offset.pixels,
+            }))),
+        );
         let kept = d.kept.as_slice();
         put(
             "observations_kept",

@@ -92,6 +92,9 @@ pub struct Diagnostics {
     pub model: Grid<u8>,
     /// The Blinn–Phong lobe `--solver auto` found shared by the near-grey pixels, if any.
     pub shared_lobe: Option<crate::solve::shared_lobe::SharedLobe>,
+    /// The shading offset the Lambertian fits used, if the lights identified one
+    /// ([`crate::solve::offset`]).
+    pub shading_offset: Option<crate::solve::offset::ShadingOffset>,
     /// The capture's encoding, light model and dark frame, and its non-fatal findings.
     pub encoding: Encoding,
     /// The capture's light model.
@@ -188,6 +191,7 @@ pub fn reconstruct(
             confidence: solution.confidence,
             model: solution.model,
             shared_lobe: solution.shared_lobe,
+            shading_offset: solution.shading_offset,
             encoding: manifest.encoding,
             lights: manifest.lights.clone(),
             dark_frame: manifest.dark.is_some(),

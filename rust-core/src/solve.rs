@@ -43,6 +43,7 @@ use crate::lights::LightModel;
 use crate::memory::{initialise, Unfilled};
 
 pub mod dichromatic;
+pub mod offset;
 pub mod robust;
 pub mod shared_lobe;
 pub mod specular;
@@ -160,6 +161,8 @@ pub struct Solution {
     pub model: Grid<u8>,
     /// The Blinn–Phong lobe [`Solver::Auto`] found shared by the near-grey pixels, if any.
     pub shared_lobe: Option<shared_lobe::SharedLobe>,
+    /// The shading offset the Lambertian fits used ([`offset`]), if the lights identified one.
+    pub shading_offset: Option<offset::ShadingOffset>,
 }
 
 /// Relative RMS residual (residual over grey albedo) at which [`confidence`] halves.
@@ -184,6 +187,26 @@ const BLOCK: usize = 64;
 
 /// Below this `|g|` a pixel is treated as unlit.
 const MIN_SCALED_NORMAL: f32 = 1e-9;
+
+/// `x` with `M x = r` for the symmetric `M = [[a b c] [b d e] [c e f]]` given as
+/// `[a, b, c, d, e, f]`, by the adjugate; a singular system (relative to the scale of the
+/// entries: a rank-deficient kept set) gives 0.
+#[inline(always)]
+fn solve_symmetric([a, b, c, d, e, f]: [f32; 6], [r0, r1, r2]: [f32; 3]) -> [f32; 3] {
+    let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
+    let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
+    let det = a * c00 + b * c01 + c * c02;
+    let inv = if det > 1e-9 * (a + d + f).powi(3) {
+        1.0 / det
+    } else {
+        0.0
+    };
+    [
+        (c00 * r0 + c01 * r1 + c02 * r2) * inv,
+        (c01 * r0 + c11 * r1 + c12 * r2) * inv,
+        (c02 * r0 + c12 * r1 + c22 * r2) * inv,
+    ]
+}
 
 /// Least-squares (Woodham) solve of every pixel of `capture`.
 pub fn least_squares(capture: &Capture) -> Solution {
@@ -246,30 +269,56 @@ fn solve_all(
     mask: Option<&Grid<bool>>,
     kernel: Kernel,
 ) -> Solution {
-    // Auto with near-field LEDs at one elevation first samples every SAMPLE_STEP-th row and column for the
-    // near-grey pixels' shared lobe ([`shared_lobe`]).
-    let shared = if solver == Solver::Auto && shared_lobe::applies_to(&capture.manifest().lights) {
-        let step = specular::SAMPLE_STEP;
-        let rows = Grid::from_fn(capture.width(), capture.height(), |col, row| {
+    let lights = &capture.manifest().lights;
+    let sampled_rows = |step: usize| {
+        Grid::from_fn(capture.width(), capture.height(), |col, row| {
             row % step == 0 && mask.is_none_or(|mask| *mask.get(col, row))
-        });
-        let (_, samples) = solve_rows(capture, solver, Some(&rows), kernel, LobePass::Sample);
-        shared_lobe::estimate(&samples)
+        })
+    };
+    // Every solver but least squares first estimates the shading offset from a robust solve
+    // of every offset::SAMPLE_STEP-th row, where the lights can identify one ([`offset`]).
+    let shading_offset =
+        if solver != Solver::LeastSquares && offset::identifiable(lights, &capture.plane()) {
+            let rows = sampled_rows(offset::SAMPLE_STEP);
+            let pass = Pass::SampleOffset;
+            let (_, samples) = solve_rows(capture, solver, Some(&rows), kernel, pass);
+            offset::estimate(samples.offsets)
+        } else {
+            None
+        };
+    let c = shading_offset.map_or(0.0, |o| o.offset);
+    // Auto with near-field LEDs at one elevation then samples every SAMPLE_STEP-th row and
+    // column for the near-grey pixels' shared lobe ([`shared_lobe`]).
+    let shared = if solver == Solver::Auto && shared_lobe::applies_to(lights) {
+        let rows = sampled_rows(specular::SAMPLE_STEP);
+        let (_, samples) = solve_rows(capture, solver, Some(&rows), kernel, Pass::SampleLobe(c));
+        shared_lobe::estimate(&samples.lobe)
     } else {
         None
     };
-    let (mut solution, _) = solve_rows(capture, solver, mask, kernel, LobePass::Fit(shared));
+    let (mut solution, _) = solve_rows(capture, solver, mask, kernel, Pass::Fit(shared, c));
     solution.shared_lobe = shared;
+    solution.shading_offset = shading_offset;
     solution
 }
 
-/// What the near-grey pixels' lobe fits of [`Solver::Auto`] do in a pass over the rows.
+/// What a pass over the rows does besides solving.
 #[derive(Clone, Copy)]
-enum LobePass {
-    /// Collect the sampled pixels' observations instead of fitting.
-    Sample,
-    /// Fit, with the shared lobe if there is one.
-    Fit(Option<shared_lobe::SharedLobe>),
+enum Pass {
+    /// Collect the sampled pixels' shading offsets ([`offset`]), solving without one.
+    SampleOffset,
+    /// Collect the sampled pixels' observations for [`Solver::Auto`]'s shared lobe instead of
+    /// fitting their lobes, with this shading offset.
+    SampleLobe(f32),
+    /// Fit, with the shared lobe if there is one and this shading offset.
+    Fit(Option<shared_lobe::SharedLobe>, f32),
+}
+
+/// What the sampling passes collected.
+#[derive(Default)]
+struct Samples {
+    lobe: Vec<shared_lobe::LobeSample>,
+    offsets: Vec<f32>,
 }
 
 fn solve_rows(
@@ -277,8 +326,8 @@ fn solve_rows(
     solver: Solver,
     mask: Option<&Grid<bool>>,
     kernel: Kernel,
-    pass: LobePass,
-) -> (Solution, Vec<shared_lobe::LobeSample>) {
+    pass: Pass,
+) -> (Solution, Samples) {
     let (width, height) = (capture.width(), capture.height());
     let model = &capture.manifest().lights;
     let plane = capture.plane();
@@ -303,7 +352,7 @@ fn solve_rows(
     let mut kept = Unfilled::new(cells);
     let mut confidence = Unfilled::new(cells);
     let mut models = Unfilled::new(cells);
-    let samples = std::sync::Mutex::new(Vec::new());
+    let samples = std::sync::Mutex::new(Samples::default());
     // Rows in parallel; each run of masked columns in blocks whose work space stays in the L1
     // cache.
     normals
@@ -324,8 +373,15 @@ fn solve_rows(
                     illuminant,
                 );
                 match pass {
-                    LobePass::Sample => work.lobe.sampling = true,
-                    LobePass::Fit(shared) => work.lobe.shared = shared,
+                    Pass::SampleOffset => work.offset_sampling = true,
+                    Pass::SampleLobe(offset) => {
+                        work.lobe.sampling = true;
+                        work.offset = offset;
+                    }
+                    Pass::Fit(shared, offset) => {
+                        work.lobe.shared = shared;
+                        work.offset = offset;
+                    }
                 }
                 work
             },
@@ -356,11 +412,12 @@ fn solve_rows(
                         work.process(&lighting, solver, &columns_mm[columns], y_mm, out, kernel);
                     }
                 }
-                if !work.lobe.samples.is_empty() {
+                if !(work.lobe.samples.is_empty() && work.offset_samples.is_empty()) {
                     let mut all = samples
                         .lock()
                         .unwrap_or_else(|poisoned| poisoned.into_inner());
-                    all.append(&mut work.lobe.samples);
+                    all.lobe.append(&mut work.lobe.samples);
+                    all.offsets.append(&mut work.offset_samples);
                 }
             },
         );
@@ -383,6 +440,7 @@ fn solve_rows(
         confidence: Grid::from_vec(width, height, confidence).expect("sized"),
         model: Grid::from_vec(width, height, models).expect("sized"),
         shared_lobe: None,
+        shading_offset: None,
     };
     let samples = samples
         .into_inner()
@@ -493,6 +551,13 @@ struct BlockWork {
     highlight_neighbours: Vec<(usize, usize)>,
     /// Irradiance vector components of every light at every pixel of the row.
     s: [Vec<f32>; 3],
+    /// Their lengths `|s|`, where the shading offset needs them ([`BlockWork::needs_norms`]).
+    norms: Vec<f32>,
+    /// The shading offset `c` of the fits ([`offset`]; 0: Lambertian).
+    offset: f32,
+    /// While sampling for the offset's estimate: the sampled pixels' offsets.
+    offset_sampling: bool,
+    offset_samples: Vec<f32>,
     g: [Vec<f32>; 3],
     /// Per-pixel normal equations of the near-field solve.
     gram: [Vec<f32>; 6],
@@ -533,6 +598,10 @@ impl BlockWork {
             accepts: Vec::new(),
             highlight_neighbours: highlight_neighbours.to_vec(),
             s: [(); 3].map(|_| Vec::new()),
+            norms: Vec::new(),
+            offset: 0.0,
+            offset_sampling: false,
+            offset_samples: Vec::new(),
             g: [(); 3].map(|_| vec![0f32; width]),
             gram: [(); 6].map(|_| vec![0f32; width]),
             rhs: [(); 3].map(|_| vec![0f32; width]),
@@ -561,11 +630,14 @@ impl BlockWork {
         for v in self.s.iter_mut().chain(&mut self.channels) {
             v.resize(cells, 0.0);
         }
+        self.norms.resize(cells, 0.0);
         if let Some(vectors) = &self.distant_vectors {
             for (k, v) in vectors.iter().enumerate() {
+                let range = k * width..(k + 1) * width;
                 for (component, value) in self.s.iter_mut().zip(v) {
-                    component[k * width..(k + 1) * width].fill(*value);
+                    component[range.clone()].fill(*value);
                 }
+                self.norms[range].fill((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
             }
         }
     }
@@ -632,7 +704,16 @@ impl BlockWork {
                 out.model.copy_from_slice(&self.models[..self.width]);
             }
         }
+        if self.offset_sampling {
+            self.sample_offsets();
+        }
         self.fit_block(out);
+    }
+
+    /// Whether the fits use `|s|`: only with a shading offset (with none the terms vanish, so
+    /// stale lengths do no harm).
+    fn needs_norms(&self) -> bool {
+        self.offset != 0.0
     }
 
     /// Luminances of the loaded block and, for near-field LEDs, the irradiance vectors of every
@@ -645,6 +726,7 @@ impl BlockWork {
             *i = luminance([*r, *g, *b]);
         }
         if let Lighting::Point { positions } = lighting {
+            let needs_norms = self.needs_norms();
             let [sx, sy, sz] = &mut self.s;
             let xs = &xs[..w];
             for (k, (p, scale)) in positions.iter().enumerate() {
@@ -652,7 +734,7 @@ impl BlockWork {
                 let (sx, sy, sz) = (
                     &mut sx[range.clone()],
                     &mut sy[range.clone()],
-                    &mut sz[range],
+                    &mut sz[range.clone()],
                 );
                 let (dy, dz) = (p[1] - y, p[2]);
                 for col in 0..w {
@@ -662,6 +744,13 @@ impl BlockWork {
                     sx[col] = dx * f;
                     sy[col] = dy * f;
                     sz[col] = dz * f;
+                }
+                if needs_norms {
+                    let norms = &mut self.norms[range];
+                    for col in 0..w {
+                        let dx = p[0] - xs[col];
+                        norms[col] = scale / (dx * dx + dy * dy + dz * dz);
+                    }
                 }
             }
         }
@@ -737,30 +826,38 @@ impl BlockWork {
         let [gx, gy, gz] = &mut self.g;
         let (gx, gy, gz) = (&mut gx[..w], &mut gy[..w], &mut gz[..w]);
         for col in 0..w {
-            let (a, bb, c, d, e, f) = (m0[col], m1[col], m2[col], m3[col], m4[col], m5[col]);
-            // Adjugate of the symmetric [[a b c] [b d e] [c e f]].
-            let (c00, c01, c02) = (d * f - e * e, c * e - bb * f, bb * e - c * d);
-            let (c11, c12, c22) = (a * f - c * c, bb * c - a * e, a * d - bb * bb);
-            let det = a * c00 + bb * c01 + c * c02;
-            // Relative to the scale of the entries: a rank-deficient kept set gives g = 0.
-            let inv = if det > 1e-9 * (a + d + f).powi(3) {
-                1.0 / det
-            } else {
-                0.0
-            };
-            let (r0, r1, r2) = (b0[col], b1[col], b2[col]);
-            gx[col] = (c00 * r0 + c01 * r1 + c02 * r2) * inv;
-            gy[col] = (c01 * r0 + c11 * r1 + c12 * r2) * inv;
-            gz[col] = (c02 * r0 + c12 * r1 + c22 * r2) * inv;
+            let gram = [m0[col], m1[col], m2[col], m3[col], m4[col], m5[col]];
+            [gx[col], gy[col], gz[col]] = solve_symmetric(gram, [b0[col], b1[col], b2[col]]);
+        }
+    }
+
+    /// [`BlockWork::solve_weighted`], then the shading offset's fit where there is one: the
+    /// last fit of the robust and dichromatic solvers (their rounds, which only choose the
+    /// observations, stay Lambertian).
+    #[inline(always)]
+    fn solve_final(&mut self) {
+        self.solve_weighted();
+        if self.offset != 0.0 {
+            self.shift_by_offset();
         }
     }
 
     /// Normals, RGB albedo, residual, kept count and confidence from `g` and the observations'
     /// weights (see the module doc): sums run over the observations in proportion to their
-    /// weight, so a robust fit's rejected ones (weight 0) do not count.
+    /// weight, so a robust fit's rejected ones (weight 0) do not count. With a shading offset
+    /// the shading and the residual are the offset model's ([`offset`]).
     #[inline(always)]
     fn fit_block(&mut self, out: BlockOutput) {
-        let w = self.width;
+        if self.offset != 0.0 {
+            self.fit_block_with::<true>(out);
+        } else {
+            self.fit_block_with::<false>(out);
+        }
+    }
+
+    #[inline(always)]
+    fn fit_block_with<const OFFSET: bool>(&mut self, out: BlockOutput) {
+        let (w, c) = (self.width, self.offset);
         let BlockOutput {
             normals,
             albedo,
@@ -802,16 +899,23 @@ impl BlockWork {
             let range = k * w..(k + 1) * w;
             let (sx, sy, sz) = (&sx[range.clone()], &sy[range.clone()], &sz[range.clone()]);
             let intensity = &self.intensity[range.clone()];
-            let weight = &self.weights[range.clone()];
+            let (weight, norm) = (&self.weights[range.clone()], &self.norms[range.clone()]);
             let [r, g, b] = &self.channels;
             let (r, g, b) = (&r[range.clone()], &g[range.clone()], &b[range]);
             for col in 0..w {
-                let error =
-                    intensity[col] - (sx[col] * gx[col] + sy[col] * gy[col] + sz[col] * gz[col]);
+                let (mut predicted, mut cosine) = (
+                    sx[col] * gx[col] + sy[col] * gy[col] + sz[col] * gz[col],
+                    sx[col] * nx[col] + sy[col] * ny[col] + sz[col] * nz[col],
+                );
+                if OFFSET {
+                    let deficit = c * norm[col];
+                    predicted -= deficit * length[col];
+                    cosine -= deficit;
+                }
+                let error = intensity[col] - predicted;
                 squared_error[col] += weight[col] * error * error;
                 total_weight[col] += weight[col];
-                let shading = (sx[col] * nx[col] + sy[col] * ny[col] + sz[col] * nz[col]).max(0.0)
-                    * weight[col];
+                let shading = cosine.max(0.0) * weight[col];
                 shading_energy[col] += shading * shading;
                 red[col] += r[col] * shading;
                 green[col] += g[col] * shading;

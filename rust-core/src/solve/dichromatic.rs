@@ -287,7 +287,7 @@ impl BlockWork {
             }
         }
         self.weights = weights;
-        self.solve_weighted();
+        self.solve_final();
     }
 
     /// The colour work space, taken out so that it can be used beside `self`'s buffers (an

@@ -24,8 +24,9 @@
 //!    on the bright side (`r > INLIER_CUT·σ`). A highlight is a lobe around the mirror
 //!    direction, so the lights next to one that lit it brightly see its flank, brighter than the
 //!    diffuse model by less than the cut. Least squares on the kept observations alone is the
-//!    result; their number is the pixel's kept count. Wherever fewer than 3 observations would
-//!    remain, the current support is kept.
+//!    result (with the capture's shading offset, [`super::offset`]); their number is the
+//!    pixel's kept count. Wherever fewer than 3 observations would remain, the current support
+//!    is kept.
 //!
 //! The constants were chosen on the bunny and DiLiGenT measurements (README): a tighter
 //! shading floor and the bright start helped most against highlights, the cut of 2σ against
@@ -107,7 +108,7 @@ impl BlockWork {
             self.solve_weighted();
             self.update_weights(round == ITERATIONS);
         }
-        self.solve_weighted();
+        self.solve_final();
     }
 
     /// Residual scale of the current fit and new weights: Cauchy weights, or on the last round
