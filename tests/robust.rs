@@ -52,7 +52,7 @@ fn diligent_ball_least_squares_is_as_published_and_robust_beats_shi_et_al() {
         robust <= 0.7 * ls,
         "robust {robust:.3}° vs least squares {ls:.3}°"
     );
-    // Shi et al. 2014's 1.74° (issue 17 asks for + 0.3°); measured 0.93° with the shading
+    // Shi et al. 2014's 1.74° (issue 17 asks for + 0.3°); measured 0.94° with the shading
     // offset, 1.97° before it (2.03° before the highlight-tail rejection).
     assert!(robust <= 1.74, "robust {robust:.3}°");
 }
@@ -72,7 +72,7 @@ fn diligent_cat_least_squares_is_as_published_and_robust_beats_shi_et_al() {
         "least squares {ls:.3}° vs published 8.41°"
     );
     assert!(robust < ls, "robust {robust:.3}° vs least squares {ls:.3}°");
-    // Shi et al. 2014's 6.12° (issue 17 asks for + 0.3°); measured 5.96° with the shading
+    // Shi et al. 2014's 6.12° (issue 17 asks for + 0.3°); measured 5.84° with the shading
     // offset, 6.39° before it (6.62° before the highlight-tail rejection).
     assert!(robust <= 6.12, "robust {robust:.3}°");
 }
@@ -114,7 +114,7 @@ fn bunny_errors(name: &str) -> (f64, f64) {
 fn bunny_with_cast_shadows_robust_reaches_issue_17s_3_degrees() {
     let (ls, robust) = bunny_errors("bunny_lambert");
     // The RobustPhotometricStereo repository's own least squares gives 4.16° here; robust
-    // measured 0.18° with the shading offset, 2.86° before it.
+    // measured 0.16° with the shading offset, 2.86° before it.
     assert!((ls - 4.16).abs() < 0.3, "least squares {ls:.3}°");
     assert!(robust <= 1.0, "robust {robust:.3}°");
 }
@@ -123,7 +123,7 @@ fn bunny_with_cast_shadows_robust_reaches_issue_17s_3_degrees() {
 #[ignore = "needs ../shared (see README: Test data)"]
 fn bunny_with_highlights_robust_reaches_issue_17s_3_degrees() {
     let (ls, robust) = bunny_errors("bunny_specular");
-    // Least squares: 18.47° with that repository's solver. Robust measured 0.26° with the
+    // Least squares: 18.47° with that repository's solver. Robust measured 0.28° with the
     // shading offset, 3.73° before it.
     assert!((ls - 18.47).abs() < 0.5, "least squares {ls:.3}°");
     assert!(robust <= 1.0, "robust {robust:.3}°");

@@ -22,6 +22,8 @@
 //! pixels on the diffuse part of their colour (SUV space) and near-grey ones robustly;
 //! [`Solver::Auto`] solves the near-grey ones with a specular lobe instead, and adds the
 //! illuminant's colour axis with a lobe to coloured pixels where one is found ([`specular`]).
+//! Their Lambertian fits take diffuse shading to fall short of the cosine by one offset shared
+//! by the capture, estimated from it where the lights identify one ([`offset`]).
 //! Every solver reports per pixel how many observations the fit kept, which model solved it
 //! ([`PixelModel`]) and a confidence in 0..=1 ([`confidence`]), which the integrator uses as
 //! weights.
@@ -275,13 +277,14 @@ fn solve_all(
             row % step == 0 && mask.is_none_or(|mask| *mask.get(col, row))
         })
     };
-    // Every solver but least squares first estimates the shading offset from a robust solve
-    // of every offset::SAMPLE_STEP-th row, where the lights can identify one ([`offset`]).
+    // Every solver but least squares first estimates the shading offset from an auto solve of
+    // sampled rows (the observations' diffuse part), where the lights can identify one
+    // ([`offset`]).
     let shading_offset =
         if solver != Solver::LeastSquares && offset::identifiable(lights, &capture.plane()) {
-            let rows = sampled_rows(offset::SAMPLE_STEP);
+            let rows = sampled_rows(offset::sample_step(capture.height()));
             let pass = Pass::SampleOffset;
-            let (_, samples) = solve_rows(capture, solver, Some(&rows), kernel, pass);
+            let (_, samples) = solve_rows(capture, Solver::Auto, Some(&rows), kernel, pass);
             offset::estimate(samples.offsets)
         } else {
             None

@@ -22,14 +22,17 @@
 //! for the 8-LED ring at the corners of its field, 0.018–0.027 for the two-ring profile and
 //! 0.002–0.02 for the kept observations of DiLiGenT's 96 and the bunny's 50 lights.
 //!
-//! **Estimation** ([`estimate`]). A solve of every [`SAMPLE_STEP`]th row with the capture's
-//! solver (so a coloured pixel's observations are its highlight-free diffuse part, see
-//! [`super::dichromatic`]) gives each sampled pixel its inliers; where they identify the offset
-//! (`S/q` ≥ [`MIN_IDENTIFIABILITY`], at least four of them) the four-parameter least-squares
-//! fit gives the pixel's `c = −a/|g|`. The capture's offset is their median, if at least
-//! [`MIN_PIXELS`] pixels gave one. Lights that cannot identify it anywhere in the field (the
-//! check at the field's centre and corners with every light) skip the sampling and keep
-//! `c = 0`: their solves are unchanged, bit for bit.
+//! **Estimation** ([`estimate`]). A [`super::Solver::Auto`] solve of every
+//! [`sample_step`]th row, whatever the capture's solver, gives each sampled pixel its inliers and their diffuse
+//! part (the colour's, or what the fitted lobe leaves); where they identify the offset (`S/q` ≥
+//! [`MIN_IDENTIFIABILITY`], at least four of them) the four-parameter least-squares fit gives
+//! the pixel's `c = −a/|g|`. The capture's offset is their median, if at least [`MIN_PIXELS`]
+//! pixels gave one. Lights that cannot identify it anywhere in the field (the check at the
+//! field's centre and corners with every light) skip the sampling and keep `c = 0`: their
+//! solves are unchanged, bit for bit. Why auto: estimated from robust fits, broad highlights
+//! read as an offset — 0.03–0.09 on the glossy two-ring renders of `sim::elevations`, which are
+//! exactly Lambertian under their lobe — and though that lowered the robust normals' error
+//! there, it bowed the heights (35 → 53 % and 48 → 102 % of the relief at 640 × 480).
 //!
 //! **With the offset fixed** the fit stays three-parameter: for weights `w` the least-squares
 //! `g` of `I + c|g||s|` is `g = u + c·t·v` with `u = A⁻¹ Σ w s I` (the Lambertian fit),
@@ -40,9 +43,9 @@
 //! solver's residual and RGB albedo use it; the lobe fits of [`super::specular`] keep their
 //! own model.
 //!
-//! Measured with the robust solver (README): the bunny with cast shadows 2.86° → 0.18°, with
-//! highlights 3.73° → 0.26°, DiLiGenT's ball 1.97° → 0.93° and cat 6.39° → 5.96° (estimated
-//! offsets 0.106, 0.106, 0.040, 0.032); their 8-light ring subsets cannot identify it and stay
+//! Measured with the robust solver (README): the bunny with cast shadows 2.86° → 0.16°, with
+//! highlights 3.73° → 0.28°, DiLiGenT's ball 1.97° → 0.94° and cat 6.39° → 5.84° (estimated
+//! offsets 0.106, 0.106, 0.041, 0.041); their 8-light ring subsets cannot identify it and stay
 //! as they were.
 
 use nalgebra::{Matrix3, Vector3};
@@ -51,8 +54,18 @@ use crate::lights::{LightModel, SamplePlane};
 
 use super::{solve_symmetric, BlockWork};
 
-/// Every this many rows is sampled for the estimate.
-pub const SAMPLE_STEP: usize = 8;
+/// At most every this many rows is sampled for the estimate ([`sample_step`]).
+pub const MAX_SAMPLE_STEP: usize = 16;
+/// At least this many rows are sampled, where the capture has them.
+pub const MIN_SAMPLED_ROWS: usize = 32;
+
+/// The step between sampled rows of a capture `height` rows high: [`MAX_SAMPLE_STEP`], or less
+/// so that [`MIN_SAMPLED_ROWS`] are sampled (every row of a small capture). Sampling every
+/// 16th instead of every 8th row changed no DiLiGenT, bunny or two-ring result by more than
+/// 0.01° and took the cat's robust solve from 153 to 134 ms.
+pub fn sample_step(height: usize) -> usize {
+    (height / MIN_SAMPLED_ROWS).clamp(1, MAX_SAMPLE_STEP)
+}
 /// Smallest `S/q` (module doc) at which a pixel's observations identify the offset.
 pub const MIN_IDENTIFIABILITY: f64 = 1e-3;
 /// Fewest sampled pixels whose median is the capture's offset.
