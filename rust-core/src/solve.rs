@@ -34,17 +34,18 @@
 
 use std::ops::Range;
 
-use nalgebra::{Dyn, OMatrix, U3};
 use rayon::prelude::*;
 
 use crate::capture::Capture;
 use crate::color::luminance;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
-use crate::lights::LightModel;
 use crate::memory::{initialise, Unfilled};
 
+use lighting::Lighting;
+
 pub mod dichromatic;
+mod lighting;
 pub mod offset;
 pub mod robust;
 pub mod shared_lobe;
@@ -449,81 +450,6 @@ fn solve_rows(
         .into_inner()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
     (solution, samples)
-}
-
-/// The light model prepared for per-row evaluation.
-enum Lighting {
-    /// Constant irradiance vectors and the pseudo-inverse `L⁺` (row k holds column k of `L⁺`).
-    Distant {
-        vectors: Vec<[f32; 3]>,
-        pseudo_inverse: Vec<[f32; 3]>,
-    },
-    /// LED positions (mm) and `|P|²` (the falloff normalisation of [`crate::lights`]) times the
-    /// LED's relative intensity.
-    Point { positions: Vec<([f32; 3], f32)> },
-}
-
-impl Lighting {
-    fn new(model: &LightModel) -> Self {
-        match model {
-            LightModel::Distant { directions } => {
-                let l = OMatrix::<f64, Dyn, U3>::from_fn(directions.len(), |k, c| directions[k][c]);
-                let pinv = (l.transpose() * &l)
-                    .try_inverse()
-                    .expect("conditioning checked when the capture was built")
-                    * l.transpose();
-                Lighting::Distant {
-                    vectors: directions
-                        .iter()
-                        .map(|d| [d.x as f32, d.y as f32, d.z as f32])
-                        .collect(),
-                    pseudo_inverse: (0..directions.len())
-                        .map(|k| {
-                            [
-                                pinv[(0, k)] as f32,
-                                pinv[(1, k)] as f32,
-                                pinv[(2, k)] as f32,
-                            ]
-                        })
-                        .collect(),
-                }
-            }
-            near_field => {
-                let leds = near_field
-                    .point_leds()
-                    .expect("near-field lights have point LEDs");
-                Lighting::Point {
-                    positions: leds
-                        .positions_mm
-                        .iter()
-                        .zip(&leds.intensities)
-                        .map(|(p, intensity)| {
-                            (
-                                [p.x as f32, p.y as f32, p.z as f32],
-                                (p.norm_squared() * intensity) as f32,
-                            )
-                        })
-                        .collect(),
-                }
-            }
-        }
-    }
-
-    fn count(&self) -> usize {
-        match self {
-            Lighting::Distant { vectors, .. } => vectors.len(),
-            Lighting::Point { positions } => positions.len(),
-        }
-    }
-
-    /// Each light's direction (not normalised): the distant vector, or an LED's position seen
-    /// from the centre of the field.
-    fn directions(&self) -> Vec<[f32; 3]> {
-        match self {
-            Lighting::Distant { vectors, .. } => vectors.clone(),
-            Lighting::Point { positions } => positions.iter().map(|(p, _)| *p).collect(),
-        }
-    }
 }
 
 /// Where a block's results go.
@@ -950,7 +876,7 @@ mod tests {
     use super::*;
     use crate::capture::{Frame, Manifest, ManifestFields, Samples};
     use crate::color::Encoding;
-    use crate::lights::Ring;
+    use crate::lights::{LightModel, Ring};
     use crate::sim::{render, sample_surface, RenderOptions, Surface};
     use crate::texture::Texture;
 
