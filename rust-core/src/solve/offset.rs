@@ -364,6 +364,23 @@ mod tests {
     }
 
     #[test]
+    fn the_estimate_and_the_fits_are_the_same_on_one_thread_and_on_three() {
+        let capture = render(LightModel::Rings(vec![HIGH_RING, LOW_RING]), 0.08);
+        let on = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| solve(&capture, Solver::Robust, None).unwrap())
+        };
+        let (one, three) = (on(1), on(3));
+        assert!(one.shading_offset.is_some());
+        assert_eq!(one.shading_offset, three.shading_offset);
+        assert_eq!(one.normals.as_slice(), three.normals.as_slice());
+        assert_eq!(one.albedo.as_slice(), three.albedo.as_slice());
+    }
+
+    #[test]
     fn lights_at_one_elevation_cannot_identify_an_offset_and_solve_as_before() {
         let one_ring = LightModel::Ring(Ring {
             count: 8,
