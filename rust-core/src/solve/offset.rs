@@ -59,6 +59,11 @@ pub const MAX_SAMPLE_STEP: usize = 16;
 /// At least this many rows are sampled, where the capture has them.
 pub const MIN_SAMPLED_ROWS: usize = 32;
 
+/// Smallest `S/q` (module doc) at which a pixel's observations identify the offset.
+pub const MIN_IDENTIFIABILITY: f64 = 1e-3;
+/// Fewest sampled pixels whose median is the capture's offset.
+pub const MIN_PIXELS: usize = 100;
+
 /// The step between sampled rows of a capture `height` rows high: [`MAX_SAMPLE_STEP`], or less
 /// so that [`MIN_SAMPLED_ROWS`] are sampled (every row of a small capture). Sampling every
 /// 16th instead of every 8th row changed no DiLiGenT, bunny or two-ring result by more than
@@ -66,10 +71,6 @@ pub const MIN_SAMPLED_ROWS: usize = 32;
 pub fn sample_step(height: usize) -> usize {
     (height / MIN_SAMPLED_ROWS).clamp(1, MAX_SAMPLE_STEP)
 }
-/// Smallest `S/q` (module doc) at which a pixel's observations identify the offset.
-pub const MIN_IDENTIFIABILITY: f64 = 1e-3;
-/// Fewest sampled pixels whose median is the capture's offset.
-pub const MIN_PIXELS: usize = 100;
 
 /// The offset estimated for a capture.
 #[derive(Debug, Clone, Copy, PartialEq)]
