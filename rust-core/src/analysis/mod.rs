@@ -158,37 +158,52 @@ pub fn analyze_height(height: &HeightField, options: &AnalysisOptions) -> Result
             filters.l_filter_mm,
         )
     });
-    let height_parameters = timings.time("height", || height::height_parameters(&z));
-    let hybrid = timings.time("hybrid", || {
-        hybrid::hybrid_parameters(&z, size, pixel_size_mm)
-    });
-    let material_ratio = timings.time("functional", || MaterialRatioCurve::new(&z));
-    // The flooding of the features is sequential: it runs beside the FFT-bound stages.
-    let mut feature_timings = Timings::default();
-    let (features, (spectra, summary, radial, angular, spatial)) = rayon::join(
+    // Two branches of about equal work at every size: the sequential stages (the flooding of
+    // the features, the sort of the material ratio and of the statistics) beside the FFT-bound
+    // ones, whose parallel loops the first branch's thread joins once it is done.
+    let (mut sequential, mut transforms) = (Timings::default(), Timings::default());
+    let (
+        (features, material_ratio, height_statistics),
+        (height_parameters, hybrid, spectra, summary, radial, angular, spatial),
+    ) = rayon::join(
         || {
-            feature_timings.time("features", || {
+            let features = sequential.time("features", || {
                 features::feature_parameters(&z, size, pixel_size_mm)
-            })
+            });
+            let material_ratio = sequential.time("functional", || MaterialRatioCurve::new(&z));
+            let height_statistics = sequential.time("statistics", || {
+                height_statistics(height.heights_mm.as_slice())
+            });
+            (features, material_ratio, height_statistics)
         },
         || {
-            let (spectra, summary, radial, angular) = timings.time("spectrum", || {
+            let height_parameters = transforms.time("height", || height::height_parameters(&z));
+            let hybrid = transforms.time("hybrid", || {
+                hybrid::hybrid_parameters(&z, size, pixel_size_mm)
+            });
+            let (spectra, summary, radial, angular) = transforms.time("spectrum", || {
                 let spectra = Spectra::new(&z, size, pixel_size_mm);
                 let radial = spectra.radial_psd();
                 let (summary, angular) = (spectra.summary(&radial), spectra.angular_spectrum());
                 (spectra, summary, radial, angular)
             });
-            let acf = timings.time("autocorrelation", || Autocorrelation::new(&z, size));
-            let spatial = timings.time("spatial", || {
+            let acf = transforms.time("autocorrelation", || Autocorrelation::new(&z, size));
+            let spatial = transforms.time("spatial", || {
                 spatial::spatial_parameters(&acf, &angular, pixel_size_mm)
             });
-            (spectra, summary, radial, angular, spatial)
+            (
+                height_parameters,
+                hybrid,
+                spectra,
+                summary,
+                radial,
+                angular,
+                spatial,
+            )
         },
     );
-    timings.stages.extend(feature_timings.stages);
-    let height_statistics = timings.time("statistics", || {
-        height_statistics(height.heights_mm.as_slice())
-    });
+    timings.stages.extend(transforms.stages);
+    timings.stages.extend(sequential.stages);
     Ok(Analysis {
         width: size.0,
         height: size.1,
