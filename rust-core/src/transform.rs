@@ -248,19 +248,73 @@ impl<T: FftNum + Default> RealFft2d<T> {
     /// The real `padded_width × padded_height` array (row-major) whose [`RealFft2d::forward`]
     /// is `spectrum`.
     pub(crate) fn inverse(&self, mut spectrum: Vec<Complex<T>>) -> Vec<T> {
+        let (ph, half) = (self.padded_height, self.spectrum_columns());
+        assert_eq!(spectrum.len(), half * ph);
+        spectrum
+            .par_chunks_mut(ph)
+            .for_each(|c| self.column_inverse.process(c));
+        let rows = transpose(&spectrum, half, ph);
+        drop(spectrum);
+        self.inverse_rows(rows)
+    }
+
+    /// Rows `0..rows` of the circular autocorrelation of the zero-padded array whose
+    /// [`RealFft2d::forward`] is `spectrum`: the inverse transform of `|spectrum|²` (row `dy`
+    /// holds the lags `(dx, dy)`, `dx` in `0..padded_width` circularly), divided by the bin
+    /// count. The rows of negative `dy` are those of `−dy` reversed, `c(−dx, −dy) = c(dx, dy)`,
+    /// so they are not computed; and the power spectrum is real, so each column's inverse DFT is
+    /// the conjugate of a real FFT (half a complex one's work). About half of [`inverse`]'s cost.
+    ///
+    /// [`inverse`]: RealFft2d::inverse
+    pub(crate) fn autocorrelation_rows(&self, spectrum: Vec<Complex<T>>, rows: usize) -> Vec<T> {
+        let (ph, half) = (self.padded_height, self.spectrum_columns());
+        assert_eq!(spectrum.len(), half * ph);
+        assert!(
+            rows <= ph / 2 + 1,
+            "rows beyond the real FFT's half spectrum"
+        );
+        let column_real = RealFftPlanner::<T>::new().plan_fft_forward(ph);
+        let mut lagged = vec![Complex::default(); half * rows];
+        lagged
+            .par_chunks_mut(rows)
+            .zip(spectrum.par_chunks(ph))
+            .for_each_init(
+                || {
+                    (
+                        column_real.make_input_vec(),
+                        column_real.make_output_vec(),
+                        column_real.make_scratch_vec(),
+                    )
+                },
+                |(power, transformed, scratch), (out, column)| {
+                    for (p, c) in power.iter_mut().zip(column) {
+                        *p = c.norm_sqr();
+                    }
+                    column_real
+                        .process_with_scratch(power, transformed, scratch)
+                        .expect("planned sizes");
+                    // Σ P(ky)·e^{+2πi·ky·dy/ph} of a real P is the conjugate of its forward DFT.
+                    for (o, t) in out.iter_mut().zip(transformed.iter()) {
+                        *o = t.conj();
+                    }
+                },
+            );
+        drop(spectrum);
+        let rows = transpose(&lagged, half, rows);
+        drop(lagged);
+        self.inverse_rows(rows)
+    }
+
+    /// The real inverse FFT of each row of `rows` (row-major, [`RealFft2d::spectrum_columns`]
+    /// bins per row, the column pass done), divided by the bin count of the 2D transform.
+    fn inverse_rows(&self, mut rows: Vec<Complex<T>>) -> Vec<T> {
         let (pw, ph, half) = (
             self.padded_width,
             self.padded_height,
             self.spectrum_columns(),
         );
-        assert_eq!(spectrum.len(), half * ph);
-        spectrum
-            .par_chunks_mut(ph)
-            .for_each(|c| self.column_inverse.process(c));
-        let mut rows = transpose(&spectrum, half, ph);
-        drop(spectrum);
         let scale = T::one() / T::from_usize(pw * ph).expect("a bin count");
-        let mut out = vec![T::zero(); pw * ph];
+        let mut out = vec![T::zero(); rows.len() / half * pw];
         out.par_chunks_mut(pw)
             .zip(rows.par_chunks_mut(half))
             .for_each_init(

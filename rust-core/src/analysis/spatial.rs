@@ -74,9 +74,8 @@ pub struct Autocorrelation {
     width: usize,
     height: usize,
     padded_width: usize,
-    padded_height: usize,
-    /// Circular correlation of the zero-padded field scaled by `1/scale²`, `padded_height ×
-    /// padded_width`.
+    /// Circular correlation of the zero-padded field scaled by `1/scale²`, the rows of lags
+    /// `dy = 0 .. height` (`height × padded_width`; negative `dy` by symmetry).
     raw: Vec<f32>,
     /// The RMS the heights were divided by before the f32 transforms.
     scale: f64,
@@ -97,25 +96,22 @@ impl Autocorrelation {
         let centred: Vec<f32> = z.par_iter().map(|v| ((v - mean) / scale) as f32).collect();
         let padded = (smooth_length(2 * width - 1), smooth_length(2 * height - 1));
         let fft = RealFft2d::<f32>::new((width, height), padded);
-        let mut spectrum = fft.forward(&centred);
+        let spectrum = fft.forward(&centred);
         drop(centred);
-        spectrum
-            .par_iter_mut()
-            .for_each(|v| *v = realfft::num_complex::Complex::new(v.norm_sqr(), 0.0));
         Autocorrelation {
             width,
             height,
             padded_width: padded.0,
-            padded_height: padded.1,
-            raw: fft.inverse(spectrum),
+            raw: fft.autocorrelation_rows(spectrum, height),
             scale,
         }
     }
 
     /// `f_ACF` at lag `(dx, dy)` pixels (columns, rows), |dx| < width, |dy| < height.
     pub fn at(&self, dx: i64, dy: i64) -> f64 {
+        let (dx, dy) = if dy < 0 { (-dx, -dy) } else { (dx, dy) };
         let col = dx.rem_euclid(self.padded_width as i64) as usize;
-        let row = dy.rem_euclid(self.padded_height as i64) as usize;
+        let row = dy as usize;
         let pairs =
             (self.width - dx.unsigned_abs() as usize) * (self.height - dy.unsigned_abs() as usize);
         self.raw[row * self.padded_width + col] as f64 * self.scale * self.scale / pairs as f64
@@ -255,22 +251,24 @@ mod tests {
 
     #[test]
     fn fft_autocorrelation_matches_the_definition_at_every_lag_of_a_non_square_field() {
-        let (w, h) = (13, 7);
-        let z: Vec<f64> = (0..w * h)
-            .map(|i| ((i * 37 % 11) as f64).sin() + 0.1 * i as f64)
-            .collect();
-        let acf = Autocorrelation::new(&z, (w, h));
-        let at_zero = naive_acf(&z, w, h, 0, 0);
-        for dy in -(h as i64 - 1)..h as i64 {
-            for dx in -(w as i64 - 1)..w as i64 {
-                let (fast, slow) = (acf.at(dx, dy), naive_acf(&z, w, h, dx, dy));
-                // The f32 bound of the module doc: 1e-6 of f_ACF(0), times N over the pairs.
-                let pairs = (w - dx.unsigned_abs() as usize) * (h - dy.unsigned_abs() as usize);
-                let bound = F32_ACF_RELATIVE_ERROR * at_zero * (w * h) as f64 / pairs as f64;
-                assert!(
-                    (fast - slow).abs() <= bound,
-                    "({dx},{dy}): {fast} vs {slow}, bound {bound}"
-                );
+        // Padded to 25 × 14 and 24 × 15: odd and even lengths along both axes.
+        for (w, h) in [(13, 7), (12, 8)] {
+            let z: Vec<f64> = (0..w * h)
+                .map(|i| ((i * 37 % 11) as f64).sin() + 0.1 * i as f64)
+                .collect();
+            let acf = Autocorrelation::new(&z, (w, h));
+            let at_zero = naive_acf(&z, w, h, 0, 0);
+            for dy in -(h as i64 - 1)..h as i64 {
+                for dx in -(w as i64 - 1)..w as i64 {
+                    let (fast, slow) = (acf.at(dx, dy), naive_acf(&z, w, h, dx, dy));
+                    // The f32 bound of the module doc: 1e-6 of f_ACF(0), times N over the pairs.
+                    let pairs = (w - dx.unsigned_abs() as usize) * (h - dy.unsigned_abs() as usize);
+                    let bound = F32_ACF_RELATIVE_ERROR * at_zero * (w * h) as f64 / pairs as f64;
+                    assert!(
+                        (fast - slow).abs() <= bound,
+                        "{w}×{h} ({dx},{dy}): {fast} vs {slow}, bound {bound}"
+                    );
+                }
             }
         }
     }
