@@ -263,9 +263,7 @@ impl<T: FftNum + Default> RealFft2d<T> {
     /// holds the lags `(dx, dy)`, `dx` in `0..padded_width` circularly), divided by the bin
     /// count. The rows of negative `dy` are those of `−dy` reversed, `c(−dx, −dy) = c(dx, dy)`,
     /// so they are not computed; and the power spectrum is real, so each column's inverse DFT is
-    /// the conjugate of a real FFT (half a complex one's work). About half of [`inverse`]'s cost.
-    ///
-    /// [`inverse`]: RealFft2d::inverse
+    /// the conjugate of a real FFT (half a complex one's work).
     pub(crate) fn autocorrelation_rows(&self, spectrum: Vec<Complex<T>>, rows: usize) -> Vec<T> {
         let (ph, half) = (self.padded_height, self.spectrum_columns());
         assert_eq!(spectrum.len(), half * ph);

@@ -4,8 +4,9 @@
 //! **ACF.** `f_ACF(tx, ty) = Σ z(x, y)·z(x + tx, y + ty) / N(tx, ty)` of the mean-removed heights,
 //! over every lag of the field, `N` the number of overlapping pixel pairs (the unbiased linear
 //! estimator, as surfalize computes it): a zero-padded FFT (to smooth lengths ≥ 2W − 1 and
-//! 2H − 1), so the field never wraps around onto itself, then division by `N`. The FFTs run in
-//! f32 (the heights are mean-removed and scaled by their RMS first, so nothing under- or
+//! 2H − 1), so the field never wraps around onto itself, then division by `N`; only the lags
+//! `ty ≥ 0` are transformed back, `f_ACF(−tx, −ty) = f_ACF(tx, ty)` giving the rest. The FFTs
+//! run in f32 (the heights are mean-removed and scaled by their RMS first, so nothing under- or
 //! overflows): the error is within [`F32_ACF_RELATIVE_ERROR`]` · f_ACF(0) · WH / N(tx, ty)` —
 //! largest only at the longest lags where few pairs overlap, far below what moves the threshold
 //! crossings (Sal and Str change by ~1e-8 relative at 5 MP) — and the f32 pass is about twice as
