@@ -88,14 +88,19 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
         ),
         replace: args.force,
     };
-    // Before any work: what the input is and its size (headers only), the options the field
-    // bounds, the memory of the whole run; then the outputs are claimed.
+    // Before any work: what the input is, the outputs claimed (refused before anything is
+    // read), then from the headers the options the field bounds and the run's memory.
     let input = Input::of(&args.input, args.pixel_size_mm)?;
-    if let Some((size, pixel_size_mm)) = input.field()? {
-        check_options(&options, pixel_size_mm, size)?;
-        admit(&input.memory(size, &options).plus(PROCESS_BYTES))?;
-    }
     let claim = claim_analysis_outputs(&args.out, &export, input.files()?)?;
+    if let Some((size, pixel_size_mm, capture)) = input.field()? {
+        check_options(&options, pixel_size_mm, size).map_err(filter_option)?;
+        let plots = if export.plots { PLOTS_BYTES } else { 0 };
+        admit(
+            &input
+                .memory(size, capture.as_ref(), &options)
+                .plus(PROCESS_BYTES + plots),
+        )?;
+    }
     let analysis = input.analyze(&options)?;
     write_analysis_into(claim, &analysis, &export)?;
     if !args.quiet {
@@ -123,7 +128,7 @@ enum Input<'a> {
     /// A reconstruction or remix folder.
     Texture(&'a Path),
     /// A capture folder, reconstructed with the default options first.
-    Capture(&'a Path, CaptureSize),
+    Capture(&'a Path),
     /// A float height TIFF and its pixel size.
     Tiff(&'a Path, f64),
     /// Another instrument's topography file: its size is known once it is read (within the
@@ -152,9 +157,7 @@ impl<'a> Input<'a> {
         }
         match kind {
             SourceKind::TextureFolder => return Ok(Input::Texture(input)),
-            SourceKind::Capture => {
-                return Ok(Input::Capture(input, Capture::size_of(input, None)?));
-            }
+            SourceKind::Capture => return Ok(Input::Capture(input)),
             SourceKind::Instrument(format) => return Ok(Input::Instrument(input, format)),
             SourceKind::HeightTiff => {}
         }
@@ -171,27 +174,40 @@ impl<'a> Input<'a> {
         }
     }
 
-    /// The field's size and pixel size, from headers (`None` for an instrument file).
-    fn field(&self) -> Result<Option<((usize, usize), f64)>, Box<dyn std::error::Error>> {
+    /// The field's size and pixel size, from headers (a capture's from its manifest and
+    /// images' headers; `None` for an instrument file).
+    #[allow(clippy::type_complexity)]
+    fn field(
+        &self,
+    ) -> Result<Option<((usize, usize), f64, Option<CaptureSize>)>, Box<dyn std::error::Error>>
+    {
         Ok(Some(match self {
-            Input::Texture(dir) => (texture_size(dir)?, texture_pixel_size_mm(dir)?),
-            Input::Capture(_, size) => ((size.width, size.height), size.pixel_size_mm),
-            Input::Tiff(path, pixel_size_mm) => (tiff_dimensions(path)?, *pixel_size_mm),
+            Input::Texture(dir) => (texture_size(dir)?, texture_pixel_size_mm(dir)?, None),
+            Input::Capture(dir) => {
+                let size = Capture::size_of(dir, None)?;
+                ((size.width, size.height), size.pixel_size_mm, Some(size))
+            }
+            Input::Tiff(path, pixel_size_mm) => (tiff_dimensions(path)?, *pixel_size_mm, None),
             Input::Instrument(..) => return Ok(None),
         }))
     }
 
     /// The peak memory of reading (or reconstructing) the input and analysing it, for a
-    /// `size` field.
-    fn memory(&self, size: (usize, usize), options: &AnalysisOptions) -> Estimate {
+    /// `size` field (of a capture of `capture`).
+    fn memory(
+        &self,
+        size: (usize, usize),
+        capture: Option<&CaptureSize>,
+        options: &AnalysisOptions,
+    ) -> Estimate {
         let pixels = size.0 * size.1;
         let analysis = analysis_memory(size, options).bytes;
-        let bytes = match self {
-            Input::Texture(_) => {
+        let bytes = match (self, capture) {
+            (Input::Texture(_), _) => {
                 let texture = bytes(pixels, TEXTURE_BYTES_PER_PIXEL);
                 read_memory(size).bytes.max(texture + analysis)
             }
-            Input::Capture(_, capture) => {
+            (Input::Capture(_), Some(capture)) => {
                 let reconstruction =
                     reconstruction_memory(size, capture.lights, &ReconstructOptions::default());
                 let after = bytes(pixels, RESULT_BYTES_PER_PIXEL) + analysis;
@@ -200,7 +216,7 @@ impl<'a> Input<'a> {
                     .bytes
                     .max(capture.decoded_bytes + reconstruction.bytes.max(after))
             }
-            Input::Tiff(..) | Input::Instrument(..) => bytes(pixels, 4.0) + analysis,
+            _ => bytes(pixels, 4.0) + analysis,
         };
         Estimate::new(format!("analysing {}×{} px", size.0, size.1), bytes)
     }
@@ -209,7 +225,7 @@ impl<'a> Input<'a> {
     fn files(&self) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
         Ok(match self {
             Input::Texture(dir) => texture_files(dir).into(),
-            Input::Capture(dir, _) => {
+            Input::Capture(dir) => {
                 let (manifest, _) = Manifest::read(dir)?;
                 manifest
                     .images
@@ -226,7 +242,7 @@ impl<'a> Input<'a> {
     fn analyze(&self, options: &AnalysisOptions) -> Result<Analysis, Box<dyn std::error::Error>> {
         Ok(match self {
             Input::Texture(dir) => analyze(&read_texture(dir)?, options)?,
-            Input::Capture(dir, _) => {
+            Input::Capture(dir) => {
                 let capture = Capture::open(dir)?;
                 let reconstruction =
                     reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)?;
@@ -245,10 +261,19 @@ impl<'a> Input<'a> {
                 let height = complete_square_height(path, &topography)?;
                 drop(topography);
                 let size = (height.width(), height.height());
-                check_options(options, height.pixel_size_mm, size)?;
-                admit(&self.memory(size, options).plus(PROCESS_BYTES))?;
+                check_options(options, height.pixel_size_mm, size).map_err(filter_option)?;
+                admit(&self.memory(size, None, options).plus(PROCESS_BYTES))?;
                 analyze_height(&height, options)?
             }
         })
     }
+}
+
+/// The plots' rendering and PNG encoding beside the analysis: images of fixed size, measured
+/// at 5–6 MiB above the analysis alone on a 0.3 Mpx texture.
+const PLOTS_BYTES: u64 = 8 << 20;
+
+/// An analysis option's error in the command line's terms (`--s-filter-mm`, …).
+fn filter_option(error: microtexture::Error) -> Box<dyn std::error::Error> {
+    crate::ui::option_error(error, &["s_filter_mm", "l_filter_mm", "form"], &[])
 }

@@ -9,10 +9,10 @@ use microtexture::displace::{
     claim_displaced, design_size, displace_into, displace_memory, Axis, DisplaceOptions, Mapping,
     TileSize, DEFAULT_MAX_FACES,
 };
+use microtexture::formats::source::check_texture_folder;
 use microtexture::formats::texture_folder::{
     read_memory, read_texture, texture_files, texture_size, TEXTURE_BYTES_PER_PIXEL,
 };
-use microtexture::formats::source::check_texture_folder;
 
 use crate::ui::{option_error, parse_point_mm, progress_bar, CliResult};
 

@@ -95,13 +95,6 @@ pub fn run(args: PrintArgs) -> CliResult {
         .check()
         .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
     SolidFormat::from_path(&args.out)?;
-    if !args.input.join("report.json").is_file() {
-        return Err(format!(
-            "{}: not a reconstruction or remix folder (no report.json)",
-            args.input.display()
-        )
-        .into());
-    }
     check_texture_folder(&args.input)?;
     // From the texture's headers, before any work: the options the field bounds, the run's
     // memory, then the outputs claimed (never over the texture's own files).

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand, ValueEnum};
 use microtexture::budget::{admit, bytes, peak_of, Estimate, PROCESS_BYTES};
-use microtexture::export::{claim_texture_outputs, write_memory, write_texture_into, ExportOptions};
+use microtexture::export::{
+    claim_texture_outputs, write_memory, write_texture_into, ExportOptions,
+};
 use microtexture::formats::maps::NormalConvention;
 use microtexture::formats::source::check_texture_folder;
 use microtexture::formats::texture_folder::{
@@ -256,9 +258,11 @@ pub fn run(command: RemixCommand) -> CliResult {
             output,
         } => {
             let export = export_of(&output);
+            // The outputs first (refused before anything is read), then the memory from the
+            // headers.
+            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
             let (size, _) = source_size(&input)?;
             admit(&run_memory(Remix::Tile, &[size], size, &export))?;
-            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
             let from = source(&input)?;
             let (tile, periods) = timings
                 .time("remix", || seamless_tile(&from, whole_periods))
@@ -281,6 +285,7 @@ pub fn run(command: RemixCommand) -> CliResult {
             output,
         } => {
             let export = export_of(&output);
+            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
             let (size, pixel_size_mm) = source_size(&input)?;
             let out = size_mm
                 .pixels(pixel_size_mm)
@@ -291,7 +296,6 @@ pub fn run(command: RemixCommand) -> CliResult {
                 out,
                 &export,
             ))?;
-            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
             let from = source(&input)?;
             let grown = timings
                 .time("remix", || {
@@ -315,6 +319,10 @@ pub fn run(command: RemixCommand) -> CliResult {
             output,
         } => {
             let export = export_of(&output);
+            let mut inputs: Vec<PathBuf> = texture_files(&a).into();
+            inputs.extend(texture_files(&b));
+            inputs.extend(mask.clone());
+            let claim = claim_texture_outputs(&output.out, &export, &inputs)?;
             let ((size_a, _), (size_b, _)) = (source_size(&a)?, source_size(&b)?);
             let common = (size_a.0.min(size_b.0), size_a.1.min(size_b.1));
             if t.is_none() && mask.is_none() && attractor.is_empty() {
@@ -326,10 +334,6 @@ pub fn run(command: RemixCommand) -> CliResult {
                 common,
                 &export,
             ))?;
-            let mut inputs: Vec<PathBuf> = texture_files(&a).into();
-            inputs.extend(texture_files(&b));
-            inputs.extend(mask.clone());
-            let claim = claim_texture_outputs(&output.out, &export, &inputs)?;
             let (a, b) = (source(&a)?, source(&b)?);
             let mix = match (t, mask) {
                 (Some(t), _) => Mix::Uniform(t),
@@ -358,9 +362,9 @@ pub fn run(command: RemixCommand) -> CliResult {
             output,
         } => {
             let export = export_of(&output);
+            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
             let (size, _) = source_size(&input)?;
             admit(&run_memory(Remix::Match, &[size], size, &export))?;
-            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
             let from = source(&input)?;
             let targets = Targets::from(targets);
             let steered = timings
