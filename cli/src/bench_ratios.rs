@@ -44,7 +44,7 @@ pub fn ratios(repeat: usize, script: &Path, work: &Path) -> CliResult {
     let mesh = &report["mesh"];
     println!(
         "noisy 640×480 scan (noise {NOISY}): every default output {default_ms:.0} ms = {:.2}× the \
-         two-file run ({two_files_ms:.0} ms; target ≤ 2×); its mesh {} triangles at {:.2} µm \
+         two-file run ({two_files_ms:.0} ms); its mesh {} triangles at {:.2} µm \
          (height noise {:.3} µm); stages {}",
         default_ms / two_files_ms,
         mesh["triangles"],
@@ -58,7 +58,7 @@ pub fn ratios(repeat: usize, script: &Path, work: &Path) -> CliResult {
     );
     match &numpy {
         Some(b) => println!(
-            "  numpy process (height + normals) {:.0} ms = {:.1}× the two-file run (target ≥ 20×)",
+            "  numpy process (height + normals) {:.0} ms = {:.1}× the two-file run",
             b.process_ms,
             b.process_ms / two_files_ms
         ),
@@ -77,7 +77,7 @@ pub fn ratios(repeat: usize, script: &Path, work: &Path) -> CliResult {
     match numpy_random_phase(&source, (side, side), runs, &rpn_script) {
         Ok((numpy_ms, _)) => println!(
             "  random-phase 50×50 mm ({side}×{side} px): {ours_ms:.0} ms, numpy {numpy_ms:.0} ms = \
-             {:.1}× (target ≥ 3×)",
+             {:.1}×",
             numpy_ms / ours_ms
         ),
         Err(why) => println!("  random-phase 50×50 mm: {ours_ms:.0} ms; numpy {why}"),
