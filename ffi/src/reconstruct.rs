@@ -149,10 +149,10 @@ pub unsafe extern "C" fn mt_reconstruct(
         let options = handle::input(options, "options")?;
         let _limit = crate::budget::call_limit(options.max_memory_mib);
         let solver = match mt_solver::from_raw(options.solver, "options.solver")? {
-            mt_solver::LeastSquares => Solver::LeastSquares,
-            mt_solver::Robust => Solver::Robust,
-            mt_solver::Dichromatic => Solver::Dichromatic,
-            mt_solver::Auto => Solver::Auto,
+            mt_solver::LeastSquares => Solver::least_squares(),
+            mt_solver::Robust => Solver::named("robust").unwrap(),
+            mt_solver::Dichromatic => Solver::named("dichromatic").unwrap(),
+            mt_solver::Auto => Solver::named("auto").unwrap(),
         };
         let integration =
             match mt_integration::from_raw(options.integration, "options.integration")? {
