@@ -3,8 +3,7 @@
 //! than the field is refused, not sized into an allocation; the material library's edge cases
 //! (a deleted library's log, damage inside a record, names that read as ids, read-only files);
 //! non-regular files are never opened as maps; interrupted and killed runs leave nothing the
-//! next run keeps. Each test reproduces a breach found by an adversarial review and checks it is
-//! closed.
+//! next run keeps.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -103,7 +102,7 @@ fn library_with(dir: &Path, folders: &[&Path]) -> PathBuf {
 }
 
 #[test]
-fn h1_a_thumbnail_never_replaces_an_existing_file_or_the_library() {
+fn a_thumbnail_never_replaces_an_existing_file_or_the_library() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let db = library_with(dir.path(), &[&scan]);
@@ -155,7 +154,7 @@ fn h1_a_thumbnail_never_replaces_an_existing_file_or_the_library() {
 }
 
 #[test]
-fn h2_a_cut_off_longer_than_the_field_is_refused_before_any_work() {
+fn a_cut_off_longer_than_the_field_is_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let out = dir.path().join("out");
@@ -210,7 +209,7 @@ fn h2_a_cut_off_longer_than_the_field_is_refused_before_any_work() {
 }
 
 #[test]
-fn m1_an_export_never_replaces_the_library_it_reads() {
+fn an_export_never_replaces_the_library_it_reads() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let db = library_with(dir.path(), &[&scan]);
@@ -231,7 +230,7 @@ fn m1_an_export_never_replaces_the_library_it_reads() {
 }
 
 #[test]
-fn m2_a_remix_into_its_own_input_is_refused_before_any_work() {
+fn a_remix_into_its_own_input_is_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let before = snapshot(&scan);
@@ -259,7 +258,7 @@ fn m2_a_remix_into_its_own_input_is_refused_before_any_work() {
 }
 
 #[test]
-fn m3_a_print_report_never_replaces_the_scans_report() {
+fn a_print_report_never_replaces_the_scans_report() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let before = snapshot(&scan);
@@ -288,7 +287,7 @@ fn m3_a_print_report_never_replaces_the_scans_report() {
 }
 
 #[test]
-fn m5_init_never_replays_the_log_of_a_deleted_library() {
+fn init_never_replays_the_log_of_a_deleted_library() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let db = dir.path().join("swatches.mtlib");
@@ -329,7 +328,7 @@ fn zero_inside(file: &Path, needle: &[u8]) {
 }
 
 #[test]
-fn l1_check_finds_a_record_damaged_inside_its_pages() {
+fn check_finds_a_record_damaged_inside_its_pages() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let db = library_with(dir.path(), &[&scan]);
@@ -383,7 +382,7 @@ fn hold_claim(folder: &Path) -> std::fs::File {
 }
 
 #[test]
-fn l2_l3_outputs_are_claimed_before_any_work_by_every_command() {
+fn outputs_are_claimed_before_any_work_by_every_command() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let db = library_with(dir.path(), &[&scan]);
@@ -497,7 +496,7 @@ fn wait_for_entry(dir: &Path, prefix: &str, child: &mut std::process::Child) {
 }
 
 #[test]
-fn l4_killed_and_interrupted_runs_leave_nothing_the_next_run_keeps() {
+fn killed_and_interrupted_runs_leave_nothing_the_next_run_keeps() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     let db = library_with(dir.path(), &[&scan]);
@@ -571,7 +570,7 @@ fn l4_killed_and_interrupted_runs_leave_nothing_the_next_run_keeps() {
 }
 
 #[test]
-fn l5_an_attractor_must_be_finite() {
+fn an_attractor_must_be_finite() {
     let dir = tempfile::tempdir().unwrap();
     let scan = texture_folder(dir.path(), "scan");
     for attractor in ["nan,0,1", "0,inf,1", "0,0,nan", "0,0,-inf"] {
@@ -592,7 +591,7 @@ fn l5_an_attractor_must_be_finite() {
 }
 
 #[test]
-fn l7_a_name_that_reads_as_an_id_is_refused_and_ids_name_records() {
+fn a_name_that_reads_as_an_id_is_refused_and_ids_name_records() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (
         texture_folder(dir.path(), "a"),

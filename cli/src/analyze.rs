@@ -1,5 +1,7 @@
 //! `microtexture analyze`: ISO 25178 parameters, spectra and the thesis' statistics of a
-//! reconstruction folder, a capture folder (reconstructed first) or a float height TIFF, into
+//! reconstruction folder, a capture folder (reconstructed first), a float height TIFF or
+//! another instrument's file (X3P, SDF, SUR, PLU, OPD: its spacings and non-measured points
+//! from the file), into
 //! `analysis.json` (`microtexture::analysis`), with its plots (`microtexture::plots`) and the
 //! haptic card (`microtexture::analysis::haptic`).
 
@@ -9,31 +11,25 @@ use clap::Args;
 use microtexture::analysis::filter::Form;
 use microtexture::analysis::haptic::{HapticOptions, DEFAULT_SPEED_MM_S};
 use microtexture::analysis::{
-    analysis_memory, analyze, analyze_height, check_options, Analysis, AnalysisOptions,
+    analysis_memory, analyze, analyze_height, check_options, AnalysisOptions,
 };
 use microtexture::budget::{admit, bytes, Estimate, PROCESS_BYTES};
-use microtexture::capture::{CaptureSize, ReadLimits};
 use microtexture::export::{
     claim_analysis_outputs, write_analysis_into, AnalysisExport, ANALYSIS_FILE,
-    RESULT_BYTES_PER_PIXEL,
 };
-use microtexture::formats::maps::{read_tiff_grid, tiff_dimensions};
-use microtexture::formats::source::{self, complete_square_height, SourceKind};
-use microtexture::formats::texture_folder::{
-    read_memory, read_texture, texture_files, texture_pixel_size_mm, texture_size,
-    TEXTURE_BYTES_PER_PIXEL,
+use microtexture::formats::source::{
+    self, source_files, OpenOptions, Opened, SourceHeader, SourceKind,
 };
-use microtexture::formats::{read_as, InstrumentFormat};
-use microtexture::heightfield::{check_pixel_size_mm, HeightField};
-use microtexture::pipeline::reconstruction_memory;
-use microtexture::{reconstruct, Capture, Manifest, NoProgress, ReconstructOptions};
+use microtexture::heightfield::check_pixel_size_mm;
 
 use crate::ui::CliResult;
 
 #[derive(Args)]
 pub struct AnalyzeArgs {
     /// A reconstruction folder (report.json, height.tiff, …), a capture folder (capture.json;
-    /// reconstructed with the default options first) or a float height TIFF in mm.
+    /// reconstructed with the default options first), a float height TIFF in mm, or an
+    /// instrument file: X3P, SDF, Digital Surf SUR, Sensofar PLU, Veeco/Wyko OPD (pixel sizes
+    /// and non-measured points from the file).
     input: PathBuf,
     /// Output folder for analysis.json, the plots and the haptic card (created if missing).
     #[arg(long)]
@@ -89,22 +85,58 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
         replace: args.force,
     };
     // Before any work: what the input is, the outputs claimed (refused before anything is
-    // read), then from the headers the options the field bounds and the run's memory.
+    // read), then from the headers the options the field bounds and the run's memory (an
+    // instrument file's once it is read, before the analysis).
     let input = Input::of(&args.input, args.pixel_size_mm)?;
-    let claim = claim_analysis_outputs(&args.out, &export, input.files()?)?;
-    if let Some((size, pixel_size_mm, capture)) = input.field()? {
-        check_options(&options, pixel_size_mm, size).map_err(filter_option)?;
-        let plots = if export.plots { PLOTS_BYTES } else { 0 };
-        admit(
-            &input
-                .memory(size, capture.as_ref(), &options)
-                .plus(PROCESS_BYTES + plots),
-        )?;
+    let claim = claim_analysis_outputs(&args.out, &export, source_files(&args.input)?)?;
+    let plots = if export.plots { PLOTS_BYTES } else { 0 };
+    let admit_for = |size: (usize, usize), spacing_mm: (f64, f64)| -> CliResult {
+        check_options(&options, spacing_mm, size).map_err(filter_option)?;
+        admit(&input.memory(size, &options).plus(PROCESS_BYTES + plots))?;
+        Ok(())
+    };
+    if let (Some(size), Some(spacing_mm)) = (input.header.size, input.spacing_mm) {
+        admit_for(size, spacing_mm)?;
     }
-    let analysis = input.analyze(&options)?;
+    let open = OpenOptions {
+        pixel_size_mm: args.pixel_size_mm,
+        ..OpenOptions::default()
+    };
+    let (_, opened) = source::open(&args.input, &open)?;
+    let analysis = match opened {
+        Opened::Texture(texture) => {
+            if input.header.size.is_none() {
+                admit_for(texture.size(), texture.spacing_mm())?;
+            }
+            analyze(&texture, &options)?
+        }
+        Opened::Height(height) => {
+            if input.header.size.is_none() {
+                admit_for((height.width(), height.height()), height.spacing_mm())?;
+            }
+            analyze_height(&height, &options)?
+        }
+    };
     write_analysis_into(claim, &analysis, &export)?;
     if !args.quiet {
         let p = &analysis.parameters;
+        if analysis.pixel_size_y_mm != analysis.pixel_size_mm {
+            eprintln!(
+                "non-square pixels: {} × {} µm (x × y)",
+                analysis.pixel_size_mm * 1e3,
+                analysis.pixel_size_y_mm * 1e3
+            );
+        }
+        let missing = &analysis.non_measured;
+        if missing.points > 0 {
+            eprintln!(
+                "{} non-measured points ({:.2} %): height parameters over the measured points, \
+                 slopes, spatial, features and spectra on the surface filled by Laplace \
+                 interpolation",
+                missing.points,
+                100.0 * missing.share
+            );
+        }
         eprintln!(
             "{}×{} px: Sa {:.3} µm, Sq {:.3} µm, Sdq {:.3}, Sal {}, Std {:.1}°, dominant period {:.4} mm; {}",
             analysis.width,
@@ -123,151 +155,70 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
     Ok(())
 }
 
-/// What `analyze` reads.
-enum Input<'a> {
-    /// A reconstruction or remix folder.
-    Texture(&'a Path),
-    /// A capture folder, reconstructed with the default options first.
-    Capture(&'a Path),
-    /// A float height TIFF and its pixel size.
-    Tiff(&'a Path, f64),
-    /// Another instrument's topography file: its size is known once it is read (within the
-    /// decode budget, [`ReadLimits`]), so its analysis is admitted after the read.
-    Instrument(&'a Path, InstrumentFormat),
+/// What `analyze` reads: the source's headers, and its spacing where a header or
+/// `--pixel-size-mm` (a height TIFF's) states it.
+struct Input {
+    header: SourceHeader,
+    spacing_mm: Option<(f64, f64)>,
 }
 
-impl<'a> Input<'a> {
-    fn of(
-        input: &'a Path,
-        pixel_size_mm: Option<f64>,
-    ) -> Result<Input<'a>, Box<dyn std::error::Error>> {
-        let only_for_tiff = |kind: &str| -> Result<(), Box<dyn std::error::Error>> {
-            match pixel_size_mm {
-                Some(_) => Err(format!(
-                    "--pixel-size-mm: {} is {kind}, which states its own pixel size; the option is for a height TIFF",
-                    input.display()
-                )
-                .into()),
-                None => Ok(()),
+impl Input {
+    /// The headers of `input`, `--pixel-size-mm` checked: required for a height TIFF, refused
+    /// for every other source (they state theirs).
+    fn of(input: &Path, pixel_size_mm: Option<f64>) -> Result<Input, Box<dyn std::error::Error>> {
+        let header = source::header(input)?;
+        let spacing_mm = match (header.kind, pixel_size_mm) {
+            (SourceKind::HeightTiff, Some(d)) => {
+                let d = check_pixel_size_mm(d).map_err(|e| format!("--pixel-size-mm: {e}"))?;
+                Some((d, d))
             }
-        };
-        let kind = source::identify(input)?;
-        if kind != SourceKind::HeightTiff {
-            only_for_tiff(&kind.describe())?;
-        }
-        match kind {
-            SourceKind::TextureFolder => return Ok(Input::Texture(input)),
-            SourceKind::Capture => return Ok(Input::Capture(input)),
-            SourceKind::Instrument(format) => return Ok(Input::Instrument(input, format)),
-            SourceKind::HeightTiff => {}
-        }
-        {
-            let pixel_size_mm = pixel_size_mm.ok_or_else(|| {
-                format!(
+            (SourceKind::HeightTiff, None) => {
+                return Err(format!(
                     "--pixel-size-mm: required for the height TIFF {}",
                     input.display()
                 )
-            })?;
-            let pixel_size_mm =
-                check_pixel_size_mm(pixel_size_mm).map_err(|e| format!("--pixel-size-mm: {e}"))?;
-            Ok(Input::Tiff(input, pixel_size_mm))
-        }
-    }
-
-    /// The field's size and pixel size, from headers (a capture's from its manifest and
-    /// images' headers; `None` for an instrument file).
-    #[allow(clippy::type_complexity)]
-    fn field(
-        &self,
-    ) -> Result<Option<((usize, usize), f64, Option<CaptureSize>)>, Box<dyn std::error::Error>>
-    {
-        Ok(Some(match self {
-            Input::Texture(dir) => (texture_size(dir)?, texture_pixel_size_mm(dir)?, None),
-            Input::Capture(dir) => {
-                let size = Capture::size_of(dir, None)?;
-                ((size.width, size.height), size.pixel_size_mm, Some(size))
+                .into())
             }
-            Input::Tiff(path, pixel_size_mm) => (tiff_dimensions(path)?, *pixel_size_mm, None),
-            Input::Instrument(..) => return Ok(None),
-        }))
-    }
-
-    /// The peak memory of reading (or reconstructing) the input and analysing it, for a
-    /// `size` field (of a capture of `capture`).
-    fn memory(
-        &self,
-        size: (usize, usize),
-        capture: Option<&CaptureSize>,
-        options: &AnalysisOptions,
-    ) -> Estimate {
-        let pixels = size.0 * size.1;
-        let analysis = analysis_memory(size, options).bytes;
-        let bytes = match (self, capture) {
-            (Input::Texture(_), _) => {
-                let texture = bytes(pixels, TEXTURE_BYTES_PER_PIXEL);
-                read_memory(size).bytes.max(texture + analysis)
+            (kind, Some(_)) => {
+                return Err(format!(
+                    "--pixel-size-mm: {} is {}, which states its own pixel size; the option is \
+                     for a height TIFF",
+                    input.display(),
+                    kind.describe()
+                )
+                .into())
             }
-            (Input::Capture(_), Some(capture)) => {
-                let reconstruction =
-                    reconstruction_memory(size, capture.lights, &ReconstructOptions::default());
-                let after = bytes(pixels, RESULT_BYTES_PER_PIXEL) + analysis;
-                capture
-                    .decode_memory()
-                    .bytes
-                    .max(capture.decoded_bytes + reconstruction.bytes.max(after))
-            }
-            _ => bytes(pixels, 4.0) + analysis,
+            (_, None) => header.spacing_mm,
         };
-        Estimate::new(format!("analysing {}×{} px", size.0, size.1), bytes)
+        Ok(Input { header, spacing_mm })
     }
 
-    /// The files read, which no output may replace.
-    fn files(&self) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
-        Ok(match self {
-            Input::Texture(dir) => texture_files(dir).into(),
-            Input::Capture(dir) => {
-                let (manifest, _) = Manifest::read(dir)?;
-                manifest
-                    .images
-                    .iter()
-                    .chain(&manifest.dark)
-                    .map(|name| dir.join(name))
-                    .chain(std::iter::once(dir.join("capture.json")))
-                    .collect()
-            }
-            Input::Tiff(path, _) | Input::Instrument(path, _) => vec![path.to_path_buf()],
-        })
-    }
-
-    fn analyze(&self, options: &AnalysisOptions) -> Result<Analysis, Box<dyn std::error::Error>> {
-        Ok(match self {
-            Input::Texture(dir) => analyze(&read_texture(dir)?, options)?,
-            Input::Capture(dir) => {
-                let capture = Capture::open(dir)?;
-                let reconstruction =
-                    reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)?;
-                drop(capture);
-                analyze(&reconstruction.texture, options)?
-            }
-            Input::Tiff(path, pixel_size_mm) => {
-                let height = HeightField {
-                    heights_mm: read_tiff_grid(path)?,
-                    pixel_size_mm: *pixel_size_mm,
-                };
-                analyze_height(&height, options)?
-            }
-            Input::Instrument(path, format) => {
-                let topography = read_as(path, *format, &ReadLimits::default())?;
-                let height = complete_square_height(path, &topography)?;
-                drop(topography);
-                let size = (height.width(), height.height());
-                check_options(options, height.pixel_size_mm, size).map_err(filter_option)?;
-                admit(&self.memory(size, None, options).plus(PROCESS_BYTES))?;
-                analyze_height(&height, options)?
-            }
-        })
+    /// The peak memory of opening (a capture: reconstructing) the input and analysing it, for
+    /// a `size` field: the opening, then what it opened (a texture, or heights alone) beside
+    /// the analysis.
+    fn memory(&self, size: (usize, usize), options: &AnalysisOptions) -> Estimate {
+        let pixels = size.0.saturating_mul(size.1);
+        let analysis = analysis_memory(size, options).bytes;
+        let (opening, held) = match self.header.kind {
+            SourceKind::TextureFolder | SourceKind::Capture => (
+                self.header.open_memory(size, &OpenOptions::default()).bytes,
+                SourceHeader::held_bytes(size),
+            ),
+            SourceKind::HeightTiff | SourceKind::Instrument(_) => (
+                bytes(pixels, HEIGHTS_READ_BYTES_PER_PIXEL),
+                bytes(pixels, 4.0),
+            ),
+        };
+        Estimate::new(
+            format!("analysing {}×{} px", size.0, size.1),
+            opening.max(held.saturating_add(analysis)),
+        )
     }
 }
+
+/// Peak bytes per pixel of reading heights alone (a height TIFF, an instrument file): the
+/// file's grid in f64 beside the heights in mm (f32).
+const HEIGHTS_READ_BYTES_PER_PIXEL: f64 = 12.0;
 
 /// The plots' rendering and PNG encoding beside the analysis: images of fixed size, measured
 /// at 5–6 MiB above the analysis alone on a 0.3 Mpx texture.

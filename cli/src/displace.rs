@@ -4,17 +4,14 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use microtexture::budget::{admit, bytes, peak_of, PROCESS_BYTES};
+use microtexture::budget::{peak_of, PROCESS_BYTES};
 use microtexture::displace::{
     claim_displaced, design_size, displace_into, displace_memory, Axis, DisplaceOptions, Mapping,
     TileSize, DEFAULT_MAX_FACES,
 };
-use microtexture::formats::source::check_texture_folder;
-use microtexture::formats::texture_folder::{
-    read_memory, read_texture, texture_files, texture_size, TEXTURE_BYTES_PER_PIXEL,
-};
+use microtexture::formats::source::{source_files, SourceHeader};
 
-use crate::ui::{option_error, parse_point_mm, progress_bar, CliResult};
+use crate::ui::{admit_source, option_error, parse_point_mm, progress_bar, CliResult};
 
 #[derive(Args)]
 pub struct DisplaceArgs {
@@ -114,14 +111,11 @@ pub fn run(args: DisplaceArgs) -> CliResult {
         ..DisplaceOptions::new(mapping, args.tile_mm)
     };
     options.check().map_err(|e| option_error(e, OPTIONS, &[]))?;
-    check_texture_folder(&args.texture).map_err(|e| format!("--texture {e}"))?;
     // From the headers, before any work: the run's memory, then the output claimed (never the
     // design or the texture's files).
-    let size = texture_size(&args.texture)?;
     let design = design_size(&args.mesh)?;
-    let held = bytes(size.0 * size.1, TEXTURE_BYTES_PER_PIXEL);
-    admit(
-        &peak_of(
+    let work = |size: (usize, usize), opening: u64| {
+        peak_of(
             format!(
                 "displacing {} by a {}×{} px texture",
                 args.mesh.display(),
@@ -129,16 +123,18 @@ pub fn run(args: DisplaceArgs) -> CliResult {
                 size.1
             ),
             &[
-                read_memory(size).bytes,
-                held + displace_memory(design, size, &options).bytes,
+                opening,
+                SourceHeader::held_bytes(size) + displace_memory(design, size, &options).bytes,
             ],
         )
-        .plus(PROCESS_BYTES),
-    )?;
-    let mut inputs: Vec<PathBuf> = texture_files(&args.texture).into();
+        .plus(PROCESS_BYTES)
+    };
+    let texture_error = |e: microtexture::Error| format!("--texture {e}");
+    admit_source(&args.texture, work).map_err(texture_error)?;
+    let mut inputs = source_files(&args.texture).map_err(texture_error)?;
     inputs.push(args.mesh.clone());
     let claim = claim_displaced(&args.out, args.force, &inputs)?;
-    let texture = read_texture(&args.texture)?;
+    let texture = crate::ui::open_complete_texture(&args.texture, work).map_err(texture_error)?;
     let bar = progress_bar(args.quiet);
     let mut progress = |fraction: f64, stage: &str| {
         bar.set_position((fraction * 100.0) as u64);

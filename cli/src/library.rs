@@ -5,10 +5,10 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 use microtexture::budget::{admit, PROCESS_BYTES};
-use microtexture::formats::texture_folder::{texture_files, texture_size};
+use microtexture::formats::source::{header, source_files};
 use microtexture::library::compare::compare_memory;
 use microtexture::library::{
-    add_memory, search_memory, table, Comparison, DistanceWeights, Entry, Library, Trend,
+    add_memory, memory_of, search_memory, table, Comparison, DistanceWeights, Entry, Library, Trend,
 };
 use microtexture::staging::{write_bytes, FileClaim};
 use serde_json::json;
@@ -180,7 +180,9 @@ pub fn run(command: LibraryCommand) -> CliResult {
             sample,
             date,
         } => {
-            admit(&add_memory(texture_size(&folder)?).plus(PROCESS_BYTES))?;
+            if let Some(memory) = memory_of(&folder, add_memory)? {
+                admit(&memory.plus(PROCESS_BYTES))?;
+            }
             let mut library = Library::open(&db)?;
             let entry = Entry {
                 name,
@@ -267,7 +269,11 @@ pub fn run(command: LibraryCommand) -> CliResult {
                 colour: weights.colour_weight,
             };
             let library = Library::open(&db)?;
-            admit(&search_memory(texture_size(&like)?, library.len()?).plus(PROCESS_BYTES))?;
+            let records = library.len()?;
+            let memory = memory_of(&like, |size, opening| search_memory(size, opening, records))?;
+            if let Some(memory) = memory {
+                admit(&memory.plus(PROCESS_BYTES))?;
+            }
             let matches = library.search_like(&like, k, &weights)?;
             if json {
                 let list: Vec<_> = matches
@@ -322,12 +328,13 @@ pub fn run(command: LibraryCommand) -> CliResult {
             let library = Library::open(&db)?;
             // Claimed before the work, never over the library or either scan's files.
             let scans = [library.folder_of(&a)?, library.folder_of(&b)?];
-            admit(
-                &compare_memory(texture_size(&scans[0])?, texture_size(&scans[1])?)
-                    .plus(PROCESS_BYTES),
-            )?;
+            if let (Some(a), Some(b)) = (header(&scans[0])?.size, header(&scans[1])?.size) {
+                admit(&compare_memory(a, b).plus(PROCESS_BYTES))?;
+            }
             let mut files: Vec<PathBuf> = Library::files_of(&db).into();
-            files.extend(scans.iter().flat_map(|folder| texture_files(folder)));
+            for scan in &scans {
+                files.extend(source_files(scan)?);
+            }
             let claim = Comparison::claim(&out, force, &files)?;
             let comparison = library.compare(&a, &b)?;
             comparison.write_into(claim)?;

@@ -6,6 +6,7 @@ mod analyze;
 mod bench;
 mod bench_displace;
 mod bench_library;
+mod bench_markdown;
 #[cfg(unix)]
 mod bench_memory;
 mod bench_ratios;

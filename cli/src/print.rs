@@ -5,16 +5,12 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use microtexture::budget::{admit, bytes, peak_of, PROCESS_BYTES};
-use microtexture::formats::source::check_texture_folder;
-use microtexture::formats::texture_folder::{
-    read_memory, read_texture, texture_files, texture_pixel_size_mm, texture_size,
-    TEXTURE_BYTES_PER_PIXEL,
-};
+use microtexture::budget::{peak_of, PROCESS_BYTES};
+use microtexture::formats::source::{source_files, SourceHeader};
 use microtexture::mesh::AdaptiveOptions;
 use microtexture::print::{solid, solid_memory, PrintOptions, SolidClaim, SolidFormat};
 
-use crate::ui::{option_error, printable, progress_bar, CliResult};
+use crate::ui::{admit_source, option_error, printable, progress_bar, CliResult};
 
 /// The library's parameter names of the print options, as this command's options.
 const OPTION_NAMES: &[(&str, &str)] = &[
@@ -29,7 +25,8 @@ const OPTION_NAMES: &[(&str, &str)] = &[
 #[derive(Args)]
 pub struct PrintArgs {
     /// A reconstruction or remix output folder (report.json, height.tiff, normals.tiff,
-    /// albedo.png).
+    /// albedo.png), or an instrument file (X3P, SDF, SUR, PLU, OPD; each axis scaled by its
+    /// own pixel size, non-measured points filled by Laplace interpolation).
     input: PathBuf,
     /// The solid: `.3mf` or `.stl` (the format follows the extension).
     #[arg(long)]
@@ -95,32 +92,32 @@ pub fn run(args: PrintArgs) -> CliResult {
         .check()
         .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
     SolidFormat::from_path(&args.out)?;
-    check_texture_folder(&args.input)?;
-    // From the texture's headers, before any work: the options the field bounds, the run's
-    // memory, then the outputs claimed (never over the texture's own files).
-    let size = texture_size(&args.input)?;
-    options
-        .check_for(size, texture_pixel_size_mm(&args.input)?)
-        .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
-    let held = bytes(size.0 * size.1, TEXTURE_BYTES_PER_PIXEL);
-    admit(
-        &peak_of(
+    // From the source's headers, before any work: the options the field bounds, the run's
+    // memory, then the outputs claimed (never over the source's own files).
+    let work = |size: (usize, usize), opening: u64| {
+        peak_of(
             format!("a printable solid of {}×{} px", size.0, size.1),
             &[
-                read_memory(size).bytes,
-                held + solid_memory(size, &options).bytes,
+                opening,
+                SourceHeader::held_bytes(size) + solid_memory(size, &options).bytes,
             ],
         )
-        .plus(PROCESS_BYTES),
-    )?;
+        .plus(PROCESS_BYTES)
+    };
+    let header = admit_source(&args.input, work)?;
+    if let (Some(size), Some(spacing)) = (header.size, header.spacing_mm) {
+        options
+            .check_for(size, spacing)
+            .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
+    }
     let claim = SolidClaim::new(
         &args.out,
         args.report.as_deref(),
         args.force,
-        texture_files(&args.input),
+        source_files(&args.input)?,
     )
     .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
-    let texture = read_texture(&args.input)?;
+    let texture = crate::ui::open_complete_texture(&args.input, work)?;
     let bar = progress_bar(args.quiet);
     let mut progress = |fraction: f64, stage: &str| {
         bar.set_position((fraction * 100.0) as u64);

@@ -4,16 +4,12 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand, ValueEnum};
-use microtexture::budget::{admit, bytes, peak_of, Estimate, PROCESS_BYTES};
+use microtexture::budget::{admit, peak_of, Estimate, PROCESS_BYTES};
 use microtexture::export::{
     claim_texture_outputs, write_memory, write_texture_into, ExportOptions,
 };
 use microtexture::formats::maps::NormalConvention;
-use microtexture::formats::source::check_texture_folder;
-use microtexture::formats::texture_folder::{
-    read_memory, read_texture, texture_files, texture_pixel_size_mm, texture_size,
-    TEXTURE_BYTES_PER_PIXEL,
-};
+use microtexture::formats::source::{header, source_files, OpenOptions, SourceHeader};
 use microtexture::remix::blend::{blend, read_weight_map, Attractor, BlendMethod, Mix};
 use microtexture::remix::steer::{steer, Targets};
 use microtexture::remix::tile::seamless_tile;
@@ -26,7 +22,8 @@ use crate::ui::{option_error, CliResult};
 pub enum RemixCommand {
     /// A seamless tile (periodic + smooth decomposition), optionally of whole weave repeats.
     Tile {
-        /// Reconstruction or remix folder (report.json, height.tiff, normals.tiff, albedo.png).
+        /// Reconstruction or remix folder (report.json, height.tiff, normals.tiff, albedo.png),
+        /// or an instrument file of square pixels (non-measured points filled).
         input: PathBuf,
         /// Crop to a whole number of the texture's structural periods first (woven, knitted).
         #[arg(long)]
@@ -205,35 +202,71 @@ const OPTIONS: &[&str] = &[
     "rotate_deg",
 ];
 
-/// Checks that `path` is a texture folder; its size and pixel size from headers.
-fn source_size(path: &Path) -> Result<((usize, usize), f64), Box<dyn std::error::Error>> {
-    check_texture_folder(path)?;
-    Ok((texture_size(path)?, texture_pixel_size_mm(path)?))
-}
-
 fn source(path: &Path) -> Result<Texture, Box<dyn std::error::Error>> {
-    Ok(read_texture(path)?)
+    Ok(crate::ui::open_complete_texture(path, |size, opening| {
+        Estimate::new(
+            format!("opening a {}×{} px source", size.0, size.1),
+            opening,
+        )
+    })?)
 }
 
-/// The peak memory of reading `sources`, remixing them by `remix` into `output` pixels and
-/// writing the result with `export`, beside the process.
+/// The sources at `paths` opened, the run's memory admitted first: `memory` estimates it for
+/// the sources' sizes and their openings' peak bytes and the first source's pixel size — from
+/// the headers before anything is decoded where they state both, else (an instrument file)
+/// once the sources are read, before any work.
+fn open_sources(
+    paths: &[&Path],
+    memory: impl Fn(&[((usize, usize), u64)], f64) -> Result<Estimate, Box<dyn std::error::Error>>,
+) -> Result<Vec<Texture>, Box<dyn std::error::Error>> {
+    let headers = paths
+        .iter()
+        .map(|path| header(path))
+        .collect::<Result<Vec<SourceHeader>, _>>()?;
+    let open = OpenOptions::default();
+    let admit_for = |sizes: &[(usize, usize)], pixel_size_mm: f64| {
+        let sources: Vec<_> = headers
+            .iter()
+            .zip(sizes)
+            .map(|(header, &size)| (size, header.open_memory(size, &open).bytes))
+            .collect();
+        admit(&memory(&sources, pixel_size_mm)?).map_err(Box::<dyn std::error::Error>::from)
+    };
+    let known: Option<Vec<(usize, usize)>> = headers.iter().map(|h| h.size).collect();
+    let pixel_size_mm = headers[0].spacing_mm.map(|(dx, _)| dx);
+    if let (Some(sizes), Some(pixel_size_mm)) = (&known, pixel_size_mm) {
+        admit_for(sizes, pixel_size_mm)?;
+    }
+    let textures = paths
+        .iter()
+        .map(|path| source(path))
+        .collect::<Result<Vec<_>, _>>()?;
+    if known.is_none() || pixel_size_mm.is_none() {
+        let sizes: Vec<_> = textures.iter().map(Texture::size).collect();
+        admit_for(&sizes, textures[0].pixel_size_mm())?;
+    }
+    Ok(textures)
+}
+
+/// The peak memory of reading `sources` (each its size and its opening's peak bytes, read one
+/// after the other), remixing them by `remix` into `output` pixels and writing the result with
+/// `export`, beside the process.
 fn run_memory(
     remix: Remix,
-    sources: &[(usize, usize)],
+    sources: &[((usize, usize), u64)],
     output: (usize, usize),
     export: &ExportOptions,
 ) -> Estimate {
-    let pixels: Vec<usize> = sources.iter().map(|(w, h)| w * h).collect();
-    let held: u64 = pixels
-        .iter()
-        .map(|&p| bytes(p, TEXTURE_BYTES_PER_PIXEL))
-        .sum();
-    let last = *sources.last().expect("a source");
-    let reading =
-        held - bytes(pixels[pixels.len() - 1], TEXTURE_BYTES_PER_PIXEL) + read_memory(last).bytes;
+    let mut held = 0u64;
+    let mut reading = 0u64;
+    for &(size, opening) in sources {
+        reading = reading.max(held + opening);
+        held += SourceHeader::held_bytes(size);
+    }
+    let pixels: usize = sources.iter().map(|((w, h), _)| w * h).sum();
     let out = output.0 * output.1;
-    let remixing = held + remix_memory(remix, pixels.iter().sum(), out).bytes;
-    let writing = bytes(out, TEXTURE_BYTES_PER_PIXEL) + write_memory(output, export, false).bytes;
+    let remixing = held + remix_memory(remix, pixels, out).bytes;
+    let writing = SourceHeader::held_bytes(output) + write_memory(output, export, false).bytes;
     peak_of(
         format!(
             "remixing into {}×{} px with these outputs",
@@ -260,10 +293,12 @@ pub fn run(command: RemixCommand) -> CliResult {
             let export = export_of(&output);
             // The outputs first (refused before anything is read), then the memory from the
             // headers.
-            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
-            let (size, _) = source_size(&input)?;
-            admit(&run_memory(Remix::Tile, &[size], size, &export))?;
-            let from = source(&input)?;
+            let claim = claim_texture_outputs(&output.out, &export, source_files(&input)?)?;
+            let [from] = open_sources(&[&input], |sources, _| {
+                Ok(run_memory(Remix::Tile, sources, sources[0].0, &export))
+            })?
+            .try_into()
+            .expect("one source");
             let (tile, periods) = timings
                 .time("remix", || seamless_tile(&from, whole_periods))
                 .map_err(|e| option_error(e, OPTIONS, &[]))?;
@@ -285,18 +320,20 @@ pub fn run(command: RemixCommand) -> CliResult {
             output,
         } => {
             let export = export_of(&output);
-            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
-            let (size, pixel_size_mm) = source_size(&input)?;
-            let out = size_mm
-                .pixels(pixel_size_mm)
-                .map_err(|e| option_error(e, OPTIONS, &[]))?;
-            admit(&run_memory(
-                Remix::Grow(method.into()),
-                &[size],
-                out,
-                &export,
-            ))?;
-            let from = source(&input)?;
+            let claim = claim_texture_outputs(&output.out, &export, source_files(&input)?)?;
+            let [from] = open_sources(&[&input], |sources, pixel_size_mm| {
+                let out = size_mm
+                    .pixels(pixel_size_mm)
+                    .map_err(|e| option_error(e, OPTIONS, &[]))?;
+                Ok(run_memory(
+                    Remix::Grow(method.into()),
+                    sources,
+                    out,
+                    &export,
+                ))
+            })?
+            .try_into()
+            .expect("one source");
             let grown = timings
                 .time("remix", || {
                     grow(&from, size_mm, method.into(), seed, patch_mm)
@@ -319,22 +356,20 @@ pub fn run(command: RemixCommand) -> CliResult {
             output,
         } => {
             let export = export_of(&output);
-            let mut inputs: Vec<PathBuf> = texture_files(&a).into();
-            inputs.extend(texture_files(&b));
+            let mut inputs: Vec<PathBuf> = source_files(&a)?;
+            inputs.extend(source_files(&b)?);
             inputs.extend(mask.clone());
             let claim = claim_texture_outputs(&output.out, &export, &inputs)?;
-            let ((size_a, _), (size_b, _)) = (source_size(&a)?, source_size(&b)?);
-            let common = (size_a.0.min(size_b.0), size_a.1.min(size_b.1));
             if t.is_none() && mask.is_none() && attractor.is_empty() {
                 return Err("give the weight of B: --t, --mask or --attractor".into());
             }
-            admit(&run_memory(
-                Remix::Blend,
-                &[size_a, size_b],
-                common,
-                &export,
-            ))?;
-            let (a, b) = (source(&a)?, source(&b)?);
+            let [a, b] = open_sources(&[&a, &b], |sources, _| {
+                let ((wa, ha), (wb, hb)) = (sources[0].0, sources[1].0);
+                let common = (wa.min(wb), ha.min(hb));
+                Ok(run_memory(Remix::Blend, sources, common, &export))
+            })?
+            .try_into()
+            .expect("two sources");
             let mix = match (t, mask) {
                 (Some(t), _) => Mix::Uniform(t),
                 (None, Some(mask)) => {
@@ -362,10 +397,12 @@ pub fn run(command: RemixCommand) -> CliResult {
             output,
         } => {
             let export = export_of(&output);
-            let claim = claim_texture_outputs(&output.out, &export, texture_files(&input))?;
-            let (size, _) = source_size(&input)?;
-            admit(&run_memory(Remix::Match, &[size], size, &export))?;
-            let from = source(&input)?;
+            let claim = claim_texture_outputs(&output.out, &export, source_files(&input)?)?;
+            let [from] = open_sources(&[&input], |sources, _| {
+                Ok(run_memory(Remix::Match, sources, sources[0].0, &export))
+            })?
+            .try_into()
+            .expect("one source");
             let targets = Targets::from(targets);
             let steered = timings
                 .time("remix", || steer(&from, &targets))

@@ -155,3 +155,38 @@ pub fn option_error(
     }
     error.into()
 }
+
+/// Any texture source (a texture or capture folder, an instrument file) for a command that needs
+/// every height: its non-measured points filled by Laplace interpolation, said on stderr. The
+/// run `work` estimates (for the field's size and the opening's peak bytes) is admitted by the
+/// memory budget from the headers, or for an instrument file once it is read
+/// (`microtexture::formats::source::open_complete_admitted`). Call [`admit_source`] first to
+/// refuse before claiming outputs.
+pub fn open_complete_texture(
+    path: &std::path::Path,
+    work: impl Fn((usize, usize), u64) -> microtexture::budget::Estimate,
+) -> microtexture::Result<microtexture::Texture> {
+    use microtexture::formats::source::{header, open_complete_admitted, OpenOptions};
+    let header = header(path)?;
+    let (texture, fill) = open_complete_admitted(path, &header, &OpenOptions::default(), work)?;
+    if let Some(fill) = fill {
+        eprintln!(
+            "{}: {} non-measured points filled by Laplace interpolation",
+            path.display(),
+            fill.points
+        );
+    }
+    Ok(texture)
+}
+
+/// The headers of the source at `path` read and the run `work` estimates admitted from them
+/// (nothing for an instrument file, admitted once read: [`open_complete_texture`]).
+pub fn admit_source(
+    path: &std::path::Path,
+    work: impl Fn((usize, usize), u64) -> microtexture::budget::Estimate,
+) -> microtexture::Result<microtexture::formats::source::SourceHeader> {
+    use microtexture::formats::source::{header, OpenOptions};
+    let header = header(path)?;
+    header.admit(&OpenOptions::default(), work)?;
+    Ok(header)
+}

@@ -48,6 +48,7 @@ mod print;
 mod reconstruct;
 mod remix;
 mod scan;
+mod shared;
 mod status;
 mod texture;
 
@@ -68,5 +69,6 @@ pub use print::*;
 pub use reconstruct::*;
 pub use remix::*;
 pub use scan::*;
+pub use shared::*;
 pub use status::*;
 pub use texture::*;

@@ -28,7 +28,7 @@ use super::{Library, Record};
 use crate::analysis::{analyze_height, AnalysisOptions};
 use crate::error::Result;
 use crate::formats::maps;
-use crate::formats::texture_folder::{read_texture, texture_size};
+use crate::formats::source::{header, open_complete_texture, OpenOptions};
 use crate::registration::{common_area, difference, Difference};
 use crate::staging::{self, Staging};
 use crate::texture::Texture;
@@ -168,22 +168,29 @@ impl Library {
     /// Compares the scans `a` and `b`, each a record's name or id ([`Library::resolve`]) or
     /// else a texture folder (module doc).
     pub fn compare(&self, a: &str, b: &str) -> Result<Comparison> {
-        let sizes = [self.folder_of(a)?, self.folder_of(b)?].map(|folder| texture_size(&folder));
+        // From the headers before anything is decoded; an instrument file's once it is read.
+        let sizes = [self.folder_of(a)?, self.folder_of(b)?].map(|folder| header(&folder));
         let [size_a, size_b] = sizes;
-        crate::budget::admit(&compare_memory(size_a?, size_b?))?;
+        let (size_a, size_b) = (size_a?.size, size_b?.size);
+        if let (Some(size_a), Some(size_b)) = (size_a, size_b) {
+            crate::budget::admit(&compare_memory(size_a, size_b))?;
+        }
         let (ta, sa) = self.scan_of(a)?;
         let (tb, sb) = self.scan_of(b)?;
+        if size_a.is_none() || size_b.is_none() {
+            crate::budget::admit(&compare_memory(ta.size(), tb.size()))?;
+        }
         compare_textures((&ta, sa), (&tb, sb))
     }
 
-    /// The folder of the scan `reference` names (a record's or a folder), as
+    /// The folder (or instrument file) of the scan `reference` names (a record's or a folder), as
     /// [`Library::compare`] would read it: for claiming outputs before the work.
     pub fn folder_of(&self, reference: &str) -> Result<PathBuf> {
         match self.resolve(reference) {
             Ok(record) => Ok(record.scan.folder),
             Err(error) => {
                 let folder = Path::new(reference);
-                if folder.join("report.json").is_file() {
+                if folder.join("report.json").is_file() || folder.is_file() {
                     Ok(folder.to_owned())
                 } else {
                     Err(error)
@@ -199,10 +206,10 @@ impl Library {
             Ok(record) => record,
             Err(error) => {
                 let folder = Path::new(reference);
-                if !folder.join("report.json").is_file() {
+                if !folder.join("report.json").is_file() && !folder.is_file() {
                     return Err(error);
                 }
-                let texture = read_texture(folder)?;
+                let texture = open_complete_texture(folder, &OpenOptions::default())?.0;
                 let side = Side {
                     label: reference.to_string(),
                     record: None,
@@ -212,13 +219,15 @@ impl Library {
             }
         };
         let folder = record.scan.folder.clone();
-        let texture = read_texture(&folder).map_err(|e| {
-            self.error(format!(
-                "record `{}`: its folder cannot be read ({e}); if it was moved, `library add` \
+        let texture = open_complete_texture(&folder, &OpenOptions::default())
+            .map(|(texture, _)| texture)
+            .map_err(|e| {
+                self.error(format!(
+                    "record `{}`: its folder cannot be read ({e}); if it was moved, `library add` \
                  the moved folder to relink the record",
-                record.name
-            ))
-        })?;
+                    record.name
+                ))
+            })?;
         if content_hash(&texture) != record.scan.content_hash {
             return Err(self.error(format!(
                 "record `{}`: its folder {} holds another scan now (its maps changed since it \

@@ -40,26 +40,42 @@ pub use trend::Trend;
 /// Bytes a record takes in the search index: its descriptor's values, its name and material.
 const INDEX_BYTES_PER_RECORD: f64 = descriptor::DESCRIPTOR_VALUES as f64 * 8.0 + 256.0;
 
-/// The peak memory of [`Library::add`] of a `size` texture folder ([`crate::budget`]): reading
-/// the texture, its analysis and thumbnail.
-pub fn add_memory(size: (usize, usize)) -> crate::budget::Estimate {
-    let held = crate::budget::bytes(
-        size.0.saturating_mul(size.1),
-        crate::formats::texture_folder::TEXTURE_BYTES_PER_PIXEL,
-    );
+/// The peak memory of [`Library::add`] of a `size` source whose opening peaks at `opening`
+/// bytes ([`crate::formats::source::SourceHeader::open_memory`]; [`crate::budget`]): opening
+/// the texture, then its analysis and thumbnail beside it.
+pub fn add_memory(size: (usize, usize), opening: u64) -> crate::budget::Estimate {
+    let held = crate::formats::source::SourceHeader::held_bytes(size);
     crate::budget::peak_of(
         format!("adding a {}×{} px scan", size.0, size.1),
         &[
-            crate::formats::texture_folder::read_memory(size).bytes,
+            opening,
             held.saturating_add(analysis_memory(size, &AnalysisOptions::default()).bytes),
         ],
     )
 }
 
-/// The peak memory of [`Library::search_like`] of a `size` texture folder among `records`
-/// records: [`add_memory`]'s, then the search index.
-pub fn search_memory(size: (usize, usize), records: usize) -> crate::budget::Estimate {
-    add_memory(size).plus(crate::budget::bytes(records, INDEX_BYTES_PER_RECORD))
+/// The peak memory of [`Library::search_like`] of a `size` source (opening at `opening` bytes)
+/// among `records` records: [`add_memory`]'s, then the search index.
+pub fn search_memory(
+    size: (usize, usize),
+    opening: u64,
+    records: usize,
+) -> crate::budget::Estimate {
+    add_memory(size, opening).plus(crate::budget::bytes(records, INDEX_BYTES_PER_RECORD))
+}
+
+/// `memory` for the source at `folder` from its headers ([`add_memory`], [`search_memory`]
+/// given as `|size, opening| …`): `None` for an instrument file, whose size is known once it
+/// is read (and admitted then, [`Scan::read_within`]).
+pub fn memory_of(
+    folder: &Path,
+    memory: impl Fn((usize, usize), u64) -> crate::budget::Estimate,
+) -> Result<Option<crate::budget::Estimate>> {
+    let header = crate::formats::source::header(folder)?;
+    let options = crate::formats::source::OpenOptions::default();
+    Ok(header
+        .size
+        .map(|size| memory(size, header.open_memory(size, &options).bytes)))
 }
 
 /// An open library (one connection; open one per thread or process).
@@ -211,9 +227,6 @@ impl Library {
     /// Reads and analyses the texture folder `folder` and adds it as `entry` (module doc).
     pub fn add(&mut self, folder: &Path, entry: &Entry) -> Result<Added> {
         let name = record::checked_name(entry, folder)?;
-        crate::budget::admit(&add_memory(crate::formats::texture_folder::texture_size(
-            folder,
-        )?))?;
         let scan = Scan::read(folder)?;
         self.insert(
             &scan,
@@ -587,11 +600,10 @@ impl Library {
         weights: &DistanceWeights,
     ) -> Result<Vec<Match>> {
         weights.check()?;
-        crate::budget::admit(&search_memory(
-            crate::formats::texture_folder::texture_size(folder)?,
-            self.len()?,
-        ))?;
-        let scan = Scan::read(folder)?;
+        let records = self.len()?;
+        let scan = Scan::read_within(folder, |size, opening| {
+            search_memory(size, opening, records)
+        })?;
         self.search_descriptor(&scan.descriptor, &scan.info.content_hash, k, weights)
     }
 
@@ -607,7 +619,7 @@ impl Library {
     ) -> Result<Vec<Match>> {
         weights.check()?;
         let analysis = analyze(texture, &AnalysisOptions::default())?;
-        let descriptor = Descriptor::new(&analysis, texture.albedo());
+        let descriptor = Descriptor::new(&analysis, texture);
         self.search_descriptor(&descriptor, &record::content_hash(texture), k, weights)
     }
 

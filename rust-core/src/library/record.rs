@@ -17,7 +17,8 @@ use super::descriptor::Descriptor;
 use crate::analysis::{analyze, Analysis, AnalysisOptions};
 use crate::error::{Error, Result};
 use crate::formats::maps;
-use crate::formats::texture_folder::{read_texture, FolderReport};
+use crate::formats::source::{header, open_complete_admitted, OpenOptions, SourceKind};
+use crate::formats::texture_folder::FolderReport;
 use crate::texture::Texture;
 
 /// Longer side of a record's thumbnail, pixels (at most; block means of the albedo).
@@ -86,11 +87,32 @@ pub struct Scan {
 }
 
 impl Scan {
-    /// Reads and analyses the texture folder `folder` (a reconstruction or remix folder).
+    /// Reads and analyses the texture source `folder`: a reconstruction or remix folder, or
+    /// another instrument's file (its non-measured points filled, [`open_complete_texture`];
+    /// non-square pixels refused, as the descriptors compare spectra on square pixels).
+    /// Its memory ([`super::add_memory`]) is admitted by the budget from the source's headers
+    /// before anything is decoded (an instrument file's once it is read).
     pub fn read(folder: &Path) -> Result<Scan> {
-        let texture = read_texture(folder)?;
+        Scan::read_within(folder, super::add_memory)
+    }
+
+    /// [`Scan::read`] admitting the run `work` estimates for the source's size and its
+    /// opening's peak bytes ([`crate::formats::source::SourceHeader::admit`]).
+    pub fn read_within(
+        folder: &Path,
+        work: impl Fn((usize, usize), u64) -> crate::budget::Estimate,
+    ) -> Result<Scan> {
+        let header = header(folder)?;
+        let kind = header.kind;
+        let options = OpenOptions::default();
+        header.admit(&options, &work)?;
+        let (texture, _) = open_complete_admitted(folder, &header, &options, &work)?;
+        texture.require_square("the library")?;
         let analysis = analyze(&texture, &AnalysisOptions::default())?;
-        let report = FolderReport::read(folder)?.json;
+        let report = match kind {
+            SourceKind::TextureFolder => FolderReport::read(folder)?.json,
+            _ => Value::Object(Map::new()),
+        };
         let capture: Map<String, Value> = CAPTURE_KEYS
             .iter()
             .filter_map(|&key| report.get(key).map(|v| (key.to_string(), v.clone())))
@@ -121,7 +143,7 @@ impl Scan {
                 capture,
                 analysis: analysis_json,
             },
-            descriptor: Descriptor::new(analysis, texture.albedo()),
+            descriptor: Descriptor::new(analysis, texture),
             thumbnail_png: thumbnail(texture)?,
         })
     }

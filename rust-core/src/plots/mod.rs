@@ -169,6 +169,51 @@ fn font(size: f64) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK)
 }
 
+/// Where a [`Label`]'s anchor is on its line of text: its left end, centre or right end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Align {
+    Left,
+    Centre,
+    Right,
+}
+
+/// A line of text for [`draw_labels`]: its anchor in pixels (the top of the line, at its left
+/// end, centre or right end as `align` says), its size in pixels and colour.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Label {
+    pub(crate) text: String,
+    pub(crate) at: (i32, i32),
+    pub(crate) align: Align,
+    pub(crate) size: f64,
+    pub(crate) rgb: [u8; 3],
+}
+
+/// Draws `labels` with the embedded font onto `rgb`, an 8-bit RGB canvas of `size` pixels, row
+/// major (the preview's legend). Like the plots, it fails only by a bug.
+pub(crate) fn draw_labels(rgb: &mut [u8], size: (u32, u32), labels: &[Label]) -> Result<()> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    register_font();
+    let failed = |e: &dyn std::fmt::Display| Error::Output {
+        path: "preview.png".into(),
+        message: format!("cannot draw the legend: {e}"),
+    };
+    let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+    for label in labels {
+        let horizontal = match label.align {
+            Align::Left => HPos::Left,
+            Align::Centre => HPos::Center,
+            Align::Right => HPos::Right,
+        };
+        let style = (FAMILY, label.size)
+            .into_font()
+            .color(&colour(label.rgb))
+            .pos(Pos::new(horizontal, VPos::Top));
+        root.draw(&Text::new(label.text.as_str(), label.at, style))
+            .map_err(|e| failed(&e))?;
+    }
+    root.present().map_err(|e| failed(&e))
+}
+
 /// A label: plain decimals (at most 4 places) from 0.001 to 10⁶, otherwise scientific with 3
 /// significant digits.
 fn number(v: f64) -> String {
@@ -531,7 +576,7 @@ pub fn psd_image(analysis: &Analysis) -> Result<Plot> {
     spectrum_image(
         PSD_FILE,
         &analysis.spectrum.spectra.psd_image(),
-        analysis.pixel_size_mm,
+        (analysis.pixel_size_mm, analysis.pixel_size_y_mm),
         "2D PSD of the periodic component",
         "log10 PSD (mm⁴)",
     )
@@ -542,7 +587,7 @@ pub fn fft_magnitude_image(analysis: &Analysis) -> Result<Plot> {
     spectrum_image(
         FFT_MAGNITUDE_FILE,
         &analysis.spectrum.spectra.fft_magnitude_image(),
-        analysis.pixel_size_mm,
+        (analysis.pixel_size_mm, analysis.pixel_size_y_mm),
         "2D FFT magnitude of the height",
         "log10 |FFT| (mm)",
     )
@@ -553,7 +598,7 @@ pub fn fft_magnitude_image(analysis: &Analysis) -> Result<Plot> {
 fn spectrum_image(
     file: &str,
     spectrum: &Grid<f32>,
-    pixel_size_mm: f64,
+    (dx, dy): (f64, f64),
     title: &str,
     bar: &str,
 ) -> Result<Plot> {
@@ -578,13 +623,10 @@ fn spectrum_image(
         let high = finite.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         span(low as f64, high as f64)
     };
-    // Column c shows fx = (c − W/2)/(W·Δ); row r shows fy = (H/2 − r)/(H·Δ); each pixel spans
+    // Column c shows fx = (c − W/2)/(W·Δx); row r shows fy = (H/2 − r)/(H·Δy); each pixel spans
     // one frequency step, so the axes run from the first pixel's edge to the last one's.
     let (cx, cy) = ((w / 2) as f64, (h / 2) as f64);
-    let (dfx, dfy) = (
-        1.0 / (w as f64 * pixel_size_mm),
-        1.0 / (h as f64 * pixel_size_mm),
-    );
+    let (dfx, dfy) = (1.0 / (w as f64 * dx), 1.0 / (h as f64 * dy));
     let x_range = ((-cx - 0.5) * dfx, (w as f64 - cx - 0.5) * dfx);
     let y_range = ((cy - h as f64 + 0.5) * dfy, (cy + 0.5) * dfy);
     let (mut plot, (xs, ys)) = Plot::draw(file, SPECTRUM_IMAGE_SIZE, |root| {
