@@ -88,7 +88,6 @@ fn hidden(dir: &Path) -> Vec<String> {
 }
 
 #[test]
-#[ignore = "estimates below their measured peaks on the 640×480 sample: remix grow (random-phase 75 vs 86 MiB, quilting 85 vs 90, by-example 88 vs 91), remix blend 99 vs 101, print 80 vs 81, library add 47 vs 51, search 47 vs 50, compare 77 vs 89"]
 fn every_command_stays_under_its_estimate_and_refuses_below_it_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let texture = dir.path().join("texture");

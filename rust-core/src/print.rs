@@ -139,8 +139,9 @@ impl PrintOptions {
 }
 
 /// Peak bytes per pixel of a solid's height fields beside the texture: the f64 heights and
-/// their filtered copy, the print-scale top and the sampled solid surface (f32).
-const SOLID_FIELDS_BYTES_PER_PIXEL: f64 = 24.0;
+/// their filtered copy, the print-scale top and the sampled solid surface (f32), and the
+/// mesh's per-axis scaled copy of the top (f64).
+const SOLID_FIELDS_BYTES_PER_PIXEL: f64 = 40.0;
 
 /// The peak memory of [`solid`] for a `size` texture with `options`, beside the texture
 /// ([`crate::budget`]): its height fields, the S-filter's passes, the mesh (its worst case,

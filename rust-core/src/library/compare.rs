@@ -108,8 +108,13 @@ pub struct Comparison {
 }
 
 /// Peak bytes per pixel of the larger field of a comparison beside the two textures: the
-/// registration's padded transforms, the difference map, the common areas and their analyses.
-pub const COMPARE_BYTES_PER_PIXEL: f64 = 150.0;
+/// registration's padded transforms, the difference map, the common areas and their two
+/// analyses run at once.
+pub const COMPARE_BYTES_PER_PIXEL: f64 = 200.0;
+
+/// A comparison's buffers of fixed size: the registration's transform plans on every thread,
+/// the difference map's encoder.
+const COMPARE_OVERHEAD_BYTES: u64 = 8 << 20;
 
 /// The peak memory of comparing textures of sizes `a` and `b` read from their folders
 /// ([`crate::budget`]): both textures, then the comparison.
@@ -121,7 +126,9 @@ pub fn compare_memory(a: (usize, usize), b: (usize, usize)) -> crate::budget::Es
     );
     crate::budget::Estimate::new(
         format!("comparing {}×{} px with {}×{} px", a.0, a.1, b.0, b.1),
-        textures.saturating_add(crate::budget::bytes(pa.max(pb), COMPARE_BYTES_PER_PIXEL)),
+        textures
+            .saturating_add(crate::budget::bytes(pa.max(pb), COMPARE_BYTES_PER_PIXEL))
+            .saturating_add(COMPARE_OVERHEAD_BYTES),
     )
 }
 

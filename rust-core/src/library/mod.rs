@@ -45,14 +45,26 @@ const INDEX_BYTES_PER_RECORD: f64 = descriptor::DESCRIPTOR_VALUES as f64 * 8.0 +
 /// the texture, then its analysis and thumbnail beside it.
 pub fn add_memory(size: (usize, usize), opening: u64) -> crate::budget::Estimate {
     let held = crate::formats::source::SourceHeader::held_bytes(size);
+    let pixels = size.0.saturating_mul(size.1);
     crate::budget::peak_of(
         format!("adding a {}×{} px scan", size.0, size.1),
         &[
             opening,
             held.saturating_add(analysis_memory(size, &AnalysisOptions::default()).bytes),
+            held.saturating_add(crate::budget::bytes(pixels, DESCRIPTOR_BYTES_PER_PIXEL)),
         ],
     )
+    .plus(LIBRARY_BYTES)
 }
+
+/// Peak bytes per pixel of a descriptor's computation beside the texture: the slopes and
+/// their curl (the slope noise floor), the quantiles' sorted copy of the heights, f64.
+const DESCRIPTOR_BYTES_PER_PIXEL: f64 = 48.0;
+
+/// The library's connection beside the data: SQLite's page cache and its write-ahead log's
+/// map, the thumbnail's encoder (`library add` of a 0.3 Mpx texture was measured 6 MiB above
+/// the estimate without them; with margin).
+const LIBRARY_BYTES: u64 = 12 << 20;
 
 /// The peak memory of [`Library::search_like`] of a `size` source (opening at `opening` bytes)
 /// among `records` records: [`add_memory`]'s, then the search index.

@@ -63,7 +63,7 @@ fn remix_bytes_per_pixel(remix: Remix) -> (f64, f64) {
         Remix::Grow(GrowMethod::Quilting) => (10.0, 170.0),
         Remix::Grow(GrowMethod::ByExample) => (40.0, 150.0),
         Remix::Blend => (30.0, 110.0),
-        Remix::Match => (110.0, 0.0),
+        Remix::Match => (140.0, 0.0),
     }
 }
 
@@ -71,11 +71,7 @@ fn remix_bytes_per_pixel(remix: Remix) -> (f64, f64) {
 /// to an output of `output` pixels, beside the sources themselves ([`crate::budget`]).
 pub fn remix_memory(remix: Remix, source: usize, output: usize) -> crate::budget::Estimate {
     let (per_source, per_output) = remix_bytes_per_pixel(remix);
-    let fixed = if remix == Remix::Blend {
-        2 * REMIX_OVERHEAD_BYTES
-    } else {
-        REMIX_OVERHEAD_BYTES
-    };
+    let (overhead_per_pixel, fixed) = remix_overhead(remix);
     crate::budget::Estimate::new(
         format!(
             "remixing {:.1} Mpx into {:.1} Mpx",
@@ -84,13 +80,22 @@ pub fn remix_memory(remix: Remix, source: usize, output: usize) -> crate::budget
         ),
         crate::budget::bytes(source, per_source)
             .saturating_add(crate::budget::bytes(output, per_output))
-            .saturating_add(crate::budget::overhead(output, 80.0, fixed)),
+            .saturating_add(crate::budget::overhead(output, overhead_per_pixel, fixed)),
     )
 }
 
-/// A remix's transform plans and scratch (Bluestein's for sides with large prime factors), its
-/// tables: 80 bytes a pixel up to this (twice for a blend's two sources).
-const REMIX_OVERHEAD_BYTES: u64 = 8 << 20;
+/// A remix's buffers of fixed size beside its planes — transform plans and their scratch
+/// (Bluestein's for sides with large prime factors) on every thread, its tables — as bytes a
+/// output pixel up to a cap ([`crate::budget::overhead`]): a growth's and a blend's (both
+/// sources' plans) peaks on a 0.3 Mpx texture were measured 5–11 MiB above their estimates
+/// with a tile's 8 MiB, a match's at its estimate (`tests/memory.rs`).
+fn remix_overhead(remix: Remix) -> (f64, u64) {
+    match remix {
+        Remix::Tile => (80.0, 8 << 20),
+        Remix::Match => (80.0, 16 << 20),
+        Remix::Grow(_) | Remix::Blend => (160.0, 32 << 20),
+    }
+}
 
 /// A texture's height (mm) and linear RGB albedo as f64 planes, row-major: the working form of
 /// every method. Channel 0 is the height, 1..=3 the albedo's red, green and blue.
