@@ -506,7 +506,7 @@ typedef struct {
 // What `mt_write_analysis` writes besides `analysis.json`; start from
 // `mt_analysis_export_options_default()`.
 typedef struct {
-  // Sliding speed of the haptic card's contact, mm/s (> 0, at most 10 000).
+  // Sliding speed of the haptic card's contact, mm/s (at least 0.01, at most 10 000).
   double speed_mm_s;
   // Sliding direction of the haptic card's contact, degrees counter-clockwise from +x.
   double direction_deg;

@@ -530,6 +530,7 @@ fn haptic_options_out_of_range_are_refused_naming_the_field() {
     for (speed_mm_s, direction_deg, field) in [
         (0.0, 0.0, "speed_mm_s"),
         (-5.0, 0.0, "speed_mm_s"),
+        (5e-324, 0.0, "speed_mm_s"),
         (f64::NAN, 0.0, "speed_mm_s"),
         (1e9, 0.0, "speed_mm_s"),
         (100.0, f64::INFINITY, "direction_deg"),

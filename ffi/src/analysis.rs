@@ -104,7 +104,7 @@ pub struct mt_analysis {
 /// `mt_analysis_export_options_default()`.
 #[repr(C)]
 pub struct mt_analysis_export_options {
-    /// Sliding speed of the haptic card's contact, mm/s (> 0, at most 10 000).
+    /// Sliding speed of the haptic card's contact, mm/s (at least 0.01, at most 10 000).
     pub speed_mm_s: f64,
     /// Sliding direction of the haptic card's contact, degrees counter-clockwise from +x.
     pub direction_deg: f64,

@@ -32,6 +32,9 @@ pub const HAPTIC_FORMAT: &str = "microtexture-haptic/1";
 pub const DEFAULT_SPEED_MM_S: f64 = 100.0;
 /// Fastest sliding speed accepted, mm/s (10 m/s: far beyond any hand).
 pub const MAX_SPEED_MM_S: f64 = 10_000.0;
+/// Slowest sliding speed accepted, mm/s (10 µm/s: far below any hand; slower contacts put the
+/// whole spectrum below a millihertz, where the card's frequency axis means nothing).
+pub const MIN_SPEED_MM_S: f64 = 0.01;
 
 /// How the contact slides.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,14 +84,17 @@ pub struct HapticCard {
 }
 
 impl HapticOptions {
-    /// The options if the speed is in (0, [`MAX_SPEED_MM_S`]] mm/s and the direction finite;
-    /// otherwise an error naming the field.
+    /// The options if the speed is in [[`MIN_SPEED_MM_S`], [`MAX_SPEED_MM_S`]] mm/s and the
+    /// direction finite; otherwise an error naming the field.
     pub fn checked(self) -> Result<HapticOptions> {
         let v = self.speed_mm_s;
-        if !(v > 0.0 && v <= MAX_SPEED_MM_S) {
+        if !(MIN_SPEED_MM_S..=MAX_SPEED_MM_S).contains(&v) {
             return Err(Error::parameter(
                 "speed_mm_s",
-                format!("{v}: expected a sliding speed above 0 and at most {MAX_SPEED_MM_S} mm/s"),
+                format!(
+                    "{v}: expected a sliding speed of at least {MIN_SPEED_MM_S} and at most \
+                     {MAX_SPEED_MM_S} mm/s"
+                ),
             ));
         }
         if !self.direction_deg.is_finite() {
