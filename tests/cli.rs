@@ -1928,11 +1928,15 @@ fn analyze_errors_name_the_option() {
     let folder = path(&reconstruction);
     for (args, expected) in [
         (vec![folder, "--form", "poly:11"], "--form"),
-        (vec![folder, "--s-filter-mm", "0.01"], "s_filter_mm"),
-        (vec![folder, "--l-filter-mm=-1"], "l_filter_mm"),
+        (vec![folder, "--s-filter-mm", "0.01"], "--s-filter-mm"),
+        (vec![folder, "--l-filter-mm=-1"], "--l-filter-mm"),
+        (
+            vec![folder, "--s-filter-mm", "1e12"],
+            "longer than the field",
+        ),
         (
             vec![folder, "--s-filter-mm", "0.5", "--l-filter-mm", "0.2"],
-            "l_filter_mm",
+            "--l-filter-mm",
         ),
         (
             vec![folder, "--iso-nesting", "--s-filter-mm", "0.1"],
