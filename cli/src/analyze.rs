@@ -84,11 +84,11 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
         ),
         replace: args.force,
     };
-    // Before any work: what the input is, the outputs claimed (refused before anything is
-    // read), then from the headers the options the field bounds and the run's memory (an
-    // instrument file's once it is read, before the analysis).
-    let input = Input::of(&args.input, args.pixel_size_mm)?;
+    // Before any work: the outputs claimed (refused before anything is read), then from the
+    // headers the options the field bounds and the run's memory (an instrument file's once it
+    // is read, before the analysis).
     let claim = claim_analysis_outputs(&args.out, &export, source_files(&args.input)?)?;
+    let input = Input::of(&args.input, args.pixel_size_mm)?;
     let plots = if export.plots { PLOTS_BYTES } else { 0 };
     let admit_for = |size: (usize, usize), spacing_mm: (f64, f64)| -> CliResult {
         check_options(&options, spacing_mm, size).map_err(filter_option)?;

@@ -48,8 +48,10 @@ pub fn threads() -> usize {
 pub const MIB: u64 = 1 << 20;
 
 /// The resident memory of a command-line process beside its data: its code and libraries, the
-/// threads' stacks, the allocator's bookkeeping (measured: 8–12 MiB; with margin).
-pub const PROCESS_BYTES: u64 = 16 * MIB;
+/// threads' stacks, the allocator's bookkeeping (measured: 8–12 MiB), and what the allocator
+/// keeps between the steps' blocks, which changes from run to run (the same command on the
+/// same input was measured up to 8 MiB apart).
+pub const PROCESS_BYTES: u64 = 24 * MIB;
 
 /// Memory that grows with the field up to a cap: `bytes_per_pixel` a pixel, at most `cap`
 /// bytes — buffers of fixed size per job or per thread (encoders' buffers, transform plans and

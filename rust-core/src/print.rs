@@ -139,9 +139,10 @@ impl PrintOptions {
 }
 
 /// Peak bytes per pixel of a solid's height fields beside the texture: the f64 heights and
-/// their filtered copy, the print-scale top and the sampled solid surface (f32), and the
-/// mesh's per-axis scaled copy of the top (f64).
-const SOLID_FIELDS_BYTES_PER_PIXEL: f64 = 40.0;
+/// their filtered copy, the print-scale top and the sampled solid surface (f32), the mesh's
+/// per-axis scaled copy of the top (f64), and the top's normals and colours while the walls
+/// and the base are added.
+const SOLID_FIELDS_BYTES_PER_PIXEL: f64 = 80.0;
 
 /// The peak memory of [`solid`] for a `size` texture with `options`, beside the texture
 /// ([`crate::budget`]): its height fields, the S-filter's passes, the mesh (its worst case,
