@@ -24,6 +24,8 @@ const LAYERS: &[&[&str]] = &[
         "color",
         "progress",
         "staging",
+        "input",
+        "budget",
         "stats",
         "rng",
         "memory",

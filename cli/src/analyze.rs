@@ -10,11 +10,19 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use microtexture::analysis::filter::Form;
 use microtexture::analysis::haptic::{HapticOptions, DEFAULT_SPEED_MM_S};
-use microtexture::analysis::{analyze, analyze_height, Analysis, AnalysisOptions};
-use microtexture::export::{write_analysis, AnalysisExport, ANALYSIS_FILE};
-use microtexture::formats::source::{self, OpenOptions, Opened};
+use microtexture::analysis::{
+    analysis_memory, analyze, analyze_height, check_options, AnalysisOptions,
+};
+use microtexture::budget::{admit, bytes, Estimate, PROCESS_BYTES};
+use microtexture::export::{
+    claim_analysis_outputs, write_analysis_into, AnalysisExport, ANALYSIS_FILE,
+};
+use microtexture::formats::source::{
+    self, source_files, OpenOptions, Opened, SourceHeader, SourceKind,
+};
+use microtexture::heightfield::check_pixel_size_mm;
 
-use crate::ui::{remove_staging_on_interrupt, CliResult};
+use crate::ui::CliResult;
 
 #[derive(Args)]
 pub struct AnalyzeArgs {
@@ -59,7 +67,6 @@ pub struct AnalyzeArgs {
 }
 
 pub fn run(args: AnalyzeArgs) -> CliResult {
-    remove_staging_on_interrupt()?;
     let options = AnalysisOptions {
         form: args.form,
         s_filter_mm: args.s_filter_mm,
@@ -77,8 +84,40 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
         ),
         replace: args.force,
     };
-    let analysis = analyze_input(&args.input, args.pixel_size_mm, &options)?;
-    write_analysis(&args.out, &analysis, &export)?;
+    // Before any work: the outputs claimed (refused before anything is read), then from the
+    // headers the options the field bounds and the run's memory (an instrument file's once it
+    // is read, before the analysis).
+    let claim = claim_analysis_outputs(&args.out, &export, source_files(&args.input)?)?;
+    let input = Input::of(&args.input, args.pixel_size_mm)?;
+    let plots = if export.plots { PLOTS_BYTES } else { 0 };
+    let admit_for = |size: (usize, usize), spacing_mm: (f64, f64)| -> CliResult {
+        check_options(&options, spacing_mm, size).map_err(filter_option)?;
+        admit(&input.memory(size, &options).plus(PROCESS_BYTES + plots))?;
+        Ok(())
+    };
+    if let (Some(size), Some(spacing_mm)) = (input.header.size, input.spacing_mm) {
+        admit_for(size, spacing_mm)?;
+    }
+    let open = OpenOptions {
+        pixel_size_mm: args.pixel_size_mm,
+        ..OpenOptions::default()
+    };
+    let (_, opened) = source::open(&args.input, &open)?;
+    let analysis = match opened {
+        Opened::Texture(texture) => {
+            if input.header.size.is_none() {
+                admit_for(texture.size(), texture.spacing_mm())?;
+            }
+            analyze(&texture, &options)?
+        }
+        Opened::Height(height) => {
+            if input.header.size.is_none() {
+                admit_for((height.width(), height.height()), height.spacing_mm())?;
+            }
+            analyze_height(&height, &options)?
+        }
+    };
+    write_analysis_into(claim, &analysis, &export)?;
     if !args.quiet {
         let p = &analysis.parameters;
         if analysis.pixel_size_y_mm != analysis.pixel_size_mm {
@@ -116,24 +155,76 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
     Ok(())
 }
 
-fn analyze_input(
-    input: &Path,
-    pixel_size_mm: Option<f64>,
-    options: &AnalysisOptions,
-) -> Result<Analysis, Box<dyn std::error::Error>> {
-    let open = OpenOptions {
-        pixel_size_mm,
-        ..OpenOptions::default()
-    };
-    let (_, opened) = source::open(input, &open).map_err(|e| match e {
-        microtexture::Error::Parameter {
-            name: "pixel_size_mm",
-            message,
-        } => format!("--pixel-size-mm: {message}").into(),
-        other => Box::new(other) as Box<dyn std::error::Error>,
-    })?;
-    Ok(match opened {
-        Opened::Texture(texture) => analyze(&texture, options)?,
-        Opened::Height(height) => analyze_height(&height, options)?,
-    })
+/// What `analyze` reads: the source's headers, and its spacing where a header or
+/// `--pixel-size-mm` (a height TIFF's) states it.
+struct Input {
+    header: SourceHeader,
+    spacing_mm: Option<(f64, f64)>,
+}
+
+impl Input {
+    /// The headers of `input`, `--pixel-size-mm` checked: required for a height TIFF, refused
+    /// for every other source (they state theirs).
+    fn of(input: &Path, pixel_size_mm: Option<f64>) -> Result<Input, Box<dyn std::error::Error>> {
+        let header = source::header(input)?;
+        let spacing_mm = match (header.kind, pixel_size_mm) {
+            (SourceKind::HeightTiff, Some(d)) => {
+                let d = check_pixel_size_mm(d).map_err(|e| format!("--pixel-size-mm: {e}"))?;
+                Some((d, d))
+            }
+            (SourceKind::HeightTiff, None) => {
+                return Err(format!(
+                    "--pixel-size-mm: required for the height TIFF {}",
+                    input.display()
+                )
+                .into())
+            }
+            (kind, Some(_)) => {
+                return Err(format!(
+                    "--pixel-size-mm: {} is {}, which states its own pixel size; the option is \
+                     for a height TIFF",
+                    input.display(),
+                    kind.describe()
+                )
+                .into())
+            }
+            (_, None) => header.spacing_mm,
+        };
+        Ok(Input { header, spacing_mm })
+    }
+
+    /// The peak memory of opening (a capture: reconstructing) the input and analysing it, for
+    /// a `size` field: the opening, then what it opened (a texture, or heights alone) beside
+    /// the analysis.
+    fn memory(&self, size: (usize, usize), options: &AnalysisOptions) -> Estimate {
+        let pixels = size.0.saturating_mul(size.1);
+        let analysis = analysis_memory(size, options).bytes;
+        let (opening, held) = match self.header.kind {
+            SourceKind::TextureFolder | SourceKind::Capture => (
+                self.header.open_memory(size, &OpenOptions::default()).bytes,
+                SourceHeader::held_bytes(size),
+            ),
+            SourceKind::HeightTiff | SourceKind::Instrument(_) => (
+                bytes(pixels, HEIGHTS_READ_BYTES_PER_PIXEL),
+                bytes(pixels, 4.0),
+            ),
+        };
+        Estimate::new(
+            format!("analysing {}×{} px", size.0, size.1),
+            opening.max(held.saturating_add(analysis)),
+        )
+    }
+}
+
+/// Peak bytes per pixel of reading heights alone (a height TIFF, an instrument file): the
+/// file's grid in f64 beside the heights in mm (f32).
+const HEIGHTS_READ_BYTES_PER_PIXEL: f64 = 12.0;
+
+/// The plots' rendering and PNG encoding beside the analysis: images of fixed size, measured
+/// at 5–6 MiB above the analysis alone on a 0.3 Mpx texture.
+const PLOTS_BYTES: u64 = 8 << 20;
+
+/// An analysis option's error in the command line's terms (`--s-filter-mm`, …).
+fn filter_option(error: microtexture::Error) -> Box<dyn std::error::Error> {
+    crate::ui::option_error(error, &["s_filter_mm", "l_filter_mm", "form"], &[])
 }

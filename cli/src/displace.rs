@@ -4,11 +4,14 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
+use microtexture::budget::{peak_of, PROCESS_BYTES};
 use microtexture::displace::{
-    displace_file, Axis, DisplaceOptions, Mapping, TileSize, DEFAULT_MAX_FACES,
+    claim_displaced, design_size, displace_into, displace_memory, Axis, DisplaceOptions, Mapping,
+    TileSize, DEFAULT_MAX_FACES,
 };
+use microtexture::formats::source::{source_files, SourceHeader};
 
-use crate::ui::{option_error, parse_point_mm, progress_bar, CliResult};
+use crate::ui::{admit_source, option_error, parse_point_mm, progress_bar, CliResult};
 
 #[derive(Args)]
 pub struct DisplaceArgs {
@@ -107,23 +110,39 @@ pub fn run(args: DisplaceArgs) -> CliResult {
         },
         ..DisplaceOptions::new(mapping, args.tile_mm)
     };
-    let texture =
-        crate::ui::open_complete_texture(&args.texture).map_err(|e| format!("--texture {e}"))?;
+    options.check().map_err(|e| option_error(e, OPTIONS, &[]))?;
+    // From the headers, before any work: the run's memory, then the output claimed (never the
+    // design or the texture's files).
+    let design = design_size(&args.mesh)?;
+    let work = |size: (usize, usize), opening: u64| {
+        peak_of(
+            format!(
+                "displacing {} by a {}×{} px texture",
+                args.mesh.display(),
+                size.0,
+                size.1
+            ),
+            &[
+                opening,
+                SourceHeader::held_bytes(size) + displace_memory(design, size, &options).bytes,
+            ],
+        )
+        .plus(PROCESS_BYTES)
+    };
+    let texture_error = |e: microtexture::Error| format!("--texture {e}");
+    admit_source(&args.texture, work).map_err(texture_error)?;
+    let mut inputs = source_files(&args.texture).map_err(texture_error)?;
+    inputs.push(args.mesh.clone());
+    let claim = claim_displaced(&args.out, args.force, &inputs)?;
+    let texture = crate::ui::open_complete_texture(&args.texture, work).map_err(texture_error)?;
     let bar = progress_bar(args.quiet);
     let mut progress = |fraction: f64, stage: &str| {
         bar.set_position((fraction * 100.0) as u64);
         bar.set_message(stage.to_string());
         true
     };
-    let report = displace_file(
-        &args.mesh,
-        &texture,
-        &args.out,
-        &options,
-        args.force,
-        &mut progress,
-    )
-    .map_err(|e| option_error(e, OPTIONS, &[]))?;
+    let report = displace_into(claim, &args.mesh, &texture, &options, &mut progress)
+        .map_err(|e| option_error(e, OPTIONS, &[]))?;
     bar.finish_and_clear();
     if !args.quiet {
         let budget = if report.stopped_at_face_budget {

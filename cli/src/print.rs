@@ -5,11 +5,12 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use microtexture::budget::{peak_of, PROCESS_BYTES};
+use microtexture::formats::source::{source_files, SourceHeader};
 use microtexture::mesh::AdaptiveOptions;
-use microtexture::print::{solid, write_solid, PrintOptions, SolidFormat};
-use microtexture::staging::refuse_existing;
+use microtexture::print::{solid, solid_memory, PrintOptions, SolidClaim, SolidFormat};
 
-use crate::ui::{option_error, printable, progress_bar, remove_staging_on_interrupt, CliResult};
+use crate::ui::{admit_source, option_error, printable, progress_bar, CliResult};
 
 /// The library's parameter names of the print options, as this command's options.
 const OPTION_NAMES: &[(&str, &str)] = &[
@@ -62,7 +63,6 @@ pub struct PrintArgs {
 }
 
 pub fn run(args: PrintArgs) -> CliResult {
-    remove_staging_on_interrupt()?;
     let defaults = PrintOptions::default();
     let error_um = args
         .mesh_error_um
@@ -77,6 +77,7 @@ pub fn run(args: PrintArgs) -> CliResult {
         e => Some(AdaptiveOptions {
             max_error_um: e.unwrap_or_default(),
             max_triangles: args.mesh_max_triangles,
+            above_noise: args.mesh_error_um.is_none(),
         }),
     };
     let options = PrintOptions {
@@ -91,11 +92,32 @@ pub fn run(args: PrintArgs) -> CliResult {
         .check()
         .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
     SolidFormat::from_path(&args.out)?;
-    refuse_existing(&args.out, args.force)?;
-    if let Some(report) = &args.report {
-        refuse_existing(report, args.force)?;
+    // From the source's headers, before any work: the options the field bounds, the run's
+    // memory, then the outputs claimed (never over the source's own files).
+    let work = |size: (usize, usize), opening: u64| {
+        peak_of(
+            format!("a printable solid of {}×{} px", size.0, size.1),
+            &[
+                opening,
+                SourceHeader::held_bytes(size) + solid_memory(size, &options).bytes,
+            ],
+        )
+        .plus(PROCESS_BYTES)
+    };
+    let header = admit_source(&args.input, work)?;
+    if let (Some(size), Some(spacing)) = (header.size, header.spacing_mm) {
+        options
+            .check_for(size, spacing)
+            .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
     }
-    let texture = crate::ui::open_complete_texture(&args.input)?;
+    let claim = SolidClaim::new(
+        &args.out,
+        args.report.as_deref(),
+        args.force,
+        source_files(&args.input)?,
+    )
+    .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
+    let texture = crate::ui::open_complete_texture(&args.input, work)?;
     let bar = progress_bar(args.quiet);
     let mut progress = |fraction: f64, stage: &str| {
         bar.set_position((fraction * 100.0) as u64);
@@ -103,7 +125,8 @@ pub fn run(args: PrintArgs) -> CliResult {
         true
     };
     let built = solid(&texture, &options, &mut progress)?;
-    write_solid(&args.out, args.report.as_deref(), &built, args.force)?;
+    drop(texture);
+    claim.write(&built)?;
     bar.finish_and_clear();
     if !args.quiet {
         let [x, y, z] = built.extents_mm;

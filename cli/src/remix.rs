@@ -4,15 +4,19 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand, ValueEnum};
-use microtexture::export::{write_texture, ExportOptions};
+use microtexture::budget::{admit, peak_of, Estimate, PROCESS_BYTES};
+use microtexture::export::{
+    claim_texture_outputs, write_memory, write_texture_into, ExportOptions,
+};
 use microtexture::formats::maps::NormalConvention;
+use microtexture::formats::source::{header, source_files, OpenOptions, SourceHeader};
 use microtexture::remix::blend::{blend, read_weight_map, Attractor, BlendMethod, Mix};
 use microtexture::remix::steer::{steer, Targets};
 use microtexture::remix::tile::seamless_tile;
-use microtexture::remix::{grow, GrowMethod, SizeMm};
+use microtexture::remix::{grow, remix_memory, GrowMethod, Remix, SizeMm};
 use microtexture::{NoProgress, Texture, Timings};
 
-use crate::ui::{option_error, remove_staging_on_interrupt, CliResult};
+use crate::ui::{option_error, CliResult};
 
 #[derive(Subcommand)]
 pub enum RemixCommand {
@@ -175,6 +179,13 @@ pub enum BlendChoice {
 fn parse_attractor(text: &str) -> Result<Attractor, String> {
     let numbers: Option<Vec<f64>> = text.split(',').map(|v| v.trim().parse().ok()).collect();
     match numbers.as_deref() {
+        Some(&[x_mm, y_mm, radius_mm])
+            if !(x_mm.is_finite() && y_mm.is_finite() && radius_mm.is_finite()) =>
+        {
+            Err(format!(
+                "`{text}`: x, y and radius must be finite numbers of mm"
+            ))
+        }
         Some(&[x_mm, y_mm, radius_mm]) => Ok(Attractor {
             x_mm,
             y_mm,
@@ -201,19 +212,102 @@ const OPTIONS: &[&str] = &[
 ];
 
 fn source(path: &Path) -> Result<Texture, Box<dyn std::error::Error>> {
-    Ok(crate::ui::open_complete_texture(path)?)
+    Ok(crate::ui::open_complete_texture(path, |size, opening| {
+        Estimate::new(
+            format!("opening a {}×{} px source", size.0, size.1),
+            opening,
+        )
+    })?)
+}
+
+/// The sources at `paths` opened, the run's memory admitted first: `memory` estimates it for
+/// the sources' sizes and their openings' peak bytes and the first source's pixel size — from
+/// the headers before anything is decoded where they state both, else (an instrument file)
+/// once the sources are read, before any work.
+fn open_sources(
+    paths: &[&Path],
+    memory: impl Fn(&[((usize, usize), u64)], f64) -> Result<Estimate, Box<dyn std::error::Error>>,
+) -> Result<Vec<Texture>, Box<dyn std::error::Error>> {
+    let headers = paths
+        .iter()
+        .map(|path| header(path))
+        .collect::<Result<Vec<SourceHeader>, _>>()?;
+    let open = OpenOptions::default();
+    let admit_for = |sizes: &[(usize, usize)], pixel_size_mm: f64| {
+        let sources: Vec<_> = headers
+            .iter()
+            .zip(sizes)
+            .map(|(header, &size)| (size, header.open_memory(size, &open).bytes))
+            .collect();
+        admit(&memory(&sources, pixel_size_mm)?).map_err(Box::<dyn std::error::Error>::from)
+    };
+    let known: Option<Vec<(usize, usize)>> = headers.iter().map(|h| h.size).collect();
+    let pixel_size_mm = headers[0].spacing_mm.map(|(dx, _)| dx);
+    if let (Some(sizes), Some(pixel_size_mm)) = (&known, pixel_size_mm) {
+        admit_for(sizes, pixel_size_mm)?;
+    }
+    let textures = paths
+        .iter()
+        .map(|path| source(path))
+        .collect::<Result<Vec<_>, _>>()?;
+    if known.is_none() || pixel_size_mm.is_none() {
+        let sizes: Vec<_> = textures.iter().map(Texture::size).collect();
+        admit_for(&sizes, textures[0].pixel_size_mm())?;
+    }
+    Ok(textures)
+}
+
+/// The peak memory of reading `sources` (each its size and its opening's peak bytes, read one
+/// after the other), remixing them by `remix` into `output` pixels and writing the result with
+/// `export`, beside the process.
+fn run_memory(
+    remix: Remix,
+    sources: &[((usize, usize), u64)],
+    output: (usize, usize),
+    export: &ExportOptions,
+) -> Estimate {
+    let mut held = 0u64;
+    let mut reading = 0u64;
+    for &(size, opening) in sources {
+        reading = reading.max(held + opening);
+        held += SourceHeader::held_bytes(size);
+    }
+    let pixels: usize = sources.iter().map(|((w, h), _)| w * h).sum();
+    let out = output.0 * output.1;
+    let remixing = held + remix_memory(remix, pixels, out).bytes;
+    let writing = SourceHeader::held_bytes(output) + write_memory(output, export, false).bytes;
+    peak_of(
+        format!(
+            "remixing into {}×{} px with these outputs",
+            output.0, output.1
+        ),
+        &[reading, remixing, writing],
+    )
+    .plus(PROCESS_BYTES)
 }
 
 pub fn run(command: RemixCommand) -> CliResult {
-    remove_staging_on_interrupt()?;
     let mut timings = Timings::default();
+    let export_of = |output: &OutputArgs| ExportOptions {
+        normal_convention: output.normal_convention,
+        replace: output.force,
+        ..ExportOptions::default()
+    };
     let (texture, output, summary) = match command {
         RemixCommand::Tile {
             input,
             whole_periods,
             output,
         } => {
-            let from = source(&input)?;
+            let export = export_of(&output);
+            // The outputs first (refused before anything is read), then the memory from the
+            // headers.
+            let claim = claim_texture_outputs(&output.out, &export, source_files(&input)?)?;
+            let [from] = open_sources(&[&input], |sources, _| {
+                Ok(run_memory(Remix::Tile, sources, sources[0].0, &export))
+            })?
+            .try_into()
+            .expect("one source");
             let (tile, periods) = timings
                 .time("remix", || seamless_tile(&from, whole_periods))
                 .map_err(|e| option_error(e, OPTIONS, &[]))?;
@@ -224,7 +318,7 @@ pub fn run(command: RemixCommand) -> CliResult {
                 period(periods.x_px),
                 period(periods.y_px)
             );
-            (tile, output, summary)
+            (tile, (output, claim, export), summary)
         }
         RemixCommand::Grow {
             input,
@@ -234,7 +328,21 @@ pub fn run(command: RemixCommand) -> CliResult {
             patch_mm,
             output,
         } => {
-            let from = source(&input)?;
+            let export = export_of(&output);
+            let claim = claim_texture_outputs(&output.out, &export, source_files(&input)?)?;
+            let [from] = open_sources(&[&input], |sources, pixel_size_mm| {
+                let out = size_mm
+                    .pixels(pixel_size_mm)
+                    .map_err(|e| option_error(e, OPTIONS, &[]))?;
+                Ok(run_memory(
+                    Remix::Grow(method.into()),
+                    sources,
+                    out,
+                    &export,
+                ))
+            })?
+            .try_into()
+            .expect("one source");
             let grown = timings
                 .time("remix", || {
                     grow(&from, size_mm, method.into(), seed, patch_mm)
@@ -248,7 +356,11 @@ pub fn run(command: RemixCommand) -> CliResult {
                 GrowChoice::Auto => format!("{chosen}, chosen by the source's structure"),
                 _ => chosen,
             };
-            (grown, output, format!("grown by {how}, seed {seed}"))
+            (
+                grown,
+                (output, claim, export),
+                format!("grown by {how}, seed {seed}"),
+            )
         }
         RemixCommand::Blend {
             a,
@@ -260,16 +372,27 @@ pub fn run(command: RemixCommand) -> CliResult {
             seed,
             output,
         } => {
-            let (a, b) = (source(&a)?, source(&b)?);
+            let export = export_of(&output);
+            let mut inputs: Vec<PathBuf> = source_files(&a)?;
+            inputs.extend(source_files(&b)?);
+            inputs.extend(mask.clone());
+            let claim = claim_texture_outputs(&output.out, &export, &inputs)?;
+            if t.is_none() && mask.is_none() && attractor.is_empty() {
+                return Err("give the weight of B: --t, --mask or --attractor".into());
+            }
+            let [a, b] = open_sources(&[&a, &b], |sources, _| {
+                let ((wa, ha), (wb, hb)) = (sources[0].0, sources[1].0);
+                let common = (wa.min(wb), ha.min(hb));
+                Ok(run_memory(Remix::Blend, sources, common, &export))
+            })?
+            .try_into()
+            .expect("two sources");
             let mix = match (t, mask) {
                 (Some(t), _) => Mix::Uniform(t),
                 (None, Some(mask)) => {
                     Mix::Map(read_weight_map(&mask).map_err(|e| option_error(e, OPTIONS, &[]))?)
                 }
-                (None, None) if !attractor.is_empty() => Mix::Attractors(attractor),
-                (None, None) => {
-                    return Err("give the weight of B: --t, --mask or --attractor".into())
-                }
+                (None, None) => Mix::Attractors(attractor),
             };
             let method = match method {
                 BlendChoice::Auto => None,
@@ -279,14 +402,24 @@ pub fn run(command: RemixCommand) -> CliResult {
             let (blended, used) = timings
                 .time("remix", || blend(&a, &b, &mix, method, seed))
                 .map_err(|e| option_error(e, OPTIONS, &[]))?;
-            (blended, output, format!("{} blend", used.as_str()))
+            (
+                blended,
+                (output, claim, export),
+                format!("{} blend", used.as_str()),
+            )
         }
         RemixCommand::Match {
             input,
             targets,
             output,
         } => {
-            let from = source(&input)?;
+            let export = export_of(&output);
+            let claim = claim_texture_outputs(&output.out, &export, source_files(&input)?)?;
+            let [from] = open_sources(&[&input], |sources, _| {
+                Ok(run_memory(Remix::Match, sources, sources[0].0, &export))
+            })?
+            .try_into()
+            .expect("one source");
             let targets = Targets::from(targets);
             let steered = timings
                 .time("remix", || steer(&from, &targets))
@@ -296,15 +429,11 @@ pub fn run(command: RemixCommand) -> CliResult {
                 "requested {}, achieved {}",
                 parameters["requested"], parameters["achieved"]
             );
-            (steered, output, summary)
+            (steered, (output, claim, export), summary)
         }
     };
-    let export = ExportOptions {
-        normal_convention: output.normal_convention,
-        replace: output.force,
-        ..ExportOptions::default()
-    };
-    let report = write_texture(&output.out, &texture, &timings, &export, &mut NoProgress)?;
+    let (output, claim, export) = output;
+    let report = write_texture_into(claim, &texture, &timings, &export, &mut NoProgress)?;
     if !output.quiet {
         let (w, h) = texture.size();
         let d = texture.pixel_size_mm();

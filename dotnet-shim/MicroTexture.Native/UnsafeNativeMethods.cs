@@ -42,6 +42,7 @@ namespace MicroTexture.Native
         public uint Form;
         public uint FormDegree;
         public double LFilterMm;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -70,6 +71,7 @@ namespace MicroTexture.Native
         public uint SimulatedRingFault;
         public uint SimulatedCameraFault;
         public uint SimulatedFaultAfter;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -80,6 +82,8 @@ namespace MicroTexture.Native
         public double BaseThicknessMm;
         public double MaxErrorUm;
         public UIntPtr MaxTriangles;
+        public byte AboveNoise;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -92,6 +96,7 @@ namespace MicroTexture.Native
         public byte MeshPly;
         public byte MeshStl;
         public IntPtr Outputs;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -134,6 +139,7 @@ namespace MicroTexture.Native
     internal struct NativeTileOptions
     {
         public byte WholePeriods;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -151,6 +157,7 @@ namespace MicroTexture.Native
         public uint Method;
         public ulong Seed;
         public double PatchMm;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -170,6 +177,7 @@ namespace MicroTexture.Native
         public UIntPtr AttractorCount;
         public uint Method;
         public ulong Seed;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -182,6 +190,7 @@ namespace MicroTexture.Native
         public double Scale;
         public double Stretch;
         public double RotateDeg;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -201,7 +210,9 @@ namespace MicroTexture.Native
         public double BaseMm;
         public double MaxErrorUm;
         public UIntPtr MaxTriangles;
+        public byte AboveNoise;
         public double NozzleMm;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -241,6 +252,7 @@ namespace MicroTexture.Native
         public double ReliefExaggeration;
         public UIntPtr MaxFaces;
         public double UnitMm;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -299,6 +311,7 @@ namespace MicroTexture.Native
         public double SFilterMm;
         public double LFilterMm;
         public byte IsoNesting;
+        public ulong MaxMemoryMib;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -308,6 +321,7 @@ namespace MicroTexture.Native
         public double DirectionDeg;
         public byte Plots;
         public byte Replace;
+        public ulong MaxMemoryMib;
     }
 
     /// <summary>mt_analysis: the filters as applied, then every parameter in AnalysisParameters.Names'
@@ -419,6 +433,7 @@ namespace MicroTexture.Native
         public double SpectrumWeight;
         public double LayWeight;
         public double ColourWeight;
+        public ulong MaxMemoryMib;
     }
 
     [UnmanagedFunctionPointer(CallingConvention.Cdecl)]

@@ -63,6 +63,15 @@ mod solution;
 mod solvers;
 mod specular;
 
+/// Bytes of one worker's block work space for `lights` lights (its per-light arrays of a block
+/// and its per-pixel sums; the lobe fits' samples of every eighth column): what
+/// [`crate::pipeline::reconstruction_memory`] counts per thread.
+pub fn work_space_bytes(lights: usize) -> u64 {
+    let per_light = 11 * block::BLOCK * std::mem::size_of::<f32>();
+    let per_block = 26 * block::BLOCK * std::mem::size_of::<f32>();
+    (lights * per_light + per_block) as u64 + (64 << 10)
+}
+
 pub use model::PixelModel;
 pub use offset::ShadingOffset;
 pub use shared_lobe::SharedLobe;

@@ -65,19 +65,61 @@ impl MeshFile {
     }
 }
 
-/// Reads the design in `path` (module doc); refuses more than `max_faces` triangles.
+/// What a design file says of its size before it is read: its length and, where the format
+/// states it in a header (binary STL, PLY), its face count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DesignSize {
+    /// The file's length, bytes.
+    pub bytes: u64,
+    /// The faces its header states (a PLY's polygons may fan into more triangles).
+    pub stated_faces: Option<usize>,
+}
+
+/// Reads the header of the design in `path` ([`DesignSize`]): the first 64 KiB at most.
+pub fn design_size(path: &Path) -> Result<DesignSize> {
+    let format = MeshFile::of_path(path)?;
+    let file = crate::input::open(path).map_err(|e| Error::io(path, e))?;
+    let bytes = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    let mut head = Vec::new();
+    std::io::Read::read_to_end(&mut std::io::Read::take(file, 1 << 16), &mut head)
+        .map_err(|e| Error::io(path, e))?;
+    let stated_faces = match format {
+        MeshFile::Stl => head
+            .get(80..84)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64)
+            .filter(|&n| n.checked_mul(50).map(|b| b + 84) == Some(bytes))
+            .map(|n| n as usize),
+        MeshFile::Ply => ply_header(&head).ok().and_then(|(_, elements, _)| {
+            elements.iter().find(|e| e.name == "face").map(|e| e.count)
+        }),
+        MeshFile::Obj => None,
+    };
+    Ok(DesignSize {
+        bytes,
+        stated_faces,
+    })
+}
+
+/// Reads the design in `path` (module doc); refuses more than `max_faces` triangles — before
+/// reading the file when its header states more (binary STL, PLY), else as they are parsed.
 pub fn read_target(path: &Path, max_faces: usize) -> Result<TargetMesh> {
     let format = MeshFile::of_path(path)?;
     let metadata = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if !metadata.is_file() {
         return Err(format_error(path, "is not a regular file"));
     }
+    if let Some(stated) = design_size(path)?.stated_faces.filter(|&n| n > max_faces) {
+        return Err(format_error(
+            path,
+            format!("its header states {stated} faces, more than the face budget of {max_faces}"),
+        ));
+    }
     // The file's bytes, and the mesh they hold (never more than ~8 bytes per byte of text).
     let length = usize::try_from(metadata.len()).unwrap_or(usize::MAX);
     reserve_working_memory("reading the design", length.saturating_mul(9))?;
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read(path).map_err(|e| Error::io(path, e))?;
     let target = match format {
-        MeshFile::Obj => read_obj(path, &bytes),
+        MeshFile::Obj => read_obj(path, &bytes, max_faces),
         MeshFile::Ply => read_ply(path, &bytes, max_faces),
         MeshFile::Stl => read_stl(path, &bytes),
     }?;
@@ -99,7 +141,33 @@ pub fn read_target(path: &Path, max_faces: usize) -> Result<TargetMesh> {
     Ok(target)
 }
 
-fn read_obj(path: &Path, bytes: &[u8]) -> Result<TargetMesh> {
+/// Triangles the `f` lines of an OBJ text fan into (each polygon of k corners, k − 2): counted
+/// before `tobj` parses the file, so a design over the face budget is refused before its mesh is
+/// built.
+fn obj_triangles(bytes: &[u8]) -> usize {
+    bytes
+        .split(|&b| b == b'\n')
+        .filter(|line| {
+            line.first() == Some(&b'f') && line.get(1).is_some_and(u8::is_ascii_whitespace)
+        })
+        .map(|line| {
+            line[1..]
+                .split(u8::is_ascii_whitespace)
+                .filter(|w| !w.is_empty())
+                .count()
+                .saturating_sub(2)
+        })
+        .sum()
+}
+
+fn read_obj(path: &Path, bytes: &[u8], max_faces: usize) -> Result<TargetMesh> {
+    let triangles = obj_triangles(bytes);
+    if triangles > max_faces {
+        return Err(format_error(
+            path,
+            format!("has {triangles} triangles, more than the face budget of {max_faces}"),
+        ));
+    }
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,

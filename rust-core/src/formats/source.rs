@@ -24,7 +24,11 @@ use crate::pipeline::{reconstruct, ReconstructOptions};
 use crate::progress::NoProgress;
 use crate::texture::{Provenance, Texture};
 
-use super::texture_folder::{read_texture, FolderReport};
+use super::texture_folder::{
+    read_memory, read_texture, texture_files, texture_size, FolderReport, TEXTURE_BYTES_PER_PIXEL,
+};
+use crate::budget::{bytes, Estimate};
+use crate::capture::CaptureSize;
 
 /// What a path holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -156,10 +160,163 @@ pub fn open(path: &Path, options: &OpenOptions) -> Result<(SourceKind, Opened)> 
     Ok((kind, opened))
 }
 
-/// The texture of a texture folder at `path`; anything else is refused naming what it is.
+/// What the headers of the source at `path` say, read before anything is decoded
+/// ([`header`]): what a caller estimates the memory of opening it from ([`SourceHeader::open_memory`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourceHeader {
+    /// What the path holds.
+    pub kind: SourceKind,
+    /// Columns and rows, from the headers alone; `None` for an instrument file, whose header is
+    /// inside the file and read with it (its reader checks what the file decodes to against
+    /// the read limits before it allocates), so a caller admits its work once it is read.
+    pub size: Option<(usize, usize)>,
+    /// The pixel spacing `(Δx, Δy)` in mm a texture folder's report or a capture's manifest
+    /// states; `None` for a height TIFF and an instrument file.
+    pub spacing_mm: Option<(f64, f64)>,
+    /// A capture's images, from its manifest and image headers.
+    pub capture: Option<CaptureSize>,
+}
+
+/// Reads what the headers of the source at `path` say ([`SourceHeader`]): a texture folder's
+/// `height.tiff` header, a capture's manifest and image headers, a height TIFF's header.
+pub fn header(path: &Path) -> Result<SourceHeader> {
+    let kind = identify(path)?;
+    let (size, spacing_mm, capture) = match kind {
+        SourceKind::TextureFolder => {
+            let d = FolderReport::read(path)?.pixel_size_mm;
+            (Some(texture_size(path)?), Some((d, d)), None)
+        }
+        SourceKind::Capture => {
+            let capture = Capture::size_of(path, None)?;
+            let d = capture.pixel_size_mm;
+            (
+                Some((capture.width, capture.height)),
+                Some((d, d)),
+                Some(capture),
+            )
+        }
+        SourceKind::HeightTiff => (Some(super::maps::tiff_dimensions(path)?), None, None),
+        SourceKind::Instrument(_) => (None, None, None),
+    };
+    Ok(SourceHeader {
+        kind,
+        size,
+        spacing_mm,
+        capture,
+    })
+}
+
+/// Peak bytes per pixel of opening heights alone (a height TIFF, an instrument file once read)
+/// as a complete texture: the file's grid in f64 and its heights in mm, then the texture
+/// (height, normals, albedo: [`TEXTURE_BYTES_PER_PIXEL`]) with, when points are not measured,
+/// the fill's f64 heights and conjugate-gradient vectors and the filled texture beside it.
+pub const HEIGHTS_OPEN_BYTES_PER_PIXEL: f64 = 104.0;
+
+impl SourceHeader {
+    /// The peak memory of [`open`] or [`open_complete_texture`] with `options` for a field of
+    /// `size` (the header's, or an instrument file's once read), the opened texture included:
+    /// a texture folder's read ([`read_memory`]), a capture's decoding and reconstruction
+    /// ([`crate::export::reconstruction_run_memory`]'s first two phases), or heights alone
+    /// ([`HEIGHTS_OPEN_BYTES_PER_PIXEL`]; an instrument file's own bytes besides).
+    pub fn open_memory(&self, size: (usize, usize), options: &OpenOptions) -> Estimate {
+        let pixels = size.0.saturating_mul(size.1);
+        let what = format!(
+            "opening a {}×{} px {}",
+            size.0,
+            size.1,
+            self.kind.describe()
+        );
+        match (self.kind, &self.capture) {
+            (SourceKind::TextureFolder, _) => Estimate::new(what, read_memory(size).bytes),
+            (SourceKind::Capture, Some(capture)) => {
+                let reconstruction = crate::pipeline::reconstruction_memory(
+                    size,
+                    capture.lights,
+                    &options.reconstruct,
+                );
+                Estimate::new(
+                    what,
+                    capture
+                        .decode_memory()
+                        .bytes
+                        .max(capture.decoded_bytes.saturating_add(reconstruction.bytes)),
+                )
+            }
+            _ => Estimate::new(what, bytes(pixels, HEIGHTS_OPEN_BYTES_PER_PIXEL)),
+        }
+    }
+
+    /// The bytes of the opened texture of a `size` field, held by the work that follows.
+    pub fn held_bytes(size: (usize, usize)) -> u64 {
+        bytes(size.0.saturating_mul(size.1), TEXTURE_BYTES_PER_PIXEL)
+    }
+}
+
+/// The files opening the source at `path` reads: what no output of a run reading it may
+/// replace (a texture folder's maps and report, a capture's manifest and images, the file).
+pub fn source_files(path: &Path) -> Result<Vec<std::path::PathBuf>> {
+    Ok(match identify(path)? {
+        SourceKind::TextureFolder => texture_files(path).into(),
+        SourceKind::Capture => {
+            let (manifest, _) = crate::capture::Manifest::read(path)?;
+            manifest
+                .images
+                .iter()
+                .chain(&manifest.dark)
+                .map(|name| path.join(name))
+                .chain(std::iter::once(path.join(crate::capture::MANIFEST_FILE)))
+                .collect()
+        }
+        SourceKind::HeightTiff | SourceKind::Instrument(_) => vec![path.to_owned()],
+    })
+}
+
+impl SourceHeader {
+    /// Admits by the memory budget ([`crate::budget::admit`]) the run `work` estimates for a
+    /// field of `size` whose opening peaks at the given bytes ([`SourceHeader::open_memory`]),
+    /// from the headers, before anything is decoded; an instrument file's run is admitted by
+    /// [`open_complete_admitted`] once its file is read.
+    pub fn admit(
+        &self,
+        options: &OpenOptions,
+        work: impl Fn((usize, usize), u64) -> Estimate,
+    ) -> Result<()> {
+        match self.size {
+            Some(size) => crate::budget::admit(&work(size, self.open_memory(size, options).bytes)),
+            None => Ok(()),
+        }
+    }
+}
+
+/// [`open_complete_texture`] of the source whose `header` was read (and admitted,
+/// [`SourceHeader::admit`]): an instrument file's run — `work` for its field — is admitted once
+/// its file is read, before any other work.
+pub fn open_complete_admitted(
+    path: &Path,
+    header: &SourceHeader,
+    options: &OpenOptions,
+    work: impl Fn((usize, usize), u64) -> Estimate,
+) -> Result<(Texture, Option<crate::fill::Fill>)> {
+    let opened = open_complete_texture(path, options)?;
+    if header.size.is_none() {
+        let size = opened.0.size();
+        crate::budget::admit(&work(size, header.open_memory(size, options).bytes))?;
+    }
+    Ok(opened)
+}
+
+/// The texture of a texture folder at `path`; anything else is refused naming what it is
+/// ([`check_texture_folder`]).
 pub fn open_texture_folder(path: &Path) -> Result<Texture> {
+    check_texture_folder(path)?;
+    read_texture(path)
+}
+
+/// Refuses anything at `path` but a texture folder, naming what it is: what a command checks
+/// before it reads the folder's headers.
+pub fn check_texture_folder(path: &Path) -> Result<()> {
     match identify(path) {
-        Ok(SourceKind::TextureFolder) => read_texture(path),
+        Ok(SourceKind::TextureFolder) => Ok(()),
         found => Err(Error::Format {
             path: path.to_owned(),
             message: format!(

@@ -54,7 +54,8 @@ impl FolderReport {
     /// valid `pixel_size_mm`; errors name the file and the field.
     pub fn read(dir: &Path) -> Result<FolderReport> {
         let report_path = dir.join(REPORT_FILE);
-        let text = std::fs::read_to_string(&report_path).map_err(|e| Error::io(&report_path, e))?;
+        let text =
+            crate::input::read_to_string(&report_path).map_err(|e| Error::io(&report_path, e))?;
         let format_error = |message: String| Error::Format {
             path: report_path.clone(),
             message,
@@ -90,10 +91,45 @@ impl FolderReport {
     }
 }
 
+/// Peak bytes per pixel of reading a texture folder: the texture (f32 height, normals and
+/// linear albedo) and the albedo PNG's decoded samples while they are converted.
+pub const TEXTURE_READ_BYTES_PER_PIXEL: f64 = 31.0;
+
+/// Bytes per pixel of a texture in memory (f32 height, normals and albedo).
+pub const TEXTURE_BYTES_PER_PIXEL: f64 = 28.0;
+
+/// The size of the texture in folder `dir`, from `height.tiff`'s header alone (nothing is
+/// decoded): what a command estimates its memory from before reading the folder.
+pub fn texture_size(dir: &Path) -> Result<(usize, usize)> {
+    maps::tiff_dimensions(&dir.join("height.tiff"))
+}
+
+/// The pixel size `report.json` of the texture folder `dir` states, checked
+/// ([`FolderReport::read`]).
+pub fn texture_pixel_size_mm(dir: &Path) -> Result<f64> {
+    Ok(FolderReport::read(dir)?.pixel_size_mm)
+}
+
+/// The peak memory of [`read_texture`] for a `size` texture ([`crate::budget`]).
+pub fn read_memory(size: (usize, usize)) -> crate::budget::Estimate {
+    crate::budget::Estimate::new(
+        format!("reading a {}×{} px texture", size.0, size.1),
+        crate::budget::bytes(size.0.saturating_mul(size.1), TEXTURE_READ_BYTES_PER_PIXEL),
+    )
+}
+
+/// The files of the texture folder `dir` that [`read_texture`] reads: what no output of a run
+/// reading it may replace.
+pub fn texture_files(dir: &Path) -> [PathBuf; 4] {
+    [REPORT_FILE, "height.tiff", "normals.tiff", "albedo.png"].map(|name| dir.join(name))
+}
+
 /// Reads the texture a reconstruction folder holds back: `height.tiff` (mm), `normals.tiff`,
-/// `albedo.png` (sRGB, linearised) and `pixel_size_mm` from `report.json`.
+/// `albedo.png` (sRGB, linearised) and `pixel_size_mm` from `report.json`; its memory
+/// ([`read_memory`], from `height.tiff`'s header) admitted by the budget first.
 pub fn read_texture(dir: &Path) -> Result<Texture> {
     let pixel_size_mm = FolderReport::read(dir)?.pixel_size_mm;
+    crate::budget::admit(&read_memory(texture_size(dir)?))?;
     let heights_mm = maps::read_tiff_grid(&dir.join("height.tiff"))?;
     let normals = maps::read_tiff_rgb_grid(&dir.join("normals.tiff"))?;
     let albedo_path = dir.join("albedo.png");
@@ -168,8 +204,8 @@ fn order_statistics<const N: usize>(values: &[f32], quantiles: [f64; N]) -> [f32
 pub(crate) struct MeshSummary {
     pub(crate) vertices: usize,
     pub(crate) triangles: usize,
-    /// The adaptive mesh's largest deviation at any pixel centre, µm; `None` for the grid.
-    pub(crate) deviation_um: Option<f64>,
+    /// The adaptive mesh's stop conditions and largest deviation; `None` for the grid.
+    pub(crate) adapted: Option<crate::mesh::Adapted>,
 }
 
 /// Each [`PixelModel`]'s code in `solver_model.png` and its share of the pixels.
@@ -296,12 +332,14 @@ pub(crate) fn report_json(
         "mesh",
         json!(mesh.map(|mesh| json!({
             "formats": written.mesh_formats,
-            "kind": if mesh.deviation_um.is_some() { "adaptive" } else { "grid" },
+            "kind": if mesh.adapted.is_some() { "adaptive" } else { "grid" },
             "step": written.mesh_step,
-            "max_error_um": written.adaptive.map(|a| a.max_error_um),
-            "max_triangles": written.adaptive.and_then(|a| a.max_triangles),
-            "deviation_um": mesh.deviation_um,
-            "error_definition": mesh.deviation_um.map(|_| "largest |mesh z − height| over every pixel centre, the mesh evaluated as the plane of the triangle holding the centre"),
+            "max_error_um": mesh.adapted.map(|a| a.tolerance_um),
+            "requested_max_error_um": written.adaptive.map(|a| a.max_error_um),
+            "height_noise_um": mesh.adapted.and_then(|a| a.height_noise_um),
+            "max_triangles": mesh.adapted.map(|a| a.max_triangles),
+            "deviation_um": mesh.adapted.map(|a| a.deviation_um),
+            "error_definition": mesh.adapted.map(|_| "largest |mesh z − height| over every pixel centre, the mesh evaluated as the plane of the triangle holding the centre"),
             "vertices": mesh.vertices,
             "triangles": mesh.triangles,
             "grid_triangles": 2 * (width - 1) * (height - 1),

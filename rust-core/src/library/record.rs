@@ -17,7 +17,7 @@ use super::descriptor::Descriptor;
 use crate::analysis::{analyze, Analysis, AnalysisOptions};
 use crate::error::{Error, Result};
 use crate::formats::maps;
-use crate::formats::source::{identify, open_complete_texture, OpenOptions, SourceKind};
+use crate::formats::source::{header, open_complete_admitted, OpenOptions, SourceKind};
 use crate::formats::texture_folder::FolderReport;
 use crate::texture::Texture;
 
@@ -90,9 +90,23 @@ impl Scan {
     /// Reads and analyses the texture source `folder`: a reconstruction or remix folder, or
     /// another instrument's file (its non-measured points filled, [`open_complete_texture`];
     /// non-square pixels refused, as the descriptors compare spectra on square pixels).
+    /// Its memory ([`super::add_memory`]) is admitted by the budget from the source's headers
+    /// before anything is decoded (an instrument file's once it is read).
     pub fn read(folder: &Path) -> Result<Scan> {
-        let kind = identify(folder)?;
-        let (texture, _) = open_complete_texture(folder, &OpenOptions::default())?;
+        Scan::read_within(folder, super::add_memory)
+    }
+
+    /// [`Scan::read`] admitting the run `work` estimates for the source's size and its
+    /// opening's peak bytes ([`crate::formats::source::SourceHeader::admit`]).
+    pub fn read_within(
+        folder: &Path,
+        work: impl Fn((usize, usize), u64) -> crate::budget::Estimate,
+    ) -> Result<Scan> {
+        let header = header(folder)?;
+        let kind = header.kind;
+        let options = OpenOptions::default();
+        header.admit(&options, &work)?;
+        let (texture, _) = open_complete_admitted(folder, &header, &options, &work)?;
         texture.require_square("the library")?;
         let analysis = analyze(&texture, &AnalysisOptions::default())?;
         let report = match kind {
@@ -241,6 +255,15 @@ pub(crate) fn checked_name(entry: &Entry, folder: &Path) -> Result<String> {
             format!("`{name}`: a record's name must be non-empty text without control characters"),
         ));
     }
+    if reads_as_id(&name) {
+        return Err(Error::parameter(
+            "name",
+            format!(
+                "`{name}` reads as a record id (`12` or `#12` name records by id); choose a name \
+                 with a letter in it"
+            ),
+        ));
+    }
     if !text_ok(&entry.material) {
         return Err(Error::parameter(
             "material",
@@ -266,6 +289,13 @@ pub(crate) fn checked_name(entry: &Entry, folder: &Path) -> Result<String> {
         check_date(date)?;
     }
     Ok(name)
+}
+
+/// Whether `reference` has the form of a record id, `12` or `#12` (ASCII digits): such a text
+/// names the record of that id, never a record of that name.
+pub fn reads_as_id(reference: &str) -> bool {
+    let digits = reference.strip_prefix('#').unwrap_or(reference);
+    !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())
 }
 
 /// A stored record (everything but its descriptor and thumbnail, which

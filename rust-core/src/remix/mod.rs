@@ -42,6 +42,65 @@ pub const MAX_OUTPUT_PIXELS: usize = 64 << 20;
 /// Fewest pixels per side of a source or an output (the spectra and the normals need a few).
 pub const MIN_SIDE_PX: usize = 8;
 
+/// What a remix does, for its memory estimate ([`remix_memory`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Remix {
+    /// [`tile::seamless_tile`].
+    Tile,
+    /// [`grow`] by this method.
+    Grow(GrowMethod),
+    /// [`blend::blend`] of two sources.
+    Blend,
+    /// [`steer::steer`].
+    Match,
+}
+
+/// Peak bytes per pixel of a remix's working planes and spectra beside its sources, with its
+/// result: per source pixel and per output pixel, measured from 1 to 64 Mpx.
+fn remix_bytes_per_pixel(remix: Remix) -> (f64, f64) {
+    match remix {
+        Remix::Tile => (72.0, 0.0),
+        Remix::Grow(GrowMethod::RandomPhase) => (40.0, 96.0),
+        Remix::Grow(GrowMethod::Quilting) => (10.0, 170.0),
+        Remix::Grow(GrowMethod::ByExample) => (40.0, 150.0),
+        // The surrogate (a random-phase synthesis of the source's size, released before the
+        // growth) on the source's pixels, then the largest growth's.
+        Remix::Grow(GrowMethod::Auto) => (40.0 + 96.0, 170.0),
+        Remix::Blend => (30.0, 110.0),
+        Remix::Match => (140.0, 0.0),
+    }
+}
+
+/// The peak memory of `remix` from sources of `source` pixels in all (a blend's two together)
+/// to an output of `output` pixels, beside the sources themselves ([`crate::budget`]).
+pub fn remix_memory(remix: Remix, source: usize, output: usize) -> crate::budget::Estimate {
+    let (per_source, per_output) = remix_bytes_per_pixel(remix);
+    let (overhead_per_pixel, fixed) = remix_overhead(remix);
+    crate::budget::Estimate::new(
+        format!(
+            "remixing {:.1} Mpx into {:.1} Mpx",
+            source as f64 / 1e6,
+            output as f64 / 1e6
+        ),
+        crate::budget::bytes(source, per_source)
+            .saturating_add(crate::budget::bytes(output, per_output))
+            .saturating_add(crate::budget::overhead(output, overhead_per_pixel, fixed)),
+    )
+}
+
+/// A remix's buffers of fixed size beside its planes — transform plans and their scratch
+/// (Bluestein's for sides with large prime factors) on every thread, its tables — as bytes a
+/// output pixel up to a cap ([`crate::budget::overhead`]): a growth's and a blend's (both
+/// sources' plans) peaks on a 0.3 Mpx texture were measured 5–11 MiB above their estimates
+/// with a tile's 8 MiB, a match's at its estimate (`tests/memory.rs`).
+fn remix_overhead(remix: Remix) -> (f64, u64) {
+    match remix {
+        Remix::Tile => (80.0, 8 << 20),
+        Remix::Match => (80.0, 16 << 20),
+        Remix::Grow(_) | Remix::Blend => (160.0, 32 << 20),
+    }
+}
+
 /// A texture's height (mm) and linear RGB albedo as f64 planes, row-major: the working form of
 /// every method. Channel 0 is the height, 1..=3 the albedo's red, green and blue.
 #[derive(Debug, Clone, PartialEq)]
@@ -213,6 +272,9 @@ pub fn grow(
 ) -> Result<Texture> {
     let d = texture.pixel_size_mm();
     let size = size_mm.pixels(d)?;
+    let (sw, sh) = texture.size();
+    // Admitted before the automatic choice, whose surrogate is a synthesis of the source's size.
+    crate::budget::admit(&remix_memory(Remix::Grow(method), sw * sh, size.0 * size.1))?;
     let (method, auto) = match method {
         GrowMethod::Auto => {
             check_source("source", texture)?;
