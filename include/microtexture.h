@@ -795,8 +795,13 @@ typedef struct {
   // insertion into a Delaunay triangulation).
   double max_error_um;
   // With `max_error_um` > 0, stop at this many sheet triangles (≥ 2) even above the error;
-  // 0: no budget.
+  // 0: the default budget, a sixteenth of the grid's triangles (the error is then raised,
+  // doubling, until the mesh fits it).
   size_t max_triangles;
+  // With `max_error_um` > 0: 1 raises the error to 8 times the height's measured pixel-scale
+  // noise where that is larger (the mesh follows the surface, not its noise; the default of
+  // `microtexture reconstruct`); 0 holds `max_error_um` exactly.
+  uint8_t above_noise;
   // Most MiB of memory the call may use: work estimated (from the inputs' sizes and these
   // options) to need more is refused before it starts, with `MT_STATUS_BUDGET` and the
   // amount it would need; 0: the process's budget (`mt_set_max_memory_mib`).
@@ -980,8 +985,12 @@ typedef struct {
   // The top adaptive to this vertical error at every pixel centre, µm at print scale; 0: the
   // full grid.
   double max_error_um;
-  // With `max_error_um` > 0, stop the top at this many triangles (≥ 2); 0: no budget.
+  // With `max_error_um` > 0, stop the top at this many triangles (≥ 2); 0: the default
+  // budget, a sixteenth of the grid's triangles (the error is then raised until it fits).
   size_t max_triangles;
+  // With `max_error_um` > 0: 1 raises the error to 8 times the height's measured pixel-scale
+  // noise (at print scale) where that is larger; 0 holds `max_error_um` exactly.
+  uint8_t above_noise;
   // The printer's smallest lateral feature (nozzle or XY resolution), print mm: the heights
   // pass the ISO 16610-61 Gaussian S-filter with λs = nozzle_mm / scale first; 0: no filter.
   double nozzle_mm;
