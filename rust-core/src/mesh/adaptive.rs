@@ -208,8 +208,15 @@ pub(crate) fn triangulate(
     };
     let tiles = (whole.x1 as usize).div_ceil(TILE_PX as usize)
         * (whole.y1 as usize).div_ceil(TILE_PX as usize);
-    let range = crate::formats::maps::finite_range(heights.as_slice())
-        .map_or(0.0, |(lo, hi)| (hi - lo) as f64);
+    // The finite heights' range (non-finite ones are not meshed).
+    let (lo, hi) = heights
+        .as_slice()
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    let range = if lo <= hi { (hi - lo) as f64 } else { 0.0 };
     let mut tolerance = tolerance;
     let raise = |tolerance: f64| {
         if tolerance > 0.0 {
