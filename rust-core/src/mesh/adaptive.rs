@@ -208,15 +208,10 @@ pub(crate) fn triangulate(
     };
     let tiles = (whole.x1 as usize).div_ceil(TILE_PX as usize)
         * (whole.y1 as usize).div_ceil(TILE_PX as usize);
-    // The finite heights' range (non-finite ones are not meshed).
-    let (lo, hi) = heights
-        .as_slice()
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
-    let range = if lo <= hi { (hi - lo) as f64 } else { 0.0 };
+    // The finite heights' range (non-finite ones are not meshed; none: 0).
+    let finite = || heights.as_slice().iter().copied().filter(|v| v.is_finite());
+    let range = finite().fold(f32::MIN, f32::max) - finite().fold(f32::MAX, f32::min);
+    let range = range.max(0.0) as f64;
     let mut tolerance = tolerance;
     let raise = |tolerance: f64| {
         if tolerance > 0.0 {
