@@ -380,6 +380,14 @@ fn print_options_and_outputs_are_refused_with_the_option_named() {
     };
     let d = PrintOptions::default();
     bad(PrintOptions { scale: 0.0, ..d }, "print scale");
+    // A subnormal scale would make the print-scale pixel's frequencies infinite.
+    bad(
+        PrintOptions {
+            scale: f64::MIN_POSITIVE,
+            ..d
+        },
+        "print scale",
+    );
     bad(
         PrintOptions {
             scale: f64::NAN,

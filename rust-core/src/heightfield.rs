@@ -18,15 +18,23 @@ use crate::lights::SamplePlane;
 /// it keeps every derived length (field size, mesh extent) finite.
 pub const MAX_PIXEL_SIZE_MM: f64 = 1000.0;
 
-/// Checks an object-space pixel size — > 0 and at most [`MAX_PIXEL_SIZE_MM`] — the one check of
+/// Smallest accepted pixel size, mm (a picometre, below any instrument's): bounding it keeps
+/// every derived frequency (the Nyquist frequency 1/2Δ, the spectra's bins) finite.
+pub const MIN_PIXEL_SIZE_MM: f64 = 1e-9;
+
+/// Checks an object-space pixel size — at least [`MIN_PIXEL_SIZE_MM`] and at most
+/// [`MAX_PIXEL_SIZE_MM`] — the one check of
 /// `pixel_size_mm`, wherever one enters (a manifest, a texture, a mesh, a calibration).
 pub fn check_pixel_size_mm(pixel_size_mm: f64) -> Result<f64> {
-    if pixel_size_mm > 0.0 && pixel_size_mm <= MAX_PIXEL_SIZE_MM {
+    if (MIN_PIXEL_SIZE_MM..=MAX_PIXEL_SIZE_MM).contains(&pixel_size_mm) {
         Ok(pixel_size_mm)
     } else {
         Err(Error::parameter(
             "pixel_size_mm",
-            format!("{pixel_size_mm} mm; must be > 0 and at most {MAX_PIXEL_SIZE_MM} mm"),
+            format!(
+                "{pixel_size_mm} mm; must be > 0, at least {MIN_PIXEL_SIZE_MM:e} mm and at most \
+                 {MAX_PIXEL_SIZE_MM} mm"
+            ),
         ))
     }
 }
@@ -143,7 +151,8 @@ impl HeightField {
             Error::parameter(
                 "pixel_size_y_mm",
                 format!(
-                    "{} mm; must be > 0 and at most {MAX_PIXEL_SIZE_MM} mm",
+                    "{} mm; must be > 0, at least {MIN_PIXEL_SIZE_MM:e} mm and at most \
+                     {MAX_PIXEL_SIZE_MM} mm",
                     self.pixel_size_y_mm
                 ),
             )

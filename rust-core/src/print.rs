@@ -88,7 +88,8 @@ pub const MAX_PRINT_FACTOR: f64 = 1000.0;
 
 impl PrintOptions {
     /// Fails, naming the option, on a scale, exaggeration, base or feature size that is not a
-    /// finite number in `(0, MAX_PRINT_FACTOR]` (the feature size: > 0), or an invalid adaptive
+    /// finite number in `(0, MAX_PRINT_FACTOR]` (the scale: at least its reciprocal; the
+    /// feature size: > 0), or an invalid adaptive
     /// error or budget.
     pub fn check(&self) -> Result<()> {
         let positive = |name: &'static str, value: f64, unit: &str, most: f64| {
@@ -102,6 +103,16 @@ impl PrintOptions {
             }
         };
         positive("print scale", self.scale, "", MAX_PRINT_FACTOR)?;
+        if self.scale < MAX_PRINT_FACTOR.recip() {
+            return Err(Error::parameter(
+                "print scale",
+                format!(
+                    "{}; must be at least {} (a solid 1000 times smaller than the scan)",
+                    self.scale,
+                    MAX_PRINT_FACTOR.recip()
+                ),
+            ));
+        }
         positive(
             "relief exaggeration",
             self.relief_exaggeration,

@@ -139,7 +139,7 @@ int main(int argc, char **argv) {
     EXPECT(mt_library_add(library, argv[3], &bad, &unwritten), MT_STATUS_PARAMETER, "`entry.tags`: ``");
     bad = again;
     bad.sample = "T1";
-    EXPECT(mt_library_add(library, argv[3], &bad, &unwritten), MT_STATUS_INVALID_ARGUMENT,
+    EXPECT(mt_library_add(library, argv[3], &bad, &unwritten), MT_STATUS_PARAMETER,
            "`entry.sample` is set without `entry.date`");
     bad.date = "2026-02-30";
     EXPECT(mt_library_add(library, argv[3], &bad, &unwritten), MT_STATUS_PARAMETER,

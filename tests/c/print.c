@@ -49,7 +49,7 @@ int main(int argc, char **argv) {
     options = mt_print_options_default();
     options.scale = 0.0;
     EXPECT(mt_print_solid(texture, &options, NULL, NULL, NULL, &never), MT_STATUS_PARAMETER,
-           "`options.scale`: 0; must be finite and > 0");
+           "`options.scale`: 0; must be finite, > 0 and at most 1000");
     options = mt_print_options_default();
     options.base_mm = -1.0;
     EXPECT(mt_print_solid(texture, &options, NULL, NULL, NULL, &never), MT_STATUS_PARAMETER, "`options.base_mm`");

@@ -173,6 +173,10 @@ pub fn refine(
             }
             budget_reached = true;
         }
+        if faces == surface.triangles.len() {
+            // Nothing to split (edges longer than the target that no threshold marks).
+            return done(false);
+        }
         reserve_working_memory("the refined mesh", faces.saturating_mul(BYTES_PER_FACE))?;
         split(surface, &edges, &marked, &longest, faces);
         passes += 1;

@@ -10,7 +10,7 @@
 use std::collections::HashMap;
 
 use super::TargetMesh;
-use crate::error::{reserve_working_memory, Result};
+use crate::error::{reserve_working_memory, Error, Result};
 
 /// A welded triangle surface in mm: what refinement, mapping and sampling work on.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -27,6 +27,10 @@ pub struct Surface {
 
 /// Bytes per input vertex and triangle the weld holds at once, about.
 const WELD_BYTES_PER_ELEMENT: usize = 160;
+
+/// Largest coordinate of a design in mm (a thousand kilometres): squared edge lengths stay
+/// finite.
+const MAX_COORDINATE_MM: f64 = 1e9;
 
 /// Welds `target` (module doc), scaling its coordinates by `unit_mm` into mm; keeps the corners'
 /// texture coordinates when `keep_uvs`.
@@ -50,6 +54,16 @@ pub fn weld(target: &TargetMesh, unit_mm: f64, keep_uvs: bool) -> Result<Surface
                 });
             }
         }
+    }
+    let beyond = |p: &&[f64; 3]| p.iter().any(|c| c.is_nan() || c.abs() > MAX_COORDINATE_MM);
+    if let Some(p) = positions_mm.iter().find(beyond) {
+        return Err(Error::parameter(
+            "unit_mm",
+            format!(
+                "{unit_mm} mm per design unit puts a vertex at {p:?} mm; the design's \
+                 coordinates times the unit must be within ±{MAX_COORDINATE_MM:e} mm"
+            ),
+        ));
     }
     let mut surface = Surface {
         positions_mm,
@@ -108,5 +122,7 @@ mod tests {
         assert_eq!(s.corner_uvs[1], [[0.5, 0.5], [0.7, 0.7], [0.0, 1.0]]);
         assert_eq!(s.parents, vec![0, 1]);
         assert!(weld(&target, 1.0, false).unwrap().corner_uvs.is_empty());
+        let overflow = weld(&target, f64::MAX, false).unwrap_err().to_string();
+        assert!(overflow.contains("unit_mm"), "{overflow}");
     }
 }
