@@ -89,8 +89,8 @@ struct Row {
 /// capture and on the same capture rendered with a Blinn–Phong highlight (the lobe fit runs
 /// only where a lobe is found, so the matte capture alone would not time it).
 struct LobeTimes {
-    matte: (f64, f64),
-    glossy: (f64, f64),
+    matte: SolveTimes,
+    glossy: SolveTimes,
 }
 
 /// The highlight of the glossy capture: about 0.1 of the twill's albedo at Blinn–Phong
@@ -100,19 +100,43 @@ const GLOSSY: Specular = Specular {
     shininess: 60.0,
 };
 
-/// `(least squares, shared lobe)` solve times of `capture`, ms, best of `repeat`, interleaved.
-fn lobe_times(capture: &Capture, repeat: usize) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+/// Solve times of one capture, ms: least squares, the shared-lobe solve, and that solve's
+/// capture-wide estimate (its sampling pass and lobe fit; the rest is the per-pixel pass).
+#[derive(Clone, Copy)]
+struct SolveTimes {
+    least: f64,
+    shared: f64,
+    estimate: f64,
+}
+
+impl SolveTimes {
+    fn ratio(&self) -> f64 {
+        self.shared / self.least
+    }
+}
+
+/// The solve times of `capture`, best of `repeat` each, interleaved (the estimate's of the
+/// fastest shared-lobe run).
+fn lobe_times(capture: &Capture, repeat: usize) -> Result<SolveTimes, Box<dyn std::error::Error>> {
     let lobe: Solver = "shared-lobe".parse()?;
-    let (mut least, mut shared) = (f64::INFINITY, f64::INFINITY);
+    let mut times = SolveTimes {
+        least: f64::INFINITY,
+        shared: f64::INFINITY,
+        estimate: 0.0,
+    };
     for _ in 0..repeat.max(1) {
-        least = least.min(best_of(1, || {
+        times.least = times.least.min(best_of(1, || {
             least_squares(capture);
         }));
         let start = Instant::now();
-        solve(capture, lobe, None)?;
-        shared = shared.min(start.elapsed().as_secs_f64() * 1e3);
+        let solution = solve(capture, lobe, None)?;
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        if ms < times.shared {
+            times.shared = ms;
+            times.estimate = solution.estimate_ms;
+        }
     }
-    Ok((least, shared))
+    Ok(times)
 }
 
 /// The numpy run: its time and how far its height field is from ours.
@@ -237,10 +261,12 @@ fn run_sizes(args: &BenchArgs, script: Option<&Path>, work: &Path) -> CliResult 
                     "numpy_process_ms": row.numpy.as_ref().map(|b| b.process_ms),
                     "process_ratio": row.numpy.as_ref().map(|b| b.process_ms / row.cli_ms),
                     "threads": rayon::current_num_threads(),
-                    "least_squares_solve_ms": row.lobe.matte.0,
-                    "shared_lobe_solve_ms": row.lobe.matte.1,
-                    "glossy_least_squares_solve_ms": row.lobe.glossy.0,
-                    "glossy_shared_lobe_solve_ms": row.lobe.glossy.1,
+                    "least_squares_solve_ms": row.lobe.matte.least,
+                    "shared_lobe_solve_ms": row.lobe.matte.shared,
+                    "shared_lobe_estimate_ms": row.lobe.matte.estimate,
+                    "glossy_least_squares_solve_ms": row.lobe.glossy.least,
+                    "glossy_shared_lobe_solve_ms": row.lobe.glossy.shared,
+                    "glossy_shared_lobe_estimate_ms": row.lobe.glossy.estimate,
                 })
             );
             continue;
@@ -271,19 +297,22 @@ fn run_sizes(args: &BenchArgs, script: Option<&Path>, work: &Path) -> CliResult 
             .map(|(stage, ms)| format!("{stage} {ms:.0}"))
             .collect();
         println!("{:>10}   CLI stages ms: {}", "", stages.join(", "));
-        let ratio = |(least, shared): (f64, f64)| shared / least;
+        let (matte, glossy) = (row.lobe.matte, row.lobe.glossy);
         println!(
-            "{:>10}   solve: least-squares {:.1} ms, shared-lobe {:.1} ms ({:.1}×); with a \
-             Blinn–Phong highlight ({} at {}): least-squares {:.1} ms, shared-lobe {:.1} ms ({:.1}×)",
+            "{:>10}   solve: least-squares {:.1} ms, shared-lobe {:.1} ms ({:.2}×; estimate {:.1} \
+             ms); with a Blinn–Phong highlight ({} at {}): least-squares {:.1} ms, shared-lobe \
+             {:.1} ms ({:.2}×; estimate {:.1} ms)",
             "",
-            row.lobe.matte.0,
-            row.lobe.matte.1,
-            ratio(row.lobe.matte),
+            matte.least,
+            matte.shared,
+            matte.ratio(),
+            matte.estimate,
             GLOSSY.strength,
             GLOSSY.shininess,
-            row.lobe.glossy.0,
-            row.lobe.glossy.1,
-            ratio(row.lobe.glossy)
+            glossy.least,
+            glossy.shared,
+            glossy.ratio(),
+            glossy.estimate,
         );
         println!(
             "{:>10}   bilateral integration (--integration bilateral, one run): {:.0} ms",

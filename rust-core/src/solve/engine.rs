@@ -55,12 +55,15 @@ fn solve_all<M: Method>(
         mask,
         kernel,
     };
+    let started = std::time::Instant::now();
     let estimates = method.estimate(&run);
+    let estimate_ms = started.elapsed().as_secs_f64() * 1e3;
     let c = estimates.shading_offset.map_or(0.0, |o| o.offset);
     let pass = Pass::Fit(estimates.shared_lobe, c);
     let (mut solution, _) = solve_rows(method, capture, mask, kernel, pass);
     solution.shared_lobe = estimates.shared_lobe;
     solution.shading_offset = estimates.shading_offset;
+    solution.estimate_ms = estimate_ms;
     solution
 }
 
@@ -226,6 +229,7 @@ fn solve_rows<M: Method>(
         model: Grid::from_vec(width, height, models).expect("sized"),
         shared_lobe: None,
         shading_offset: None,
+        estimate_ms: 0.0,
     };
     let samples = samples
         .into_inner()

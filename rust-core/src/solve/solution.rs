@@ -26,6 +26,9 @@ pub struct Solution {
     pub shared_lobe: Option<SharedLobe>,
     /// The shading offset the Lambertian fits used ([`super::offset`]), if the lights identified one.
     pub shading_offset: Option<ShadingOffset>,
+    /// Wall time of the capture-wide estimates before the per-pixel pass (the sampling passes
+    /// and the fits on their samples), ms; 0 for a solver without any.
+    pub estimate_ms: f64,
 }
 
 /// Relative RMS residual (residual over grey albedo) at which [`confidence`] halves.
