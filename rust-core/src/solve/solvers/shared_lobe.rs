@@ -6,32 +6,39 @@
 //! Barsky & Petrou (2003, "The 4-source photometric stereo technique for three-dimensional
 //! surfaces in the presence of highlights and shadows", IEEE TPAMI 25(10)).
 //!
+//! **The lobe** ([`crate::solve`]'s shared-lobe estimate, `estimate_jointly`): the unshadowed
+//! observations of every eighth row and column, fitted jointly with their normals by
+//! Levenberg–Marquardt; kept only where it explains the sample significantly. It is estimated
+//! for near-field LEDs at one elevation (the scanner's ring), where a per-pixel lobe is
+//! confounded with `g_z`.
+//!
 //! **Per pixel**, in the row's structure-of-arrays block:
-//! 1. least squares over every observation (Woodham 1980);
-//! 2. shadow weights: an observation is kept where the fitted shading predicts it lit
-//!    (`s·g > MIN_SHADING·|g|`) and it is not far darker than predicted
+//! 1. least squares over every observation (Woodham 1980). With other lights, and where no
+//!    lobe is found (a matte capture), this is the result: the least-squares solver's, bit for
+//!    bit;
+//! 2. with a lobe, shadow weights: an observation is kept where the fitted shading predicts it
+//!    lit (`s·g > MIN_SHADING·|g|`) and it is not far darker than predicted
 //!    (`I > CAST_SHADOW_RATIO · s·g`, a cast shadow); where fewer than four are kept, all are;
 //!    then weighted least squares on the kept ones — the *unshadowed* Lambertian fit;
 //! 3. the gate: where the capture's lobe at that fit's normal stays below [`GATE`] of `|g|` on
 //!    every kept observation, the highlight cannot move the normal measurably and the pixel
 //!    keeps the unshadowed fit; the other pixels of the block are compacted into a block of
 //!    their own (padded to whole chunks of lanes) for steps 4–5;
-//! 4. the unshadowed fit without each pixel's brightest residual (where six or more are kept):
-//!    the start of the lobe fit, off the highlight's pull;
-//! 5. [`STEPS`] damped Gauss–Newton steps on `g` with the lobe fixed (three unknowns, as many as
-//!    the Lambertian fit), from that start and from `(0, 0, |g|)` (a facet facing the camera,
-//!    where a broad lobe's other minimum lies); a step is at most a quarter of `|g|`, and a step
-//!    that raises the squared residual is halved instead of taken, so the error never
-//!    increases. The pixel keeps the lower of the two fits' errors, and the unshadowed
-//!    Lambertian fit instead where that fits better still (a patch without the gloss). The lobe
-//!    is then taken off the observations for the albedo, the residual and the confidence.
+//! 4. two starts, the unshadowed fit and the same without each pixel's brightest observation
+//!    (where six or more are kept: off a sharp highlight's pull), screened by their squared
+//!    residual with the lobe fixed;
+//! 5. from the better one, [`STEPS`] damped Gauss–Newton steps on `g` with the lobe fixed
+//!    (three unknowns, as many as the Lambertian fit); a step is at most a quarter of `|g|`,
+//!    and a step that raises the squared residual is halved instead of taken, so the error
+//!    never increases. The lobe is then taken off the observations for the albedo, the
+//!    residual and the confidence.
 //!
-//! **The lobe** ([`crate::solve`]'s shared-lobe estimate, `estimate_jointly`): the unshadowed
-//! observations of every eighth row and column, fitted jointly with their normals by
-//! Levenberg–Marquardt; kept only where it explains the sample significantly. It is estimated
-//! for near-field LEDs at one elevation (the scanner's ring), where a per-pixel lobe is
-//! confounded with `g_z`; with other lights, and where no lobe is found (a matte capture), every
-//! pixel takes the unshadowed Lambertian fit.
+//! Screening the two starts instead of taking both to the end (and keeping the unshadowed fit
+//! where it fitted better) costs about the same and lowers the error on the rendered grid of
+//! `sim::gloss_grid` (320 × 240, sandpaper and two measured topographies, grey and coloured):
+//! at Blinn–Phong 0.3 @ 30 from 0.73° to 0.27° on the grey sandpaper, heights from 31 % to
+//! 0.8 % of the relief. From the unshadowed start alone a sharp lobe (0.3 @ 150) stays at 0.91°
+//! (0.40° screened).
 //!
 //! `c^α` is evaluated as `2^(α·log₂ c)` with polynomial `log₂` and `2^x` ([`unit_pow`]), branch
 //! free; the fit runs on chunks of [`LANES`] pixels in local lane arrays, accepting or halving
@@ -50,7 +57,7 @@ use crate::solve::shadows::{CAST_SHADOW_RATIO, MIN_SHADING};
 use crate::solve::shared_lobe::{self, LobeSample, SharedLobe};
 use crate::solve::specular::SAMPLE_STEP;
 
-/// Gauss–Newton steps of each start of a pixel's fixed-lobe fit.
+/// Gauss–Newton steps of a pixel's fixed-lobe fit from its screened start.
 const STEPS: usize = 3;
 /// Largest step of the fixed-lobe fit, relative to `|g|`.
 const MAX_STEP: f32 = 0.25;
@@ -81,12 +88,9 @@ pub(crate) struct Work {
     /// Unit half vectors and irradiance norms `E` of every observation of the compacted block.
     half: [Vec<f32>; 3],
     irradiance: Vec<f32>,
-    /// The unshadowed Lambertian `g` and its squared residual.
-    lambertian: [Vec<f32>; 4],
-    /// The lobe fit's start, and its accepted `g` and error.
-    start: [Vec<f32>; 3],
+    /// The lobe fit's accepted `g` and error.
     accepted: [Vec<f32>; 4],
-    /// The first start's result and error.
+    /// The first start and its error.
     first: [Vec<f32>; 4],
     /// The light left out of each pixel's start (−1: none), and 1 where the lobe fit won.
     dropped: Vec<f32>,
@@ -94,7 +98,7 @@ pub(crate) struct Work {
 }
 
 impl Method for SharedLobeFit {
-    const UNSOLVED: PixelModel = PixelModel::Unshadowed;
+    const UNSOLVED: PixelModel = PixelModel::LeastSquares;
     type Work = Work;
 
     fn work(&self, _: [f32; 3], pass: &Pass) -> Work {
@@ -114,8 +118,6 @@ impl Method for SharedLobeFit {
             compact: None,
             half: [(); 3].map(|_| buffer()),
             irradiance: buffer(),
-            lambertian: [(); 4].map(|_| buffer()),
-            start: [(); 3].map(|_| buffer()),
             accepted: [(); 4].map(|_| buffer()),
             first: [(); 4].map(|_| buffer()),
             dropped: buffer(),
@@ -140,16 +142,22 @@ impl Method for SharedLobeFit {
         let w = block.width;
         block.weights.fill(1.0);
         block.solve_least_squares(lighting);
-        shadow_weights(block);
-        block.solve_weighted();
-        block.models[..w].fill(PixelModel::Unshadowed as u8);
         if work.sampling {
+            shadow_weights(block);
+            block.solve_weighted();
+            block.models[..w].fill(PixelModel::Unshadowed as u8);
             work.size(w, block.count);
             drop_brightest(block, &mut work.dropped);
             collect_samples(block, &mut work.samples);
             return;
         }
+        block.models[..w].fill(PixelModel::LeastSquares as u8);
         let Some(lobe) = work.lobe else { return };
+        // A lobe: the unshadowed fit, its observations predicted dark or in cast shadow left
+        // out (a matte capture keeps least squares over all of them).
+        shadow_weights(block);
+        block.solve_weighted();
+        block.models[..w].fill(PixelModel::Unshadowed as u8);
         gate(block, work, lobe);
         let m = work.active.len();
         if m == 0 {
@@ -175,13 +183,7 @@ impl Method for SharedLobeFit {
 
 impl Work {
     fn size(&mut self, width: usize, count: usize) {
-        for v in self
-            .lambertian
-            .iter_mut()
-            .chain(&mut self.start)
-            .chain(&mut self.accepted)
-            .chain(&mut self.first)
-        {
+        for v in self.accepted.iter_mut().chain(&mut self.first) {
             v.resize(width, 0.0);
         }
         self.dropped.resize(width, 0.0);
@@ -260,25 +262,6 @@ fn shadow_weights(block: &mut BlockWork) {
             if kept[col] < MIN_KEPT {
                 weight[col] = 1.0;
             }
-        }
-    }
-}
-
-/// The weighted squared residual `Σ w (I − s·g)²` of every pixel, into `error`.
-#[inline(always)]
-fn lambertian_error(block: &BlockWork, error: &mut [f32]) {
-    let w = block.width;
-    let [sx, sy, sz] = &block.s;
-    let (gx, gy, gz) = (&block.g[0][..w], &block.g[1][..w], &block.g[2][..w]);
-    let error = &mut error[..w];
-    error.fill(0.0);
-    for k in 0..block.count {
-        let range = k * w..(k + 1) * w;
-        let (sx, sy, sz) = (&sx[range.clone()], &sy[range.clone()], &sz[range.clone()]);
-        let (intensity, weight) = (&block.intensity[range.clone()], &block.weights[range]);
-        for col in 0..w {
-            let r = intensity[col] - (sx[col] * gx[col] + sy[col] * gy[col] + sz[col] * gz[col]);
-            error[col] += weight[col] * r * r;
         }
     }
 }
@@ -491,55 +474,32 @@ fn scatter(compact: &BlockWork, block: &mut BlockWork, active: &[usize]) {
     }
 }
 
-/// The lobe fit of every pixel of the compacted block (steps 3–4 of the module doc): leaves
-/// its `g`, model and lobe-free observations in `block`.
+/// The lobe fit of every pixel of the compacted block (steps 4–5 of the module doc): the
+/// better of two starts by the error at it — the unshadowed fit and the same without each
+/// pixel's brightest observation — taken [`STEPS`] damped Gauss–Newton steps, then the lobe
+/// taken off the observations; leaves its `g`, model and lobe-free observations in `block`.
 #[inline(always)]
 fn fit_compact(block: &mut BlockWork, work: &mut Work, lobe: SharedLobe) {
     let w = block.width;
-    for axis in 0..3 {
-        work.lambertian[axis][..w].copy_from_slice(&block.g[axis][..w]);
-    }
-    lambertian_error(block, &mut work.lambertian[3]);
-    drop_brightest(block, &mut work.dropped);
-    for axis in 0..3 {
-        work.start[axis][..w].copy_from_slice(&block.g[axis][..w]);
-    }
-    fit_fixed_lobe(block, work, lobe);
+    fit_fixed_lobe(block, work, lobe, 0);
     for v in 0..4 {
         work.first[v][..w].copy_from_slice(&work.accepted[v][..w]);
     }
-    // The second start: facing the camera, of the same |g|.
+    drop_brightest(block, &mut work.dropped);
+    fit_fixed_lobe(block, work, lobe, 0);
     for col in 0..w {
-        let [x, y, z] = [0, 1, 2].map(|axis| work.start[axis][col]);
-        block.g[0][col] = 0.0;
-        block.g[1][col] = 0.0;
-        block.g[2][col] = (x * x + y * y + z * z).sqrt();
-    }
-    fit_fixed_lobe(block, work, lobe);
-    // The least error of the two starts and the Lambertian fit.
-    for col in 0..w {
-        let (first, second) = (work.first[3][col], work.accepted[3][col]);
-        let use_first = first <= second;
-        let lambertian_wins = work.lambertian[3][col] <= first.min(second);
+        let use_first = work.first[3][col] <= work.accepted[3][col];
         for axis in 0..3 {
-            let lobed = if use_first {
+            block.g[axis][col] = if use_first {
                 work.first[axis][col]
             } else {
                 work.accepted[axis][col]
             };
-            block.g[axis][col] = if lambertian_wins {
-                work.lambertian[axis][col]
-            } else {
-                lobed
-            };
         }
-        work.lobed[col] = if lambertian_wins { 0.0 } else { 1.0 };
-        block.models[col] = if lambertian_wins {
-            PixelModel::Unshadowed as u8
-        } else {
-            PixelModel::SpecularLobe as u8
-        };
     }
+    fit_fixed_lobe(block, work, lobe, STEPS);
+    work.lobed[..w].fill(1.0);
+    block.models[..w].fill(PixelModel::SpecularLobe as u8);
     remove_lobe(block, work, lobe);
 }
 
@@ -557,7 +517,7 @@ fn lanes(v: &[f32], at: usize) -> &[f32; LANES] {
 /// each chunk of [`LANES`] pixels runs its steps in local lane arrays, selections instead of
 /// branches, so that every loop vectorises.
 #[inline(always)]
-fn fit_fixed_lobe(block: &mut BlockWork, work: &mut Work, lobe: SharedLobe) {
+fn fit_fixed_lobe(block: &mut BlockWork, work: &mut Work, lobe: SharedLobe, steps: usize) {
     let w = block.width;
     debug_assert_eq!(w % LANES, 0);
     let (strength, alpha) = (lobe.strength, lobe.shininess);
@@ -566,7 +526,7 @@ fn fit_fixed_lobe(block: &mut BlockWork, work: &mut Work, lobe: SharedLobe) {
         let mut p = g;
         let mut pe = [f32::INFINITY; LANES];
         let mut d = [[0f32; LANES]; 3];
-        for step in 0..=STEPS {
+        for step in 0..=steps {
             let (mut n, mut inv) = ([[0f32; LANES]; 3], [0f32; LANES]);
             for lane in 0..LANES {
                 let [x, y, z] = [g[0][lane], g[1][lane], g[2][lane]];
@@ -577,7 +537,7 @@ fn fit_fixed_lobe(block: &mut BlockWork, work: &mut Work, lobe: SharedLobe) {
                 }
             }
             let (m, b, err) = linearise_chunk(block, work, c0, (&g, &n, &inv), (strength, alpha));
-            let last = if step == STEPS { 0.0 } else { 1.0 };
+            let last = if step == steps { 0.0 } else { 1.0 };
             for lane in 0..LANES {
                 // Not worse than the accepted point: accept it and step from it; worse: back to
                 // the accepted point with half the step.
@@ -743,16 +703,23 @@ mod tests {
             "shininess {}",
             lobe.shininess
         );
-        // Some pixels take the lobe fit, not every one (a patch the lobe does not fit better
-        // keeps the unshadowed fit).
-        let lobed = fast
-            .model
-            .as_slice()
+        // With a lobe, every pixel takes the unshadowed fit or the lobe fit, and under the ring
+        // the highlight reaches nearly every pixel.
+        let models = fast.model.as_slice();
+        let lobed = models
             .iter()
             .filter(|m| **m == PixelModel::SpecularLobe as u8)
             .count();
-        let pixels = fast.model.as_slice().len();
-        assert!(lobed > 0 && lobed < pixels, "{lobed} of {pixels} lobed");
+        let unshadowed = models
+            .iter()
+            .filter(|m| **m == PixelModel::Unshadowed as u8)
+            .count();
+        assert_eq!(lobed + unshadowed, models.len());
+        assert!(
+            lobed * 10 > models.len() * 9,
+            "{lobed} of {} lobed",
+            models.len()
+        );
         let least = Solver::least_squares().run(&capture, None, Kernel::Fastest);
         let inside = crate::grid::Grid::from_fn(150, 96, |c, r| {
             (2..148).contains(&c) && (2..94).contains(&r)
@@ -764,6 +731,25 @@ mod tests {
             shared < 1.0 && shared < 0.5 * squares,
             "shared lobe {shared}°, least squares {squares}°"
         );
+    }
+
+    #[test]
+    fn without_a_lobe_the_solve_is_least_squares_bit_for_bit() {
+        // Matte sandpaper under the ring with noise and cast shadows: no lobe is found, and
+        // every output equals the least-squares solver's.
+        let truth = TestSurface::analytic(Surface::Sandpaper, 3)
+            .truth((120, 90), GREY)
+            .unwrap();
+        let capture = render_capture(&truth, &Highlight::MATTE, 7).unwrap();
+        let shared = Solver::named("shared-lobe")
+            .unwrap()
+            .run(&capture, None, Kernel::Fastest);
+        let least = Solver::least_squares().run(&capture, None, Kernel::Fastest);
+        assert_eq!(shared.shared_lobe, None);
+        assert_eq!(shared.normals, least.normals);
+        assert_eq!(shared.albedo, least.albedo);
+        assert_eq!(shared.residual, least.residual);
+        assert_eq!(shared.model, least.model);
     }
 
     #[test]
