@@ -45,6 +45,7 @@ const LAYERS: &[&[&str]] = &[
         "analysis",
         "remix",
         "registration",
+        "characteristics",
     ],
     &["pipeline"],
     &[

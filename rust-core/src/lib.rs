@@ -23,7 +23,8 @@
 //!   haptic card and the thesis' statistics of a texture), [`remix`] (seamless tiles,
 //!   synthesis, blending and metrology-steered textures, from Textures to Textures),
 //!   [`registration`] (sub-pixel phase correlation of two height fields of one sample and the
-//!   map of their difference).
+//!   map of their difference), [`characteristics`] (the instrument's metrological
+//!   characteristics of ISO 25178-600 and a scan's trusted waveband).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`formats`] (other instruments' topographies in and out: X3P, SDF, SUR, PLU,
 //!   OPD), [`mesh`] (grid and adaptive meshes; OBJ, PLY, STL, 3MF), [`formats::maps`] (the one
@@ -50,6 +51,7 @@
 pub mod analysis;
 pub mod calibrate;
 pub mod capture;
+pub mod characteristics;
 pub mod color;
 pub mod device;
 pub mod displace;

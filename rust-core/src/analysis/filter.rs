@@ -161,6 +161,15 @@ impl AppliedFilters {
 /// The preferred nesting-index values of ISO 25178-3 within one decade.
 const PREFERRED_MANTISSAS: [f64; 5] = [1.0, 2.0, 2.5, 5.0, 8.0];
 
+/// The preferred nesting-index series of ISO 25178-3 (… 0.1, 0.2, 0.25, 0.5, 0.8, 1, 2 …),
+/// ascending, in whichever length unit the caller uses, from 10⁻⁶ to 8·10⁴.
+pub fn preferred_series() -> impl DoubleEndedIterator<Item = f64> {
+    (-6i32..=4)
+        .flat_map(|decade| PREFERRED_MANTISSAS.map(|m| m * 10f64.powi(decade)))
+        // Rounding of 10^k: compare with a relative margin.
+        .map(|v| (v * 1e9).round() / 1e9)
+}
+
 /// `(λs, λc)` in mm from the module doc's rule (pixels of `(Δx, Δy)`: λs counts pixels of the
 /// longer spacing, λc the field's shorter side in mm); `None` for λc when the field is too small for
 /// any value above λs.
@@ -168,12 +177,7 @@ pub fn iso_nesting_indexes(
     (dx, dy): (f64, f64),
     (width, height): (usize, usize),
 ) -> (f64, Option<f64>) {
-    let series = || {
-        (-6i32..=4)
-            .flat_map(|decade| PREFERRED_MANTISSAS.map(|m| m * 10f64.powi(decade)))
-            // Rounding of 10^k: compare with a relative margin.
-            .map(|v| (v * 1e9).round() / 1e9)
-    };
+    let series = preferred_series;
     let shortest = SAMPLES_PER_S_NESTING_INDEX * dx.max(dy);
     let s = series()
         .find(|&v| v >= shortest * (1.0 - 1e-9))

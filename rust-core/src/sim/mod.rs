@@ -9,6 +9,7 @@
 //! camera ([`camera`]) renders under whichever LEDs it has on, so the real driver and scan code
 //! run against them. Everything is deterministic in its seeds ([`crate::rng`]).
 
+pub mod artefacts;
 pub mod camera;
 mod capture_folder;
 pub mod elevations;
