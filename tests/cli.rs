@@ -1831,25 +1831,65 @@ fn analyze_reads_a_reconstruction_a_capture_and_a_height_tiff_alike() {
         path(&from_capture),
         "--quiet",
     ]);
+    // The report states the waveband its heights are trusted in; analyze filters to it by
+    // default, and the same numbers given explicitly to the height TIFF give the same analysis.
+    let band = &report["instrument_limits"]["waveband"];
+    let (short, long) = (
+        band["short_mm"].as_f64().unwrap(),
+        band["long_mm"].as_f64().unwrap(),
+    );
     let tiff = reconstruction.join("height.tiff");
+    let (short_arg, long_arg) = (short.to_string(), long.to_string());
     microtexture_ok(&[
         "analyze",
         path(&tiff),
         "--pixel-size-mm",
         "0.015",
+        "--s-filter-mm",
+        &short_arg,
+        "--l-filter-mm",
+        &long_arg,
         "--out",
         path(&from_tiff),
         "--quiet",
     ]);
-    let (a, b, c) = (read(&from_folder), read(&from_capture), read(&from_tiff));
-    // The same height field three ways: the same parameters; report.json holds the default
-    // analysis, the same as analyze's.
+    let full = dir.path().join("d");
+    microtexture_ok(&[
+        "analyze",
+        path(&reconstruction),
+        "--full-band",
+        "--out",
+        path(&full),
+        "--quiet",
+    ]);
+    let (a, b, c, d) = (
+        read(&from_folder),
+        read(&from_capture),
+        read(&from_tiff),
+        read(&full),
+    );
+    // The same height field three ways: the same parameters; report.json holds the
+    // full-band analysis, the same as analyze's with --full-band.
     assert_eq!(a["parameters"], b["parameters"]);
     assert_eq!(a["parameters"], c["parameters"]);
-    assert_eq!(a["parameters"], report["analysis"]["parameters"]);
+    assert_eq!(d["parameters"], report["analysis"]["parameters"]);
     assert!(a["statistics"]["albedo_grey"].is_object() && c["statistics"]["albedo_grey"].is_null());
     assert_eq!(a["filters"]["F"]["operator"], "plane");
-    assert!(a["filters"]["S"].is_null() && a["filters"]["L"].is_null());
+    assert_eq!(a["filters"]["S"]["nesting_index_mm"].as_f64(), Some(short));
+    assert_eq!(a["filters"]["L"]["nesting_index_mm"].as_f64(), Some(long));
+    assert!(a["filters"]["note"]
+        .as_str()
+        .unwrap()
+        .contains("trusted waveband"));
+    assert!(d["filters"]["S"].is_null() && d["filters"]["L"].is_null());
+    // The model's waveband at 0.015 mm over 640 × 480: 0.05 mm (2.7 px) to 1 mm (a fifth of
+    // 7.2 mm, rounded down to the preferred series).
+    assert_eq!((short, long), (0.05, 1.0));
+    assert_eq!(report["instrument_limits"]["source"], "model");
+    let noise = report["instrument_limits"]["measurement_noise_um"]
+        .as_f64()
+        .unwrap();
+    assert!(noise > 0.0 && noise < 1.0, "{noise} µm");
     // The twill's yarn pitch is 0.5 mm.
     let period = a["spectrum"]["summary"]["dominant_period_mm"]
         .as_f64()

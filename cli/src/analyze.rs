@@ -32,12 +32,18 @@ pub struct AnalyzeArgs {
     /// F-operator: `plane`, `poly:N` (N = 1..10) or `none`.
     #[arg(long, default_value = "plane")]
     form: Form,
-    /// S-filter nesting index λs in mm (ISO 16610-61 Gaussian low-pass; default: none).
+    /// S-filter nesting index λs in mm (ISO 16610-61 Gaussian low-pass; default: the short
+    /// limit of the scan's trusted waveband, see --full-band).
     #[arg(long)]
     s_filter_mm: Option<f64>,
-    /// L-filter nesting index λc in mm (ISO 16610-61 Gaussian high-pass; default: none).
+    /// L-filter nesting index λc in mm (ISO 16610-61 Gaussian high-pass; default: the long
+    /// limit of the scan's trusted waveband, see --full-band).
     #[arg(long)]
     l_filter_mm: Option<f64>,
+    /// No default S/L filters: analyse every wavelength, also those outside the waveband the
+    /// scan's report states its heights are trustworthy in.
+    #[arg(long, conflicts_with_all = ["s_filter_mm", "l_filter_mm", "iso_nesting"])]
+    full_band: bool,
     /// Choose λs and λc from the ISO 25178-3 preferred series for this pixel size and field.
     #[arg(long)]
     iso_nesting: bool,
@@ -77,7 +83,9 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
         ),
         replace: args.force,
     };
-    let analysis = analyze_input(&args.input, args.pixel_size_mm, &options)?;
+    let explicit = args.s_filter_mm.is_some() || args.l_filter_mm.is_some() || args.iso_nesting;
+    let defaults = (!explicit).then_some(args.full_band);
+    let analysis = analyze_input(&args.input, args.pixel_size_mm, options, defaults)?;
     write_analysis(&args.out, &analysis, &export)?;
     if !args.quiet {
         let p = &analysis.parameters;
@@ -97,6 +105,9 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
                 missing.points,
                 100.0 * missing.share
             );
+        }
+        if let Some(note) = &analysis.filters.note {
+            eprintln!("filters: {note}");
         }
         eprintln!(
             "{}×{} px: Sa {:.3} µm, Sq {:.3} µm, Sdq {:.3}, Sal {}, Std {:.1}°, dominant period {:.4} mm; {}",
@@ -119,21 +130,51 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
 fn analyze_input(
     input: &Path,
     pixel_size_mm: Option<f64>,
-    options: &AnalysisOptions,
+    mut options: AnalysisOptions,
+    defaults: Option<bool>,
 ) -> Result<Analysis, Box<dyn std::error::Error>> {
     let open = OpenOptions {
         pixel_size_mm,
         ..OpenOptions::default()
     };
-    let (_, opened) = source::open(input, &open).map_err(|e| match e {
+    let (kind, opened) = source::open(input, &open).map_err(|e| match e {
         microtexture::Error::Parameter {
             name: "pixel_size_mm",
             message,
         } => format!("--pixel-size-mm: {message}").into(),
         other => Box::new(other) as Box<dyn std::error::Error>,
     })?;
-    Ok(match opened {
-        Opened::Texture(texture) => analyze(&texture, options)?,
-        Opened::Height(height) => analyze_height(&height, options)?,
-    })
+    let height = match &opened {
+        Opened::Texture(texture) => texture.height_field(),
+        Opened::Height(height) => height,
+    };
+    // Without explicit filters: the scan's trusted waveband, or the reason it is not used.
+    let note = defaults.map(|full_band| {
+        let band = source::trusted_waveband(
+            input,
+            kind,
+            (height.width(), height.height()),
+            height.pixel_size_mm.max(height.pixel_size_y_mm),
+        );
+        match (full_band, band) {
+            (true, _) => "every wavelength (--full-band): no default S/L filters".to_string(),
+            (false, Ok(band)) => {
+                options.s_filter_mm = Some(band.short_mm);
+                options.l_filter_mm = band.long_mm;
+                format!(
+                    "the scan's trusted waveband (its instrument limits): S {} mm, L {}",
+                    band.short_mm,
+                    band.long_mm
+                        .map_or("none (field too small)".to_string(), |l| format!("{l} mm"))
+                )
+            }
+            (false, Err(reason)) => format!("no default S/L filters: {reason}"),
+        }
+    });
+    let mut analysis = match opened {
+        Opened::Texture(texture) => analyze(&texture, &options)?,
+        Opened::Height(height) => analyze_height(&height, &options)?,
+    };
+    analysis.filters.note = note;
+    Ok(analysis)
 }

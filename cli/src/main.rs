@@ -9,6 +9,7 @@ mod bench_library;
 mod bench_markdown;
 mod bench_remix;
 mod calibrate;
+mod characterize;
 mod devices;
 mod displace;
 mod eval;
@@ -57,6 +58,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Mean angular error and solve time of every solver on DiLiGenT (and bunny) objects.
     EvalDiligent(eval::EvalArgs),
+    /// The instrument's limits (ISO 25178-600): noise, flatness, amplification, lateral period
+    /// limit and trusted waveband of a device profile, on rendered artefacts.
+    Characterize(characterize::CharacterizeArgs),
     /// Calibrate the device.
     #[command(subcommand)]
     Calibrate(calibrate::CalibrateCommand),
@@ -81,6 +85,7 @@ fn main() -> ExitCode {
         Command::Print(args) => print::run(args),
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),
+        Command::Characterize(args) => characterize::run(args),
         Command::Calibrate(command) => calibrate::run(command),
         Command::Devices(args) => devices::run(args),
         Command::Scan(args) => scan::run(args),

@@ -19,6 +19,9 @@ use serde_json::json;
 
 use crate::analysis::filter::{self, AppliedFilters, Form};
 use crate::capture::Capture;
+use crate::characteristics::{
+    self, CharacterizationSummary, InstrumentLimits, CHARACTERIZATION_FILE,
+};
 use crate::color::Encoding;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
@@ -65,6 +68,7 @@ impl ReconstructOptions {
             s_filter_mm: None,
             l_filter_mm: self.l_filter_mm,
             iso_nesting: false,
+            note: None,
         }
     }
 
@@ -107,6 +111,10 @@ pub struct Diagnostics {
     pub options: ReconstructOptions,
     /// Impossible observations and normals found (already folded into `confidence`).
     pub plausibility: Plausibility,
+    /// The measurement noise and the waveband in which the heights are trustworthy
+    /// ([`crate::characteristics`]): from the capture folder's `characterization.json` when it
+    /// describes this grid, else the model.
+    pub instrument: InstrumentLimits,
 }
 
 /// Peak working memory of a reconstruction per pixel, bytes (measured: 5 MP peaks near 700 MiB
@@ -180,6 +188,7 @@ pub fn reconstruct(
             "l_filter_mm": options.l_filter_mm,
         }),
     };
+    let instrument = instrument_limits(capture, &solution.residual, &solution.albedo);
     Ok(Reconstruction {
         texture: Texture::new(height, solution.normals, solution.albedo, provenance)?,
         diagnostics: Diagnostics {
@@ -200,9 +209,57 @@ pub fn reconstruct(
                 .collect(),
             options: *options,
             plausibility,
+            instrument,
         },
         timings,
     })
+}
+
+/// The limits of a reconstruction of `capture` (its folder's `characterization.json` if any and
+/// readable, else the model with the reason; the model's noise from the fit `residual` and the
+/// mean grey of `albedo`).
+fn instrument_limits(
+    capture: &Capture,
+    residual: &Grid<f32>,
+    albedo: &Grid<[f32; 3]>,
+) -> InstrumentLimits {
+    let manifest = capture.manifest();
+    let size = (capture.width(), capture.height());
+    let grey = albedo
+        .as_slice()
+        .iter()
+        .map(|&c| crate::color::luminance(c) as f64)
+        .sum::<f64>()
+        / albedo.as_slice().len().max(1) as f64;
+    let noise = characteristics::model_noise_mm(
+        residual,
+        manifest.lights.len(),
+        grey,
+        &manifest.lights,
+        manifest.pixel_size_mm,
+    );
+    let folder = capture.source().map(|s| {
+        if s.is_dir() {
+            s
+        } else {
+            s.parent().unwrap_or(s)
+        }
+    });
+    let file = folder
+        .map(|f| f.join(CHARACTERIZATION_FILE))
+        .filter(|f| f.is_file());
+    match file.map(|f| CharacterizationSummary::read(&f)) {
+        Some(Ok(found)) => {
+            characteristics::limits(Some(&found), manifest.pixel_size_mm, size, noise)
+        }
+        Some(Err(error)) => characteristics::model_limits(
+            manifest.pixel_size_mm,
+            size,
+            noise,
+            format!("the characterization could not be read: {error}"),
+        ),
+        None => characteristics::limits(None, manifest.pixel_size_mm, size, noise),
+    }
 }
 
 /// Removes `options.form`, then the wavelengths beyond `options.l_filter_mm`, from `height`

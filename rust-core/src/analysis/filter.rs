@@ -127,6 +127,9 @@ pub struct AppliedFilters {
     pub l_filter_mm: Option<f64>,
     /// Whether λs and λc were chosen by [`iso_nesting_indexes`].
     pub iso_nesting: bool,
+    /// How the nesting indexes were chosen, or why not as a caller would expect (e.g. the
+    /// scan's trusted waveband, or why it is not used), when the caller states it.
+    pub note: Option<String>,
 }
 
 impl AppliedFilters {
@@ -154,6 +157,7 @@ impl AppliedFilters {
             "L": gaussian("high-pass: removes wavelengths longer than the nesting index", self.l_filter_mm),
             "nesting_indexes": if self.iso_nesting { "ISO 25178-3 preferred series from pixel size and field of view" } else { "as given" },
             "order": "F, then S, then L",
+            "note": self.note,
         })
     }
 }

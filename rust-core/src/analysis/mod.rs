@@ -350,6 +350,7 @@ fn resolve_filters(
         s_filter_mm,
         l_filter_mm,
         iso_nesting: options.iso_nesting,
+        note: None,
     })
 }
 

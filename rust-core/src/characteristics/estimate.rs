@@ -65,7 +65,10 @@ fn column_profile(field: &HeightField) -> Result<(Vec<f64>, Vec<f64>)> {
     if w <= 2 * BORDER_PX + 8 || h <= 2 * BORDER_PX {
         return Err(Error::parameter(
             "artefact",
-            format!("{w}×{h} px is too small: at least {0}×{0} px", 2 * BORDER_PX + 9),
+            format!(
+                "{w}×{h} px is too small: at least {0}×{0} px",
+                2 * BORDER_PX + 9
+            ),
         ));
     }
     let rows = BORDER_PX..h - BORDER_PX;
@@ -289,13 +292,22 @@ mod tests {
 
     #[test]
     fn the_period_limit_interpolates_the_first_fall_below_the_threshold() {
-        let pairs = [(1.0, 1.0), (0.1, 0.9), (0.05, 0.7), (0.02, 0.3), (0.01, 0.1)];
+        let pairs = [
+            (1.0, 1.0),
+            (0.1, 0.9),
+            (0.05, 0.7),
+            (0.02, 0.3),
+            (0.01, 0.1),
+        ];
         let (p, found) = period_limit(&pairs, 0.5).unwrap();
         assert!(found);
         let expected = (0.05f64.ln() + 0.5 * (0.02f64.ln() - 0.05f64.ln())).exp();
         assert!((p - expected).abs() < 1e-12);
         assert_eq!(period_limit(&[(1.0, 0.4)], 0.5), None);
-        assert_eq!(period_limit(&[(1.0, 0.9), (0.5, 0.6)], 0.5), Some((0.5, false)));
+        assert_eq!(
+            period_limit(&[(1.0, 0.9), (0.5, 0.6)], 0.5),
+            Some((0.5, false))
+        );
         assert_eq!(preferred_at_or_above(0.031), 0.05);
         assert_eq!(preferred_at_or_above(0.025), 0.025);
         assert_eq!(preferred_index(0.05) - preferred_index(0.025), 1);

@@ -249,8 +249,9 @@ pub fn limits(
             }
             Some(reason) => reason,
         },
-        None => "no characterization.json for this device (run `microtexture characterize`)"
-            .to_string(),
+        None => {
+            "no characterization.json for this device (run `microtexture characterize`)".to_string()
+        }
     };
     model_limits(pixel_size_mm, size, noise_model_mm, reason)
 }

@@ -261,3 +261,41 @@ pub fn open_complete_texture(
     let (filled, fill) = texture.filled()?;
     Ok((filled, Some(fill)))
 }
+
+/// The waveband in which the heights at `path` (of `kind`, a field of `size` pixels of
+/// `pixel_size_mm`) are trustworthy, for an analysis' default S- and L-filters
+/// ([`crate::characteristics`]), or why there is none: a reconstruction folder's
+/// `report.json` states it (`instrument_limits`); a capture folder has its
+/// `characterization.json`'s or the model's; another instrument's file or a bare height TIFF
+/// has none of this scanner's.
+pub fn trusted_waveband(
+    path: &Path,
+    kind: SourceKind,
+    size: (usize, usize),
+    pixel_size_mm: f64,
+) -> std::result::Result<crate::characteristics::Waveband, String> {
+    use crate::characteristics::{self, CharacterizationSummary, InstrumentLimits};
+    match kind {
+        SourceKind::TextureFolder => {
+            let report = FolderReport::read(path).map_err(|e| e.to_string())?;
+            InstrumentLimits::from_report(&report.json).ok_or_else(|| {
+                "its report.json states no trusted waveband (a remix, or a reconstruction by an \
+                 older version)"
+                    .to_string()
+            })
+        }
+        SourceKind::Capture => {
+            let file = path.join(characteristics::CHARACTERIZATION_FILE);
+            let found = file
+                .is_file()
+                .then(|| CharacterizationSummary::read(&file))
+                .transpose()
+                .map_err(|e| e.to_string())?;
+            Ok(characteristics::limits(found.as_ref(), pixel_size_mm, size, None).waveband)
+        }
+        SourceKind::HeightTiff | SourceKind::Instrument(_) => Err(format!(
+            "{} carries no waveband of this scanner",
+            kind.describe()
+        )),
+    }
+}

@@ -280,6 +280,7 @@ pub(crate) fn report_json(
         // True when at least the plane was removed (as before `height_filters` existed).
         put("plane_removed", json!(d.options.form.degree() >= 1));
         put("height_filters", d.options.height_filters().to_json());
+        put("instrument_limits", d.instrument.to_json());
     }
     put("height_min_mm", json!(min_mm));
     put("height_max_mm", json!(max_mm));

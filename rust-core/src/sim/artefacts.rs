@@ -23,12 +23,10 @@ use std::f64::consts::{PI, TAU};
 use std::path::Path;
 use std::time::Instant;
 
+use crate::capture::manifest::lights_summary_json;
 use crate::capture::{Capture, Frame, Manifest, Samples};
 use crate::characteristics::estimate::{self, line_fit, period_limit};
-use crate::characteristics::{
-    Characterization, Transmitted, Waveband, PERIOD_LIMIT_TRANSMISSION,
-};
-use crate::capture::manifest::lights_summary_json;
+use crate::characteristics::{Characterization, Transmitted, Waveband, PERIOD_LIMIT_TRANSMISSION};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::heightfield::HeightField;
@@ -87,7 +85,10 @@ impl Artefact {
                 amplitude_mm,
             } => {
                 let k = TAU / period_mm;
-                (amplitude_mm * (k * x).sin(), amplitude_mm * k * (k * x).cos())
+                (
+                    amplitude_mm * (k * x).sin(),
+                    amplitude_mm * k * (k * x).cos(),
+                )
             }
             Artefact::Step {
                 height_mm,
@@ -202,7 +203,10 @@ impl CharacterizeOptions {
         if w < least || h < 2 * estimate::BORDER_PX + 8 {
             return Err(Error::parameter(
                 "size",
-                format!("{w}×{h} px: at least {least}×{} px", 2 * estimate::BORDER_PX + 8),
+                format!(
+                    "{w}×{h} px: at least {least}×{} px",
+                    2 * estimate::BORDER_PX + 8
+                ),
             ));
         }
         if !(self.noise_sigma.is_finite() && (0.0..=0.2).contains(&self.noise_sigma)) {
@@ -239,7 +243,12 @@ pub fn measure_artefact(
     options: &CharacterizeOptions,
     seed: u64,
 ) -> Result<HeightField> {
-    let truth = artefact_truth(artefact, options.size, manifest.pixel_size_mm, options.albedo)?;
+    let truth = artefact_truth(
+        artefact,
+        options.size,
+        manifest.pixel_size_mm,
+        options.albedo,
+    )?;
     let capture = render_artefact(&truth, manifest, options.noise_sigma, seed)?;
     let result = reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress)?;
     Ok(result.texture.height_field().clone())
@@ -379,7 +388,8 @@ pub fn characterize(
         size: options.size,
         lights: lights_summary_json(&manifest.lights),
         encoding: manifest.encoding.as_str(),
-        noise_sigma: options.noise_sigma as f64,
+        // The f32 option as the user wrote it (its shortest decimal), not its binary widening.
+        noise_sigma: options.noise_sigma.to_string().parse().unwrap_or(f64::NAN),
         albedo: options.albedo as f64,
         pipeline: (
             defaults.solver.as_str().to_string(),
