@@ -16,8 +16,7 @@ use microtexture::nalgebra::{DMatrix, DVector};
 use microtexture::pipeline::{reconstruct, ReconstructOptions};
 use microtexture::progress::NoProgress;
 use microtexture::sim::artefacts::{
-    artefact_truth, characterize, measure_artefact, render_artefact, Artefact,
-    CharacterizeOptions,
+    artefact_truth, characterize, measure_artefact, render_artefact, Artefact, CharacterizeOptions,
 };
 use microtexture::{HeightField, Manifest};
 
@@ -67,14 +66,16 @@ fn measurement_noise_is_within_20_percent_of_the_spread_of_many_repeated_flats()
     };
     // Truth: the per-pixel standard deviation over 24 independent flats, each plane removed.
     let runs: Vec<Vec<f64>> = (0..24)
-        .map(|k| detrended(&measure_artefact(Artefact::Flat, &manifest, &options(), 1000 + k).unwrap()))
+        .map(|k| {
+            detrended(&measure_artefact(Artefact::Flat, &manifest, &options(), 1000 + k).unwrap())
+        })
         .collect();
     let n = runs[0].len();
     let mut variance = 0.0;
     for i in 0..n {
         let mean = runs.iter().map(|r| r[i]).sum::<f64>() / runs.len() as f64;
-        variance += runs.iter().map(|r| (r[i] - mean).powi(2)).sum::<f64>()
-            / (runs.len() - 1) as f64;
+        variance +=
+            runs.iter().map(|r| (r[i] - mean).powi(2)).sum::<f64>() / (runs.len() - 1) as f64;
     }
     let truth_mm = (variance / n as f64).sqrt();
     let reported_mm = characterization().noise_mm;
@@ -135,9 +136,12 @@ fn the_lateral_period_limit_is_within_one_preferred_step_of_the_integrators_tran
     eprintln!(
         "period limit {limit_mm:.4} mm (nesting index {nesting} mm), analytic {truth_mm:.4} mm"
     );
-    assert!(bounded, "the fall below 50 % is inside the periods rendered");
-    let steps = estimate::preferred_index(nesting) as i64
-        - estimate::preferred_index(truth_mm) as i64;
+    assert!(
+        bounded,
+        "the fall below 50 % is inside the periods rendered"
+    );
+    let steps =
+        estimate::preferred_index(nesting) as i64 - estimate::preferred_index(truth_mm) as i64;
     assert!(steps.abs() <= 1, "{steps} preferred steps apart");
     assert_eq!(c.waveband.short_mm, nesting);
 }
@@ -159,7 +163,15 @@ fn the_amplification_coefficient_is_within_2_percent_of_the_rendered_amplitudes(
         c.step_mm.0 * 1e3,
         c.step_mm.1 * 1e3
     );
-    assert!((c.line.coefficient - 1.0).abs() < 0.02, "{}", c.line.coefficient);
+    assert!(
+        (c.line.coefficient - 1.0).abs() < 0.02,
+        "{}",
+        c.line.coefficient
+    );
     // The step is a second, independent artefact of known height.
-    assert!((c.step_mm.1 / c.step_mm.0 - 1.0).abs() < 0.05, "{:?}", c.step_mm);
+    assert!(
+        (c.step_mm.1 / c.step_mm.0 - 1.0).abs() < 0.05,
+        "{:?}",
+        c.step_mm
+    );
 }
