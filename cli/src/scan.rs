@@ -118,6 +118,18 @@ pub fn run(args: ScanArgs) -> CliResult {
     let result = scan_devices(&devices, &profile, &settings, &args.out, &mut progress);
     bar.finish_and_clear();
     let done = result?;
+    // The profile's characterization travels with the capture, so that its reconstructions
+    // state the characterised noise and waveband (`report.json` `instrument_limits`).
+    let characterization = args
+        .profile
+        .with_file_name(microtexture::characteristics::CHARACTERIZATION_FILE);
+    if characterization.is_file() {
+        let copy = args
+            .out
+            .join(microtexture::characteristics::CHARACTERIZATION_FILE);
+        std::fs::copy(&characterization, &copy)
+            .map_err(|e| format!("{}: cannot copy into the capture: {e}", copy.display()))?;
+    }
     for warning in &done.warnings {
         eprintln!("warning: {}", printable(warning));
     }
