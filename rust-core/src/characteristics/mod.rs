@@ -250,7 +250,9 @@ pub fn limits(
             Some(reason) => reason,
         },
         None => {
-            "no characterization.json for this device (run `microtexture characterize`)".to_string()
+            "no characterization.json in the capture folder (`microtexture characterize` writes \
+             one beside the device profile; `scan` copies it into its captures)"
+                .to_string()
         }
     };
     model_limits(pixel_size_mm, size, noise_model_mm, reason)
