@@ -47,6 +47,7 @@ const LAYERS: &[&[&str]] = &[
         "analysis",
         "remix",
         "registration",
+        "characteristics",
     ],
     &["pipeline"],
     &[

@@ -40,12 +40,18 @@ pub struct AnalyzeArgs {
     /// F-operator: `plane`, `poly:N` (N = 1..10) or `none`.
     #[arg(long, default_value = "plane")]
     form: Form,
-    /// S-filter nesting index λs in mm (ISO 16610-61 Gaussian low-pass; default: none).
+    /// S-filter nesting index λs in mm (ISO 16610-61 Gaussian low-pass; default: the short
+    /// limit of the scan's trusted waveband, see --full-band).
     #[arg(long)]
     s_filter_mm: Option<f64>,
-    /// L-filter nesting index λc in mm (ISO 16610-61 Gaussian high-pass; default: none).
+    /// L-filter nesting index λc in mm (ISO 16610-61 Gaussian high-pass; default: the long
+    /// limit of the scan's trusted waveband, see --full-band).
     #[arg(long)]
     l_filter_mm: Option<f64>,
+    /// No default S/L filters: analyse every wavelength, also those outside the waveband the
+    /// scan's report states its heights are trustworthy in.
+    #[arg(long, conflicts_with_all = ["s_filter_mm", "l_filter_mm", "iso_nesting"])]
+    full_band: bool,
     /// Choose λs and λc from the ISO 25178-3 preferred series for this pixel size and field.
     #[arg(long)]
     iso_nesting: bool,
@@ -67,7 +73,7 @@ pub struct AnalyzeArgs {
 }
 
 pub fn run(args: AnalyzeArgs) -> CliResult {
-    let options = AnalysisOptions {
+    let mut options = AnalysisOptions {
         form: args.form,
         s_filter_mm: args.s_filter_mm,
         l_filter_mm: args.l_filter_mm,
@@ -90,33 +96,37 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
     let claim = claim_analysis_outputs(&args.out, &export, source_files(&args.input)?)?;
     let input = Input::of(&args.input, args.pixel_size_mm)?;
     let plots = if export.plots { PLOTS_BYTES } else { 0 };
-    let admit_for = |size: (usize, usize), spacing_mm: (f64, f64)| -> CliResult {
-        check_options(&options, spacing_mm, size).map_err(filter_option)?;
-        admit(&input.memory(size, &options).plus(PROCESS_BYTES + plots))?;
-        Ok(())
+    let admit_for = |options: &AnalysisOptions, size: (usize, usize), spacing_mm: (f64, f64)| {
+        check_options(options, spacing_mm, size).map_err(filter_option)?;
+        admit(&input.memory(size, options).plus(PROCESS_BYTES + plots))?;
+        CliResult::Ok(())
     };
     if let (Some(size), Some(spacing_mm)) = (input.header.size, input.spacing_mm) {
-        admit_for(size, spacing_mm)?;
+        admit_for(&options, size, spacing_mm)?;
     }
     let open = OpenOptions {
         pixel_size_mm: args.pixel_size_mm,
         ..OpenOptions::default()
     };
-    let (_, opened) = source::open(&args.input, &open)?;
-    let analysis = match opened {
-        Opened::Texture(texture) => {
-            if input.header.size.is_none() {
-                admit_for(texture.size(), texture.spacing_mm())?;
-            }
-            analyze(&texture, &options)?
-        }
-        Opened::Height(height) => {
-            if input.header.size.is_none() {
-                admit_for((height.width(), height.height()), height.spacing_mm())?;
-            }
-            analyze_height(&height, &options)?
-        }
+    let (kind, opened) = source::open(&args.input, &open)?;
+    let height = match &opened {
+        Opened::Texture(texture) => texture.height_field(),
+        Opened::Height(height) => height,
     };
+    // Without explicit filters: the scan's trusted waveband, or the reason it is not used.
+    let explicit = args.s_filter_mm.is_some() || args.l_filter_mm.is_some() || args.iso_nesting;
+    let note = (!explicit)
+        .then(|| default_filters(&args.input, kind, height, args.full_band, &mut options));
+    admit_for(
+        &options,
+        (height.width(), height.height()),
+        height.spacing_mm(),
+    )?;
+    let mut analysis = match opened {
+        Opened::Texture(texture) => analyze(&texture, &options)?,
+        Opened::Height(height) => analyze_height(&height, &options)?,
+    };
+    analysis.filters.note = note;
     write_analysis_into(claim, &analysis, &export)?;
     if !args.quiet {
         let p = &analysis.parameters;
@@ -136,6 +146,9 @@ pub fn run(args: AnalyzeArgs) -> CliResult {
                 missing.points,
                 100.0 * missing.share
             );
+        }
+        if let Some(note) = &analysis.filters.note {
+            eprintln!("filters: {note}");
         }
         eprintln!(
             "{}×{} px: Sa {:.3} µm, Sq {:.3} µm, Sdq {:.3}, Sal {}, Std {:.1}°, dominant period {:.4} mm; {}",
@@ -227,4 +240,37 @@ const PLOTS_BYTES: u64 = 8 << 20;
 /// An analysis option's error in the command line's terms (`--s-filter-mm`, …).
 fn filter_option(error: microtexture::Error) -> Box<dyn std::error::Error> {
     crate::ui::option_error(error, &["s_filter_mm", "l_filter_mm", "form"], &[])
+}
+
+/// The default S/L filters of an analysis without explicit ones: the scan's trusted waveband
+/// set into `options` (none with `full_band`), and the note that says which or why none.
+fn default_filters(
+    input: &Path,
+    kind: SourceKind,
+    height: &microtexture::heightfield::HeightField,
+    full_band: bool,
+    options: &mut AnalysisOptions,
+) -> String {
+    if full_band {
+        return "every wavelength (--full-band): no default S/L filters".to_string();
+    }
+    let band = source::trusted_waveband(
+        input,
+        kind,
+        (height.width(), height.height()),
+        height.pixel_size_mm.max(height.pixel_size_y_mm),
+    );
+    match band {
+        Ok(band) => {
+            options.s_filter_mm = Some(band.short_mm);
+            options.l_filter_mm = band.long_mm;
+            format!(
+                "the scan's trusted waveband (its instrument limits): S {} mm, L {}",
+                band.short_mm,
+                band.long_mm
+                    .map_or("none (field too small)".to_string(), |l| format!("{l} mm"))
+            )
+        }
+        Err(reason) => format!("no default S/L filters: {reason}"),
+    }
 }
