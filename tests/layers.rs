@@ -39,6 +39,7 @@ const LAYERS: &[&[&str]] = &[
         "analysis",
         "remix",
         "registration",
+        "reflectance",
     ],
     &["pipeline"],
     &[

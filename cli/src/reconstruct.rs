@@ -49,6 +49,10 @@ pub struct ReconstructArgs {
     /// the form (ISO 16610-61 Gaussian, 50 % at λc; default: none).
     #[arg(long, allow_negative_numbers = true)]
     l_filter_mm: Option<f64>,
+    /// Skip the reflectance fit: no roughness.png or specular.png, and the albedo as the solver
+    /// gives it (default: per-pixel F₀ and GGX roughness fitted after the solve).
+    #[arg(long)]
+    no_reflectance: bool,
     /// Normal-map PNG convention: `opengl` (+Y up) or `directx` (Y flipped).
     #[arg(long, default_value = "opengl")]
     normal_convention: NormalConvention,
@@ -150,6 +154,7 @@ pub fn run(args: ReconstructArgs) -> CliResult {
             args.form
         },
         l_filter_mm: args.l_filter_mm,
+        reflectance: !args.no_reflectance,
     };
     // Decoding fills the first 10 %, the reconstruction and every output file the rest.
     let mut progress = |fraction: f64, stage: &str| {

@@ -182,6 +182,7 @@ pub unsafe extern "C" fn mt_reconstruct(
             integration,
             form,
             l_filter_mm: to_nesting_index(options.l_filter_mm),
+            reflectance: true,
         };
         let reconstruction = reconstruct(&capture, &options, &mut report)?;
         out.write(handle::into_raw(Reconstructed { reconstruction }));

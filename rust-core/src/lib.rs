@@ -12,8 +12,8 @@
 //!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`memory`] (the huge-page allocator), `rounding` (libm-free exact rounding), `radix` (linear-time f64 sorting), [`lights`] (the light model),
 //!   [`transform`] (DCT, 2D FFT), [`periodic`] (periodic + smooth decomposition),
 //!   [`heightfield`].
-//! - **Texture**: [`texture`] — the currency every later stage consumes — and
-//!   [`texture::statistics`].
+//! - **Texture**: [`texture`] — the currency every later stage consumes — with its specular
+//!   maps ([`texture::reflectance`]) and [`texture::statistics`].
 //! - **Capture contract**: [`capture`] — the manifest and its one validator
 //!   ([`capture::manifest`]), image decoding ([`capture::frame`]), linearisation, the flat-field
 //!   model.
@@ -23,7 +23,8 @@
 //!   haptic card and the thesis' statistics of a texture), [`remix`] (seamless tiles,
 //!   synthesis, blending and metrology-steered textures, from Textures to Textures),
 //!   [`registration`] (sub-pixel phase correlation of two height fields of one sample and the
-//!   map of their difference).
+//!   map of their difference), [`reflectance`] (per-pixel diffuse colour, `F₀` and GGX
+//!   roughness fitted after the solve, and their renderer).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`formats`] (other instruments' topographies in and out: X3P, SDF, SUR, PLU,
 //!   OPD), [`mesh`] (grid and adaptive meshes; OBJ, PLY, STL, 3MF), [`formats::maps`] (the one
@@ -74,6 +75,7 @@ pub mod progress;
 pub(crate) mod radix;
 #[cfg(feature = "reference")]
 pub mod reference;
+pub mod reflectance;
 pub mod registration;
 pub mod remix;
 pub mod rng;

@@ -1,5 +1,7 @@
-//! The reconstruction chain — photometric stereo ([`crate::solve`]), integration
-//! ([`crate::integrate`]), optional form and L-filter removal from the height — with per-stage
+//! The reconstruction chain — photometric stereo ([`crate::solve`]), the per-pixel reflectance
+//! fit ([`crate::reflectance`], on by default: the texture's specular maps, and its albedo the
+//! fitted diffuse colour where a lobe was found), integration ([`crate::integrate`]), optional
+//! form and L-filter removal from the height — with per-stage
 //! timings, progress reporting and cancellation between stages. Its result is a
 //! [`Texture`] plus the [`Diagnostics`] only a reconstruction has.
 //!
@@ -27,6 +29,7 @@ use crate::integrate::{integrate_with_confidence, Integration};
 use crate::lights::LightModel;
 use crate::plausibility::{self, Plausibility};
 use crate::progress::{Progress, Timings};
+use crate::reflectance::{self, FitSummary};
 use crate::solve::{solve, Solver};
 use crate::texture::{Provenance, Texture};
 
@@ -43,6 +46,9 @@ pub struct ReconstructOptions {
     /// L-filter nesting index λc, mm: wavelengths longer than this are removed from the height
     /// after the form (ISO 16610-61 Gaussian, 50 % transmission at λc; default none).
     pub l_filter_mm: Option<f64>,
+    /// Fit the per-pixel specular maps after the solve ([`crate::reflectance::fit`]; default
+    /// on).
+    pub reflectance: bool,
 }
 
 impl Default for ReconstructOptions {
@@ -52,6 +58,7 @@ impl Default for ReconstructOptions {
             integration: Integration::default(),
             form: Form::None,
             l_filter_mm: None,
+            reflectance: true,
         }
     }
 }
@@ -95,6 +102,8 @@ pub struct Diagnostics {
     /// The shading offset the Lambertian fits used, if the lights identified one
     /// ([`crate::solve::offset`]).
     pub shading_offset: Option<crate::solve::offset::ShadingOffset>,
+    /// What the reflectance fit found of the capture as a whole, when it ran.
+    pub reflectance: Option<FitSummary>,
     /// The capture's encoding, light model and dark frame, and its non-fatal findings.
     pub encoding: Encoding,
     /// The capture's light model.
@@ -150,6 +159,12 @@ pub fn reconstruct(
         plausibility::check(capture, &solution.normals, &mut solution.confidence)
     });
     plausibility.refuse_if_mostly_implausible(capture.source().unwrap_or(Path::new("capture")))?;
+    let fitted = if options.reflectance {
+        stage(0.4, "reflectance")?;
+        Some(timings.time("reflectance", || reflectance::fit(capture, &solution))?)
+    } else {
+        None
+    };
     stage(0.5, "integrate")?;
     let manifest = capture.manifest();
     let pixel_size_mm = manifest.pixel_size_mm;
@@ -181,10 +196,20 @@ pub fn reconstruct(
             "integration": options.integration.as_str(),
             "form": options.form.name(),
             "l_filter_mm": options.l_filter_mm,
+            "reflectance": options.reflectance,
         }),
     };
+    let (albedo, maps, summary) = match fitted {
+        Some(fitted) => (
+            fitted.albedo,
+            Some(fitted.reflectance),
+            Some(fitted.summary),
+        ),
+        None => (solution.albedo, None, None),
+    };
     Ok(Reconstruction {
-        texture: Texture::new(height, solution.normals, solution.albedo, provenance)?,
+        texture: Texture::new(height, solution.normals, albedo, provenance)?
+            .with_reflectance(maps)?,
         diagnostics: Diagnostics {
             residual: solution.residual,
             kept: solution.kept,
@@ -192,6 +217,7 @@ pub fn reconstruct(
             model: solution.model,
             shared_lobe: solution.shared_lobe,
             shading_offset: solution.shading_offset,
+            reflectance: summary,
             encoding: manifest.encoding,
             lights: manifest.lights.clone(),
             dark_frame: manifest.dark.is_some(),

@@ -30,6 +30,21 @@ pub(crate) fn median(values: &mut [f64]) -> f64 {
     }
 }
 
+/// [`median`] of f32 values by selection (linear time; reorders them); NaN for an empty slice.
+pub(crate) fn median_f32(values: &mut [f32]) -> f32 {
+    let n = values.len();
+    if n == 0 {
+        return f32::NAN;
+    }
+    let (below, &mut upper, _) = values.select_nth_unstable_by(n / 2, f32::total_cmp);
+    if n % 2 == 1 {
+        upper
+    } else {
+        let lower = below.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        0.5 * (lower + upper)
+    }
+}
+
 /// `(median, 3·1.4826·MAD)` of the residuals whose `keep` flag is set: points farther than the
 /// second value from the first are outliers.
 pub(crate) fn inlier_band(residuals: &[f64], keep: &[bool]) -> (f64, f64) {
@@ -47,6 +62,24 @@ pub(crate) fn inlier_band(residuals: &[f64], keep: &[bool]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_selection_median_is_the_sorting_one() {
+        for values in [
+            vec![3.0f32, 1.0, 2.0],
+            vec![4.0, -1.0, 2.5, 2.5, 9.0, 0.0],
+            (0..1001).map(|i| ((i * 7919) % 1009) as f32).collect(),
+        ] {
+            let mut wide: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+            let mut narrow = values.clone();
+            assert_eq!(
+                median_f32(&mut narrow) as f64,
+                median(&mut wide),
+                "{values:?}"
+            );
+        }
+        assert!(median_f32(&mut []).is_nan());
+    }
 
     #[test]
     fn band_ignores_a_gross_outlier() {

@@ -86,6 +86,8 @@ pub struct OpenOptions {
 /// An opened source: a texture (height, normals, albedo), or heights alone (a height TIFF, an
 /// instrument file).
 #[derive(Debug, Clone)]
+// One value per opened source, moved out at once: boxing the texture would only add a hop.
+#[allow(clippy::large_enum_variant)]
 pub enum Opened {
     /// A texture folder or a reconstructed capture.
     Texture(Texture),

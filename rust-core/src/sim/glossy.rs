@@ -142,7 +142,13 @@ pub fn spec(material: Material, gloss: Gloss, (width, height): (usize, usize)) -
 /// bits), with the ground truth.
 pub fn render_capture(spec: &CaptureSpec) -> Result<(Capture, Texture)> {
     let truth = spec.sample()?;
-    let images = render(&truth, &spec.lights, &spec.render);
+    Ok((render_capture_of(spec, &truth)?, truth))
+}
+
+/// The capture of `truth` (any texture of `spec`'s size and pixel size) under `spec`'s lights,
+/// rendering and encoding, in memory.
+pub fn render_capture_of(spec: &CaptureSpec, truth: &Texture) -> Result<Capture> {
+    let images = render(truth, &spec.lights, &spec.render);
     let frames = images
         .iter()
         .map(|image| Frame {
@@ -160,7 +166,7 @@ pub fn render_capture(spec: &CaptureSpec) -> Result<(Capture, Texture)> {
         })
         .collect();
     let manifest = spec.manifest(Path::new("rendered"))?;
-    Ok((Capture::new(manifest, frames, None)?, truth))
+    Capture::new(manifest, frames, None)
 }
 
 /// One solver on one rendered case.
@@ -232,6 +238,7 @@ pub fn evaluate_spec(
                 integration: Integration::WeightedPoisson,
                 form: Form::Plane,
                 l_filter_mm: None,
+                reflectance: false,
             };
             let result = reconstruct(&capture, &options, &mut NoProgress)?;
             let heights = result.texture.height_field().heights_mm.as_slice();

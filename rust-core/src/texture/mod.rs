@@ -1,11 +1,12 @@
 //! [`Texture`]: the one currency of the library — a surface's height (mm), unit normals and
-//! linear RGB albedo on one pixel grid of known pixel size, with the [`Provenance`] that says
-//! how it was made. Reconstruction and simulation produce Textures; export, meshing and
+//! linear RGB albedo on one pixel grid of known pixel size, optionally with per-pixel specular
+//! maps ([`Reflectance`]), and the [`Provenance`] that says how it was made. Reconstruction and simulation produce Textures; export, meshing and
 //! analysis ([`statistics`]) consume them, whatever made them.
 //!
 //! Frame as everywhere: x = columns (right), y = up (against the row index), z toward the
 //! camera; heights positive toward the camera. Row 0 of every grid is the image top.
 
+pub mod reflectance;
 pub mod statistics;
 
 use std::path::PathBuf;
@@ -16,6 +17,7 @@ use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::heightfield::{check_pixel_size_mm, HeightField};
 use crate::lights::SamplePlane;
+pub use reflectance::Reflectance;
 
 /// How a texture was made: the method, its inputs and its parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,12 +50,15 @@ impl Provenance {
     }
 }
 
-/// Height, normals and albedo of one surface patch on one grid.
+/// Height, normals and albedo of one surface patch on one grid, and its specular maps when it
+/// has them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Texture {
     height: HeightField,
     normals: Grid<[f32; 3]>,
     albedo: Grid<[f32; 3]>,
+    /// Boxed: most textures have none, and a texture travels by value.
+    reflectance: Option<Box<Reflectance>>,
     provenance: Provenance,
 }
 
@@ -86,8 +91,51 @@ impl Texture {
             height,
             normals,
             albedo,
+            reflectance: None,
             provenance,
         })
+    }
+
+    /// This texture with the specular maps `reflectance` (replacing any it had); they must
+    /// share its grid. `None` takes them away.
+    pub fn with_reflectance(mut self, reflectance: Option<Reflectance>) -> Result<Texture> {
+        if let Some(maps) = &reflectance {
+            if maps.size() != self.size() {
+                let ((w, h), (tw, th)) = (maps.size(), self.size());
+                return Err(Error::parameter(
+                    "reflectance",
+                    format!(
+                        "maps are {w}×{h} but the height field is {tw}×{th}: a texture's maps share one grid"
+                    ),
+                ));
+            }
+        }
+        self.reflectance = reflectance.map(Box::new);
+        Ok(self)
+    }
+
+    /// This texture with its albedo replaced (same grid), e.g. by the diffuse colour of a
+    /// reflectance fit.
+    pub fn with_albedo(mut self, albedo: Grid<[f32; 3]>) -> Result<Texture> {
+        if (albedo.width(), albedo.height()) != self.size() {
+            return Err(Error::parameter(
+                "albedo",
+                format!(
+                    "is {}×{} but the height field is {}×{}: a texture's maps share one grid",
+                    albedo.width(),
+                    albedo.height(),
+                    self.size().0,
+                    self.size().1
+                ),
+            ));
+        }
+        self.albedo = albedo;
+        Ok(self)
+    }
+
+    /// The per-pixel specular maps, if the texture has them.
+    pub fn reflectance(&self) -> Option<&Reflectance> {
+        self.reflectance.as_deref()
     }
 
     /// Heights in mm with the pixel size.
@@ -126,8 +174,8 @@ impl Texture {
     }
 
     /// This texture at `factor` times the pixel size, for previews: each output pixel is the
-    /// mean of a `factor` × `factor` block (height and albedo averaged, normals averaged and
-    /// renormalised, as a mipmap level), whole blocks only, so up to `factor − 1` columns and
+    /// mean of a `factor` × `factor` block (height, albedo and the reflectance maps averaged,
+    /// normals averaged and renormalised, as a mipmap level), whole blocks only, so up to `factor − 1` columns and
     /// rows at the right and bottom are dropped. The provenance is `"downsample"` with the
     /// factor and the source's method and parameters. Errors name `factor`: it must be at least
     /// 1 and leave at least 2 × 2 pixels.
@@ -157,6 +205,18 @@ impl Texture {
             "source_method": self.provenance.method,
             "source_parameters": self.provenance.parameters,
         });
+        let reflectance = self
+            .reflectance()
+            .map(|maps| {
+                let mean =
+                    |grid: &Grid<f32>| block_means(&grid.map(|&v| [v]), factor).map(|&[v]| v);
+                Reflectance::new(
+                    mean(maps.specular()),
+                    mean(maps.roughness()),
+                    maps.confidence().map(mean),
+                )
+            })
+            .transpose()?;
         Texture::new(
             HeightField {
                 heights_mm: heights,
@@ -165,7 +225,8 @@ impl Texture {
             normals,
             albedo,
             provenance,
-        )
+        )?
+        .with_reflectance(reflectance)
     }
 }
 
