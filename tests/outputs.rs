@@ -402,7 +402,7 @@ fn without_meshes_only_the_maps_are_written_and_the_report_lists_them() {
         "{listing:?}"
     );
     assert!(report["mesh"].is_null(), "{}", report["mesh"]);
-    assert_eq!(listing.len(), 10, "{listing:?}"); // the maps, diagnostics (solver_model.png too), preview, report
+    assert_eq!(listing.len(), 14, "{listing:?}"); // the maps (the specular ones too), diagnostics (solver_model.png too), preview, report
 }
 
 #[test]

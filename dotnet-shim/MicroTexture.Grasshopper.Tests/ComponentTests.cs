@@ -131,7 +131,7 @@ namespace MicroTexture.Grasshopper.Tests
                 Assert.AreEqual(Path.Combine(maps, "albedo.png"), render.RenderSlots[TextureType.PBR_BaseColor], "albedo as base colour");
                 Assert.AreEqual(Path.Combine(maps, "normals.png"), render.RenderSlots[TextureType.Bump], "the normal map in the Bump / Normal slot");
                 Assert.AreEqual(Path.Combine(maps, "height.png"), render.RenderSlots[TextureType.PBR_Displacement], "height as displacement");
-                Assert.IsFalse(render.RenderSlots.ContainsKey(TextureType.PBR_Roughness), "no roughness map in the folder, none in the material");
+                Assert.AreEqual(Path.Combine(maps, "roughness.png"), render.RenderSlots[TextureType.PBR_Roughness], "the measured roughness in the roughness slot");
                 var preview = Canvas.Value<GH_Material>(material, 4);
                 Assert.AreEqual(Path.Combine(maps, "albedo.png"), preview.DisplayBitmap);
                 Assert.AreEqual(Path.Combine(maps, "height.png"), preview.DisplayBump, "the display material's bump is the height, not the normal map");
@@ -146,14 +146,15 @@ namespace MicroTexture.Grasshopper.Tests
                     Assert.AreEqual(0, Disposables.Live(type), type + "s left undisposed");
                 }
 
-                // A folder with a roughness map: it goes into the roughness slot.
-                File.Copy(Path.Combine(maps, "height.png"), Path.Combine(maps, "roughness.png"));
+                // A folder without a roughness map (a texture without specular maps): none in the
+                // material.
+                File.Delete(Path.Combine(maps, "roughness.png"));
                 var folder = canvas.Add(new DisplacementMapComponent());
-                Canvas.Set(folder, 0, new TextureGoo(RemixedTexture.FromFolder(maps, "maps with roughness")));
+                Canvas.Set(folder, 0, new TextureGoo(RemixedTexture.FromFolder(maps, "maps without roughness")));
                 folder.ExpireSolution(true);
                 canvas.Settle();
                 Canvas.AssertClean(folder);
-                Assert.AreEqual(Path.Combine(maps, "roughness.png"), Canvas.Value<GH_Material>(folder, 3).RenderSlots[TextureType.PBR_Roughness]);
+                Assert.IsFalse(Canvas.Value<GH_Material>(folder, 3).RenderSlots.ContainsKey(TextureType.PBR_Roughness), "no roughness map in the folder, none in the material");
             }
         }
 

@@ -6,7 +6,11 @@
 //!
 //! Files: `normals.tiff` (f32 unit normals), `normals.png` (16-bit, (n+1)/2, OpenGL +Y up by
 //! default), `albedo.png` (8-bit sRGB), `height.tiff` (f32 mm), `height.png` (16-bit, min→0,
-//! max→65535; the range is in the report), `residual.tiff` (f32 RMS fit residual),
+//! max→65535; the range is in the report); for a texture with specular maps
+//! ([`crate::texture::Reflectance`]) `roughness.png` (8-bit linear glTF roughness),
+//! `specular.png` (8-bit linear, the renderers' "specular": 0.5 at `F₀` = 0.04),
+//! `orm.png` (glTF's occlusion–roughness–metallic pack) and `reflectance.tiff` (f32 `F₀`,
+//! roughness, confidence; [`crate::formats::texture_folder`]); `residual.tiff` (f32 RMS fit residual),
 //! `confidence.tiff` (f32 per-pixel confidence 0..=1, [`crate::solve::confidence`]),
 //! `solver_model.png` (8-bit grey: the [`crate::solve::PixelModel`] code of the model that solved
 //! each pixel; the report's `solver_models` gives each model's share), the meshes
@@ -37,8 +41,9 @@ use crate::analysis::{analyze, Analysis, AnalysisOptions};
 use crate::capture::Capture;
 use crate::error::{Error, Result};
 use crate::formats::maps::{self, NormalConvention};
-use crate::formats::texture_folder::{report_json, MeshSummary, Written, REPORT_FILE};
+use crate::formats::texture_folder::{self, report_json, MeshSummary, Written, REPORT_FILE};
 use crate::mesh::{AdaptiveOptions, Mesh, MeshOptions, ObjMaterial};
+use crate::outputs::REFLECTANCE_FILES;
 pub use crate::outputs::{MeshFormats, Outputs, OUTPUT_FILES};
 use crate::pipeline::{reconstruct, Diagnostics, ReconstructOptions, Reconstruction};
 use crate::plots;
@@ -289,7 +294,15 @@ fn write_staged(
     options: &ExportOptions,
     progress: &mut dyn Progress,
 ) -> Result<Report> {
-    let OutputClaim { staging, files } = claim;
+    let OutputClaim {
+        mut staging,
+        mut files,
+    } = claim;
+    // A texture without specular maps writes none: an earlier run's go with the old set.
+    if texture.reflectance().is_none() {
+        files.retain(|f| !REFLECTANCE_FILES.contains(f));
+        staging.retire(REFLECTANCE_FILES.map(str::to_owned));
+    }
     let mut stage = |fraction: f64, name: &str| {
         if progress.report(fraction, name) {
             Ok(())
@@ -364,6 +377,31 @@ fn write_staged(
             }),
         ),
     ];
+    if let Some(maps) = texture.reflectance() {
+        let staged = &staging;
+        jobs.push((
+            "roughness.png",
+            Box::new(move || {
+                maps::write_roughness_png(&staged.path("roughness.png"), maps.roughness())
+            }),
+        ));
+        jobs.push((
+            "specular.png",
+            Box::new(move || {
+                maps::write_specular_png(&staged.path("specular.png"), maps.specular())
+            }),
+        ));
+        jobs.push((
+            "orm.png",
+            Box::new(move || maps::write_orm_png(&staged.path("orm.png"), maps.roughness())),
+        ));
+        jobs.push((
+            "reflectance.tiff",
+            Box::new(move || {
+                texture_folder::write_reflectance_tiff(&staged.path("reflectance.tiff"), maps)
+            }),
+        ));
+    }
     if let Some(d) = diagnostics {
         jobs.push((
             "residual.tiff",

@@ -7,7 +7,8 @@
 //! takes away, and a list whose first item takes away starts from `all`. Items: a file name of
 //! [`OUTPUT_FILES`] (`mesh.obj` brings its material `mesh.mtl`; `report.json` is always written
 //! and may not be named), or a group — `all` (the default: every file and the analysis), `maps`
-//! (the normal, albedo and height maps), `diagnostics` (`residual.tiff`, `confidence.tiff`,
+//! (the normal, albedo and height maps, and the specular maps of a texture that has them:
+//! `roughness.png`, `specular.png`, `orm.png`, `reflectance.tiff`), `diagnostics` (`residual.tiff`, `confidence.tiff`,
 //! `solver_model.png`),
 //! `meshes` (`obj`, `ply`, `stl`), `obj`, `ply`, `stl`, `preview`, `analysis`.
 
@@ -21,6 +22,10 @@ pub const OUTPUT_FILES: &[&str] = &[
     "albedo.png",
     "height.tiff",
     "height.png",
+    "roughness.png",
+    "specular.png",
+    "orm.png",
+    "reflectance.tiff",
     "residual.tiff",
     "confidence.tiff",
     "solver_model.png",
@@ -36,13 +41,25 @@ pub const OUTPUT_FILES: &[&str] = &[
 pub(crate) const DIAGNOSTIC_FILES: [&str; 3] =
     ["residual.tiff", "confidence.tiff", "solver_model.png"];
 
+/// The files only a texture with specular maps adds ([`crate::texture::Reflectance`]).
+pub(crate) const REFLECTANCE_FILES: [&str; 4] = [
+    "roughness.png",
+    "specular.png",
+    "orm.png",
+    "reflectance.tiff",
+];
+
 /// The files of the `maps` group.
-const MAP_FILES: [&str; 5] = [
+const MAP_FILES: [&str; 9] = [
     "normals.tiff",
     "normals.png",
     "albedo.png",
     "height.tiff",
     "height.png",
+    "roughness.png",
+    "specular.png",
+    "orm.png",
+    "reflectance.tiff",
 ];
 
 /// Which mesh files are written. Text form (`--meshes`): `obj,ply,stl` (any subset,
@@ -143,7 +160,7 @@ impl FromStr for MeshFormats {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Outputs {
     /// Bit `i`: `OUTPUT_FILES[i]` is written (`report.json`'s bit is always set).
-    files: u16,
+    files: u32,
     /// `report.json` carries the default analysis.
     analysis: bool,
 }
@@ -220,7 +237,7 @@ impl Outputs {
 }
 
 /// The bit of `file` in [`Outputs::files`].
-fn bit(file: &str) -> Option<u16> {
+fn bit(file: &str) -> Option<u32> {
     OUTPUT_FILES.iter().position(|f| *f == file).map(|i| 1 << i)
 }
 
@@ -327,6 +344,10 @@ mod tests {
                 "albedo.png",
                 "height.tiff",
                 "height.png",
+                "roughness.png",
+                "specular.png",
+                "orm.png",
+                "reflectance.tiff",
                 "mesh.stl",
                 "report.json"
             ]

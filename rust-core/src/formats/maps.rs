@@ -182,6 +182,62 @@ pub fn write_code_png(path: &Path, codes: &Grid<u8>) -> Result<()> {
     write_png(path, codes.as_slice(), w, h, ExtendedColorType::L8)
 }
 
+/// `F₀` that [`write_specular_png`] writes as white: the "specular" convention of Blender's
+/// Principled BSDF, Rhino's PBR material and the Disney BRDF, where 0.5 is the `F₀ = 0.04` of
+/// common dielectrics (`F₀ = 0.08 · specular`).
+pub const SPECULAR_PNG_FULL_F0: f32 = 0.08;
+
+/// Writes a roughness map (glTF perceptual roughness `r`, 0..=1) as an 8-bit grey PNG, linear
+/// (no transfer curve: glTF, Rhino and Blender read roughness maps as non-colour data),
+/// atomically: level = round(255 r), clamped.
+pub fn write_roughness_png(path: &Path, roughness: &Grid<f32>) -> Result<()> {
+    let (w, h) = (roughness.width(), roughness.height());
+    write_png(
+        path,
+        &unit_levels(roughness, 1.0),
+        w,
+        h,
+        ExtendedColorType::L8,
+    )
+}
+
+/// Writes a specular map (`F₀`, the reflectance at normal incidence) as an 8-bit grey PNG in
+/// the renderers' "specular" convention, linear, atomically: level = round(255 F₀ /
+/// [`SPECULAR_PNG_FULL_F0`]), clamped (an `F₀` above 0.08, a metal's, saturates).
+pub fn write_specular_png(path: &Path, f0: &Grid<f32>) -> Result<()> {
+    let (w, h) = (f0.width(), f0.height());
+    let levels = unit_levels(f0, 1.0 / SPECULAR_PNG_FULL_F0);
+    write_png(path, &levels, w, h, ExtendedColorType::L8)
+}
+
+/// Writes glTF's occlusion–roughness–metallic pack as an 8-bit RGB PNG, linear, atomically:
+/// red the ambient occlusion (1: none measured), green the roughness (round(255 r)), blue the
+/// metalness (0: a dielectric) — the channels glTF 2.0's `occlusionTexture` (R) and
+/// `metallicRoughnessTexture` (G, B) read.
+pub fn write_orm_png(path: &Path, roughness: &Grid<f32>) -> Result<()> {
+    let (w, h) = (roughness.width(), roughness.height());
+    let bytes: Vec<u8> = unit_levels(roughness, 1.0)
+        .into_iter()
+        .flat_map(|g| [255, g, 0])
+        .collect();
+    write_png(path, &bytes, w, h, ExtendedColorType::Rgb8)
+}
+
+/// `round(255 · clamp(scale · v, 0, 1))` per cell; non-finite cells 0.
+fn unit_levels(map: &Grid<f32>, scale: f32) -> Vec<u8> {
+    map.as_slice()
+        .iter()
+        .map(|&v| {
+            let v = if v.is_finite() {
+                (scale * v).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            round_to_u16(v as f64 * 255.0) as u8
+        })
+        .collect()
+}
+
 /// The PNG [`write_albedo_png`] writes, in memory (a library record's thumbnail).
 pub fn encode_albedo_png(albedo: &Grid<[f32; 3]>) -> Result<Vec<u8>> {
     let (w, h) = (albedo.width(), albedo.height());
@@ -557,6 +613,30 @@ mod tests {
             .into_luma16()
             .pixels()
             .all(|p| p[0] == 0));
+    }
+
+    #[test]
+    fn reflectance_pngs_are_linear_levels_of_their_conventions() {
+        let dir = tempfile::tempdir().unwrap();
+        let roughness = Grid::from_vec(4, 1, vec![0.0f32, 0.5, 1.0, 1.7]).unwrap();
+        let f0 = Grid::from_vec(4, 1, vec![0.0f32, 0.04, 0.02, 0.2]).unwrap();
+        let paths = ["roughness.png", "specular.png", "orm.png"].map(|n| dir.path().join(n));
+        write_roughness_png(&paths[0], &roughness).unwrap();
+        write_specular_png(&paths[1], &f0).unwrap();
+        write_orm_png(&paths[2], &roughness).unwrap();
+        let grey = |path: &Path| {
+            let decoded = image::open(path).unwrap();
+            assert_eq!(decoded.color(), image::ColorType::L8);
+            decoded.into_luma8().into_raw()
+        };
+        assert_eq!(grey(&paths[0]), [0, 128, 255, 255]);
+        // 0.04, the dielectric F₀, is the renderers' specular 0.5.
+        assert_eq!(grey(&paths[1]), [0, 128, 64, 255]);
+        let orm = image::open(&paths[2]).unwrap();
+        assert_eq!(orm.color(), image::ColorType::Rgb8);
+        let orm = orm.into_rgb8();
+        assert_eq!(orm.get_pixel(1, 0).0, [255, 128, 0]);
+        assert_eq!(orm.get_pixel(2, 0).0, [255, 255, 0]);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The texture folder — what `reconstruct`, `remix` and any export of a texture write, and
 //! what every later command reads back: `height.tiff` (f32 mm), `normals.tiff` (f32 unit
-//! normals), `albedo.png` (8-bit sRGB) and `report.json` (format [`REPORT_FORMAT`]: the grid,
+//! normals), `albedo.png` (8-bit sRGB), for a texture with specular maps `reflectance.tiff`
+//! ([`write_reflectance_tiff`]) and `report.json` (format [`REPORT_FORMAT`]: the grid,
 //! the pixel size, how the texture was made, the statistics), besides the maps, meshes and
 //! previews [`crate::export`] writes beside them ([`crate::outputs`] lists them all).
 //!
@@ -27,7 +28,7 @@ use crate::progress::Timings;
 use crate::rounding::round;
 use crate::solve::PixelModel;
 use crate::texture::statistics::{albedo_grey_statistics, height_statistics};
-use crate::texture::{Provenance, Texture};
+use crate::texture::{Provenance, Reflectance, Texture};
 
 /// The `format` of `report.json`.
 pub const REPORT_FORMAT: &str = "microtexture-report/1";
@@ -90,8 +91,34 @@ impl FolderReport {
     }
 }
 
+/// Writes a texture's specular maps as a 3-channel f32 TIFF, atomically: per pixel `F₀`, the
+/// glTF roughness and the confidence — NaN throughout for maps without one (remixed,
+/// simulated) — the exact values [`read_texture`] reads back.
+pub fn write_reflectance_tiff(path: &Path, maps: &Reflectance) -> Result<()> {
+    let (width, height) = maps.size();
+    let (f0, roughness) = (maps.specular().as_slice(), maps.roughness().as_slice());
+    let confidence = maps.confidence().map(Grid::as_slice);
+    let cells = (0..width * height)
+        .map(|i| [f0[i], roughness[i], confidence.map_or(f32::NAN, |c| c[i])])
+        .collect();
+    maps::write_tiff_rgb_f32(path, &Grid::from_vec(width, height, cells).expect("size"))
+}
+
+/// Reads [`write_reflectance_tiff`]'s file back; errors name the file.
+fn read_reflectance_tiff(path: &Path) -> Result<Reflectance> {
+    let cells = maps::read_tiff_rgb_grid(path)?;
+    let channel = |c: usize| cells.map(|v| v[c]);
+    let confidence = channel(2);
+    let confidence = (!confidence.as_slice().iter().all(|v| v.is_nan())).then_some(confidence);
+    Reflectance::new(channel(0), channel(1), confidence).map_err(|e| Error::Format {
+        path: path.to_owned(),
+        message: format!("expected F₀, roughness and confidence per pixel: {e}"),
+    })
+}
+
 /// Reads the texture a reconstruction folder holds back: `height.tiff` (mm), `normals.tiff`,
-/// `albedo.png` (sRGB, linearised) and `pixel_size_mm` from `report.json`.
+/// `albedo.png` (sRGB, linearised), `reflectance.tiff` where the folder has one, and
+/// `pixel_size_mm` from `report.json`.
 pub fn read_texture(dir: &Path) -> Result<Texture> {
     let pixel_size_mm = FolderReport::read(dir)?.pixel_size_mm;
     let heights_mm = maps::read_tiff_grid(&dir.join("height.tiff"))?;
@@ -117,6 +144,12 @@ pub fn read_texture(dir: &Path) -> Result<Texture> {
     };
     let mut provenance = Provenance::new("read");
     provenance.sources.push(dir.to_owned());
+    let reflectance_path = dir.join("reflectance.tiff");
+    let reflectance = if reflectance_path.is_file() {
+        Some(read_reflectance_tiff(&reflectance_path)?)
+    } else {
+        None
+    };
     Texture::new(
         HeightField {
             heights_mm,
@@ -125,7 +158,12 @@ pub fn read_texture(dir: &Path) -> Result<Texture> {
         normals,
         albedo,
         provenance,
-    )
+    )?
+    .with_reflectance(reflectance)
+    .map_err(|e| Error::Format {
+        path: reflectance_path,
+        message: e.to_string(),
+    })
 }
 
 /// Mean, median, 95th percentile and maximum of the fit residual.
