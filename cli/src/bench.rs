@@ -57,6 +57,11 @@ pub struct BenchArgs {
     /// scan.
     #[arg(long)]
     library: bool,
+    /// Time the reflectance fit instead: on rendered 640 × 480 captures of 8 LEDs (a glossy and
+    /// a matte material), against the default solver's solve of the same capture in the same
+    /// run (best of --repeat each).
+    #[arg(long)]
+    reflectance: bool,
     /// Time displacement instead: the shipped twill's texture onto a generated cylinder and box
     /// (refined to the texture's pixel or the face budget), per stage, against a naive
     /// numpy/trimesh displacement (bench/numpy_displace.py) in the same run.
@@ -98,6 +103,9 @@ pub fn run(args: BenchArgs) -> CliResult {
     }
     if args.library {
         return crate::bench_library::library_bench(args.repeat);
+    }
+    if args.reflectance {
+        return reflectance_bench(&args);
     }
     if args.displace {
         let script = args
@@ -355,6 +363,69 @@ fn solvers_bench(dir: &Path, args: &BenchArgs) -> CliResult {
                 solver.as_str()
             );
         }
+    }
+    Ok(())
+}
+
+/// `--reflectance`: the reflectance fit against the default solve, per capture.
+fn reflectance_bench(args: &BenchArgs) -> CliResult {
+    use microtexture::sim::elevations::Device;
+    use microtexture::sim::glossy::render_capture;
+    use microtexture::sim::relighting::{self, CASES};
+    let solver = Solver::default();
+    let size = args
+        .sizes
+        .first()
+        .map(|s| parse_size(s))
+        .transpose()?
+        .unwrap_or((640, 480));
+    if !args.json {
+        println!(
+            "{:<24} {:>9} {:>14} {:>10} {:>11}",
+            "capture",
+            "size",
+            format!("{} ms", solver.as_str()),
+            "fit ms",
+            "fit / solve"
+        );
+    }
+    for name in [
+        "abrasive ggx 0.3@30",
+        "jacquard ggx 0.2@60",
+        "abrasive matte",
+    ] {
+        let case = CASES
+            .iter()
+            .find(|c| c.name == name)
+            .expect("a relighting case");
+        let (capture, _) = render_capture(&relighting::spec(case, Device::OneRing, size)?)?;
+        let mut solution = None;
+        let solve_ms = best_of(args.repeat, || {
+            solution = Some(solve(&capture, solver, None).expect("the rendered capture solves"));
+        });
+        let solution = solution.expect("solved once");
+        let fit_ms = best_of(args.repeat, || {
+            microtexture::reflectance::fit(&capture, &solution).expect("the fit runs");
+        });
+        let ratio = fit_ms / solve_ms;
+        let size = format!("{}x{}", size.0, size.1);
+        if args.json {
+            println!(
+                "{}",
+                json!({"capture": name, "size": size, "lights": capture.frames().len(),
+                       "solver": solver.as_str(), "solve_ms": solve_ms, "fit_ms": fit_ms,
+                       "fit_over_solve": ratio, "threads": rayon::current_num_threads()})
+            );
+        } else {
+            println!("{name:<24} {size:>9} {solve_ms:>14.1} {fit_ms:>10.1} {ratio:>11.2}");
+        }
+    }
+    if !args.json {
+        println!(
+            "fit: microtexture::reflectance::fit (per-pixel F₀ and GGX roughness, the fallback and              the diffuse colour) after the default solver's solve of the same rendered 8-LED              capture, best of {} each, {} threads",
+            args.repeat.max(1),
+            rayon::current_num_threads()
+        );
     }
     Ok(())
 }

@@ -4,7 +4,9 @@
 //! as the baseline of the time ratio. With `--glossy`, also the rendered glossy materials under
 //! the near-field ring ([`microtexture::sim::glossy`]): normal error and height RMSE against the
 //! true relief; with `--rings`, the same materials under the one-ring and the two-ring device
-//! ([`microtexture::sim::elevations`]).
+//! ([`microtexture::sim::elevations`]); with `--relight`, the relighting check
+//! ([`microtexture::sim::relighting`]): rendered matte and glossy materials measured under both
+//! devices and rendered under held-out LEDs, against the same scan's Lambertian-only material.
 
 use std::path::{Path, PathBuf};
 
@@ -12,6 +14,7 @@ use clap::Args;
 use microtexture::reference::{evaluate, load_bunny, load_diligent, BenchmarkObject};
 use microtexture::sim::elevations::{self, Device};
 use microtexture::sim::glossy::{self, GlossyMeasurement, Material, GLOSSES};
+use microtexture::sim::relighting::{self, CASES};
 use microtexture::solve::Solver;
 use serde_json::json;
 
@@ -21,7 +24,7 @@ use crate::ui::parse_size;
 pub struct EvalArgs {
     /// Object folders: DiLiGenT (`filenames.txt`, PNGs, `Normal_gt.mat`) or an unpacked bunny
     /// variant (`image000.npy` …, with `lights.npy`, `gt_normal.npy`, `mask.png` one level up).
-    #[arg(required_unless_present_any = ["glossy", "rings"])]
+    #[arg(required_unless_present_any = ["glossy", "rings", "relight"])]
     objects: Vec<PathBuf>,
     /// Also render the glossy materials of issue 17 (brown leather, near-grey abrasive; two
     /// highlights each) under the 8-LED ring and measure every solver on them.
@@ -37,6 +40,20 @@ pub struct EvalArgs {
     /// Image size of the `--rings` renders, WxH.
     #[arg(long, default_value = "640x480", value_parser = crate::ui::parse_size)]
     rings_size: (usize, usize),
+    /// Also run the relighting check: matte and glossy materials rendered under the 8-LED ring
+    /// and the two-ring device, measured (solve + reflectance fit), and rendered under held-out
+    /// LEDs by the measured material and by the scan's Lambertian-only one.
+    #[arg(long)]
+    relight: bool,
+    /// Image size of the `--relight` renders, WxH.
+    #[arg(long, default_value = "640x480", value_parser = crate::ui::parse_size)]
+    relight_size: (usize, usize),
+    /// Solver of the `--relight` scans.
+    #[arg(long, default_value = "auto")]
+    relight_solver: Solver,
+    /// Only the `--relight` cases whose name contains this.
+    #[arg(long)]
+    relight_case: Option<String>,
     /// Size of the ring-like light subset also evaluated (0: none).
     #[arg(long, default_value_t = 8)]
     ring_lights: usize,
@@ -161,7 +178,90 @@ fn run_rings(args: &EvalArgs) -> crate::ui::CliResult {
     Ok(())
 }
 
+/// `--relight`: per case and device, the held-out images' RMSE of the measured material and of
+/// the Lambertian-only one in units of the noise, and the maps' roughness and peak weight.
+fn run_relight(args: &EvalArgs) -> crate::ui::CliResult {
+    if args.markdown {
+        println!("| material | LEDs | RMSE / σ, measured material | RMSE / σ, Lambertian only | roughness (truth) | peak weight / Ȳ, mean (truth) | own lobe | fit / solve (ms) |");
+        println!("|---|---|---|---|---|---|---|---|");
+    } else if !args.json {
+        println!(
+            "{:<24} {:>4} {:>10} {:>10} {:>15} {:>15} {:>6} {:>15}",
+            "case", "LEDs", "material", "Lambert", "roughness", "peak / Ȳ", "own", "fit/solve ms"
+        );
+    }
+    let wanted = |name: &str| {
+        args.relight_case
+            .as_ref()
+            .is_none_or(|part| name.contains(part.as_str()))
+    };
+    for case in CASES.iter().filter(|case| wanted(case.name)) {
+        for device in [Device::OneRing, Device::TwoRings] {
+            let m = relighting::measure(case, device, args.relight_size, args.relight_solver)?;
+            let truth_r = m
+                .truth
+                .map_or("-".to_string(), |l| format!("{:.3}", l.roughness));
+            let truth_w = m
+                .truth
+                .map_or(0.0, |l| l.peak_weight() as f64 / m.mean_grey_albedo);
+            if args.json {
+                println!(
+                    "{}",
+                    json!({
+                        "case": m.case, "lights": m.lights, "noise_sigma": m.noise_sigma,
+                        "material_rmse": m.material_rmse, "lambertian_rmse": m.lambertian_rmse,
+                        "material_rmse_noiseless": m.material_rmse_noiseless,
+                        "lambertian_rmse_noiseless": m.lambertian_rmse_noiseless,
+                        "roughness_median": m.roughness_median,
+                        "true_roughness": m.truth.map(|l| l.roughness),
+                        "truth_is_ggx": m.truth_is_ggx,
+                        "peak_weight_mean_of_albedo": m.peak_weight_mean,
+                        "peak_weight_median_of_albedo": m.peak_weight_median,
+                        "true_peak_weight_of_albedo": truth_w,
+                        "confident_share": m.confident_share,
+                        "material_lobe": m.material.source(),
+                        "fit_ms": m.fit_ms, "solve_ms": m.solve_ms,
+                    })
+                );
+            } else {
+                let rough = format!("{:.3} ({truth_r})", m.roughness_median);
+                let weight = format!("{:.3} ({truth_w:.3})", m.peak_weight_mean);
+                let times = format!("{:.0}/{:.0}", m.fit_ms, m.solve_ms);
+                if args.markdown {
+                    println!(
+                        "| {} | {} | {:.2} | {:.2} | {rough} | {weight} | {:.0} % | {times} |",
+                        m.case,
+                        m.lights,
+                        m.material_ratio(),
+                        m.lambertian_ratio(),
+                        100.0 * m.confident_share
+                    );
+                } else {
+                    println!(
+                        "{:<24} {:>4} {:>10.2} {:>10.2} {rough:>15} {weight:>15} {:>5.0}% {times:>15}",
+                        m.case,
+                        m.lights,
+                        m.material_ratio(),
+                        m.lambertian_ratio(),
+                        100.0 * m.confident_share
+                    );
+                }
+            }
+        }
+    }
+    if !args.json && !args.markdown {
+        println!(
+            "RMSE / σ: held-out images (noise σ {}, 8-bit sRGB) against renders of the measured              material and of the Lambertian-only one (solver normals and albedo); roughness: the              maps' median (truth: GGX exact, Blinn–Phong its Walter-equivalent); peak weight F₀/(4α²)              relative to the mean grey albedo; own: pixels keeping their own lobe",
+            relighting::NOISE_SIGMA
+        );
+    }
+    Ok(())
+}
+
 pub fn run(args: EvalArgs) -> crate::ui::CliResult {
+    if args.relight {
+        run_relight(&args)?;
+    }
     if args.rings {
         run_rings(&args)?;
     }

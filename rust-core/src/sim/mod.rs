@@ -15,6 +15,7 @@ pub mod elevations;
 pub mod glossy;
 pub mod imperfections;
 pub mod microfacet;
+pub mod relighting;
 pub mod render;
 pub mod ring;
 pub mod surfaces;

@@ -1,0 +1,104 @@
+//! The measured material under lights the scan never saw (`microtexture::sim::relighting`):
+//! rendered matte and glossy materials — GGX highlights (the model the reflectance fit assumes)
+//! and a Blinn–Phong one (a model it does not) — captured under the 8-LED ring and the two-ring
+//! device (8-bit sRGB, noise σ 0.003, cast shadows), solved, fitted, and rendered under seven
+//! held-out LEDs by the project's renderer; compared with the held-out images beside the same
+//! scan's Lambertian-only material. Also another instrument's real topography (a Wyko
+//! interferometer's OPD file) as the relief of a glossy material. The table the README quotes is
+//! `microtexture eval-diligent --relight --markdown`.
+
+use microtexture::formats::source::complete_square_height;
+use microtexture::formats::{read_topography, ReadLimits};
+use microtexture::sim::elevations::Device;
+use microtexture::sim::relighting::{
+    measure, measure_height_field, Highlight, Relighting, Shape, CASES,
+};
+use microtexture::solve::Solver;
+use microtexture_e2e::shared_data;
+
+fn print(m: &Relighting) {
+    eprintln!(
+        "{:<24} {:>2} LEDs: RMSE/σ material {:.2}, Lambertian only {:.2}; roughness {:.3} (truth {}); peak weight/Ȳ median {:.3} (truth {}); own lobe {:.0} %; fit {:.0} ms, solve {:.0} ms",
+        m.case,
+        m.lights,
+        m.material_ratio(),
+        m.lambertian_ratio(),
+        m.roughness_median,
+        m.truth.map_or("-".into(), |l| format!("{:.3}", l.roughness)),
+        m.peak_weight_median,
+        m.truth.map_or("0".into(), |l| format!("{:.3}", l.peak_weight() as f64 / m.mean_grey_albedo)),
+        100.0 * m.confident_share,
+        m.fit_ms,
+        m.solve_ms
+    );
+}
+
+#[test]
+fn roughness_is_recovered_and_matte_stays_matte_and_the_material_relights_better_than_lambert() {
+    for device in [Device::OneRing, Device::TwoRings] {
+        for case in &CASES {
+            let m = measure(case, device, (320, 240), Solver::default()).unwrap();
+            print(&m);
+            match case.highlight {
+                None => {
+                    // A matte surface gets no lobe (peak weight ≤ 0.02 of the albedo), and its
+                    // relit images are as good as the Lambertian ones: the same material.
+                    assert!(m.peak_weight_median <= 0.02, "{}", m.peak_weight_median);
+                    assert!(
+                        m.material_ratio() <= 1.02 * m.lambertian_ratio(),
+                        "{}: {} vs {}",
+                        m.case,
+                        m.material_ratio(),
+                        m.lambertian_ratio()
+                    );
+                }
+                Some(highlight) => {
+                    // GGX: the roughness within 15 % in glTF units (the bar).
+                    if highlight.shape == Shape::Ggx {
+                        let error = m.roughness_error().unwrap();
+                        assert!(error <= 0.15, "{}: roughness error {error}", m.case);
+                    }
+                    // The lobe is found, within a factor of two of the truth's peak.
+                    let truth = m.truth.unwrap().peak_weight() as f64 / m.mean_grey_albedo;
+                    assert!(
+                        (0.5 * truth..2.0 * truth).contains(&m.peak_weight_median),
+                        "{}: peak {} vs {truth}",
+                        m.case,
+                        m.peak_weight_median
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs ../shared (data/instruments)"]
+fn a_wyko_interferometer_topography_as_a_glossy_material_gets_its_roughness_back() {
+    let Some(shared) = shared_data() else {
+        panic!("../shared is not beside the workspace");
+    };
+    let path = shared.join("data/instruments/opd-1.opd");
+    let topography = read_topography(&path, &ReadLimits::default()).unwrap();
+    let height = complete_square_height(&path, &topography).unwrap();
+    for (shininess, gloss) in [(30.0, 0.3), (60.0, 0.2)] {
+        let highlight = Highlight {
+            shape: Shape::Ggx,
+            gloss,
+            shininess,
+        };
+        let m = measure_height_field(
+            "wyko opd ggx",
+            &height,
+            [0.42, 0.22, 0.10],
+            Some(highlight),
+            Device::OneRing,
+            Solver::default(),
+        )
+        .unwrap();
+        print(&m);
+        let error = m.roughness_error().unwrap();
+        assert!(error <= 0.15, "s = {shininess}: roughness error {error}");
+        assert!(m.material_ratio() < m.lambertian_ratio());
+    }
+}
