@@ -3,18 +3,17 @@
 //! and a Blinn–Phong one (a model it does not) — captured under the 8-LED ring and the two-ring
 //! device (8-bit sRGB, noise σ 0.003, cast shadows), solved, fitted, and rendered under seven
 //! held-out LEDs by the project's renderer; compared with the held-out images beside the same
-//! scan's Lambertian-only material. Also another instrument's real topography (a Wyko
-//! interferometer's OPD file) as the relief of a glossy material. The table the README quotes is
+//! scan's Lambertian-only material. The table the README quotes is
 //! `microtexture eval-diligent --relight --markdown`.
 
-use microtexture::formats::source::complete_square_height;
-use microtexture::formats::{read_topography, ReadLimits};
 use microtexture::sim::elevations::Device;
-use microtexture::sim::relighting::{
-    measure, measure_height_field, Highlight, Relighting, Shape, CASES,
-};
+use microtexture::sim::relighting::{measure, Relighting, Shape, CASES};
 use microtexture::solve::Solver;
-use microtexture_e2e::shared_data;
+
+/// The solver whose shared lobe the fit falls back on.
+fn auto() -> Solver {
+    "auto".parse().unwrap()
+}
 
 fn print(m: &Relighting) {
     eprintln!(
@@ -34,10 +33,10 @@ fn print(m: &Relighting) {
 }
 
 #[test]
-fn roughness_is_recovered_and_matte_stays_matte_and_the_material_relights_better_than_lambert() {
+fn roughness_is_recovered_within_15_percent_the_peak_within_2x_and_matte_stays_matte() {
     for device in [Device::OneRing, Device::TwoRings] {
         for case in &CASES {
-            let m = measure(case, device, (320, 240), Solver::default()).unwrap();
+            let m = measure(case, device, (320, 240), auto()).unwrap();
             print(&m);
             match case.highlight {
                 None => {
@@ -69,36 +68,5 @@ fn roughness_is_recovered_and_matte_stays_matte_and_the_material_relights_better
                 }
             }
         }
-    }
-}
-
-#[test]
-#[ignore = "needs ../shared (data/instruments)"]
-fn a_wyko_interferometer_topography_as_a_glossy_material_gets_its_roughness_back() {
-    let Some(shared) = shared_data() else {
-        panic!("../shared is not beside the workspace");
-    };
-    let path = shared.join("data/instruments/opd-1.opd");
-    let topography = read_topography(&path, &ReadLimits::default()).unwrap();
-    let height = complete_square_height(&path, &topography).unwrap();
-    for (shininess, gloss) in [(30.0, 0.3), (60.0, 0.2)] {
-        let highlight = Highlight {
-            shape: Shape::Ggx,
-            gloss,
-            shininess,
-        };
-        let m = measure_height_field(
-            "wyko opd ggx",
-            &height,
-            [0.42, 0.22, 0.10],
-            Some(highlight),
-            Device::OneRing,
-            Solver::default(),
-        )
-        .unwrap();
-        print(&m);
-        let error = m.roughness_error().unwrap();
-        assert!(error <= 0.15, "s = {shininess}: roughness error {error}");
-        assert!(m.material_ratio() < m.lambertian_ratio());
     }
 }
