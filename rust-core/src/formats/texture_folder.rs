@@ -151,10 +151,7 @@ pub fn read_texture(dir: &Path) -> Result<Texture> {
         None
     };
     Texture::new(
-        HeightField {
-            heights_mm,
-            pixel_size_mm,
-        },
+        HeightField::square(heights_mm, pixel_size_mm),
         normals,
         albedo,
         provenance,

@@ -51,6 +51,9 @@
 use rayon::prelude::*;
 
 use super::kernel::{sources, PixelFit, Profile, Work};
+pub use super::kernel::{
+    LANES, MIN_FIT_ROUGHNESS, MIN_SIGNIFICANCE, ROUGHNESS_STEPS, SHADOW_FRACTION,
+};
 use super::model::Lobe;
 use super::Emitters;
 use crate::capture::Capture;
@@ -60,15 +63,6 @@ use crate::solve::Solution;
 use crate::stats::median_f32;
 use crate::texture::Reflectance;
 
-/// An observation is kept when at least this fraction of the solver's Lambertian prediction.
-pub const SHADOW_FRACTION: f32 = 0.5;
-/// Roughness values of the grid search.
-pub const ROUGHNESS_STEPS: usize = 13;
-/// The grid's smallest roughness (`α = 0.01`).
-pub const MIN_FIT_ROUGHNESS: f32 = 0.1;
-/// Smallest drop of the squared residual, in units of `σ̂²`, for a significant lobe (χ² of 2
-/// degrees of freedom exceeds 25 with probability 4·10⁻⁶).
-pub const MIN_SIGNIFICANCE: f32 = 25.0;
 /// Standard deviation of `ln r` at which the confidence is one half.
 pub const ROUGHNESS_PRECISION: f32 = 0.1;
 /// Confidence from which a pixel keeps its own lobe.
@@ -82,8 +76,6 @@ const MIN_MATERIAL_PIXELS: usize = 32;
 const SAMPLE_STEP: usize = 16;
 /// Fewest rows the noise is estimated on (all of a shorter capture).
 const MIN_SAMPLED_ROWS: usize = 32;
-/// Pixels per vectorised block.
-pub const LANES: usize = 8;
 
 /// Where the lobe of the pixels without their own came from.
 #[derive(Debug, Clone, Copy, PartialEq)]

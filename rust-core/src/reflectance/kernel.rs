@@ -7,12 +7,23 @@
 // Lane-indexed loops over structure-of-arrays blocks.
 #![allow(clippy::needless_range_loop)]
 
-use super::fit::{LANES, MIN_FIT_ROUGHNESS, MIN_SIGNIFICANCE, ROUGHNESS_STEPS, SHADOW_FRACTION};
 use super::model::{tan2, Lobe};
 use super::Emitters;
 use crate::capture::Capture;
 use crate::color::luminance;
 use crate::solve::Solution;
+
+/// An observation is kept when at least this fraction of the solver's Lambertian prediction.
+pub const SHADOW_FRACTION: f32 = 0.5;
+/// Roughness values of the grid search.
+pub const ROUGHNESS_STEPS: usize = 13;
+/// The grid's smallest roughness (`α = 0.01`).
+pub const MIN_FIT_ROUGHNESS: f32 = 0.1;
+/// Smallest drop of the squared residual, in units of `σ̂²`, for a significant lobe (χ² of 2
+/// degrees of freedom exceeds 25 with probability 4·10⁻⁶).
+pub const MIN_SIGNIFICANCE: f32 = 25.0;
+/// Pixels per vectorised block.
+pub const LANES: usize = 8;
 
 /// A light as the block loader evaluates it, f32.
 #[derive(Debug, Clone, Copy)]

@@ -295,6 +295,8 @@ pub fn measure(
 /// captured under `device` (noise, quantisation and shadows as [`spec`]'s): its heights are
 /// scaled by `pixel_size_mm / height.pixel_size_mm`, so that the slopes, what shading sees,
 /// are the file's at the scanner's pixel size; the plane of least squares is removed first.
+/// `height` must have square pixels and every point measured (fill it first:
+/// [`Texture::filled`]); errors name `height`.
 pub fn measure_height_field(
     name: &'static str,
     height: &HeightField,
@@ -303,6 +305,8 @@ pub fn measure_height_field(
     device: Device,
     solver: Solver,
 ) -> Result<Relighting> {
+    height.require_square(name, "the relighting check")?;
+    height.require_measured(name, "the relighting check")?;
     let (width, rows) = (height.heights_mm.width(), height.heights_mm.height());
     let case = Case {
         name,
@@ -315,10 +319,7 @@ pub fn measure_height_field(
     let scale = (spec.pixel_size_mm / height.pixel_size_mm) as f32;
     let mut relief = height.clone();
     relief.remove_plane();
-    let relief = HeightField {
-        heights_mm: relief.heights_mm.map(|&z| z * scale),
-        pixel_size_mm: spec.pixel_size_mm,
-    };
+    let relief = HeightField::square(relief.heights_mm.map(|&z| z * scale), spec.pixel_size_mm);
     let normals = relief.normals(Edges::OneSided);
     let truth = Texture::new(
         relief,
@@ -367,10 +368,10 @@ fn measure_capture(
     let fitted = reflectance::fit(capture, &solution)?;
     let fit_ms = started.elapsed().as_secs_f64() * 1e3;
     let pixel_size_mm = capture.manifest().pixel_size_mm;
-    let height = HeightField {
-        heights_mm: integrate(&solution.normals, pixel_size_mm, Integration::Poisson),
+    let height = HeightField::square(
+        integrate(&solution.normals, pixel_size_mm, Integration::Poisson),
         pixel_size_mm,
-    };
+    );
     let lambertian = Texture::new(
         height.clone(),
         solution.normals.clone(),
