@@ -56,6 +56,10 @@ fn guide_of(command: &str) -> Option<(&'static str, &'static str)> {
         "library" => ("The material library", "../guide/library.md"),
         "synth" | "scan" | "devices" => ("Scanning", "../guide/scanning.md"),
         "calibrate" => ("Calibration", "../guide/calibration.md"),
+        "gltf" => (
+            "Measured materials for rendering",
+            "../guide/materials-pbr.md",
+        ),
         "bench" => ("Benchmarks", "../../BENCHMARKS.md"),
         "eval-diligent" => ("DiLiGenT and the bunny", "../methods/diligent.md"),
         _ => return None,

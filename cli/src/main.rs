@@ -12,6 +12,7 @@ mod calibrate;
 mod devices;
 mod displace;
 mod eval;
+mod gltf;
 mod library;
 mod print;
 mod reconstruct;
@@ -53,6 +54,8 @@ enum Command {
     Synth(synth::SynthArgs),
     /// A watertight solid for 3D printing (3MF or STL) from a reconstruction or remix folder.
     Print(print::PrintArgs),
+    /// A glTF 2.0 binary (.glb) of a texture: its mesh and measured material, for renderers.
+    Gltf(gltf::GltfArgs),
     /// Time each stage on synthetic inputs against a numpy/scipy baseline.
     Bench(bench::BenchArgs),
     /// Mean angular error and solve time of every solver on DiLiGenT (and bunny) objects.
@@ -79,6 +82,7 @@ fn main() -> ExitCode {
         Command::Library(command) => library::run(command),
         Command::Synth(args) => synth::run(args),
         Command::Print(args) => print::run(args),
+        Command::Gltf(args) => gltf::run(args),
         Command::Bench(args) => bench::run(args),
         Command::EvalDiligent(args) => eval::run(args),
         Command::Calibrate(command) => calibrate::run(command),

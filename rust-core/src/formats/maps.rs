@@ -216,15 +216,42 @@ pub fn write_specular_png(path: &Path, f0: &Grid<f32>) -> Result<()> {
 /// `metallicRoughnessTexture` (G, B) read.
 pub fn write_orm_png(path: &Path, roughness: &Grid<f32>) -> Result<()> {
     let (w, h) = (roughness.width(), roughness.height());
-    let bytes: Vec<u8> = unit_levels(roughness, 1.0)
+    write_png(path, &orm_levels(roughness), w, h, ExtendedColorType::Rgb8)
+}
+
+/// The samples of [`write_orm_png`]: per cell `[255, round(255 r), 0]`.
+pub(crate) fn orm_levels(roughness: &Grid<f32>) -> Vec<u8> {
+    unit_levels(roughness, 1.0)
         .into_iter()
         .flat_map(|g| [255, g, 0])
-        .collect();
-    write_png(path, &bytes, w, h, ExtendedColorType::Rgb8)
+        .collect()
+}
+
+/// Unit normals as 8-bit RGB samples, OpenGL convention (+Y up): `round((n + 1)/2 · 255)`;
+/// non-finite normals flat.
+pub(crate) fn normal_levels8(normals: &Grid<[f32; 3]>) -> Vec<u8> {
+    normals
+        .as_slice()
+        .iter()
+        .flat_map(|&n| finite_normal(n).map(|c| round_to_u16((c as f64 + 1.0) * 127.5) as u8))
+        .collect()
+}
+
+/// A map's PNG in memory, deflated as every 8-bit map (`what` names it in the error).
+pub(crate) fn encode_map_png(
+    what: &'static str,
+    data: &[u8],
+    (width, height): (usize, usize),
+    color: ExtendedColorType,
+) -> Result<Vec<u8>> {
+    encode_png(data, width, height, color, MAP_PACKING).map_err(|message| Error::Parameter {
+        name: what,
+        message,
+    })
 }
 
 /// `round(255 · clamp(scale · v, 0, 1))` per cell; non-finite cells 0.
-fn unit_levels(map: &Grid<f32>, scale: f32) -> Vec<u8> {
+pub(crate) fn unit_levels(map: &Grid<f32>, scale: f32) -> Vec<u8> {
     map.as_slice()
         .iter()
         .map(|&v| {
@@ -254,7 +281,7 @@ pub fn encode_albedo_png(albedo: &Grid<[f32; 3]>) -> Result<Vec<u8>> {
     })
 }
 
-fn albedo_srgb8(albedo: &Grid<[f32; 3]>) -> Vec<u8> {
+pub(crate) fn albedo_srgb8(albedo: &Grid<[f32; 3]>) -> Vec<u8> {
     albedo
         .as_slice()
         .iter()

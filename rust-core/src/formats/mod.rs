@@ -3,6 +3,7 @@
 //!   the report built) and its **maps** ([`maps`]: the one PNG/TIFF encoder and decoder);
 //! - **mesh files**: OBJ + MTL, PLY, STL written by [`crate::mesh::Mesh`]'s methods
 //!   (`mesh_write`), 3MF (`threemf`), and OBJ, PLY, STL designs read ([`mesh_read`]);
+//! - the **glTF 2.0 binary** of a texture's mesh and material ([`gltf`]);
 //! - **any texture source** a user names, recognised in one place ([`source`]);
 //! - **other instruments' files**, below.
 //!
@@ -41,6 +42,7 @@
 //! allocation.
 
 pub(crate) mod bytes;
+pub mod gltf;
 pub mod maps;
 pub mod mesh_read;
 mod mesh_write;

@@ -1,0 +1,108 @@
+//! `microtexture gltf`: a texture folder (or an instrument file) as a glTF 2.0 binary
+//! (`microtexture::formats::gltf`): the tile as a plane with the normal map, or the relief as
+//! the adaptive mesh, with the measured material (base colour, roughness, specular) embedded.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use microtexture::formats::gltf::{write_glb, GltfMesh};
+use microtexture::mesh::AdaptiveOptions;
+use microtexture::staging::refuse_existing;
+
+use crate::ui::{option_error, printable, remove_staging_on_interrupt, CliResult};
+
+/// The library's parameter names of the mesh options, as this command's options.
+const OPTION_NAMES: &[(&str, &str)] = &[
+    ("mesh error", "--mesh-error-um"),
+    ("mesh triangle budget", "--mesh-max-triangles"),
+];
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MeshKind {
+    /// The tile as a flat rectangle with the normal map (4 vertices; the relief is shading).
+    Plane,
+    /// The relief as the adaptive mesh of the heights, the measured normals at its vertices.
+    Adaptive,
+}
+
+#[derive(Args)]
+pub struct GltfArgs {
+    /// A reconstruction or remix output folder (report.json, height.tiff, normals.tiff,
+    /// albedo.png, reflectance.tiff where measured), or an instrument file (X3P, SDF, SUR, PLU,
+    /// OPD; non-measured points filled by Laplace interpolation).
+    input: PathBuf,
+    /// The glTF binary to write (`.glb`); positions in metres, the sample's true size.
+    #[arg(long)]
+    out: PathBuf,
+    /// The mesh.
+    #[arg(long, value_enum, default_value = "plane")]
+    mesh: MeshKind,
+    /// Largest vertical deviation of the adaptive mesh from the heights at any pixel centre, µm.
+    #[arg(long, default_value_t = AdaptiveOptions::default().max_error_um, allow_negative_numbers = true)]
+    mesh_error_um: f64,
+    /// Most triangles of the adaptive mesh (it stops there even above the error).
+    #[arg(long)]
+    mesh_max_triangles: Option<usize>,
+    /// Replace an existing file.
+    #[arg(long)]
+    force: bool,
+    /// No summary on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run(args: GltfArgs) -> CliResult {
+    remove_staging_on_interrupt()?;
+    let mesh = match args.mesh {
+        MeshKind::Plane => {
+            if args.mesh_max_triangles.is_some() {
+                return Err("--mesh-max-triangles applies to --mesh adaptive".into());
+            }
+            GltfMesh::Plane
+        }
+        MeshKind::Adaptive => {
+            let adaptive = AdaptiveOptions {
+                max_error_um: args.mesh_error_um,
+                max_triangles: args.mesh_max_triangles,
+            };
+            adaptive
+                .check()
+                .map_err(|e| option_error(e, &[], OPTION_NAMES))?;
+            GltfMesh::Adaptive(adaptive)
+        }
+    };
+    if args.out.extension().and_then(|e| e.to_str()) != Some("glb") {
+        return Err(format!(
+            "--out {}: expected a `.glb` file (glTF 2.0 binary)",
+            args.out.display()
+        )
+        .into());
+    }
+    refuse_existing(&args.out, args.force)?;
+    let texture = crate::ui::open_complete_texture(&args.input)?;
+    let written = write_glb(&args.out, &texture, mesh)?;
+    if !args.quiet {
+        let (lo, hi) = written.bounds_m;
+        let size_mm = |k: usize| (hi[k] - lo[k]) as f64 * 1e3;
+        eprintln!(
+            "{:.3} × {:.3} mm ({} vertices, {} triangles{}), {} material, {} bytes: {}",
+            size_mm(0),
+            size_mm(1),
+            written.vertices,
+            written.triangles,
+            match mesh {
+                GltfMesh::Plane => ", relief in the normal map".to_string(),
+                GltfMesh::Adaptive(_) =>
+                    format!(", within {:.3} µm of the heights", written.deviation_um),
+            },
+            if written.measured_reflectance {
+                "measured roughness and specular"
+            } else {
+                "matte (no specular maps)"
+            },
+            written.bytes,
+            printable(&args.out.display().to_string())
+        );
+    }
+    Ok(())
+}
