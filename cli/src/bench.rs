@@ -434,7 +434,7 @@ fn reflectance_bench(args: &BenchArgs) -> CliResult {
     }
     if !args.json {
         println!(
-            "fit: microtexture::reflectance::fit (per-pixel F₀ and GGX roughness, the fallback and              the diffuse colour) after the default solver's solve of the same rendered 8-LED              capture, best of {} each, {} threads",
+            "fit: microtexture::reflectance::fit (per-pixel F₀ and GGX roughness, the fallback and the diffuse colour) after the default solver's solve of the same rendered 8-LED capture, best of {} each, {} threads",
             args.repeat.max(1),
             rayon::current_num_threads()
         );

@@ -188,12 +188,21 @@ fn run_rings(args: &EvalArgs) -> crate::ui::CliResult {
 /// the Lambertian-only one in units of the noise, and the maps' roughness and peak weight.
 fn run_relight(args: &EvalArgs) -> crate::ui::CliResult {
     if args.markdown {
-        println!("| material | LEDs | RMSE / σ, measured material | RMSE / σ, Lambertian only | roughness (truth) | peak weight / Ȳ, mean (truth) | own lobe | fit / solve (ms) |");
-        println!("|---|---|---|---|---|---|---|---|");
+        println!("| material | LEDs | RMSE / σ, measured material | RMSE / σ, Lambertian only | RMSE / σ, truth rendered | RMSE / σ, measured maps on true normals | roughness (truth) | peak weight / Ȳ, mean (truth) | own lobe | fit / solve (ms) |");
+        println!("|---|---|---|---|---|---|---|---|---|---|");
     } else if !args.json {
         println!(
-            "{:<24} {:>4} {:>10} {:>10} {:>15} {:>15} {:>6} {:>15}",
-            "case", "LEDs", "material", "Lambert", "roughness", "peak / Ȳ", "own", "fit/solve ms"
+            "{:<24} {:>4} {:>10} {:>10} {:>10} {:>10} {:>15} {:>15} {:>6} {:>15}",
+            "case",
+            "LEDs",
+            "material",
+            "Lambert",
+            "truth",
+            "true n",
+            "roughness",
+            "peak / Ȳ",
+            "own",
+            "fit/solve ms"
         );
     }
     let wanted = |name: &str| {
@@ -218,6 +227,8 @@ fn run_relight(args: &EvalArgs) -> crate::ui::CliResult {
                         "material_rmse": m.material_rmse, "lambertian_rmse": m.lambertian_rmse,
                         "material_rmse_noiseless": m.material_rmse_noiseless,
                         "lambertian_rmse_noiseless": m.lambertian_rmse_noiseless,
+                        "reference_rmse": m.reference_rmse,
+                        "true_normals_rmse": m.true_normals_rmse,
                         "roughness_median": m.roughness_median,
                         "true_roughness": m.truth.map(|l| l.roughness),
                         "truth_is_ggx": m.truth_is_ggx,
@@ -235,20 +246,24 @@ fn run_relight(args: &EvalArgs) -> crate::ui::CliResult {
                 let times = format!("{:.0}/{:.0}", m.fit_ms, m.solve_ms);
                 if args.markdown {
                     println!(
-                        "| {} | {} | {:.2} | {:.2} | {rough} | {weight} | {:.0} % | {times} |",
+                        "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {rough} | {weight} | {:.0} % | {times} |",
                         m.case,
                         m.lights,
                         m.material_ratio(),
                         m.lambertian_ratio(),
+                        m.reference_ratio(),
+                        m.true_normals_ratio(),
                         100.0 * m.confident_share
                     );
                 } else {
                     println!(
-                        "{:<24} {:>4} {:>10.2} {:>10.2} {rough:>15} {weight:>15} {:>5.0}% {times:>15}",
+                        "{:<24} {:>4} {:>10.2} {:>10.2} {:>10.2} {:>10.2} {rough:>15} {weight:>15} {:>5.0}% {times:>15}",
                         m.case,
                         m.lights,
                         m.material_ratio(),
                         m.lambertian_ratio(),
+                        m.reference_ratio(),
+                        m.true_normals_ratio(),
                         100.0 * m.confident_share
                     );
                 }
@@ -257,7 +272,7 @@ fn run_relight(args: &EvalArgs) -> crate::ui::CliResult {
     }
     if !args.json && !args.markdown {
         println!(
-            "RMSE / σ: held-out images (noise σ {}, 8-bit sRGB) against renders of the measured              material and of the Lambertian-only one (solver normals and albedo); roughness: the              maps' median (truth: GGX exact, Blinn–Phong its Walter-equivalent); peak weight F₀/(4α²)              relative to the mean grey albedo; own: pixels keeping their own lobe",
+            "RMSE / σ: held-out images (noise σ {}, 8-bit sRGB) against renders of the measured material and of the Lambertian-only one (solver normals and albedo), of the truth through the same renderer (the floor) and of the measured maps on the true normals; roughness: the maps' median (truth: GGX exact, Blinn–Phong its Walter-equivalent); peak weight F₀/(4α²) relative to the mean grey albedo; own: pixels keeping their own lobe",
             relighting::NOISE_SIGMA
         );
     }

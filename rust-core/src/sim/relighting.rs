@@ -18,7 +18,10 @@
 //! channel, linear units: the RMS difference between the rendered material and the held-out
 //! images, and against the noiseless held-out renders; the median roughness of the maps against
 //! the truth's (GGX: exact; Blinn–Phong: the Walter-equivalent width, only indicative); the
-//! mean and median peak weight `F₀/(4α²)` relative to `Ȳ`; the share of confident pixels.
+//! mean and median peak weight `F₀/(4α²)` relative to `Ȳ`; the share of confident pixels. Two
+//! renders attribute the error: the truth itself through the project's renderer (the floor that
+//! noise, quantisation and the renderer's differences from the simulator leave) and the measured
+//! maps on the truth's normals (the fit's error without the solver's).
 
 use std::time::Instant;
 
@@ -38,7 +41,7 @@ use crate::sim::microfacet::Microfacet;
 use crate::sim::render::{render, RenderOptions, Specular};
 use crate::sim::surfaces::Surface;
 use crate::solve::{solve, Solver};
-use crate::texture::{Provenance, Texture};
+use crate::texture::{Provenance, Reflectance, Texture};
 
 /// Pixels left out along each side when images are compared.
 pub const BORDER_PX: usize = 2;
@@ -196,6 +199,13 @@ pub struct Relighting {
     pub material_rmse_noiseless: f64,
     /// The same for the Lambertian-only material.
     pub lambertian_rmse_noiseless: f64,
+    /// RMS of the truth (its normals, albedo and lobe) rendered by the project's renderer
+    /// against the held-out images: what noise, quantisation and the renderer's differences from
+    /// the simulator's leave with a perfect measurement — the floor of `material_rmse`.
+    pub reference_rmse: f64,
+    /// RMS of the measured albedo and maps on the truth's normals against the held-out images:
+    /// the fit's error without the solver's normal errors.
+    pub true_normals_rmse: f64,
     /// The truth's lobe (GGX, or the Walter-equivalent of a Blinn–Phong one), if any.
     pub truth: Option<Lobe>,
     /// Whether the truth's lobe is GGX (its roughness exact).
@@ -227,6 +237,16 @@ impl Relighting {
     /// The Lambertian-only material's RMSE in units of the noise.
     pub fn lambertian_ratio(&self) -> f64 {
         self.lambertian_rmse / self.noise_sigma as f64
+    }
+
+    /// The truth's own RMSE through the project's renderer, in units of the noise.
+    pub fn reference_ratio(&self) -> f64 {
+        self.reference_rmse / self.noise_sigma as f64
+    }
+
+    /// The measured maps' RMSE on the truth's normals, in units of the noise.
+    pub fn true_normals_ratio(&self) -> f64 {
+        self.true_normals_rmse / self.noise_sigma as f64
     }
 
     /// `|r − r_true| / r_true` of the median roughness; `None` without a true lobe.
@@ -419,6 +439,20 @@ fn measure_capture(
         let weight = h.gloss * ygrey as f32;
         Lobe::from_blinn_phong(weight, h.shininess)
     });
+    let reference = truth.clone().with_reflectance(
+        truth_lobe
+            .map(|lobe| Reflectance::uniform(size, lobe.f0, lobe.roughness))
+            .transpose()?,
+    )?;
+    let on_true_normals = Texture::new(
+        truth.height_field().clone(),
+        truth.normals().clone(),
+        fitted.albedo.clone(),
+        Provenance::new("relighting"),
+    )?
+    .with_reflectance(Some(maps.clone()))?;
+    let reference = reflectance::render(&reference, &held);
+    let on_true_normals = reflectance::render(&on_true_normals, &held);
     let (width, height) = size;
     let interior: Vec<usize> = (0..width * height)
         .filter(|i| {
@@ -470,6 +504,8 @@ fn measure_capture(
         lambertian_rmse: rmse(&flat, &images),
         material_rmse_noiseless: rmse(&relit, &noiseless),
         lambertian_rmse_noiseless: rmse(&flat, &noiseless),
+        reference_rmse: rmse(&reference, &images),
+        true_normals_rmse: rmse(&on_true_normals, &images),
         truth: truth_lobe,
         truth_is_ggx: highlight.is_some_and(|h| h.shape == Shape::Ggx),
         mean_grey_albedo: ygrey,
