@@ -100,7 +100,8 @@ enum mt_status
   MT_STATUS_LIBRARY = 2011,
   // A data file is malformed or not what it should be: a material library file that is
   // foreign (not SQLite, or another program's database), truncated or damaged; a texture
-  // folder's `report.json`; a design mesh file.
+  // folder's `report.json`; a design mesh file; another instrument's file (X3P, SDF, SUR,
+  // PLU, OPD) that is damaged or not what its extension says.
   MT_STATUS_FORMAT = 2012,
   // Another failure of the library.
   MT_STATUS_OTHER = 2099,
@@ -155,33 +156,6 @@ enum mt_light_model
 typedef enum mt_light_model mt_light_model;
 #else
 typedef uint32_t mt_light_model;
-#endif // __STDC_VERSION__ >= 202311L
-#endif // __cplusplus
-
-// Photometric-stereo solver.
-enum mt_solver
-#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
-  : uint32_t
-#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
- {
-  // Per-pixel least squares (Woodham 1980), near-field for ring and point lights.
-  MT_SOLVER_LEAST_SQUARES = 0,
-  // Shadows and highlights rejected per pixel (Cauchy-reweighted least squares), then least
-  // squares on the kept observations.
-  MT_SOLVER_ROBUST = 1,
-  // Coloured pixels solved on the specular-free diffuse part of SUV colour space (Mallick et
-  // al. 2005), near-grey ones as MT_SOLVER_ROBUST.
-  MT_SOLVER_DICHROMATIC = 2,
-  // Per pixel what the data supports: dichromatic where coloured (joined by a Blinn–Phong
-  // lobe fit of the illuminant's colour where one is found), a Lambertian + Blinn–Phong fit
-  // where near-grey.
-  MT_SOLVER_AUTO = 3,
-};
-#ifndef __cplusplus
-#if __STDC_VERSION__ >= 202311L
-typedef enum mt_solver mt_solver;
-#else
-typedef uint32_t mt_solver;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
@@ -1001,10 +975,23 @@ typedef struct {
   double extent_z_mm;
 } mt_solid_info;
 
+// A photometric-stereo solver as `mt_solver_get` describes it. The strings are the library's,
+// NUL-terminated UTF-8, valid for the life of the process.
+typedef struct {
+  // Its name, what `mt_reconstruct_options.solver` takes (e.g. `"least-squares"`).
+  const char *name;
+  // What it does, in one line.
+  const char *summary;
+  // 1 for the solver a reconstruction uses when `mt_reconstruct_options.solver` is NULL.
+  uint8_t is_default;
+} mt_solver_info;
+
 // Choices of a reconstruction; start from `mt_reconstruct_options_default()`.
 typedef struct {
-  // An `mt_solver`.
-  uint32_t solver;
+  // The solver by name (NUL-terminated UTF-8, one of `mt_solver_get`'s: `"least-squares"`,
+  // `"robust"`, `"dichromatic"`, `"auto"`, …), or NULL for the library's default (the one
+  // `mt_solver_get` marks `is_default`). The string is read during `mt_reconstruct` only.
+  const char *solver;
   // An `mt_integration`.
   uint32_t integration;
   // An `mt_encoding`: `MT_ENCODING_FROM_CAPTURE` keeps the capture's, others override it.
@@ -1153,7 +1140,8 @@ typedef struct {
   size_t width;
   // Map height in pixels.
   size_t height;
-  // Object-space size of one pixel, mm.
+  // Distance between neighbouring columns (along x), mm: the pixel's size for the scanner's
+  // own textures, whose pixels are square.
   double pixel_size_mm;
   // Lowest height, mm (the black point of `height.png`).
   double height_min_mm;
@@ -1162,6 +1150,9 @@ typedef struct {
   // Bytes of the maps: what to report to a garbage collector (e.g. .NET's
   // `GC.AddMemoryPressure`) for a handle owned by a managed object.
   size_t memory_bytes;
+  // Distance between neighbouring rows (along y), mm: `pixel_size_mm` but for another
+  // instrument's file whose pixels are not square.
+  double pixel_size_y_mm;
 } mt_texture_info;
 
 // Histogram-moment texture descriptors of a map (Gonzalez & Woods, Table 11.2), in the map's
@@ -1525,7 +1516,14 @@ mt_status mt_solid_write(const mt_solid *solid,
 // Releases a solid (NULL is ignored); its mesh goes with it.
 void mt_solid_free(mt_solid *solid);
 
-// The defaults: least squares, Poisson integration, the capture's encoding, mean removed, no
+// How many solvers the library has: `mt_solver_get` takes `0 ..= count - 1` (0 is least
+// squares, the baseline).
+size_t mt_solver_count(void);
+
+// Describes solver `index` (`0 ..= mt_solver_count() - 1`) in `*out_info`.
+mt_status mt_solver_get(size_t index, mt_solver_info *out_info);
+
+// The defaults: the library's default solver (NULL), Poisson integration, the capture's encoding, mean removed, no
 // form or L-filter.
 mt_reconstruct_options mt_reconstruct_options_default(void);
 

@@ -147,9 +147,41 @@ namespace MicroTexture.Native.Tests
                 float[] x = Enumerable.Range(0, mesh.VertexCount).Select(v => mesh.VerticesMm[3 * v]).ToArray();
                 Assert.AreEqual(-halfWidthMm, x.Min(), 1e-6);
                 Assert.AreEqual(halfWidthMm, x.Max(), 1e-6);
+                // The scanner's pixels are square: the rows as far apart as the columns.
+                Assert.AreEqual(reconstruction.Texture.PixelSizeMm, reconstruction.Texture.PixelSizeYMm);
+                double halfHeightMm = (h / 2.0 - 0.5) * reconstruction.Texture.PixelSizeYMm;
+                float[] y = Enumerable.Range(0, mesh.VertexCount).Select(v => mesh.VerticesMm[3 * v + 1]).ToArray();
+                Assert.AreEqual(-halfHeightMm, y.Min(), 1e-6);
+                Assert.AreEqual(halfHeightMm, y.Max(), 1e-6);
                 Assert.AreEqual(3 * mesh.VertexCount, mesh.Colors.Length);
                 Assert.IsTrue(mesh.Uvs.All(u => u > 0 && u < 1), "texel-centre UVs inside 0..1");
                 Assert.Throws<MicroTextureException>(() => reconstruction.Texture.BuildMesh(new MeshOptions { ReliefExaggeration = 0 }));
+            }
+        }
+
+        [Test]
+        public void SolversAreNamedByTheLibraryAndAnUnknownNameIsRefused()
+        {
+            Assert.AreEqual("least-squares", Solvers.All[0].Name, "the baseline first");
+            Assert.AreEqual(1, Solvers.All.Count(s => s.IsDefault), "one default");
+            CollectionAssert.IsSubsetOf(new[] { "least-squares", "robust", "dichromatic", "auto" }, Solvers.All.Select(s => s.Name).ToArray());
+            Assert.IsTrue(Solvers.All.All(s => s.Summary.Length > 0), "every solver summarised");
+            using (var capture = Capture.Open(Sample))
+            {
+                using (var byDefault = capture.Reconstruct())
+                using (var named = capture.Reconstruct(new ReconstructOptions { Solver = Solvers.Default }))
+                using (var robust = capture.Reconstruct(new ReconstructOptions { Solver = "robust" }))
+                {
+                    // The default is the solver named default; robust differs from it somewhere.
+                    CollectionAssert.AreEqual(byDefault.Texture.CopyNormals(), named.Texture.CopyNormals());
+                    if (Solvers.Default != "robust")
+                    {
+                        CollectionAssert.AreNotEqual(byDefault.Texture.CopyNormals(), robust.Texture.CopyNormals());
+                    }
+                }
+                var error = Assert.Throws<MicroTextureException>(() => capture.Reconstruct(new ReconstructOptions { Solver = "shiny" }));
+                Assert.AreEqual(Status.InvalidArgument, error.Status);
+                StringAssert.Contains("unknown solver `shiny`", error.Message);
             }
         }
 
