@@ -70,10 +70,7 @@ mod tests {
         let (w, h) = (6, 4);
         let n = [0.2f32, -0.1, (1.0f32 - 0.05).sqrt()];
         let texture = Texture::new(
-            HeightField {
-                heights_mm: Grid::filled(w, h, 0.0),
-                pixel_size_mm: 0.01,
-            },
+            HeightField::square(Grid::filled(w, h, 0.0), 0.01),
             Grid::filled(w, h, n),
             Grid::filled(w, h, [0.5, 0.25, 0.125]),
             Provenance::new("test"),
