@@ -393,13 +393,13 @@ fn trimesh_reads_the_files_back_with_their_vertices_and_bounds_in_metres() {
     {
         let bounds = &r["bounds"];
         let at = |i: usize, j: usize| bounds[i][j].as_f64().unwrap();
-        for axis in 0..2 {
+        for (axis, &half) in half.iter().enumerate() {
             assert!(
-                (at(0, axis) + half[axis]).abs() < 1e-9,
+                (at(0, axis) + half).abs() < 1e-9,
                 "file {k} axis {axis}: {bounds}"
             );
             assert!(
-                (at(1, axis) - half[axis]).abs() < 1e-9,
+                (at(1, axis) - half).abs() < 1e-9,
                 "file {k} axis {axis}: {bounds}"
             );
         }
