@@ -70,6 +70,7 @@ fn shipped_sample_reconstructs_into_every_output() {
         path(&twill_sample()),
         "--out",
         path(&out),
+        "--reflectance",
         "--quiet",
     ]);
     for name in microtexture::export::OUTPUT_FILES {
@@ -132,10 +133,19 @@ fn meshes_and_outputs_select_the_files_and_the_report_says_so() {
         assert_eq!(listed, on_disk, "report.json and the folder disagree");
         (report, on_disk)
     };
-    // The default writes every mesh; `--meshes none --force` replaces the set with the maps
-    // only, and the earlier meshes go with the old set.
+    // The default writes every mesh and no specular maps (the reflectance fit is asked for by
+    // `--reflectance`); `--meshes none --force` replaces the set with the maps only, and the
+    // earlier meshes go with the old set.
     let (report, on_disk) = reconstruct(&[]);
-    assert_eq!(on_disk.len(), microtexture::export::OUTPUT_FILES.len());
+    let reflectance_files = ["roughness.png", "specular.png", "orm.png", "reflectance.tiff"];
+    let expected: Vec<&str> = microtexture::export::OUTPUT_FILES
+        .iter()
+        .copied()
+        .filter(|name| !reflectance_files.contains(name))
+        .collect();
+    assert_eq!(on_disk.len(), expected.len(), "{on_disk:?}");
+    assert!(expected.iter().all(|name| on_disk.iter().any(|n| n == name)));
+    assert_eq!(report["provenance"]["parameters"]["reflectance"], false);
     assert_eq!(
         report["mesh"]["formats"],
         serde_json::json!(["obj", "ply", "stl"])

@@ -49,10 +49,11 @@ pub struct ReconstructArgs {
     /// the form (ISO 16610-61 Gaussian, 50 % at λc; default: none).
     #[arg(long, allow_negative_numbers = true)]
     l_filter_mm: Option<f64>,
-    /// Skip the reflectance fit: no roughness.png or specular.png, and the albedo as the solver
-    /// gives it (default: per-pixel F₀ and GGX roughness fitted after the solve).
+    /// Fit the reflectance after the solve: per-pixel F₀ and GGX roughness (roughness.png,
+    /// specular.png, orm.png, reflectance.tiff) and the albedo as the fitted diffuse colour where
+    /// a lobe is found; it takes 10–20 times the default solve (default: no fit, no specular maps).
     #[arg(long)]
-    no_reflectance: bool,
+    reflectance: bool,
     /// Normal-map PNG convention: `opengl` (+Y up) or `directx` (Y flipped).
     #[arg(long, default_value = "opengl")]
     normal_convention: NormalConvention,
@@ -154,7 +155,7 @@ pub fn run(args: ReconstructArgs) -> CliResult {
             args.form
         },
         l_filter_mm: args.l_filter_mm,
-        reflectance: !args.no_reflectance,
+        reflectance: args.reflectance,
     };
     // Decoding fills the first 10 %, the reconstruction and every output file the rest.
     let mut progress = |fraction: f64, stage: &str| {

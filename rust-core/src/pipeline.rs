@@ -1,6 +1,6 @@
 //! The reconstruction chain — photometric stereo ([`crate::solve`]), the per-pixel reflectance
-//! fit ([`crate::reflectance`], on by default: the texture's specular maps, and its albedo the
-//! fitted diffuse colour where a lobe was found), integration ([`crate::integrate`]), optional
+//! fit ([`crate::reflectance`], when [`ReconstructOptions::reflectance`] asks for it: the
+//! texture's specular maps, and its albedo the fitted diffuse colour where a lobe was found), integration ([`crate::integrate`]), optional
 //! form and L-filter removal from the height — with per-stage
 //! timings, progress reporting and cancellation between stages. Its result is a
 //! [`Texture`] plus the [`Diagnostics`] only a reconstruction has.
@@ -47,7 +47,8 @@ pub struct ReconstructOptions {
     /// after the form (ISO 16610-61 Gaussian, 50 % transmission at λc; default none).
     pub l_filter_mm: Option<f64>,
     /// Fit the per-pixel specular maps after the solve ([`crate::reflectance::fit`]; default
-    /// on).
+    /// off: the fit takes 10–20 times the default solve at 640 × 480 × 8, so a reconstruction
+    /// pays for it only when its maps are wanted).
     pub reflectance: bool,
 }
 
@@ -58,7 +59,7 @@ impl Default for ReconstructOptions {
             integration: Integration::default(),
             form: Form::None,
             l_filter_mm: None,
-            reflectance: true,
+            reflectance: false,
         }
     }
 }
@@ -121,6 +122,10 @@ pub struct Diagnostics {
 /// Peak working memory of a reconstruction per pixel, bytes (measured: 5 MP peaks near 700 MiB
 /// with every output; the reconstruction alone stays below this).
 const RECONSTRUCTION_BYTES_PER_PIXEL: usize = 160;
+/// What the reflectance fit adds per pixel at its peak, bytes: its per-pixel fits (40), the
+/// confidences and flags (6), the chosen lobes (8), the refitted and the final colours (24) and
+/// the maps (`F₀`, roughness, confidence: 12), rounded up.
+pub const REFLECTANCE_BYTES_PER_PIXEL: usize = 96;
 
 /// Everything a reconstruction computes.
 #[derive(Debug, Clone)]
@@ -151,7 +156,14 @@ pub fn reconstruct(
     // Solve outputs, slopes, the integrator's buffers and the texture: about 160 bytes a pixel.
     crate::error::reserve_working_memory(
         "the reconstruction",
-        capture.width() * capture.height() * RECONSTRUCTION_BYTES_PER_PIXEL,
+        capture.width()
+            * capture.height()
+            * (RECONSTRUCTION_BYTES_PER_PIXEL
+                + if options.reflectance {
+                    REFLECTANCE_BYTES_PER_PIXEL
+                } else {
+                    0
+                }),
     )?;
     stage(0.0, "solve")?;
     let mut solution = timings.time("solve", || solve(capture, options.solver, None))?;

@@ -166,6 +166,8 @@ pub fn fit(capture: &Capture, solution: &Solution) -> Result<Fitted> {
     let variance = noise_variance(&sampled);
     drop(sampled);
     let mut pixels = vec![PixelFit::default(); width * height];
+    // The rows' profiles summed in row order, so that the material's lobe does not depend on
+    // how the rows were shared among threads.
     let profile = pixels
         .par_chunks_mut(width)
         .enumerate()
@@ -173,7 +175,9 @@ pub fn fit(capture: &Capture, solution: &Solution) -> Result<Fitted> {
             || Work::new(emitters.len(), width),
             |work, (row, out)| work.fit_row(capture, solution, &sources, row, variance, out),
         )
-        .reduce(Profile::default, Profile::add);
+        .collect::<Vec<Profile>>()
+        .into_iter()
+        .fold(Profile::default(), Profile::add);
     let fitted_pixels = pixels.iter().filter(|p| p.kept >= 4).count();
     let confidence: Vec<f32> = pixels.iter().map(|p| confidence_of(p, variance)).collect();
     let confident: Vec<bool> = confidence.iter().map(|&c| c >= CONFIDENT).collect();
