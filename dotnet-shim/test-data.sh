@@ -9,6 +9,8 @@
 #   MT_DESIGNS      samples/designs
 #   MT_LIBRARY      the CLI's material library of MT_CLI_OUTPUT and two rendered scans, with what it
 #                   lists, shows, searches and exports
+#   MT_REFLECTANCE  a rendered glossy capture (capture/) and the CLI's reconstruction of it with the
+#                   reflectance fit (texture/)
 #
 # usage: dotnet-shim/test-data.sh TARGET_DIR CLI_OUTPUT OUT_DIR
 #   TARGET_DIR  holds the microtexture CLI (e.g. target/release)
@@ -60,6 +62,13 @@ done
     --json > "$library/search-geometry.json"
 "$mt" library export "$library/cli.mtlib" --csv "$library/export.csv" > /dev/null
 
+# A rendered glossy capture and the CLI's reconstruction with the reflectance fit (ReflectanceTests.cs).
+reflectance="$out/reflectance"
+rm -rf "$reflectance"
+"$mt" synth --out "$reflectance/capture" --surface sandpaper --width 160 --height 120 --seed 3 \
+    --specular 0.3 --shininess 60 --force > /dev/null
+"$mt" reconstruct "$reflectance/capture" --out "$reflectance/texture" --reflectance --meshes none --quiet
+
 cat > "$out/test-data.env" <<ENV
 MT_SAMPLE=$root/samples/twill
 MT_CLI_OUTPUT=$cli_output
@@ -67,5 +76,6 @@ MT_CALIBRATION=$calibration
 MT_REMIX=$remix
 MT_DESIGNS=$root/samples/designs
 MT_LIBRARY=$library
+MT_REFLECTANCE=$reflectance
 ENV
 echo "test data in $out (variables: $out/test-data.env)"

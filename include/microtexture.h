@@ -244,6 +244,30 @@ typedef uint32_t mt_map;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// One map of a texture's measured reflectance, width × height floats, rows top first.
+enum mt_reflectance_map
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // glTF's perceptual roughness `r` (GGX `α = r²`), 0.03..1: glTF's `roughnessFactor`,
+  // Blender's and Rhino's Roughness — the same number.
+  MT_REFLECTANCE_MAP_ROUGHNESS = 0,
+  // `F₀`, the specular reflectance at normal incidence, 0..1 (0 where no lobe was found;
+  // Blender's and Rhino's Specular is `F₀ / 0.08`).
+  MT_REFLECTANCE_MAP_SPECULAR = 1,
+  // How far each pixel's own observations determined its lobe, 0..1 (below 0.5 the lobe is
+  // the material's or the fallback's); only a measured texture has it.
+  MT_REFLECTANCE_MAP_CONFIDENCE = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum mt_reflectance_map mt_reflectance_map;
+#else
+typedef uint32_t mt_reflectance_map;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // A fault of the simulated LED ring.
 enum mt_ring_fault
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -1011,6 +1035,10 @@ typedef struct {
   // L-filter nesting index λc, mm: wavelengths longer than this are removed from the height
   // after the form (ISO 16610-61 Gaussian, 50 % transmission at λc); 0 for none.
   double l_filter_mm;
+  // 1: fit the reflectance after the solve — per-pixel F₀, GGX roughness and confidence
+  // (`mt_texture_copy_reflectance`), and the albedo as the fitted diffuse colour where a lobe is
+  // found; it takes 10–20 times the default solve. 0 (the default): no fit, no specular maps.
+  uint8_t reflectance;
 } mt_reconstruct_options;
 
 // What a reconstruction holds beyond its texture (`mt_reconstruction_texture`).
@@ -1019,6 +1047,16 @@ typedef struct {
   // collector (e.g. .NET's `GC.AddMemoryPressure`) for a handle owned by a managed object.
   size_t memory_bytes;
 } mt_reconstruction_info;
+
+// Which reflectance maps a texture has.
+typedef struct {
+  // 1: the texture has roughness and specular maps (a reconstruction with
+  // `options.reflectance` 1, a texture folder with `reflectance.tiff`, a remix of either);
+  // 0: none (a renderer takes it as matte, roughness 1).
+  uint8_t has_maps;
+  // 1: it also has the fit's confidence (a measured texture); 0: none.
+  uint8_t has_confidence;
+} mt_reflectance_info;
 
 // Choices of `mt_remix_tile`; start from `mt_tile_options_default()`.
 typedef struct {
@@ -1552,6 +1590,17 @@ mt_status mt_reconstruction_get_info(const mt_reconstruction *reconstruction,
 
 // Releases a reconstruction (NULL is ignored).
 void mt_reconstruction_free(mt_reconstruction *reconstruction);
+
+// Writes which reflectance maps `texture` has into `*out_info`.
+mt_status mt_texture_reflectance_info(const mt_texture *texture, mt_reflectance_info *out_info);
+
+// Copies one reflectance map (an `mt_reflectance_map`) of `texture`, width × height floats,
+// rows top first. A map the texture does not have (`mt_texture_reflectance_info`) is
+// `MT_STATUS_INVALID_ARGUMENT` naming it.
+mt_status mt_texture_copy_reflectance(const mt_texture *texture,
+                                      uint32_t map,
+                                      float *buffer,
+                                      size_t buffer_len);
 
 // The defaults: the whole texture.
 mt_tile_options mt_tile_options_default(void);

@@ -164,6 +164,7 @@ fn the_c_programs_run_clean_under_memcheck() {
     c_printable_solids_are_the_rust_apis_and_their_files_are_what_the_cli_writes();
     c_library_records_and_searches_are_the_rust_apis_and_every_misuse_is_named();
     c_an_instrument_file_with_non_square_pixels_opens_with_both_spacings();
+    c_reflectance_maps_are_the_rust_apis_and_only_a_fitted_texture_has_them();
     the_readme_c_example_prints_the_rust_apis_numbers();
 }
 
@@ -1766,6 +1767,66 @@ fn c_an_instrument_file_with_non_square_pixels_opens_with_both_spacings() {
             );
         }
     }
+}
+
+#[test]
+fn c_reflectance_maps_are_the_rust_apis_and_only_a_fitted_texture_has_them() {
+    use microtexture_core::sim::write_capture;
+    use microtexture_core::sim::elevations::Device;
+    use microtexture_core::sim::relighting::{self, CASES};
+
+    let scratch = tempfile::tempdir().unwrap();
+    let exe = compile("reflectance", scratch.path());
+    // A rendered glossy material (GGX, roughness 0.5) under the 8-LED ring, small enough to
+    // reconstruct twice in a moment.
+    let case = CASES
+        .iter()
+        .find(|c| c.name == "abrasive ggx 0.3@30")
+        .expect("a relighting case");
+    let folder = scratch.path().join("capture");
+    write_capture(
+        &relighting::spec(case, Device::OneRing, (96, 72)).unwrap(),
+        &folder,
+        false,
+    )
+    .unwrap();
+    let out = scratch.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let output = run(&exe, &[&folder, &out]);
+    assert!(
+        output.contains("reflectance: 12 checks, 0 failures"),
+        "{output}"
+    );
+    assert_eq!(tabbed(&output, "maps")[0], ["96", "72", "1", "1"], "{output}");
+
+    let options = ReconstructOptions {
+        reflectance: true,
+        ..ReconstructOptions::default()
+    };
+    let rust = reconstruct(&Capture::open(&folder).unwrap(), &options, &mut NoProgress).unwrap();
+    let maps = rust.texture.reflectance().expect("the fit's maps");
+    let read = |what: &str| read_floats(&out.join(format!("reflectance_{what}.raw")));
+    assert_identical(&read("roughness"), maps.roughness().as_slice(), "roughness");
+    assert_identical(&read("specular"), maps.specular().as_slice(), "specular");
+    assert_identical(
+        &read("confidence"),
+        maps.confidence().unwrap().as_slice(),
+        "confidence",
+    );
+    assert_identical(
+        &read("albedo"),
+        rust.texture.albedo().as_slice().as_flattened(),
+        "albedo",
+    );
+    // Not the matte fallback: the glossy material shows its lobe (the truth's roughness is
+    // 0.5) nearly everywhere.
+    let mut roughness = read("roughness");
+    roughness.sort_by(f32::total_cmp);
+    let median = roughness[roughness.len() / 2];
+    assert!((median - 0.5).abs() < 0.075, "median roughness {median}");
+    let specular = read("specular");
+    let lobed = specular.iter().filter(|&&f| f > 0.0).count();
+    assert!(lobed * 10 >= specular.len() * 9, "{lobed} of {} with F₀ > 0", specular.len());
 }
 
 #[test]

@@ -113,7 +113,7 @@ namespace MicroTexture.Grasshopper.Tests
             using (var scratch = new Scratch())
             using (var canvas = new Canvas(UnitSystem.Centimeters))
             {
-                ReconstructComponent reconstruct = Definitions.Reconstruct(canvas, scratch.Path("maps"));
+                ReconstructComponent reconstruct = Definitions.ReconstructWithReflectance(canvas, scratch.Path("maps"));
                 var material = canvas.Add(new DisplacementMapComponent());
                 Canvas.Wire(reconstruct, 0, material, 0);
                 canvas.Solve();
@@ -132,6 +132,7 @@ namespace MicroTexture.Grasshopper.Tests
                 Assert.AreEqual(Path.Combine(maps, "normals.png"), render.RenderSlots[TextureType.Bump], "the normal map in the Bump / Normal slot");
                 Assert.AreEqual(Path.Combine(maps, "height.png"), render.RenderSlots[TextureType.PBR_Displacement], "height as displacement");
                 Assert.AreEqual(Path.Combine(maps, "roughness.png"), render.RenderSlots[TextureType.PBR_Roughness], "the measured roughness in the roughness slot");
+                Assert.AreEqual(Path.Combine(maps, "specular.png"), render.RenderSlots[TextureType.PBR_Specular], "the measured specular in the specular slot");
                 var preview = Canvas.Value<GH_Material>(material, 4);
                 Assert.AreEqual(Path.Combine(maps, "albedo.png"), preview.DisplayBitmap);
                 Assert.AreEqual(Path.Combine(maps, "height.png"), preview.DisplayBump, "the display material's bump is the height, not the normal map");
@@ -149,12 +150,14 @@ namespace MicroTexture.Grasshopper.Tests
                 // A folder without a roughness map (a texture without specular maps): none in the
                 // material.
                 File.Delete(Path.Combine(maps, "roughness.png"));
+                File.Delete(Path.Combine(maps, "specular.png"));
                 var folder = canvas.Add(new DisplacementMapComponent());
                 Canvas.Set(folder, 0, new TextureGoo(RemixedTexture.FromFolder(maps, "maps without roughness")));
                 folder.ExpireSolution(true);
                 canvas.Settle();
                 Canvas.AssertClean(folder);
                 Assert.IsFalse(Canvas.Value<GH_Material>(folder, 3).RenderSlots.ContainsKey(TextureType.PBR_Roughness), "no roughness map in the folder, none in the material");
+                Assert.IsFalse(Canvas.Value<GH_Material>(folder, 3).RenderSlots.ContainsKey(TextureType.PBR_Specular), "no specular map in the folder, none in the material");
             }
         }
 

@@ -27,6 +27,15 @@ namespace MicroTexture.Grasshopper.Tests
             return reconstruct;
         }
 
+        /// <summary>A Reconstruct of the shipped sample that fits the reflectance, writing into
+        /// output.</summary>
+        internal static ReconstructComponent ReconstructWithReflectance(Canvas canvas, string output)
+        {
+            ReconstructComponent reconstruct = Reconstruct(canvas, output);
+            Canvas.Set(reconstruct, 14, true);
+            return reconstruct;
+        }
+
         /// <summary>The scan Reconstruct made (after a settled solution).</summary>
         internal static ScanGoo ScanOf(ReconstructComponent reconstruct)
         {

@@ -36,15 +36,18 @@ namespace MicroTexture.Grasshopper
         /// base colour, the normal map (OpenGL, +Y up, as Rhino reads it) in the Bump / Normal
         /// slot — Rhino's PBR material has no other normal slot and tells a normal map from a bump
         /// map by its texture — and the 16-bit height as displacement (black and white at the
-        /// heights Scan Material outputs). A map added to texture folders later (roughness.png,
-        /// per-pixel roughness) is one more row here; it goes into the material when the folder
-        /// has it.</summary>
+        /// heights Scan Material outputs); where the folder has the measured reflectance
+        /// (reconstructed with Reflectance), roughness.png as roughness (glTF's number, which
+        /// Rhino's is) and specular.png as specular (Rhino's convention: 0.5 at F₀ 0.04). A map
+        /// added to texture folders later is one more row here; an optional one goes into the
+        /// material when the folder has it.</summary>
         internal static readonly MaterialMap[] Maps =
         {
             new MaterialMap("albedo.png", TextureType.PBR_BaseColor, true),
             new MaterialMap("normals.png", TextureType.Bump, true),
             new MaterialMap("height.png", TextureType.PBR_Displacement, true),
             new MaterialMap("roughness.png", TextureType.PBR_Roughness, false),
+            new MaterialMap("specular.png", TextureType.PBR_Specular, false),
         };
 
         /// <summary>The maps folder holds (paths by slot); a required one missing is an error

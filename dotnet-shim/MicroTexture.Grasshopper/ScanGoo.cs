@@ -145,6 +145,7 @@ namespace MicroTexture.Grasshopper
             writer.SetString("form", Tab.Hyphenated(request.Options.Form));
             writer.SetInt32("form_degree", request.Options.FormDegree);
             writer.SetDouble("l_filter_mm", request.Options.LFilterMm);
+            writer.SetBoolean("reflectance", request.Options.Reflectance);
             writer.SetString("normal_convention", Tab.Hyphenated(request.NormalConvention));
             writer.SetInt32("mesh_step", request.Mesh.Step);
             writer.SetDouble("relief_exaggeration", request.Mesh.ReliefExaggeration);
@@ -176,6 +177,7 @@ namespace MicroTexture.Grasshopper
                     Form = Tab.Option<SurfaceForm>(text("form", "none"), "form"),
                     FormDegree = reader.ItemExists("form_degree") ? reader.GetInt32("form_degree") : 1,
                     LFilterMm = reader.ItemExists("l_filter_mm") ? reader.GetDouble("l_filter_mm") : 0.0,
+                    Reflectance = reader.ItemExists("reflectance") && reader.GetBoolean("reflectance"),
                 },
                 NormalConvention = Tab.Option<NormalConvention>(reader.GetString("normal_convention"), "normal_convention"),
                 Mesh = new MeshOptions

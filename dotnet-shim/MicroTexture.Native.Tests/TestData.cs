@@ -1,7 +1,8 @@
 // What the tests share: the environment that dotnet-shim/test-mono.sh sets (the shipped sample,
 // MT_SAMPLE, the folder where the CLI reconstructed it, MT_CLI_OUTPUT, calibration inputs with the
 // CLI's calibrations of them, MT_CALIBRATION, the CLI's remixes and displacement, MT_REMIX, the
-// sample designs, MT_DESIGNS, and the CLI's material library, MT_LIBRARY), scratch folders and the process's resident memory.
+// sample designs, MT_DESIGNS, the CLI's material library, MT_LIBRARY, and a glossy capture with
+// the CLI's reflectance fit of it, MT_REFLECTANCE), scratch folders and the process's resident memory.
 using System;
 using System.IO;
 using System.Linq;
@@ -29,6 +30,10 @@ namespace MicroTexture.Native.Tests
         /// sandpaper --k 5 --colour-weight 0 --json (search-geometry.json) and export --csv
         /// (export.csv).</summary>
         internal static string Library => Required("MT_LIBRARY");
+        /// <summary>A rendered glossy capture (capture/: sandpaper, Blinn–Phong highlight 0.3 at
+        /// shininess 60, 160 × 120) and the CLI's reconstruction of it with --reflectance
+        /// (texture/).</summary>
+        internal static string Reflectance => Required("MT_REFLECTANCE");
 
         private static string Required(string variable)
         {

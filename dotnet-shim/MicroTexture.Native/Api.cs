@@ -91,6 +91,11 @@ namespace MicroTexture.Native
         /// <summary>L-filter nesting index λc, mm: wavelengths longer than this are removed from the
         /// height after the form (ISO 16610-61 Gaussian, 50 % at λc); 0 for none.</summary>
         public double LFilterMm { get; set; }
+        /// <summary>Fit the reflectance after the solve: per-pixel F₀, GGX roughness and
+        /// confidence (Texture.Reflectance), and the albedo as the fitted diffuse colour where a
+        /// lobe is found. It takes 10–20 times the default solve; default false (no specular
+        /// maps).</summary>
+        public bool Reflectance { get; set; }
 
         /// <summary>The native options; strings holds the solver's name until the call is made.</summary>
         internal NativeReconstructOptions ToNative(NativeStrings strings)
@@ -107,6 +112,7 @@ namespace MicroTexture.Native
             native.Form = (uint)Form;
             native.FormDegree = (uint)FormDegree;
             native.LFilterMm = LFilterMm;
+            native.Reflectance = UnsafeNativeMethods.Flag(Reflectance);
             return native;
         }
     }

@@ -55,6 +55,7 @@ namespace MicroTexture.Native
                 .Append(" remove-plane=").Append(Options.RemovePlane)
                 .Append(" form=").Append(Options.Form).Append(':').Append(Options.FormDegree)
                 .Append(" l-filter-mm=").Append(Options.LFilterMm.ToString("R", CultureInfo.InvariantCulture))
+                .Append(" reflectance=").Append(Options.Reflectance)
                 .Append('\n');
             text.Append(NormalConvention).Append(" mesh step=").Append(Mesh.Step)
                 .Append(" relief=").Append(Mesh.ReliefExaggeration.ToString("R", CultureInfo.InvariantCulture))

@@ -42,6 +42,7 @@ namespace MicroTexture.Native
         public uint Form;
         public uint FormDegree;
         public double LFilterMm;
+        public byte Reflectance;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -128,6 +129,13 @@ namespace MicroTexture.Native
         public double HeightMaxMm;
         public UIntPtr MemoryBytes;
         public double PixelSizeYMm;
+    }
+
+    [StructLayout(LayoutKind.Sequential)]
+    internal struct NativeReflectanceInfo
+    {
+        public byte HasMaps;
+        public byte HasConfidence;
     }
 
     [StructLayout(LayoutKind.Sequential)]
@@ -499,6 +507,13 @@ namespace MicroTexture.Native
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
         internal static extern Status mt_texture_copy_albedo(TextureHandle texture, [Out] float[] buffer,
+            UIntPtr bufferLen);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_reflectance_info(TextureHandle texture, out NativeReflectanceInfo info);
+
+        [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]
+        internal static extern Status mt_texture_copy_reflectance(TextureHandle texture, uint map, [Out] float[] buffer,
             UIntPtr bufferLen);
 
         [DllImport(Library, CallingConvention = CallingConvention.Cdecl)]

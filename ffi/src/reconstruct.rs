@@ -143,6 +143,10 @@ pub struct mt_reconstruct_options {
     /// L-filter nesting index λc, mm: wavelengths longer than this are removed from the height
     /// after the form (ISO 16610-61 Gaussian, 50 % transmission at λc); 0 for none.
     pub l_filter_mm: f64,
+    /// 1: fit the reflectance after the solve — per-pixel F₀, GGX roughness and confidence
+    /// (`mt_texture_copy_reflectance`), and the albedo as the fitted diffuse colour where a lobe is
+    /// found; it takes 10–20 times the default solve. 0 (the default): no fit, no specular maps.
+    pub reflectance: u8,
 }
 
 /// What a reconstruction holds beyond its texture (`mt_reconstruction_texture`).
@@ -165,6 +169,7 @@ pub extern "C" fn mt_reconstruct_options_default() -> mt_reconstruct_options {
         form: mt_form::None as u32,
         form_degree: 1,
         l_filter_mm: 0.0,
+        reflectance: 0,
     }
 }
 
@@ -221,7 +226,7 @@ pub unsafe extern "C" fn mt_reconstruct(
             integration,
             form,
             l_filter_mm: to_nesting_index(options.l_filter_mm),
-            reflectance: true,
+            reflectance: handle::flag(options.reflectance, "options.reflectance")?,
         };
         let reconstruction = reconstruct(&capture, &options, &mut report)?;
         out.write(handle::into_raw(Reconstructed { reconstruction }));

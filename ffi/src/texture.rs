@@ -136,6 +136,11 @@ pub(crate) fn texture_bytes(texture: &Texture) -> usize {
     size_of_val(texture.normals().as_slice())
         + size_of_val(texture.albedo().as_slice())
         + size_of_val(texture.height_field().heights_mm.as_slice())
+        + texture.reflectance().map_or(0, |maps| {
+            size_of_val(maps.roughness().as_slice())
+                + size_of_val(maps.specular().as_slice())
+                + maps.confidence().map_or(0, |c| size_of_val(c.as_slice()))
+        })
 }
 
 /// Copies the unit normals, width × height × 3 floats [x, y, z] per pixel, rows top first.

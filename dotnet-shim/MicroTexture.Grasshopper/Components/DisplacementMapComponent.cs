@@ -33,7 +33,7 @@ namespace MicroTexture.Grasshopper.Components
             pManager.AddTextParameter("Image", "I", "height.png: 16-bit grey, lowest height black, highest white", GH_ParamAccess.item);
             pManager.AddNumberParameter("Black", "B", "Height of black (0) in model units: the displacement's black point", GH_ParamAccess.item);
             pManager.AddNumberParameter("White", "W", "Height of white (65535) in model units: the displacement's white point", GH_ParamAccess.item);
-            pManager.AddGenericParameter("Material", "M", "Render material (physically based): albedo.png as base colour, normals.png in the Bump / Normal slot, height.png as displacement (and roughness.png as roughness where the folder has it)", GH_ParamAccess.item);
+            pManager.AddGenericParameter("Material", "M", "Render material (physically based): albedo.png as base colour, normals.png in the Bump / Normal slot, height.png as displacement (and roughness.png as roughness, specular.png as specular where the folder has them: a scan reconstructed with Reflectance)", GH_ParamAccess.item);
             pManager.AddGenericParameter("Preview", "P", "Display material for Custom Preview: albedo.png as texture, height.png as bump", GH_ParamAccess.item);
         }
 

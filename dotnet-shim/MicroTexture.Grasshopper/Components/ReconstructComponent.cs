@@ -38,6 +38,7 @@ namespace MicroTexture.Grasshopper.Components
             // After Cancel, so definitions saved before these inputs existed still load.
             pManager.AddTextParameter("Form", "F", "F-operator removed from the stored height, as the analysis removes it: none (only the mean), plane or poly:N (N = 1..10, e.g. poly:2 for the remaining bow of glossy scans)", GH_ParamAccess.item, "none");
             pManager.AddNumberParameter("L-filter", "Lc", "L-filter nesting index λc, mm: wavelengths longer than this are removed from the stored height after the form (ISO 16610-61 Gaussian); 0 for none", GH_ParamAccess.item, 0.0);
+            pManager.AddBooleanParameter("Reflectance", "Rf", "Fit the per-pixel specular lobe after the solve: roughness.png, specular.png and orm.png beside the maps (Scan Material's roughness), the albedo as the fitted diffuse colour; takes 10–20 times the default solve", GH_ParamAccess.item, false);
         }
 
         protected override void RegisterOutputParams(GH_OutputParamManager pManager)
@@ -53,7 +54,7 @@ namespace MicroTexture.Grasshopper.Components
         {
             string capture = null, profile = null, output = null, solver = null, integration = null, encoding = null,
                 normals = null, meshes = null, form = "none";
-            bool removePlane = false, replace = false;
+            bool removePlane = false, replace = false, reflectance = false;
             double lFilterMm = 0.0;
             int meshStep = 1;
             if (!DA.GetData(0, ref capture))
@@ -72,6 +73,7 @@ namespace MicroTexture.Grasshopper.Components
             DA.GetData(10, ref replace);
             DA.GetData(12, ref form);
             DA.GetData(13, ref lFilterMm);
+            DA.GetData(14, ref reflectance);
             AnalysisOptions heightForm = TextureStatsComponent.ParseForm(form);
             if (meshStep < 1)
             {
@@ -90,6 +92,7 @@ namespace MicroTexture.Grasshopper.Components
                     Form = heightForm.Form,
                     FormDegree = heightForm.FormDegree,
                     LFilterMm = lFilterMm,
+                    Reflectance = reflectance,
                     Encoding = Tab.Option<CaptureEncoding>(encoding, "Encoding"),
                 },
                 NormalConvention = Tab.Option<NormalConvention>(normals, "Normal map"),

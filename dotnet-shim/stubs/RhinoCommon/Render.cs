@@ -42,8 +42,8 @@ namespace SdkSimulation.RhinoCommon
 
 namespace Rhino.DocObjects
 {
-    /// <summary>RhinoCommon, since 5.6. The names are the reference's; the values of PBR_Roughness
-    /// (16) are its, that of PBR_Displacement is not checked (a build against the real SDK takes
+    /// <summary>RhinoCommon, since 5.6. The names are the reference's; the values of PBR_Specular
+    /// (14) and PBR_Roughness (16) are its, that of PBR_Displacement is not checked (a build against the real SDK takes
     /// the real values).</summary>
     [Since("5.6", Docs.RhinoCommon73)]
     public enum TextureType
@@ -54,6 +54,8 @@ namespace Rhino.DocObjects
         /// <summary>"bump map": the Bump / Normal slot of a physically based material.</summary>
         Bump = 2,
         Opacity = 3,
+        /// <summary>"specular (greyscale)": Blender's convention, 0.5 at F₀ 0.04.</summary>
+        PBR_Specular = 14,
         PBR_Roughness = 16,
         PBR_Displacement = 29,
     }
