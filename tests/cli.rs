@@ -137,14 +137,21 @@ fn meshes_and_outputs_select_the_files_and_the_report_says_so() {
     // `--reflectance`); `--meshes none --force` replaces the set with the maps only, and the
     // earlier meshes go with the old set.
     let (report, on_disk) = reconstruct(&[]);
-    let reflectance_files = ["roughness.png", "specular.png", "orm.png", "reflectance.tiff"];
+    let reflectance_files = [
+        "roughness.png",
+        "specular.png",
+        "orm.png",
+        "reflectance.tiff",
+    ];
     let expected: Vec<&str> = microtexture::export::OUTPUT_FILES
         .iter()
         .copied()
         .filter(|name| !reflectance_files.contains(name))
         .collect();
     assert_eq!(on_disk.len(), expected.len(), "{on_disk:?}");
-    assert!(expected.iter().all(|name| on_disk.iter().any(|n| n == name)));
+    assert!(expected
+        .iter()
+        .all(|name| on_disk.iter().any(|n| n == name)));
     assert_eq!(report["provenance"]["parameters"]["reflectance"], false);
     assert_eq!(
         report["mesh"]["formats"],

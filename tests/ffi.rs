@@ -1771,9 +1771,9 @@ fn c_an_instrument_file_with_non_square_pixels_opens_with_both_spacings() {
 
 #[test]
 fn c_reflectance_maps_are_the_rust_apis_and_only_a_fitted_texture_has_them() {
-    use microtexture_core::sim::write_capture;
     use microtexture_core::sim::elevations::Device;
     use microtexture_core::sim::relighting::{self, CASES};
+    use microtexture_core::sim::write_capture;
 
     let scratch = tempfile::tempdir().unwrap();
     let exe = compile("reflectance", scratch.path());
@@ -1797,7 +1797,11 @@ fn c_reflectance_maps_are_the_rust_apis_and_only_a_fitted_texture_has_them() {
         output.contains("reflectance: 12 checks, 0 failures"),
         "{output}"
     );
-    assert_eq!(tabbed(&output, "maps")[0], ["96", "72", "1", "1"], "{output}");
+    assert_eq!(
+        tabbed(&output, "maps")[0],
+        ["96", "72", "1", "1"],
+        "{output}"
+    );
 
     let options = ReconstructOptions {
         reflectance: true,
@@ -1826,7 +1830,11 @@ fn c_reflectance_maps_are_the_rust_apis_and_only_a_fitted_texture_has_them() {
     assert!((median - 0.5).abs() < 0.075, "median roughness {median}");
     let specular = read("specular");
     let lobed = specular.iter().filter(|&&f| f > 0.0).count();
-    assert!(lobed * 10 >= specular.len() * 9, "{lobed} of {} with F₀ > 0", specular.len());
+    assert!(
+        lobed * 10 >= specular.len() * 9,
+        "{lobed} of {} with F₀ > 0",
+        specular.len()
+    );
 }
 
 #[test]
