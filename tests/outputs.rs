@@ -356,8 +356,7 @@ fn a_cancel_during_the_write_leaves_no_output_folder() {
 fn without_meshes_only_the_maps_are_written_and_the_report_lists_them() {
     let dir = tempfile::tempdir().unwrap();
     let capture = Capture::open(&twill_sample()).unwrap();
-    let reconstruction =
-        reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress).unwrap();
+    let reconstruction = reconstruct(&capture, &with_reflectance(), &mut NoProgress).unwrap();
     let out = dir.path().join("out");
     let export = |formats| ExportOptions {
         outputs: Outputs::ALL.with_meshes_only(formats),
@@ -409,8 +408,7 @@ fn without_meshes_only_the_maps_are_written_and_the_report_lists_them() {
 fn an_output_selection_writes_exactly_its_files_and_leaves_the_analysis_out_when_asked() {
     let dir = tempfile::tempdir().unwrap();
     let capture = Capture::open(&twill_sample()).unwrap();
-    let reconstruction =
-        reconstruct(&capture, &ReconstructOptions::default(), &mut NoProgress).unwrap();
+    let reconstruction = reconstruct(&capture, &with_reflectance(), &mut NoProgress).unwrap();
     let out = dir.path().join("out");
     let write = |text: &str| {
         let export = ExportOptions {
@@ -470,4 +468,12 @@ fn an_output_selection_writes_exactly_its_files_and_leaves_the_analysis_out_when
         reported,
         "the analysis' statistics are the report's"
     );
+}
+
+/// The default options with the reflectance fit, so that the specular maps are written too.
+fn with_reflectance() -> ReconstructOptions {
+    ReconstructOptions {
+        reflectance: true,
+        ..ReconstructOptions::default()
+    }
 }
