@@ -48,6 +48,7 @@ const LAYERS: &[&[&str]] = &[
         "remix",
         "registration",
         "characteristics",
+        "reflectance",
     ],
     &["pipeline"],
     &[

@@ -52,6 +52,11 @@ pub struct ReconstructArgs {
     /// the form (ISO 16610-61 Gaussian, 50 % at λc; default: none).
     #[arg(long, allow_negative_numbers = true)]
     l_filter_mm: Option<f64>,
+    /// Fit the reflectance after the solve: per-pixel F₀ and GGX roughness (roughness.png,
+    /// specular.png, orm.png, reflectance.tiff) and the albedo as the fitted diffuse colour where
+    /// a lobe is found; it takes 10–20 times the default solve (default: no fit, no specular maps).
+    #[arg(long)]
+    reflectance: bool,
     /// Normal-map PNG convention: `opengl` (+Y up) or `directx` (Y flipped).
     #[arg(long, default_value = "opengl")]
     normal_convention: NormalConvention,
@@ -137,6 +142,7 @@ pub fn run(args: ReconstructArgs) -> CliResult {
             args.form
         },
         l_filter_mm: args.l_filter_mm,
+        reflectance: args.reflectance,
     };
     // Before any work, from the manifest and the images' headers: the decode budget, the
     // options the field bounds, and the run's memory.

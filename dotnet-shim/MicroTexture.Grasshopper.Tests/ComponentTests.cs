@@ -113,7 +113,7 @@ namespace MicroTexture.Grasshopper.Tests
             using (var scratch = new Scratch())
             using (var canvas = new Canvas(UnitSystem.Centimeters))
             {
-                ReconstructComponent reconstruct = Definitions.Reconstruct(canvas, scratch.Path("maps"));
+                ReconstructComponent reconstruct = Definitions.ReconstructWithReflectance(canvas, scratch.Path("maps"));
                 var material = canvas.Add(new DisplacementMapComponent());
                 Canvas.Wire(reconstruct, 0, material, 0);
                 canvas.Solve();
@@ -131,7 +131,8 @@ namespace MicroTexture.Grasshopper.Tests
                 Assert.AreEqual(Path.Combine(maps, "albedo.png"), render.RenderSlots[TextureType.PBR_BaseColor], "albedo as base colour");
                 Assert.AreEqual(Path.Combine(maps, "normals.png"), render.RenderSlots[TextureType.Bump], "the normal map in the Bump / Normal slot");
                 Assert.AreEqual(Path.Combine(maps, "height.png"), render.RenderSlots[TextureType.PBR_Displacement], "height as displacement");
-                Assert.IsFalse(render.RenderSlots.ContainsKey(TextureType.PBR_Roughness), "no roughness map in the folder, none in the material");
+                Assert.AreEqual(Path.Combine(maps, "roughness.png"), render.RenderSlots[TextureType.PBR_Roughness], "the measured roughness in the roughness slot");
+                Assert.AreEqual(Path.Combine(maps, "specular.png"), render.RenderSlots[TextureType.PBR_Specular], "the measured specular in the specular slot");
                 var preview = Canvas.Value<GH_Material>(material, 4);
                 Assert.AreEqual(Path.Combine(maps, "albedo.png"), preview.DisplayBitmap);
                 Assert.AreEqual(Path.Combine(maps, "height.png"), preview.DisplayBump, "the display material's bump is the height, not the normal map");
@@ -146,14 +147,17 @@ namespace MicroTexture.Grasshopper.Tests
                     Assert.AreEqual(0, Disposables.Live(type), type + "s left undisposed");
                 }
 
-                // A folder with a roughness map: it goes into the roughness slot.
-                File.Copy(Path.Combine(maps, "height.png"), Path.Combine(maps, "roughness.png"));
+                // A folder without a roughness map (a texture without specular maps): none in the
+                // material.
+                File.Delete(Path.Combine(maps, "roughness.png"));
+                File.Delete(Path.Combine(maps, "specular.png"));
                 var folder = canvas.Add(new DisplacementMapComponent());
-                Canvas.Set(folder, 0, new TextureGoo(RemixedTexture.FromFolder(maps, "maps with roughness")));
+                Canvas.Set(folder, 0, new TextureGoo(RemixedTexture.FromFolder(maps, "maps without roughness")));
                 folder.ExpireSolution(true);
                 canvas.Settle();
                 Canvas.AssertClean(folder);
-                Assert.AreEqual(Path.Combine(maps, "roughness.png"), Canvas.Value<GH_Material>(folder, 3).RenderSlots[TextureType.PBR_Roughness]);
+                Assert.IsFalse(Canvas.Value<GH_Material>(folder, 3).RenderSlots.ContainsKey(TextureType.PBR_Roughness), "no roughness map in the folder, none in the material");
+                Assert.IsFalse(Canvas.Value<GH_Material>(folder, 3).RenderSlots.ContainsKey(TextureType.PBR_Specular), "no specular map in the folder, none in the material");
             }
         }
 

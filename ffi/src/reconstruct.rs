@@ -147,6 +147,10 @@ pub struct mt_reconstruct_options {
     /// options) to need more is refused before it starts, with `MT_STATUS_BUDGET` and the
     /// amount it would need; 0: the process's budget (`mt_set_max_memory_mib`).
     pub max_memory_mib: u64,
+    /// 1: fit the reflectance after the solve — per-pixel F₀, GGX roughness and confidence
+    /// (`mt_texture_copy_reflectance`), and the albedo as the fitted diffuse colour where a lobe is
+    /// found; it takes 10–20 times the default solve. 0 (the default): no fit, no specular maps.
+    pub reflectance: u8,
 }
 
 /// What a reconstruction holds beyond its texture (`mt_reconstruction_texture`).
@@ -170,6 +174,7 @@ pub extern "C" fn mt_reconstruct_options_default() -> mt_reconstruct_options {
         form_degree: 1,
         l_filter_mm: 0.0,
         max_memory_mib: 0,
+        reflectance: 0,
     }
 }
 
@@ -242,6 +247,7 @@ pub unsafe extern "C" fn mt_reconstruct(
             integration,
             form,
             l_filter_mm: to_nesting_index(options.l_filter_mm),
+            reflectance: handle::flag(options.reflectance, "options.reflectance")?,
         };
         let reconstruction = reconstruct(&capture, &options, &mut report)?;
         out.write(handle::into_raw(Reconstructed { reconstruction }));

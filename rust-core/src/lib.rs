@@ -13,8 +13,8 @@
 //!   [`stats`] (median, MAD), [`rng`] (seeded randomness), [`memory`] (the huge-page allocator), `rounding` (libm-free exact rounding), `radix` (linear-time f64 sorting), [`lights`] (the light model),
 //!   [`transform`] (DCT, 2D FFT), [`periodic`] (periodic + smooth decomposition),
 //!   [`heightfield`], [`fill`] (non-measured points filled by Laplace interpolation).
-//! - **Texture**: [`texture`] — the currency every later stage consumes — and
-//!   [`texture::statistics`].
+//! - **Texture**: [`texture`] — the currency every later stage consumes — with its specular
+//!   maps ([`texture::reflectance`]) and [`texture::statistics`].
 //! - **Capture contract**: [`capture`] — the manifest and its one validator
 //!   ([`capture::manifest`]), image decoding ([`capture::frame`]), linearisation, the flat-field
 //!   model.
@@ -25,7 +25,9 @@
 //!   synthesis, blending and metrology-steered textures, from Textures to Textures),
 //!   [`registration`] (sub-pixel phase correlation of two height fields of one sample and the
 //!   map of their difference), [`characteristics`] (the instrument's metrological
-//!   characteristics of ISO 25178-600 and a scan's trusted waveband).
+//!   characteristics of ISO 25178-600 and a scan's trusted waveband),
+//!   [`reflectance`] (per-pixel diffuse colour, `F₀` and GGX
+//!   roughness fitted after the solve, and their renderer).
 //! - **Orchestration**: [`pipeline`] (capture → [`pipeline::Reconstruction`]).
 //! - **Outputs**: [`formats`] (other instruments' topographies in and out: X3P, SDF, SUR, PLU,
 //!   OPD), [`mesh`] (grid and adaptive meshes; OBJ, PLY, STL, 3MF), [`formats::maps`] (the one
@@ -80,6 +82,7 @@ pub mod progress;
 pub(crate) mod radix;
 #[cfg(feature = "reference")]
 pub mod reference;
+pub mod reflectance;
 pub mod registration;
 pub mod remix;
 pub mod rng;

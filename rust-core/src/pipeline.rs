@@ -1,5 +1,7 @@
-//! The reconstruction chain — photometric stereo ([`crate::solve`]), integration
-//! ([`crate::integrate`]), optional form and L-filter removal from the height — with per-stage
+//! The reconstruction chain — photometric stereo ([`crate::solve`]), the per-pixel reflectance
+//! fit ([`crate::reflectance`], when [`ReconstructOptions::reflectance`] asks for it: the
+//! texture's specular maps, and its albedo the fitted diffuse colour where a lobe was found), integration ([`crate::integrate`]), optional
+//! form and L-filter removal from the height — with per-stage
 //! timings, progress reporting and cancellation between stages. Its result is a
 //! [`Texture`] plus the [`Diagnostics`] only a reconstruction has.
 //!
@@ -31,6 +33,7 @@ use crate::integrate::{integrate_with_confidence, Integration};
 use crate::lights::LightModel;
 use crate::plausibility::{self, Plausibility};
 use crate::progress::{Progress, Timings};
+use crate::reflectance::{self, FitSummary};
 use crate::solve::{solve, Solver};
 use crate::texture::{Provenance, Texture};
 
@@ -47,6 +50,10 @@ pub struct ReconstructOptions {
     /// L-filter nesting index λc, mm: wavelengths longer than this are removed from the height
     /// after the form (ISO 16610-61 Gaussian, 50 % transmission at λc; default none).
     pub l_filter_mm: Option<f64>,
+    /// Fit the per-pixel specular maps after the solve ([`crate::reflectance::fit`]; default
+    /// off: the fit takes 10–20 times the default solve at 640 × 480 × 8, so a reconstruction
+    /// pays for it only when its maps are wanted).
+    pub reflectance: bool,
 }
 
 impl Default for ReconstructOptions {
@@ -56,6 +63,7 @@ impl Default for ReconstructOptions {
             integration: Integration::default(),
             form: Form::None,
             l_filter_mm: None,
+            reflectance: false,
         }
     }
 }
@@ -107,6 +115,8 @@ pub struct Diagnostics {
     /// The shading offset the Lambertian fits used, if the lights identified one
     /// ([`crate::solve::ShadingOffset`]).
     pub shading_offset: Option<crate::solve::ShadingOffset>,
+    /// What the reflectance fit found of the capture as a whole, when it ran.
+    pub reflectance: Option<FitSummary>,
     /// The capture's encoding, light model and dark frame, and its non-fatal findings.
     pub encoding: Encoding,
     /// The capture's light model.
@@ -148,7 +158,8 @@ pub const LEVEL_BYTES_PER_PIXEL: f64 = 48.0;
 /// with `options`, its result (texture and diagnostics) included ([`crate::budget`]): the
 /// solve's maps and every thread's solver work space
 /// ([`crate::solve::work_space_bytes`]), then the integrator's buffers or the form's, whichever
-/// is larger. The one place that says what a reconstruction needs; a stage whose buffers
+/// is larger, and the reflectance fit's maps when it is asked for. The one place that says what a
+/// reconstruction needs; a stage whose buffers
 /// change changes its number here.
 pub fn reconstruction_memory(
     size: (usize, usize),
@@ -165,11 +176,22 @@ pub fn reconstruction_memory(
             0.0
         },
     );
+    let reflectance = if options.reflectance {
+        REFLECTANCE_BYTES_PER_PIXEL
+    } else {
+        0.0
+    };
     Estimate::new(
         format!("reconstructing {lights} images of {}×{} px", size.0, size.1),
-        crate::budget::bytes(pixels, SOLUTION_BYTES_PER_PIXEL + after_solve).saturating_add(work),
+        crate::budget::bytes(pixels, SOLUTION_BYTES_PER_PIXEL + after_solve + reflectance)
+            .saturating_add(work),
     )
 }
+
+/// What the reflectance fit adds per pixel at its peak, bytes: its per-pixel fits (40), the
+/// confidences and flags (6), the chosen lobes (8), the refitted and the final colours (24) and
+/// the maps (`F₀`, roughness, confidence: 12), rounded up.
+pub const REFLECTANCE_BYTES_PER_PIXEL: f64 = 96.0;
 
 /// Everything a reconstruction computes.
 #[derive(Debug, Clone)]
@@ -214,6 +236,12 @@ pub fn reconstruct(
         plausibility::check(capture, &solution.normals, &mut solution.confidence)
     });
     plausibility.refuse_if_mostly_implausible(capture.source().unwrap_or(Path::new("capture")))?;
+    let fitted = if options.reflectance {
+        stage(0.4, "reflectance")?;
+        Some(timings.time("reflectance", || reflectance::fit(capture, &solution))?)
+    } else {
+        None
+    };
     stage(0.5, "integrate")?;
     let manifest = capture.manifest();
     let pixel_size_mm = manifest.pixel_size_mm;
@@ -242,11 +270,21 @@ pub fn reconstruct(
             "integration": options.integration.as_str(),
             "form": options.form.name(),
             "l_filter_mm": options.l_filter_mm,
+            "reflectance": options.reflectance,
         }),
     };
     let instrument = instrument_limits(capture, &solution.residual, &solution.albedo);
+    let (albedo, maps, summary) = match fitted {
+        Some(fitted) => (
+            fitted.albedo,
+            Some(fitted.reflectance),
+            Some(fitted.summary),
+        ),
+        None => (solution.albedo, None, None),
+    };
     Ok(Reconstruction {
-        texture: Texture::new(height, solution.normals, solution.albedo, provenance)?,
+        texture: Texture::new(height, solution.normals, albedo, provenance)?
+            .with_reflectance(maps)?,
         diagnostics: Diagnostics {
             residual: solution.residual,
             kept: solution.kept,
@@ -254,6 +292,7 @@ pub fn reconstruct(
             model: solution.model,
             shared_lobe: solution.shared_lobe,
             shading_offset: solution.shading_offset,
+            reflectance: summary,
             encoding: manifest.encoding,
             lights: manifest.lights.clone(),
             dark_frame: manifest.dark.is_some(),

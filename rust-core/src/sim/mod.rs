@@ -17,6 +17,7 @@ pub mod gloss_grid;
 pub mod glossy;
 pub mod imperfections;
 pub mod microfacet;
+pub mod relighting;
 pub mod render;
 pub mod ring;
 pub mod surfaces;
