@@ -155,6 +155,7 @@ mod tests {
             .chain(constants::<mt_mapping>())
             .chain(constants::<mt_axis>())
             .chain(constants::<mt_library_format>())
+            .chain(constants::<crate::reflectance::mt_reflectance_map>())
             .collect();
         assert_eq!(derived, in_header);
     }
