@@ -3039,3 +3039,54 @@ fn an_instrument_file_with_non_square_pixels_and_holes_opens_in_analyze_print_an
     );
     assert!(!dir.path().join("tile").exists());
 }
+
+/// `characterize` and `gltf` run as commands of the binary (beside its interrupt handler):
+/// their files are written, a second run into them is refused without `--force`, and the glTF
+/// binary starts with the GLB header and states its own length.
+#[test]
+fn characterize_and_gltf_write_their_files_and_refuse_to_replace_them_unasked() {
+    let dir = tempfile::tempdir().unwrap();
+    let profile = workspace().join("samples/profiles/calibrated.json");
+    let out = dir.path().join("limits");
+    let args = [
+        "characterize",
+        "--profile",
+        path(&profile),
+        "--out",
+        path(&out),
+        "--size",
+        "160x120",
+        "--quiet",
+    ];
+    microtexture_ok(&args);
+    let limits: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("characterization.json")).unwrap()).unwrap();
+    assert!(limits.is_object(), "{limits}");
+    let again = microtexture(&args);
+    assert_eq!(again.status.code(), Some(1));
+
+    let texture = dir.path().join("texture");
+    microtexture_ok(&[
+        "reconstruct",
+        path(&twill_sample()),
+        "--out",
+        path(&texture),
+        "--quiet",
+    ]);
+    let glb = dir.path().join("twill.glb");
+    let args = ["gltf", path(&texture), "--out", path(&glb), "--quiet"];
+    microtexture_ok(&args);
+    let bytes = std::fs::read(&glb).unwrap();
+    assert_eq!(&bytes[..4], b"glTF");
+    assert_eq!(
+        u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize,
+        bytes.len()
+    );
+    let again = microtexture(&args);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&again.stderr).contains("--force"),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+}

@@ -110,6 +110,13 @@ fn every_command_stays_under_its_estimate_and_refuses_below_it_before_any_work()
     let (capture, t) = (s(&twill_sample()), s(&texture));
     let commands: Vec<Vec<String>> = [
         vec!["reconstruct", &capture, "--out", &out("rec")],
+        vec![
+            "reconstruct",
+            &capture,
+            "--reflectance",
+            "--out",
+            &out("rec-reflectance"),
+        ],
         vec!["analyze", &t, "--out", &out("an")],
         vec!["remix", "tile", &t, "--out", &out("tile")],
         vec![

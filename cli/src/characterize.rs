@@ -11,7 +11,7 @@ use microtexture::sim::artefacts::{characterize, CharacterizeOptions};
 use microtexture::staging::{self, Staging};
 use microtexture::Manifest;
 
-use crate::ui::{parse_size, printable, progress_bar, remove_staging_on_interrupt, CliResult};
+use crate::ui::{parse_size, printable, progress_bar, CliResult};
 
 #[derive(Args)]
 pub struct CharacterizeArgs {
@@ -45,7 +45,6 @@ pub struct CharacterizeArgs {
 }
 
 pub fn run(args: CharacterizeArgs) -> CliResult {
-    remove_staging_on_interrupt()?;
     let (profile, warnings) = Manifest::read_profile(&args.profile)?;
     for warning in warnings {
         eprintln!("warning: {}", printable(&warning));

@@ -11,12 +11,12 @@ use microtexture::formats::source::{source_files, SourceHeader};
 use microtexture::mesh::{mesh_memory, AdaptiveOptions, MeshOptions};
 use microtexture::staging::FileClaim;
 
-use crate::ui::{admit_source, option_error, printable, remove_staging_on_interrupt, CliResult};
+use crate::ui::{admit_source, option_error, printable, CliResult};
 
-/// Peak bytes per pixel of encoding a glTF binary beside the texture: the base colour, normal
-/// and occlusion–roughness–metallic images (8-bit RGBA) and their PNG encodings, the binary
-/// buffer holding them.
-const GLB_BYTES_PER_PIXEL: f64 = 48.0;
+/// Peak bytes per pixel of encoding a glTF binary beside the texture: one 8-bit RGBA image
+/// at a time (base colour, normal, occlusion–roughness–metallic) and the binary buffer of their
+/// PNG encodings (measured: 23–25 MiB of peak for a 0.3 Mpx texture, the process included).
+const GLB_BYTES_PER_PIXEL: f64 = 10.0;
 
 /// The library's parameter names of the mesh options, as this command's options.
 const OPTION_NAMES: &[(&str, &str)] = &[
@@ -59,7 +59,6 @@ pub struct GltfArgs {
 }
 
 pub fn run(args: GltfArgs) -> CliResult {
-    remove_staging_on_interrupt()?;
     let mesh = match args.mesh {
         MeshKind::Plane => {
             if args.mesh_max_triangles.is_some() {
