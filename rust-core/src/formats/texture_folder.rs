@@ -93,8 +93,10 @@ impl FolderReport {
 }
 
 /// Peak bytes per pixel of reading a texture folder: the texture (f32 height, normals and
-/// linear albedo) and the albedo PNG's decoded samples while they are converted.
-pub const TEXTURE_READ_BYTES_PER_PIXEL: f64 = 31.0;
+/// linear albedo), the albedo PNG's decoded samples while they are converted, and the TIFF
+/// decoder's buffers (measured through `mt_texture_open`: a rise of 122 MiB at 4 Mpx, above
+/// the 31 bytes a pixel counted from the maps alone).
+pub const TEXTURE_READ_BYTES_PER_PIXEL: f64 = 36.0;
 
 /// Bytes per pixel of a texture in memory (f32 height, normals and albedo).
 pub const TEXTURE_BYTES_PER_PIXEL: f64 = 28.0;
